@@ -1,0 +1,85 @@
+"""cummins: identify state-space radiation models for the Cummins equation from BEM data.
+
+Public functions are imported lazily on first use, so ``import cummins`` is cheap and never
+imports optional dependencies (matplotlib, python-control).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it
+_EXPORTS: dict[str, str] = {
+    # errors and warnings
+    "CumminsError": "errors",
+    "FileFormatError": "errors",
+    "HydroDataError": "errors",
+    "FitError": "errors",
+    "ModelError": "errors",
+    "HydroDataWarning": "errors",
+    "ConvergenceWarning": "errors",
+    "PassivityWarning": "errors",
+    # data model
+    "build_hydro": "hydro",
+    "validate_hydro": "hydro",
+    "check_hydro": "hydro",
+    "nonzero_couplings": "hydro",
+    "select_dofs": "hydro",
+    # readers and writers
+    "read_hydro": "io",
+    "write_hydro": "io",
+    "read_wamit": "io.wamit",
+    "read_capytaine": "io.capytaine",
+    "read_mss": "io.mss",
+    "read_nemoh": "io.nemoh",
+    "read_bemio": "io.bemio",
+    "read_model": "io.model",
+    "write_model": "io.model",
+    "write_hydrodyn_ss": "io.hydrodyn",
+    "read_hydrodyn_ss": "io.hydrodyn",
+    "write_bemio_h5": "io.bemio",
+    "write_mss_abc": "io.mss",
+    # results
+    "CouplingFit": "models",
+    "RadiationFit": "models",
+    "RadiationModel": "models",
+    "CumminsModel": "models",
+    # identification
+    "fit_radiation": "identify",
+    "fit_coupling": "identify",
+    # kernels
+    "kernel_frequency_response": "kernels",
+    "retardation_function": "kernels",
+    # realisation, validation
+    "realize": "realize",
+    "radiation_model": "realize",
+    "check_passivity": "validate",
+    "enforce_passivity": "validate",
+    "fit_metrics": "validate",
+    # whole-body model and simulation
+    "cummins_model": "simulate",
+    "simulate": "simulate",
+    "simulate_convolution": "simulate",
+    "wave_excitation": "simulate",
+    # interoperability
+    "to_control": "interop",
+    "to_scipy": "interop",
+}
+
+__all__ = ["__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'cummins' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -1,0 +1,28 @@
+"""Judging models: stability, passivity (per coupling and MIMO), fit metrics, force-to-motion.
+
+Submodules: :mod:`.metrics` (section 6 metrics), :mod:`.passivity` (exact passivity tests and
+enforcement), :mod:`.response` (force-to-motion responses (19)-(23)).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "fit_metrics": "metrics",
+    "check_passivity": "passivity",
+    "enforce_passivity": "passivity",
+    "siso_passivity": "passivity",
+    "enforce_siso_passivity": "passivity",
+    "force_to_motion": "response",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'cummins.validate' has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{mod}", __name__), name)

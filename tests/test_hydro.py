@@ -1,0 +1,65 @@
+"""The data model: build_hydro sorting, limits, validation errors and findings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cummins import HydroDataError, HydroDataWarning, build_hydro, nonzero_couplings
+
+
+def _stack(w, n=2):
+    A = np.tile(np.eye(n), (w.size, 1, 1)) * (1.0 + 1.0 / (1.0 + w[:, None, None]))
+    B = np.tile(np.eye(n), (w.size, 1, 1)) * (w / (1 + w**2))[:, None, None]
+    return A, B
+
+
+def test_build_sorts_and_extracts_limits():
+    w = np.array([np.inf, 2.0, 0.0, 0.5, 1.0])
+    A, B = _stack(np.array([1e9, 2.0, 0.0, 0.5, 1.0]))
+    A[0] = 7 * np.eye(2)
+    A[2] = 9 * np.eye(2)
+    ds = build_hydro(w, A, B, ["Heave", "Pitch"])
+    assert list(ds.omega.values) == [0.5, 1.0, 2.0]
+    np.testing.assert_array_equal(ds.added_mass_inf.values, 7 * np.eye(2))
+    np.testing.assert_array_equal(ds.added_mass_zero.values, 9 * np.eye(2))
+    assert nonzero_couplings(ds) == [("Heave", "Heave"), ("Pitch", "Pitch")]
+
+
+def test_duplicate_frequency_is_an_error():
+    w = np.array([0.5, 1.0, 1.0])
+    A, B = _stack(w)
+    with pytest.raises(HydroDataError, match="strictly ascending and unique"):
+        build_hydro(w, A, B, ["Heave", "Pitch"])
+
+
+def test_nan_names_frequency_and_dofs():
+    w = np.array([0.5, 1.0, 2.0])
+    A, B = _stack(w)
+    B[1, 0, 1] = np.nan
+    with pytest.raises(HydroDataError, match=r"omega = 1 rad/s, \(Heave, Pitch\)"):
+        build_hydro(w, A, B, ["Heave", "Pitch"])
+
+
+def test_wrong_shape_is_an_error():
+    w = np.array([0.5, 1.0])
+    A, B = _stack(w)
+    with pytest.raises(HydroDataError, match="expected shape"):
+        build_hydro(w, A[:, :1], B, ["Heave", "Pitch"])
+
+
+def test_negative_damping_warning_names_frequencies():
+    w = np.linspace(0.2, 3, 15)
+    A, B = _stack(w)
+    B[10, 0, 0] = -0.05 * B[:, 0, 0].max()
+    with pytest.warns(HydroDataWarning, match=r"Heave, Heave\] is negative at 1 frequencies"):
+        build_hydro(w, A, B, ["Heave", "Pitch"])
+
+
+def test_asymmetry_warning_names_worst_pair():
+    w = np.linspace(0.2, 3, 15)
+    A, B = _stack(w)
+    A[:, 0, 1] = 0.1
+    A[:, 1, 0] = 0.2
+    with pytest.warns(HydroDataWarning, match=r"worst pair \((Heave, Pitch|Pitch, Heave)\)"):
+        build_hydro(w, A, B, ["Heave", "Pitch"])
