@@ -179,6 +179,9 @@ class RadiationFit:
         The n×n A∞ used (data) or estimated (joint identification), SI.
     ainf_mode
         ``"data"`` or ``"estimate"``.
+    symmetric
+        True when only the upper triangle (i <= j in DOF order) was fitted because the data are
+        reciprocal (A_ij = A_ji, B_ij = B_ji); K̂_ji is then K̂_ij. :meth:`get` handles both.
     options
         Every choice of the run (band, orders, tolerances, ...), JSON-serialisable.
     source
@@ -191,6 +194,7 @@ class RadiationFit:
     dofs: tuple[str, ...]
     added_mass_inf: np.ndarray
     ainf_mode: str = "data"
+    symmetric: bool = True
     options: Mapping[str, Any] = field(default_factory=dict)
     source: Mapping[str, Any] = field(default_factory=dict)
     version: str = ""
@@ -210,6 +214,13 @@ class RadiationFit:
 
     def __getitem__(self, key: tuple[str, str]) -> CouplingFit:
         return self.couplings[key]
+
+    def get(self, influenced: str, radiating: str) -> CouplingFit | None:
+        """The fit realising K̂[influenced, radiating] (the mirrored one if symmetric), or None."""
+        fit = self.couplings.get((influenced, radiating))
+        if fit is None and self.symmetric:
+            fit = self.couplings.get((radiating, influenced))
+        return fit
 
     @property
     def all_stable(self) -> bool:
