@@ -40,8 +40,8 @@ _EXPORTS: dict[str, str] = {
     "write_model": "io.model",
     "write_hydrodyn_ss": "io.hydrodyn",
     "read_hydrodyn_ss": "io.hydrodyn",
-    "write_bemio_h5": "io.bemio",
-    "write_mss_abc": "io.mss",
+    "write_bemio_h5": "io.bemio_write",
+    "write_mss_abc": "io.mss_abc",
     # results
     "CouplingFit": "models",
     "RadiationFit": "models",
