@@ -1,0 +1,32 @@
+"""Frequency-domain identification of fluid-memory models (sections 8-9 of Perez & Fossen 2009).
+
+Public entry points: :func:`fit_radiation` (every non-zero coupling of a dataset) and
+:func:`fit_coupling` (one coupling). The building blocks are in :mod:`.core` (the constrained
+rational fit, numerator re-fit, stabilisation, CouplingFit assembly), :mod:`.prepare` (K(jω),
+band, wild points), :mod:`.order` (order selection) and :mod:`.joint` (joint A∞, section 9).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "fit_radiation": "radiation",
+    "fit_coupling": "radiation",
+    "apply_mimo_passivity": "radiation",
+    "fit_rational": "core",
+    "refit_numerator": "core",
+    "make_coupling_fit": "core",
+    "rebuild_coupling_fit": "core",
+    "RationalFit": "core",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'cummins.identify' has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{mod}", __name__), name)

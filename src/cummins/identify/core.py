@@ -1,0 +1,789 @@
+"""The constrained rational fit of one coupling (sections 8.1-8.3 of Perez & Fossen 2009).
+
+Building blocks shared by :func:`cummins.identify.fit_radiation` and by the joint A∞
+identification of :mod:`cummins.identify.joint`:
+
+- :func:`fit_rational`: K̂(s) = s P'(s) / Q(s), deg P' = n − 2, Q monic of degree n, by a Levy
+  start and Sanathanan–Koerner iterations (40);
+- :func:`refit_numerator`: the numerator least squares for a fixed denominator (used after
+  reflecting unstable poles, 8.3.4);
+- :func:`stabilize`: reflect unstable poles, then re-fit the numerator;
+- :func:`make_coupling_fit`: stabilise, realise, decide and enforce passivity, compute the
+  metrics and build the :class:`cummins.models.CouplingFit`.
+
+Every function is a pure function of its inputs (no state), so couplings can be fitted in any
+order or in parallel.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import FitError
+from ..models import CouplingFit
+from ..realize import realize
+
+__all__ = [
+    "RationalFit",
+    "fit_rational",
+    "refit_numerator",
+    "stabilize",
+    "evaluate",
+    "make_coupling_fit",
+    "rebuild_coupling_fit",
+    "GUARD_GRID",
+    "GUARD_FACTOR",
+]
+
+log = logging.getLogger(__name__)
+
+#: Dense grid [rad/s] on which a model's peak is judged and passivity is checked (DESIGN.md).
+GUARD_GRID = np.logspace(-4, 3, 4000)
+#: A fit is usable only if max|K̂(jω)| on GUARD_GRID <= GUARD_FACTOR * max|K(jω_data)| (DESIGN.md).
+GUARD_FACTOR = 1.1
+
+
+@dataclass(frozen=True)
+class RationalFit:
+    """A constrained rational approximation K̂(s) = num(s)/den(s) of one coupling.
+
+    Attributes
+    ----------
+    num, den
+        Coefficients in descending powers of s [SI]; ``den`` monic of degree n, ``num`` of
+        length n (degree n − 1) with ``num[-1] == 0`` exactly (zero at s = 0, eq. (43)).
+    iterations
+        Sanathanan–Koerner iterations performed after the Levy start.
+    converged
+        True when the iteration met its convergence test before the cap.
+    cost
+        sqrt(Σ w |K − K̂|² / Σ w |K|²) on the data, with the weights used (relative, ≥ 0).
+    poles, residues
+        K̂(s) = Σ residues_k / (s − poles_k) [SI], complex, conjugate pairs adjacent.
+    """
+
+    num: np.ndarray
+    den: np.ndarray
+    iterations: int
+    converged: bool
+    cost: float
+    poles: np.ndarray
+    residues: np.ndarray
+
+    @property
+    def order(self) -> int:
+        return int(self.den.size - 1)
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(self.poles.real < 0))
+
+
+# --------------------------------------------------------------------------------------------
+# input checks
+
+
+def _check_data(omega: Any, K: Any, weights: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    try:
+        w = np.asarray(omega, dtype=float)
+        k = np.asarray(K, dtype=complex)
+    except (TypeError, ValueError) as exc:
+        raise FitError(f"omega must be real and K complex numbers: {exc}") from exc
+    if w.ndim != 1 or k.shape != w.shape:
+        raise FitError(
+            f"omega and K must be 1-D arrays of the same length, got shapes {w.shape} and {k.shape}"
+        )
+    if w.size == 0:
+        raise FitError("no frequencies to fit (the band or the wild-point removal left none)")
+    if not (np.all(np.isfinite(w)) and np.all(w > 0)):
+        raise FitError("omega must be finite and > 0 [rad/s]")
+    if not np.all(np.isfinite(k)):
+        raise FitError("K(jω) has non-finite values")
+    if not np.any(k != 0):
+        raise FitError("K(jω) is identically zero: there is nothing to fit (skip this coupling)")
+    if weights is None:
+        wt = np.ones(w.size)
+    else:
+        try:
+            wt = np.asarray(weights, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise FitError(f"weights must be real numbers: {exc}") from exc
+        if wt.shape != w.shape:
+            raise FitError(f"weights must have one entry per frequency ({w.size}), got {wt.shape}")
+        if not (np.all(np.isfinite(wt)) and np.all(wt >= 0) and np.any(wt > 0)):
+            raise FitError("weights must be finite, >= 0 and not all zero")
+    return w, k, wt
+
+
+def check_order(order: Any, n_points: int) -> int:
+    """The order n as an int, or a FitError if the data cannot determine it.
+
+    The model K̂ = s P'/Q with deg P' = n − 2 and Q monic has 2n − 1 real unknowns; the data
+    give 2 N real equations (real and imaginary parts). Fewer equations than unknowns leaves
+    the fit undetermined, so 2n − 1 < 2N is required.
+    """
+    try:
+        n = int(order)
+    except (TypeError, ValueError) as exc:
+        raise FitError(f"order must be an integer >= 2, got {order!r}") from exc
+    if n != order or n < 2:
+        raise FitError(
+            f"order must be an integer >= 2 (the lowest order with a zero at s = 0 and relative "
+            f"degree 1, section 8.3.3), got {order!r}"
+        )
+    if 2 * n - 1 >= 2 * n_points:
+        raise FitError(
+            f"order {n} needs {2 * n - 1} real parameters but {n_points} frequencies give only "
+            f"{2 * n_points} real equations; lower the order to at most {n_points} or supply "
+            "more frequencies"
+        )
+    return n
+
+
+# --------------------------------------------------------------------------------------------
+# the partial-fraction basis (real form) of a set of poles
+
+
+def _split(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Real poles and one of each complex-conjugate pair (Im > 0)."""
+    p = np.asarray(p, dtype=complex)
+    scale = max(float(np.abs(p).max()), 1e-300) if p.size else 1.0
+    is_real = np.abs(p.imag) <= 1e-12 * scale
+    real = np.sort(p[is_real].real)
+    upper = p[~is_real & (p.imag > 0)]
+    lower = p[~is_real & (p.imag < 0)]
+    if upper.size != lower.size:
+        raise FitError("poles are not in complex-conjugate pairs (internal error)")
+    upper = upper[np.argsort(np.abs(upper))]
+    return real, upper
+
+
+def _basis(s: np.ndarray, real: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Columns φ_k(s) of the real partial-fraction basis, shape (len(s), n).
+
+    Real pole a: 1/(s − a). Pair a, ā: 1/(s − a) + 1/(s − ā) and j/(s − a) − j/(s − ā), so
+    that real coefficients (c1, c2) stand for the residue c1 + j c2 at a.
+    """
+    cols = [1.0 / (s[:, None] - real[None, :])]
+    if upper.size:
+        d1 = 1.0 / (s[:, None] - upper[None, :])
+        d2 = 1.0 / (s[:, None] - np.conj(upper)[None, :])
+        pair = np.empty((s.size, 2 * upper.size), dtype=complex)
+        pair[:, 0::2] = d1 + d2
+        pair[:, 1::2] = 1j * (d1 - d2)
+        cols.append(pair)
+    return np.concatenate(cols, axis=1)
+
+
+def _basis_at_zero(real: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """φ_k(0) (real), the row of the constraint K̂(0) = 0."""
+    return _basis(np.zeros(1, dtype=complex), real, upper)[0].real
+
+
+def _poles_and_residues(c: np.ndarray, real: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    nr = real.size
+    cr = c[:nr]
+    cp = c[nr:].reshape(-1, 2)
+    res_up = cp[:, 0] + 1j * cp[:, 1]
+    poles = np.concatenate([real.astype(complex), np.column_stack([upper, np.conj(upper)]).ravel()])
+    res = np.concatenate([cr.astype(complex), np.column_stack([res_up, np.conj(res_up)]).ravel()])
+    return poles, res
+
+
+def _nullspace_row(a: np.ndarray) -> np.ndarray:
+    """Orthonormal basis Z (n × (n−1)) of {x : a·x = 0} (a Householder reflection of a)."""
+    n = a.size
+    q, _ = np.linalg.qr(a.reshape(n, 1), mode="complete")
+    return q[:, 1:]
+
+
+def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Least squares by QR/SVD on a column-scaled real matrix (never normal equations)."""
+    norms = np.linalg.norm(M, axis=0)
+    norms[norms == 0] = 1.0
+    x, *_ = np.linalg.lstsq(M / norms, rhs, rcond=None)
+    return x / norms
+
+
+def _stack(Mc: np.ndarray) -> np.ndarray:
+    """Real-stacked form [Re; Im] of a complex system."""
+    return np.concatenate([Mc.real, Mc.imag], axis=0)
+
+
+# --------------------------------------------------------------------------------------------
+# residues for fixed poles (the numerator least squares), normalised variables
+
+
+def _residues(s: np.ndarray, k: np.ndarray, sw: np.ndarray, real: np.ndarray, upper: np.ndarray):
+    """Real basis coefficients c minimising Σ w |K − Σ c φ(s)|² subject to Σ c φ(0) = 0."""
+    Phi = _basis(s, real, upper)
+    Z = _nullspace_row(_basis_at_zero(real, upper))
+    M = _stack(sw[:, None] * (Phi @ Z))
+    y = _lstsq(M, _stack(sw * k))
+    c = Z @ y
+    return c, Phi @ c
+
+
+def _poly_from_pr(poles: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """num, den (real, descending) of Σ r/(s − p); num has length n and num[-1] forced to 0."""
+    n = poles.size
+    den = np.real(np.poly(poles))
+    num = np.zeros(n, dtype=complex)
+    for k in range(n):
+        num += res[k] * np.poly(np.delete(poles, k))
+    num = np.real(num)
+    # The zero at s = 0 holds to rounding by construction (Σ r/p = 0); make it exact (43).
+    num[-1] = 0.0
+    return num, den
+
+
+def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """K̂(jω) = num(jω)/den(jω) from poles and residues (better conditioned than polyval).
+
+    Parameters
+    ----------
+    num, den
+        Descending coefficients [SI]; deg num < deg den.
+    omega
+        Frequencies [rad/s].
+    """
+    w = np.asarray(omega, dtype=float)
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    p = np.roots(den)
+    s = 1j * w
+    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
+    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
+        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+        return (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+def _monomial_refit(s: np.ndarray, k: np.ndarray, sw: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Numerator s·P'(s) for a fixed den when poles repeat: basis s^m / Q(s), m = 1..n−1."""
+    n = den.size - 1
+    q = np.polyval(den, s)
+    V = np.stack([s**m / q for m in range(n - 1, 0, -1)], axis=1)
+    b = _lstsq(_stack(sw[:, None] * V), _stack(sw * k))
+    return np.concatenate([b, [0.0]])
+
+
+# --------------------------------------------------------------------------------------------
+# the fit
+
+
+def _normalise(w: np.ndarray, k: np.ndarray) -> tuple[float, float]:
+    # Frequency normalisation s' = s/ω_ref with ω_ref the geometric centre of the band keeps
+    # the basis functions and the poles of order one; scaling (49) does the same for |K|.
+    w_ref = float(np.sqrt(w.min() * w.max()))
+    alpha = 1.0 / float(np.abs(k).max())
+    return w_ref, alpha
+
+
+def _levy(s: np.ndarray, k: np.ndarray, sw: np.ndarray, n: int) -> np.ndarray:
+    """Levy's linearised fit (33)-(37) with W = I: roots of Q (normalised variable)."""
+    # unknowns: b_1..b_{n-1} of s·P'(s) = Σ b_m s^m, and q_0..q_{n-1} of Q = s^n + Σ q_m s^m
+    num_cols = np.stack([s**m for m in range(1, n)], axis=1)
+    den_cols = np.stack([-k * s**m for m in range(n)], axis=1)
+    M = _stack(sw[:, None] * np.concatenate([num_cols, den_cols], axis=1))
+    x = _lstsq(M, _stack(sw * k * s**n))
+    q = np.concatenate([[1.0], x[n - 1 :][::-1]])
+    return np.roots(q)
+
+
+def _start_poles(n: int, w_lo: float, w_hi: float) -> np.ndarray:
+    """Vector-fitting starting poles: lightly damped pairs spread log-uniformly over the band."""
+    npair = n // 2
+    beta = np.logspace(np.log10(w_lo), np.log10(w_hi), max(npair, 1))[:npair]
+    poles = [complex(-b / 100.0, b) for b in beta]
+    out = []
+    for p in poles:
+        out += [p, np.conj(p)]
+    if n % 2:
+        out.append(complex(-np.sqrt(w_lo * w_hi), 0.0))
+    return np.array(out)
+
+
+def _clean_poles(p: np.ndarray, stable: bool) -> np.ndarray:
+    p = np.asarray(p, dtype=complex)
+    if stable:
+        # Reflect unstable poles about the imaginary axis (8.3.4) at every relocation, so the
+        # iteration converges to a stable model instead of being reflected afterwards.
+        p = np.where(p.real > 0, -np.conj(p), p)
+    # poles exactly on the imaginary axis or at 0 make the basis singular on the data
+    tiny = 1e-10 * max(float(np.abs(p).max()), 1.0)
+    p = np.where(np.abs(p.real) < tiny, p - tiny, p)
+    return p
+
+
+def fit_rational(
+    omega: Any,
+    K: Any,
+    order: int,
+    *,
+    weights: Any = None,
+    max_iter: int = 30,
+    tol: float = 1e-10,
+    stable: bool = True,
+    start: str = "levy",
+) -> RationalFit:
+    """Fit K̂(s) = s P'(s)/Q(s), deg P' = n − 2, Q monic of degree n, to K(jω) (8.3.2).
+
+    The constraints of Table 2 / 8.3.2 are in the parametrisation: zero at s = 0 (num = s·P',
+    eq. (43)), strictly proper and relative degree one (deg num = n − 1), D = 0.
+
+    Parameters
+    ----------
+    omega
+        Frequencies [rad/s], > 0.
+    K
+        K(jω) = B(ω) + jω(A(ω) − A∞) at ``omega`` [SI], eq. (48).
+    order
+        n = deg Q ≥ 2.
+    weights
+        w_l ≥ 0 per frequency on |K − K̂|² (default: all ones, i.e. the relerrK measure).
+    max_iter
+        Cap on the Sanathanan–Koerner iterations after the Levy start.
+    tol
+        Convergence test: stop when max_l |Q_new(jω_l)/Q_prev(jω_l) − 1| ≤ tol
+        (θ_n ≈ θ_{n−1}, section 8.2), or when the cost changes by less than tol relative.
+    stable
+        Reflect unstable poles at each iteration (default). With False the poles are left
+        where the iteration puts them (the paper's SK, reflected later by :func:`stabilize`).
+    start
+        ``"levy"``: start from Levy's linearised fit (33)-(38); ``"poles"``: from lightly
+        damped poles spread over the band (vector-fitting start).
+
+    Returns
+    -------
+    RationalFit
+
+    Raises
+    ------
+    FitError
+        Bad input, or an order the data cannot determine (2n − 1 ≥ 2N).
+
+    Notes
+    -----
+    Each iteration solves (40),
+    min Σ_l w_l |Q(s_l) K_l − N(s_l)|² / |Q_prev(s_l)|², N = s·P',
+    but in the basis where Q_prev is factored: Q/Q_prev = 1 + Σ c̃_k φ_k(s) and
+    N/Q_prev = Σ c_k φ_k(s), with φ_k the partial fractions of the poles of Q_prev. This is the
+    same problem (an exact re-parametrisation; Hendrickx & Dhaene 2006 show that vector fitting
+    is this SK iteration) but its conditioning does not grow like a Vandermonde matrix with n,
+    and the new poles are the eigenvalues of a small real matrix rather than the roots of a
+    polynomial. The zero at s = 0 is the linear constraint Σ c_k φ_k(0) = 0, eliminated exactly
+    through its null space. After the last relocation the numerator is re-fitted for the final
+    poles (:func:`refit_numerator`), which is the exact least squares for that denominator.
+    The system is solved by QR/SVD (``numpy.linalg.lstsq``) on the real-stacked, column-scaled
+    matrix, never by the normal equations (38). Frequencies are normalised by
+    ω_ref = sqrt(ω_min ω_max) and K by α = 1/max|K| (49).
+
+    The paper fits K/(jω) (46), which weights |K − K̂|² by 1/ω²; the default here weights K
+    uniformly (the measure relerrK of DESIGN.md); pass ``weights = 1/omega**2`` for (46).
+    """
+    w, k, wt = _check_data(omega, K, weights)
+    n = check_order(order, w.size)
+    if max_iter < 0:
+        raise FitError(f"max_iter must be >= 0, got {max_iter}")
+    w_ref, alpha = _normalise(w, k)
+    s = 1j * w / w_ref
+    kn = alpha * k
+    sw = np.sqrt(wt)
+    norm_k = float(np.sqrt(np.sum(wt * np.abs(kn) ** 2)))
+
+    if start == "levy":
+        with np.errstate(all="ignore"):
+            p = _levy(s, kn, sw, n)
+        if not np.all(np.isfinite(p)):
+            p = _start_poles(n, w.min() / w_ref, w.max() / w_ref)
+    elif start == "poles":
+        p = _start_poles(n, w.min() / w_ref, w.max() / w_ref)
+    else:
+        raise FitError(f"start must be 'levy' or 'poles', got {start!r}")
+    p = _clean_poles(p, stable)
+
+    def residue_fit(poles: np.ndarray):
+        real, upper = _split(poles)
+        c, fitted = _residues(s, kn, sw, real, upper)
+        cost = float(np.sqrt(np.sum(wt * np.abs(kn - fitted) ** 2))) / norm_k
+        return cost, real, upper, c
+
+    best = residue_fit(p)
+    best_poles = p
+    prev_cost = best[0]
+    converged = False
+    it = 0
+    for it in range(1, max_iter + 1):
+        real, upper = _split(p)
+        Phi = _basis(s, real, upper)
+        Z = _nullspace_row(_basis_at_zero(real, upper))
+        # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n)
+        M = np.concatenate([Phi @ Z, -kn[:, None] * Phi], axis=1)
+        x = _lstsq(_stack(sw[:, None] * M), _stack(sw * kn))
+        ct = x[n - 1 :]
+        # zeros of σ(s) = 1 + Σ c̃ φ(s): eigenvalues of A − b c̃ᵀ in the real realisation
+        nr = real.size
+        Am = np.zeros((n, n))
+        bv = np.zeros(n)
+        Am[np.arange(nr), np.arange(nr)] = real
+        bv[:nr] = 1.0
+        for m, a in enumerate(upper):
+            i = nr + 2 * m
+            Am[i : i + 2, i : i + 2] = [[a.real, a.imag], [-a.imag, a.real]]
+            bv[i] = 2.0
+        sigma_dev = float(np.abs(Phi @ ct).max())
+        with np.errstate(all="ignore"):
+            p_new = np.linalg.eigvals(Am - np.outer(bv, ct))
+        if not np.all(np.isfinite(p_new)):
+            log.debug("order %d: relocation gave non-finite poles at iteration %d", n, it)
+            break
+        p = _clean_poles(p_new, stable)
+        cur = residue_fit(p)
+        log.debug("order %d iteration %d: cost %.3e, max|σ−1| %.2e", n, it, cur[0], sigma_dev)
+        if cur[0] <= best[0]:
+            best, best_poles = cur, p
+        if sigma_dev <= tol or abs(cur[0] - prev_cost) <= tol * max(cur[0], 1e-300):
+            converged = True
+            break
+        prev_cost = cur[0]
+
+    cost, real, upper, c = best
+    poles_n, res_n = _poles_and_residues(c, real, upper)
+    poles = poles_n * w_ref
+    res = res_n * w_ref / alpha
+    num, den = _poly_from_pr(poles, res)
+    del best_poles
+    return RationalFit(
+        num=num, den=den, iterations=it, converged=converged, cost=cost, poles=poles, residues=res
+    )
+
+
+def refit_numerator(omega: Any, K: Any, den: Any, *, weights: Any = None) -> np.ndarray:
+    """Least-squares numerator s·P'(s) (deg P' = n − 2) for a fixed denominator.
+
+    Parameters
+    ----------
+    omega
+        Frequencies [rad/s].
+    K
+        K(jω) [SI].
+    den
+        Monic denominator, descending [SI] (e.g. after reflecting unstable poles, 8.3.4).
+    weights
+        w_l ≥ 0 on |K − K̂|² (default ones).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``num`` of length n, descending, ``num[-1] == 0`` (zero at s = 0).
+
+    Notes
+    -----
+    The paper only reflects unstable poles; keeping the old numerator with a reflected
+    denominator wrecks high orders (DESIGN.md: relerrK from < 1 % to 30–120 %). Re-fitting is
+    linear (the denominator is fixed) and solved in the partial-fraction basis of the poles,
+    with the monomial basis s^m/Q(s) as a fallback when poles repeat.
+    """
+    w, k, wt = _check_data(omega, K, weights)
+    den = np.asarray(den, dtype=float)
+    if den.ndim != 1 or den.size < 3 or den[0] == 0:
+        raise FitError(f"den must be a 1-D polynomial of degree >= 2, got {den}")
+    den = den / den[0]
+    n = check_order(den.size - 1, w.size)
+    w_ref, alpha = _normalise(w, k)
+    s = 1j * w / w_ref
+    kn = alpha * k
+    sw = np.sqrt(wt)
+    dn = den * w_ref ** -np.arange(n + 1)  # Q(s) = w_ref^n Q'(s/w_ref)
+    p = np.roots(dn)
+    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(n, np.inf))
+    if sep.min() > 1e-6 * max(np.abs(p).max(), 1e-300) and np.all(np.abs(p) > 0):
+        # np.roots of a real polynomial returns exact conjugate pairs only up to rounding:
+        # symmetrise before building the real basis.
+        real, upper = _split(_symmetrise(p))
+        c, _ = _residues(s, kn, sw, real, upper)
+        poles_n, res_n = _poles_and_residues(c, real, upper)
+        num, _ = _poly_from_pr(poles_n * w_ref, res_n * w_ref / alpha)
+        return num
+    numn = _monomial_refit(s, kn, sw, dn)
+    # back to SI: num(s) = w_ref^n num'(s/w_ref) / α
+    return numn * w_ref ** (n - np.arange(1, n + 1)) / alpha
+
+
+def _symmetrise(p: np.ndarray) -> np.ndarray:
+    scale = max(float(np.abs(p).max()), 1e-300)
+    out = p.copy()
+    real = np.abs(p.imag) <= 1e-9 * scale
+    out[real] = p[real].real
+    up = np.where(~real & (p.imag > 0))[0]
+    lo = list(np.where(~real & (p.imag < 0))[0])
+    for i in up:
+        j = min(lo, key=lambda m: abs(p[m] - np.conj(p[i])))
+        lo.remove(j)
+        avg = 0.5 * (p[i] + np.conj(p[j]))
+        out[i], out[j] = avg, np.conj(avg)
+    return out
+
+
+def stabilize(
+    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Reflect unstable poles (8.3.4) and re-fit the numerator for the new denominator.
+
+    Returns
+    -------
+    num, den, changed
+        The stable model and whether anything was reflected.
+    """
+    den = np.asarray(den, dtype=float)
+    p = np.roots(den)
+    if np.all(p.real < 0):
+        return np.asarray(num, dtype=float), den, False
+    p = np.where(p.real >= 0, -np.conj(p) - 1e-12 * max(np.abs(p).max(), 1.0), p)
+    new_den = np.real(np.poly(p))
+    new_num = refit_numerator(omega, K, new_den, weights=weights)
+    log.info("reflected %d unstable pole(s) and re-fitted the numerator", int(np.sum(np.roots(den).real >= 0)))
+    return new_num, new_den, True
+
+
+# --------------------------------------------------------------------------------------------
+# the CouplingFit
+
+
+def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
+    """max|K̂(jω)| on :data:`GUARD_GRID` (and nothing else) over max|K(jω_data)|."""
+    kh = evaluate(num, den, GUARD_GRID)
+    return float(np.abs(kh).max() / np.abs(K).max())
+
+
+def _passivity(num: np.ndarray, den: np.ndarray) -> Any:
+    from ..validate.passivity import siso_passivity
+
+    return siso_passivity(num, den)
+
+
+def _result_get(res: Any, name: str, index: int) -> Any:
+    """Field of a passivity result, whether it is a mapping, an object or a tuple."""
+    if isinstance(res, Mapping):
+        return res[name]
+    if hasattr(res, name):
+        return getattr(res, name)
+    return res[index]
+
+
+def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Numerator of C (sI − A)^{-1} B for D = 0: det(sI − A + BC) − det(sI − A)."""
+    n = A.shape[0]
+    num = np.real(np.poly(A - B @ C) - np.poly(A))[1:]
+    if num.size < n:
+        num = np.concatenate([np.zeros(n - num.size), num])
+    return num
+
+
+def make_coupling_fit(
+    influenced: str,
+    radiating: str,
+    omega: Any,
+    K: Any,
+    num: Any,
+    den: Any,
+    *,
+    added_mass: Any,
+    damping: Any,
+    added_mass_inf: float,
+    ainf_estimated: bool = False,
+    band: tuple[float, float] | None = None,
+    dropped: Sequence[tuple[float, str]] = (),
+    order_selection: Mapping[str, list[Any]] | None = None,
+    info: Mapping[str, Any] | None = None,
+    enforce_passivity: bool = True,
+    weights: Any = None,
+) -> CouplingFit:
+    """Stabilise, realise, decide/enforce passivity, measure, and build a CouplingFit.
+
+    Parameters
+    ----------
+    influenced, radiating
+        DOF names (force on ``influenced`` due to the velocity of ``radiating``).
+    omega, K
+        The fitted data: frequencies [rad/s] and K(jω) [SI] (after band and wild points).
+    num, den
+        The rational fit [SI] (e.g. :attr:`RationalFit.num`, :attr:`RationalFit.den`).
+    added_mass, damping
+        A(ω), B(ω) at ``omega`` [SI], for the metrics (52)-(53).
+    added_mass_inf
+        A∞ used to form K [SI] (data value or joint estimate).
+    ainf_estimated
+        True for a joint estimate (section 9).
+    band
+        (ω_min, ω_max) [rad/s] of the data considered (default: the range of ``omega``).
+    dropped
+        ((ω, reason), ...) of the points removed.
+    order_selection
+        The cost-versus-order curve (see :class:`CouplingFit`).
+    info
+        Extras to keep (JSON-serialisable).
+    enforce_passivity
+        For a diagonal coupling that is not passive, make it passive by a minimal change of
+        its residues (:func:`cummins.validate.passivity.enforce_siso_passivity`).
+    weights
+        Weights used in the fit (for the numerator re-fit after reflection).
+
+    Returns
+    -------
+    CouplingFit
+        Stable always; for a diagonal coupling ``passive`` is decided exactly over 0 < ω < ∞.
+    """
+    from ..validate.metrics import fit_metrics
+
+    w, k, wt = _check_data(omega, K, weights)
+    A_data = np.asarray(added_mass, dtype=float)
+    B_data = np.asarray(damping, dtype=float)
+    if A_data.shape != w.shape or B_data.shape != w.shape:
+        raise FitError(
+            f"added_mass and damping must have one value per frequency ({w.size}), got "
+            f"{A_data.shape} and {B_data.shape}"
+        )
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    den_lead = den[0]
+    num, den = num / den_lead, den / den_lead
+    n = den.size - 1
+    extra: dict[str, Any] = dict(info or {})
+
+    num, den, reflected = stabilize(w, k, num, den, weights=wt)
+    if reflected:
+        extra["reflected_poles"] = True
+    Ar, Br, Cr, Dr = realize(num, den)
+    poles = np.linalg.eigvals(Ar)
+    stable = bool(np.all(poles.real < 0))
+    if not stable:
+        raise FitError(
+            f"coupling ({influenced}, {radiating}), order {n}: could not obtain a stable model "
+            f"(poles {poles[poles.real >= 0]}); try another order"
+        )
+
+    passive: bool | None = None
+    diagonal = influenced == radiating
+    if diagonal:
+        res = _passivity(num, den)
+        passive = bool(_result_get(res, "passive", 0))
+        extra["passivity_min_before"] = float(_result_get(res, "minimum", 2))
+        if not passive:
+            bands = _result_get(res, "bands", 1)
+            extra["passivity_violation_bands"] = [[float(a), float(b)] for a, b in bands]
+        if not passive and enforce_passivity:
+            from ..validate.passivity import enforce_siso_passivity
+
+            before = fit_metrics(
+                w, A_data, B_data, added_mass_inf, evaluate(num, den, w), K=k
+            )
+            Cn, pinfo = enforce_siso_passivity(Ar, Br, Cr, w, k, weights=wt)
+            Cn = np.asarray(Cn, dtype=float).reshape(1, n)
+            num_new = _ss_to_num(Ar, Br, Cn)
+            num_new[-1] = 0.0
+            res2 = _passivity(num_new, den)
+            passive = bool(_result_get(res2, "passive", 0))
+            after = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num_new, den, w), K=k)
+            extra["passivity_enforced"] = True
+            extra["passivity_enforcement"] = _jsonable(pinfo)
+            extra["relerrK_before_enforcement"] = float(before["relerrK"])
+            extra["enforcement_cost_relerrK"] = float(after["relerrK"] - before["relerrK"])
+            extra["passivity_min_after"] = float(_result_get(res2, "minimum", 2))
+            num = num_new
+            Ar, Br, Cr, Dr = realize(num, den)
+        else:
+            extra.setdefault("enforcement_cost_relerrK", 0.0)
+
+    kh = evaluate(num, den, w)
+    metrics = fit_metrics(w, A_data, B_data, added_mass_inf, kh, K=k)
+    extra["peak_ratio"] = peak_ratio(num, den, k)
+    if band is None:
+        band = (float(w.min()), float(w.max()))
+    return CouplingFit(
+        influenced_dof=str(influenced),
+        radiating_dof=str(radiating),
+        order=n,
+        num=num,
+        den=den,
+        A=Ar,
+        B=Br,
+        C=Cr,
+        D=Dr,
+        stable=stable,
+        passive=passive,
+        metrics=metrics,
+        band=band,
+        omega=w,
+        dropped=tuple((float(a), str(b)) for a, b in dropped),
+        order_selection=dict(order_selection or {}),
+        added_mass_inf=float(added_mass_inf),
+        ainf_estimated=bool(ainf_estimated),
+        info=extra,
+    )
+
+
+def rebuild_coupling_fit(fit: CouplingFit, num: Any, *, K: Any, added_mass: Any, damping: Any,
+                         passive: bool | None = None, info: Mapping[str, Any] | None = None) -> CouplingFit:
+    """A copy of ``fit`` with a new numerator (same poles), re-realised and re-measured.
+
+    The hook for MIMO passivity enforcement (:mod:`cummins.validate.passivity`), which changes
+    residues of several couplings at once and must hand back CouplingFits.
+
+    Parameters
+    ----------
+    fit
+        The coupling fit to change.
+    num
+        New numerator [SI], length ``fit.order``; ``num[-1]`` is forced to 0.
+    K, added_mass, damping
+        The fitted data at ``fit.omega`` (for the metrics).
+    passive
+        The new passivity verdict (None keeps ``fit.passive``).
+    info
+        Entries to add to ``fit.info``.
+    """
+    from dataclasses import replace
+
+    from ..validate.metrics import fit_metrics
+
+    num = np.asarray(num, dtype=float).copy()
+    if num.size != fit.order:
+        raise FitError(f"num must have {fit.order} coefficients, got {num.size}")
+    num[-1] = 0.0
+    Ar, Br, Cr, Dr = realize(num, fit.den)
+    kh = evaluate(num, fit.den, fit.omega)
+    metrics = fit_metrics(fit.omega, added_mass, damping, fit.added_mass_inf, kh, K=K)
+    new_info = dict(fit.info)
+    new_info.update(info or {})
+    return replace(
+        fit, num=num, A=Ar, B=Br, C=Cr, D=Dr, metrics=metrics,
+        passive=fit.passive if passive is None else bool(passive), info=new_info,
+    )
+
+
+def _jsonable(obj: Any) -> Any:
+    """A JSON-serialisable copy (numpy scalars and arrays to Python floats and lists)."""
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        return float(obj)
+    if isinstance(obj, complex):
+        return [obj.real, obj.imag]
+    if obj is None or isinstance(obj, (int, str)):
+        return obj
+    return str(obj)
