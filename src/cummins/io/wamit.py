@@ -1,0 +1,617 @@
+"""Reader of WAMIT numeric output: ``.1`` (added mass, damping), ``.3`` (excitation), ``.hst``.
+
+The layouts and the re-dimensionalisation follow ``formats.md`` §1 (WAMIT User Manual ch. 3
+and 5 as implemented by OpenFAST HydroDyn ``WAMIT.f90`` and BEMRosetta ``wamit.cpp``).
+
+Files beside the ``.1`` that share its stem are used when present:
+
+``.3``
+    diffraction excitation force (WAMIT's e^{+iωt}, conjugated here to e^{-iωt});
+``.hst``
+    hydrostatic and gravitational restoring;
+``.out``
+    ρ ("Water density:"), g ("Gravity:"), ULEN ("Length scale:"), water depth;
+``.gdf``
+    ULEN and g (line 2: ``ULEN GRAV``);
+``.cfg``
+    IPEROUT (v7) or IPERIO (v6): what the first column holds;
+``.frc``
+    alternative form 2 only: ρ and the body mass matrix (``inertia_matrix``).
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from dataclasses import dataclass
+from itertools import chain
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from ..conventions import dof_names
+from ..errors import FileFormatError
+from ..hydro import build_hydro
+
+__all__ = ["read_wamit"]
+
+logger = logging.getLogger(__name__)
+
+#: Column layouts, for error messages.
+_LAYOUT_1 = "PER I J Abar Bbar (PER I J Abar on PER <= 0 lines)"
+_LAYOUT_3 = "PER BETA I |Xbar| phase[deg] Re(Xbar) Im(Xbar)"
+_LAYOUT_HST = "I J Cbar"
+
+#: What the first column of ``.1``/``.3`` holds, by IPEROUT (WAMIT manual, config parameters).
+_IPEROUT_MEANING = {
+    1: "wave period [s]",
+    2: "angular frequency [rad/s]",
+    3: "infinite-depth wavenumber KL [-]",
+    4: "finite-depth wavenumber nuL [-]",
+}
+
+
+@dataclass(frozen=True)
+class _Table:
+    """Numeric lines of one WAMIT file: values padded with 0 to the widest allowed row."""
+
+    path: Path
+    values: np.ndarray  # (n_rows, max_columns)
+    counts: np.ndarray  # number of values on each row
+    lines: np.ndarray  # 1-based line number of each row
+
+    def error(self, row: int, message: str) -> FileFormatError:
+        return FileFormatError(message, path=self.path, line=int(self.lines[row]))
+
+
+def _read_text(path: Path, what: str) -> str:
+    """Whole text of a WAMIT file, refusing empty and binary files with a clear message."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise FileFormatError(f"cannot be read ({exc.strerror}); check the path", path=path) from exc
+    if not raw.strip():
+        raise FileFormatError(
+            f"is empty; expected WAMIT {what}; re-run or re-export the BEM case", path=path
+        )
+    # Text files never hold NUL or most C0 control bytes; a MAT/HDF5/zip file does at once.
+    head = raw[:4096]
+    controls = sum(head.count(bytes([c])) for c in range(32) if c not in (9, 10, 12, 13))
+    if b"\x00" in head or controls > 0.01 * len(head):
+        raise FileFormatError(
+            f"is a binary file, not a WAMIT text file (expected {what}); pass the WAMIT "
+            "numeric output (.1) or use the reader of the file's real format",
+            path=path,
+        )
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
+def _is_number_line(tokens: list[str]) -> bool:
+    if not tokens:
+        return False
+    try:
+        for t in tokens:
+            float(t)
+    except ValueError:
+        return False
+    return True
+
+
+def _parse_table(path: Path, text: str, widths: tuple[int, ...], layout: str) -> _Table:
+    """Parse whitespace-separated numeric lines with one of ``widths`` values each.
+
+    Leading lines that are not all numbers are a header (WAMIT's NUMHDR=1 line, or a title)
+    and are skipped; a non-numeric line after the data started is an error. Blank lines are
+    ignored. The conversion runs over all tokens at once (no per-line Python work on the good
+    path); only a failure falls back to a line-by-line search for the offending line.
+    """
+    lines = text.splitlines()
+    tokens = list(map(str.split, lines))
+    start = 0
+    while start < len(tokens) and not _is_number_line(tokens[start]):
+        start += 1
+    if start == len(tokens):
+        raise FileFormatError(
+            f"holds no numeric data lines; expected lines '{layout}'. Is this a WAMIT file of "
+            "that kind?",
+            path=path,
+        )
+    body = tokens[start:]
+    counts_all = np.fromiter(map(len, body), dtype=np.intp, count=len(body))
+    flat = chain.from_iterable(body)
+    n_tokens = int(counts_all.sum())
+    try:
+        values = np.fromiter(map(float, flat), dtype=float, count=n_tokens)
+    except ValueError:
+        for k, toks in enumerate(body):
+            for c, t in enumerate(toks):
+                try:
+                    float(t)
+                except ValueError:
+                    raise FileFormatError(
+                        f"text {t!r} in column {c + 1} where a number was expected "
+                        f"(line layout '{layout}'); fix the line or re-export the file",
+                        path=path,
+                        line=start + k + 1,
+                    ) from None
+        raise  # pragma: no cover - every ValueError comes from one token
+    keep = counts_all > 0
+    rows = np.nonzero(keep)[0]
+    counts = counts_all[keep]
+    line_no = rows + start + 1
+    bad = ~np.isin(counts, widths)
+    if bad.any():
+        k = int(np.argmax(bad))
+        got = int(counts[k])
+        exp = " or ".join(str(w) for w in widths)
+        hint = (
+            "the line is incomplete: the file looks truncated or damaged; re-export it"
+            if got < min(widths)
+            else "the file does not have this WAMIT layout; check that it is the right file"
+        )
+        raise FileFormatError(
+            f"{got} values where {exp} were expected ('{layout}'); {hint}",
+            path=path,
+            line=int(line_no[k]),
+        )
+    width = max(widths)
+    starts = np.concatenate(([0], np.cumsum(counts_all)[:-1]))[keep]
+    table = np.zeros((counts.size, width))
+    for c in range(width):
+        has = counts > c
+        table[has, c] = values[starts[has] + c]
+    finite = np.isfinite(table)
+    if not finite.all():
+        k, c = np.argwhere(~finite)[0]
+        raise FileFormatError(
+            f"non-finite value {table[k, c]!r} in column {c + 1} ('{layout}'); the BEM solver "
+            "failed at this entry: re-run it or remove the line",
+            path=path,
+            line=int(line_no[k]),
+        )
+    return _Table(path, table, counts, line_no)
+
+
+def _dof_index(table: _Table, col: int, name: str) -> np.ndarray:
+    """0-based DOF index from an integer column, with the offending line named if not valid."""
+    v = table.values[:, col]
+    bad = (v != np.round(v)) | (v < 1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise table.error(
+            k,
+            f"column {col + 1} ({name}) must be a mode index 1, 2, ..., got {v[k]!r}; "
+            "the file is damaged or not this WAMIT layout",
+        )
+    return v.astype(np.intp) - 1
+
+
+def _is_rot(index: np.ndarray) -> np.ndarray:
+    """Rotation mode (4, 5, 6 of its body): WAMIT/HydroDyn classify with mod(I-1, 6) + 1."""
+    return (index % 6) >= 3
+
+
+def _sibling(path: Path, suffix: str) -> Path | None:
+    """File beside ``path`` with the same stem and ``suffix`` (any letter case)."""
+    for cand in (path.with_suffix(suffix), path.with_suffix(suffix.upper())):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _stem_path(path: Path) -> Path:
+    """``path`` with a WAMIT suffix removed (``case.1`` -> ``case``)."""
+    return path.with_suffix("") if path.suffix else path
+
+
+def _parse_out(path: Path) -> dict[str, float]:
+    """ρ, g, ULEN and water depth from a WAMIT ``.out`` report (those it prints)."""
+    text = _read_text(path, "report (.out)")
+    found: dict[str, float] = {}
+    num = r"([-+]?\d+\.?\d*(?:[eEdD][-+]?\d+)?)"
+    for key, pattern in (
+        ("g", r"Gravity:\s*" + num),
+        ("ulen", r"Length scale:\s*" + num),
+        ("rho", r"Water density:\s*" + num),
+    ):
+        m = re.search(pattern, text)
+        if m:
+            found[key] = float(m.group(1).replace("D", "E").replace("d", "e"))
+    m = re.search(r"Water depth:\s*(infinite|" + num[1:-1] + ")", text, flags=re.IGNORECASE)
+    if m:
+        found["water_depth"] = np.inf if m.group(1).lower() == "infinite" else float(m.group(1))
+    return found
+
+
+def _parse_gdf(path: Path) -> dict[str, float]:
+    """ULEN and g from line 2 of a ``.gdf`` geometry file (``ULEN GRAV``)."""
+    text = _read_text(path, "geometry (.gdf)")
+    lines = text.splitlines()
+    toks = lines[1].split() if len(lines) > 1 else []
+    try:
+        ulen, grav = float(toks[0]), float(toks[1])
+    except (IndexError, ValueError):
+        raise FileFormatError(
+            "line 2 should start with 'ULEN GRAV' (two numbers); fix the file or pass ulen= "
+            "and g= to read_wamit",
+            path=path,
+            line=2,
+        ) from None
+    return {"ulen": ulen, "g": grav}
+
+
+def _parse_cfg(path: Path) -> int | None:
+    """IPEROUT (v7) or IPERIO (v6) from a ``.cfg`` configuration file, None if absent."""
+    text = _read_text(path, "configuration (.cfg)")
+    for key in ("IPEROUT", "IPERIO"):
+        m = re.search(rf"^\s*{key}\s*=\s*(\S+)", text, flags=re.IGNORECASE | re.MULTILINE)
+        if m:
+            try:
+                value = int(m.group(1))
+            except ValueError:
+                value = -1
+            if value not in _IPEROUT_MEANING:
+                line = text[: m.start(1)].count("\n") + 1
+                raise FileFormatError(
+                    f"{key} = {m.group(1)!r}; expected 1 (period), 2 (frequency), 3 or 4 "
+                    "(wavenumbers); fix the .cfg file",
+                    path=path,
+                    line=line,
+                )
+            return value
+    return None
+
+
+def _parse_frc(path: Path) -> dict[str, object]:
+    """ρ and the mass matrix from a ``.frc`` in alternative form 2, or {} for other forms.
+
+    Form 2 (WAMIT manual §4.3): title; 9 option flags; RHO; XCG YCG ZCG; IMASS; 6 rows of
+    the 6x6 mass matrix when IMASS = 1; ... Form 1 has VCG and radii of gyration instead
+    and carries no density, so nothing is taken from it.
+    """
+    try:
+        lines = _read_text(path, "force control (.frc)").splitlines()
+        rho = float(lines[2].split()[0])
+        if len(lines[2].split()) != 1 or len(lines[3].split()) != 3 or rho <= 0:
+            return {}
+        out: dict[str, object] = {"rho": rho}
+        if lines[4].split() == ["1"]:
+            mass = np.array([[float(t) for t in lines[5 + r].split()[:6]] for r in range(6)])
+            if mass.shape == (6, 6) and np.isfinite(mass).all():
+                out["mass"] = mass
+        return out
+    except (IndexError, ValueError):
+        # Form 1 (or a file that is not form 2): it does not hold these values.
+        return {}
+
+
+def _frequencies(
+    values: np.ndarray, iperout: int, *, g: float | None, ulen: float, depth: float, path: Path
+) -> np.ndarray:
+    """ω [rad/s] from the first column (positive entries only) for the given IPEROUT."""
+    if iperout == 1:
+        return 2.0 * np.pi / values
+    if iperout == 2:
+        return values.copy()
+    if g is None:
+        raise FileFormatError(
+            f"the first column is a {_IPEROUT_MEANING[iperout]} (IPEROUT={iperout}), which needs "
+            "g to give frequencies; pass g=... (gravity, m/s^2)",
+            path=path,
+        )
+    nu = values / ulen
+    if iperout == 3 or not np.isfinite(depth):
+        return np.sqrt(g * nu)
+    # Finite-depth dispersion relation ω² = g ν tanh(ν h).
+    return np.sqrt(g * nu * np.tanh(nu * depth))
+
+
+def _group_frequencies(
+    table: _Table, col: int, positive: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unique values of column ``col`` on the rows in ``positive`` and each row's index."""
+    uniq, inverse = np.unique(table.values[positive, col], return_inverse=True)
+    return uniq, inverse
+
+
+def _check_duplicates(table: _Table, key: np.ndarray, rows: np.ndarray, what: str) -> None:
+    """Raise on the second occurrence of an integer ``key`` (same entry written twice)."""
+    if key.size == 0:
+        return
+    order = np.argsort(key, kind="stable")
+    dup = np.nonzero(np.diff(key[order]) == 0)[0]
+    if dup.size:
+        second = int(rows[order[dup[0] + 1]])
+        first = int(rows[order[dup[0]]])
+        raise table.error(
+            second,
+            f"{what} is written twice (first on line {int(table.lines[first])}); the file holds "
+            "two runs or a repeated block: keep one",
+        )
+
+
+def read_wamit(
+    path: str | Path,
+    *,
+    rho: float | None = None,
+    g: float | None = None,
+    ulen: float | None = None,
+) -> xr.Dataset:
+    """Read WAMIT ``.1`` (+ ``.3``, ``.hst`` beside it) into the cummins data model.
+
+    Parameters
+    ----------
+    path
+        The ``.1`` file, or any file of the same case (``.out``, ``.3``, ``.gdf`` ...): the
+        ``.1`` with the same stem is then used.
+    rho
+        Water density [kg/m^3]. Default: "Water density:" of the ``.out``, else RHO of a
+        ``.frc`` in alternative form 2.
+    g
+        Gravity [m/s^2]. Default: "Gravity:" of the ``.out``, else GRAV of the ``.gdf``.
+    ulen
+        WAMIT length scale ULEN [m]. Default: "Length scale:" of the ``.out``, else ULEN of
+        the ``.gdf``.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``added_mass``, ``radiation_damping`` (ω > 0, ascending), ``added_mass_inf`` (PER = 0
+        block), ``added_mass_zero`` (PER < 0 block), and when the files are there
+        ``excitation_force`` (``.3``, e^{-iωt}, per metre of wave amplitude),
+        ``hydrostatic_stiffness`` (``.hst``) and ``inertia_matrix`` (``.frc`` form 2); SI;
+        attributes ``rho``, ``g``, ``water_depth`` (inf = deep), ``source_format = "wamit"``.
+
+    Raises
+    ------
+    FileFormatError
+        For a missing ``.1``, an empty or binary file, text in a numeric column, a wrong
+        number of values on a line (e.g. a truncated file), NaN/inf, a repeated entry, or when
+        ρ, g or ULEN cannot be found (the message says which argument to pass).
+
+    Notes
+    -----
+    Re-dimensionalisation (``formats.md`` §1.2-1.4, HydroDyn ``RdtnDim``/``DffrctDim``/
+    ``SttcDim``), with L = ULEN and the mode of each index classified by mod(I−1, 6)+1 so that
+    several bodies work:
+
+    * A_ij = Ā_ij ρ L^k, B_ij = B̄_ij ρ ω L^k, k = 3, 4, 5 for translation-translation, mixed,
+      rotation-rotation;
+    * X_i = conj(X̄_i) ρ g L^m, m = 2 (force), 3 (moment); the conjugate turns WAMIT's
+      e^{+iωt} into Capytaine's e^{-iωt}; headings BETA [deg] become radians;
+    * C_ij = C̄_ij ρ g L^k, k = 2, 3, 4.
+
+    Lines are grouped by their first-column value, so blocks may come in any order; WAMIT
+    writes only the entries it computes, the others are zero. PER < 0 is ω = 0 and PER = 0 is
+    ω = ∞ (WAMIT manual §3.9); these special values are taken as flags whatever IPEROUT says
+    (as BEMRosetta does). With IPEROUT = 2 the first column is ω, with 3 or 4 a
+    non-dimensional wavenumber KL, νL (converted with g, ULEN and the depth of the ``.out``).
+    More than 6 modes are read as several rigid bodies (``body1__Surge`` ...); WAMIT's
+    generalised modes cannot be told apart from a second body in the ``.1`` alone.
+    """
+    given = Path(path)
+    if not given.exists():
+        raise FileFormatError("no such file; check the path", path=given)
+    stem = _stem_path(given)
+    if given.suffix.lower() == ".1":
+        p1 = given
+    else:
+        found1 = _sibling(stem, ".1")
+        if found1 is None:
+            raise FileFormatError(
+                f"the added-mass and damping file {stem.name}.1 is missing beside it; a WAMIT "
+                "case is read from its .1 (with .3 and .hst when present): pass the .1 file",
+                path=given,
+            )
+        p1 = found1
+    p3 = _sibling(stem, ".3")
+    phst = _sibling(stem, ".hst")
+    pout = _sibling(stem, ".out")
+    pgdf = _sibling(stem, ".gdf")
+    pcfg = _sibling(stem, ".cfg")
+    pfrc = _sibling(stem, ".frc")
+    logger.debug("WAMIT case %s: .3=%s .hst=%s .out=%s .gdf=%s .cfg=%s", p1, p3, phst, pout,
+                 pgdf, pcfg)
+
+    # Constants: explicit arguments, then .out, then .gdf / .frc (only read when needed).
+    params: dict[str, float] = {}
+    if pout is not None:
+        params = _parse_out(pout)
+    water_depth = float(params.get("water_depth", np.inf))
+    rho_v = rho if rho is not None else params.get("rho")
+    g_v = g if g is not None else params.get("g")
+    ulen_v = ulen if ulen is not None else params.get("ulen")
+    if (g_v is None or ulen_v is None) and pgdf is not None:
+        gdf = _parse_gdf(pgdf)
+        g_v = gdf["g"] if g_v is None else g_v
+        ulen_v = gdf["ulen"] if ulen_v is None else ulen_v
+    frc = _parse_frc(pfrc) if pfrc is not None else {}
+    if rho_v is None and "rho" in frc:
+        rho_v = float(frc["rho"])  # type: ignore[arg-type]
+    missing = []
+    if rho_v is None:
+        missing.append("rho=... (water density, kg/m^3)")
+    if g_v is None:
+        missing.append("g=... (gravity, m/s^2)")
+    if ulen_v is None:
+        missing.append("ulen=... (WAMIT length scale ULEN, m; 1 for most files)")
+    if missing:
+        looked = ", ".join(
+            p.name for p in (pout, pgdf, pfrc) if p is not None
+        ) or "no .out/.gdf/.frc beside it"
+        raise FileFormatError(
+            "WAMIT data are non-dimensional and the values needed to re-dimensionalise them "
+            f"were not found (looked in: {looked}); pass " + " and ".join(missing),
+            path=p1,
+        )
+    for name, val in (("rho", rho_v), ("g", g_v), ("ulen", ulen_v)):
+        if not (np.isfinite(val) and val > 0):  # type: ignore[arg-type]
+            raise FileFormatError(f"{name} must be a positive number, got {val!r}", path=p1)
+    rho_f, g_f, L = float(rho_v), float(g_v), float(ulen_v)  # type: ignore[arg-type]
+    iperout = _parse_cfg(pcfg) if pcfg is not None else None
+    iperout = 1 if iperout is None else iperout
+
+    # ---- .1: added mass and damping
+    t1 = _parse_table(p1, _read_text(p1, f"added mass and damping ({_LAYOUT_1})"), (4, 5),
+                      _LAYOUT_1)
+    per = t1.values[:, 0]
+    short = (t1.counts == 4) & (per > 0)
+    if short.any():
+        k = int(np.argmax(short))
+        raise t1.error(
+            k,
+            f"4 values on a line with PER = {per[k]:g} > 0; expected 5 ('PER I J Abar Bbar'): "
+            "only the PER <= 0 lines (ω = 0 or ∞) have no damping. The line looks truncated; "
+            "re-export the file",
+        )
+    ii = _dof_index(t1, 1, "I")
+    jj = _dof_index(t1, 2, "J")
+    n_modes = int(max(ii.max(), jj.max())) + 1
+    n_bodies = -(-n_modes // 6)
+    n = 6 * n_bodies
+    dofs = dof_names(n_bodies)
+    exponent = 3 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
+    scale = rho_f * L**exponent
+
+    zero_rows = np.nonzero(per < 0)[0]
+    inf_rows = np.nonzero(per == 0)[0]
+    pos_rows = np.nonzero(per > 0)[0]
+    if np.unique(per[zero_rows]).size > 1:
+        k = int(zero_rows[np.argmax(per[zero_rows] != per[zero_rows[0]])])
+        raise t1.error(
+            k,
+            f"a second ω = 0 block (PER = {per[k]:g}, the first had PER = {per[zero_rows[0]]:g}); "
+            "WAMIT writes one PER < 0 block: keep one",
+        )
+    if pos_rows.size == 0:
+        raise FileFormatError(
+            "has no finite-frequency lines (PER > 0); A(ω) and B(ω) cannot be built", path=p1
+        )
+    first_col, inverse = _group_frequencies(t1, 0, pos_rows)
+    nf = first_col.size
+    omega = _frequencies(first_col, iperout, g=g_f, ulen=L, depth=water_depth, path=p1)
+    for rows, label in ((zero_rows, "the ω = 0 entry"), (inf_rows, "the ω = ∞ entry")):
+        _check_duplicates(t1, ii[rows] * n + jj[rows], rows, f"{label} (I, J)")
+    _check_duplicates(t1, (inverse * n + ii[pos_rows]) * n + jj[pos_rows], pos_rows,
+                      "this (PER, I, J) entry")
+    A = np.zeros((nf, n, n))
+    B = np.zeros((nf, n, n))
+    r = pos_rows
+    A[inverse, ii[r], jj[r]] = t1.values[r, 3] * scale[r]
+    B[inverse, ii[r], jj[r]] = t1.values[r, 4] * scale[r] * omega[inverse]
+    a_zero = a_inf = None
+    if zero_rows.size:
+        a_zero = np.zeros((n, n))
+        a_zero[ii[zero_rows], jj[zero_rows]] = t1.values[zero_rows, 3] * scale[zero_rows]
+    if inf_rows.size:
+        a_inf = np.zeros((n, n))
+        a_inf[ii[inf_rows], jj[inf_rows]] = t1.values[inf_rows, 3] * scale[inf_rows]
+
+    # ---- .3: excitation
+    X = beta = None
+    if p3 is not None:
+        X, beta = _read_excitation(p3, first_col, n, rho_f, g_f, L)
+
+    # ---- .hst: restoring
+    C = None
+    if phst is not None:
+        C = _read_hst(phst, n, rho_f, g_f, L)
+
+    mass = frc.get("mass") if n == 6 else None
+
+    return build_hydro(
+        omega,
+        A,
+        B,
+        dofs,
+        added_mass_inf=a_inf,
+        added_mass_zero=a_zero,
+        excitation_force=X,
+        wave_direction=beta,
+        hydrostatic_stiffness=C,
+        inertia_matrix=mass,  # type: ignore[arg-type]
+        rho=rho_f,
+        g=g_f,
+        water_depth=water_depth,
+        source_format="wamit",
+        source_file=str(p1),
+        attrs={"wamit_ulen": L, "wamit_iperout": iperout},
+    )
+
+
+def _read_excitation(
+    p3: Path, first_col: np.ndarray, n: int, rho: float, g: float, L: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Excitation (n_omega, n_beta, n) in e^{-iωt} and headings [rad] from a ``.3`` file."""
+    t3 = _parse_table(p3, _read_text(p3, f"excitation forces ({_LAYOUT_3})"), (7,), _LAYOUT_3)
+    per = t3.values[:, 0]
+    if (per <= 0).any():
+        k = int(np.argmax(per <= 0))
+        raise t3.error(
+            k,
+            f"PER = {per[k]:g}: excitation exists only at finite frequencies (PER > 0); "
+            "remove the line",
+        )
+    # Match each line's period to the .1 periods (same writer, same digits; allow rounding).
+    pos = np.searchsorted(first_col, per)
+    pos = np.clip(pos, 0, first_col.size - 1)
+    lower = np.clip(pos - 1, 0, first_col.size - 1)
+    pick = np.where(
+        np.abs(first_col[lower] - per) < np.abs(first_col[pos] - per), lower, pos
+    )
+    off = np.abs(first_col[pick] - per) > 1e-6 * np.abs(per)
+    if off.any():
+        k = int(np.argmax(off))
+        raise t3.error(
+            k,
+            f"first column {per[k]:g} is not one of the {first_col.size} periods/frequencies of "
+            f"the .1 file; the .3 and .1 come from different runs: re-export both, or move the "
+            ".3 away to read A and B without excitation",
+        )
+    have = np.unique(pick)
+    if have.size != first_col.size:
+        absent = np.setdiff1d(np.arange(first_col.size), have)
+        raise FileFormatError(
+            f"has no excitation at {absent.size} of the {first_col.size} periods of the .1 file "
+            f"(first column {', '.join(f'{first_col[a]:g}' for a in absent[:5])}); re-export "
+            "both from one run, or move the .3 away to read A and B without excitation",
+            path=p3,
+        )
+    ii = _dof_index(t3, 2, "I")
+    if ii.max() >= n:
+        k = int(np.argmax(ii >= n))
+        raise t3.error(
+            k, f"mode I = {ii[k] + 1} but the .1 file has {n} modes; the files do not match"
+        )
+    beta_deg, ib = np.unique(t3.values[:, 1], return_inverse=True)
+    rows = np.arange(per.size)
+    _check_duplicates(t3, (pick * beta_deg.size + ib) * n + ii, rows, "this (PER, BETA, I) entry")
+    m = 2 + _is_rot(ii).astype(int)
+    val = (t3.values[:, 5] - 1j * t3.values[:, 6]) * (rho * g * L**m)
+    X = np.zeros((first_col.size, beta_deg.size, n), dtype=complex)
+    X[pick, ib, ii] = val
+    return X, np.deg2rad(beta_deg)
+
+
+def _read_hst(phst: Path, n: int, rho: float, g: float, L: float) -> np.ndarray:
+    """Hydrostatic and gravitational restoring (n, n) [SI] from a ``.hst`` file."""
+    th = _parse_table(phst, _read_text(phst, f"hydrostatics ({_LAYOUT_HST})"), (3,), _LAYOUT_HST)
+    ii = _dof_index(th, 0, "I")
+    jj = _dof_index(th, 1, "J")
+    big = (ii >= n) | (jj >= n)
+    if big.any():
+        k = int(np.argmax(big))
+        raise th.error(
+            k,
+            f"mode ({ii[k] + 1}, {jj[k] + 1}) but the .1 file has {n} modes; the files do not "
+            "match",
+        )
+    _check_duplicates(th, ii * n + jj, np.arange(ii.size), "this (I, J) entry")
+    k_exp = 2 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
+    C = np.zeros((n, n))
+    C[ii, jj] = th.values[:, 2] * rho * g * L**k_exp
+    return C
