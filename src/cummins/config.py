@@ -1,0 +1,281 @@
+"""TOML run configuration: every choice of a run, so that it can be repeated exactly.
+
+A run configuration is a small TOML file with flat tables::
+
+    # cummins run configuration, written by cummins 0.1.0
+    [input]
+    file = "semisub.1"
+    format = "wamit"
+    sha256 = "3f5c..."
+
+    [fit]
+    ainf = "data"
+    max_order = 12
+
+    [fit.order]            # per-coupling orders; keys are "influenced,radiating"
+    "Surge,Surge" = 6
+    "Surge,Pitch" = 5
+
+    [simulate]
+    hs = 3.0
+    tp = 9.0
+
+``[fit]`` holds keyword arguments of :func:`cummins.fit_radiation` exactly as that function
+records them in ``RadiationFit.options``; ``[fit.order]`` pins the order of each coupling
+(``cummins fit --save-config`` writes the orders the automatic selection chose, so the saved
+file reproduces the same models without re-running the order search).
+
+Reading uses :mod:`tomllib` (Python >= 3.11) and writing a tiny writer of our own for the
+value types a run needs (strings, numbers, booleans, arrays, nested tables); TOML has no null,
+so ``None`` values are left out (and mean "the default" when read back).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import FileFormatError
+
+__all__ = [
+    "read_config",
+    "write_config",
+    "dumps_toml",
+    "coupling_key",
+    "parse_coupling_key",
+    "fit_options_from_config",
+    "run_config",
+]
+
+#: Separator of the two DOF names in a coupling key ("Heave,Heave"); DOF names never hold a
+#: comma (Capytaine's names are letters, digits and "__").
+COUPLING_SEPARATOR = ","
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def coupling_key(influenced: str, radiating: str) -> str:
+    """The config key of coupling (influenced, radiating): ``"influenced,radiating"``."""
+    return f"{influenced}{COUPLING_SEPARATOR}{radiating}"
+
+
+def parse_coupling_key(key: str, *, path: object = None) -> tuple[str, str]:
+    """Inverse of :func:`coupling_key`; a clear error for a key that is not two DOF names."""
+    parts = [p.strip() for p in str(key).split(COUPLING_SEPARATOR)]
+    if len(parts) != 2 or not all(parts):
+        raise FileFormatError(
+            f"coupling key {key!r} is not 'influenced,radiating' (e.g. \"Heave,Heave\")",
+            path=path,
+        )
+    return parts[0], parts[1]
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars/arrays and tuples -> plain Python, so the writer sees few types."""
+    if isinstance(value, np.ndarray):
+        return [_plain(v) for v in value.tolist()]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, Mapping):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            if isinstance(k, tuple) and len(k) == 2:
+                k = coupling_key(str(k[0]), str(k[1]))
+            out[str(k)] = _plain(v)
+        return out
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _key(k: str) -> str:
+    if _BARE_KEY.match(k):
+        return k
+    return _string(k)
+
+
+def _string(s: str) -> str:
+    esc = (
+        s.replace("\\", "\\\\")
+        .replace('"', '\\"')
+        .replace("\n", "\\n")
+        .replace("\t", "\\t")
+        .replace("\r", "\\r")
+    )
+    esc = "".join(c if ord(c) >= 0x20 or c in "\\" else f"\\u{ord(c):04x}" for c in esc)
+    return f'"{esc}"'
+
+
+def _value(v: Any, where: str) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)  # shortest repr that round-trips exactly
+    if isinstance(v, str):
+        return _string(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x, where) for x in v if x is not None) + "]"
+    if isinstance(v, dict):
+        items = [f"{_key(k)} = {_value(x, where)}" for k, x in v.items() if x is not None]
+        return "{" + ", ".join(items) + "}"
+    raise TypeError(f"{where}: cannot write a {type(v).__name__} to TOML")
+
+
+def dumps_toml(data: Mapping[str, Any], *, header: str = "") -> str:
+    """TOML text of ``data`` (nested mappings become ``[a.b]`` tables).
+
+    Scalars of a table come before its sub-tables, as TOML requires; ``None`` is left out.
+    """
+    lines: list[str] = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
+
+    def table(name: str, tab: Mapping[str, Any]) -> None:
+        scalars = [(k, v) for k, v in tab.items() if v is not None and not isinstance(v, dict)]
+        subs = [(k, v) for k, v in tab.items() if isinstance(v, dict)]
+        if name and (scalars or not subs):
+            if lines:
+                lines.append("")
+            lines.append(f"[{name}]")
+        for k, v in scalars:
+            lines.append(f"{_key(k)} = {_value(v, f'{name}.{k}' if name else k)}")
+        for k, v in subs:
+            table(f"{name}.{_key(k)}" if name else _key(k), v)
+
+    table("", _plain(data))
+    return "\n".join(lines) + "\n"
+
+
+def write_config(data: Mapping[str, Any], path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write a run configuration to ``path`` atomically (never over a file unless ``overwrite``)."""
+    from . import __version__
+    from .io._files import atomic_output
+
+    text = dumps_toml(data, header=f"cummins run configuration, written by cummins {__version__}")
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _load_toml(text: str) -> dict[str, Any]:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        try:
+            import tomli as tomllib  # type: ignore[no-redef]
+        except ModuleNotFoundError as exc:
+            raise FileFormatError(
+                "reading TOML needs Python >= 3.11 (tomllib) or the 'tomli' package"
+            ) from exc
+    return tomllib.loads(text)
+
+
+#: Tables a run configuration may hold; anything else is a typo the user should hear about.
+KNOWN_TABLES = ("input", "fit", "simulate", "report", "export", "run")
+
+
+def read_config(path: str | Path) -> dict[str, Any]:
+    """Read a TOML run configuration.
+
+    Raises
+    ------
+    FileFormatError
+        The file is missing, not TOML (with the line of the error), or has a table this
+        version does not know.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise FileFormatError("no such config file; check the path", path=p) from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FileFormatError(f"cannot be read as UTF-8 text ({exc})", path=p) from exc
+    try:
+        data = _load_toml(text)
+    except ValueError as exc:  # tomllib.TOMLDecodeError is a ValueError
+        m = re.search(r"line (\d+)", str(exc))
+        raise FileFormatError(
+            f"is not valid TOML ({exc}); see the format in `cummins fit --help`",
+            path=p,
+            line=int(m.group(1)) if m else None,
+        ) from exc
+    unknown = [k for k in data if k not in KNOWN_TABLES]
+    if unknown:
+        raise FileFormatError(
+            f"unknown table(s) {unknown}; a run config holds only {list(KNOWN_TABLES)}", path=p
+        )
+    for k, v in data.items():
+        if not isinstance(v, dict):
+            raise FileFormatError(f"{k!r} must be a table ([{k}]), got a {type(v).__name__}", path=p)
+    return data
+
+
+def fit_options_from_config(cfg: Mapping[str, Any], *, path: object = None) -> dict[str, Any]:
+    """Keyword arguments for :func:`cummins.fit_radiation` from the ``[fit]`` table.
+
+    Coupling keys of per-coupling tables (``order``, ``drop``, ...) become (influenced,
+    radiating) tuples; a band given as an array becomes a tuple.
+    """
+    fit = dict(cfg.get("fit", {}))
+    out: dict[str, Any] = {}
+    for k, v in fit.items():
+        if isinstance(v, dict) and v and all(COUPLING_SEPARATOR in str(kk) for kk in v):
+            out[k] = {parse_coupling_key(kk, path=path): vv for kk, vv in v.items()}
+        elif k == "band" and isinstance(v, list):
+            out[k] = tuple(v)
+        else:
+            out[k] = v
+    return out
+
+
+def run_config(
+    *,
+    input_file: str | Path | None = None,
+    input_format: str | None = None,
+    sha256: str | None = None,
+    fit_options: Mapping[str, Any] | None = None,
+    orders: Mapping[tuple[str, str], int] | None = None,
+    extra: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """Assemble a run configuration mapping (to pass to :func:`write_config`).
+
+    Parameters
+    ----------
+    fit_options
+        ``RadiationFit.options`` (every choice of the fit).
+    orders
+        The order of each fitted coupling; pins ``[fit.order]`` so the run repeats exactly.
+    extra
+        Further tables (``simulate``, ``report``, ...).
+    """
+    cfg: dict[str, Any] = {}
+    inp = {"file": None if input_file is None else str(input_file), "format": input_format,
+           "sha256": sha256}
+    if any(v is not None for v in inp.values()):
+        cfg["input"] = inp
+    fit = dict(_plain(dict(fit_options or {})))
+    if orders:
+        fit["order"] = {coupling_key(i, j): int(n) for (i, j), n in orders.items()}
+    if fit:
+        cfg["fit"] = fit
+    for name, tab in (extra or {}).items():
+        cfg[name] = dict(tab)
+    return cfg
+

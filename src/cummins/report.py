@@ -1,0 +1,472 @@
+"""The HTML report of a fit: one self-contained page per dataset.
+
+:func:`write_report` writes a single HTML file with everything inline (CSS in a ``<style>``
+element, figures as base64 PNG ``data:`` URIs, the machine-readable summary as a JSON data
+block), so it opens from disk or an e-mail attachment without network access and without
+JavaScript. Sections:
+
+1. the data: source file, format, SHA-256, DOFs, frequency band, what the file holds, and the
+   data-quality findings of :func:`cummins.check_hydro`;
+2. the couplings table: order, R²A, R²B, relerrK, stable, passive, A∞ and whether it was
+   estimated, points dropped (the table carries every number at full precision in
+   ``data-value`` attributes, so scripts can read it back exactly);
+3. the whole-body model: total states, MIMO passivity (when checked), force-to-displacement
+   responses against the data (19) vs (21);
+4. every figure of every coupling (:func:`cummins.plot.plot_coupling`);
+5. the options used (as a TOML run configuration that repeats the run), package version and
+   the input file's hash.
+
+matplotlib is needed (the ``plot`` extra); it is imported only when a report is written.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import io
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .models import CouplingFit, CumminsModel, RadiationFit
+
+__all__ = ["write_report", "report_html", "coupling_rows", "TABLE_COLUMNS"]
+
+#: Columns of the couplings table: (key, header). The key names the ``data-key`` attribute.
+TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("coupling", "coupling"),
+    ("order", "order"),
+    ("R2A", "R²A"),
+    ("R2B", "R²B"),
+    ("relerrK", "relerrK"),
+    ("stable", "stable"),
+    ("passive", "passive"),
+    ("added_mass_inf", "A∞ [SI]"),
+    ("ainf_estimated", "A∞ estimated"),
+    ("dropped", "points dropped"),
+)
+
+_CSS = """
+:root { --fg:#1b1f24; --muted:#59636e; --line:#d0d7de; --bg:#ffffff; --soft:#f6f8fa;
+        --ok:#1a7f37; --bad:#cf222e; --warn:#9a6700; }
+* { box-sizing: border-box; }
+body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, "DejaVu Sans", sans-serif;
+       color: var(--fg); background: var(--bg); margin: 0 auto; padding: 1rem 1.5rem 3rem;
+       max-width: 1400px; line-height: 1.45; font-size: 15px; }
+h1 { font-size: 1.6rem; margin: .3rem 0 .2rem; }
+h2 { font-size: 1.25rem; margin-top: 2rem; border-bottom: 1px solid var(--line);
+     padding-bottom: .2rem; }
+h3 { font-size: 1.05rem; margin: 1.2rem 0 .4rem; }
+.muted { color: var(--muted); }
+table { border-collapse: collapse; margin: .5rem 0; font-variant-numeric: tabular-nums; }
+th, td { border: 1px solid var(--line); padding: .25rem .55rem; text-align: right; }
+th { background: var(--soft); }
+td:first-child, th:first-child { text-align: left; }
+table.kv td { text-align: left; }
+table.kv td:first-child { font-weight: 600; background: var(--soft); }
+.scroll { overflow-x: auto; }
+.ok { color: var(--ok); font-weight: 600; }
+.bad { color: var(--bad); font-weight: 600; }
+.na { color: var(--muted); }
+ul.findings li.warning::marker { color: var(--warn); }
+ul.findings li { margin: .2rem 0; }
+.grid { display: grid; grid-template-columns: repeat(auto-fit, minmax(560px, 1fr)); gap: 1rem; }
+figure { margin: 0; border: 1px solid var(--line); border-radius: 6px; padding: .5rem;
+         background: var(--bg); }
+figure img { width: 100%; height: auto; display: block; }
+.stack { display: grid; grid-template-columns: 1fr; gap: 1rem; max-width: 1200px; }
+.wide { max-width: 1100px; }
+figcaption { font-size: .9rem; color: var(--muted); margin-top: .3rem; }
+pre { background: var(--soft); border: 1px solid var(--line); padding: .6rem; overflow-x: auto;
+      font-size: .85rem; }
+details { margin: .3rem 0; }
+footer { margin-top: 2.5rem; font-size: .85rem; color: var(--muted); }
+@media (max-width: 700px) { .grid { grid-template-columns: 1fr; } body { padding: .5rem; } }
+"""
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _e(x: Any) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _fmt(x: Any, digits: int = 4) -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(v):
+        return "nan"
+    return f"{v:.{digits}g}"
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, Mapping):
+        return {
+            (",".join(map(str, k)) if isinstance(k, tuple) else str(k)): _jsonable(v)
+            for k, v in obj.items()
+        }
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def _png(fig: Any, *, dpi: int = 80) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _bool_cell(v: bool | None, *, none: str = "n/a") -> str:
+    if v is None:
+        return f'<td class="na" data-value="null">{none}</td>'
+    cls = "ok" if v else "bad"
+    return f'<td class="{cls}" data-value="{str(bool(v)).lower()}">{"yes" if v else "no"}</td>'
+
+
+def _num_cell(v: Any) -> str:
+    if v is None:
+        return '<td class="na" data-value="null">–</td>'
+    val = float(v)
+    return f'<td data-value="{val!r}">{_e(_fmt(val))}</td>'
+
+
+def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
+    """One row per fitted coupling (DOF order), with the numbers of the couplings table."""
+    index = {d: k for k, d in enumerate(fit.dofs)}
+    rows = []
+    for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
+        c = fit.couplings[key]
+        m = c.metrics
+        rows.append(
+            {
+                "coupling": f"{key[0]},{key[1]}",
+                "label": f"{index[key[0]] + 1}{index[key[1]] + 1}",
+                "order": int(c.order),
+                "R2A": m.get("R2A"),
+                "R2B": m.get("R2B"),
+                "relerrK": m.get("relerrK"),
+                "stable": bool(c.stable),
+                "passive": None if c.passive is None else bool(c.passive),
+                "added_mass_inf": float(c.added_mass_inf),
+                "ainf_estimated": bool(c.ainf_estimated),
+                "dropped": len(c.dropped),
+            }
+        )
+    return rows
+
+
+def _couplings_table(fit: RadiationFit) -> str:
+    head = "".join(f'<th data-key="{k}">{_e(h)}</th>' for k, h in TABLE_COLUMNS)
+    body = []
+    for r in coupling_rows(fit):
+        cells = [
+            f'<td data-value="{_e(r["coupling"])}"><a href="#c-{_e(r["label"])}">'
+            f'{_e(r["coupling"].replace(",", " – "))}</a> <span class="muted">({r["label"]})</span></td>',
+            f'<td data-value="{r["order"]}">{r["order"]}</td>',
+            _num_cell(r["R2A"]),
+            _num_cell(r["R2B"]),
+            _num_cell(r["relerrK"]),
+            _bool_cell(r["stable"]),
+            _bool_cell(r["passive"], none="n/a (off-diagonal)"),
+            _num_cell(r["added_mass_inf"]),
+            f'<td data-value="{str(r["ainf_estimated"]).lower()}">'
+            f'{"estimated" if r["ainf_estimated"] else "data"}</td>',
+            f'<td data-value="{r["dropped"]}">{r["dropped"]}</td>',
+        ]
+        body.append(f'<tr data-coupling="{_e(r["coupling"])}">' + "".join(cells) + "</tr>")
+    return (
+        '<div class="scroll"><table id="couplings"><thead><tr>' + head + "</tr></thead><tbody>"
+        + "".join(body) + "</tbody></table></div>"
+    )
+
+
+def _kv(rows: list[tuple[str, str]]) -> str:
+    return '<table class="kv">' + "".join(
+        f"<tr><td>{_e(k)}</td><td>{v}</td></tr>" for k, v in rows
+    ) + "</table>"
+
+
+def _data_summary(hydro: Any, fit: RadiationFit) -> str:
+    from .hydro import nonzero_couplings
+
+    w = np.asarray(hydro["omega"].values, dtype=float)
+    dofs = [str(d) for d in hydro["influenced_dof"].values]
+    has = [name for name in ("added_mass_inf", "added_mass_zero", "excitation_force",
+                             "hydrostatic_stiffness", "inertia_matrix") if name in hydro]
+    missing = [name for name in ("added_mass_inf", "added_mass_zero", "excitation_force",
+                                 "hydrostatic_stiffness", "inertia_matrix") if name not in hydro]
+    nz = nonzero_couplings(hydro)
+    src = dict(fit.source)
+    rows = [
+        ("source file", _e(src.get("file") or hydro.attrs.get("source_file", ""))),
+        ("format", _e(src.get("format") or hydro.attrs.get("source_format", ""))),
+        ("SHA-256", f'<code>{_e(src.get("sha256", "not recorded"))}</code>'),
+        ("DOFs", _e(", ".join(dofs))),
+        ("frequencies", f"{w.size} in {w.min():.4g} … {w.max():.4g} rad/s "
+                        f"(periods {2 * np.pi / w.max():.3g} … {2 * np.pi / w.min():.3g} s)"),
+        ("present", _e(", ".join(has) or "–")),
+        ("absent", _e(", ".join(missing) or "–")),
+        ("ρ, g, depth", _e(f"{hydro.attrs.get('rho')} kg/m³, {hydro.attrs.get('g')} m/s², "
+                           f"{hydro.attrs.get('water_depth')} m")),
+        ("non-zero couplings", _e(f"{len(nz)}: " + ", ".join(f"{i}–{j}" for i, j in nz))),
+    ]
+    return _kv(rows)
+
+
+def _findings(hydro: Any) -> str:
+    from .hydro import check_hydro
+
+    items = check_hydro(hydro)
+    if not items:
+        return '<p class="ok">No data-quality findings.</p>'
+    lis = "".join(
+        f'<li class="{_e(f.severity)}"><strong>{_e(f.severity)}</strong> ({_e(f.kind)}): '
+        f"{_e(f.message)}</li>"
+        for f in items
+    )
+    return f'<ul class="findings">{lis}</ul>'
+
+
+def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:
+    """(passive or None, text) of the exact MIMO passivity test, when it is available."""
+    try:
+        from .validate.passivity import check_passivity  # type: ignore[attr-defined]
+    except ImportError:
+        return None, "MIMO passivity test not available in this version"
+    target: Any = model.radiation if model is not None else fit
+    try:
+        res = check_passivity(target)
+    except Exception as exc:  # a report must not fail because one check could not run
+        return None, f"MIMO passivity could not be checked: {exc}"
+    passive = getattr(res, "passive", res)
+    passive = None if passive is None else bool(passive)
+    return passive, ("passive" if passive else "NOT passive") + " (exact test of K̂ + K̂ᴴ ⪰ 0)"
+
+
+def _coupling_figure(hydro: Any, c: CouplingFit, label: str) -> str:
+    from .plot import plot_coupling
+
+    axes = plot_coupling(hydro, c)
+    fig = axes["magnitude"].figure
+    img = _png(fig)
+    extra = []
+    if c.dropped:
+        extra.append("dropped points: " + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
+    info = _jsonable(dict(c.info)) if c.info else {}
+    cap = (
+        f"Coupling {c.influenced_dof} – {c.radiating_dof} ({label}), order {c.order}. "
+        "Top: |K|, phase, B and A of the data (dots) and of the fit (line), A∞ dashed; "
+        "bottom: K(t) and K̂(t), passivity margin, cost versus order."
+    )
+    details = ""
+    if info:
+        details = (
+            "<details><summary>fit details</summary><pre>"
+            + _e(json.dumps(info, indent=1, default=str)) + "</pre></details>"
+        )
+    return (
+        f'<figure id="c-{_e(label)}" data-figure="coupling" data-coupling="{_e(c.influenced_dof)},'
+        f'{_e(c.radiating_dof)}"><img alt="coupling {_e(label)}" '
+        f'src="data:image/png;base64,{img}"><figcaption>{_e(cap)} {_e(" ".join(extra))}'
+        f"</figcaption>{details}</figure>"
+    )
+
+
+def _f2d_figure(hydro: Any, fit: RadiationFit, model: CumminsModel | None) -> str | None:
+    from .plot import plot_force_to_motion
+
+    target: Any = model if model is not None else fit
+    if model is None and not all(n in hydro for n in ("inertia_matrix", "hydrostatic_stiffness")):
+        return None
+    axes = plot_force_to_motion(hydro, target)
+    if not axes:
+        return None
+    img = _png(axes[0].figure)
+    cap = (
+        "Force-to-displacement |H_ii(jω)|: the data, eq. (19), against the Cummins model with "
+        "the fitted K̂, eq. (21)."
+    )
+    return (
+        f'<figure data-figure="force_to_motion"><img alt="force to displacement" '
+        f'src="data:image/png;base64,{img}"><figcaption>{_e(cap)}</figcaption></figure>'
+    )
+
+
+def expected_figures(hydro: Any, fit: RadiationFit, model: CumminsModel | None = None) -> int:
+    """Number of figures :func:`report_html` embeds: one per coupling, plus force-to-motion."""
+    f2d = model is not None or all(n in hydro for n in ("inertia_matrix", "hydrostatic_stiffness"))
+    return len(fit.couplings) + int(f2d)
+
+
+def report_metadata(
+    hydro: Any, fit: RadiationFit, *, options: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """The machine-readable summary embedded in the report (and printed by ``--json``)."""
+    from . import __version__
+
+    return _jsonable(
+        {
+            "cummins_version": __version__,
+            "fit_version": fit.version,
+            "source": dict(fit.source),
+            "ainf_mode": fit.ainf_mode,
+            "symmetric": fit.symmetric,
+            "fit_options": dict(fit.options),
+            "run_options": dict(options or {}),
+            "all_stable": fit.all_stable,
+            "all_passive": fit.all_passive,
+            "total_order": fit.total_order,
+            "couplings": coupling_rows(fit),
+        }
+    )
+
+
+def report_html(
+    hydro: Any,
+    fit: RadiationFit,
+    *,
+    model: CumminsModel | None = None,
+    options: Mapping[str, Any] | None = None,
+    title: str | None = None,
+) -> str:
+    """The HTML text of the report (see :func:`write_report`)."""
+    from . import __version__
+    from .config import dumps_toml, run_config
+
+    meta = report_metadata(hydro, fit, options=options)
+    src = dict(fit.source)
+    name = Path(str(src.get("file") or hydro.attrs.get("source_file") or "dataset")).name
+    title = title or f"cummins report – {name}"
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    passive_mimo, passive_text = _mimo_passivity(fit, model)
+    n_states = model.radiation.n_states if model is not None else fit.total_order
+    diag = [c for c in fit.couplings.values() if c.is_diagonal]
+    summary = _kv([
+        ("couplings fitted", f"{len(fit.couplings)}"
+                             + (" (upper triangle; K̂ji = K̂ij by reciprocity)" if fit.symmetric else "")),
+        ("all stable", '<span class="ok">yes</span>' if fit.all_stable else '<span class="bad">no</span>'),
+        ("diagonal passive", f'{sum(bool(c.passive) for c in diag)} of {len(diag)}'),
+        ("MIMO passivity", _e(passive_text)),
+        ("A∞", _e("from the data" if fit.ainf_mode == "data" else "estimated jointly (section 9)")),
+        ("states of the radiation model", f"{n_states}"),
+    ])
+    figures = []
+    f2d = _f2d_figure(hydro, fit, model)
+    index = {d: k for k, d in enumerate(fit.dofs)}
+    for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
+        label = f"{index[key[0]] + 1}{index[key[1]] + 1}"
+        figures.append(_coupling_figure(hydro, fit.couplings[key], label))
+    orders = {k: c.order for k, c in fit.couplings.items()}
+    cfg = run_config(
+        input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
+        fit_options=fit.options, orders=orders,
+        extra={k: v for k, v in (options or {}).items() if isinstance(v, Mapping)},
+    )
+    toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "
+                                       "(cummins fit FILE --config run.toml)")
+    loose = {k: v for k, v in (options or {}).items() if not isinstance(v, Mapping)}
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f'<meta name="generator" content="cummins {_e(__version__)}">',
+        f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
+        f"<header><h1>{_e(title)}</h1><p class=\"muted\">cummins {_e(__version__)} · "
+        f"{_e(now)} · input SHA-256 <code>{_e(src.get('sha256', 'not recorded'))}</code></p></header>",
+        "<h2 id=\"data\">Data</h2>",
+        _data_summary(hydro, fit),
+        "<h3>Data-quality findings</h3>",
+        _findings(hydro),
+        "<h2 id=\"fits\">Fitted couplings</h2>",
+        summary,
+        _couplings_table(fit),
+        '<p class="muted">R²A, R²B = 1 − Σ(x − x̂)²/Σ(x − x̄)² and relerrK = ‖K − K̂‖₂/‖K‖₂ '
+        "over the fitted frequencies; passive = Re K̂ii(jω) ≥ 0 for all ω (decided exactly).</p>",
+    ]
+    if f2d is not None:
+        parts += ["<h2 id=\"model\">Whole-body model</h2>", f'<div class="wide">{f2d}</div>']
+    else:
+        parts += [
+            "<h2 id=\"model\">Whole-body model</h2>",
+            '<p class="muted">Force-to-displacement responses need the inertia matrix and the '
+            "hydrostatic stiffness; the data do not hold both.</p>",
+        ]
+    parts += [
+        "<h2 id=\"figures\">Figures per coupling</h2>",
+        '<div class="stack">' + "".join(figures) + "</div>",
+        "<h2 id=\"options\">Options used</h2>",
+        "<p>Save this as <code>run.toml</code> to repeat the run exactly:</p>",
+        f"<pre>{_e(toml_text)}</pre>",
+    ]
+    if loose:
+        parts.append("<h3>Command-line options</h3>" + _kv([(k, _e(v)) for k, v in loose.items()]))
+    parts += [
+        '<script type="application/json" id="cummins-metadata">'
+        + json.dumps(meta, default=str).replace("</", "<\\/") + "</script>",
+        f"<footer>Written by cummins {_e(__version__)}. Method: T. Perez and T. I. Fossen (2009), "
+        "Identification of dynamic models of marine structures from frequency-domain data "
+        "enforcing model structure and parameter constraints.</footer>",
+        "</body></html>",
+    ]
+    return "\n".join(parts) + "\n"
+
+
+def write_report(
+    hydro: Any,
+    fit: RadiationFit,
+    path: str | Path,
+    *,
+    model: CumminsModel | None = None,
+    options: Mapping[str, Any] | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write the self-contained HTML report of ``fit`` on ``hydro`` to ``path``.
+
+    Parameters
+    ----------
+    hydro
+        The hydrodynamic dataset the fit was made on.
+    fit
+        The fits of its couplings.
+    model
+        The Cummins model, for the force-to-displacement figure with its own M, G and extra
+        damping/stiffness (default: M and G of the data, if present).
+    options
+        Extra run options to record (command-line choices; mappings become TOML tables).
+    overwrite
+        Replace an existing file (otherwise :class:`FileExistsError`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``. The file appears only when complete (atomic write).
+    """
+    from .io._files import atomic_output
+
+    with atomic_output(path, overwrite=overwrite) as tmp:
+        # rendered inside the block: an existing file or a missing folder is reported before
+        # the (slower) figures are drawn, and a failure leaves no partial page behind
+        tmp.write_text(report_html(hydro, fit, model=model, options=options), encoding="utf-8")
+    return Path(path)
