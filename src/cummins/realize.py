@@ -6,12 +6,15 @@ which stays well conditioned at high orders, and in a balanced companion form ot
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import scipy.linalg
 
 from .errors import ModelError
+from .models import RadiationFit, RadiationModel
 
-__all__ = ["realize"]
+__all__ = ["realize", "radiation_model"]
 
 
 def _companion(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -103,3 +106,134 @@ def realize(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     modal = _modal(num, den)
     A, B, C = modal if modal is not None else _companion(num, den)
     return A, B, C, np.zeros((1, 1))
+
+
+def radiation_model(
+    fit: RadiationFit,
+    *,
+    couplings: Sequence[tuple[str, str]] | None = None,
+) -> RadiationModel:
+    """All fitted couplings of (20) in one state-space model μ = K̂(s) ξ̇.
+
+    Parameters
+    ----------
+    fit
+        The per-coupling fits. When ``fit.symmetric`` only the upper triangle was fitted and
+        K̂_ji = K̂_ij is taken from the mirrored fit (:meth:`RadiationFit.get`).
+    couplings
+        (influenced, radiating) pairs to include; default every pair with a fit (both
+        triangles for symmetric fits). Pairs without a fit raise :class:`ModelError`.
+
+    Returns
+    -------
+    RadiationModel
+        ``ẋ = A x + B ξ̇``, ``μ = C x``, D = 0. States are grouped in contiguous blocks per
+        radiating DOF, in DOF order (block j holds every coupling driven by ξ̇_j, the layout of
+        OpenFAST HydroDyn ``.ss`` files); ``state_dof[k]`` is the radiating DOF index of state
+        k, ``blocks[(i, j)]`` the state range realising K̂_ij, and ``info`` holds
+        ``n_states``, ``states_per_dof`` and the list of ``shared`` couplings.
+
+    Notes
+    -----
+    Reciprocity (K̂_ij = K̂_ji) does not let K̂_ij and K̂_ji share states in a model driven by
+    velocities: the states of K̂_ij are driven by ξ̇_j, those of K̂_ji by ξ̇_i, so each needs
+    its own copy (the coupling is *fitted* once, and realised twice). What can be shared
+    exactly is within one column: couplings driven by the same ξ̇_j whose SISO realisations
+    have identical (A, B) (for example the same denominator realised by :func:`realize`,
+    whose A and B depend on the denominator only) use one set of states with one output row
+    each. Independently fitted couplings have different poles, so in practice the model is
+    the block-diagonal union of the SISO realisations; the sharing costs nothing when it
+    does not apply. A minimal MIMO realisation across columns (Gilbert/Ho–Kalman) would need
+    common poles, which independent per-coupling fits do not have.
+    """
+    if not isinstance(fit, RadiationFit):
+        raise ModelError(f"radiation_model: expected a RadiationFit, got {type(fit).__name__}")
+    dofs = list(fit.dofs)
+    index = {d: k for k, d in enumerate(dofs)}
+    if couplings is None:
+        wanted = [(i, j) for j in dofs for i in dofs if fit.get(i, j) is not None]
+    else:
+        wanted = []
+        for pair in couplings:
+            try:
+                i, j = (str(x) for x in pair)
+            except (TypeError, ValueError) as exc:
+                raise ModelError(f"couplings: expected (influenced, radiating) pairs, got {pair!r}") from exc
+            if i not in index or j not in index:
+                raise ModelError(f"couplings: {pair} names a DOF outside {tuple(dofs)}")
+            if fit.get(i, j) is None:
+                raise ModelError(
+                    f"couplings: no fit for ({i}, {j}); fitted couplings are {sorted(fit.couplings)}"
+                )
+            wanted.append((i, j))
+        wanted = list(dict.fromkeys(wanted))
+    # group by radiating DOF (column), DOF order, influenced DOF order inside the column
+    wanted.sort(key=lambda p: (index[p[1]], index[p[0]]))
+    nd = len(dofs)
+    A_blocks: list[np.ndarray] = []
+    B_rows: list[np.ndarray] = []
+    outputs: list[tuple[str, int, int, np.ndarray]] = []  # (influenced, start, stop, C row)
+    state_dof: list[int] = []
+    blocks: dict[tuple[str, str], tuple[int, int]] = {}
+    shared: list[list[str]] = []
+    n = 0
+    column_parts: list[tuple[np.ndarray, np.ndarray, int, int]] = []
+    current_col = None
+    for i, j in wanted:
+        cf = fit.get(i, j)
+        assert cf is not None  # checked above
+        if j != current_col:
+            column_parts = []
+            current_col = j
+        Ab, Bb, Cb = cf.A, cf.B, cf.C
+        if cf.D.size and np.any(cf.D != 0):
+            raise ModelError(f"coupling ({i}, {j}) has D != 0; fluid-memory models have relative degree 1")
+        reuse = next(
+            (
+                (s0, s1)
+                for (Ap, Bp, s0, s1) in column_parts
+                if Ap.shape == Ab.shape and np.array_equal(Ap, Ab) and np.array_equal(Bp, Bb)
+            ),
+            None,
+        )
+        if reuse is not None:
+            s0, s1 = reuse
+            outputs.append((i, s0, s1, Cb))
+            blocks[(i, j)] = (s0, s1)
+            shared.append([i, j])
+            continue
+        k = Ab.shape[0]
+        s0, s1 = n, n + k
+        A_blocks.append(Ab)
+        Bfull = np.zeros((k, nd))
+        Bfull[:, index[j]] = Bb[:, 0]
+        B_rows.append(Bfull)
+        outputs.append((i, s0, s1, Cb))
+        state_dof.extend([index[j]] * k)
+        blocks[(i, j)] = (s0, s1)
+        column_parts.append((Ab, Bb, s0, s1))
+        n = s1
+    A = scipy.linalg.block_diag(*A_blocks) if A_blocks else np.zeros((0, 0))
+    B = np.vstack(B_rows) if B_rows else np.zeros((0, nd))
+    C = np.zeros((nd, n))
+    for i, s0, s1, Cb in outputs:
+        C[index[i], s0:s1] += Cb[0]
+    per_dof = np.bincount(np.asarray(state_dof, dtype=int), minlength=nd) if n else np.zeros(nd, int)
+    info = {
+        "n_states": int(n),
+        "states_per_dof": [int(x) for x in per_dof],
+        "n_couplings": len(wanted),
+        "shared": shared,
+        "symmetric_fit": bool(fit.symmetric),
+    }
+    return RadiationModel(
+        A=A,
+        B=B,
+        C=C,
+        D=np.zeros((nd, nd)),
+        dofs=tuple(dofs),
+        state_dof=np.asarray(state_dof, dtype=int),
+        blocks=blocks,
+        passive=None,
+        info=info,
+    )
