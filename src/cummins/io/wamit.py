@@ -168,7 +168,7 @@ def _parse_table(path: Path, text: str, widths: tuple[int, ...], layout: str) ->
     if not finite.all():
         k, c = np.argwhere(~finite)[0]
         raise FileFormatError(
-            f"non-finite value {table[k, c]!r} in column {c + 1} ('{layout}'); the BEM solver "
+            f"non-finite value {float(table[k, c])} in column {c + 1} ('{layout}'); the BEM solver "
             "failed at this entry: re-run it or remove the line",
             path=path,
             line=int(line_no[k]),
