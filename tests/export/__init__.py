@@ -1,0 +1,116 @@
+"""Tests of the exporters (HydroDyn, BEMIO, MSS, python-control, scipy) and shared helpers.
+
+Until the identification (``cummins.fit_radiation``) and the MIMO assembly
+(``cummins.realize.radiation_model``) are available, the exporters are tested on fits of known
+rational K̂(s) built here; the semisub/barge tests switch to real fits when those exist.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cummins.models import CouplingFit, RadiationFit, RadiationModel
+from cummins.realize import realize
+
+
+def known_coupling(i: str, j: str, modes: list[tuple[float, float, float]]) -> CouplingFit:
+    """CouplingFit of K̂(s) = Σ r s / (s² + 2ζω₀ s + ω₀²) over ``modes`` = [(r, ω₀, ζ), ...].
+
+    Each term is zero at s = 0 and has relative degree one, as the paper's K̂ must; with r > 0
+    the real part r·2ζω₀ω²/|ω₀² − ω² + 2jζω₀ω|² is positive, so diagonal terms are passive.
+    """
+    num = np.zeros(1)
+    den = np.ones(1)
+    for r, w0, z in modes:
+        d = np.array([1.0, 2 * z * w0, w0**2])
+        num = np.polyadd(np.polymul(num, d), np.polymul([r, 0.0], den))
+        den = np.polymul(den, d)
+    num = np.trim_zeros(num, "f")
+    A, B, C, D = realize(num, den)
+    n = den.size - 1
+    return CouplingFit(
+        influenced_dof=i,
+        radiating_dof=j,
+        order=n,
+        num=num,
+        den=den,
+        A=A,
+        B=B,
+        C=C,
+        D=D,
+        stable=True,
+        passive=(True if i == j else None),
+        metrics={},
+        band=(0.05, 3.0),
+        omega=np.linspace(0.05, 3.0, 10),
+    )
+
+
+def known_fit(dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, seed: int = 0) -> RadiationFit:
+    """RadiationFit of known K̂ for the upper-triangle ``pairs`` (symmetric), magnitudes ~ scale."""
+    rng = np.random.default_rng(seed)
+    couplings = {}
+    for i, j in pairs:
+        a, b = dofs.index(i), dofs.index(j)
+        mag = np.sqrt(scale[a] * scale[b])
+        sign = 1.0 if i == j else rng.choice([-1.0, 1.0])
+        modes = [
+            (sign * mag * rng.uniform(0.5, 1.5), rng.uniform(0.3, 0.8), rng.uniform(0.2, 0.6)),
+            (mag * rng.uniform(0.1, 0.5), rng.uniform(1.0, 2.0), rng.uniform(0.3, 0.8)),
+        ]
+        couplings[(i, j)] = known_coupling(i, j, modes)
+    ainf = np.diag(scale) * 2.0
+    return RadiationFit(couplings=couplings, dofs=tuple(dofs), added_mass_inf=ainf, symmetric=True)
+
+
+def assemble(fit: RadiationFit) -> RadiationModel:
+    """MIMO model with states grouped by radiating DOF (cummins.realize.radiation_model if present)."""
+    try:
+        from cummins.realize import radiation_model
+    except ImportError:
+        radiation_model = None
+    if radiation_model is not None:
+        return radiation_model(fit)
+    dofs = list(fit.dofs)
+    As, rows_b, cols_c, sd, blocks = [], [], [], [], {}
+    start = 0
+    for jj, j in enumerate(dofs):
+        for ii, i in enumerate(dofs):
+            f = fit.get(i, j)
+            if f is None:
+                continue
+            k = f.order
+            As.append(f.A)
+            rows_b.append((start, k, jj, f.B[:, 0]))
+            cols_c.append((start, k, ii, f.C[0]))
+            sd += [jj] * k
+            blocks[(i, j)] = (start, start + k)
+            start += k
+    N = start
+    A = np.zeros((N, N))
+    s = 0
+    for a in As:
+        A[s : s + a.shape[0], s : s + a.shape[0]] = a
+        s += a.shape[0]
+    B = np.zeros((N, len(dofs)))
+    C = np.zeros((len(dofs), N))
+    for st, k, jj, b in rows_b:
+        B[st : st + k, jj] = b
+    for st, k, ii, c in cols_c:
+        C[ii, st : st + k] = c
+    return RadiationModel(
+        A=A, B=B, C=C, D=np.zeros((len(dofs), len(dofs))), dofs=tuple(dofs), state_dof=np.array(sd), blocks=blocks
+    )
+
+
+def transfer(fit: RadiationFit, omega: np.ndarray) -> np.ndarray:
+    """K̂(jω) (n_ω, n, n) straight from each coupling's num/den (independent of any realisation)."""
+    dofs = list(fit.dofs)
+    s = 1j * omega
+    K = np.zeros((omega.size, len(dofs), len(dofs)), dtype=complex)
+    for a, i in enumerate(dofs):
+        for b, j in enumerate(dofs):
+            f = fit.get(i, j)
+            if f is not None:
+                K[:, a, b] = np.polyval(f.num, s) / np.polyval(f.den, s)
+    return K
