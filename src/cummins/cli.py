@@ -1,0 +1,1250 @@
+"""The ``cummins`` command line: inspect, fit, check, simulate, export, report, demo.
+
+``main(argv=None) -> int`` never raises for a user error: it prints ``cummins: error: ...`` on
+stderr and returns an exit code (see :data:`EXIT_CODES`); ``--debug`` shows the traceback.
+Heavy modules (the fitting, matplotlib) are imported only by the subcommands that need them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import inspect as _inspect
+import json
+import logging
+import math
+import os
+import sys
+import time
+import traceback
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .errors import CumminsError, FileFormatError, FitError, HydroDataError, ModelError
+
+__all__ = ["main", "EXIT_CODES"]
+
+EXIT_OK = 0
+EXIT_REQUIREMENT = 1
+EXIT_USAGE = 2
+EXIT_INPUT = 3
+EXIT_FIT = 4
+EXIT_MODEL = 5
+EXIT_OUTPUT = 6
+EXIT_MISSING = 7
+EXIT_INTERNAL = 70
+EXIT_INTERRUPT = 130
+
+#: Exit codes, documented in ``cummins --help``.
+EXIT_CODES: dict[int, str] = {
+    EXIT_OK: "success",
+    EXIT_REQUIREMENT: "a requirement failed (check: unstable, not passive, metric below threshold)",
+    EXIT_USAGE: "usage error (unknown option, bad value)",
+    EXIT_INPUT: "input or data error (missing/unreadable file, bad format, bad data, bad config)",
+    EXIT_FIT: "fit error (no model meets the requirements)",
+    EXIT_MODEL: "model error (malformed model file, model misused)",
+    EXIT_OUTPUT: "output error (exists without --force, folder missing or not writable)",
+    EXIT_MISSING: "a feature this command needs is not available (missing optional package)",
+    EXIT_INTERNAL: "internal error (a bug: rerun with --debug and report it)",
+    EXIT_INTERRUPT: "interrupted",
+}
+
+log = logging.getLogger("cummins.cli")
+
+
+class UsageError(CumminsError):
+    """A bad option value found after argparse (exit 2)."""
+
+
+class OutputError(CumminsError):
+    """An output cannot be written (exit 6)."""
+
+
+class RequirementFailed(CumminsError):
+    """``check`` found a requirement not met (exit 1); the report is already printed."""
+
+
+class MissingFeature(CumminsError):
+    """A library piece or optional package the command needs is missing (exit 7)."""
+
+
+# ----------------------------------------------------------------------------- output
+
+
+class _Console:
+    """stdout for results, stderr for progress, warnings and errors; quiet drops progress."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.quiet = quiet
+
+    def out(self, text: str = "") -> None:
+        print(text, file=sys.stdout)
+
+    def progress(self, text: str) -> None:
+        if not self.quiet:
+            print(f"cummins: {text}", file=sys.stderr, flush=True)
+
+    def warn(self, text: str) -> None:
+        if not self.quiet:
+            print(f"cummins: warning: {text}", file=sys.stderr, flush=True)
+
+    def error(self, text: str) -> None:
+        print(f"cummins: error: {text}", file=sys.stderr, flush=True)
+
+
+def _print_json(con: _Console, obj: Any) -> None:
+    con.out(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
+
+
+def _jsonable(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, Mapping):
+        return {
+            (",".join(map(str, k)) if isinstance(k, tuple) else str(k)): _jsonable(v)
+            for k, v in obj.items()
+        }
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)  # JSON has no inf/nan; "inf" is unambiguous
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _check_output(path: str | Path, force: bool) -> Path:
+    """Fail early (before any work) if ``path`` cannot be written."""
+    p = Path(path)
+    if p.is_dir():
+        raise OutputError(f"{p}: is a folder; give a file name")
+    if p.exists() and not force:
+        raise OutputError(f"{p}: exists; pass --force to replace it")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.exists():
+        raise OutputError(f"{parent}: the output folder does not exist; create it first")
+    if not parent.is_dir():
+        raise OutputError(f"{parent}: is not a folder, so {p.name} cannot be written there")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"{parent}: the output folder is not writable")
+    return p
+
+
+def _api(name: str) -> Any:
+    """A public function of cummins, or MissingFeature if this installation lacks it."""
+    import cummins
+
+    try:
+        return getattr(cummins, name)
+    except (ImportError, AttributeError) as exc:
+        raise MissingFeature(f"{name} is not available in this version of cummins ({exc})"
+                             ) from exc
+
+
+def _check_input(path: str | Path) -> Path:
+    p = Path(path)
+    if not p.exists():
+        raise FileFormatError("no such file or folder; check the path", path=p)
+    return p
+
+
+def _sha256(path: str | Path) -> str:
+    from .io._files import file_sha256
+
+    return file_sha256(path)
+
+
+@contextlib.contextmanager
+def _collect_warnings(con: _Console, *, drop: tuple[type[Warning], ...] = ()) -> Iterator[list]:
+    """Turn Python warnings of a step into ``cummins: warning:`` lines (after the step)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield caught
+    seen = set()
+    for w in caught:
+        if drop and issubclass(w.category, drop):
+            continue
+        msg = str(w.message)
+        if msg not in seen:
+            seen.add(msg)
+            con.warn(msg)
+
+
+def _read_hydro(path: str | Path, args: argparse.Namespace, con: _Console, *,
+                drop_data_warnings: bool = False) -> Any:
+    from .errors import HydroDataWarning
+
+    read_hydro = _api("read_hydro")
+
+    p = _check_input(path)
+    kw = {k: getattr(args, k, None) for k in ("format", "rho", "g", "ulen")}
+    kw = {k: v for k, v in kw.items() if v is not None}
+    con.progress(f"reading {p}")
+    drop = (HydroDataWarning,) if drop_data_warnings else ()
+    with _collect_warnings(con, drop=drop):
+        return read_hydro(p, **kw)
+
+
+def _dofs(hydro: Any) -> list[str]:
+    return [str(d) for d in hydro["influenced_dof"].values]
+
+
+def _parse_coupling(token: str, dofs: Sequence[str]) -> tuple[str, str]:
+    """``"33"`` (1-based DOF indices, up to 9 DOFs) or ``"Heave,Heave"`` -> DOF names."""
+    t = token.strip()
+    if "," in t:
+        i, j = (x.strip() for x in t.split(",", 1))
+        for d in (i, j):
+            if d not in dofs:
+                raise UsageError(f"coupling {token!r}: unknown DOF {d!r}; the data have {list(dofs)}")
+        return i, j
+    if len(t) == 2 and t.isdigit() and len(dofs) <= 9:
+        a, b = int(t[0]), int(t[1])
+        if not (1 <= a <= len(dofs) and 1 <= b <= len(dofs)):
+            raise UsageError(f"coupling {token!r}: DOF indices must be 1..{len(dofs)}")
+        return dofs[a - 1], dofs[b - 1]
+    raise UsageError(
+        f"coupling {token!r}: write it as two DOF indices (\"33\", 1-based) or two DOF names "
+        "(\"Heave,Heave\")"
+    )
+
+
+def _parse_value(text: str) -> Any:
+    """A TOML value (number, bool, string, array, inline table), or the bare text."""
+    from .config import _load_toml
+
+    try:
+        return _load_toml(f"v = {text}")["v"]
+    except ValueError:
+        return text
+
+
+def _fit_signature() -> set[str] | None:
+    fit_radiation = _api("fit_radiation")
+    try:
+        params = _inspect.signature(fit_radiation).parameters
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        return None
+    return {n for n, p in params.items() if p.kind is p.KEYWORD_ONLY}
+
+
+def _fit_kwargs(args: argparse.Namespace, hydro: Any, cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """fit_radiation keywords: the config's [fit] table, overridden by the command line."""
+    from .config import fit_options_from_config
+
+    dofs = _dofs(hydro)
+    kw: dict[str, Any] = fit_options_from_config(cfg, path=getattr(args, "config", None))
+    if getattr(args, "order", None):
+        tokens = args.order
+        if len(tokens) == 1 and tokens[0] == "auto":
+            kw["order"] = "auto"
+        elif len(tokens) == 1 and tokens[0].isdigit() and "=" not in tokens[0]:
+            kw["order"] = int(tokens[0])
+        else:
+            orders: dict[tuple[str, str], int] = {}
+            for tok in tokens:
+                if "=" not in tok:
+                    raise UsageError(
+                        f"--order {tok!r}: give 'auto', one order for all, or COUPLING=N "
+                        "pairs such as 33=8 15=5"
+                    )
+                c, n = tok.rsplit("=", 1)
+                if not n.strip().isdigit():
+                    raise UsageError(f"--order {tok!r}: the order must be a positive integer")
+                orders[_parse_coupling(c, dofs)] = int(n)
+            kw["order"] = orders
+    if getattr(args, "band", None):
+        lo, hi = args.band
+        if not (0 <= lo < hi):
+            raise UsageError(f"--band {lo} {hi}: need 0 <= LOW < HIGH [rad/s]")
+        kw["band"] = (lo, hi)
+    if getattr(args, "max_order", None) is not None:
+        kw["max_order"] = args.max_order
+    if getattr(args, "ainf", None):
+        kw["ainf"] = args.ainf
+    if getattr(args, "couplings", None):
+        kw["couplings"] = [_parse_coupling(c, dofs) for c in args.couplings]
+    for item in getattr(args, "set", None) or []:
+        if "=" not in item:
+            raise UsageError(f"--set {item!r}: write KEY=VALUE (VALUE in TOML syntax)")
+        k, v = item.split("=", 1)
+        kw[k.strip()] = _parse_value(v.strip())
+    known = _fit_signature()
+    if known is not None:
+        bad = sorted(k for k in kw if k not in known)
+        if bad:
+            raise UsageError(
+                f"unknown fit option(s) {bad} (from --set or the config's [fit] table); "
+                f"fit_radiation takes {sorted(known)}"
+            )
+    return kw
+
+
+def _load_config(args: argparse.Namespace) -> dict[str, Any]:
+    if not getattr(args, "config", None):
+        return {}
+    from .config import read_config
+
+    return read_config(args.config)
+
+
+def _input_from_config(args: argparse.Namespace, cfg: Mapping[str, Any], con: _Console) -> Path:
+    """FILE from the command line, else the config's [input] file (relative to the config)."""
+    file = getattr(args, "file", None)
+    inp = cfg.get("input", {})
+    if file is None:
+        if not inp.get("file"):
+            raise UsageError("give the data FILE (or a --config whose [input] table names it)")
+        p = Path(str(inp["file"]))
+        if not p.is_absolute() and getattr(args, "config", None):
+            cand = Path(args.config).parent / p
+            p = cand if cand.exists() else p
+        file = p
+    p = _check_input(file)
+    want = inp.get("sha256")
+    if want:
+        got = _sha256(p)
+        if got != want:
+            con.warn(
+                f"{p}: SHA-256 {got[:12]}… differs from the config's {str(want)[:12]}…; the "
+                "input changed since the config was written, so the run will not repeat exactly"
+            )
+    return p
+
+
+def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> Any:
+    from .hydro import nonzero_couplings
+
+    fit_radiation = _api("fit_radiation")
+
+    n = len(kw.get("couplings") or nonzero_couplings(hydro))
+    mode = kw.get("ainf", "data" if "added_mass_inf" in hydro else "estimate")
+    con.progress(f"fitting {n} couplings of {source.name} (A∞: {mode}) ...")
+    t0 = time.perf_counter()
+    with _collect_warnings(con):
+        fit = fit_radiation(hydro, **kw)
+    dt = time.perf_counter() - t0
+    con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
+                 f"({fit.total_order} states in total)")
+    fit = _with_source(fit, source, hydro)
+    return fit
+
+
+def _with_source(fit: Any, source: Path, hydro: Any) -> Any:
+    """Record the input file and its hash in the fit if the fitting did not (it should)."""
+    import dataclasses
+
+    src = dict(fit.source)
+    changed = False
+    if not src.get("sha256"):
+        src["sha256"] = _sha256(source)
+        changed = True
+    if not src.get("file"):
+        src["file"] = str(source)
+        changed = True
+    if not src.get("format"):
+        src["format"] = str(hydro.attrs.get("source_format", ""))
+        changed = True
+    if not fit.version:
+        fit = dataclasses.replace(fit, version=__version__)
+    return dataclasses.replace(fit, source=src) if changed else fit
+
+
+def _save_config(path: str | Path, fit: Any, force: bool, extra: Mapping[str, Any] | None = None
+                 ) -> Path:
+    from .config import run_config, write_config
+
+    src = dict(fit.source)
+    cfg = run_config(
+        input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
+        fit_options=fit.options, orders={k: c.order for k, c in fit.couplings.items()},
+        extra=extra,
+    )
+    return write_config(cfg, path, overwrite=force)
+
+
+def _coupling_rows(fit: Any) -> list[dict[str, Any]]:
+    from .report import coupling_rows
+
+    return coupling_rows(fit)
+
+
+def _fit_table(fit: Any) -> str:
+    rows = _coupling_rows(fit)
+    head = f"{'coupling':<24} {'n':>3} {'R2A':>8} {'R2B':>8} {'relerrK':>9} {'stable':>6} " \
+           f"{'passive':>7} {'A_inf':>12} {'est':>4}"
+    lines = [head, "-" * len(head)]
+
+    def f(x: Any, spec: str) -> str:
+        return "–" if x is None else format(x, spec)
+
+    for r in rows:
+        pas = "n/a" if r["passive"] is None else ("yes" if r["passive"] else "NO")
+        lines.append(
+            f"{r['coupling'].replace(',', '–'):<24} {r['order']:>3} {f(r['R2A'], '.5f'):>8} "
+            f"{f(r['R2B'], '.5f'):>8} {f(r['relerrK'], '.3%'):>9} "
+            f"{'yes' if r['stable'] else 'NO':>6} {pas:>7} {r['added_mass_inf']:>12.5g} "
+            f"{'yes' if r['ainf_estimated'] else 'no':>4}"
+        )
+    return "\n".join(lines)
+
+
+def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    out = {
+        "cummins_version": __version__,
+        "fit_version": fit.version,
+        "source": dict(fit.source),
+        "options": dict(fit.options),
+        "ainf_mode": fit.ainf_mode,
+        "symmetric": fit.symmetric,
+        "all_stable": fit.all_stable,
+        "all_passive": fit.all_passive,
+        "total_order": fit.total_order,
+        "couplings": _coupling_rows(fit),
+    }
+    out.update(extra or {})
+    return out
+
+
+def _read_model(path: str | Path) -> Any:
+    p = _check_input(path)
+    return _api("read_model")(p)
+
+
+def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
+    """The data a model was fitted on: --data, else the file recorded in the model."""
+    data = getattr(args, "data", None)
+    src = dict(fit.source)
+    if data is None:
+        rec = src.get("file")
+        if not rec or not Path(str(rec)).exists():
+            raise HydroDataError(
+                f"this command needs the hydrodynamic data of the model (M, G, excitation); "
+                f"the model records {rec!r}, which is not found: pass --data FILE"
+            )
+        data = rec
+    hydro = _read_hydro(data, args, con, drop_data_warnings=True)
+    want = src.get("sha256")
+    if want and _sha256(data) != want:
+        con.warn(f"{data}: SHA-256 differs from the one recorded in the model: is this the data "
+                 "the model was fitted on?")
+    return hydro
+
+
+# ----------------------------------------------------------------------------- inspect
+
+
+def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
+    import numpy as np
+
+    from .hydro import check_hydro, nonzero_couplings
+
+    w = np.asarray(hydro["omega"].values, dtype=float)
+    out: dict[str, Any] = {
+        "file": str(path),
+        "sha256": _sha256(path),
+        "format": hydro.attrs.get("source_format"),
+        "dofs": _dofs(hydro),
+        "n_omega": int(w.size),
+        "omega_min": float(w.min()),
+        "omega_max": float(w.max()),
+        "added_mass_inf": "added_mass_inf" in hydro,
+        "added_mass_zero": "added_mass_zero" in hydro,
+        "excitation_force": "excitation_force" in hydro,
+        "wave_directions_deg": (
+            [float(np.degrees(b)) for b in hydro["wave_direction"].values]
+            if "excitation_force" in hydro else []
+        ),
+        "hydrostatic_stiffness": "hydrostatic_stiffness" in hydro,
+        "inertia_matrix": "inertia_matrix" in hydro,
+        "rho": hydro.attrs.get("rho"),
+        "g": hydro.attrs.get("g"),
+        "water_depth": hydro.attrs.get("water_depth"),
+        "nonzero_couplings": [list(p) for p in nonzero_couplings(hydro)],
+        "findings": [
+            {"kind": f.kind, "severity": f.severity, "message": f.message, "details": f.details}
+            for f in check_hydro(hydro)
+        ],
+    }
+    return out
+
+
+def cmd_inspect(args: argparse.Namespace, con: _Console) -> int:
+    path = _check_input(args.file)
+    hydro = _read_hydro(path, args, con, drop_data_warnings=True)
+    info = _inspect_data(hydro, path)
+    if args.json:
+        _print_json(con, {"cummins_version": __version__, **info})
+        return EXIT_OK
+    yes = {True: "yes", False: "no"}
+    dofs = info["dofs"]
+    nz = info["nonzero_couplings"]
+    idx = {d: k + 1 for k, d in enumerate(dofs)}
+    con.out(f"{path}  ({info['format']}, SHA-256 {info['sha256'][:16]}…)")
+    con.out(f"  DOFs ({len(dofs)}):           {', '.join(dofs)}")
+    con.out(f"  frequencies:         {info['n_omega']} in {info['omega_min']:.4g} … "
+            f"{info['omega_max']:.4g} rad/s")
+    con.out(f"  A∞ (ω = ∞):          {yes[info['added_mass_inf']]}"
+            + ("" if info["added_mass_inf"] else "   -> fit with --ainf estimate (section 9)"))
+    con.out(f"  A(0) (ω = 0):        {yes[info['added_mass_zero']]}")
+    dirs = info["wave_directions_deg"]
+    con.out(f"  excitation force:    {yes[info['excitation_force']]}"
+            + (f" ({len(dirs)} headings: {', '.join(f'{d:g}' for d in dirs[:8])}"
+               f"{' …' if len(dirs) > 8 else ''} deg)" if dirs else ""))
+    con.out(f"  hydrostatics:        {yes[info['hydrostatic_stiffness']]}")
+    con.out(f"  inertia matrix:      {yes[info['inertia_matrix']]}")
+    con.out(f"  rho, g, depth:       {info['rho']} kg/m^3, {info['g']} m/s^2, "
+            f"{info['water_depth']} m")
+    short = all(len(d) > 0 for d in dofs) and len(dofs) <= 9
+    shown = ", ".join(
+        (f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in nz
+    )
+    con.out(f"  non-zero couplings:  {len(nz)} of {len(dofs) ** 2}: {shown}")
+    if info["findings"]:
+        con.out("  data-quality findings:")
+        for f in info["findings"]:
+            con.out(f"    [{f['severity']}] {f['message']}")
+    else:
+        con.out("  data-quality findings: none")
+    return EXIT_OK
+
+
+# ----------------------------------------------------------------------------- fit
+
+
+def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
+    write_model = _api("write_model")
+    cfg = _load_config(args)
+    path = _input_from_config(args, cfg, con)
+    out = _check_output(args.output, args.force)
+    if args.save_config:
+        _check_output(args.save_config, args.force)
+    hydro = _read_hydro(path, args, con)
+    kw = _fit_kwargs(args, hydro, cfg)
+    fit = _do_fit(hydro, kw, con, path)
+    write_model(fit, out, overwrite=args.force)
+    con.progress(f"wrote {out}")
+    if args.save_config:
+        _save_config(args.save_config, fit, args.force)
+        con.progress(f"wrote {args.save_config}")
+    if args.json:
+        _print_json(con, _fit_summary(fit, {"model_file": str(out)}))
+    elif not args.quiet:
+        con.out(_fit_table(fit))
+    return EXIT_OK
+
+
+# ----------------------------------------------------------------------------- check
+
+
+def _passivity_of(c: Any) -> tuple[bool | None, str]:
+    """Passivity of one diagonal coupling decided again, exactly, from num/den."""
+    try:
+        from .validate.passivity import siso_passivity
+    except ImportError:
+        return c.passive, "as recorded"
+    res = siso_passivity(c.num, c.den)
+    passive = getattr(res, "passive", None)
+    return (None if passive is None else bool(passive)), "exact test"
+
+
+def cmd_check(args: argparse.Namespace, con: _Console) -> int:
+    import numpy as np
+
+    fit = _read_model(args.model)
+    results: list[dict[str, Any]] = []
+    failures: list[str] = []
+    for row in _coupling_rows(fit):
+        key = tuple(row["coupling"].split(","))
+        c = fit.couplings[key]
+        stable = bool(np.all(np.real(np.linalg.eigvals(c.A)) < 0))
+        passive, how = (None, "not required") if not c.is_diagonal else _passivity_of(c)
+        r = {**row, "stable": stable, "passive": passive, "passivity_test": how, "failed": []}
+        if not stable:
+            r["failed"].append("unstable")
+        if c.is_diagonal and args.passive and passive is not True:
+            r["failed"].append("not passive")
+        for name, low in (("R2A", args.min_r2), ("R2B", args.min_r2)):
+            if low is not None and (row[name] is None or row[name] < low):
+                r["failed"].append(f"{name} < {low}")
+        if args.max_relerr is not None and (row["relerrK"] is None
+                                            or row["relerrK"] > args.max_relerr):
+            r["failed"].append(f"relerrK > {args.max_relerr}")
+        if r["failed"]:
+            failures.append(f"{row['coupling'].replace(',', '–')}: {', '.join(r['failed'])}")
+        results.append(r)
+    mimo: dict[str, Any] = {"checked": False}
+    if args.mimo:
+        mimo = _mimo_check(fit)
+        if mimo.get("passive") is False and args.passive:
+            failures.append("MIMO model: not passive")
+    ok = not failures
+    if args.json:
+        _print_json(con, {"cummins_version": __version__, "model": str(args.model),
+                          "source": dict(fit.source), "ok": ok, "couplings": results,
+                          "mimo": mimo, "failures": failures,
+                          "requirements": {"stable": True, "passive": args.passive,
+                                           "min_r2": args.min_r2, "max_relerr": args.max_relerr}})
+    else:
+        con.out(f"{args.model}: {len(results)} couplings, fitted by cummins {fit.version} on "
+                f"{dict(fit.source).get('file', '?')}")
+        con.out(_fit_table(fit))
+        if mimo.get("checked"):
+            con.out(f"MIMO passivity: {'passive' if mimo['passive'] else 'NOT passive'}"
+                    f" ({mimo.get('n_states')} states)")
+        elif args.mimo:
+            con.out(f"MIMO passivity: not checked ({mimo.get('reason')})")
+        if ok:
+            con.out("all requirements met")
+        else:
+            con.out("FAILED:")
+            for f in failures:
+                con.out(f"  {f}")
+    return EXIT_OK if ok else EXIT_REQUIREMENT
+
+
+def _mimo_check(fit: Any) -> dict[str, Any]:
+    try:
+        radiation_model = _api("radiation_model")
+        check_passivity = _api("check_passivity")
+    except MissingFeature as exc:
+        return {"checked": False, "reason": str(exc)}
+    model = radiation_model(fit)
+    res = check_passivity(model)
+    passive = getattr(res, "passive", res)
+    out = {"checked": True, "passive": bool(passive), "n_states": model.n_states}
+    for name in ("bands", "violations", "min_eigenvalue", "worst_omega"):
+        if hasattr(res, name):
+            out[name] = getattr(res, name)
+    return out
+
+
+# ----------------------------------------------------------------------------- simulate
+
+
+def _cummins_model(fit: Any, hydro: Any) -> Any:
+    return _api("cummins_model")(hydro, fit)
+
+
+def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
+    import numpy as np
+
+    out = _check_output(args.output, args.force)
+    fmt = args.output_format or ("csv" if out.suffix.lower() == ".csv" else "netcdf")
+    if args.duration <= 0 or args.dt <= 0 or args.dt >= args.duration:
+        raise UsageError("--duration and --dt must be > 0 with dt < duration")
+    regular = args.amplitude is not None
+    if regular and args.period is None:
+        raise UsageError("a regular wave needs --period (and --amplitude)")
+    if not regular and (args.hs is None or args.tp is None):
+        raise UsageError("give --hs and --tp for irregular waves, or --amplitude and --period "
+                         "for a regular wave")
+    fit = _read_model(args.model)
+    hydro = _hydro_for_model(fit, args, con)
+    simulate, wave_excitation = _api("simulate"), _api("wave_excitation")
+    model = _cummins_model(fit, hydro)
+    t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
+    wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
+    if regular:
+        wave.update(amplitude=args.amplitude, period=args.period)
+    else:
+        wave.update(hs=args.hs, tp=args.tp, spectrum=args.spectrum)
+        if args.gamma is not None:
+            wave["gamma"] = args.gamma
+    con.progress(f"simulating {args.duration:g} s at dt = {args.dt:g} s "
+                 f"({t.size} steps, {model.radiation.n_states} radiation states) ...")
+    t0 = time.perf_counter()
+    with _collect_warnings(con):
+        force = wave_excitation(hydro, t, **wave)
+        res = simulate(model, t, force=force)
+    dt = time.perf_counter() - t0
+    con.progress(f"simulated in {dt:.2f} s (real-time factor {args.duration / max(dt, 1e-9):.0f})")
+    meta = {
+        "cummins_version": __version__,
+        "model_file": str(args.model),
+        "source_sha256": dict(fit.source).get("sha256", ""),
+        "options": json.dumps(_jsonable({"wave": wave, "duration": args.duration, "dt": args.dt})),
+    }
+    _write_motions(res, out, fmt, meta, args.force)
+    con.progress(f"wrote {out}")
+    summary = _motion_summary(res)
+    if args.json:
+        _print_json(con, {**meta, "options": json.loads(meta["options"]), "output": str(out),
+                          "wall_time_s": dt, "statistics": summary})
+    elif not args.quiet:
+        con.out(f"{'DOF':<20} {'mean':>12} {'std':>12} {'max |x|':>12}")
+        for d, s in summary.items():
+            con.out(f"{d:<20} {s['mean']:>12.4g} {s['std']:>12.4g} {s['max_abs']:>12.4g}")
+    return EXIT_OK
+
+
+def _motion_var(res: Any) -> Any:
+    for name in ("displacement", "position", "motion", "xi", "x"):
+        if name in res:
+            return res[name]
+    raise ModelError(f"the simulation result has no displacement variable ({list(res.data_vars)})")
+
+
+def _motion_summary(res: Any) -> dict[str, dict[str, float]]:
+    import numpy as np
+
+    x = _motion_var(res)
+    dof_dim = [d for d in x.dims if d != "time"][0]
+    out = {}
+    for d in x[dof_dim].values:
+        v = np.asarray(x.sel({dof_dim: d}).values, dtype=float)
+        out[str(d)] = {"mean": float(v.mean()), "std": float(v.std()),
+                       "max_abs": float(np.abs(v).max())}
+    return out
+
+
+def _write_motions(res: Any, out: Path, fmt: str, meta: Mapping[str, str], force: bool) -> None:
+    from .io._files import atomic_output
+
+    res = res.copy()
+    res.attrs.update(meta)
+    with atomic_output(out, overwrite=force) as tmp:
+        if fmt == "netcdf":
+            res.to_netcdf(tmp)
+        else:
+            x = _motion_var(res)
+            dof_dim = [d for d in x.dims if d != "time"][0]
+            cols = {}
+            for name in res.data_vars:
+                v = res[name]
+                if v.dims == ("time", dof_dim) or set(v.dims) == {"time", dof_dim}:
+                    for d in v[dof_dim].values:
+                        cols[f"{name}:{d}"] = v.sel({dof_dim: d}).values
+            tvals = res["time"].values
+            with tmp.open("w", encoding="utf-8") as fh:
+                for k, v in meta.items():
+                    fh.write(f"# {k}: {v}\n")
+                fh.write(",".join(["time", *cols]) + "\n")
+                for k in range(tvals.size):
+                    fh.write(",".join([repr(float(tvals[k]))]
+                                      + [repr(float(c[k])) for c in cols.values()]) + "\n")
+
+
+# ----------------------------------------------------------------------------- export
+
+
+def cmd_export(args: argparse.Namespace, con: _Console) -> int:
+    out = _check_output(args.output, args.force)
+    fit = _read_model(args.model)
+    to = args.to
+    if to == "json":
+        from .io._files import atomic_output
+
+        data = _model_json(fit)
+        with atomic_output(out, overwrite=args.force) as tmp:
+            tmp.write_text(json.dumps(_jsonable(data), indent=1, allow_nan=False) + "\n",
+                           encoding="utf-8")
+    else:
+        if to == "hydrodyn":
+            _api("write_hydrodyn_ss")(_api("radiation_model")(fit), out, overwrite=args.force)
+        elif to == "bemio":
+            writer = _api("write_bemio_h5")
+            writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
+        elif to == "mss":
+            writer = _api("write_mss_abc")
+            writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
+    con.progress(f"wrote {out}")
+    if args.json:
+        _print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
+                          "source": dict(fit.source)})
+    return EXIT_OK
+
+
+def _model_json(fit: Any) -> dict[str, Any]:
+    """A plain JSON form of a fit: every coupling's K̂ as num/den and (A, B, C, D)."""
+    return {
+        "cummins_model_json": 1,
+        "cummins_version": __version__,
+        "fit_version": fit.version,
+        "source": dict(fit.source),
+        "options": dict(fit.options),
+        "dofs": list(fit.dofs),
+        "ainf_mode": fit.ainf_mode,
+        "symmetric": fit.symmetric,
+        "added_mass_inf": fit.added_mass_inf,
+        "couplings": [
+            {
+                "influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof,
+                "order": c.order, "num": c.num, "den": c.den, "A": c.A, "B": c.B, "C": c.C,
+                "D": c.D, "stable": c.stable, "passive": c.passive, "metrics": dict(c.metrics),
+                "band": list(c.band), "added_mass_inf": c.added_mass_inf,
+                "ainf_estimated": c.ainf_estimated,
+                "dropped": [list(d) for d in c.dropped],
+            }
+            for c in fit.couplings.values()
+        ],
+    }
+
+
+# ----------------------------------------------------------------------------- report
+
+
+def _need_matplotlib() -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError as exc:
+        raise MissingFeature(
+            "the report needs matplotlib: pip install 'cummins[plot]'"
+        ) from exc
+
+
+def _try_cummins_model(fit: Any, hydro: Any, con: _Console) -> Any:
+    if not all(n in hydro for n in ("inertia_matrix", "hydrostatic_stiffness")):
+        return None
+    try:
+        return _cummins_model(fit, hydro)
+    except MissingFeature:
+        return None
+    except CumminsError as exc:
+        con.warn(f"no whole-body model for the report: {exc}")
+        return None
+
+
+def cmd_report(args: argparse.Namespace, con: _Console) -> int:
+    from .report import write_report
+
+    _need_matplotlib()
+    cfg = _load_config(args)
+    out = _check_output(args.output, args.force)
+    if args.save_config:
+        _check_output(args.save_config, args.force)
+    if args.model:
+        fit = _read_model(args.model)
+        if args.file is not None:
+            args.data = args.file
+        hydro = _hydro_for_model(fit, args, con)
+    else:
+        path = _input_from_config(args, cfg, con)
+        hydro = _read_hydro(path, args, con)
+        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path)
+    if args.save_config:
+        _save_config(args.save_config, fit, args.force)
+    model = _try_cummins_model(fit, hydro, con)
+    con.progress(f"drawing {len(fit.couplings)} couplings ...")
+    t0 = time.perf_counter()
+    with _collect_warnings(con):
+        write_report(hydro, fit, out, model=model, overwrite=args.force,
+                     options={"command": "report", "model": args.model})
+    con.progress(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+    if args.json:
+        _print_json(con, _fit_summary(fit, {"report": str(out)}))
+    return EXIT_OK
+
+
+# ----------------------------------------------------------------------------- demo
+
+
+def example_path() -> Any:
+    """The bundled semi-submersible of the paper (section 10.1), WAMIT ``semisub.1``."""
+    from importlib import resources
+
+    return resources.files("cummins") / "examples" / "semisub" / "semisub.1"
+
+
+def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
+    from importlib import resources
+
+    write_model = _api("write_model")
+    _need_matplotlib()
+    from .report import write_report
+
+    cfg = _load_config(args)
+    outdir = Path(args.output)
+    if outdir.exists() and not outdir.is_dir():
+        raise OutputError(f"{outdir}: exists and is not a folder")
+    names = {"model": "semisub-model.nc", "report": "report.html", "summary": "summary.json",
+             "config": "run.toml"}
+    if outdir.is_dir():
+        clash = [n for n in names.values() if (outdir / n).exists()]
+        if clash and not args.force:
+            raise OutputError(f"{outdir}: already holds {', '.join(clash)}; pass --force to "
+                              "replace them or choose another folder")
+    else:
+        parent = outdir.parent if str(outdir.parent) else Path(".")
+        if not parent.is_dir():
+            raise OutputError(f"{parent}: the parent folder does not exist")
+        outdir.mkdir()
+    for n in names.values():
+        _check_output(outdir / n, True)
+    t_all = time.perf_counter()
+    steps: dict[str, Any] = {}
+    with resources.as_file(example_path()) as src:
+        hydro = _read_hydro(src, args, con)
+        kw = _fit_kwargs(args, hydro, cfg)
+        fit = _do_fit(hydro, kw, con, src)
+        # the recorded path is the installed package's; keep it but say what it is
+        model_file = outdir / names["model"]
+        write_model(fit, model_file, overwrite=True)
+        steps["model"] = str(model_file)
+        _save_config(outdir / names["config"], fit, True)
+        steps["config"] = str(outdir / names["config"])
+        model = _try_cummins_model(fit, hydro, con)
+        if model is None:
+            steps["whole_body_model"] = (
+                "skipped: the bundled data have no inertia matrix (WAMIT .frc)"
+                if "inertia_matrix" not in hydro else "skipped: not available in this version"
+            )
+        else:
+            steps["whole_body_model"] = {"states": model.radiation.n_states}
+        con.progress(f"drawing {len(fit.couplings)} couplings ...")
+        with _collect_warnings(con):
+            write_report(hydro, fit, outdir / names["report"], model=model, overwrite=True,
+                         options={"command": "demo"})
+        steps["report"] = str(outdir / names["report"])
+    summary = _fit_summary(fit, {"outputs": steps,
+                                 "wall_time_s": time.perf_counter() - t_all,
+                                 "example": "semi-submersible, Perez & Fossen (2009) 10.1"})
+    from .io._files import atomic_output
+
+    with atomic_output(outdir / names["summary"], overwrite=True) as tmp:
+        tmp.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n",
+                       encoding="utf-8")
+    if args.json:
+        _print_json(con, summary)
+    elif not args.quiet:
+        con.out(_fit_table(fit))
+        con.out("")
+        con.out(f"wrote {outdir}/: {', '.join(names.values())}")
+        con.out(f"open {outdir / names['report']} in a browser")
+    return EXIT_OK
+
+
+# ----------------------------------------------------------------------------- parser
+
+_MAIN_EPILOG = """\
+commands work together:
+  cummins inspect semisub.1                      what the file holds, data-quality warnings
+  cummins fit semisub.1 -o model.nc              fit every non-zero coupling, save the model
+  cummins check model.nc                         stable? passive? (exit 1 if not)
+  cummins report semisub.1 -o report.html        fit and write the HTML report
+  cummins simulate model.nc --hs 3 --tp 9 --duration 3600 -o motions.nc
+  cummins export model.nc --to hydrodyn -o semisub.ss
+  cummins demo -o demo-out                       the whole pipeline on the bundled example
+
+exit codes:
+""" + "\n".join(f"  {k:<4} {v}" for k, v in EXIT_CODES.items()) + """
+
+Errors are one line on stderr ("cummins: error: ..."); --debug shows the traceback.
+Progress goes to stderr (silence it with --quiet), results to stdout (--json for scripts).
+"""
+
+_FIT_EPILOG = """\
+examples:
+  cummins fit semisub.1 -o model.nc
+  cummins fit semisub.1 -o model.nc --order 33=8 15=5 --band 0.05 1.4
+  cummins fit supply.mat -o model.nc --ainf estimate
+  cummins fit semisub.1 -o model.nc --save-config run.toml   # record every choice
+  cummins fit --config run.toml -o again.nc                   # repeat the run exactly
+  cummins fit semisub.1 -o model.nc --set max_iterations=50    # any fit_radiation option
+
+couplings are named by two 1-based DOF indices ("33", "15") or two DOF names
+("Heave,Heave"). A run config (TOML) has the tables [input] (file, format, sha256), [fit]
+(fit_radiation options) and [fit.order] ("Heave,Heave" = 8, ...).
+"""
+
+_CHECK_EPILOG = """\
+requirements: every coupling stable; every diagonal coupling passive (decided again exactly
+from the stored coefficients; --no-passive to skip); optional metric thresholds.
+examples:
+  cummins check model.nc
+  cummins check model.nc --min-r2 0.99 --max-relerr 0.02 --json
+exit status 1 when a requirement fails.
+"""
+
+_SIM_EPILOG = """\
+examples:
+  cummins simulate model.nc --hs 3 --tp 9 --duration 3600 -o motions.nc
+  cummins simulate model.nc --hs 3 --tp 9 --spectrum pm --heading 90 -o motions.csv
+  cummins simulate model.nc --amplitude 1 --period 10 --duration 600 -o regular.nc
+The data the model was fitted on (for M, G and the excitation) are read from the file recorded
+in the model, or from --data.
+"""
+
+_EXPORT_EPILOG = """\
+examples:
+  cummins export model.nc --to hydrodyn -o semisub.ss       OpenFAST HydroDyn state space
+  cummins export model.nc --to bemio -o semisub.h5          WEC-Sim BEMIO tree + state space
+  cummins export model.nc --to mss -o semisubABC.mat        MSS vesselABC (MSS axes)
+  cummins export model.nc --to json -o model.json           plain JSON of every coupling
+Outputs are written atomically and never over an existing file without --force.
+"""
+
+_REPORT_EPILOG = """\
+examples:
+  cummins report semisub.1 -o report.html                   fit with defaults, then report
+  cummins report semisub.1 -o report.html --config run.toml
+  cummins report --model model.nc -o report.html            report a saved model
+The page is self-contained (figures embedded, no network): open it from disk.
+"""
+
+_DEMO_EPILOG = """\
+example:
+  cummins demo -o demo-out
+Fits the bundled semi-submersible of Perez & Fossen (2009, section 10.1; WAMIT data from the
+Marine Systems Simulator) and writes semisub-model.nc, report.html, summary.json and run.toml
+into the folder.
+"""
+
+
+def _common() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(add_help=False)
+    g = p.add_argument_group("general options")
+    g.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="no progress or warnings on stderr (errors are still printed)")
+    g.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                   help="log diagnostics on stderr (-vv for iteration details)")
+    g.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                   help="show the traceback of an error")
+    return p
+
+
+def _reader_opts(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("reading the data")
+    g.add_argument("--format", choices=["wamit", "capytaine", "mss", "nemoh", "bemio", "cummins"],
+                   help="force the input format instead of sniffing it")
+    g.add_argument("--rho", type=float, help="water density [kg/m^3] if the file lacks it")
+    g.add_argument("--g", type=float, help="gravity [m/s^2] if the file lacks it")
+    g.add_argument("--ulen", type=float, help="WAMIT length scale ULEN [m] if the file lacks it")
+
+
+def _fit_opts(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("fit options (override the config's [fit] table)")
+    g.add_argument("--config", metavar="TOML", help="read run options from a TOML run config")
+    g.add_argument("--save-config", metavar="TOML",
+                   help="write every choice of this run (with the orders chosen) to a TOML file")
+    g.add_argument("--order", nargs="+", metavar="N",
+                   help="'auto' (default), one order for all, or COUPLING=N pairs (33=8 15=5)")
+    g.add_argument("--max-order", type=int, metavar="N", help="highest order the search tries")
+    g.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
+                   help="frequency band to fit [rad/s]")
+    g.add_argument("--ainf", choices=["data", "estimate"],
+                   help="A∞ from the data, or estimated jointly (section 9; automatic when the "
+                        "data have none)")
+    g.add_argument("--couplings", nargs="+", metavar="IJ",
+                   help="fit only these couplings (33 15 or Heave,Heave ...)")
+    g.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="any other fit_radiation option (VALUE in TOML syntax); repeatable")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = _common()
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(
+        prog="cummins",
+        description="Identify state-space fluid-memory models for the Cummins equation from "
+                    "frequency-domain BEM data (Perez & Fossen 2009), check, simulate, export "
+                    "and report them.",
+        epilog=_MAIN_EPILOG, formatter_class=fmt, parents=[common],
+    )
+    parser.add_argument("--version", action="version", version=f"cummins {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("inspect", parents=[common], formatter_class=fmt,
+                       help="show what a hydrodynamic data file holds",
+                       description="Show the DOFs, frequencies, what the file holds (A∞, A(0), "
+                                   "excitation, hydrostatics, inertia), the non-zero couplings "
+                                   "and the data-quality findings.",
+                       epilog="examples:\n  cummins inspect semisub.1\n"
+                              "  cummins inspect barge.nc --json | jq .nonzero_couplings\n")
+    p.add_argument("file", help="WAMIT .1, Capytaine/cummins .nc, MSS .mat, BEMIO .h5 or a "
+                                "Nemoh folder")
+    p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    _reader_opts(p)
+    p.set_defaults(func=cmd_inspect)
+
+    p = sub.add_parser("fit", parents=[common], formatter_class=fmt,
+                       help="fit every non-zero coupling and save the model",
+                       description="Fit K̂_ij(s) for every non-zero coupling (zero at s = 0, "
+                                   "relative degree 1, stable, diagonal passive) and write the "
+                                   "model file (coefficients, metrics, options, input hash).",
+                       epilog=_FIT_EPILOG)
+    p.add_argument("file", nargs="?", help="hydrodynamic data (or give it in --config [input])")
+    p.add_argument("-o", "--output", required=True, metavar="MODEL.nc", help="model file to write")
+    p.add_argument("--force", action="store_true", help="replace existing output files")
+    p.add_argument("--json", action="store_true", help="print a per-coupling JSON summary")
+    _fit_opts(p)
+    _reader_opts(p)
+    p.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser("check", parents=[common], formatter_class=fmt,
+                       help="check stability, passivity and metrics of a saved model",
+                       description="Check a saved model against the requirements; exit 1 if "
+                                   "one fails.", epilog=_CHECK_EPILOG)
+    p.add_argument("model", help="model file written by 'cummins fit'")
+    p.add_argument("--min-r2", type=float, metavar="X", help="require R²A and R²B >= X")
+    p.add_argument("--max-relerr", type=float, metavar="X", help="require relerrK <= X")
+    p.add_argument("--no-passive", dest="passive", action="store_false",
+                   help="do not require passivity of the diagonal couplings")
+    p.add_argument("--no-mimo", dest="mimo", action="store_false",
+                   help="skip the exact MIMO passivity test of the assembled model")
+    p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("simulate", parents=[common], formatter_class=fmt,
+                       help="simulate the Cummins equation in waves",
+                       description="Simulate the whole-body Cummins model (4) in irregular "
+                                   "(JONSWAP/Pierson-Moskowitz) or regular waves.",
+                       epilog=_SIM_EPILOG)
+    p.add_argument("model", help="model file written by 'cummins fit'")
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="motions file (.nc NetCDF, .csv)")
+    p.add_argument("--output-format", choices=["netcdf", "csv"],
+                   help="output format (default from the suffix)")
+    p.add_argument("--data", metavar="FILE", help="hydrodynamic data (default: as recorded in "
+                                                  "the model)")
+    g = p.add_argument_group("waves")
+    g.add_argument("--hs", type=float, help="significant wave height [m]")
+    g.add_argument("--tp", type=float, help="peak period [s]")
+    g.add_argument("--spectrum", choices=["jonswap", "pm"], default="jonswap",
+                   help="wave spectrum (default jonswap)")
+    g.add_argument("--gamma", type=float, help="JONSWAP peak enhancement (default 3.3)")
+    g.add_argument("--amplitude", type=float, help="regular wave amplitude [m] (with --period)")
+    g.add_argument("--period", type=float, help="regular wave period [s]")
+    g.add_argument("--heading", type=float, default=0.0, help="wave heading [deg] (default 0)")
+    g.add_argument("--seed", type=int, default=0, help="random seed of the phases (default 0)")
+    g.add_argument("--duration", type=float, default=3600.0, help="duration [s] (default 3600)")
+    g.add_argument("--dt", type=float, default=0.1, help="time step [s] (default 0.1)")
+    p.add_argument("--force", action="store_true", help="replace an existing output file")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    _reader_opts(p)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("export", parents=[common], formatter_class=fmt,
+                       help="export a model to HydroDyn, WEC-Sim BEMIO, MSS or JSON",
+                       description="Export a saved model to the tools engineers run.",
+                       epilog=_EXPORT_EPILOG)
+    p.add_argument("model", help="model file written by 'cummins fit'")
+    p.add_argument("--to", required=True, choices=["hydrodyn", "bemio", "mss", "json"],
+                   help="target format")
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
+    p.add_argument("--data", metavar="FILE",
+                   help="hydrodynamic data for bemio/mss (default: as recorded in the model)")
+    p.add_argument("--force", action="store_true", help="replace an existing output file")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    _reader_opts(p)
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("report", parents=[common], formatter_class=fmt,
+                       help="write the self-contained HTML report of a fit",
+                       description="Fit (or read a saved model) and write one self-contained "
+                                   "HTML page: data summary and warnings, couplings table, "
+                                   "every figure, options, version and input hash.",
+                       epilog=_REPORT_EPILOG)
+    p.add_argument("file", nargs="?", help="hydrodynamic data")
+    p.add_argument("-o", "--output", required=True, metavar="REPORT.html", help="page to write")
+    p.add_argument("--model", metavar="MODEL.nc", help="report this saved model instead of fitting")
+    p.add_argument("--force", action="store_true", help="replace existing output files")
+    p.add_argument("--json", action="store_true", help="print a per-coupling JSON summary")
+    _fit_opts(p)
+    _reader_opts(p)
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("demo", parents=[common], formatter_class=fmt,
+                       help="run the whole pipeline on the bundled semi-submersible",
+                       description="Fit, model and report the bundled semi-submersible.",
+                       epilog=_DEMO_EPILOG)
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write into")
+    p.add_argument("--force", action="store_true", help="replace files in the folder")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--config", metavar="TOML", help="fit options from a TOML run config")
+    p.set_defaults(func=cmd_demo, file=None, format=None, rho=None, g=None, ulen=None)
+    return parser
+
+
+# ----------------------------------------------------------------------------- main
+
+
+def _exit_code(exc: BaseException) -> int:
+    if isinstance(exc, RequirementFailed):
+        return EXIT_REQUIREMENT
+    if isinstance(exc, UsageError):
+        return EXIT_USAGE
+    if isinstance(exc, (OutputError, FileExistsError)):
+        return EXIT_OUTPUT
+    if isinstance(exc, MissingFeature):
+        return EXIT_MISSING
+    if isinstance(exc, FitError):
+        return EXIT_FIT
+    if isinstance(exc, ModelError):
+        return EXIT_MODEL
+    if isinstance(exc, (FileFormatError, HydroDataError, FileNotFoundError, IsADirectoryError,
+                        NotADirectoryError, PermissionError, OSError)):
+        return EXIT_INPUT
+    return EXIT_INTERNAL
+
+
+@contextlib.contextmanager
+def _logging(level: int) -> Iterator[None]:
+    logger = logging.getLogger("cummins")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("cummins: %(name)s: %(message)s"))
+    old_level, old_prop = logger.level, logger.propagate
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    logger.propagate = False
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(old_level)
+        logger.propagate = old_prop
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``cummins`` command line; returns the exit code (see :data:`EXIT_CODES`)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) and usage errors (2)
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_USAGE
+    for name, default in (("quiet", False), ("verbose", 0), ("debug", False)):
+        if not hasattr(args, name):
+            setattr(args, name, default)
+    if getattr(args, "func", None) is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    con = _Console(quiet=args.quiet)
+    level = logging.ERROR if args.quiet else (
+        logging.WARNING if not args.verbose else logging.INFO if args.verbose == 1 else logging.DEBUG)
+    func: Callable[[argparse.Namespace, _Console], int] = args.func
+    with _logging(level):
+        try:
+            return func(args, con)
+        except KeyboardInterrupt:
+            con.error("interrupted")
+            return EXIT_INTERRUPT
+        except Exception as exc:
+            code = _exit_code(exc)
+            if args.debug:
+                traceback.print_exc(file=sys.stderr)
+            msg = str(exc) or type(exc).__name__
+            if code == EXIT_INTERNAL:
+                msg = f"internal error ({type(exc).__name__}: {msg}); rerun with --debug and " \
+                      "report it"
+            elif isinstance(exc, OSError) and not isinstance(exc, CumminsError) and exc.filename:
+                msg = f"{exc.filename}: {exc.strerror or msg}"
+            con.error(msg)
+            if code == EXIT_USAGE:
+                print(f"(see 'cummins {args.command} --help')", file=sys.stderr)
+            return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
