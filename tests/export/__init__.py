@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from cummins.models import CouplingFit, RadiationFit, RadiationModel
-from cummins.realize import realize
+from cummins.realize import radiation_model, realize
 
 
 def known_coupling(i: str, j: str, modes: list[tuple[float, float, float]]) -> CouplingFit:
@@ -64,43 +64,8 @@ def known_fit(dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, 
 
 
 def assemble(fit: RadiationFit) -> RadiationModel:
-    """MIMO model with states grouped by radiating DOF (cummins.realize.radiation_model if present)."""
-    try:
-        from cummins.realize import radiation_model
-    except ImportError:
-        radiation_model = None
-    if radiation_model is not None:
-        return radiation_model(fit)
-    dofs = list(fit.dofs)
-    As, rows_b, cols_c, sd, blocks = [], [], [], [], {}
-    start = 0
-    for jj, j in enumerate(dofs):
-        for ii, i in enumerate(dofs):
-            f = fit.get(i, j)
-            if f is None:
-                continue
-            k = f.order
-            As.append(f.A)
-            rows_b.append((start, k, jj, f.B[:, 0]))
-            cols_c.append((start, k, ii, f.C[0]))
-            sd += [jj] * k
-            blocks[(i, j)] = (start, start + k)
-            start += k
-    N = start
-    A = np.zeros((N, N))
-    s = 0
-    for a in As:
-        A[s : s + a.shape[0], s : s + a.shape[0]] = a
-        s += a.shape[0]
-    B = np.zeros((N, len(dofs)))
-    C = np.zeros((len(dofs), N))
-    for st, k, jj, b in rows_b:
-        B[st : st + k, jj] = b
-    for st, k, ii, c in cols_c:
-        C[ii, st : st + k] = c
-    return RadiationModel(
-        A=A, B=B, C=C, D=np.zeros((len(dofs), len(dofs))), dofs=tuple(dofs), state_dof=np.array(sd), blocks=blocks
-    )
+    """The MIMO model of ``fit``, states grouped by radiating DOF (cummins.realize.radiation_model)."""
+    return radiation_model(fit)
 
 
 def transfer(fit: RadiationFit, omega: np.ndarray) -> np.ndarray:
