@@ -682,7 +682,7 @@ def simulate_convolution(
     h2, h24 = 0.5 * dt, 0.25 * dt * dt
     flat = Vp.reshape(-1)
     for k in range(1, N):
-        hist = Kflat @ flat[(k - 1) * n : (k - 1 + m) * n] if m else 0.0
+        hist = Kflat @ flat[k * n : (k + m) * n] if m else 0.0  # v_{k-m} .. v_{k-1}
         xp = x + dt * v + h24 * a
         vp = v + h2 * a
         a = Sinv @ (F[k] - hist - Cimp @ vp - Gt @ xp)
