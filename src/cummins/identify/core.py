@@ -586,6 +586,60 @@ def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
     return num
 
 
+def _passivity_info(num: np.ndarray, den: np.ndarray, min_key: str) -> dict[str, Any]:
+    res = _passivity(num, den)
+    out: dict[str, Any] = {
+        "passive_after": bool(_result_get(res, "passive", 0)),
+        min_key: float(_result_get(res, "min_value", 3)),
+    }
+    if not out["passive_after"]:
+        out["passivity_violation_bands"] = [
+            [float(a), float(b)] for a, b in _result_get(res, "bands", 1)
+        ]
+    return out
+
+
+def enforce_passive_numerator(
+    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """Decide passivity of a diagonal K̂ = num/den exactly and enforce it if needed.
+
+    Uses :func:`cummins.validate.passivity.siso_passivity` (exact over 0 < ω < ∞) and
+    :func:`cummins.validate.passivity.enforce_siso_passivity` (minimal change of the residues,
+    poles kept, zero at s = 0 kept).
+
+    Returns
+    -------
+    num, info
+        The (possibly new) numerator [SI] and ``passive_after`` (certified by the exact test),
+        ``passivity_enforced``, ``passivity_min_before``, ``passivity_violation_bands``,
+        ``passivity_enforcement`` (the enforcement's own report), ``passivity_min_after``.
+    """
+    w, k, wt = _check_data(omega, K, weights)
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    info = _passivity_info(num, den, "passivity_min_before")
+    if info["passive_after"]:
+        info["passivity_enforced"] = False
+        return num, info
+    from ..validate.passivity import enforce_siso_passivity
+
+    Ar, Br, Cr, _ = realize(num, den)
+    n = den.size - 1
+    Cn, pinfo = enforce_siso_passivity(Ar, Br, Cr, w, k, weights=None if weights is None else np.sqrt(wt))
+    Cn = np.asarray(Cn, dtype=float).reshape(1, n)
+    num_new = _ss_to_num(Ar, Br, Cn)
+    num_new[-1] = 0.0
+    after = _passivity_info(num_new, den, "passivity_min_after")
+    info["passivity_enforced"] = True
+    info["passivity_enforcement"] = _jsonable(pinfo)
+    info["passive_after"] = after["passive_after"]
+    info["passivity_min_after"] = after["passivity_min_after"]
+    if not after["passive_after"]:
+        info["passivity_violation_bands_after"] = after["passivity_violation_bands"]
+    return num_new, info
+
+
 def make_coupling_fit(
     influenced: str,
     radiating: str,
@@ -670,36 +724,23 @@ def make_coupling_fit(
         )
 
     passive: bool | None = None
-    diagonal = influenced == radiating
-    if diagonal:
-        res = _passivity(num, den)
-        passive = bool(_result_get(res, "passive", 0))
-        extra["passivity_min_before"] = float(_result_get(res, "minimum", 2))
-        if not passive:
-            bands = _result_get(res, "bands", 1)
-            extra["passivity_violation_bands"] = [[float(a), float(b)] for a, b in bands]
-        if not passive and enforce_passivity:
-            from ..validate.passivity import enforce_siso_passivity
-
-            before = fit_metrics(
-                w, A_data, B_data, added_mass_inf, evaluate(num, den, w), K=k
-            )
-            Cn, pinfo = enforce_siso_passivity(Ar, Br, Cr, w, k, weights=wt)
-            Cn = np.asarray(Cn, dtype=float).reshape(1, n)
-            num_new = _ss_to_num(Ar, Br, Cn)
-            num_new[-1] = 0.0
-            res2 = _passivity(num_new, den)
-            passive = bool(_result_get(res2, "passive", 0))
-            after = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num_new, den, w), K=k)
-            extra["passivity_enforced"] = True
-            extra["passivity_enforcement"] = _jsonable(pinfo)
-            extra["relerrK_before_enforcement"] = float(before["relerrK"])
-            extra["enforcement_cost_relerrK"] = float(after["relerrK"] - before["relerrK"])
-            extra["passivity_min_after"] = float(_result_get(res2, "minimum", 2))
-            num = num_new
-            Ar, Br, Cr, Dr = realize(num, den)
+    if influenced == radiating:
+        if enforce_passivity:
+            num_p, pinfo = enforce_passive_numerator(w, k, num, den, weights=wt)
         else:
-            extra.setdefault("enforcement_cost_relerrK", 0.0)
+            num_p, pinfo = num, _passivity_info(num, den, "passivity_min_before")
+        passive = bool(pinfo.pop("passive_after"))
+        if pinfo.get("passivity_enforced"):
+            before = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num, den, w), K=k)
+            after = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num_p, den, w), K=k)
+            pinfo["relerrK_before_enforcement"] = float(before["relerrK"])
+            pinfo["enforcement_cost_relerrK"] = float(after["relerrK"] - before["relerrK"])
+            num = num_p
+            Ar, Br, Cr, Dr = realize(num, den)
+        # information from an earlier enforcement (order selection) is kept
+        for key_, val_ in pinfo.items():
+            extra.setdefault(key_, val_)
+        extra.setdefault("enforcement_cost_relerrK", 0.0)
 
     kh = evaluate(num, den, w)
     metrics = fit_metrics(w, A_data, B_data, added_mass_inf, kh, K=k)

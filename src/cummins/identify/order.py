@@ -1,0 +1,238 @@
+"""Order selection (8.3.3): from n = 2 upward, judging A, B and K, with the peak guard.
+
+The stopping rule of the MATLAB toolbox stops when *either* R²(A) or R²(B) passes and returns
+OrdMax + 1 when nothing passes (DESIGN.md). Here an order is accepted only when
+
+- R²(A) ≥ ``r2_min`` **and** R²(B) ≥ ``r2_min`` **and** relerrK ≤ ``tolerance``,
+- the model is stable after the stabilisation step (8.3.4), and
+- on the dense grid 1e-4…1e3 rad/s, max|K̂(jω)| ≤ 1.1 · max|K(jω_data)| (DESIGN.md: fits that
+  "win" on the data points with poles far above the band or nearly undamped spike between or
+  beyond the data).
+
+The lowest accepted order is returned. When none passes, the best *judged* order (lowest
+relerrK among those that pass the guard and are stable) is returned and ``info`` says so;
+the search also stops early when relerrK has not improved by ``min_gain`` over ``patience``
+successive orders (it is then a plateau, 8.3.3), and every judged order is on the curve.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import FitError
+from ..validate.metrics import fit_metrics
+from .core import GUARD_FACTOR, RationalFit, check_order, fit_rational, peak_ratio, stabilize
+
+__all__ = ["OrderChoice", "select_order", "judge_order"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class OrderChoice:
+    """Result of :func:`select_order`.
+
+    Attributes
+    ----------
+    fit
+        The rational fit of the chosen order (stabilised).
+    num, den
+        Its stabilised numerator and denominator [SI].
+    curve
+        ``{"order", "relerrK", "R2A", "R2B", "peak_ratio", "stable", "accepted"}`` lists.
+    info
+        ``order_rule`` ("lowest accepted order", "best judged order: no order met ...", or
+        "given"), ``iterations``, ``converged``.
+    """
+
+    fit: RationalFit
+    num: np.ndarray
+    den: np.ndarray
+    curve: dict[str, list[Any]] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def judge_order(
+    omega: np.ndarray,
+    K: np.ndarray,
+    added_mass: np.ndarray,
+    damping: np.ndarray,
+    added_mass_inf: float,
+    n: int,
+    *,
+    weights: Any = None,
+    max_iter: int = 30,
+    tolerance: float = 0.01,
+    r2_min: float = 0.99,
+    passive: bool = False,
+) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
+    """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
+
+    With ``passive`` (diagonal couplings), an order whose stable fit passes is then made
+    passive (:func:`cummins.validate.passivity.enforce_siso_passivity`, poles kept) and judged
+    again: what is accepted is the model that leaves :func:`fit_radiation`, not a model that
+    enforcement would later degrade.
+    """
+    from .core import evaluate
+
+    rf = fit_rational(omega, K, n, weights=weights, max_iter=max_iter)
+    num, den, _ = stabilize(omega, K, rf.num, rf.den, weights=weights)
+    stable = bool(np.all(np.roots(den).real < 0))
+
+    def judge(num_: np.ndarray) -> tuple[dict[str, float], float, bool]:
+        m_ = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_, den, omega), K=K)
+        pk_ = peak_ratio(num_, den, K)
+        ok_ = bool(
+            stable
+            and pk_ <= GUARD_FACTOR
+            and m_["R2A"] >= r2_min
+            and m_["R2B"] >= r2_min
+            and m_["relerrK"] <= tolerance
+        )
+        return m_, pk_, ok_
+
+    m, pk, accepted = judge(num)
+    raw = float(m["relerrK"])
+    enforced = False
+    extra: dict[str, Any] = {}
+    if passive and stable and accepted:
+        from .core import enforce_passive_numerator
+
+        num_p, extra = enforce_passive_numerator(omega, K, num, den, weights=weights)
+        if extra.get("passivity_enforced"):
+            enforced = True
+            num = num_p
+            m, pk, accepted = judge(num)
+            accepted = accepted and bool(extra.get("passive_after", False))
+            extra["relerrK_before_enforcement"] = raw
+            extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - raw
+    row = {
+        "order": int(n),
+        "relerrK": float(m["relerrK"]),
+        "R2A": float(m["R2A"]),
+        "R2B": float(m["R2B"]),
+        "peak_ratio": float(pk),
+        "stable": stable,
+        "accepted": accepted,
+        "relerrK_unconstrained": raw,
+        "enforced": enforced,
+        "_extra": extra,
+    }
+    return rf, num, den, row
+
+
+def select_order(
+    omega: np.ndarray,
+    K: np.ndarray,
+    added_mass: np.ndarray,
+    damping: np.ndarray,
+    added_mass_inf: float,
+    *,
+    order: Any = "auto",
+    max_order: int = 20,
+    min_order: int = 2,
+    tolerance: float = 0.01,
+    r2_min: float = 0.99,
+    weights: Any = None,
+    max_iter: int = 30,
+    patience: int = 4,
+    min_gain: float = 0.05,
+    passive: bool = False,
+) -> OrderChoice:
+    """Choose the order of one coupling (see the module docstring for the rule).
+
+    Parameters
+    ----------
+    omega, K, added_mass, damping
+        Retained data [rad/s, SI].
+    added_mass_inf
+        A∞ [SI] (for Â, eq. (52)).
+    order
+        ``"auto"`` or an int (then that order is fitted, judged and returned).
+    max_order, min_order
+        Search range; orders the data cannot determine (2n − 1 ≥ 2N) are not tried.
+    tolerance
+        relerrK an accepted order must meet.
+    r2_min
+        R²(A) and R²(B) an accepted order must meet.
+    patience, min_gain
+        Stop after ``patience`` successive orders that lower the best relerrK by less than
+        the fraction ``min_gain``.
+    passive
+        Judge the passive model (diagonal couplings; see :func:`judge_order`).
+
+    Returns
+    -------
+    OrderChoice
+    """
+    common = dict(
+        weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive
+    )
+    curve: dict[str, list[Any]] = {k: [] for k in _CURVE_KEYS}
+    if not isinstance(order, str):
+        n = check_order(order, np.asarray(omega).size)
+        rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n, **common)
+        info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
+        info.update(row.pop("_extra"))
+        return OrderChoice(rf, num, den, {}, info)
+    if order != "auto":
+        raise FitError(f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}")
+    npts = np.asarray(omega).size
+    top = min(int(max_order), npts)  # 2n − 1 < 2N
+    if top < min_order:
+        raise FitError(
+            f"only {npts} frequencies: not enough to determine even order {min_order}; "
+            "supply more data"
+        )
+    best: tuple[float, int] | None = None
+    best_item = None
+    first_ok = None
+    since = 0
+    for n in range(int(min_order), top + 1):
+        rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n, **common)
+        for k in curve:
+            curve[k].append(row[k])
+        log.debug("order %d: %s", n, row)
+        usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
+        if row["accepted"]:
+            first_ok = (rf, num, den, row["_extra"])
+            break
+        if usable:
+            if best is None or row["relerrK"] < best[0] * (1 - min_gain):
+                since = 0
+            else:
+                since += 1
+            if best is None or row["relerrK"] < best[0]:
+                best, best_item = (row["relerrK"], n), (rf, num, den, row["_extra"])
+        elif best is not None:
+            since += 1
+        if since >= patience:
+            log.debug("order search stopped at %d: no gain over %d orders", n, patience)
+            break
+    if first_ok is not None:
+        rf, num, den, extra = first_ok
+        rule = "lowest accepted order"
+    elif best_item is not None:
+        rf, num, den, extra = best_item
+        rule = (
+            f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
+            f"R2A and R2B >= {r2_min} and the peak guard"
+        )
+    else:
+        raise FitError(
+            "no judged order was stable and within the peak guard "
+            f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve['order']}"
+        )
+    info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
+    info.update(extra)
+    return OrderChoice(rf, num, den, curve, info)
+
+
+_CURVE_KEYS = (
+    "order", "relerrK", "R2A", "R2B", "peak_ratio", "stable", "accepted",
+    "relerrK_unconstrained", "enforced",
+)

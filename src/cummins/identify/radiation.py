@@ -1,0 +1,345 @@
+"""fit_radiation / fit_coupling: the practical algorithm of section 8.4, every step automatic."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ..conventions import DIM_INFLUENCED
+from ..errors import FitError, HydroDataError
+from ..hydro import SYMMETRY_TOLERANCE, nonzero_couplings
+from ..models import CouplingFit, RadiationFit
+from .core import evaluate, make_coupling_fit
+from .order import select_order
+from .prepare import prepare_coupling, residual_outliers
+
+__all__ = ["fit_radiation", "fit_coupling", "apply_mimo_passivity", "is_reciprocal"]
+
+log = logging.getLogger(__name__)
+
+_PASSIVITY = ("diagonal", "check", "mimo")
+_AINF = ("auto", "data", "estimate")
+
+
+def is_reciprocal(hydro: xr.Dataset, *, tolerance: float = SYMMETRY_TOLERANCE) -> bool:
+    """A_ij = A_ji and B_ij = B_ji to ``tolerance`` × sqrt(max|X_ii| max|X_jj|)."""
+    for var in ("added_mass", "radiation_damping"):
+        M = hydro[var].values
+        d = np.abs(np.diagonal(M, axis1=1, axis2=2)).max(axis=0)
+        scale = np.sqrt(np.outer(d, d))
+        diff = np.abs(M - np.swapaxes(M, 1, 2)).max(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.where(scale > 0, diff / scale, np.where(diff > 0, np.inf, 0.0))
+        if np.nanmax(rel) > tolerance:
+            return False
+    return True
+
+
+def _ainf_value(hydro: xr.Dataset, mode: str) -> str:
+    if mode not in _AINF:
+        raise FitError(f"ainf must be one of {_AINF}, got {mode!r}")
+    has = "added_mass_inf" in hydro
+    if mode == "data" and not has:
+        src = hydro.attrs.get("source_file") or "the dataset"
+        raise HydroDataError(
+            f"{src} has no infinite-frequency added mass A∞, so K(jω) = B + jω(A − A∞) cannot "
+            "be formed; use ainf='estimate' (or 'auto') for joint identification of A∞ and the "
+            "fluid-memory model (section 9)"
+        )
+    if mode == "auto":
+        if has:
+            return "data"
+        log.info(
+            "%s has no A∞: estimating it jointly with the fluid-memory models (section 9)",
+            hydro.attrs.get("source_file") or "the dataset",
+        )
+        return "estimate"
+    return mode
+
+
+def _per_coupling(value: Any, key: tuple[str, str], default: Any) -> Any:
+    if isinstance(value, Mapping):
+        return value.get(key, value.get((key[1], key[0]), default))
+    return value
+
+
+def _weights_for(weights: Any, key: tuple[str, str], omega: np.ndarray) -> np.ndarray | None:
+    w = _per_coupling(weights, key, None)
+    if w is None:
+        return None
+    if callable(w):
+        return np.asarray(w(omega), dtype=float)
+    if isinstance(w, str):
+        if w == "paper":  # the weighting of (46): |K/(jω) − P'/Q|², i.e. 1/ω² on K
+            return 1.0 / omega**2
+        if w == "uniform":
+            return None
+        raise FitError(f"weights must be None, 'uniform', 'paper', a callable or a dict, got {w!r}")
+    raise FitError(
+        "weights must be None, 'uniform', 'paper', a callable of omega [rad/s] or a dict of "
+        f"them per coupling, got {type(w).__name__}"
+    )
+
+
+def fit_coupling(
+    hydro: xr.Dataset,
+    influenced: str,
+    radiating: str,
+    *,
+    order: Any = "auto",
+    band: Any = None,
+    ainf: str = "auto",
+    tolerance: float = 0.01,
+    r2_min: float = 0.99,
+    max_order: int = 20,
+    wild_points: Any = "auto",
+    passivity: str = "diagonal",
+    weights: Any = None,
+    max_iter: int = 30,
+) -> CouplingFit:
+    """Identify K̂_ij(s) of one coupling (section 8.4).
+
+    Parameters are those of :func:`fit_radiation`, for one coupling (``order``, ``band``,
+    ``wild_points`` and ``weights`` may still be dicts keyed by coupling).
+
+    Returns
+    -------
+    CouplingFit
+        Stable; passive for a diagonal coupling unless ``passivity="check"`` found it not.
+    """
+    mode = _ainf_value(hydro, ainf)
+    if passivity not in _PASSIVITY:
+        raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
+    key = (str(influenced), str(radiating))
+    if mode == "estimate":
+        from .joint import fit_coupling_joint
+
+        return fit_coupling_joint(
+            hydro, influenced, radiating, order=order, band=band, tolerance=tolerance,
+            r2_min=r2_min, max_order=max_order, wild_points=wild_points,
+            passivity=passivity, weights=weights, max_iter=max_iter,
+        )
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    if key[0] not in names or key[1] not in names:
+        raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
+    i, j = names.index(key[0]), names.index(key[1])
+    ainf_ij = float(hydro["added_mass_inf"].values[i, j])
+    prep = prepare_coupling(
+        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band,
+        wild_points=_per_coupling(wild_points, key, "auto") if isinstance(wild_points, Mapping)
+        and not _is_point_dict(wild_points) else wild_points,
+    )
+    n_req = _per_coupling(order, key, "auto")
+    opts = dict(
+        max_order=max_order, tolerance=tolerance, r2_min=r2_min, max_iter=max_iter,
+        passive=(key[0] == key[1] and passivity != "check"),
+    )
+    wts = _weights_for(weights, key, prep.omega)
+    choice = select_order(
+        prep.omega, prep.K, prep.added_mass, prep.damping, ainf_ij, order=n_req, weights=wts, **opts
+    )
+    omega, K, A, B = prep.omega, prep.K, prep.added_mass, prep.damping
+    dropped = list(prep.dropped)
+    if wild_points == "auto" or (isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)):
+        # Model-based wild points: points the fitted stable model misses far more than every
+        # other point; drop them and choose the order again (once).
+        out = residual_outliers(K, evaluate(choice.num, choice.den, omega))
+        if out.size and omega.size - out.size >= 2 * choice.fit.order:
+            r = np.abs(K - evaluate(choice.num, choice.den, omega)) / np.abs(K).max()
+            for m in out:
+                dropped.append((float(omega[m]), f"wild point: the order-{choice.fit.order} fit "
+                                f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
+            keep = np.ones(omega.size, bool)
+            keep[out] = False
+            omega, K, A, B = omega[keep], K[keep], A[keep], B[keep]
+            wts = _weights_for(weights, key, omega)
+            choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
+    info = dict(choice.info)
+    info.pop("judged", None)
+    return make_coupling_fit(
+        key[0], key[1], omega, K, choice.num, choice.den,
+        added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
+        band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
+        enforce_passivity=(passivity == "diagonal"), weights=wts,
+    )
+
+
+def _is_point_dict(wild_points: Any) -> bool:
+    """A dict of explicit frequency lists per coupling (as opposed to per-coupling modes)."""
+    return isinstance(wild_points, Mapping) and all(
+        not isinstance(v, str) for v in wild_points.values()
+    )
+
+
+def fit_radiation(
+    hydro: xr.Dataset,
+    *,
+    order: Any = "auto",
+    band: Any = None,
+    couplings: Sequence[tuple[str, str]] | None = None,
+    ainf: str = "auto",
+    tolerance: float = 0.01,
+    r2_min: float = 0.99,
+    max_order: int = 20,
+    wild_points: Any = "auto",
+    passivity: str = "diagonal",
+    weights: Any = None,
+    symmetric: bool | None = None,
+    max_iter: int = 30,
+) -> RadiationFit:
+    """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
+
+    Parameters
+    ----------
+    hydro
+        The data model (:func:`cummins.read_hydro`).
+    order
+        ``"auto"`` (8.3.3 with the rule of :mod:`cummins.identify.order`), an int for every
+        coupling, or a dict ``{(influenced, radiating): n}`` (missing couplings: auto).
+    band
+        (ω_min, ω_max) [rad/s] for every coupling, or a dict per coupling; None: all data.
+    couplings
+        The (influenced, radiating) pairs to fit; default every non-zero coupling
+        (:func:`cummins.nonzero_couplings`), the upper triangle only when ``symmetric``.
+        Identically zero couplings are skipped.
+    ainf
+        ``"data"``: form K with the data's A∞; ``"estimate"``: identify A∞ jointly
+        (section 9, :mod:`cummins.identify.joint`); ``"auto"``: data if present, else estimate.
+    tolerance
+        relerrK an order must reach to be accepted (default 1 %).
+    r2_min
+        R²(A) and R²(B) an order must reach to be accepted.
+    max_order
+        Highest order tried.
+    wild_points
+        ``"auto"`` (irregular frequencies from negative diagonal damping, then points the
+        fitted model misses far beyond all others), ``"none"``, or frequencies [rad/s] to drop
+        (a list, or a dict per coupling). Every dropped point is reported with its reason.
+    passivity
+        ``"diagonal"``: decide passivity of each diagonal K̂_ii exactly and enforce it;
+        ``"check"``: decide only; ``"mimo"``: as diagonal, then the MIMO enforcement of
+        :func:`apply_mimo_passivity`.
+    weights
+        None (uniform on K), ``"paper"`` (1/ω² on K, the weighting of (46)), a callable of ω,
+        or a dict per coupling.
+    symmetric
+        Fit only the upper triangle (K̂_ji = K̂_ij). Default: True when the data are
+        reciprocal (A and B symmetric to 1 %).
+    max_iter
+        Cap on the SK iterations per fit.
+
+    Returns
+    -------
+    RadiationFit
+    """
+    from .. import __version__
+
+    mode = _ainf_value(hydro, ainf)
+    if passivity not in _PASSIVITY:
+        raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    sym = is_reciprocal(hydro) if symmetric is None else bool(symmetric)
+    if couplings is None:
+        pairs = nonzero_couplings(hydro)
+        if sym:
+            pairs = [p for p in pairs if names.index(p[0]) <= names.index(p[1])]
+    else:
+        nz = set(nonzero_couplings(hydro))
+        pairs = []
+        for p in couplings:
+            p = (str(p[0]), str(p[1]))
+            if p[0] not in names or p[1] not in names:
+                raise FitError(f"unknown coupling {p}; the data have DOFs {names}")
+            if p not in nz:
+                log.info("coupling %s is identically zero: skipped", p)
+                continue
+            pairs.append(p)
+    fits: dict[tuple[str, str], CouplingFit] = {}
+    for p in pairs:
+        fits[p] = fit_coupling(
+            hydro, p[0], p[1], order=order, band=band, ainf=mode, tolerance=tolerance,
+            r2_min=r2_min, max_order=max_order, wild_points=wild_points,
+            passivity="check" if passivity == "check" else "diagonal", weights=weights,
+            max_iter=max_iter,
+        )
+    n = len(names)
+    if mode == "data":
+        ainf_mat = np.asarray(hydro["added_mass_inf"].values, dtype=float)
+    else:
+        ainf_mat = np.zeros((n, n))
+        for (a, b), f in fits.items():
+            ia, ib = names.index(a), names.index(b)
+            ainf_mat[ia, ib] = f.added_mass_inf
+            if sym:
+                ainf_mat[ib, ia] = f.added_mass_inf
+    options = {
+        "order": _jsonable_option(order),
+        "band": _jsonable_option(band),
+        "couplings": None if couplings is None else [list(p) for p in couplings],
+        "ainf": ainf,
+        "tolerance": float(tolerance),
+        "r2_min": float(r2_min),
+        "max_order": int(max_order),
+        "wild_points": _jsonable_option(wild_points),
+        "passivity": passivity,
+        "weights": _jsonable_option(weights),
+        "symmetric": sym,
+        "max_iter": int(max_iter),
+    }
+    result = RadiationFit(
+        couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,
+        symmetric=sym, options=options, source=_source(hydro), version=__version__,
+    )
+    if passivity == "mimo":
+        result = apply_mimo_passivity(result, hydro)
+    return result
+
+
+def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
+    """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
+
+    The hook for :mod:`cummins.validate.passivity`: it is expected to provide
+    ``enforce_radiation_passivity(fit, hydro) -> RadiationFit`` (built with
+    :func:`cummins.identify.core.rebuild_coupling_fit`); until it does, this raises FitError.
+    """
+    try:
+        from ..validate.passivity import enforce_radiation_passivity
+    except ImportError as exc:
+        raise FitError(
+            "passivity='mimo' needs cummins.validate.passivity.enforce_radiation_passivity, "
+            "which this version does not provide; use passivity='diagonal'"
+        ) from exc
+    return enforce_radiation_passivity(fit, hydro)
+
+
+def _jsonable_option(value: Any) -> Any:
+    if value is None or isinstance(value, (str, int, float, bool)):
+        return value
+    if callable(value):
+        return f"callable {getattr(value, '__name__', type(value).__name__)}"
+    if isinstance(value, Mapping):
+        return {
+            (f"{k[0]},{k[1]}" if isinstance(k, tuple) else str(k)): _jsonable_option(v)
+            for k, v in value.items()
+        }
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_jsonable_option(v) for v in np.asarray(value, dtype=object).tolist()]
+    return str(value)
+
+
+def _source(hydro: xr.Dataset) -> dict[str, Any]:
+    from ..io._files import file_sha256
+
+    f = str(hydro.attrs.get("source_file", "") or "")
+    out: dict[str, Any] = {"file": f, "format": str(hydro.attrs.get("source_format", "")), "sha256": ""}
+    if f and Path(f).exists():
+        try:
+            out["sha256"] = file_sha256(f)
+        except OSError:
+            pass
+    return out
