@@ -173,8 +173,18 @@ def _cummins_matrices(
         for key in ("inputs", "outputs", "states"):
             if key in info:
                 names[key] = list(info[key])
+    # cummins_state_space: states [ξ, ξ̇, x_rad], input τ_exc, outputs [ξ; ξ̇].
     if "inputs" not in names and B.shape[1] == n:
         names["inputs"] = [f"tau_{d}" for d in model.dofs]
+    if "outputs" not in names and C.shape[0] == 2 * n:
+        names["outputs"] = [f"xi_{d}" for d in model.dofs] + [f"v_{d}" for d in model.dofs]
+    nr = model.radiation.n_states
+    if "states" not in names and A.shape[0] == 2 * n + nr:
+        names["states"] = (
+            [f"xi_{d}" for d in model.dofs]
+            + [f"v_{d}" for d in model.dofs]
+            + [f"x_rad{k}" for k in range(nr)]
+        )
     return A, B, C, D, names
 
 
