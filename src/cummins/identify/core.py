@@ -329,6 +329,7 @@ def fit_rational(
     weights: Any = None,
     max_iter: int = 30,
     tol: float = 1e-10,
+    cost_rtol: float = 1e-4,
     stable: bool = True,
     start: str = "levy",
 ) -> RationalFit:
@@ -351,7 +352,10 @@ def fit_rational(
         Cap on the Sanathanan–Koerner iterations after the Levy start.
     tol
         Convergence test: stop when max_l |Q_new(jω_l)/Q_prev(jω_l) − 1| ≤ tol
-        (θ_n ≈ θ_{n−1}, section 8.2), or when the cost changes by less than tol relative.
+        (θ_n ≈ θ_{n−1}, section 8.2) ...
+    cost_rtol
+        ... or when the cost has changed by less than ``cost_rtol`` (relative) over two
+        successive iterations (the fixed point is reached to the precision that matters).
     stable
         Reflect unstable poles at each iteration (default). With False the poles are left
         where the iteration puts them (the paper's SK, reflected later by :func:`stabilize`).
@@ -417,6 +421,7 @@ def fit_rational(
     best = residue_fit(p)
     best_poles = p
     prev_cost = best[0]
+    small_before = False
     converged = False
     it = 0
     for it in range(1, max_iter + 1):
@@ -448,9 +453,11 @@ def fit_rational(
         log.debug("order %d iteration %d: cost %.3e, max|σ−1| %.2e", n, it, cur[0], sigma_dev)
         if cur[0] <= best[0]:
             best, best_poles = cur, p
-        if sigma_dev <= tol or abs(cur[0] - prev_cost) <= tol * max(cur[0], 1e-300):
+        small = abs(cur[0] - prev_cost) <= cost_rtol * max(cur[0], 1e-300)
+        if sigma_dev <= tol or (small and small_before):
             converged = True
             break
+        small_before = small
         prev_cost = cur[0]
 
     cost, real, upper, c = best

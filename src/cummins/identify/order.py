@@ -11,8 +11,10 @@ OrdMax + 1 when nothing passes (DESIGN.md). Here an order is accepted only when
 
 The lowest accepted order is returned. When none passes, the best *judged* order (lowest
 relerrK among those that pass the guard and are stable) is returned and ``info`` says so;
-the search also stops early when relerrK has not improved by ``min_gain`` over ``patience``
-successive orders (it is then a plateau, 8.3.3), and every judged order is on the curve.
+if the best order within the strict guard is more than twice as inaccurate as one within
+:data:`RELAXED_GUARD_FACTOR`, the latter is returned and ``info`` says so. The search also
+stops early when relerrK has not improved by ``min_gain`` over ``patience``
+successive usable orders (it is then a plateau, 8.3.3), and every judged order is on the curve.
 """
 
 from __future__ import annotations
@@ -27,7 +29,12 @@ from ..errors import FitError
 from ..validate.metrics import fit_metrics
 from .core import GUARD_FACTOR, RationalFit, check_order, fit_rational, peak_ratio, stabilize
 
-__all__ = ["OrderChoice", "select_order", "judge_order"]
+__all__ = ["OrderChoice", "select_order", "judge_order", "RELAXED_GUARD_FACTOR"]
+
+#: When no order passes, the best order may peak up to this factor above max|K(jω_data)|
+#: (a coarsely sampled resonance, FPSO roll: 1.2-2.6) if it is at least twice as accurate as
+#: the best order within the strict guard; spurious poles peak at 10-10⁴ (DESIGN.md).
+RELAXED_GUARD_FACTOR = 3.0
 
 log = logging.getLogger(__name__)
 
@@ -190,6 +197,8 @@ def select_order(
         )
     best: tuple[float, int] | None = None
     best_item = None
+    relaxed: tuple[float, int] | None = None
+    relaxed_item = None
     first_ok = None
     since = 0
     for n in range(int(min_order), top + 1):
@@ -198,6 +207,12 @@ def select_order(
             curve[k].append(row[k])
         log.debug("order %d: %s", n, row)
         usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
+        if (
+            row["stable"]
+            and row["peak_ratio"] <= RELAXED_GUARD_FACTOR
+            and (relaxed is None or row["relerrK"] < relaxed[0])
+        ):
+            relaxed, relaxed_item = (row["relerrK"], n), (rf, num, den, row["_extra"])
         if row["accepted"]:
             first_ok = (rf, num, den, row["_extra"])
             break
@@ -208,19 +223,25 @@ def select_order(
                 since += 1
             if best is None or row["relerrK"] < best[0]:
                 best, best_item = (row["relerrK"], n), (rf, num, den, row["_extra"])
-        elif best is not None:
-            since += 1
         if since >= patience:
             log.debug("order search stopped at %d: no gain over %d orders", n, patience)
             break
     if first_ok is not None:
         rf, num, den, extra = first_ok
         rule = "lowest accepted order"
-    elif best_item is not None:
+    elif best_item is not None and (relaxed_item is None or best[0] <= relaxed[0] * 2):
         rf, num, den, extra = best_item
         rule = (
             f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
             f"R2A and R2B >= {r2_min} and the peak guard"
+        )
+    elif relaxed_item is not None:
+        rf, num, den, extra = relaxed_item
+        rule = (
+            f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
+            f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
+            f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
+            "coarsely peaks between the data points)"
         )
     else:
         raise FitError(

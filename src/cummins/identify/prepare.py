@@ -175,7 +175,7 @@ def prepare_coupling(
     band
         (ω_min, ω_max) [rad/s], a dict of them per coupling, or None (all data).
     wild_points
-        ``"auto"``: drop the irregular frequencies found in the diagonal damping of both DOFs
+        ``"auto"``: drop the irregular frequencies found in the diagonal damping of every DOF
         (:func:`irregular_frequencies`; from the first one up when there are several);
         ``"none"``: keep every point of the band; a sequence of frequencies [rad/s] (or a
         dict of them per coupling): drop exactly those.
@@ -204,11 +204,10 @@ def prepare_coupling(
     dropped: list[tuple[float, str]] = []
     if isinstance(wild_points, str):
         if wild_points == "auto":
+            # Irregular frequencies belong to the body (the interior eigen-frequencies of its
+            # waterplane), not to one DOF: every diagonal damping is examined.
             cut, flagged = irregular_frequencies(
-                hydro,
-                dofs=sorted({influenced, radiating}, key=names.index),
-                tolerance=negative_damping_tolerance,
-                omega_mask=in_band,
+                hydro, tolerance=negative_damping_tolerance, omega_mask=in_band
             )
             reasons = dict(flagged)
             for m in np.where(in_band)[0]:
@@ -243,7 +242,12 @@ def prepare_coupling(
 
 
 def residual_outliers(
-    K: np.ndarray, K_hat: np.ndarray, *, sigmas: float = OUTLIER_SIGMAS, floor: float = OUTLIER_FLOOR
+    K: np.ndarray,
+    K_hat: np.ndarray,
+    *,
+    sigmas: float = OUTLIER_SIGMAS,
+    floor: float = OUTLIER_FLOOR,
+    max_fraction: float = 0.05,
 ) -> np.ndarray:
     """Indices of points that the fitted model misses far more than all the others.
 
@@ -255,4 +259,12 @@ def residual_outliers(
     r = np.abs(np.asarray(K) - np.asarray(K_hat))
     scale = 1.4826 * float(np.median(r))
     thr = max(sigmas * scale, floor * float(np.abs(K).max()))
-    return np.where(r > thr)[0]
+    bad = r > thr
+    # A wild point is isolated: a run of flagged neighbours means the model, not the data,
+    # is at fault there, and those points are kept. At most max_fraction of the points go.
+    isolated = bad.copy()
+    isolated[1:] &= ~bad[:-1]
+    isolated[:-1] &= ~bad[1:]
+    idx = np.where(isolated)[0]
+    cap = max(1, int(max_fraction * r.size))
+    return np.sort(idx[np.argsort(r[idx])[::-1][:cap]])

@@ -16,7 +16,7 @@ from ..hydro import SYMMETRY_TOLERANCE, nonzero_couplings
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
 from .order import select_order
-from .prepare import prepare_coupling, residual_outliers
+from .prepare import irregular_frequencies, prepare_coupling, residual_outliers
 
 __all__ = ["fit_radiation", "fit_coupling", "apply_mimo_passivity", "is_reciprocal"]
 
@@ -26,10 +26,20 @@ _PASSIVITY = ("diagonal", "check", "mimo")
 _AINF = ("auto", "data", "estimate")
 
 
-def is_reciprocal(hydro: xr.Dataset, *, tolerance: float = SYMMETRY_TOLERANCE) -> bool:
-    """A_ij = A_ji and B_ij = B_ji to ``tolerance`` × sqrt(max|X_ii| max|X_jj|)."""
+def is_reciprocal(
+    hydro: xr.Dataset, *, tolerance: float = SYMMETRY_TOLERANCE, omega_max: float | None = None
+) -> bool:
+    """A_ij = A_ji and B_ij = B_ji to ``tolerance`` × sqrt(max|X_ii| max|X_jj|).
+
+    ``omega_max`` [rad/s] limits the test to the trusted frequencies (below the first
+    irregular frequency: spikes there are not reciprocal).
+    """
+    w = hydro["omega"].values
+    sel = np.ones(w.size, bool) if omega_max is None else w < omega_max
+    if not sel.any():
+        sel[:] = True
     for var in ("added_mass", "radiation_damping"):
-        M = hydro[var].values
+        M = hydro[var].values[sel]
         d = np.abs(np.diagonal(M, axis1=1, axis2=2)).max(axis=0)
         scale = np.sqrt(np.outer(d, d))
         diff = np.abs(M - np.swapaxes(M, 1, 2)).max(axis=0)
@@ -243,7 +253,11 @@ def fit_radiation(
     if passivity not in _PASSIVITY:
         raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    sym = is_reciprocal(hydro) if symmetric is None else bool(symmetric)
+    if symmetric is None:
+        cut = irregular_frequencies(hydro)[0] if wild_points == "auto" else None
+        sym = is_reciprocal(hydro, omega_max=cut)
+    else:
+        sym = bool(symmetric)
     if couplings is None:
         pairs = nonzero_couplings(hydro)
         if sym:
