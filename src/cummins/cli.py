@@ -142,9 +142,14 @@ def _check_output(path: str | Path, force: bool) -> Path:
 
 def _api(name: str) -> Any:
     """A public function of cummins, or MissingFeature if this installation lacks it."""
+    import importlib
+
     import cummins
 
     try:
+        if ":" in name:
+            mod, attr = name.split(":")
+            return getattr(importlib.import_module(mod), attr)
         return getattr(cummins, name)
     except (ImportError, AttributeError) as exc:
         raise MissingFeature(f"{name} is not available in this version of cummins ({exc})"
@@ -217,6 +222,16 @@ def _parse_coupling(token: str, dofs: Sequence[str]) -> tuple[str, str]:
         f"coupling {token!r}: write it as two DOF indices (\"33\", 1-based) or two DOF names "
         "(\"Heave,Heave\")"
     )
+
+
+def _parse_dof(token: str, dofs: Sequence[str]) -> str:
+    """A DOF by name or 1-based index."""
+    t = token.strip()
+    if t in dofs:
+        return t
+    if t.isdigit() and 1 <= int(t) <= len(dofs):
+        return dofs[int(t) - 1]
+    raise UsageError(f"DOF {token!r}: give a name ({', '.join(dofs)}) or an index 1..{len(dofs)}")
 
 
 def _parse_value(text: str) -> Any:
@@ -635,22 +650,29 @@ def _mimo_check(fit: Any) -> dict[str, Any]:
 
 
 def _cummins_model(fit: Any, hydro: Any) -> Any:
-    return _api("cummins_model")(hydro, fit)
+    return _api("cummins_model")(fit, hydro)
 
 
 def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
     out = _check_output(args.output, args.force)
-    fmt = args.output_format or ("csv" if out.suffix.lower() == ".csv" else "netcdf")
+    if out.suffix.lower() not in (".nc", ".csv"):
+        raise UsageError(f"{out}: the motions file must end in .nc (NetCDF) or .csv")
     if args.duration <= 0 or args.dt <= 0 or args.dt >= args.duration:
         raise UsageError("--duration and --dt must be > 0 with dt < duration")
-    regular = args.amplitude is not None
-    if regular and args.period is None:
-        raise UsageError("a regular wave needs --period (and --amplitude)")
+    regular = args.amplitude is not None or args.period is not None
+    if regular and (args.amplitude is None or args.period is None):
+        raise UsageError("a regular wave needs both --amplitude and --period")
+    if regular and (args.hs is not None or args.tp is not None):
+        raise UsageError("give either --hs/--tp (irregular) or --amplitude/--period (regular)")
     if not regular and (args.hs is None or args.tp is None):
         raise UsageError("give --hs and --tp for irregular waves, or --amplitude and --period "
                          "for a regular wave")
+    for name in ("hs", "tp", "amplitude", "period"):
+        v = getattr(args, name)
+        if v is not None and not v > 0:
+            raise UsageError(f"--{name} must be > 0, got {v}")
     fit = _read_model(args.model)
     hydro = _hydro_for_model(fit, args, con)
     simulate, wave_excitation = _api("simulate"), _api("wave_excitation")
@@ -658,7 +680,7 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
     wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
     if regular:
-        wave.update(amplitude=args.amplitude, period=args.period)
+        wave["regular"] = (args.amplitude, 2 * math.pi / args.period)
     else:
         wave.update(hs=args.hs, tp=args.tp, spectrum=args.spectrum)
         if args.gamma is not None:
@@ -671,36 +693,33 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         res = simulate(model, t, force=force)
     dt = time.perf_counter() - t0
     con.progress(f"simulated in {dt:.2f} s (real-time factor {args.duration / max(dt, 1e-9):.0f})")
+    options = {"wave": {**wave, "heading_deg": args.heading}, "duration": args.duration,
+               "dt": args.dt}
     meta = {
         "cummins_version": __version__,
         "model_file": str(args.model),
-        "source_sha256": dict(fit.source).get("sha256", ""),
-        "options": json.dumps(_jsonable({"wave": wave, "duration": args.duration, "dt": args.dt})),
+        "source_file": str(dict(fit.source).get("file", "")),
+        "source_sha256": str(dict(fit.source).get("sha256", "")),
+        "options": json.dumps(_jsonable(options)),
     }
-    _write_motions(res, out, fmt, meta, args.force)
+    _write_motions(res, out, meta, args.force)
     con.progress(f"wrote {out}")
     summary = _motion_summary(res)
     if args.json:
-        _print_json(con, {**meta, "options": json.loads(meta["options"]), "output": str(out),
-                          "wall_time_s": dt, "statistics": summary})
+        _print_json(con, {**meta, "options": options, "output": str(out), "wall_time_s": dt,
+                          "statistics": summary})
     elif not args.quiet:
         con.out(f"{'DOF':<20} {'mean':>12} {'std':>12} {'max |x|':>12}")
-        for d, s in summary.items():
-            con.out(f"{d:<20} {s['mean']:>12.4g} {s['std']:>12.4g} {s['max_abs']:>12.4g}")
+        for d, st in summary.items():
+            con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}")
     return EXIT_OK
 
 
-def _motion_var(res: Any) -> Any:
-    for name in ("displacement", "position", "motion", "xi", "x"):
-        if name in res:
-            return res[name]
-    raise ModelError(f"the simulation result has no displacement variable ({list(res.data_vars)})")
-
-
 def _motion_summary(res: Any) -> dict[str, dict[str, float]]:
+    """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad]."""
     import numpy as np
 
-    x = _motion_var(res)
+    x = res["displacement"]
     dof_dim = [d for d in x.dims if d != "time"][0]
     out = {}
     for d in x[dof_dim].values:
@@ -710,31 +729,21 @@ def _motion_summary(res: Any) -> dict[str, dict[str, float]]:
     return out
 
 
-def _write_motions(res: Any, out: Path, fmt: str, meta: Mapping[str, str], force: bool) -> None:
+def _write_motions(res: Any, out: Path, meta: Mapping[str, str], force: bool) -> None:
+    """NetCDF with the run's provenance as attributes, or CSV with it as '#' comment lines."""
     from .io._files import atomic_output
 
+    write_motions = _api("cummins.simulate:write_motions")
     res = res.copy()
     res.attrs.update(meta)
+    if out.suffix.lower() == ".nc":
+        write_motions(res, out, overwrite=force)
+        return
     with atomic_output(out, overwrite=force) as tmp:
-        if fmt == "netcdf":
-            res.to_netcdf(tmp)
-        else:
-            x = _motion_var(res)
-            dof_dim = [d for d in x.dims if d != "time"][0]
-            cols = {}
-            for name in res.data_vars:
-                v = res[name]
-                if v.dims == ("time", dof_dim) or set(v.dims) == {"time", dof_dim}:
-                    for d in v[dof_dim].values:
-                        cols[f"{name}:{d}"] = v.sel({dof_dim: d}).values
-            tvals = res["time"].values
-            with tmp.open("w", encoding="utf-8") as fh:
-                for k, v in meta.items():
-                    fh.write(f"# {k}: {v}\n")
-                fh.write(",".join(["time", *cols]) + "\n")
-                for k in range(tvals.size):
-                    fh.write(",".join([repr(float(tvals[k]))]
-                                      + [repr(float(c[k])) for c in cols.values()]) + "\n")
+        write_motions(res, tmp, overwrite=True)
+        body = tmp.read_text(encoding="utf-8")
+        head = "".join(f"# {k}: {v}\n" for k, v in meta.items())
+        tmp.write_text(head + body, encoding="utf-8")
 
 
 # ----------------------------------------------------------------------------- export
@@ -753,13 +762,16 @@ def cmd_export(args: argparse.Namespace, con: _Console) -> int:
                            encoding="utf-8")
     else:
         if to == "hydrodyn":
-            _api("write_hydrodyn_ss")(_api("radiation_model")(fit), out, overwrite=args.force)
+            dofs = None
+            if args.dofs:
+                dofs = [_parse_dof(d, fit.dofs) for d in args.dofs]
+            _api("write_hydrodyn_ss")(fit, out, dofs=dofs, overwrite=args.force)
         elif to == "bemio":
             writer = _api("write_bemio_h5")
             writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
         elif to == "mss":
             writer = _api("write_mss_abc")
-            writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
+            writer(fit, _hydro_for_model(fit, args, con), out, overwrite=args.force)
     con.progress(f"wrote {out}")
     if args.json:
         _print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
@@ -1104,9 +1116,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog=_SIM_EPILOG)
     p.add_argument("model", help="model file written by 'cummins fit'")
     p.add_argument("-o", "--output", required=True, metavar="FILE",
-                   help="motions file (.nc NetCDF, .csv)")
-    p.add_argument("--output-format", choices=["netcdf", "csv"],
-                   help="output format (default from the suffix)")
+                   help="motions file: .nc (NetCDF) or .csv (provenance in '#' lines)")
     p.add_argument("--data", metavar="FILE", help="hydrodynamic data (default: as recorded in "
                                                   "the model)")
     g = p.add_argument_group("waves")
@@ -1136,6 +1146,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="file to write")
     p.add_argument("--data", metavar="FILE",
                    help="hydrodynamic data for bemio/mss (default: as recorded in the model)")
+    p.add_argument("--dofs", nargs="+", metavar="DOF",
+                   help="hydrodyn: DOFs to enable (names or 1-based indices; default all)")
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     _reader_opts(p)

@@ -463,8 +463,16 @@ def write_report(
     pathlib.Path
         ``path``. The file appears only when complete (atomic write).
     """
+    from .errors import ModelError
     from .io._files import atomic_output
 
+    have = [str(d) for d in hydro["influenced_dof"].values]
+    missing = [d for d in fit.dofs if d not in have]
+    if missing:
+        raise ModelError(
+            f"the fit's DOFs {missing} are not in the data ({have}); pass the dataset the "
+            "model was fitted on"
+        )
     with atomic_output(path, overwrite=overwrite) as tmp:
         # rendered inside the block: an existing file or a missing folder is reported before
         # the (slower) figures are drawn, and a failure leaves no partial page behind

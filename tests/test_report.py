@@ -1,0 +1,237 @@
+"""The HTML report: self-contained, complete, exact numbers, atomic, renders in Chromium."""
+
+from __future__ import annotations
+
+import base64
+import html.parser
+import json
+import shutil
+import struct
+import subprocess
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pytest
+
+from cli import synth_fits as S
+from cummins.errors import ModelError
+from cummins.report import coupling_rows, expected_figures, write_report
+
+
+class _Page(html.parser.HTMLParser):
+    """Collects <img> sources, the couplings table cells, external references and scripts."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.imgs: list[str] = []
+        self.rows: list[dict[str, str]] = []
+        self.keys: list[str] = []
+        self.external: list[str] = []
+        self.scripts: list[dict[str, str]] = []
+        self._in_table = False
+        self._row: list[str] | None = None
+        self._meta: list[str] = []
+        self._in_meta = False
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for k in ("src", "href"):
+            v = a.get(k) or ""
+            if v and not v.startswith(("data:", "#")):
+                self.external.append(v)
+        if tag == "link":
+            self.external.append(str(a))
+        if tag == "img":
+            self.imgs.append(a["src"])
+        if tag == "script":
+            self.scripts.append(a)
+            self._in_meta = a.get("id") == "cummins-metadata"
+        if tag == "table" and a.get("id") == "couplings":
+            self._in_table = True
+        if self._in_table and tag == "th":
+            self.keys.append(a["data-key"])
+        if self._in_table and tag == "tr" and "data-coupling" in a:
+            self._row = []
+        if self._row is not None and tag == "td":
+            self._row.append(a["data-value"])
+
+    def handle_endtag(self, tag):
+        if tag == "table":
+            self._in_table = False
+        if tag == "tr" and self._row is not None:
+            self.rows.append(dict(zip(self.keys, self._row, strict=True)))
+            self._row = None
+        if tag == "script":
+            self._in_meta = False
+
+    def handle_data(self, data):
+        if self._in_meta:
+            self._meta.append(data)
+
+    @property
+    def metadata(self):
+        return json.loads("".join(self._meta))
+
+
+def parse(path) -> _Page:
+    p = _Page()
+    p.feed(path.read_text(encoding="utf-8"))
+    return p
+
+
+def png_size(data: bytes) -> tuple[int, int]:
+    """Width, height of a PNG (signature and IHDR checked)."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    length, kind = struct.unpack(">I4s", data[8:16])
+    assert kind == b"IHDR" and length == 13
+    w, h = struct.unpack(">II", data[16:24])
+    return w, h
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    hydro, fit = S.hydro(), S.radiation_fit()
+    path = tmp_path_factory.mktemp("report") / "report.html"
+    write_report(hydro, fit, path, options={"command": "test", "seed": 3})
+    return hydro, fit, path
+
+
+def test_table_holds_the_fit_numbers_exactly(report):
+    hydro, fit, path = report
+    page = parse(path)
+    rows = coupling_rows(fit)
+    assert len(page.rows) == len(rows) == len(fit.couplings)
+    for got, want in zip(page.rows, rows, strict=True):
+        c = fit.couplings[tuple(want["coupling"].split(","))]
+        assert got["coupling"] == want["coupling"]
+        assert int(got["order"]) == c.order
+        for k in ("R2A", "R2B", "relerrK"):
+            assert float(got[k]) == c.metrics[k]  # full precision, not the rounded text
+        assert float(got["added_mass_inf"]) == c.added_mass_inf
+        assert got["stable"] == "true"
+        assert got["passive"] == ("true" if c.is_diagonal else "null")
+        assert int(got["dropped"]) == len(c.dropped)
+
+
+def test_self_contained_every_figure_decodes(report):
+    hydro, fit, path = report
+    page = parse(path)
+    assert page.external == []  # no network: nothing but data: URIs and in-page anchors
+    assert all(not s.get("src") for s in page.scripts)
+    assert len(page.imgs) == expected_figures(hydro, fit) == len(fit.couplings) + 1
+    for src in page.imgs:
+        assert src.startswith("data:image/png;base64,")
+        w, h = png_size(base64.b64decode(src.split(",", 1)[1]))
+        assert w >= 300 and h >= 200
+
+
+def test_provenance_recorded(report):
+    hydro, fit, path = report
+    text = path.read_text(encoding="utf-8")
+    meta = parse(path).metadata
+    assert meta["cummins_version"] == fit.version
+    assert meta["source"]["sha256"] == fit.source["sha256"]
+    assert meta["fit_options"] == {"order": "auto", "band": None, "max_order": 12}
+    assert meta["run_options"] == {"command": "test", "seed": 3}
+    assert fit.source["sha256"] in text
+    # the options block is a TOML run config that reads back with the chosen orders
+    import tomllib
+
+    start = text.index("<pre>", text.index('id="options"')) + 5
+    toml_text = html.unescape(text[start:text.index("</pre>", start)])
+    cfg = tomllib.loads(toml_text)
+    assert cfg["fit"]["order"] == {"Heave,Heave": 4, "Pitch,Pitch": 4, "Heave,Pitch": 2}
+    assert cfg["input"]["sha256"] == fit.source["sha256"]
+
+
+def small_fit():
+    """One coupling only: the same page structure, a third of the drawing time."""
+    import dataclasses
+
+    fit = S.radiation_fit()
+    return dataclasses.replace(fit, couplings={("Pitch", "Pitch"): fit[("Pitch", "Pitch")]})
+
+
+def test_findings_are_listed(tmp_path):
+    hydro, fit = S.hydro(), small_fit()
+    B = hydro["radiation_damping"].values.copy()
+    B[-3:, 1, 1] = -0.05 * B[:, 1, 1].max()  # negative damping: a quality warning
+    bad = hydro.copy()
+    bad["radiation_damping"] = (bad["radiation_damping"].dims, B)
+    path = tmp_path / "r.html"
+    write_report(bad, fit, path)
+    text = path.read_text(encoding="utf-8")
+    assert "negative_damping" in text and "radiation_damping[Pitch, Pitch] is negative" in text
+
+
+def test_no_force_to_motion_without_mass(tmp_path):
+    hydro, fit = S.hydro().drop_vars("inertia_matrix"), small_fit()
+    path = tmp_path / "r.html"
+    write_report(hydro, fit, path)
+    assert len(parse(path).imgs) == len(fit.couplings) == expected_figures(hydro, fit)
+    assert "need the inertia matrix" in path.read_text(encoding="utf-8")
+
+
+def test_existing_file_kept_and_wrong_data_refused(tmp_path):
+    hydro, fit = S.hydro(), S.radiation_fit()
+    path = tmp_path / "r.html"
+    path.write_text("keep me")
+    with pytest.raises(FileExistsError, match="exists"):
+        write_report(hydro, fit, path)
+    assert path.read_text() == "keep me"
+    with pytest.raises(ModelError, match=r"DOFs \['Pitch'\] are not in the data"):
+        write_report(hydro.sel(influenced_dof=["Heave"], radiating_dof=["Heave"]), fit,
+                     tmp_path / "other.html")
+
+
+def test_failure_while_drawing_leaves_no_file(tmp_path, monkeypatch):
+    import cummins.plot
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("drawing failed")
+
+    monkeypatch.setattr(cummins.plot, "plot_coupling", boom)
+    with pytest.raises(RuntimeError, match="drawing failed"):
+        write_report(S.hydro(), small_fit(), tmp_path / "r.html")
+    assert list(tmp_path.iterdir()) == []  # no partial page, no temporary file
+
+
+# ----------------------------------------------------------------------------- Chromium
+
+
+CHROMIUM = shutil.which("chromium")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
+                    "(apt-get install -y chromium); the report rendering test needs it")
+def test_report_renders_in_headless_chromium(report, tmp_path):
+    import matplotlib.image
+
+    hydro, fit, path = report
+    shot = tmp_path / "shot.png"
+    base = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+            "--no-first-run", "--disable-background-networking", "--disable-component-update",
+            "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}"]
+    res = subprocess.run(base + [f"--screenshot={shot}", "--window-size=1280,2000",
+                                 path.resolve().as_uri()],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+    data = shot.read_bytes()
+    assert png_size(data) == (1280, 2000)
+    px = matplotlib.image.imread(shot)[:, :, :3]  # floats in [0, 1]
+    # not blank: a white page has zero variance; text, tables and figures give plenty
+    assert px.std() > 0.05
+    nonwhite = (px < 0.9).any(axis=2).mean()
+    assert 0.02 < nonwhite < 0.9
+    # the dumped DOM after Chromium's parse has every figure as a data: image
+    dom = subprocess.run(base + ["--dump-dom", path.resolve().as_uri()],
+                         capture_output=True, text=True, timeout=120)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    page = _Page()
+    page.feed(dom.stdout)
+    assert len(page.imgs) == expected_figures(hydro, fit)
+    assert all(s.startswith("data:image/png;base64,") for s in page.imgs)
+    assert len(page.rows) == len(fit.couplings)
