@@ -515,9 +515,11 @@ def read_nemoh(
     - Index meaning: zone j of ``RadiationCoefficients.tec`` is the motion, column pair k the
       force, so the file's value goes to A[k, j] (force k due to motion j).
     - Excitation phase reference: Nemoh's ``Results.f90`` comments that its incident wave is
-      η = sin(k·x − ωt) rather than Capytaine's cos; this has not been checked against a
-      Capytaine run of the same case, so absolute excitation phases should be checked before
-      they are combined with Capytaine data (magnitudes and A, B are unaffected).
+      η = sin(k·x − ωt), not Capytaine's cos. The ``.tec`` phases do not show it: at the
+      lowest frequency both bundled folders give surge −90°, heave 0°, pitch −90°, which is
+      Capytaine's e^{-iωt} long-wave limit (checked against the Capytaine barge), so they are
+      kept unchanged. Nemoh v2's ``Fe.dat`` holds −phase − 90° instead (v3's equals the
+      ``.tec``); it is not read.
     - ``KH.dat`` is checked against ``Hydrostatics.dat``: C33 / (g·A_wp) should equal the ρ of
       ``Nemoh.cal``; a mismatch (e.g. the RM3 example, computed with ρ = 1025) is warned about
       and the file's values are kept.
@@ -661,8 +663,8 @@ def read_nemoh(
     attrs: dict[str, Any] = {
         "nemoh_version": cal.version,
         "excitation_phase_note": (
-            "Nemoh phases taken as e^{-i omega t} without change; Nemoh's Results.f90 states "
-            "an incident wave eta = sin(k x - omega t): check absolute phases against Capytaine"
+            "ExcitationForce.tec phases kept as e^{-i omega t}; their long-wave limit (surge "
+            "-90 deg, heave 0 deg) matches Capytaine's convention"
         ),
     }
     try:
