@@ -40,6 +40,11 @@ __all__ = [
     "siso_passivity",
     "siso_passivity_ss",
     "enforce_siso_passivity",
+    "PassivityReport",
+    "check_passivity",
+    "PassivityEnforcement",
+    "enforce_passivity",
+    "passivate_fit",
 ]
 
 log = logging.getLogger(__name__)
@@ -88,6 +93,14 @@ def _response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omega: np.ndarray) ->
     """
     w = np.atleast_1d(np.asarray(omega, dtype=float))
     n = A.shape[0]
+    if n > 30:
+        # large MIMO models: one eigendecomposition (block-diagonal modal A is well conditioned)
+        lam, V = np.linalg.eig(A)
+        if np.linalg.cond(V) < 1e6:
+            ViB = np.linalg.solve(V, B.astype(complex))
+            CV = C @ V
+            inv = 1.0 / (1j * w[:, None] - lam[None, :])
+            return np.einsum("ok,wk,ki->woi", CV, inv, ViB)
     out = np.empty((w.size, C.shape[0], B.shape[1]), dtype=complex)
     I = np.eye(n)
     for k, wk in enumerate(w):
@@ -681,3 +694,861 @@ def enforce_siso_passivity(
 
 def _worst_omega(res: SisoPassivity) -> float:
     return res.min_omega
+
+
+# --------------------------------------------------------------------------------------------
+# the whole MIMO model (issue 8, appendix A.5)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PassivityReport:
+    """Exact passivity verdict of a MIMO radiation model μ = K̂(s) ξ̇.
+
+    Attributes
+    ----------
+    passive
+        K̂(jω) + K̂(jω)^H ⪰ 0 for every 0 < ω < ∞ (to within ``RTOL`` × ``peak``).
+    bands
+        ``((ω_lo, ω_hi), ...)`` [rad/s] of the violations, sorted; ω_lo may be 0, ω_hi inf.
+    depths
+        Smallest eigenvalue of K̂(jω) + K̂(jω)^H in each band [SI] (negative).
+    band_dofs
+        The DOFs of the decoupled sub-model in which each band lies.
+    worst_omega, worst_value
+        Frequency [rad/s] and value [SI] of the relatively deepest violation (nan, 0.0 when
+        passive).
+    peak
+        max_ω ||K̂(jω)||₂ [SI].
+    margin
+        Depth of the worst violation relative to the DOF-scaled model (≤ 0; see Notes of
+        :func:`check_passivity`): −1e-3 means 0.1 % of the diagonal terms' peaks.
+    components
+        The groups of DOFs that the model couples (K̂ is block diagonal over them; each is
+        tested on its own); DOFs without any coupling are left out (K̂ = 0 there).
+    low_min_eig, high_min_eig
+        Smallest eigenvalue of the ω → 0 term (Φ ≈ ω² L) and of the ω → ∞ term (Φ ≈ H/ω²) —
+        both must be ≥ 0 [SI·s², SI/s²].
+    n_states
+        States of the model tested.
+    """
+
+    passive: bool
+    bands: tuple[tuple[float, float], ...]
+    depths: tuple[float, ...]
+    band_dofs: tuple[tuple[str, ...], ...]
+    worst_omega: float
+    worst_value: float
+    peak: float
+    margin: float
+    components: tuple[tuple[str, ...], ...]
+    low_min_eig: float
+    high_min_eig: float
+    n_states: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable form (inf as the string "inf")."""
+
+        def f(x: float) -> float | str:
+            return "inf" if np.isinf(x) else float(x)
+
+        return {
+            "passive": bool(self.passive),
+            "bands": [[f(a), f(b)] for a, b in self.bands],
+            "depths": [float(d) for d in self.depths],
+            "band_dofs": [list(d) for d in self.band_dofs],
+            "worst_omega": None if np.isnan(self.worst_omega) else float(self.worst_omega),
+            "worst_value": float(self.worst_value),
+            "peak": float(self.peak),
+            "margin": float(self.margin),
+            "components": [list(c) for c in self.components],
+            "low_min_eig": float(self.low_min_eig),
+            "high_min_eig": float(self.high_min_eig),
+            "n_states": int(self.n_states),
+        }
+
+
+def _as_model(model_or_fit: Any) -> Any:
+    from ..models import RadiationFit, RadiationModel
+
+    if isinstance(model_or_fit, RadiationModel):
+        return model_or_fit
+    if isinstance(model_or_fit, RadiationFit):
+        from ..realize import radiation_model
+
+        return radiation_model(model_or_fit)
+    raise ModelError(
+        f"expected a RadiationModel or a RadiationFit, got {type(model_or_fit).__name__}"
+    )
+
+
+def _components(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Decoupled sub-models: [(dof indices, state indices), ...] of the connected components.
+
+    States and DOFs are linked by non-zero entries of A (state–state), B (state–input DOF) and
+    C (output DOF–state); K̂ is block diagonal over the components, so Φ's eigenvalues are the
+    union of theirs. Testing them apart keeps the pencil small and regular (a DOF without any
+    coupling would make det Φ ≡ 0).
+    """
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    ns, nd = B.shape
+    adj = np.zeros((ns + nd, ns + nd), dtype=bool)
+    adj[:ns, :ns] = A != 0
+    adj[:ns, ns:] = B != 0
+    adj[ns:, :ns] = C != 0
+    adj |= adj.T
+    ncomp, labels = scipy.sparse.csgraph.connected_components(scipy.sparse.csr_matrix(adj))
+    out = []
+    for k in range(ncomp):
+        states = np.flatnonzero(labels[:ns] == k)
+        dofs = np.flatnonzero(labels[ns:] == k)
+        if states.size and dofs.size:
+            out.append((dofs, states))
+    return out
+
+
+def _dof_scale(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """S_i = p_i^{-1/2}, p_i = max_ω |K̂_ii(jω)| (or the row's largest entry if K̂_ii = 0)."""
+    wmin, wmax = _pole_scale(A)
+    w = np.geomspace(wmin * 1e-1, wmax * 1e1, 120)
+    H = np.abs(_response(A, B, C, w)).max(axis=0)
+    p = np.diag(H).copy()
+    bad = p <= 0
+    p[bad] = H.max(axis=1)[bad]
+    p[p <= 0] = 1.0
+    return 1.0 / np.sqrt(p)
+
+
+def check_passivity(model: Any, *, rtol: float = RTOL) -> PassivityReport:
+    """Exact passivity test of the whole radiation model over 0 < ω < ∞ (appendix A.5).
+
+    Parameters
+    ----------
+    model
+        A :class:`~cummins.models.RadiationModel`, or a :class:`~cummins.models.RadiationFit`
+        (assembled with :func:`cummins.realize.radiation_model`). Must be stable, D = 0.
+    rtol
+        Violations shallower than ``rtol`` × max||K̂|| are roundoff (default :data:`RTOL`).
+
+    Returns
+    -------
+    PassivityReport
+
+    Notes
+    -----
+    Passivity of ξ̇ ↦ μ (A.5) for a stable LTI model is positive realness,
+    Φ(jω) = K̂(jω) + K̂(jω)^H ⪰ 0 for all ω. The classical Hamiltonian-matrix test needs
+    (D + Dᵀ)^{-1}, and D = 0 here (relative degree one, Table 2 property 3). Regularising with
+    D + Dᵀ = εI would move the crossings by O(ε) and needs a limit argument at ω → ∞ where
+    Φ → 0. Instead the zeros of Φ(s) = K̂(s) + K̂(−s)ᵀ are computed directly as the finite
+    generalised eigenvalues of its Rosenbrock system matrix (the "extended Hamiltonian pencil",
+    well defined for singular D + Dᵀ). Between consecutive imaginary-axis zeros the inertia of
+    Φ(jω) cannot change, so one eigenvalue evaluation per interval is exact; the ends of the
+    axis are decided by the exact asymptotic terms Φ ≈ jω(G1 − G1ᵀ) + ω²(G2 + G2ᵀ) (ω → 0) and
+    Φ ≈ −j(G3 − G3ᵀ)/ω − (G4 + G4ᵀ)/ω² (ω → ∞), G1 = −CA⁻²B, G2 = CA⁻³B, G3 = CB, G4 = CAB.
+    DOFs mix units (kg/s against kg m²/s), so the test runs on S K̂ S with S = diag(p_i^{-1/2}),
+    p_i = max_ω |K̂_ii(jω)|: a congruence, which leaves the inertia of Φ — and so passivity
+    and the bands — unchanged, and makes the tolerance ``rtol`` relative to each DOF's own
+    scale. The model is first split into decoupled sub-models (K̂ is block diagonal over them, e.g.
+    surge–heave–pitch and sway–roll–yaw of a symmetric hull). The tests compare the verdict
+    with a dense eigenvalue scan.
+    """
+    m = _as_model(model)
+    A, B, C = _as_ss(m.A, m.B, m.C)
+    if np.any(m.D != 0):
+        raise ModelError("check_passivity: D must be zero (relative degree one)")
+    lam = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    if lam.size and lam.real.max() >= 0:
+        raise ModelError(
+            f"check_passivity: the model is not stable (pole {lam[np.argmax(lam.real)]}); "
+            "passivity is only tested for stable models"
+        )
+    dofs = tuple(m.dofs)
+    comps = _components(A, B, C)
+    bands: list[tuple[_Band, tuple[str, ...]]] = []
+    peak = 0.0
+    low_min, high_min = np.inf, np.inf
+    rel: list[float] = []
+    for di, si in comps:
+        Ac, Bc, Cc = A[np.ix_(si, si)], B[np.ix_(si, di)], C[np.ix_(di, si)]
+        sc = _dof_scale(Ac, Bc, Cc)
+        Bs, Cs = Bc * sc[None, :], sc[:, None] * Cc
+        bc, pk, _ = _find_bands(Ac, Bs, Cs, rtol=rtol)
+        names = tuple(dofs[k] for k in di)
+        for b in bc:
+            # depth in SI: smallest eigenvalue of the unscaled K̂ + K̂^H at the worst point
+            si_depth = float(_min_eig_phi(Ac, Bc, Cc, np.array([b.omega]))[0])
+            bands.append((_Band(b.lo, b.hi, si_depth, b.omega), names))
+            rel.append(b.depth / pk)
+        peak = max(peak, _peak(Ac, Bc, Cc))
+        _, L, _, H = _asymptotic_matrices(Ac, Bc, Cc)
+        low_min = min(low_min, float(np.linalg.eigvalsh(L)[0]))
+        high_min = min(high_min, float(np.linalg.eigvalsh(H)[0]))
+    order = np.argsort([b.lo for b, _ in bands]) if bands else np.zeros(0, int)
+    bands = [bands[k] for k in order]
+    rel = [rel[k] for k in order]
+    if bands:
+        k = int(np.argmin(rel))
+        worst = bands[k][0]
+        wv, ww, wr = worst.depth, worst.omega, rel[k]
+    else:
+        wv, ww, wr = 0.0, float("nan"), 0.0
+    return PassivityReport(
+        passive=not bands,
+        bands=tuple((b.lo, b.hi) for b, _ in bands),
+        depths=tuple(b.depth for b, _ in bands),
+        band_dofs=tuple(n for _, n in bands),
+        worst_omega=float(ww),
+        worst_value=float(wv),
+        peak=float(peak),
+        margin=float(wr),
+        components=tuple(tuple(dofs[k] for k in di) for di, _ in comps),
+        low_min_eig=float(low_min) if np.isfinite(low_min) else 0.0,
+        high_min_eig=float(high_min) if np.isfinite(high_min) else 0.0,
+        n_states=int(A.shape[0]),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# MIMO enforcement: cutting planes on the residues of every coupling
+# --------------------------------------------------------------------------------------------
+
+#: Per-coupling weights use max(relerrK_before, floor) so that an exact coupling does not get an
+#: infinite weight (1e-3: below every relerrK reached on real data, DESIGN.md).
+RELERR_FLOOR = 1e-3
+
+
+@dataclass
+class _Group:
+    """One set of free residues c (a fitted coupling, or one block of a model)."""
+
+    key: tuple[str, str]
+    A: np.ndarray
+    B: np.ndarray  # (n,)
+    c0: np.ndarray  # (n,)
+    terms: list[tuple[int, int]]  # (influenced index, radiating index) realised with c
+    omega: np.ndarray
+    target: np.ndarray  # complex, at omega
+    weight: float = 1.0
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    def basis(self, w: np.ndarray) -> np.ndarray:
+        """(len(w), n): K̂(jω) = basis @ c."""
+        n = self.n
+        return np.stack([np.linalg.solve(1j * wk * np.eye(n) - self.A, self.B) for wk in w])
+
+
+def _assemble(groups: list[_Group], x: np.ndarray, nd: int) -> tuple[np.ndarray, ...]:
+    """Block-diagonal (A, B, C) with one copy of each group's states per term."""
+    As, Brows, C_cols = [], [], []
+    for g, c in zip(groups, _split_x(groups, x)):
+        for i, j in g.terms:
+            As.append(g.A)
+            Bb = np.zeros((g.n, nd))
+            Bb[:, j] = g.B
+            Brows.append(Bb)
+            Cb = np.zeros((nd, g.n))
+            Cb[i] = c
+            C_cols.append(Cb)
+    A = scipy.linalg.block_diag(*As) if As else np.zeros((0, 0))
+    B = np.vstack(Brows) if Brows else np.zeros((0, nd))
+    C = np.hstack(C_cols) if C_cols else np.zeros((nd, 0))
+    return A, B, C
+
+
+def _split_x(groups: list[_Group], x: np.ndarray) -> list[np.ndarray]:
+    out, k = [], 0
+    for g in groups:
+        out.append(x[k : k + g.n])
+        k += g.n
+    return out
+
+
+def _offsets(groups: list[_Group]) -> list[int]:
+    off, k = [], 0
+    for g in groups:
+        off.append(k)
+        k += g.n
+    return off
+
+
+def _khat(groups: list[_Group], x: np.ndarray, nd: int, w: float) -> tuple[np.ndarray, list]:
+    """K̂(jω) (nd×nd) and the per-group basis vectors at ω."""
+    K = np.zeros((nd, nd), dtype=complex)
+    bases = []
+    for g, c in zip(groups, _split_x(groups, x)):
+        b = np.linalg.solve(1j * w * np.eye(g.n) - g.A, g.B)
+        bases.append(b)
+        val = b @ c
+        for i, j in g.terms:
+            K[i, j] += val
+    return K, bases
+
+
+def _solve_cuts(
+    R2: np.ndarray, Nc: np.ndarray, ytil: np.ndarray, rows: list[np.ndarray], rhs: list[float]
+) -> np.ndarray | None:
+    """x minimising the cost subject to rows·x ≥ rhs; x = Nc (ytil + R2⁻¹ z)."""
+    Rw = np.array(rows) @ Nc
+    E = scipy.linalg.solve_triangular(R2, Rw.T, trans="T").T
+    f = np.asarray(rhs) - Rw @ ytil
+    z = _ldp(E, f)
+    if z is None:
+        return None
+    return Nc @ (ytil + scipy.linalg.solve_triangular(R2, z))
+
+
+@dataclass(frozen=True)
+class PassivityEnforcement:
+    """Result of :func:`enforce_passivity`.
+
+    Attributes
+    ----------
+    model
+        The passive MIMO model (``passive`` set from the exact test).
+    fit
+        The new :class:`~cummins.models.RadiationFit` when a fit was given (None otherwise):
+        same poles, new numerators, metrics re-measured against the data when ``hydro`` was
+        given.
+    report_before, report_after
+        :class:`PassivityReport` of the input and of the result.
+    cost
+        ``{"i,j": {"relerrK_before", "relerrK_after", "ratio"}}`` per fitted coupling, measured
+        against the data (``hydro``) or, without data, against the input model's response
+        (then "before" is 0 and "after" is the relative change).
+    data_passive
+        Whether B(ω) ⪰ 0 at every data frequency (None without data); see ``data_min_eig``.
+    data_min_eig
+        Smallest eigenvalue of the DOF-scaled B(ω) over the data (relative; None without data).
+    iterations
+        Cutting-plane rounds used.
+    changed
+        False when the input was already passive.
+    """
+
+    model: Any
+    fit: Any
+    report_before: PassivityReport
+    report_after: PassivityReport
+    cost: dict[str, dict[str, float]]
+    data_passive: bool | None
+    data_min_eig: float | None
+    iterations: int
+    changed: bool
+
+    @property
+    def passive(self) -> bool:
+        return self.report_after.passive
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-serialisable summary."""
+        return {
+            "passive": bool(self.passive),
+            "changed": bool(self.changed),
+            "iterations": int(self.iterations),
+            "bands_before": self.report_before.to_dict()["bands"],
+            "margin_before": self.report_before.margin,
+            "cost": self.cost,
+            "data_passive": self.data_passive,
+            "data_min_eig": self.data_min_eig,
+        }
+
+
+def _data_kernel(hydro: Any, dofs: tuple[str, ...], ainf: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """(ω, K(jω) (nω, nd, nd), A(ω), B(ω)) of the dataset restricted to ``dofs``."""
+    from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
+
+    try:
+        sub = hydro.sel({DIM_INFLUENCED: list(dofs), DIM_RADIATING: list(dofs)})
+    except (KeyError, ValueError) as exc:
+        raise ModelError(f"enforce_passivity: hydro lacks some of the DOFs {dofs}: {exc}") from None
+    w = np.asarray(sub[DIM_OMEGA].values, dtype=float)
+    Am = sub["added_mass"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
+    Bm = sub["radiation_damping"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
+    if ainf is None:
+        if "added_mass_inf" not in sub:
+            raise ModelError("enforce_passivity: hydro has no added_mass_inf and none was given")
+        ainf = np.asarray(sub["added_mass_inf"].values, dtype=float)
+    K = Bm + 1j * w[:, None, None] * (Am - ainf[None])
+    return w, K, Am, Bm
+
+
+def _psd_projection(Bm: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """Nearest PSD B(ω) (Frobenius) at each ω, the worst scaled eigenvalue, and where it is < 0.
+
+    The test and the projection use D B D with D = diag(max_ω B_ii)^{-1/2}, so "negative"
+    is relative to each DOF's own damping scale.
+    """
+    Bs = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
+    p = np.abs(np.diagonal(Bs, axis1=1, axis2=2)).max(axis=0)
+    p[p <= 0] = 1.0
+    d = 1.0 / np.sqrt(p)
+    Bsc = d[None, :, None] * Bs * d[None, None, :]
+    lam, V = np.linalg.eigh(Bsc)
+    worst = float(lam[:, 0].min())
+    neg_w = lam[:, 0] < 0
+    proj = np.einsum("wik,wk,wjk->wij", V, np.maximum(lam, 0.0), V)
+    Bp = proj / d[None, :, None] / d[None, None, :]
+    # keep the asymmetric part of the data (reciprocity noise) untouched
+    Bp = Bp + 0.5 * (Bm - np.swapaxes(Bm, 1, 2))
+    return Bp, worst, neg_w
+
+
+def enforce_passivity(
+    model_or_fit: Any,
+    hydro: Any = None,
+    *,
+    max_iter: int = 40,
+    margin: float = 1e-6,
+    rtol: float = RTOL,
+    project_data: bool = True,
+    on_failure: str = "warn",
+) -> PassivityEnforcement:
+    """The smallest change of the residues (output matrix C) that makes K̂ passive as a whole.
+
+    Makes K̂(jω) + K̂(jω)^H ⪰ 0 for every ω (appendix A.5) with the poles of every coupling
+    fixed, while the fit to the data changes as little as possible, iterating until
+    :func:`check_passivity` certifies the result.
+
+    Parameters
+    ----------
+    model_or_fit
+        A :class:`~cummins.models.RadiationFit` (preferred: the couplings, their poles and
+        reciprocity are known) or a :class:`~cummins.models.RadiationModel` (each block
+        (influenced, radiating) is one coupling; blocks (i, j) and (j, i) with identical
+        realisations are kept identical).
+    hydro
+        Optional hydrodynamic dataset: the fit then stays closest to the data K(jω) at each
+        coupling's fitted frequencies, and the cost is reported as relerrK before/after.
+        Without it the change of the model's own response is minimised.
+    max_iter
+        Cap on the cutting-plane rounds.
+    margin
+        Smallest eigenvalue kept at the constraint points, relative to the DOF-scaled model.
+    rtol
+        Tolerance of the exact test.
+    project_data
+        If the data are not passive (B(ω) has negative eigenvalues — BEM noise, irregular
+        frequencies), fit the nearest passive data instead (B(ω) projected onto the positive
+        semidefinite cone, A(ω) unchanged). Always reported in ``data_passive``.
+    on_failure
+        ``"warn"`` (PassivityWarning, the input comes back unchanged) or ``"raise"``
+        (FitError) when no passive model exists with these poles.
+
+    Returns
+    -------
+    PassivityEnforcement
+
+    Notes
+    -----
+    Beyond the paper (its 8.3.5 stops at per-coupling checks). Φ(jω) = K̂ + K̂^H is linear in
+    the residues c, and Φ ⪰ 0 at ω is the intersection of the half-spaces vᴴ Φ(jω; c) v ≥ 0
+    over all vectors v — so each eigenvector v of a negative eigenvalue at a violation
+    frequency gives an exact linear cut (a cutting-plane method for the semi-infinite
+    constraint, in the spirit of residue perturbation, Gustavsen & Semlyen 2001, but without
+    its first-order eigenvalue approximation). The asymptotic terms at ω → 0 and ω → ∞
+    (see :func:`check_passivity`) get the same cuts. The objective is
+    Σ_ij ||K̂_ij − K_ij||² / (||K_ij||² max(relerrK_ij, 10⁻³)²) — each coupling's squared
+    relerrK in units of its own value, so the cost is shared in proportion to the accuracy
+    each coupling had (the 10 % per-coupling criterion of issue 8). Equalities kept exactly
+    (null-space elimination): K̂_ij(0) = 0 for every coupling; for couplings fitted separately
+    on both sides of the diagonal also K̂'_ij(0) = K̂'_ji(0) and K̂_ij(t=0⁺) = K̂_ji(t=0⁺),
+    without which Φ has a ± pair of eigenvalues of order ω (order 1/ω) at the ends of the axis
+    and no passive model exists. A symmetric fit shares one set of residues between K̂_ij and
+    K̂_ji, so the symmetry is exact. The programme is solved exactly per round by QR +
+    least-distance programming (:func:`enforce_siso_passivity`).
+    """
+    from ..models import RadiationFit, RadiationModel
+
+    if on_failure not in ("warn", "raise"):
+        raise ModelError(f"on_failure must be 'warn' or 'raise', got {on_failure!r}")
+    if isinstance(model_or_fit, RadiationFit):
+        fit = model_or_fit
+        dofs = tuple(fit.dofs)
+    elif isinstance(model_or_fit, RadiationModel):
+        fit = None
+        dofs = tuple(model_or_fit.dofs)
+    else:
+        raise ModelError(
+            f"enforce_passivity: expected a RadiationFit or RadiationModel, got {type(model_or_fit).__name__}"
+        )
+    model0 = _as_model(model_or_fit)
+    before = check_passivity(model0, rtol=rtol)
+    nd = len(dofs)
+    index = {d: k for k, d in enumerate(dofs)}
+
+    # ---- data
+    data = None
+    data_passive: bool | None = None
+    data_min: float | None = None
+    if hydro is not None:
+        ainf = None if fit is None else np.asarray(fit.added_mass_inf, dtype=float)
+        wd, Kd, Ad, Bd = _data_kernel(hydro, dofs, ainf)
+        Bp, data_min, negw = _psd_projection(Bd)
+        data_passive = bool(data_min >= -1e-6)
+        if not data_passive:
+            where = wd[negw]
+            msg = (
+                f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
+                f"the DOF-scaled damping) at {where.size} frequencies in "
+                f"[{where.min():.3g}, {where.max():.3g}] rad/s"
+            )
+            if data_min < -1e-3:
+                warnings.warn(
+                    msg + ("; fitting the nearest passive data (B projected onto B ⪰ 0)" if project_data else ""),
+                    PassivityWarning,
+                    stacklevel=2,
+                )
+            log.info("enforce_passivity: %s", msg)
+        Ainf = (
+            np.asarray(fit.added_mass_inf, dtype=float)
+            if fit is not None
+            else np.asarray(hydro["added_mass_inf"].sel(influenced_dof=list(dofs), radiating_dof=list(dofs)).values)
+        )
+        Kt = (Bp if project_data else Bd) + 1j * wd[:, None, None] * (Ad - Ainf[None])
+        data = (wd, Kd, Kt, Ad, Bd)
+
+    # ---- groups of free residues
+    groups: list[_Group] = []
+    if fit is not None:
+        for (i, j), cf in fit.couplings.items():
+            terms = [(index[i], index[j])]
+            if fit.symmetric and i != j:
+                terms.append((index[j], index[i]))
+            groups.append(_Group((i, j), cf.A, cf.B[:, 0], cf.C[0].copy(), terms, cf.omega, np.zeros(0)))
+    else:
+        m0 = model_or_fit
+        for (i, j), (s0, s1) in m0.blocks.items():
+            Ab = m0.A[s0:s1, s0:s1]
+            Bb = m0.B[s0:s1, index[j]]
+            cb = m0.C[index[i], s0:s1].copy()
+            tied = None
+            for gk, g in enumerate(groups):
+                if (
+                    g.key == (j, i)
+                    and g.A.shape == Ab.shape
+                    and np.array_equal(g.A, Ab)
+                    and np.array_equal(g.B, Bb)
+                    and np.allclose(g.c0, cb, rtol=1e-12, atol=0)
+                ):
+                    tied = gk
+            if tied is not None:
+                groups[tied].terms.append((index[i], index[j]))
+                continue
+            wmin, wmax = _pole_scale(Ab)
+            groups.append(
+                _Group((i, j), Ab, Bb, cb, [(index[i], index[j])], np.geomspace(wmin / 10, wmax * 10, 100), np.zeros(0))
+            )
+        # shared column states (realize.radiation_model reuse) are not separable into couplings
+        cover = np.zeros(m0.n_states, int)
+        for s0, s1 in set(m0.blocks.values()):
+            cover[s0:s1] += 1
+        if np.any(cover != 1) or sum(len(g.terms) * g.n for g in groups) != m0.n_states:
+            raise ModelError(
+                "enforce_passivity: this RadiationModel shares states between couplings; pass the "
+                "RadiationFit instead"
+            )
+
+    # ---- targets and weights
+    for g in groups:
+        i, j = dofs[g.terms[0][0]], dofs[g.terms[0][1]]
+        if data is not None:
+            wd, Kd, Kt, _, _ = data
+            sel = _match_omega(wd, g.omega, g.key)
+            g.omega = wd[sel]
+            g.target = Kt[sel, index[i], index[j]]
+            Kraw = Kd[sel, index[i], index[j]]
+        else:
+            g.target = g.basis(g.omega) @ g.c0
+            Kraw = g.target
+        nK = float(np.linalg.norm(Kraw)) or 1.0
+        rel0 = float(np.linalg.norm(g.basis(g.omega) @ g.c0 - g.target)) / nK
+        g.weight = 1.0 / (nK * max(rel0, RELERR_FLOOR))
+
+    cost0 = _costs(groups, None, data, dofs, index)
+    if before.passive:
+        res_model = _with_passive(model0, before)
+        return PassivityEnforcement(
+            res_model, fit, before, before, cost0, data_passive, data_min, 0, False
+        )
+
+    # ---- least squares in the residues, reduced to the equality null space
+    nvar = sum(g.n for g in groups)
+    off = _offsets(groups)
+    Rb = np.zeros((nvar, nvar))
+    xstar = np.zeros(nvar)
+    eq_rows = []
+    for g, o in zip(groups, off):
+        G = g.basis(g.omega) * g.weight
+        M = np.vstack([G.real, G.imag])
+        t = np.concatenate([(g.target * g.weight).real, (g.target * g.weight).imag])
+        q, r = np.linalg.qr(M)
+        Rb[o : o + g.n, o : o + g.n] = r
+        xstar[o : o + g.n] = np.linalg.lstsq(r, q.T @ t, rcond=None)[0]
+        row = np.zeros(nvar)
+        row[o : o + g.n] = np.linalg.solve(g.A, g.B)  # K̂(0) = −C A⁻¹ B
+        eq_rows.append(row / np.linalg.norm(row))
+    # separately fitted mirror couplings: equal first-order terms at both ends of the axis
+    term_group = {t: gi for gi, g in enumerate(groups) for t in g.terms}
+    for (i, j), gi in term_group.items():
+        if i < j and (j, i) in term_group and term_group[(j, i)] != gi:
+            gj = term_group[(j, i)]
+            for vec in (lambda g: np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)), lambda g: g.B):
+                row = np.zeros(nvar)
+                row[off[gi] : off[gi] + groups[gi].n] = vec(groups[gi])
+                row[off[gj] : off[gj] + groups[gj].n] -= vec(groups[gj])
+                eq_rows.append(row / np.linalg.norm(row))
+    Nsp = scipy.linalg.null_space(np.array(eq_rows))
+    MN = Rb @ Nsp
+    colscale = np.linalg.norm(MN, axis=0)
+    colscale[colscale == 0] = 1.0
+    Q2, R2 = np.linalg.qr(MN / colscale[None, :])
+    Nc = Nsp / colscale[None, :]
+    ytil = scipy.linalg.solve_triangular(R2, Q2.T @ (Rb @ xstar))
+
+    # ---- cutting planes
+    x0 = np.concatenate([g.c0 for g in groups])
+    Af, Bf, Cf = _assemble(groups, x0, nd)
+    scale = _dof_scale(Af, Bf, Cf)
+    wmin_all, wmax_all = _pole_scale(Af)
+    wlo = min(float(g.omega.min()) for g in groups)
+    whi = max(float(g.omega.max()) for g in groups)
+    rows: list[np.ndarray] = []
+    rhs: list[float] = []
+
+    def cuts_at(x: np.ndarray, wpts: np.ndarray) -> None:
+        for w in wpts:
+            K, bases = _khat(groups, x, nd, float(w))
+            Ks = scale[:, None] * K * scale[None, :]
+            lam, V = np.linalg.eigh(Ks + Ks.conj().T)
+            shape = min(1.0, (w / wlo) ** 2, (whi / w) ** 2)
+            for k in np.flatnonzero(lam < margin * shape)[:3]:
+                u = scale * V[:, k]
+                row = np.zeros(nvar)
+                for g, o, b in zip(groups, off, bases):
+                    coef = sum(np.conj(u[i]) * u[j] for i, j in g.terms)
+                    row[o : o + g.n] += 2.0 * np.real(coef * b)
+                rows.append(row)
+                rhs.append(margin * shape)
+
+    def asymptotic_cuts(x: np.ndarray) -> None:
+        for which in ("low", "high"):
+            Lm = np.zeros((nd, nd))
+            vecs = []
+            for g, c in zip(groups, _split_x(groups, x)):
+                if which == "low":
+                    v = np.linalg.solve(g.A, np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)))
+                else:
+                    v = -(g.A @ g.B)
+                vecs.append(v)
+                for i, j in g.terms:
+                    Lm[i, j] += v @ c
+                    Lm[j, i] += v @ c
+            Ls = scale[:, None] * Lm * scale[None, :]
+            lam, V = np.linalg.eigh(Ls)
+            ref = margin / whi**2 if which == "low" else margin * wlo**2
+            for k in np.flatnonzero(lam < ref):
+                u = scale * V[:, k]
+                row = np.zeros(nvar)
+                for g, o, v in zip(groups, off, vecs):
+                    coef = sum(u[i] * u[j] for i, j in g.terms)
+                    row[o : o + g.n] += 2.0 * coef * v
+                rows.append(row)
+                rhs.append(ref)
+
+    def add_cuts(x: np.ndarray, rep: PassivityReport) -> None:
+        asymptotic_cuts(x)
+        for lo, hi in rep.bands:
+            a = lo if lo > 0 else min(wlo, wmin_all) * 1e-3
+            b = hi if np.isfinite(hi) else max(whi, wmax_all) * 1e3
+            cuts_at(x, np.geomspace(a, b, 9)[1:-1])
+        if np.isfinite(rep.worst_omega):
+            cuts_at(x, np.array([rep.worst_omega]))
+
+    x = x0
+    rep = before
+    add_cuts(x, rep)
+    it = 0
+    ok = False
+    for it in range(1, max_iter + 1):
+        xn = _solve_cuts(R2, Nc, ytil, rows, rhs)
+        if xn is None:
+            break
+        x = xn
+        A1, B1, C1 = _assemble(groups, x, nd)
+        rep = check_passivity(_plain_model(A1, B1, C1, dofs), rtol=rtol)
+        log.debug("enforce_passivity: round %d, %d cuts, bands %s", it, len(rows), rep.bands)
+        if rep.passive:
+            ok = True
+            break
+        add_cuts(x, rep)
+    if not ok:
+        if on_failure == "raise":
+            raise FitError(
+                f"enforce_passivity: no passive model found with these poles after {it} rounds "
+                f"(remaining bands {rep.bands}); refit with other orders"
+            )
+        warnings.warn(
+            f"enforce_passivity: no passive model found with these poles after {it} rounds "
+            f"(remaining bands {rep.bands}); the input is returned unchanged",
+            PassivityWarning,
+            stacklevel=2,
+        )
+        return PassivityEnforcement(
+            _with_passive(model0, before), fit, before, before, cost0, data_passive, data_min, it, False
+        )
+
+    cs = _split_x(groups, x)
+    cost = _costs(groups, cs, data, dofs, index)
+    if fit is not None:
+        new_fit = _rebuild_fit(fit, groups, cs, data, dofs, index, cost)
+        model1 = _as_model(new_fit)
+    else:
+        new_fit = None
+        m0 = model_or_fit
+        C1 = m0.C.copy()
+        for g, c in zip(groups, cs):
+            for i, j in g.terms:
+                s0, s1 = m0.blocks[(dofs[i], dofs[j])]
+                C1[i, s0:s1] = c
+        from dataclasses import replace
+
+        model1 = replace(m0, C=C1)
+    after = check_passivity(model1, rtol=rtol)
+    if not after.passive:
+        raise FitError(
+            "enforce_passivity: the certified residues lost passivity when re-realised "
+            f"(bands {after.bands}); raise margin= and retry"
+        )
+    model1 = _with_passive(model1, after, extra={"mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
+    return PassivityEnforcement(model1, new_fit, before, after, cost, data_passive, data_min, it, True)
+
+
+def _match_omega(wd: np.ndarray, wf: np.ndarray, key: Any) -> np.ndarray:
+    idx = np.searchsorted(wd, wf)
+    idx = np.clip(idx, 0, wd.size - 1)
+    idx2 = np.clip(idx - 1, 0, wd.size - 1)
+    best = np.where(np.abs(wd[idx] - wf) <= np.abs(wd[idx2] - wf), idx, idx2)
+    if np.any(np.abs(wd[best] - wf) > 1e-9 * np.maximum(wf, 1e-12)):
+        raise ModelError(
+            f"enforce_passivity: coupling {key} was fitted at frequencies that are not in the "
+            "given hydro data; pass the dataset that was fitted"
+        )
+    return best
+
+
+def _costs(groups, cs, data, dofs, index) -> dict[str, dict[str, float]]:
+    out: dict[str, dict[str, float]] = {}
+    for k, g in enumerate(groups):
+        i, j = g.terms[0]
+        if data is not None:
+            wd, Kd, *_ = data
+            sel = _match_omega(wd, g.omega, g.key)
+            Kraw = Kd[sel, i, j]
+        else:
+            Kraw = g.basis(g.omega) @ g.c0
+        Bm = g.basis(g.omega)
+        nK = float(np.linalg.norm(Kraw)) or 1.0
+        before = float(np.linalg.norm(Bm @ g.c0 - Kraw)) / nK
+        after = before if cs is None else float(np.linalg.norm(Bm @ cs[k] - Kraw)) / nK
+        out[f"{g.key[0]},{g.key[1]}"] = {
+            "relerrK_before": before,
+            "relerrK_after": after,
+            "ratio": after / before if before > 0 else (1.0 if after == 0 else float("inf")),
+        }
+    return out
+
+
+def _plain_model(A, B, C, dofs):
+    from ..models import RadiationModel
+
+    nd = len(dofs)
+    sd = np.argmax(B != 0, axis=1) if B.size else np.zeros(0, int)
+    return RadiationModel(A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=dofs, state_dof=sd)
+
+
+def _with_passive(model: Any, rep: PassivityReport, extra: dict | None = None) -> Any:
+    from dataclasses import replace
+
+    info = dict(model.info)
+    info["passivity"] = rep.to_dict()
+    if extra:
+        info.update(extra)
+    return replace(model, passive=bool(rep.passive), info=info)
+
+
+def _num_of(A: np.ndarray, B: np.ndarray, c: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Numerator (length n, descending) of c (sI − A)⁻¹ B over the monic ``den``.
+
+    num(s) = K̂(s)·den(s) is sampled at N ≥ n points s_k = ω_s e^{2πik/N} on a circle of the
+    poles' radius and read off by an FFT: in σ = s/ω_s the Vandermonde matrix is unitary, so no
+    cancellation (unlike det(sI − A + Bc) − det(sI − A)).
+    """
+    n = A.shape[0]
+    lam = np.abs(np.linalg.eigvals(A))
+    ws = float(np.exp(np.mean(np.log(lam[lam > 0])))) if np.any(lam > 0) else 1.0
+    N = 2 * n + 2
+    sig = np.exp(2j * np.pi * np.arange(N) / N)
+    sk = ws * sig
+    vals = np.array([c @ np.linalg.solve(s * np.eye(n) - A, B) for s in sk]) * np.polyval(den, sk)
+    beta = np.fft.fft(vals) / N  # beta[m] = coefficient of σ^m
+    coef = np.real(beta[:n]) / ws ** np.arange(n)  # ascending in s
+    return coef[::-1].copy()
+
+
+def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
+    from dataclasses import replace
+
+    from ..identify.core import rebuild_coupling_fit
+
+    new = {}
+    for g, c in zip(groups, cs):
+        cf = fit.couplings[g.key]
+        num = _num_of(g.A, g.B, c, cf.den)
+        extra = {"mimo_passivity": cost[f"{g.key[0]},{g.key[1]}"]}
+        passive = None
+        if cf.is_diagonal:
+            passive = siso_passivity(np.concatenate([num[:-1], [0.0]]), cf.den).passive
+        if data is not None:
+            wd, Kd, _, Ad, Bd = data
+            sel = _match_omega(wd, cf.omega, g.key)
+            i, j = index[g.key[0]], index[g.key[1]]
+            new[g.key] = rebuild_coupling_fit(
+                cf, num, K=Kd[sel, i, j], added_mass=Ad[sel, i, j], damping=Bd[sel, i, j],
+                passive=passive, info=extra,
+            )
+        else:
+            from ..realize import realize
+
+            num = num.copy()
+            num[-1] = 0.0
+            Ar, Br, Cr, Dr = realize(num, cf.den)
+            info = dict(cf.info)
+            info.update(extra)
+            info["mimo_passivity"]["metrics_not_remeasured"] = True
+            new[g.key] = replace(
+                cf, num=num, A=Ar, B=Br, C=Cr, D=Dr,
+                passive=cf.passive if passive is None else passive, info=info,
+            )
+    return replace(fit, couplings=new)
+
+
+def passivate_fit(fit: Any, hydro: Any = None, **kwargs: Any) -> Any:
+    """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
+
+    Calls :func:`enforce_passivity` and returns its ``fit``; each changed coupling carries
+    ``info["mimo_passivity"]`` = {relerrK_before, relerrK_after, ratio}. Raises
+    :class:`~cummins.errors.FitError` when no passive model exists with the fitted poles.
+    Options (``max_iter``, ``margin``, ``rtol``, ``project_data``) are those of
+    :func:`enforce_passivity`.
+    """
+    from ..models import RadiationFit
+
+    if not isinstance(fit, RadiationFit):
+        raise ModelError(f"passivate_fit: expected a RadiationFit, got {type(fit).__name__}")
+    return enforce_passivity(fit, hydro, on_failure="raise", **kwargs).fit

@@ -1,0 +1,175 @@
+"""MIMO passivity (issue 8): exact test of K̂ + K̂^H ⪰ 0 and enforcement on the residues.
+
+Known truth: couplings with one common denominator, whose Re-numerators are x·p_ij(x)
+(x = ω², see test_passivity.model_with), so that Φ(jω) = 2x/|den|² [p_ij(x)] and the
+violation band is where the 2×2 polynomial matrix [p_ij] is indefinite — found here from the
+roots of a polynomial, independently of the pencil used by check_passivity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cummins.models import CouplingFit, RadiationFit
+from cummins.realize import radiation_model, realize
+from cummins.validate.passivity import check_passivity, enforce_passivity, siso_passivity
+
+from .test_passivity import POLES, model_with
+
+DOFS = ("Surge", "Pitch")
+GAIN = {"Surge": 1e6, "Pitch": 1e10}  # SI-like magnitudes: kg/s against kg m²/s
+
+
+def coupling(i: str, j: str, num: np.ndarray, den: np.ndarray) -> CouplingFit:
+    A, B, C, D = realize(num, den)
+    w = np.geomspace(0.05, 5.0, 60)
+    return CouplingFit(
+        influenced_dof=i, radiating_dof=j, order=den.size - 1, num=num, den=den,
+        A=A, B=B, C=C, D=D, stable=True, passive=None, metrics={}, band=(0.05, 5.0), omega=w,
+    )
+
+
+def two_dof_fit(p1, p2, q, *, den=None) -> RadiationFit:
+    """Symmetric 2-DOF fit with Re-numerators x·g_i p1, x·g_j p2 and x·√(g_i g_j) q."""
+    den = np.real(np.poly(POLES)) if den is None else den
+    g1, g2 = GAIN["Surge"], GAIN["Pitch"]
+    cf = {
+        ("Surge", "Surge"): coupling("Surge", "Surge", model_with(g1 * np.asarray(p1), den), den),
+        ("Pitch", "Pitch"): coupling("Pitch", "Pitch", model_with(g2 * np.asarray(p2), den), den),
+        ("Surge", "Pitch"): coupling(
+            "Surge", "Pitch", model_with(np.sqrt(g1 * g2) * np.asarray(q), den), den
+        ),
+    }
+    return RadiationFit(couplings=cf, dofs=DOFS, added_mass_inf=np.zeros((2, 2)), symmetric=True)
+
+
+P1 = np.array([0.2, 0.5, 1.0])  # ascending in x; positive for x >= 0: passive diagonal
+X1, X2 = 0.3**2, 0.9**2
+KAPPA = 0.5
+# q = p − κ (x − x1)(x − x2): p − q < 0 exactly on (x1, x2), p + q > 0 for x > 0
+Q = P1 - KAPPA * np.array([X1 * X2, -(X1 + X2), 1.0])
+
+
+def dense_min_eig(model, w):
+    H = model.frequency_response(w)
+    return np.linalg.eigvalsh(H + np.conj(np.swapaxes(H, 1, 2)))[:, 0]
+
+
+def test_known_band_equal_diagonals():
+    fit = two_dof_fit(P1, P1, Q)
+    for key in (("Surge", "Surge"), ("Pitch", "Pitch")):
+        assert siso_passivity(fit[key].num, fit[key].den).passive  # each diagonal is passive
+    rep = check_passivity(fit)
+    assert not rep.passive
+    np.testing.assert_allclose(rep.bands, [(0.3, 0.9)], rtol=1e-8)
+    assert rep.band_dofs == (DOFS,)
+    assert 0.3 < rep.worst_omega < 0.9 and rep.worst_value < 0
+
+
+def test_known_band_against_polynomial_roots_and_dense_scan():
+    p2 = np.array([0.3, 1.0, 0.5])
+    q = np.array([0.24, 0.8, 0.7])
+    # det [p1 q; q p2] = p1 p2 − q² (ascending): negative between its positive real roots
+    det = np.polynomial.polynomial.polysub(
+        np.polynomial.polynomial.polymul(P1, p2), np.polynomial.polynomial.polymul(q, q)
+    )
+    r = np.polynomial.polynomial.polyroots(det)
+    r = np.sort(r[(np.abs(r.imag) < 1e-12) & (r.real > 0)].real)
+    assert r.size == 2  # the construction has one violation band
+    fit = two_dof_fit(P1, p2, q)
+    rep = check_passivity(fit)
+    assert not rep.passive
+    np.testing.assert_allclose(rep.bands, [np.sqrt(r)], rtol=1e-8)
+    model = radiation_model(fit)
+    w = np.geomspace(1e-3, 1e2, 20001)
+    lam = dense_min_eig(model, w)
+    inside = (w > rep.bands[0][0]) & (w < rep.bands[0][1])
+    # DOF-scaled depth: eigenvalue relative to the diagonal peaks, here ~1e-2…1e-1
+    assert np.all(lam[inside] < 0) and np.all(lam[~inside] > -1e-9 * np.abs(lam).max())
+    # worst point: minimum of the DOF-scaled eigenvalue; its SI value is reported
+    assert rep.worst_value == pytest.approx(dense_min_eig(model, [rep.worst_omega])[0], rel=1e-10)
+    assert lam.min() <= rep.worst_value < 0
+
+
+@pytest.mark.parametrize("delta, passive", [(0.0, True), (-1e-8, True), (1e-8, False)])
+def test_boundary_tangency(delta, passive):
+    """q = p − ε(x − x0)² + δ: λ_min ∝ p − q = ε(x − x0)² − δ touches 0 at ω = √x0 for δ = 0
+    (passive at the boundary) and dips below it on |x − x0| < √(δ/ε) just past it."""
+    eps, x0 = 1e-2, 0.36
+    q = P1 - eps * np.array([x0**2, -2 * x0, 1.0]) + np.array([delta, 0.0, 0.0])
+    rep = check_passivity(two_dof_fit(P1, P1, q))
+    assert rep.passive is passive
+    if not passive:
+        d = np.sqrt(delta / eps)
+        # edges of a band only 1e-8 deep are ill-conditioned: a backward error η ~ 1e-12 of
+        # ||Φ|| moves them by η / |dλ/dx| = η / (2√(εδ)) ~ 1e-7 relative; 1e-5 leaves headroom
+        np.testing.assert_allclose(rep.bands, [(np.sqrt(x0 - d), np.sqrt(x0 + d))], rtol=1e-5)
+
+
+def test_singular_but_passive():
+    """q = p: Φ(jω) is singular at every ω (λ_min ≡ 0), det Φ(s) ≡ 0 — still passive."""
+    assert check_passivity(two_dof_fit(P1, P1, P1)).passive
+    assert check_passivity(two_dof_fit(P1, P1, 0.9 * P1)).passive
+
+
+def test_decoupled_components_are_tested_apart():
+    fit = two_dof_fit(P1, P1, Q)
+    c = dict(fit.couplings)
+    den = c[("Surge", "Surge")].den
+    c[("Heave", "Heave")] = coupling("Heave", "Heave", model_with(1e6 * P1, den), den)
+    fit3 = RadiationFit(couplings=c, dofs=("Surge", "Heave", "Pitch"), added_mass_inf=np.zeros((3, 3)))
+    rep = check_passivity(fit3)
+    assert sorted(rep.components) == sorted([("Surge", "Pitch"), ("Heave",)])
+    np.testing.assert_allclose(rep.bands, [(0.3, 0.9)], rtol=1e-8)
+
+
+def test_enforcement_makes_it_passive_and_keeps_the_constraints():
+    fit = two_dof_fit(P1, P1, Q)
+    res = enforce_passivity(fit)
+    assert res.changed and res.passive
+    assert check_passivity(res.model).passive
+    assert check_passivity(res.fit).passive
+    model = res.model
+    # symmetric: one set of residues realises K̂_12 and K̂_21
+    w = np.geomspace(1e-3, 1e2, 4001)
+    H = model.frequency_response(w)
+    np.testing.assert_allclose(H[:, 0, 1], H[:, 1, 0], rtol=1e-12, atol=0)
+    assert dense_min_eig(model, w).min() > -1e-12 * np.abs(H).max()
+    for cf in res.fit.couplings.values():
+        assert cf.num[-1] == 0.0  # zero at s = 0
+        np.testing.assert_array_equal(cf.den, fit[cf.key].den)  # poles kept
+        assert abs((cf.C @ np.linalg.solve(cf.A, cf.B))[0, 0]) < 1e-12 * np.abs(cf.C).sum()
+        if cf.is_diagonal:
+            assert (cf.C @ cf.B)[0, 0] > 0 and cf.passive
+    # the cost: q shrinks towards p; the feasible point q = (1 − 1e-3) p changes K̂_12 by
+    # ||N_q − N_p|| / ||N_q||, which bounds the optimum's change of the weighted objective
+    c12 = res.cost["Surge,Pitch"]
+    assert 0 < c12["relerrK_after"] < 0.5
+    assert res.cost["Surge,Surge"]["relerrK_after"] < 0.5
+
+
+def test_enforcement_against_data_with_hydro():
+    """Data from a passive truth (q = 0.95 p), model non-passive: the enforced model is
+    certified and closer to the data than the non-passive input on the cross-coupling."""
+    from cummins.hydro import build_hydro
+
+    # the truth has other poles than the model: the data are not in the model class
+    truth = radiation_model(two_dof_fit(P1, P1, 0.95 * P1, den=np.real(np.poly(POLES * 1.03))))
+    w = np.geomspace(0.05, 5.0, 60)
+    K = truth.frequency_response(w)
+    ainf = np.diag([2e5, 3e9])
+    A = np.imag(K / w[:, None, None]) + ainf[None]
+    B = np.real(K)
+    hydro = build_hydro(w, A, B, DOFS, added_mass_inf=ainf)
+    bad = two_dof_fit(P1, P1, Q)
+    bad = RadiationFit(couplings=bad.couplings, dofs=DOFS, added_mass_inf=ainf, symmetric=True)
+    res = enforce_passivity(bad, hydro)
+    assert res.passive and res.data_passive
+    for key, c in res.cost.items():
+        assert c["relerrK_after"] <= c["relerrK_before"] + 1e-12, key
+    # the re-measured metrics of the rebuilt CouplingFit agree with the reported cost
+    for key, cf in res.fit.couplings.items():
+        assert cf.metrics["relerrK"] == pytest.approx(
+            res.cost[f"{key[0]},{key[1]}"]["relerrK_after"], rel=1e-6
+        )
