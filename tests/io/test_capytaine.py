@@ -208,10 +208,10 @@ def _corpus_case(name, raw, tmp_path):
         return p, ("is empty",)
     if name == "text":
         p.write_text("omega added_mass\n0.1 2.0\n")
-        return p, ("not a readable NetCDF",)
+        return p, ("not a NetCDF file", "signature")
     if name == "binary":
         p.write_bytes(bytes(range(256)) * 8)
-        return p, ("not a readable NetCDF",)
+        return p, ("not a NetCDF file", "signature")
     if name == "truncated":
         full = tmp_path / "full.nc"
         raw.to_netcdf(full)

@@ -427,7 +427,8 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             attrs=attrs,
         )
     except HydroDataError as exc:
-        raise FileFormatError(f"the data are not usable: {exc}", path=p) from exc
+        msg = str(exc).removeprefix(f"{p}: ")
+        raise FileFormatError(f"the data are not usable: {msg}", path=p) from exc
     if Ainf is not None and code != "WAMIT":
         ds["added_mass_inf_estimate"] = (
             (DIM_INFLUENCED, DIM_RADIATING),

@@ -34,6 +34,7 @@ log = logging.getLogger(__name__)
 #: Names Capytaine may give the frequency dimension.
 FREQUENCY_DIMS = ("omega", "period", "freq", "wavenumber", "wavelength")
 _COMPLEX = "complex"
+_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 # Dimensions that may appear on the variables read here; anything else is a parameter sweep.
 _KNOWN_DIMS = {*FREQUENCY_DIMS, DIM_INFLUENCED, DIM_RADIATING, DIM_DIRECTION, _COMPLEX}
 
@@ -43,6 +44,14 @@ def _open(p: Path) -> xr.Dataset:
         raise FileFormatError("no such file; check the path", path=p)
     if p.stat().st_size == 0:
         raise FileFormatError("is empty; expected a Capytaine NetCDF file", path=p)
+    with p.open("rb") as fh:
+        head = fh.read(8)
+    if not (head.startswith(b"CDF") or head.startswith(_HDF5_MAGIC)):
+        raise FileFormatError(
+            "is not a NetCDF file (no NetCDF-3 or NetCDF-4/HDF5 signature); expected a Capytaine "
+            "dataset saved with capytaine.export_dataset or xarray.Dataset.to_netcdf",
+            path=p,
+        )
     errors: list[str] = []
     # auto_complex reads native complex (compound) variables as complex numbers.
     for kwargs in ({"engine": "netcdf4", "auto_complex": True}, {}):
@@ -370,4 +379,5 @@ def read_capytaine(
             attrs=attrs,
         )
     except HydroDataError as exc:
-        raise FileFormatError(f"the data are not usable: {exc}", path=p) from exc
+        msg = str(exc).removeprefix(f"{p}: ")
+        raise FileFormatError(f"the data are not usable: {msg}", path=p) from exc

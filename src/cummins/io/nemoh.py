@@ -85,7 +85,7 @@ def _read_lines(p: Path) -> list[str]:
     except OSError as exc:
         raise FileFormatError(f"cannot be read ({exc.strerror})", path=p) from exc
     if not raw.strip():
-        raise FileFormatError("is empty", path=p)
+        raise FileFormatError("is empty; expected Nemoh text output (re-run Nemoh)", path=p)
     if b"\x00" in raw[:4096]:
         raise FileFormatError("is a binary file, not Nemoh text output", path=p)
     # Nemoh writes ASCII; v2 headers carry an ISO-8859-1 degree sign (Fe.dat), latin-1 never fails.
@@ -680,7 +680,8 @@ def read_nemoh(
             attrs=attrs,
         )
     except HydroDataError as exc:
-        raise FileFormatError(f"the data are not usable: {exc}", path=rad_path) from exc
+        msg = str(exc).removeprefix(f"{folder}: ")
+        raise FileFormatError(f"the data are not usable: {msg}", path=rad_path) from exc
     if a_inf_est is not None:
         ds["added_mass_inf_estimate"] = (
             (DIM_INFLUENCED, DIM_RADIATING),
