@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import cummins
+from cummins.conventions import MSS_AXIS_SIGNS
 from cummins.errors import HydroDataWarning
 
 
@@ -72,7 +73,7 @@ def test_wamit_and_mss_agree_after_axes(pairs, vessel: str):
         assert rel_err(w[var].values, m[var].values) <= 1e-6, var  # issue 2: 1e-6 relative
     # Without the axis change the coupled terms would disagree by 2x their size: the
     # agreement above is not a coincidence of zeros.
-    T = cummins.conventions.MSS_AXIS_SIGNS
+    T = MSS_AXIS_SIGNS
     flipped = m["added_mass_inf"].values * np.outer(T, T)
     assert rel_err(w["added_mass_inf"].values, flipped) > 1e-3
     # The restoring matrix of MSS is recomputed from its own hydrostatics (vessel.main GM,

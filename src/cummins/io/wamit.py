@@ -269,7 +269,7 @@ def _parse_cfg(path: Path) -> int | None:
 def _parse_frc(path: Path) -> dict[str, object]:
     """ρ and the mass matrix from a ``.frc`` in alternative form 2, or {} for other forms.
 
-    Form 2 (WAMIT manual §4.3): title; 9 option flags; RHO; XCG YCG ZCG; IMASS; 6 rows of
+    Form 2 (as BEMRosetta reads it): title; 9 option flags; RHO; XCG YCG ZCG; IMASS; 6 rows of
     the 6x6 mass matrix when IMASS = 1; ... Form 1 has VCG and radii of gyration instead
     and carries no density, so nothing is taken from it.
     """
