@@ -346,7 +346,7 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
 
     n = len(kw.get("couplings") or nonzero_couplings(hydro))
     mode = kw.get("ainf", "data" if "added_mass_inf" in hydro else "estimate")
-    con.progress(f"fitting {n} couplings of {source.name} (A∞: {mode}) ...")
+    con.progress(f"fitting {source.name} ({n} non-zero couplings, A∞: {mode}) ...")
     t0 = time.perf_counter()
     with _collect_warnings(con):
         fit = fit_radiation(hydro, **kw)
@@ -377,17 +377,11 @@ def _with_source(fit: Any, source: Path, hydro: Any) -> Any:
     return dataclasses.replace(fit, source=src) if changed else fit
 
 
-def _save_config(path: str | Path, fit: Any, force: bool, extra: Mapping[str, Any] | None = None
-                 ) -> Path:
-    from .config import run_config, write_config
+def _save_config(path: str | Path, fit: Any, force: bool,
+                 extra: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
+    from .config import fit_config, write_config
 
-    src = dict(fit.source)
-    cfg = run_config(
-        input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
-        fit_options=fit.options, orders={k: c.order for k, c in fit.couplings.items()},
-        extra=extra,
-    )
-    return write_config(cfg, path, overwrite=force)
+    return write_config(fit_config(fit, extra=extra), path, overwrite=force)
 
 
 def _coupling_rows(fit: Any) -> list[dict[str, Any]]:
@@ -600,26 +594,37 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
         if r["failed"]:
             failures.append(f"{row['coupling'].replace(',', '–')}: {', '.join(r['failed'])}")
         results.append(r)
-    mimo: dict[str, Any] = {"checked": False}
-    if args.mimo:
-        mimo = _mimo_check(fit)
-        if mimo.get("passive") is False and args.passive:
-            failures.append("MIMO model: not passive")
+    mimo: dict[str, Any] = {"checked": False, "reason": "--no-mimo"}
+    if args.mimo or args.require_mimo:
+        mimo = _mimo_check(fit) if fit.all_stable else {"checked": False,
+                                                         "reason": "a coupling is unstable"}
+        if args.require_mimo and mimo.get("passive") is not True:
+            failures.append("MIMO model: not passive" if mimo.get("checked")
+                            else f"MIMO model: passivity not checked ({mimo.get('reason')})")
     ok = not failures
     if args.json:
         _print_json(con, {"cummins_version": __version__, "model": str(args.model),
                           "source": dict(fit.source), "ok": ok, "couplings": results,
                           "mimo": mimo, "failures": failures,
                           "requirements": {"stable": True, "passive": args.passive,
+                                           "mimo_passive": args.require_mimo,
                                            "min_r2": args.min_r2, "max_relerr": args.max_relerr}})
     else:
         con.out(f"{args.model}: {len(results)} couplings, fitted by cummins {fit.version} on "
                 f"{dict(fit.source).get('file', '?')}")
         con.out(_fit_table(fit))
         if mimo.get("checked"):
-            con.out(f"MIMO passivity: {'passive' if mimo['passive'] else 'NOT passive'}"
-                    f" ({mimo.get('n_states')} states)")
-        elif args.mimo:
+            if mimo["passive"]:
+                con.out(f"MIMO passivity: passive ({mimo.get('n_states')} states)")
+            else:
+                bands = ", ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in mimo.get("bands", ())[:6])
+                con.out(f"MIMO passivity: NOT passive ({mimo.get('n_states')} states; K̂ + K̂ᴴ "
+                        f"has a negative eigenvalue in {bands} rad/s, worst margin "
+                        f"{mimo.get('margin', float('nan')):.2e})"
+                        + ("" if args.require_mimo else
+                           " -- not required (--require-mimo); refit with --set "
+                           "passivity=\"mimo\" to enforce it"))
+        else:
             con.out(f"MIMO passivity: not checked ({mimo.get('reason')})")
         if ok:
             con.out("all requirements met")
@@ -631,6 +636,7 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
 
 
 def _mimo_check(fit: Any) -> dict[str, Any]:
+    """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test)."""
     try:
         radiation_model = _api("radiation_model")
         check_passivity = _api("check_passivity")
@@ -638,9 +644,9 @@ def _mimo_check(fit: Any) -> dict[str, Any]:
         return {"checked": False, "reason": str(exc)}
     model = radiation_model(fit)
     res = check_passivity(model)
-    passive = getattr(res, "passive", res)
-    out = {"checked": True, "passive": bool(passive), "n_states": model.n_states}
-    for name in ("bands", "violations", "min_eigenvalue", "worst_omega"):
+    out: dict[str, Any] = {"checked": True, "passive": bool(getattr(res, "passive", res)),
+                           "n_states": model.n_states}
+    for name in ("bands", "band_dofs", "margin", "worst_omega", "worst_value"):
         if hasattr(res, name):
             out[name] = getattr(res, name)
     return out
@@ -650,6 +656,13 @@ def _mimo_check(fit: Any) -> dict[str, Any]:
 
 
 def _cummins_model(fit: Any, hydro: Any) -> Any:
+    missing = [n for n in ("inertia_matrix", "hydrostatic_stiffness") if n not in hydro]
+    if missing:
+        src = hydro.attrs.get("source_file") or "the data"
+        raise HydroDataError(
+            f"{src}: the whole-body model needs {' and '.join(missing)}, which the data do not "
+            "hold (WAMIT: a .frc in form 2 with the mass matrix, and a .hst, beside the .1)"
+        )
     return _api("cummins_model")(fit, hydro)
 
 
@@ -972,8 +985,10 @@ couplings are named by two 1-based DOF indices ("33", "15") or two DOF names
 """
 
 _CHECK_EPILOG = """\
-requirements: every coupling stable; every diagonal coupling passive (decided again exactly
-from the stored coefficients; --no-passive to skip); optional metric thresholds.
+requirements: every coupling stable; every diagonal coupling passive (Table 2; decided again
+exactly from the stored coefficients; --no-passive to skip); optional metric thresholds.
+The assembled MIMO model is tested for passivity too and the result printed; it is a
+requirement only with --require-mimo (per-coupling passivity does not imply it).
 examples:
   cummins check model.nc
   cummins check model.nc --min-r2 0.99 --max-relerr 0.02 --json
@@ -1106,6 +1121,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="do not require passivity of the diagonal couplings")
     p.add_argument("--no-mimo", dest="mimo", action="store_false",
                    help="skip the exact MIMO passivity test of the assembled model")
+    p.add_argument("--require-mimo", action="store_true",
+                   help="also require the assembled MIMO model to be passive "
+                        "(K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     p.set_defaults(func=cmd_check)
 

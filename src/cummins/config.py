@@ -50,6 +50,7 @@ __all__ = [
     "parse_coupling_key",
     "fit_options_from_config",
     "run_config",
+    "fit_config",
 ]
 
 #: Separator of the two DOF names in a coupling key ("Heave,Heave"); DOF names never hold a
@@ -279,3 +280,20 @@ def run_config(
         cfg[name] = dict(tab)
     return cfg
 
+
+
+def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
+    """The run configuration that repeats ``fit`` (a RadiationFit) exactly.
+
+    Records the input (file, format, SHA-256), every option of the fit, the A∞ mode actually
+    used (``"auto"`` resolved to ``"data"`` or ``"estimate"``) and the order chosen for each
+    coupling, so that the repeated run skips the order search and gives the same models.
+    """
+    src = dict(fit.source)
+    options = dict(fit.options)
+    if options.get("ainf", "auto") == "auto":
+        options["ainf"] = fit.ainf_mode
+    return run_config(
+        input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
+        fit_options=options, orders={k: c.order for k, c in fit.couplings.items()}, extra=extra,
+    )

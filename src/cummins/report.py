@@ -353,7 +353,7 @@ def report_html(
 ) -> str:
     """The HTML text of the report (see :func:`write_report`)."""
     from . import __version__
-    from .config import dumps_toml, run_config
+    from .config import KNOWN_TABLES, dumps_toml, fit_config
 
     meta = report_metadata(hydro, fit, options=options)
     src = dict(fit.source)
@@ -378,12 +378,8 @@ def report_html(
     for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
         label = f"{index[key[0]] + 1}{index[key[1]] + 1}"
         figures.append(_coupling_figure(hydro, fit.couplings[key], label))
-    orders = {k: c.order for k, c in fit.couplings.items()}
-    cfg = run_config(
-        input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
-        fit_options=fit.options, orders=orders,
-        extra={k: v for k, v in (options or {}).items() if isinstance(v, Mapping)},
-    )
+    cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
+                                 if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "
                                        "(cummins fit FILE --config run.toml)")
     loose = {k: v for k, v in (options or {}).items() if not isinstance(v, Mapping)}
