@@ -103,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
             "loadtxt floor (2 calls, pre-split copies)": _time(floor, args.repeat, args.number),
             "cummins tokeniser alone": _time(parse, args.repeat, args.number),
             "read_wamit(.1 only, rho/g/ulen given)": _time(read_alone, args.repeat, args.number),
-            "read_wamit(whole case folder)": _time(read_case, args.repeat, max(1, args.number // 5)),
+            "read_wamit(whole case folder)": _time(read_case, args.repeat,
+                                                   max(1, args.number // 5)),
         }
         n3 = max(1, args.number // 5)
         results3 = {

@@ -146,7 +146,8 @@ def _write_case(folder: Path, *, ulen: float, rho: float, g: float, n: int = 12,
             for j in range(n):
                 if Abar[f, i, j] != 0 or Bbar[f, i, j] != 0:
                     lines.append(
-                        f"{per: .6E} {i + 1:5d} {j + 1:5d} {Abar[f, i, j]: .12E} {Bbar[f, i, j]: .12E}"
+                        f"{per: .6E} {i + 1:5d} {j + 1:5d} {Abar[f, i, j]: .12E} "
+                        f"{Bbar[f, i, j]: .12E}"
                     )
     (folder / "multi.1").write_text("\n".join(lines) + "\n")
     betas = [0.0, 90.0]
@@ -368,15 +369,17 @@ def test_missing_companion_dot1(tmp_path: Path):
         cummins.read_wamit(tmp_path / "nothing.1")
 
 
+L45 = "  0.450000E+01  0.0  3  1.0  0.0  1.0  0.0\n"  # a good .3 line at PER = 4.5 s
 BAD_COMPANION = [
     # (suffix, content, line, fragments)
     (".3", "  0.450000E+01  0.0  3  1.0  0.0  1.0\n", 1,
      ["6 values where 7 were expected", "PER BETA I"]),
-    (".3", "  0.450000E+01  0.0  3  1.0  0.0  1.0  0.0\n  0.600000E+01  0.0  3  1.0  0.0  1.0  0.0\n",
+    (".3", L45 + "  0.600000E+01  0.0  3  1.0  0.0  1.0  0.0\n",
      2, ["first column 6 is not one of the 2 periods", "move the .3 away"]),
-    (".3", "  0.450000E+01  0.0  3  1.0  0.0  1.0  0.0\n  0.500000E+01  0.0  9  1.0  0.0  1.0  0.0\n",
+    (".3", L45 + "  0.500000E+01  0.0  9  1.0  0.0  1.0  0.0\n",
      2, ["mode I = 9", "6 modes"]),
-    (".3", "  0.000000E+00  0.0  3  1.0  0.0  1.0  0.0\n", 1, ["exists only at finite frequencies"]),
+    (".3", "  0.000000E+00  0.0  3  1.0  0.0  1.0  0.0\n", 1,
+     ["exists only at finite frequencies"]),
     (".hst", "1 1 0.0\n3 3 abc\n", 2, ["'abc'", "column 3", "I J Cbar"]),
     (".hst", "1 1 0.0\n3 7 1.0\n", 2, ["mode (3, 7)", "6 modes"]),
     (".hst", "1 1 0.0\n3 3\n", 2, ["2 values where 3 were expected", "truncated"]),

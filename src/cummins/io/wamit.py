@@ -70,7 +70,9 @@ def _read_text(path: Path, what: str) -> str:
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise FileFormatError(f"cannot be read ({exc.strerror}); check the path", path=path) from exc
+        raise FileFormatError(
+            f"cannot be read ({exc.strerror}); check the path", path=path
+        ) from exc
     if not raw.strip():
         raise FileFormatError(
             f"is empty; expected WAMIT {what}; re-run or re-export the BEM case", path=path
