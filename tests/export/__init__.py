@@ -1,14 +1,19 @@
 """Tests of the exporters (HydroDyn, BEMIO, MSS, python-control, scipy) and shared helpers.
 
-Until the identification (``cummins.fit_radiation``) and the MIMO assembly
-(``cummins.realize.radiation_model``) are available, the exporters are tested on fits of known
-rational K̂(s) built here; the semisub/barge tests switch to real fits when those exist.
+The exporters are tested on real fits (``cummins.fit_radiation`` on the semisub, the FPSO and
+the Capytaine barge) and, where a layout needs a case the data do not have (several bodies,
+non-rigid DOFs), on fits of known rational K̂(s) built here.
 """
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 
+from cummins import fit_radiation, read_hydro
+from cummins.errors import HydroDataWarning
 from cummins.models import CouplingFit, RadiationFit, RadiationModel
 from cummins.realize import radiation_model, realize
 
@@ -69,13 +74,28 @@ def assemble(fit: RadiationFit) -> RadiationModel:
 
 
 def transfer(fit: RadiationFit, omega: np.ndarray) -> np.ndarray:
-    """K̂(jω) (n_ω, n, n) straight from each coupling's num/den (independent of any realisation)."""
+    """K̂(jω) (n_ω, n, n) from each coupling's own SISO realisation (not the MIMO assembly)."""
     dofs = list(fit.dofs)
-    s = 1j * omega
     K = np.zeros((omega.size, len(dofs), len(dofs)), dtype=complex)
     for a, i in enumerate(dofs):
         for b, j in enumerate(dofs):
             f = fit.get(i, j)
             if f is not None:
-                K[:, a, b] = np.polyval(f.num, s) / np.polyval(f.den, s)
+                K[:, a, b] = f.frequency_response(omega)
     return K
+
+
+def read_quietly(path: Path):
+    """read_hydro, with the data-quality warnings of the shared data sets silenced.
+
+    They are facts of the data documented in their READMEs (barge: 2 % Sway-Roll damping
+    asymmetry; FPSO: negative damping spikes above ~2.5 rad/s), not of the exporters.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HydroDataWarning)
+        return read_hydro(path)
+
+
+def real_fit(hydro) -> RadiationFit:
+    """cummins.fit_radiation with its defaults (automatic order, passivity enforced)."""
+    return fit_radiation(hydro)

@@ -2,19 +2,17 @@
 
 from __future__ import annotations
 
-import warnings
 
 import h5py
 import numpy as np
 import pytest
 
-from cummins import read_bemio, read_hydro
+from cummins import read_bemio
 from cummins.errors import HydroDataError, HydroDataWarning
-from cummins.hydro import nonzero_couplings
 from cummins.io.bemio_write import write_bemio_h5
 from cummins.kernels import impulse_response
 
-from . import known_fit, transfer
+from . import read_quietly, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 W = np.logspace(-2, 2, 200)
@@ -22,17 +20,13 @@ W = np.logspace(-2, 2, 200)
 
 @pytest.fixture(scope="module")
 def barge(data_dir):
-    with warnings.catch_warnings():
-        # the barge's 2 % Sway-Roll damping asymmetry is a property of the data (README)
-        warnings.simplefilter("ignore", HydroDataWarning)
-        return read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    return read_quietly(data_dir / "capytaine" / "barge_6dof_deep.nc")
 
 
 @pytest.fixture(scope="module")
 def fit(barge):
-    pairs = [(i, j) for i, j in nonzero_couplings(barge) if DOFS.index(i) <= DOFS.index(j)]
-    scale = np.abs(np.diagonal(barge["radiation_damping"].values, axis1=1, axis2=2)).max(axis=0)
-    return known_fit(DOFS, pairs, scale, seed=11)
+    """cummins' own fit of the barge (not reciprocal to 1 %, so both triangles are fitted)."""
+    return real_fit(barge)
 
 
 @pytest.fixture(scope="module")

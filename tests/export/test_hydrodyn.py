@@ -8,19 +8,16 @@ import pytest
 from cummins.errors import CumminsWarning, FileFormatError, ModelError
 from cummins.io.hydrodyn import read_hydrodyn_ss, write_hydrodyn_ss
 
-from . import assemble, known_fit, transfer
+from . import assemble, known_fit, read_quietly, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
-# The semisub's non-zero couplings (port-starboard and fore-aft symmetric hull), DESIGN.md table.
-SEMISUB_PAIRS = [("Surge", "Surge"), ("Surge", "Pitch"), ("Sway", "Sway"), ("Sway", "Roll"),
-                 ("Heave", "Heave"), ("Roll", "Roll"), ("Pitch", "Pitch"), ("Yaw", "Yaw")]
-SCALE = np.array([1e6, 1e6, 1e6, 1e9, 1e9, 1e9])  # K magnitudes of a large semisub [SI]
 W = np.logspace(-2, 2, 200)
 
 
 @pytest.fixture(scope="module")
-def fit():
-    return known_fit(DOFS, SEMISUB_PAIRS, SCALE, seed=1)
+def fit(data_dir):
+    """The paper's semisub (WAMIT), fitted by cummins: couplings 11,15,22,24,33,44,55,66."""
+    return real_fit(read_quietly(data_dir / "mss" / "semisub" / "semisub.1"))
 
 
 def _file_matrices(path):
@@ -41,9 +38,11 @@ def test_round_trip_transfer_matrix_and_sign(fit, tmp_path):
     model = assemble(fit)
     path = write_hydrodyn_ss(model, tmp_path / "semisub.ss")
     back = read_hydrodyn_ss(path)
-    K = transfer(fit, W)  # from num/den, independent of every realisation
+    K = model.frequency_response(W)
     # 17 significant digits are written, so only the evaluation's round-off remains.
     assert _rel_err(K, back.frequency_response(W)).max() < 1e-10
+    # and each coupling's own SISO fit (the MIMO assembly is exact too)
+    assert _rel_err(transfer(fit, W), back.frequency_response(W)).max() < 1e-10
     # Sign: HydroDyn adds C x to the loads, so the file's C (sI - A)^-1 B is the radiation
     # force per velocity, -K̂; its diagonal real part (the damping) must be negative.
     A, B, C = _file_matrices(path)

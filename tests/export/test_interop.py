@@ -3,19 +3,15 @@
 from __future__ import annotations
 
 import sys
-import warnings
 
 import numpy as np
 import pytest
 import scipy.signal
 
-from cummins import read_hydro
-from cummins.errors import HydroDataWarning
-from cummins.hydro import nonzero_couplings
 from cummins.interop import siso_couplings, to_control, to_scipy
 from cummins.simulate import cummins_model, simulate
 
-from . import assemble, known_fit, transfer
+from . import assemble, read_quietly, real_fit, transfer
 
 control = pytest.importorskip("control")
 
@@ -25,16 +21,13 @@ W = np.logspace(-2, 2, 200)
 
 @pytest.fixture(scope="module")
 def barge(data_dir):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", HydroDataWarning)  # the data's 2 % Sway-Roll asymmetry
-        return read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    return read_quietly(data_dir / "capytaine" / "barge_6dof_deep.nc")
 
 
 @pytest.fixture(scope="module")
 def fit(barge):
-    pairs = [(i, j) for i, j in nonzero_couplings(barge) if DOFS.index(i) <= DOFS.index(j)]
-    scale = np.abs(np.diagonal(barge["radiation_damping"].values, axis1=1, axis2=2)).max(axis=0)
-    return known_fit(DOFS, pairs, scale, seed=5)
+    """cummins' own fit of the barge (not reciprocal to 1 %, so both triangles are fitted)."""
+    return real_fit(barge)
 
 
 def _close(H, K, tol=1e-10):

@@ -1,43 +1,40 @@
-"""MSS vesselABC export, checked against the struct MSS's vessel2ss saves and its axes."""
+"""MSS vesselABC export of the FPSO, checked against the struct MSS's vessel2ss saves and MSS axes."""
 
 from __future__ import annotations
-
-import warnings
 
 import numpy as np
 import pytest
 import scipy.io
 
-from cummins import read_hydro
-from cummins.errors import HydroDataError, HydroDataWarning, ModelError
+from cummins.errors import HydroDataError, ModelError
 from cummins.io.mss_abc import write_mss_abc
 from cummins.simulate import cummins_model
 
-from . import known_fit, transfer
+from . import known_fit, read_quietly, real_fit, transfer
 
-DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
-# vessel2ss's couplings of a port-starboard symmetric ship (idx_M, idx_N).
-SHIP_PAIRS = [(DOFS[i - 1], DOFS[j - 1]) for i, j in
-              [(1, 1), (1, 3), (1, 5), (2, 2), (2, 4), (2, 6), (3, 3), (3, 5), (4, 4), (4, 6),
-               (5, 5), (6, 6)]]
 SIGNS = np.array([1, -1, -1, 1, -1, -1])  # T = diag(1,-1,-1,1,-1,-1): z-up/y-port -> MSS
 W = np.logspace(-2, 2, 200)
 
 
 @pytest.fixture(scope="module")
-def barge(data_dir):
-    with warnings.catch_warnings():
-        # The barge's 2 % Sway-Roll damping asymmetry is a property of the data (README).
-        warnings.simplefilter("ignore", HydroDataWarning)
-        return read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
+def fpso_path(data_dir):
+    return data_dir / "mss" / "fpso" / "fpso.mat"
 
 
 @pytest.fixture(scope="module")
-def fit():
-    return known_fit(DOFS, SHIP_PAIRS, np.array([1e6, 1e6, 1e6, 1e9, 1e9, 1e9]), seed=7)
+def hydro(fpso_path):
+    # MSS's own vessel struct of the paper's FPSO (MSS axes; the reader converts to z-up)
+    return read_quietly(fpso_path)
 
 
-def _load(path):
+@pytest.fixture(scope="module")
+def fit(hydro):
+    return real_fit(hydro)  # a port-starboard symmetric ship: 11 13 15 22 24 26 33 35 44 46 55 66
+
+
+@pytest.fixture(scope="module")
+def abc(fit, hydro, tmp_path_factory):
+    path = write_mss_abc(fit, hydro, tmp_path_factory.mktemp("mss") / "fpsoABC.mat")
     v = scipy.io.loadmat(path)["vesselABC"][0, 0]
     return {k: v[k] for k in v.dtype.names}
 
@@ -48,47 +45,67 @@ def _cell_response(s, i, j):
     return np.array([(C @ np.linalg.solve(1j * w * np.eye(n) - A, B) + D)[0, 0] for w in W])
 
 
-def test_cells_reproduce_K_in_mss_axes(fit, barge, tmp_path):
-    path = write_mss_abc(fit, barge, tmp_path / "bargeABC.mat")
-    s = _load(path)
-    assert {"Ar", "Br", "Cr", "Dr", "MA", "MRB", "G", "Minv"} <= set(s)
+def test_struct_layout(abc):
+    assert {"Ar", "Br", "Cr", "Dr", "MA", "MRB", "G", "Minv"} <= set(abc)
     for name in ("Ar", "Br", "Cr", "Dr"):
-        assert s[name].shape == (6, 6) and s[name].dtype == object
+        assert abc[name].shape == (6, 6) and abc[name].dtype == object
+    for name in ("MA", "MRB", "G", "Minv"):
+        assert abc[name].shape == (6, 6)
+    # an absent coupling (surge-sway of a symmetric ship) is the scalar 0, as vessel2ss writes it
+    for name in ("Ar", "Br", "Cr", "Dr"):
+        assert abc[name][0, 1].shape == (1, 1) and abc[name][0, 1][0, 0] == 0
+
+
+def test_cells_reproduce_K_in_mss_axes(abc, fit):
     K = transfer(fit, W)
+    worst = 0.0
     for i in range(6):
         for j in range(6):
-            H = _cell_response(s, i, j)
+            H = _cell_response(abc, i, j)
             expect = SIGNS[i] * SIGNS[j] * K[:, i, j]
-            # 17-digit doubles in the .mat file: only evaluation round-off remains.
-            assert np.abs(H - expect).max() <= 1e-10 * max(np.abs(K[:, i, j]).max(), 1e-300)
-    # the sign changes named in the MSS docs, against the cummins (z-up) K̂
-    for i, j in [(0, 2), (0, 4), (1, 3), (3, 5)]:
-        H = _cell_response(s, i, j)
-        assert np.allclose(H, -K[:, i, j], rtol=1e-10, atol=0) and np.abs(K[:, i, j]).max() > 0
-    for i, j in [(2, 4), (1, 5), (0, 0)]:
-        assert np.allclose(_cell_response(s, i, j), K[:, i, j], rtol=1e-10, atol=0)
-    # an absent coupling is the scalar 0 in every cell, as vessel2ss writes it
-    for name in ("Ar", "Br", "Cr", "Dr"):
-        assert s[name][0, 1].shape == (1, 1) and s[name][0, 1][0, 0] == 0
+            peak = np.abs(K[:, i, j]).max()
+            worst = max(worst, np.abs(H - expect).max() / peak if peak else np.abs(H).max())
+    # 17-digit doubles in the .mat file: only evaluation round-off remains
+    assert worst < 1e-10
+    for i, j in [(0, 2), (0, 4), (1, 3), (3, 5), (2, 0), (4, 0), (3, 1), (5, 3)]:
+        assert np.abs(K[:, i, j]).max() > 0
+        assert np.allclose(_cell_response(abc, i, j), -K[:, i, j], rtol=1e-10, atol=0)
+    for i, j in [(2, 4), (1, 5), (0, 0), (5, 5)]:
+        assert np.allclose(_cell_response(abc, i, j), K[:, i, j], rtol=1e-10, atol=0)
 
 
-def test_matrices_in_mss_axes(fit, barge, tmp_path):
-    s = _load(write_mss_abc(fit, barge, tmp_path / "b.mat"))
-    T = np.diag(SIGNS)
-    M = barge["inertia_matrix"].values
-    G = barge["hydrostatic_stiffness"].values
-    np.testing.assert_array_equal(s["MRB"], T @ M @ T)
-    np.testing.assert_array_equal(s["G"], T @ G @ T)
-    np.testing.assert_array_equal(s["MA"], T @ fit.added_mass_inf @ T)
-    np.testing.assert_allclose(s["Minv"] @ (s["MRB"] + s["MA"]), np.eye(6), atol=1e-12)
+def test_signs_agree_with_mss_own_data(abc, fit, fpso_path):
+    """The cells against K = B + jω(A − A∞) built from MSS's raw vessel struct (MSS axes)."""
+    v = scipy.io.loadmat(fpso_path)["vessel"][0, 0]
+    freqs = v["freqs"][0]  # freqs(1) = 0 and freqs(end) = 10 (placeholder for ∞)
+    Ainf = v["A"][:, :, -1]
+    dofs = list(fit.dofs)
+    for i, j in [(0, 0), (0, 2), (0, 4), (1, 3), (1, 5), (2, 4), (3, 5), (5, 5), (2, 0), (3, 1)]:
+        # the frequencies the fit used (irregular-frequency spikes above ~2.5 rad/s dropped)
+        used = fit.get(dofs[i], dofs[j]).omega
+        k = np.searchsorted(freqs, used)
+        assert np.allclose(freqs[k], used)
+        Kd = v["B"][i, j, k] + 1j * used * (v["A"][i, j, k] - Ainf[i, j])
+        An, Bn, Cn = abc["Ar"][i, j], abc["Br"][i, j], abc["Cr"][i, j]
+        H = np.array([(Cn @ np.linalg.solve(1j * x * np.eye(An.shape[0]) - An, Bn))[0, 0] for x in used])
+        # same sign and shape: correlation near +1 (the worst FPSO fits, 13 and 35, are ~10 % off,
+        # DESIGN.md); a sign error in the axis change would give -1
+        corr = np.real(np.vdot(Kd, H)) / (np.linalg.norm(Kd) * np.linalg.norm(H))
+        assert corr > 0.98, (i + 1, j + 1, corr)
+    np.testing.assert_allclose(abc["MA"], Ainf, rtol=1e-12, atol=1e-12 * np.abs(Ainf).max())
+    np.testing.assert_allclose(abc["MRB"], v["MRB"], rtol=1e-12, atol=1e-12 * np.abs(v["MRB"]).max())
+    G = v["C"][:, :, -1]
+    np.testing.assert_allclose(abc["G"], G, rtol=1e-12, atol=1e-12 * np.abs(G).max())
+    np.testing.assert_allclose(abc["Minv"] @ (abc["MRB"] + abc["MA"]), np.eye(6), atol=1e-10)
 
 
-def test_cummins_model_needs_no_data(fit, barge, tmp_path):
-    model = cummins_model(fit, barge)
-    a = _load(write_mss_abc(model, None, tmp_path / "m.mat"))
-    b = _load(write_mss_abc(fit, barge, tmp_path / "f.mat"))
+def test_cummins_model_needs_no_data(fit, hydro, abc, tmp_path):
+    model = cummins_model(fit, hydro)
+    path = write_mss_abc(model, None, tmp_path / "m.mat")
+    v = scipy.io.loadmat(path)["vesselABC"][0, 0]
+    a = {k: v[k] for k in v.dtype.names}
     for name in ("MRB", "MA", "G", "Minv"):
-        np.testing.assert_array_equal(a[name], b[name])
+        np.testing.assert_array_equal(a[name], abc[name])
     K = transfer(fit, W)
     H = _cell_response(a, 0, 4)  # from the MIMO model's structural SISO extraction
     assert np.abs(H + K[:, 0, 4]).max() <= 1e-10 * np.abs(K[:, 0, 4]).max()
