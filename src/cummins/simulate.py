@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.fft
 import scipy.linalg
 import xarray as xr
 
@@ -839,7 +840,9 @@ def wave_excitation(
     else:
         if hs is None or tp is None:
             raise ModelError("wave_excitation: give hs= and tp= for an irregular sea, or regular=(amplitude, omega)")
-        N = 1 << int(np.ceil(np.log2(max(tt.size, 2))))
+        # N ≥ len(t), a fast FFT size: the record is (nearly) one period of the sea, so it
+        # does not repeat and its variance is (nearly) the spectrum's
+        N = int(scipy.fft.next_fast_len(tt.size))
         dw = 2 * np.pi / (N * dt)
         k = np.arange(N // 2)
         wk = k * dw

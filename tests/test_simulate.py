@@ -1,0 +1,369 @@
+"""The Cummins model in time: exact discretisation, direct convolution, waves, energy."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import cummins
+from cummins.errors import HydroDataError, HydroDataWarning, ModelError
+from cummins.hydro import nonzero_couplings
+from cummins.kernels import impulse_response, kernel_frequency_response
+from cummins.models import CouplingFit, RadiationFit, RadiationModel
+from cummins.realize import radiation_model, realize
+from cummins.simulate import (
+    cummins_model,
+    cummins_state_space,
+    discretize,
+    free_decay,
+    mechanical_energy,
+    simulate,
+    simulate_convolution,
+    wave_excitation,
+    wave_spectrum,
+    write_motions,
+)
+from cummins.validate.response import force_to_motion_data
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def coupling(i, j, num, den, passive=None):
+    A, B, C, D = realize(num, den)
+    return CouplingFit(
+        influenced_dof=i, radiating_dof=j, order=len(den) - 1, num=np.asarray(num, float),
+        den=np.asarray(den, float), A=A, B=B, C=C, D=D, stable=True, passive=passive,
+        metrics={}, band=(0.1, 2.0), omega=np.linspace(0.1, 2.0, 5),
+    )
+
+
+def fit_all(hydro, *, target=1e-3, orders=range(4, 17)):
+    """Per-coupling fits of the upper triangle with the identification core (cummins.identify).
+
+    The lowest order with relerrK < target is kept; candidates whose |K̂| peaks above
+    1.1 max|K| anywhere on the guard grid are rejected (DESIGN.md: such fits are unusable).
+    """
+    from cummins.identify.core import fit_rational, make_coupling_fit, peak_ratio
+
+    K = kernel_frequency_response(hydro)
+    w = hydro.omega.values
+    dofs = [str(d) for d in hydro.influenced_dof.values]
+    fits = {}
+    for i, j in nonzero_couplings(hydro):
+        if dofs.index(i) > dofs.index(j):
+            continue
+        k = K.sel(influenced_dof=i, radiating_dof=j).values
+        sel = {"influenced_dof": i, "radiating_dof": j}
+        best = None
+        for n in orders:
+            r = fit_rational(w, k, n)
+            if peak_ratio(r.num, r.den, k) > 1.1:
+                continue
+            cf = make_coupling_fit(
+                i, j, w, k, r.num, r.den,
+                added_mass=hydro.added_mass.sel(sel).values,
+                damping=hydro.radiation_damping.sel(sel).values,
+                added_mass_inf=float(hydro.added_mass_inf.sel(sel)),
+            )
+            if best is None or cf.metrics["relerrK"] < best.metrics["relerrK"]:
+                best = cf
+            if cf.metrics["relerrK"] < target:
+                break
+        fits[(i, j)] = best
+    return RadiationFit(couplings=fits, dofs=tuple(dofs), added_mass_inf=hydro.added_mass_inf.values)
+
+
+def read(path):
+    with warnings.catch_warnings():
+        # data-quality findings (e.g. the barge's 1-2 % B asymmetry) are the reader's business
+        warnings.simplefilter("ignore", HydroDataWarning)
+        return cummins.read_hydro(path)
+
+
+def rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def sdof_model(m=2.0, k=8.0, radiation=None, extra_damping=None):
+    rad = radiation or RadiationModel(
+        A=np.zeros((0, 0)), B=np.zeros((0, 1)), C=np.zeros((1, 0)), D=np.zeros((1, 1)),
+        dofs=("Heave",), state_dof=np.zeros(0, int),
+    )
+    return cummins_model(rad, mass=[[m]], added_mass_inf=[[0.0]], stiffness=[[k]], extra_damping=extra_damping)
+
+
+@pytest.fixture(scope="module")
+def cylinder(data_dir):
+    h = read(data_dir / "capytaine" / "cylinder_heave_deep.nc")
+    fit = fit_all(h)
+    return h, fit, cummins_model(fit, h)
+
+
+# ----------------------------------------------------------------------------- model assembly
+
+
+def test_cummins_model_errors_name_the_argument():
+    w = np.linspace(0.1, 2, 10)
+    h = cummins.build_hydro(w, np.ones((10, 1, 1)), np.zeros((10, 1, 1)), ["Heave"])
+    fit = RadiationFit(couplings={("Heave", "Heave"): coupling("Heave", "Heave", [1.0, 0.0], [1, 1, 1])},
+                       dofs=("Heave",), added_mass_inf=[[1.0]])
+    with pytest.raises(ModelError, match=r"mass="):
+        cummins_model(fit, h)
+    with pytest.raises(ModelError, match=r"stiffness="):
+        cummins_model(fit, h, mass=[[1.0]])
+    with pytest.raises(ModelError, match=r"added_mass_inf="):
+        cummins_model(radiation_model(fit), h, mass=[[1.0]], stiffness=[[1.0]])
+    with pytest.raises(ModelError, match=r"mass: expected shape \(1, 1\)"):
+        cummins_model(fit, mass=np.eye(2), stiffness=[[1.0]])
+    m = cummins_model(fit, h, mass=[[2.0]], stiffness=[[3.0]], extra_damping=[[0.5]])
+    assert m.added_mass_inf[0, 0] == 1.0 and m.extra_damping[0, 0] == 0.5
+
+
+def test_state_space_transfer_is_the_laplace_transform_of_eq_4():
+    # H(s) = [s²(M + A∞) + s(K̂(s) + B_e) + G]⁻¹ against the assembled state space
+    fits = {("Heave", "Heave"): coupling("Heave", "Heave", [2.0, 0.0], [1.0, 1.2, 0.8]),
+            ("Heave", "Pitch"): coupling("Heave", "Pitch", [0.3, 0.0], [1.0, 0.5, 2.0]),
+            ("Pitch", "Pitch"): coupling("Pitch", "Pitch", [1.0, 1.0, 0.0], [1.0, 2.0, 3.0, 1.0])}
+    fit = RadiationFit(couplings=fits, dofs=("Heave", "Pitch"), added_mass_inf=[[1.0, 0.2], [0.2, 3.0]])
+    M, G, Be = np.diag([4.0, 9.0]), np.array([[5.0, 0.5], [0.5, 7.0]]), np.diag([0.1, 0.0])
+    model = cummins_model(fit, mass=M, stiffness=G, extra_damping=Be)
+    A, B, C, D = cummins_state_space(model)
+    w = np.linspace(0.05, 5, 50)
+    Kh = model.radiation.frequency_response(w)
+    from cummins.models import ss_frequency_response
+
+    H = ss_frequency_response(A, B, C, D, w)
+    for k, wk in enumerate(w):
+        s = 1j * wk
+        ref = np.linalg.inv(s * s * (M + fit.added_mass_inf) + s * (Kh[k] + Be) + G)
+        np.testing.assert_allclose(H[k, :2], ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+        np.testing.assert_allclose(H[k, 2:], s * ref, rtol=1e-10, atol=1e-12 * np.abs(s * ref).max())
+
+
+# ----------------------------------------------------------------------------- exact discretisation
+
+
+def test_free_decay_of_mass_spring_is_exact():
+    model = sdof_model()
+    t = np.arange(0, 20, 0.1)
+    ds = free_decay(model, t, x0=[0.3])
+    wn = 2.0
+    np.testing.assert_allclose(ds.displacement.values[:, 0], 0.3 * np.cos(wn * t), atol=1e-12)
+    np.testing.assert_allclose(ds.velocity.values[:, 0], -0.3 * wn * np.sin(wn * t), atol=1e-12)
+
+
+def test_zoh_exact_for_steps_and_foh_exact_for_ramps():
+    model = sdof_model()
+    t = np.arange(0, 10, 0.25)
+    wn, k = 2.0, 8.0
+    step = simulate(model, t, force=np.full((t.size, 1), 4.0), hold="zoh")
+    np.testing.assert_allclose(step.displacement.values[:, 0], 4.0 / k * (1 - np.cos(wn * t)), atol=1e-12)
+    ramp = simulate(model, t, force=(3.0 * t)[:, None], hold="foh")
+    np.testing.assert_allclose(ramp.displacement.values[:, 0], 3.0 / k * (t - np.sin(wn * t) / wn), atol=1e-12)
+    # ZOH on a ramp is a half-step late: first-order error, visible
+    late = simulate(model, t, force=(3.0 * t)[:, None], hold="zoh")
+    assert np.abs(late.displacement.values[:, 0] - ramp.displacement.values[:, 0]).max() > 1e-3
+
+
+def test_batched_propagation_equals_step_by_step():
+    fits = {("Heave", "Heave"): coupling("Heave", "Heave", [2.0, 1.0, 0.0], [1.0, 1.2, 0.8, 0.3])}
+    model = cummins_model(RadiationFit(couplings=fits, dofs=("Heave",), added_mass_inf=[[1.0]]),
+                          mass=[[3.0]], stiffness=[[5.0]])
+    t = np.arange(0, 50, 0.1)
+    F = np.sin(0.7 * t)[:, None] + 0.3 * np.cos(2.1 * t)[:, None]
+    A, B, _, _ = cummins_state_space(model)
+    Phi, G0, G1 = discretize(A, B, 0.1, hold="foh")
+    z = np.zeros(A.shape[0])
+    z[0] = 0.2
+    ref = [z[0]]
+    for k in range(t.size - 1):
+        z = Phi @ z + G0 @ F[k] + G1 @ F[k + 1]
+        ref.append(z[0])
+    for block in (1, 7, 32, 10_000):
+        ds = simulate(model, t, force=F, x0=[0.2], hold="foh", block=block)
+        np.testing.assert_allclose(ds.displacement.values[:, 0], ref, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize(
+    ("t", "match"),
+    [
+        (np.array([0.0, 0.1, 0.3]), "uniformly spaced"),
+        (np.array([0.0, 0.2, 0.1]), "strictly increasing"),
+        (np.array([0.0]), "at least 2"),
+        (np.array([0.0, np.nan]), "NaN"),
+        (np.zeros((2, 2)), "1-D"),
+    ],
+)
+def test_time_grid_errors(t, match):
+    with pytest.raises(ModelError, match=match):
+        simulate(sdof_model(), t)
+
+
+def test_input_errors():
+    model = sdof_model()
+    t = np.arange(5) * 0.1
+    with pytest.raises(ModelError, match=r"force: expected shape \(len\(t\), n_dof\) = \(5, 1\)"):
+        simulate(model, t, force=np.zeros((4, 1)))
+    with pytest.raises(ModelError, match="hold must be"):
+        simulate(model, t, hold="cubic")
+    with pytest.raises(ModelError, match="x0: expected 1 values"):
+        simulate(model, t, x0=[1.0, 2.0])
+    with pytest.raises(ModelError, match="CumminsModel"):
+        simulate("model", t)  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------------------- against the data
+
+
+def test_cylinder_irregular_state_space_agrees_with_direct_convolution(cylinder):
+    h, fit, model = cylinder
+    # dt = 0.025 s so that the reference's own O(dt²) error (0.85 % at dt = 0.05 s, 2.7 % at
+    # 0.1 s against a converged run) stays well inside the 1 % being tested
+    dt = 0.025
+    t = np.arange(0, 600 + dt / 2, dt)
+    F = wave_excitation(h, t, hs=3.0, tp=9.0, seed=1)
+    ss = simulate(model, t, force=F, hold="foh")  # FOH: the force is smooth, like the reference's
+    cv = simulate_convolution(h, t, model=model, force=F)
+    x_ss, x_cv = ss.displacement.values[:, 0], cv.displacement.values[:, 0]
+    err = rms(x_ss - x_cv) / rms(x_cv)
+    # issue 5: within 1 % RMS of the response. About 0.2 % is K̂ against K (the fit: the
+    # convolution with K̂(t) instead of K(t) moves it by 0.19 %), the rest the reference's
+    # Newmark/trapezoid error.
+    assert err < 0.01  # measured 0.32 % (seed 1; 0.28-0.34 % for seeds 1-3)
+    v_ss, v_cv = ss.velocity.values[:, 0], cv.velocity.values[:, 0]
+    assert rms(v_ss - v_cv) / rms(v_cv) < 0.01
+    assert rms(x_cv) > 0.5  # a real response (Hs = 3 m near the heave resonance), not ~0
+
+
+def test_convolution_with_the_model_kernel_converges_to_the_exact_solution(cylinder):
+    # same kernel on both sides (K̂(t) from the fit): only the reference's time stepping differs,
+    # and that error must fall like dt² (a first-order slip in the history would show here)
+    h, fit, model = cylinder
+    errs = []
+    for dt in (0.1, 0.05):
+        t = np.arange(0, 200 + dt / 2, dt)
+        F = np.c_[1e5 * np.sin(0.8 * t) * (1 - np.exp(-t / 10))]
+        ss = simulate(model, t, force=F, hold="foh")
+        Kh = impulse_response(model.radiation, np.arange(0, 60, dt))
+        cv = simulate_convolution(Kh, t, model=model, force=F, kernel_tolerance=1e-8)
+        errs.append(rms(ss.displacement.values[:, 0] - cv.displacement.values[:, 0]) / rms(ss.displacement.values[:, 0]))
+    assert errs[1] < errs[0] / 3.0  # second order: ratio 4 expected
+
+
+@pytest.mark.parametrize("omega", [0.5, 0.85, 1.5])
+def test_regular_wave_amplitude_matches_the_rao_of_the_data(cylinder, omega):
+    h, fit, model = cylinder
+    dt = 0.05
+    t = np.arange(0, 1200 + dt / 2, dt)
+    F = wave_excitation(h, t, regular=(1.0, omega))
+    x = simulate(model, t, force=F, hold="foh").displacement.values[:, 0]
+    late = t >= 900.0  # transients of the heave resonance have died out (checked: 900 s vs 1200 s agree to 1e-6)
+    G = np.c_[np.cos(omega * t[late]), np.sin(omega * t[late])]
+    amp = np.hypot(*np.linalg.lstsq(G, x[late], rcond=None)[0])
+    H = force_to_motion_data(h, [omega]).values[0, 0, 0]
+    X = h.excitation_force.sel(omega=omega).values[0, 0]
+    rao = abs(H * X)
+    assert amp == pytest.approx(rao, rel=0.01)  # issue 5: within 1 % (measured ≤ 0.06 %)
+
+
+# ----------------------------------------------------------------------------- energy (passivity)
+
+
+def test_free_decay_energy_never_exceeds_its_start_passive_model():
+    # known passive K̂: sum of a_k s/(s² + 2ζ_k w_k s + w_k²), a_k > 0, Re K̂(jω) ≥ 0 for all ω
+    parts = [(3.0, 0.2, 0.7), (1.0, 0.05, 1.9)]
+    from numpy.polynomial import polynomial as P
+
+    num, den = np.zeros(1), np.ones(1)
+    for a, z, w in parts:
+        d = np.array([1.0, 2 * z * w, w * w])
+        num = np.polyadd(np.polymul(num, d), np.polymul([a, 0.0], den))
+        den = np.polymul(den, d)
+    del P
+    fit = RadiationFit(couplings={("Heave", "Heave"): coupling("Heave", "Heave", np.trim_zeros(num, "f"), den, True)},
+                       dofs=("Heave",), added_mass_inf=[[1.0]])
+    assert np.all(fit["Heave", "Heave"].damping(np.logspace(-3, 3, 2000)) >= 0)
+    model = cummins_model(fit, mass=[[2.0]], stiffness=[[4.0]])
+    t = np.arange(0, 200, 0.05)
+    E = mechanical_energy(model, free_decay(model, t, x0=[1.0])).values
+    assert np.all(E <= E[0] * (1 + 1e-12))
+    assert E[-1] < 1e-3 * E[0]  # and it does go away
+    # boundary: a non-passive K̂ (negative damping) feeds energy in, and the check catches it
+    bad = RadiationFit(couplings={("Heave", "Heave"): coupling("Heave", "Heave", [-0.3, 0.0], [1.0, 0.4, 1.44])},
+                       dofs=("Heave",), added_mass_inf=[[1.0]])
+    Eb = mechanical_energy(cummins_model(bad, mass=[[2.0]], stiffness=[[4.0]]),
+                           free_decay(cummins_model(bad, mass=[[2.0]], stiffness=[[4.0]]), t, x0=[1.0])).values
+    assert Eb.max() > 1.5 * Eb[0]
+
+
+def test_free_decay_energy_cylinder_fit(cylinder):
+    h, fit, model = cylinder
+    assert fit["Heave", "Heave"].passive  # the fit is passive (decided exactly by the fitting code)
+    t = np.arange(0, 300, 0.05)
+    ds = free_decay(model, t, x0=[1.0])
+    E = mechanical_energy(model, ds).values
+    assert np.all(E <= E[0] * (1 + 1e-9))
+    assert E[-1] < 0.05 * E[0]
+
+
+# ----------------------------------------------------------------------------- waves
+
+
+def test_spectrum_variance_and_peak():
+    w = np.linspace(0.01, 10, 200_001)
+    for spec in ("jonswap", "pm"):
+        S = wave_spectrum(w, hs=3.0, tp=9.0, spectrum=spec)
+        assert np.trapezoid(S, w) == pytest.approx(3.0**2 / 16, rel=1e-3)
+        assert w[np.argmax(S)] == pytest.approx(2 * np.pi / 9.0, rel=1e-3)
+    with pytest.raises(ModelError, match="jonswap"):
+        wave_spectrum(w, hs=1, tp=5, spectrum="bretschneider")
+
+
+def test_wave_excitation_regular_and_irregular(cylinder):
+    h = cylinder[0]
+    t = np.arange(0, 600, 0.1)
+    X = h.excitation_force.sel(omega=0.8).values[0, 0]
+    reg = wave_excitation(h, t, regular=(2.0, 0.8))
+    # e^{-iωt} convention: F(t) = Re(X a e^{-iωt}) for η(t) = a cos(ωt)
+    np.testing.assert_allclose(reg.values[:, 0], np.real(X * 2.0 * np.exp(-0.8j * t)), rtol=1e-12, atol=1e-6 * abs(X))
+    np.testing.assert_allclose(reg.wave_elevation.values, 2.0 * np.cos(0.8 * t), atol=1e-12)
+    a = wave_excitation(h, t, hs=3.0, tp=9.0, seed=7)
+    b = wave_excitation(h, t, hs=3.0, tp=9.0, seed=7)
+    c = wave_excitation(h, t, hs=3.0, tp=9.0, seed=8)
+    np.testing.assert_array_equal(a.values, b.values)
+    assert not np.allclose(a.values, c.values)
+    # the record is one period of the sea (N = len(t) = 6000 is a fast FFT size), so with
+    # deterministic amplitudes its variance is exactly the in-band part of Hs²/16
+    assert a.attrs["variance_fraction_in_band"] > 0.99
+    var = 3.0**2 / 16 * a.attrs["variance_fraction_in_band"]
+    assert np.var(a.wave_elevation.values) == pytest.approx(var, rel=1e-9)
+    with pytest.raises(HydroDataError, match="heading"):
+        wave_excitation(h, t, hs=3.0, tp=9.0, heading=1.0)
+    with pytest.raises(HydroDataError, match="outside the data band"):
+        wave_excitation(h, t, regular=(1.0, 9.0))
+    with pytest.raises(ModelError, match="hs= and tp="):
+        wave_excitation(h, t)
+    with pytest.warns(HydroDataWarning, match="of the wave variance"):
+        wave_excitation(h, t, hs=1.0, tp=1.0)  # ω_p = 6.3 rad/s, above the 4 rad/s data band
+
+
+def test_write_motions_nc_and_csv(tmp_path):
+    model = sdof_model()
+    ds = free_decay(model, np.arange(0, 1, 0.1), x0=[0.1])
+    p = write_motions(ds, tmp_path / "m.nc")
+    back = xr.open_dataset(p)
+    np.testing.assert_array_equal(back.displacement.values, ds.displacement.values)
+    back.close()
+    q = write_motions(ds, tmp_path / "m.csv")
+    head = q.read_text().splitlines()[0]
+    assert head == "time [s],Heave displacement [m],Heave velocity [m/s],Heave force [N]"
+    arr = np.loadtxt(q, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(arr[:, 1], ds.displacement.values[:, 0], rtol=1e-9)
+    with pytest.raises(FileExistsError):
+        write_motions(ds, q)
+    with pytest.raises(ModelError, match=".nc or .csv"):
+        write_motions(ds, tmp_path / "m.txt")
