@@ -332,6 +332,7 @@ def fit_rational(
     cost_rtol: float = 1e-4,
     stable: bool = True,
     start: str = "levy",
+    refine: bool = False,
 ) -> RationalFit:
     """Fit K̂(s) = s P'(s)/Q(s), deg P' = n − 2, Q monic of degree n, to K(jω) (8.3.2).
 
@@ -361,7 +362,13 @@ def fit_rational(
         where the iteration puts them (the paper's SK, reflected later by :func:`stabilize`).
     start
         ``"levy"``: start from Levy's linearised fit (33)-(38); ``"poles"``: from lightly
-        damped poles spread over the band (vector-fitting start).
+        damped poles spread over the band (vector-fitting start); ``"both"``: run both and
+        keep the lower cost (SK fixed points depend on the start).
+    refine
+        After SK, minimise the true non-linear cost (30) over the poles, the residues being
+        the exact constrained least squares for each set of poles (variable projection,
+        Golub & Pereyra 1973), with the poles kept stable by the parametrisation
+        Re p = −e^a. SK's fixed point is not the minimum of (30) in general; this is.
 
     Returns
     -------
@@ -391,6 +398,12 @@ def fit_rational(
     The paper fits K/(jω) (46), which weights |K − K̂|² by 1/ω²; the default here weights K
     uniformly (the measure relerrK of DESIGN.md); pass ``weights = 1/omega**2`` for (46).
     """
+    if start == "both":
+        kw = dict(weights=weights, max_iter=max_iter, tol=tol, cost_rtol=cost_rtol,
+                  stable=stable, refine=refine)
+        a = fit_rational(omega, K, order, start="levy", **kw)
+        b = fit_rational(omega, K, order, start="poles", **kw)
+        return a if a.cost <= b.cost else b
     w, k, wt = _check_data(omega, K, weights)
     n = check_order(order, w.size)
     if max_iter < 0:
@@ -461,6 +474,10 @@ def fit_rational(
         prev_cost = cur[0]
 
     cost, real, upper, c = best
+    if refine:
+        ref = _varpro_refine(s, kn, sw, wt, norm_k, real, upper)
+        if ref is not None and ref[0] < cost:
+            cost, real, upper, c = ref
     poles_n, res_n = _poles_and_residues(c, real, upper)
     poles = poles_n * w_ref
     res = res_n * w_ref / alpha
@@ -469,6 +486,43 @@ def fit_rational(
     return RationalFit(
         num=num, den=den, iterations=it, converged=converged, cost=cost, poles=poles, residues=res
     )
+
+
+def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
+    """Variable-projection Gauss-Newton on the poles (normalised variables); None on failure."""
+    import scipy.optimize
+
+    nr = real.size
+    if np.any(real >= 0) or np.any(upper.real >= 0):
+        return None
+    x0 = np.concatenate([np.log(-real), np.log(-upper.real), np.log(upper.imag)])
+
+    def poles_of(x):
+        r = -np.exp(x[:nr])
+        u = -np.exp(x[nr : nr + upper.size]) + 1j * np.exp(x[nr + upper.size :])
+        return r, u
+
+    def resid(x):
+        r, u = poles_of(x)
+        try:
+            _, fitted = _residues(s, kn, sw, r, u)
+        except np.linalg.LinAlgError:
+            return np.full(2 * s.size, 1e3)
+        return _stack(sw * (kn - fitted))
+
+    try:
+        with np.errstate(all="ignore"):
+            sol = scipy.optimize.least_squares(resid, x0, method="lm", xtol=1e-10, ftol=1e-12,
+                                               max_nfev=200 * (x0.size + 1))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if not np.all(np.isfinite(sol.x)):
+        return None
+    r, u = poles_of(sol.x)
+    r = np.sort(r)
+    c, fitted = _residues(s, kn, sw, r, u)
+    cost = float(np.sqrt(np.sum(wt * np.abs(kn - fitted) ** 2))) / norm_k
+    return cost, r, u, c
 
 
 def refit_numerator(omega: Any, K: Any, den: Any, *, weights: Any = None) -> np.ndarray:

@@ -76,6 +76,7 @@ def judge_order(
     tolerance: float = 0.01,
     r2_min: float = 0.99,
     passive: bool = False,
+    refine: bool = False,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
 
@@ -86,7 +87,10 @@ def judge_order(
     """
     from .core import evaluate
 
-    rf = fit_rational(omega, K, n, weights=weights, max_iter=max_iter)
+    if refine:
+        rf = fit_rational(omega, K, n, weights=weights, max_iter=max_iter, start="both", refine=True)
+    else:
+        rf = fit_rational(omega, K, n, weights=weights, max_iter=max_iter)
     num, den, _ = stabilize(omega, K, rf.num, rf.den, weights=weights)
     stable = bool(np.all(np.roots(den).real < 0))
 
@@ -149,6 +153,7 @@ def select_order(
     patience: int = 4,
     min_gain: float = 0.05,
     passive: bool = False,
+    refine: bool = True,
 ) -> OrderChoice:
     """Choose the order of one coupling (see the module docstring for the rule).
 
@@ -171,6 +176,9 @@ def select_order(
         the fraction ``min_gain``.
     passive
         Judge the passive model (diagonal couplings; see :func:`judge_order`).
+    refine
+        Re-fit the chosen order from both starts with the variable-projection refinement of
+        :func:`fit_rational` and keep it when it is better (too slow for every order tried).
 
     Returns
     -------
@@ -183,6 +191,9 @@ def select_order(
     if not isinstance(order, str):
         n = check_order(order, np.asarray(omega).size)
         rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n, **common)
+        if refine:
+            rf, num, den, row = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
+                                         (rf, num, den, row))
         info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
         info.update(row.pop("_extra"))
         return OrderChoice(rf, num, den, {}, info)
@@ -248,9 +259,34 @@ def select_order(
             "no judged order was stable and within the peak guard "
             f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve['order']}"
         )
+    if refine:
+        n = rf.order
+        i = curve["order"].index(n)
+        row = {k: curve[k][i] for k in curve}
+        row["_extra"] = extra
+        rf2, num2, den2, row2 = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
+                                         (rf, num, den, row))
+        if rf2 is not rf:
+            rf, num, den, extra = rf2, num2, den2, row2["_extra"]
+            rule += "; refined (variable projection)"
+            curve.setdefault("refined_relerrK", [None] * len(curve["order"]))
+            curve["refined_relerrK"][i] = row2["relerrK"]
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
     return OrderChoice(rf, num, den, curve, info)
+
+
+def _refined(omega, K, added_mass, damping, added_mass_inf, n, common, current):
+    """The refined fit of order n if it is no worse on every criterion, else ``current``."""
+    rf, num, den, row = current
+    opts = dict(common)
+    rf2, num2, den2, row2 = judge_order(
+        omega, K, added_mass, damping, added_mass_inf, n, refine=True, **opts
+    )
+    ok_guard = row2["stable"] and (row2["peak_ratio"] <= max(GUARD_FACTOR, row["peak_ratio"]))
+    if ok_guard and row2["relerrK"] < row["relerrK"] and (row2["accepted"] or not row["accepted"]):
+        return rf2, num2, den2, row2
+    return current
 
 
 _CURVE_KEYS = (

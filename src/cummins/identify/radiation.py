@@ -111,6 +111,7 @@ def fit_coupling(
     passivity: str = "diagonal",
     weights: Any = None,
     max_iter: int = 30,
+    refine: bool = True,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
 
@@ -147,7 +148,7 @@ def fit_coupling(
     n_req = _per_coupling(order, key, "auto")
     opts = dict(
         max_order=max_order, tolerance=tolerance, r2_min=r2_min, max_iter=max_iter,
-        passive=(key[0] == key[1] and passivity != "check"),
+        passive=(key[0] == key[1] and passivity != "check"), refine=refine,
     )
     wts = _weights_for(weights, key, prep.omega)
     choice = select_order(
@@ -201,6 +202,7 @@ def fit_radiation(
     weights: Any = None,
     symmetric: bool | None = None,
     max_iter: int = 30,
+    refine: bool = True,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
 
@@ -242,6 +244,10 @@ def fit_radiation(
         reciprocal (A and B symmetric to 1 %).
     max_iter
         Cap on the SK iterations per fit.
+    refine
+        Refine the chosen order by minimising the true cost (30) over the poles (variable
+        projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
+        point that is not the least-squares optimum (semisub 44 at n = 6: 8.2 % vs 6.0 %).
 
     Returns
     -------
@@ -279,7 +285,7 @@ def fit_radiation(
             hydro, p[0], p[1], order=order, band=band, ainf=mode, tolerance=tolerance,
             r2_min=r2_min, max_order=max_order, wild_points=wild_points,
             passivity="check" if passivity == "check" else "diagonal", weights=weights,
-            max_iter=max_iter,
+            max_iter=max_iter, refine=refine,
         )
     n = len(names)
     if mode == "data":
@@ -304,6 +310,7 @@ def fit_radiation(
         "weights": _jsonable_option(weights),
         "symmetric": sym,
         "max_iter": int(max_iter),
+        "refine": bool(refine),
     }
     result = RadiationFit(
         couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,

@@ -1,0 +1,729 @@
+"""Joint identification of A∞ and the fluid-memory model (section 9 of Perez & Fossen 2009).
+
+Strip-theory codes (and many BEM runs) give A(ω), B(ω) but no A∞, so K(jω) = B + jω(A − A∞)
+(10)/(48) cannot be formed. Section 9 fits the complex coefficient Ã(jω) = B/(jω) + A (55) with
+Â(s) = R(s)/S(s) = A∞ + P'(s)/Q(s) (57)-(58) and reads A∞ off the leading coefficient of R
+(61)-(62).
+
+How it is done here
+-------------------
+For a candidate a∞ the data give K(jω; a∞) = B + jω(A − a∞), and the constrained fit of
+:func:`cummins.identify.core.fit_rational` gives K̂(s; a∞) = s P'(s)/Q(s) with deg P' = n − 2,
+Q monic of degree n: zero at s = 0 and relative degree exactly one *by construction*. Then
+
+    Ã(jω) − [a∞ + K̂(jω)/(jω)] = [K(jω; a∞) − K̂(jω)] / (jω),
+
+so the residual of (58)-(60) in the Ã space is the residual of the constrained fit, and A∞ is the
+a∞ that minimises the fit cost J(a∞) = min_K̂ Σ w |K(jω; a∞) − K̂(jω)|².
+
+J(a∞) has a narrow valley next to a flat plateau (DESIGN.md): a wrong a∞ adds jω·δ to K, which
+a pole far above the band can absorb, so a coarse scan misses the valley. The search therefore
+never scans. It uses the structure of the problem instead (variable projection): for a fixed
+denominator Q the model is *linear* in (a∞, P'), so the best a∞ for Q is one least-squares
+solve,
+
+    a*(Q) = argmin_a min_P' Σ w |K(jω; 0) − jω a − s P'(s)/Q(s)|²,
+
+and A∞ is the fixed point a = a*(Q(a)), where Q(a) is the denominator of the constrained fit of
+K(jω; a). At the fixed point the fit is optimal in Q for a and optimal in a for Q, i.e. a
+stationary point of J. The fixed point is found by secant steps on a*(Q(a)) − a, started from
+the data (A at the highest frequency, the A ≈ a + c/ω² trend of the top of the band, the previous
+order's estimate), keeping the lowest-cost end point. Each step is one constrained fit.
+
+Every returned K̂ comes out of :func:`cummins.identify.core.make_coupling_fit` (stabilised,
+realised, diagonal passivity decided exactly and enforced), so nothing is truncated: the MATLAB
+toolbox drops the s^n coefficient of R − Â∞S instead of constraining it, which wrecks K̂ at
+higher orders (DESIGN.md).
+
+How well A∞ is determined
+-------------------------
+The data pin A∞ down only as far as B has decayed and A has levelled off inside the band. Each
+:class:`cummins.models.CouplingFit` of a joint fit carries in ``info`` the spread of the
+estimate over the orders n, n + 1, n + 2 and over upper band limits lowered by 10, 20 and 30 %
+(``ainf_variants``, ``ainf_spread``, ``ainf_relative_spread``,
+``ainf_spread_vs_max_added_mass``) and ``ainf_well_determined`` = relative spread ≤
+``spread_tolerance``. A coupling the data cannot pin down says so rather than printing a
+confident number.
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ..conventions import DIM_INFLUENCED
+from ..errors import CumminsWarning, FitError, ModelError
+from ..models import CouplingFit, RadiationFit
+from .core import GUARD_FACTOR, RationalFit, check_order, evaluate, fit_rational, make_coupling_fit
+from .core import refit_numerator
+from .order import judge_order
+from .prepare import prepare_coupling, residual_outliers
+
+__all__ = [
+    "AinfEstimate",
+    "estimate_ainf",
+    "ainf_sensitivity",
+    "fit_coupling_joint",
+    "added_mass_inf_matrix",
+    "check_added_mass_inf",
+    "SPREAD_TOLERANCE",
+    "BAND_CUTS",
+]
+
+log = logging.getLogger(__name__)
+
+#: A∞ is called well determined when its estimates over the variants of
+#: :func:`ainf_sensitivity` lie within this fraction of |Â∞| of each other. 2 %: the FPSO heave
+#: and pitch estimates, which are known to be good (DESIGN.md: within ±0.25 % at every order
+#: ≥ 4), move by < 0.5 %; its heave–pitch coupling, which is not (±10 % with order), moves by more.
+SPREAD_TOLERANCE = 0.02
+#: Fractions by which the upper band limit is lowered to probe the sensitivity of the estimate
+#: ("the top 20–30 % of the band": the FPSO's 2.0 … 3.0 rad/s check is a 33 % cut).
+BAND_CUTS = (0.1, 0.2, 0.3)
+#: Fraction of the highest frequencies used for the A ≈ a + c/ω² trend that starts the search.
+TREND_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class AinfEstimate:
+    """A∞ of one coupling at one order, and the constrained fit that goes with it.
+
+    Attributes
+    ----------
+    ainf
+        The estimate Â∞ [SI].
+    fit
+        The constrained fit of K(jω; Â∞) (zero at s = 0, relative degree 1).
+    cost
+        J(Â∞) = Σ w |K(jω; Â∞) − K̂(jω)|² [SI²] (absolute, comparable between starts).
+    steps
+        Constrained fits spent on the search.
+    converged
+        The fixed-point condition |a*(Q(a)) − a| ≤ tol · max|A| was met.
+    start
+        The starting value that gave this estimate [SI].
+    """
+
+    ainf: float
+    fit: RationalFit
+    cost: float
+    steps: int
+    converged: bool
+    start: float
+
+
+# --------------------------------------------------------------------------------------------
+# the search
+
+
+def _kernel(omega: np.ndarray, A: np.ndarray, B: np.ndarray, a: float) -> np.ndarray:
+    """K(jω; a) = B + jω(A − a), eq. (48) with a candidate A∞."""
+    return B + 1j * omega * (A - a)
+
+
+def _abs_cost(fit: RationalFit, K: np.ndarray, wt: np.ndarray) -> float:
+    # RationalFit.cost is relative to the weighted norm of K, which depends on a; make it
+    # absolute so that costs at different a∞ compare.
+    return float(fit.cost**2 * np.sum(wt * np.abs(K) ** 2))
+
+
+def _best_ainf_for_den(
+    omega: np.ndarray, K0: np.ndarray, den: np.ndarray, wt: np.ndarray, weights: Any
+) -> float:
+    """a*(Q): the exact least-squares a for a fixed denominator (variable projection).
+
+    The residual K0 − jω a − N(s)/Q(s) is affine in a and the numerator N is a linear function
+    of the data it is fitted to (:func:`refit_numerator`), so with r0 = K0 − N(K0)/Q and
+    r1 = jω − N(jω)/Q the residual is r0 − a r1 and a* = Re⟨r1, r0⟩_w / ‖r1‖²_w.
+    """
+    x = 1j * omega
+    r0 = K0 - evaluate(refit_numerator(omega, K0, den, weights=weights), den, omega)
+    r1 = x - evaluate(refit_numerator(omega, x, den, weights=weights), den, omega)
+    den_r = float(np.sum(wt * np.abs(r1) ** 2))
+    if not np.isfinite(den_r) or den_r == 0.0:
+        raise FitError("A∞ search: the denominator leaves no freedom for A∞ (internal error)")
+    return float(np.real(np.sum(wt * np.conj(r1) * r0)) / den_r)
+
+
+def trend_start(omega: Any, added_mass: Any, *, fraction: float = TREND_FRACTION) -> float:
+    """A∞ from the trend of the top of the band: least squares A(ω) ≈ a + c/ω².
+
+    The ω^-2 law is the high-frequency asymptote of a relative-degree-one K̂ (Im K̂(jω)/ω ≈
+    −K(0⁺)/ω²). Used only as a starting point of the search.
+    """
+    w = np.asarray(omega, dtype=float)
+    A = np.asarray(added_mass, dtype=float)
+    m = max(3, int(np.ceil(fraction * w.size)))
+    if w.size < 3:
+        return float(A[-1])
+    ws, As = w[-m:], A[-m:]
+    M = np.column_stack([np.ones(ws.size), ws**-2.0])
+    coef, *_ = np.linalg.lstsq(M, As, rcond=None)
+    a = float(coef[0])
+    return a if np.isfinite(a) else float(A[-1])
+
+
+def estimate_ainf(
+    omega: Any,
+    added_mass: Any,
+    damping: Any,
+    order: int,
+    *,
+    weights: Any = None,
+    starts: Any = None,
+    max_iter: int = 30,
+    tol: float = 1e-10,
+    max_steps: int = 25,
+) -> AinfEstimate:
+    """A∞ of one coupling at order n, with its constrained fit (section 9, eqs. (55)-(62)).
+
+    Parameters
+    ----------
+    omega
+        Retained frequencies [rad/s], ascending.
+    added_mass, damping
+        A(ω), B(ω) there [SI].
+    order
+        n = deg Q ≥ 2 of K̂ (Â(s) = Â∞ + K̂(s)/s then has equal degrees n, eq. (58)).
+    weights
+        w_l ≥ 0 on |K − K̂|² (default ones; ``1/ω²`` weights the Ã residual (60) uniformly).
+    starts
+        Starting values [SI] (default: A at the highest frequency and the a + c/ω² trend of the
+        top quarter of the band). The end point of lowest cost is returned.
+    max_iter
+        Cap on the SK iterations of each constrained fit.
+    tol
+        Fixed-point test |a*(Q(a)) − a| ≤ tol · max|A|.
+    max_steps
+        Cap on the secant steps per start.
+
+    Returns
+    -------
+    AinfEstimate
+
+    Notes
+    -----
+    The paper fits R/S directly and takes A∞ as the leading coefficient of R (61); the
+    relative-degree constraint on P' = R − A∞S is then not part of the fit (the MATLAB toolbox
+    drops the offending coefficient afterwards). Here every trial model is the constrained fit
+    and A∞ is the fixed point of the variable-projection map a ↦ a*(Q(a)) (module docstring),
+    which is a stationary point of the constrained cost J(a∞).
+    """
+    w = np.asarray(omega, dtype=float)
+    A = np.asarray(added_mass, dtype=float)
+    B = np.asarray(damping, dtype=float)
+    if w.ndim != 1 or A.shape != w.shape or B.shape != w.shape:
+        raise FitError(
+            f"omega, added_mass and damping must be 1-D of equal length, got {w.shape}, "
+            f"{A.shape}, {B.shape}"
+        )
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+        raise FitError("added_mass and damping must be finite")
+    n = check_order(order, w.size)
+    # one more unknown (A∞) than the A∞-known fit: 2n real unknowns for 2N equations
+    if 2 * n >= 2 * w.size:
+        raise FitError(
+            f"joint A∞ identification at order {n} needs {2 * n} real parameters but {w.size} "
+            f"frequencies give only {2 * w.size} equations; lower the order"
+        )
+    wt = np.ones(w.size) if weights is None else np.asarray(weights, dtype=float)
+    scale = float(np.abs(A).max()) or 1.0
+    K0 = _kernel(w, A, B, 0.0)
+    if starts is None:
+        starts = [float(A[-1]), trend_start(w, A)]
+    starts = [float(s) for s in np.atleast_1d(np.asarray(starts, dtype=float))]
+    # starts closer than 1e-6 max|A| lead to the same end point
+    uniq: list[float] = []
+    for s in starts:
+        if np.isfinite(s) and all(abs(s - u) > 1e-6 * scale for u in uniq):
+            uniq.append(s)
+    if not uniq:
+        raise FitError("A∞ search: no finite starting value")
+
+    steps = 0
+
+    def step(a: float) -> tuple[float, RationalFit, float]:
+        nonlocal steps
+        steps += 1
+        K = K0 - 1j * w * a
+        with np.errstate(all="ignore"):
+            rf = fit_rational(w, K, n, weights=weights, max_iter=max_iter)
+        a_star = _best_ainf_for_den(w, K0, rf.den, wt, weights)
+        return a_star - a, rf, _abs_cost(rf, K, wt)
+
+    best: AinfEstimate | None = None
+    for a0 in uniq:
+        steps_before = steps
+        f0, rf0, c0 = step(a0)
+        cand = [(abs(f0), a0, rf0, c0)]
+        x0, x1 = a0, a0 + f0
+        converged = abs(f0) <= tol * scale
+        for _ in range(max_steps):
+            if converged:
+                break
+            f1, rf1, c1 = step(x1)
+            cand.append((abs(f1), x1, rf1, c1))
+            if abs(f1) <= tol * scale:
+                converged = True
+                break
+            d = f1 - f0
+            x2 = x1 - f1 * (x1 - x0) / d if d != 0.0 else x1 + f1
+            # The fit jumps when a pole moves: keep the secant step within a few plain
+            # fixed-point steps, so one jump cannot throw the search off the valley.
+            if not np.isfinite(x2) or abs(x2 - x1) > 4.0 * abs(f1):
+                x2 = x1 + f1
+            x0, f0, x1 = x1, f1, x2
+        if converged:
+            _, a_end, rf_end, c_end = cand[-1]
+        else:
+            # no fixed point to tol: the point closest to one (smallest |a*(Q(a)) − a|)
+            _, a_end, rf_end, c_end = min(cand, key=lambda t: t[0])
+        log.debug(
+            "order %d: A∞ search from %.6g ended at %.9g after %d fits (converged %s, cost %.3e)",
+            n, a0, a_end, steps - steps_before, converged, c_end,
+        )
+        est = AinfEstimate(float(a_end), rf_end, float(c_end), steps - steps_before, converged, a0)
+        if best is None or est.cost < best.cost * (1 - 1e-9):
+            best = est
+    assert best is not None
+    return AinfEstimate(best.ainf, best.fit, best.cost, steps, best.converged, best.start)
+
+
+def ainf_sensitivity(
+    omega: Any,
+    added_mass: Any,
+    damping: Any,
+    order: int,
+    ainf: float,
+    *,
+    weights: Any = None,
+    orders: Any = None,
+    band_cuts: Any = BAND_CUTS,
+    spread_tolerance: float = SPREAD_TOLERANCE,
+    max_iter: int = 30,
+) -> dict[str, Any]:
+    """How well the data determine A∞: the estimate over orders and upper band limits.
+
+    Parameters
+    ----------
+    omega, added_mass, damping
+        The retained data [rad/s, SI].
+    order
+        The chosen order n.
+    ainf
+        The estimate at order n on the whole band [SI].
+    weights
+        As for :func:`estimate_ainf` (one per frequency of ``omega``).
+    orders
+        Other orders to try (default n + 1, n + 2, those the data can determine).
+    band_cuts
+        Fractions f: the estimate at order n is repeated on ω ≤ (1 − f) ω_max.
+    spread_tolerance
+        Relative spread up to which A∞ is called well determined.
+
+    Returns
+    -------
+    dict
+        ``ainf_variants`` (list of ``{"order", "omega_max", "ainf"}``, the first being the
+        estimate itself), ``ainf_spread`` = max − min [SI], ``ainf_relative_spread`` =
+        spread/|Â∞|, ``ainf_spread_vs_max_added_mass`` = spread/max|A|,
+        ``ainf_well_determined`` (relative spread ≤ ``spread_tolerance``).
+    """
+    w = np.asarray(omega, dtype=float)
+    A = np.asarray(added_mass, dtype=float)
+    B = np.asarray(damping, dtype=float)
+    wt = None if weights is None else np.asarray(weights, dtype=float)
+    n = int(order)
+    variants = [{"order": n, "omega_max": float(w.max()), "ainf": float(ainf)}]
+    if orders is None:
+        orders = [n + 1, n + 2]
+    for m in orders:
+        if 2 * int(m) >= 2 * w.size:
+            continue
+        e = estimate_ainf(w, A, B, int(m), weights=wt, starts=[ainf], max_iter=max_iter)
+        variants.append({"order": int(m), "omega_max": float(w.max()), "ainf": e.ainf})
+    for f in band_cuts:
+        hi = (1.0 - float(f)) * float(w.max())
+        keep = w <= hi
+        if 2 * n >= 2 * int(keep.sum()) or keep.sum() < n + 2:
+            continue
+        e = estimate_ainf(
+            w[keep], A[keep], B[keep], n, weights=None if wt is None else wt[keep],
+            starts=[ainf], max_iter=max_iter,
+        )
+        variants.append({"order": n, "omega_max": float(w[keep].max()), "ainf": e.ainf})
+    vals = np.array([v["ainf"] for v in variants])
+    spread = float(vals.max() - vals.min())
+    rel = spread / abs(ainf) if ainf != 0 else np.inf
+    scale = float(np.abs(A).max()) or 1.0
+    return {
+        "ainf_variants": variants,
+        "ainf_spread": spread,
+        "ainf_relative_spread": float(rel),
+        "ainf_spread_vs_max_added_mass": spread / scale,
+        "ainf_well_determined": bool(len(variants) > 1 and rel <= spread_tolerance),
+        "ainf_spread_tolerance": float(spread_tolerance),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# one coupling
+
+
+def _row_without_extra(row: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in row.items() if k != "_extra"}
+
+
+def _select_order_joint(
+    omega: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    *,
+    order: Any,
+    max_order: int,
+    tolerance: float,
+    r2_min: float,
+    weights: Any,
+    max_iter: int,
+    passive: bool,
+    patience: int = 4,
+    min_gain: float = 0.05,
+) -> tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]], dict[str, Any]]:
+    """Order selection (8.3.3) with A∞ estimated at every order.
+
+    Each order is judged by :func:`cummins.identify.order.judge_order` on K(jω; Â∞(n)) with the
+    same rule as the A∞-known fit (R²A and R²B ≥ r2_min, relerrK ≤ tolerance, stable, peak
+    guard, passive model for diagonals). The lowest accepted order wins; otherwise the best
+    judged one. The curve records Â∞ at every judged order.
+    """
+    npts = omega.size
+    common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive)
+    curve: dict[str, list[Any]] = {}
+
+    def judged(n: int, start: list[float]) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
+        est = estimate_ainf(omega, A, B, n, weights=weights, starts=start, max_iter=max_iter)
+        K = _kernel(omega, A, B, est.ainf)
+        rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
+        row = dict(row)
+        row["ainf"] = est.ainf
+        row["ainf_converged"] = est.converged
+        return est, (rf, num, den), row
+
+    starts = [float(A[-1]), trend_start(omega, A)]
+    if not isinstance(order, str):
+        n = check_order(order, npts)
+        if 2 * n >= 2 * npts:
+            raise FitError(f"order {n} is too high for joint A∞ identification with {npts} frequencies")
+        est, (rf, num, den), row = judged(n, starts)
+        info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
+        info.update(row.get("_extra", {}))
+        return est, rf, num, den, {}, info
+    if order != "auto":
+        raise FitError(f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}")
+    top = min(int(max_order), npts - 1)  # 2n < 2N with A∞ as an extra unknown
+    if top < 2:
+        raise FitError(f"only {npts} frequencies: not enough for joint A∞ identification at order 2")
+    best_key: float | None = None
+    best_item = None
+    first_ok = None
+    since = 0
+    prev: float | None = None
+    for n in range(2, top + 1):
+        est, item, row = judged(n, starts if prev is None else [prev, *starts])
+        prev = est.ainf
+        for k, v in _row_without_extra(row).items():
+            curve.setdefault(k, []).append(v)
+        log.debug("joint order %d: A∞ %.6g, %s", n, est.ainf, _row_without_extra(row))
+        usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
+        if row["accepted"]:
+            first_ok = (est, *item, row.get("_extra", {}))
+            break
+        if usable:
+            if best_key is None or row["relerrK"] < best_key * (1 - min_gain):
+                since = 0
+            else:
+                since += 1
+            if best_key is None or row["relerrK"] < best_key:
+                best_key, best_item = row["relerrK"], (est, *item, row.get("_extra", {}))
+        elif best_key is not None:
+            since += 1
+        if since >= patience:
+            break
+    if first_ok is not None:
+        est, rf, num, den, extra = first_ok
+        rule = "lowest accepted order"
+    elif best_item is not None:
+        est, rf, num, den, extra = best_item
+        rule = (
+            f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
+            f"R2A and R2B >= {r2_min} and the peak guard"
+        )
+    else:
+        raise FitError(
+            "joint A∞ identification: no judged order was stable and within the peak guard "
+            f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve.get('order')}"
+        )
+    info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
+    info.update(extra)
+    return est, rf, num, den, curve, info
+
+
+def fit_coupling_joint(
+    hydro: xr.Dataset,
+    influenced: str,
+    radiating: str,
+    *,
+    order: Any = "auto",
+    band: Any = None,
+    tolerance: float = 0.01,
+    r2_min: float = 0.99,
+    max_order: int = 20,
+    wild_points: Any = "auto",
+    passivity: str = "diagonal",
+    weights: Any = None,
+    max_iter: int = 30,
+    spread_tolerance: float = SPREAD_TOLERANCE,
+    band_cuts: Any = BAND_CUTS,
+) -> CouplingFit:
+    """Identify A∞_ij and K̂_ij(s) of one coupling together (section 9).
+
+    Parameters
+    ----------
+    hydro
+        The data model; its ``added_mass_inf``, if any, is ignored (hidden).
+    influenced, radiating
+        DOF names.
+    order
+        ``"auto"`` (the rule of :func:`cummins.identify.fit_radiation`, with A∞ re-estimated
+        at every order), an int, or a dict per coupling.
+    band
+        (ω_min, ω_max) [rad/s], a dict per coupling, or None (all data).
+    tolerance, r2_min
+        Acceptance of an order: relerrK against K(jω; Â∞) ≤ ``tolerance``, R²A and R²B (with
+        Â = Im{K̂/ω} + Â∞, eq. (52)) ≥ ``r2_min``.
+    max_order
+        Highest order tried.
+    wild_points
+        As for :func:`cummins.identify.fit_radiation`: ``"auto"`` (irregular frequencies from
+        negative diagonal damping, then points the fitted model misses far beyond all others),
+        ``"none"``, or frequencies [rad/s] to drop.
+    passivity
+        ``"diagonal"`` (decide and enforce for a diagonal coupling) or ``"check"``.
+    weights
+        None (uniform on K), ``"paper"`` (1/ω² on K: uniform on the Ã residual (60)), a
+        callable of ω, or a dict per coupling.
+    max_iter
+        Cap on the SK iterations per constrained fit.
+    spread_tolerance
+        Relative spread of the estimate up to which A∞ is called well determined.
+    band_cuts
+        Fractions by which the upper band limit is lowered for the sensitivity.
+
+    Returns
+    -------
+    CouplingFit
+        ``added_mass_inf`` = Â∞, ``ainf_estimated=True``; K̂ has a zero at s = 0, relative
+        degree exactly one, is stable, and passive for a diagonal coupling (unless
+        ``passivity="check"`` found it not). ``info`` holds the A∞ sensitivity (module
+        docstring) and ``A_at_omega_max``; ``order_selection["ainf"]`` is Â∞ per judged order.
+    """
+    from .radiation import _is_point_dict, _per_coupling, _weights_for
+
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    key = (str(influenced), str(radiating))
+    if key[0] not in names or key[1] not in names:
+        raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
+    if passivity not in ("diagonal", "check", "mimo"):
+        raise FitError(f"passivity must be 'diagonal', 'check' or 'mimo', got {passivity!r}")
+    auto_wild = wild_points == "auto" or (
+        isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)
+    )
+    wp = _per_coupling(wild_points, key, "auto") if (
+        isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)
+    ) else wild_points
+    # A∞ does not enter the band or the irregular-frequency rule (negative diagonal damping).
+    prep = prepare_coupling(hydro, key[0], key[1], added_mass_inf=0.0, band=band, wild_points=wp)
+    omega, A, B = prep.omega, prep.added_mass, prep.damping
+    dropped = list(prep.dropped)
+    if not np.any(A != 0) and not np.any(B != 0):
+        raise FitError(f"coupling {key} is identically zero: there is nothing to fit (skip it)")
+    n_req = _per_coupling(order, key, "auto")
+    diag = key[0] == key[1]
+    opts = dict(
+        order=n_req, max_order=max_order, tolerance=tolerance, r2_min=r2_min,
+        max_iter=max_iter, passive=diag and passivity != "check",
+    )
+    wts = _weights_for(weights, key, omega)
+    est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+    if auto_wild:
+        # Model-based wild points, as in the A∞-known fit: points the fitted model misses far
+        # beyond every other point; drop them and choose again (once).
+        K = _kernel(omega, A, B, est.ainf)
+        out = residual_outliers(K, evaluate(num, den, omega))
+        if out.size and omega.size - out.size >= 2 * rf.order + 1:
+            r = np.abs(K - evaluate(num, den, omega)) / np.abs(K).max()
+            for m in out:
+                dropped.append((float(omega[m]), f"wild point: the order-{rf.order} joint fit "
+                                f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
+            keep = np.ones(omega.size, bool)
+            keep[out] = False
+            omega, A, B = omega[keep], A[keep], B[keep]
+            wts = _weights_for(weights, key, omega)
+            est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+    ainf = est.ainf
+    K = _kernel(omega, A, B, ainf)
+    sens = ainf_sensitivity(
+        omega, A, B, rf.order, ainf, weights=wts, band_cuts=band_cuts,
+        spread_tolerance=spread_tolerance, max_iter=max_iter,
+    )
+    info = dict(info)
+    info.pop("judged", None)
+    info.update(sens)
+    info.update(
+        ainf_estimate=float(ainf),
+        ainf_search_fits=int(est.steps),
+        ainf_search_converged=bool(est.converged),
+        ainf_cost=float(est.cost),
+        A_at_omega_max=float(A[np.argmax(omega)]),
+        max_abs_added_mass=float(np.abs(A).max()),
+    )
+    if not sens["ainf_well_determined"]:
+        log.info(
+            "coupling %s: A∞ = %.6g is poorly determined by the data (estimates spread over "
+            "%.1f%% of it across orders and band limits)", key, ainf,
+            100 * sens["ainf_relative_spread"],
+        )
+    return make_coupling_fit(
+        key[0], key[1], omega, K, num, den,
+        added_mass=A, damping=B, added_mass_inf=ainf, ainf_estimated=True,
+        band=prep.band, dropped=sorted(dropped), order_selection=curve, info=info,
+        enforce_passivity=(passivity != "check"), weights=wts,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# the A∞ matrix
+
+
+def check_added_mass_inf(matrix: Any, dofs: Any = None) -> dict[str, Any]:
+    """Is an A∞ matrix symmetric positive definite? (A∞ is a kinetic-energy form.)
+
+    Parameters
+    ----------
+    matrix
+        n×n A∞ [SI, mixed units kg, kg·m, kg·m²].
+    dofs
+        DOF names (for the message).
+
+    Returns
+    -------
+    dict
+        ``positive_definite``; ``min_eigenvalue`` of the matrix [SI]; ``min_normalised_eigenvalue``
+        of D^{-1/2} A∞ D^{-1/2} with D = diag(A∞) (dimensionless, independent of the mixed
+        units; PD-ness is the same for both when the diagonal is positive); ``asymmetry``
+        max|A − Aᵀ| / max|diag|; ``non_positive_diagonal`` (DOF names).
+
+    Notes
+    -----
+    DOFs whose row and column are entirely zero (hydrodynamically null, e.g. the yaw of a body
+    of revolution) are left out of the test and listed in ``null_dofs``.
+    """
+    M = np.asarray(matrix, dtype=float)
+    if M.ndim != 2 or M.shape[0] != M.shape[1]:
+        raise ModelError(f"A∞ must be a square matrix, got shape {M.shape}")
+    names = [str(d) for d in (dofs if dofs is not None else range(M.shape[0]))]
+    null = np.all(M == 0, axis=0) & np.all(M == 0, axis=1)
+    idx = np.where(~null)[0]
+    S = 0.5 * (M + M.T)[np.ix_(idx, idx)]
+    d = np.diag(S)
+    dmax = float(np.abs(d).max()) if d.size else 0.0
+    asym = float(np.abs(M - M.T).max() / dmax) if dmax > 0 else 0.0
+    bad_diag = [names[idx[k]] for k in range(d.size) if not d[k] > 0]
+    if S.size == 0:
+        return {"positive_definite": False, "min_eigenvalue": 0.0, "min_normalised_eigenvalue": 0.0,
+                "asymmetry": 0.0, "non_positive_diagonal": [], "null_dofs": names}
+    lam = float(np.linalg.eigvalsh(S).min())
+    if bad_diag:
+        lam_n = -np.inf
+    else:
+        r = 1.0 / np.sqrt(d)
+        lam_n = float(np.linalg.eigvalsh(S * np.outer(r, r)).min())
+    return {
+        "positive_definite": bool(not bad_diag and lam_n > 0),
+        "min_eigenvalue": lam,
+        "min_normalised_eigenvalue": float(lam_n),
+        "asymmetry": asym,
+        "non_positive_diagonal": bad_diag,
+        "null_dofs": [names[k] for k in np.where(null)[0]],
+    }
+
+
+def added_mass_inf_matrix(
+    fit: RadiationFit | Mapping[tuple[str, str], CouplingFit],
+    *,
+    dofs: Any = None,
+    symmetric: bool | None = None,
+    warn: bool = True,
+) -> np.ndarray:
+    """The full A∞ matrix assembled from the per-coupling values of a fit.
+
+    Parameters
+    ----------
+    fit
+        A :class:`RadiationFit`, or a mapping ``{(influenced, radiating): CouplingFit}``.
+    dofs
+        DOF names in matrix order (default ``fit.dofs``; required for a mapping).
+    symmetric
+        Mirror each coupling to its transpose (reciprocity). Default ``fit.symmetric``, True
+        for a mapping. When both (i, j) and (j, i) were fitted, their mean is used.
+    warn
+        Emit a :class:`cummins.errors.CumminsWarning` when the matrix is not positive definite.
+
+    Returns
+    -------
+    numpy.ndarray
+        n×n, symmetric, zero for couplings that were not fitted (identically zero couplings).
+        Use :func:`check_added_mass_inf` for the smallest eigenvalue.
+    """
+    if isinstance(fit, RadiationFit):
+        couplings = fit.couplings
+        names = list(fit.dofs) if dofs is None else [str(d) for d in dofs]
+        sym = fit.symmetric if symmetric is None else bool(symmetric)
+    else:
+        couplings = fit
+        if dofs is None:
+            raise ModelError("dofs are required when a mapping of CouplingFits is given")
+        names = [str(d) for d in dofs]
+        sym = True if symmetric is None else bool(symmetric)
+    n = len(names)
+    total = np.zeros((n, n))
+    count = np.zeros((n, n))
+    for (a, b), f in couplings.items():
+        if a not in names or b not in names:
+            raise ModelError(f"coupling {(a, b)} names a DOF outside {names}")
+        i, j = names.index(a), names.index(b)
+        total[i, j] += f.added_mass_inf
+        count[i, j] += 1
+        if sym and i != j:
+            total[j, i] += f.added_mass_inf
+            count[j, i] += 1
+    M = np.divide(total, count, out=np.zeros((n, n)), where=count > 0)
+    M = 0.5 * (M + M.T) if sym else M
+    if warn:
+        chk = check_added_mass_inf(M, names)
+        if not chk["positive_definite"]:
+            warnings.warn(
+                "the assembled A∞ matrix is not positive definite (smallest eigenvalue of "
+                f"D^-1/2 A∞ D^-1/2: {chk['min_normalised_eigenvalue']:.3g}; non-positive "
+                f"diagonal: {chk['non_positive_diagonal'] or 'none'}): the Cummins model "
+                "(M + A∞) may be wrong; look at the couplings flagged ainf_well_determined=False",
+                CumminsWarning,
+                stacklevel=2,
+            )
+    return M

@@ -1,0 +1,85 @@
+"""Real data (tests/data): the figures of issue 3 and DESIGN.md."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cummins
+from cummins import fit_radiation
+from cummins.identify.core import GUARD_GRID
+
+# MATLAB MSS toolbox under Octave, semisub, A∞ known, full band (DESIGN.md "Figures to beat")
+MSS_SEMISUB = {
+    ("Surge", "Surge"): (6, 0.065), ("Surge", "Pitch"): (5, 0.083), ("Sway", "Sway"): (6, 0.061),
+    ("Sway", "Roll"): (6, 0.112), ("Heave", "Heave"): (8, 0.025), ("Roll", "Roll"): (6, 0.066),
+    ("Pitch", "Pitch"): (7, 0.070), ("Yaw", "Yaw"): (6, 0.022),
+}
+
+
+@pytest.fixture(scope="module")
+def semisub(data_dir):
+    return cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
+
+
+@pytest.fixture(scope="module")
+def semisub_fit(semisub):
+    return fit_radiation(semisub)
+
+
+def _passive_on_grid(c):
+    w = np.concatenate([GUARD_GRID, c.omega])
+    return bool(np.all(c.damping(w) >= -1e-9 * np.abs(c.frequency_response(w)).max()))
+
+
+def test_semisub_all_couplings(semisub_fit):
+    fit = semisub_fit
+    assert set(fit.couplings) == set(MSS_SEMISUB)  # 8 non-zero couplings, upper triangle
+    for key, c in fit.couplings.items():
+        assert c.stable, key
+        assert np.all(c.poles.real < 0), key
+        if c.is_diagonal:
+            assert c.passive is True, key
+            assert _passive_on_grid(c), key  # DESIGN.md's grid test agrees with the exact one
+        # issue 3: relerrK <= 1 % for every coupling
+        assert c.metrics["relerrK"] <= 0.01, (key, c.metrics)
+
+
+@pytest.mark.xfail(reason="roll (16) and pitch (14) need more than order 12 once passive", strict=True)
+def test_semisub_orders_at_most_12(semisub_fit):
+    assert all(c.order <= 12 for c in semisub_fit.couplings.values())
+
+
+def test_semisub_at_mss_orders_beats_mss(semisub):
+    # Like for like: the toolbox neither enforces passivity nor judges it, so passivity is
+    # only decided here (enforcing it at these low orders costs up to 7 % for heave 33).
+    order = {k: n for k, (n, _) in MSS_SEMISUB.items()}
+    fit = fit_radiation(semisub, order=order, passivity="check")
+    for key, (n, mss_err) in MSS_SEMISUB.items():
+        c = fit.couplings[key]
+        assert c.order == n and c.stable
+        assert c.metrics["relerrK"] <= mss_err, (key, c.metrics["relerrK"], mss_err)
+
+
+def _load_capytaine(path):
+    import warnings
+
+    with warnings.catch_warnings():
+        # Capytaine's coarse meshes show ~1e-3 negative damping / asymmetry (README there)
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        return cummins.read_hydro(path)
+
+
+@pytest.mark.parametrize("name", ["barge_6dof_deep.nc"])
+def test_capytaine_barge(data_dir, name):
+    ds = _load_capytaine(data_dir / "capytaine" / name)
+    fit = fit_radiation(ds)
+    nz = [p for p in cummins.nonzero_couplings(ds)]
+    names = list(fit.dofs)
+    expect = {p for p in nz if not fit.symmetric or names.index(p[0]) <= names.index(p[1])}
+    assert set(fit.couplings) == expect
+    for key, c in fit.couplings.items():
+        assert c.stable, key
+        if c.is_diagonal:
+            assert c.passive, key
+        assert c.metrics["relerrK"] <= 0.02, (key, c.metrics["relerrK"])
