@@ -132,3 +132,36 @@ def test_barge_excitation_after_time_convention(barge):
     # WAMIT's e^{+iωt} would be off by the full imaginary part without the conjugate.
     err_no_conj = (np.abs(X - np.conj(Y)).max(axis=(0, 1)) / scale).max()
     assert err_no_conj > 0.1
+
+
+def _force_rao(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MSS forceRAO as complex (ω, heading, DOF), e^{+iωt}, MSS axes; headings [deg]."""
+    import scipy.io
+
+    v = scipy.io.loadmat(str(path), simplify_cells=True)["vessel"]
+    rao = v["forceRAO"]
+    X = np.stack([rao["amp"][k][:, :, 0] * np.exp(1j * rao["phase"][k][:, :, 0])
+                  for k in range(6)], axis=-1)
+    return np.asarray(rao["w"], float).ravel(), np.rad2deg(np.ravel(v["headings"])), X
+
+
+def test_mss_force_rao_has_no_single_convention(pairs, data_dir: Path):
+    """Why read_mss leaves excitation out (its Notes): checked against the WAMIT .3 files."""
+    worst = {}
+    for vessel in ("semisub", "fpso"):
+        w, _ = pairs[vessel]
+        omega, heads, Xm = _force_rao(data_dir / "mss" / vessel / f"{vessel}.mat")
+        np.testing.assert_allclose(omega, w["omega"].values, rtol=1e-12)
+        Xw = w["excitation_force"].values  # e^{-iωt}, WAMIT axes
+        scale = np.abs(Xw).max(axis=(0, 1))
+        err = 0.0
+        for ib, beta in enumerate(np.rad2deg(w["wave_direction"].values)):
+            # hypothesis: MSS heading = -β, force = T X, WAMIT's e^{+iωt} phase
+            ih = int(np.argmin(np.abs(heads - (-beta) % 360)))
+            cand = np.conj(MSS_AXIS_SIGNS * Xm[:, ih, :])
+            err = max(err, float((np.abs(cand - Xw[:, ib, :]).max(axis=0) / scale).max()))
+        worst[vessel] = err
+    # MSS rebuilt X from |X| and phase, the reader from Re and Im: each has 7 digits in the
+    # .3 file, so the two agree to ~1e-6 (measured 8.5e-7)
+    assert worst["semisub"] <= 2e-6
+    assert worst["fpso"] > 0.5  # fails: fpso.mat's headings 180-350 repeat 0-170
