@@ -78,6 +78,17 @@ def test_semisub_zero_couplings(semisub):
     assert got == expected
 
 
+def test_haskind_dot2_when_no_dot3(semisub, data_dir: Path, tmp_path: Path):
+    src = data_dir / "mss" / "semisub"
+    for suffix in (".1", ".out"):
+        shutil.copy(src / f"semisub{suffix}", tmp_path / f"semisub{suffix}")
+    shutil.copy(src / "semisub.3", tmp_path / "semisub.2")  # same layout as .3
+    ds = cummins.read_wamit(tmp_path / "semisub.1")
+    assert ds.attrs["wamit_excitation_file"] == "semisub.2"
+    np.testing.assert_array_equal(ds["excitation_force"].values,
+                                  semisub["excitation_force"].values)
+
+
 def test_sibling_file_reads_the_same_case(semisub, data_dir: Path):
     other = cummins.read_wamit(data_dir / "mss" / "semisub" / "semisub.out")
     np.testing.assert_array_equal(other["added_mass"].values, semisub["added_mass"].values)

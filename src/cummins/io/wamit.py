@@ -6,7 +6,8 @@ and 5 as implemented by OpenFAST HydroDyn ``WAMIT.f90`` and BEMRosetta ``wamit.c
 Files beside the ``.1`` that share its stem are used when present:
 
 ``.3``
-    diffraction excitation force (WAMIT's e^{+iωt}, conjugated here to e^{-iωt});
+    diffraction excitation force (WAMIT's e^{+iωt}, conjugated here to e^{-iωt}); when there
+    is no ``.3``, the Haskind excitation ``.2`` (same layout) is used instead;
 ``.hst``
     hydrostatic and gravitational restoring;
 ``.out``
@@ -410,7 +411,7 @@ def read_wamit(
                 path=given,
             )
         p1 = found1
-    p3 = _sibling(stem, ".3")
+    p3 = _sibling(stem, ".3") or _sibling(stem, ".2")
     phst = _sibling(stem, ".hst")
     pout = _sibling(stem, ".out")
     pgdf = _sibling(stem, ".gdf")
@@ -541,7 +542,11 @@ def read_wamit(
         water_depth=water_depth,
         source_format="wamit",
         source_file=str(p1),
-        attrs={"wamit_ulen": L, "wamit_iperout": iperout},
+        attrs={
+            "wamit_ulen": L,
+            "wamit_iperout": iperout,
+            "wamit_excitation_file": "" if p3 is None else p3.name,
+        },
     )
 
 
