@@ -188,3 +188,21 @@ def test_refuses_bad_input_and_existing_files(h5, fit, barge, tmp_path):
     with pytest.raises(HydroDataError, match="6 rigid-body DOFs per body"):
         write_bemio_h5(sub, fit, tmp_path / "x.h5")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_failure_while_writing_leaves_no_file(fit, barge, tmp_path, monkeypatch):
+    import cummins.io.bemio_write as bw
+
+    calls = []
+
+    def failing_put(group, name, *args):
+        calls.append(name)
+        if len(calls) == 12:  # part-way through the tree
+            raise OSError("disk full")
+        return real_put(group, name, *args)
+
+    real_put = bw._put
+    monkeypatch.setattr(bw, "_put", failing_put)
+    with pytest.raises(OSError, match="disk full"):
+        write_bemio_h5(barge, fit, tmp_path / "x.h5")
+    assert list(tmp_path.iterdir()) == []
