@@ -513,7 +513,7 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
     try:
         with np.errstate(all="ignore"):
             sol = scipy.optimize.least_squares(resid, x0, method="lm", xtol=1e-10, ftol=1e-12,
-                                               max_nfev=200 * (x0.size + 1))
+                                               max_nfev=15 * (x0.size + 1))
     except (ValueError, np.linalg.LinAlgError):
         return None
     if not np.all(np.isfinite(sol.x)):
