@@ -44,7 +44,7 @@ __all__ = [
     "check_passivity",
     "PassivityEnforcement",
     "enforce_passivity",
-    "passivate_fit",
+    "enforce_radiation_passivity",
 ]
 
 log = logging.getLogger(__name__)
@@ -1019,8 +1019,8 @@ class PassivityEnforcement:
         :class:`PassivityReport` of the input and of the result.
     cost
         ``{"i,j": {"relerrK_before", "relerrK_after", "ratio"}}`` per fitted coupling, measured
-        against the data (``hydro``) or, without data, against the input model's response
-        (then "before" is 0 and "after" is the relative change).
+        against the data (``hydro``); without data ``{"i,j": {"relative_change"}}``, the
+        relative change of the coupling's response at its fitted frequencies.
     data_passive
         Whether B(ω) ⪰ 0 at every data frequency (None without data); see ``data_min_eig``.
     data_min_eig
@@ -1456,6 +1456,9 @@ def _costs(groups, cs, data, dofs, index) -> dict[str, dict[str, float]]:
         nK = float(np.linalg.norm(Kraw)) or 1.0
         before = float(np.linalg.norm(Bm @ g.c0 - Kraw)) / nK
         after = before if cs is None else float(np.linalg.norm(Bm @ cs[k] - Kraw)) / nK
+        if data is None:
+            out[f"{g.key[0]},{g.key[1]}"] = {"relative_change": after}
+            continue
         out[f"{g.key[0]},{g.key[1]}"] = {
             "relerrK_before": before,
             "relerrK_after": after,
@@ -1510,7 +1513,7 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
     for g, c in zip(groups, cs):
         cf = fit.couplings[g.key]
         num = _num_of(g.A, g.B, c, cf.den)
-        extra = {"mimo_passivity": cost[f"{g.key[0]},{g.key[1]}"]}
+        extra = {"mimo_passivity": dict(cost[f"{g.key[0]},{g.key[1]}"])}
         passive = None
         if cf.is_diagonal:
             passive = siso_passivity(np.concatenate([num[:-1], [0.0]]), cf.den).passive
@@ -1538,7 +1541,7 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
     return replace(fit, couplings=new)
 
 
-def passivate_fit(fit: Any, hydro: Any = None, **kwargs: Any) -> Any:
+def enforce_radiation_passivity(fit: Any, hydro: Any = None, **kwargs: Any) -> Any:
     """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
 
     Calls :func:`enforce_passivity` and returns its ``fit``; each changed coupling carries
@@ -1550,5 +1553,5 @@ def passivate_fit(fit: Any, hydro: Any = None, **kwargs: Any) -> Any:
     from ..models import RadiationFit
 
     if not isinstance(fit, RadiationFit):
-        raise ModelError(f"passivate_fit: expected a RadiationFit, got {type(fit).__name__}")
+        raise ModelError(f"enforce_radiation_passivity: expected a RadiationFit, got {type(fit).__name__}")
     return enforce_passivity(fit, hydro, on_failure="raise", **kwargs).fit
