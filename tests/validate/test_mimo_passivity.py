@@ -142,11 +142,11 @@ def test_enforcement_makes_it_passive_and_keeps_the_constraints():
         assert abs((cf.C @ np.linalg.solve(cf.A, cf.B))[0, 0]) < 1e-12 * np.abs(cf.C).sum()
         if cf.is_diagonal:
             assert (cf.C @ cf.B)[0, 0] > 0 and cf.passive
-    # the cost: q shrinks towards p; the feasible point q = (1 − 1e-3) p changes K̂_12 by
-    # ||N_q − N_p|| / ||N_q||, which bounds the optimum's change of the weighted objective
-    c12 = res.cost["Surge,Pitch"]
-    assert 0 < c12["relerrK_after"] < 0.5
-    assert res.cost["Surge,Surge"]["relerrK_after"] < 0.5
+    # without data the change of each coupling's own response is reported; the cross term
+    # has to shrink by the order of the violation depth (10 % of the scaled peak)
+    assert 0 < res.cost["Surge,Pitch"]["relative_change"] < 0.5
+    assert res.cost["Surge,Surge"]["relative_change"] < 0.5
+    assert all(c["mimo_passivity"]["metrics_not_remeasured"] for c in (cf.info for cf in res.fit.couplings.values()))
 
 
 def test_enforcement_against_data_with_hydro():
