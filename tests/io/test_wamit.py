@@ -330,6 +330,12 @@ BAD_1 = [
      4, ["column 2 (I) must be a mode index"]),
     ("duplicate-entry", _with(6, "  0.500000E+01     1     1  7.245000E+03  1.200000E+02"),
      6, ["written twice", "first on line 5"]),
+    # header and blank lines count in the line numbers
+    ("after-header-and-blank-lines",
+     "WAMIT .1 header\n\n" + "\n".join(GOOD[:3]) + "\n\n  0.500000E+01  1  1  x  1.0\n",
+     7, ["'x'", "column 4"]),
+    ("nan-after-header", "title line\n" + _with(4, "  0.450000E+01  3  3  nan  1.0"),
+     5, ["non-finite value nan in column 4"]),
     ("two-zero-frequency-blocks", _with(2, " -0.200000E+01     1     1  7.0E+03"),
      2, ["second ω = 0 block"]),
 ]
