@@ -179,7 +179,7 @@ def estimate_ainf(
     starts: Any = None,
     max_iter: int = 30,
     tol: float = 1e-10,
-    max_steps: int = 25,
+    max_steps: int = 8,
 ) -> AinfEstimate:
     """A∞ of one coupling at order n, with its constrained fit (section 9, eqs. (55)-(62)).
 
@@ -201,7 +201,9 @@ def estimate_ainf(
     tol
         Fixed-point test |a*(Q(a)) − a| ≤ tol · max|A|.
     max_steps
-        Cap on the secant steps per start.
+        Cap on the secant steps per start. On noise-free data the secant converges in a few
+        steps; on real data at high orders the constrained fit jumps as poles move, the map is
+        then not smooth and more steps buy nothing (the point nearest a fixed point is kept).
 
     Returns
     -------
@@ -435,7 +437,9 @@ def _select_order_joint(
     since = 0
     prev: float | None = None
     for n in range(2, top + 1):
-        est, item, row = judged(n, starts if prev is None else [prev, *starts])
+        # after the first order, start from the previous order's estimate only (the data
+        # starts are tried again at the chosen order)
+        est, item, row = judged(n, starts if prev is None else [prev])
         prev = est.ainf
         for k, v in _row_without_extra(row).items():
             curve.setdefault(k, []).append(v)
@@ -469,6 +473,18 @@ def _select_order_joint(
             "joint A∞ identification: no judged order was stable and within the peak guard "
             f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve.get('order')}"
         )
+    # The chosen order again from the data starts: keep whichever end point costs less.
+    n = rf.order
+    other = [s for s in starts if abs(s - est.ainf) > 1e-6 * (float(np.abs(A).max()) or 1.0)]
+    if other:
+        alt = estimate_ainf(omega, A, B, n, weights=weights, starts=other, max_iter=max_iter)
+        if alt.cost < est.cost * (1 - 1e-6):
+            K = _kernel(omega, A, B, alt.ainf)
+            rf2, num2, den2, row2 = judge_order(omega, K, A, B, alt.ainf, n, **common)
+            if row2["stable"] and row2["peak_ratio"] <= GUARD_FACTOR:
+                log.debug("order %d: the data start gave a lower cost, A∞ %.6g -> %.6g", n,
+                          est.ainf, alt.ainf)
+                est, rf, num, den, extra = alt, rf2, num2, den2, row2.get("_extra", {})
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
     return est, rf, num, den, curve, info
