@@ -575,15 +575,22 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     fit = _read_model(args.model)
     results: list[dict[str, Any]] = []
     failures: list[str] = []
+    stable_all = True
     for row in _coupling_rows(fit):
         key = tuple(row["coupling"].split(","))
         c = fit.couplings[key]
         stable = bool(np.all(np.real(np.linalg.eigvals(c.A)) < 0))
-        passive, how = (None, "not required") if not c.is_diagonal else _passivity_of(c)
+        if not c.is_diagonal:
+            passive, how = None, "not required"
+        elif not stable:
+            passive, how = None, "not tested (unstable)"  # passivity presumes stability
+        else:
+            passive, how = _passivity_of(c)
         r = {**row, "stable": stable, "passive": passive, "passivity_test": how, "failed": []}
         if not stable:
             r["failed"].append("unstable")
-        if c.is_diagonal and args.passive and passive is not True:
+        stable_all = stable_all and stable
+        if c.is_diagonal and stable and args.passive and passive is not True:
             r["failed"].append("not passive")
         for name, low in (("R2A", args.min_r2), ("R2B", args.min_r2)):
             if low is not None and (row[name] is None or row[name] < low):
@@ -596,8 +603,8 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
         results.append(r)
     mimo: dict[str, Any] = {"checked": False, "reason": "--no-mimo"}
     if args.mimo or args.require_mimo:
-        mimo = _mimo_check(fit) if fit.all_stable else {"checked": False,
-                                                         "reason": "a coupling is unstable"}
+        mimo = _mimo_check(fit) if stable_all else {"checked": False,
+                                                     "reason": "a coupling is unstable"}
         if args.require_mimo and mimo.get("passive") is not True:
             failures.append("MIMO model: not passive" if mimo.get("checked")
                             else f"MIMO model: passivity not checked ({mimo.get('reason')})")

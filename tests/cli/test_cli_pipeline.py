@@ -1,0 +1,363 @@
+"""fit, check, export, simulate, report on real data through cummins.cli.main, with error paths.
+
+The reference numbers are those of the library itself (fit_radiation on the same file with the
+same options): the CLI must report and store them exactly, not re-derive them.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tomllib
+import warnings
+
+import numpy as np
+import pytest
+from clirun import run
+from htmltable import parse_report
+
+import cummins
+from cummins.models import CouplingFit, RadiationFit
+from cummins.realize import realize
+
+
+@pytest.fixture(scope="module")
+def library_fit(semisub):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # data-quality warnings: listed by inspect/report
+        hydro = cummins.read_hydro(semisub)
+    return hydro, cummins.fit_radiation(hydro)
+
+
+# ----------------------------------------------------------------------------- fit
+
+
+def test_fit_json_and_model_file_hold_the_library_numbers(fitted, library_fit):
+    _, ref = library_fit
+    summary = fitted["json"]
+    assert summary["cummins_version"] == cummins.__version__
+    assert summary["source"]["sha256"] == cummins.io._files.file_sha256(summary["source"]["file"])
+    assert summary["options"] == ref.options
+    rows = {r["coupling"]: r for r in summary["couplings"]}
+    assert len(rows) == len(ref.couplings) == 8  # semisub: 11 15 22 24 33 44 55 66
+    model = cummins.read_model(fitted["model"])
+    for key, c in ref.couplings.items():
+        r = rows[",".join(key)]
+        assert r["order"] == c.order
+        for m in ("R2A", "R2B", "relerrK"):
+            assert r[m] == c.metrics[m]
+        np.testing.assert_array_equal(model[key].num, c.num)
+        np.testing.assert_array_equal(model[key].den, c.den)
+    assert "fitting semisub.1" in fitted["stderr"] and "wrote" in fitted["stderr"]
+
+
+def test_saved_config_repeats_the_run_exactly(fitted, tmp_path):
+    cfg = tomllib.loads(fitted["config"].read_text())
+    assert cfg["input"]["sha256"] == fitted["json"]["source"]["sha256"]
+    assert cfg["fit"]["ainf"] == "data"  # "auto" resolved to what was used
+    assert cfg["fit"]["order"]["Heave,Heave"] == next(
+        r["order"] for r in fitted["json"]["couplings"] if r["coupling"] == "Heave,Heave")
+    # FILE comes from the config's [input] table
+    code, _, err = run(["fit", "--config", fitted["config"], "-o", tmp_path / "again.nc", "-q"])
+    assert code == 0, err
+    a, b = cummins.read_model(fitted["model"]), cummins.read_model(tmp_path / "again.nc")
+    assert a.couplings.keys() == b.couplings.keys()
+    for key in a.couplings:
+        np.testing.assert_array_equal(a[key].num, b[key].num)
+        np.testing.assert_array_equal(a[key].den, b[key].den)
+
+
+def test_fit_options_on_the_command_line(semisub, tmp_path):
+    code, out, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--couplings", "33", "55",
+                          "--order", "33=4", "--json", "-q"])
+    assert code == 0, err
+    rows = {r["coupling"]: r for r in json.loads(out)["couplings"]}
+    assert set(rows) == {"Heave,Heave", "Pitch,Pitch"}
+    assert rows["Heave,Heave"]["order"] == 4
+    opts = json.loads(out)["options"]
+    assert opts["couplings"] == [["Heave", "Heave"], ["Pitch", "Pitch"]]
+    assert err == ""  # --quiet
+
+
+def test_fit_existing_output_needs_force(fitted, semisub, tmp_path):
+    out = tmp_path / "m.nc"
+    out.write_bytes(b"old")
+    code, _, err = run(["fit", semisub, "-o", out, "--couplings", "33", "--order", "4"])
+    assert code == 6 and "exists; pass --force" in err and out.read_bytes() == b"old"
+    code, _, err = run(["fit", semisub, "-o", out, "--couplings", "33", "--order", "4",
+                        "--force", "-q"])
+    assert code == 0, err
+    assert cummins.read_model(out)[("Heave", "Heave")].order == 4
+
+
+@pytest.mark.parametrize("where", ["missing_folder", "parent_is_file", "is_folder"])
+def test_fit_unwritable_output(where, semisub, tmp_path):
+    (tmp_path / "afile").write_text("x")
+    out = {"missing_folder": tmp_path / "no" / "m.nc", "parent_is_file": tmp_path / "afile" / "m.nc",
+           "is_folder": tmp_path}[where]
+    code, _, err = run(["fit", semisub, "-o", out])
+    assert code == 6, err
+    assert "cummins: reading" not in err  # refused before any work
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--order", "33:4"], "give 'auto', one order for all, or COUPLING=N"),
+    (["--order", "77=4"], "DOF indices must be 1..6"),
+    (["--couplings", "Heave,Hive"], "unknown DOF 'Hive'"),
+    (["--band", "1.0", "0.5"], "need 0 <= LOW < HIGH"),
+    (["--set", "colour=blue"], "unknown fit option(s) ['colour']"),
+    (["--set", "tolerance"], "write KEY=VALUE"),
+])
+def test_fit_bad_option_values_are_usage_errors(argv, message, semisub, tmp_path):
+    code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", *argv])
+    assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_fit_bad_config(semisub, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[fit]\norder = auto\n')
+    code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--config", bad])
+    assert code == 3 and "is not valid TOML" in err and "line 2" in err
+    bad.write_text('[fitt]\norder = "auto"\n')
+    code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--config", bad])
+    assert code == 3 and "unknown table(s) ['fitt']" in err
+    code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--config", tmp_path / "no.toml"])
+    assert code == 3 and "no such config file" in err
+
+
+def test_fit_error_exit_code(semisub, tmp_path):
+    # an order above what 29 data points support: the fit refuses (FitError, exit 4)
+    code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--couplings", "33",
+                        "--order", "40"])
+    assert code == 4 and "cummins: error:" in err and "Traceback" not in err
+
+
+# ----------------------------------------------------------------------------- check
+
+
+def test_check_passes_and_reports(fitted):
+    code, out, _ = run(["check", fitted["model"], "--json"])
+    res = json.loads(out)
+    assert code == 0 and res["ok"] is True and res["failures"] == []
+    assert all(c["stable"] for c in res["couplings"])
+    assert all(c["passive"] for c in res["couplings"] if c["coupling"].split(",")[0]
+               == c["coupling"].split(",")[1])
+    assert res["mimo"]["checked"] is True and isinstance(res["mimo"]["passive"], bool)
+
+
+def test_check_thresholds_fail_with_exit_1(fitted):
+    code, out, _ = run(["check", fitted["model"], "--max-relerr", "1e-9"])
+    assert code == 1 and "FAILED:" in out and "relerrK > 1e-09" in out
+    code, out, _ = run(["check", fitted["model"], "--min-r2", "0.99"])
+    assert code == 0  # every coupling of the semisub has R² >= 0.99 (issue 3)
+
+
+def test_check_mimo_requirement(fitted):
+    code, out, _ = run(["check", fitted["model"], "--require-mimo", "--json"])
+    res = json.loads(out)
+    assert code == (0 if res["mimo"]["passive"] else 1)
+    assert res["requirements"]["mimo_passive"] is True
+
+
+def _bad_model(path, b, a1):
+    """A one-coupling model file with K̂ = b s / (s² + a1 s + 0.5): a1 < 0 unstable, b < 0 not
+    passive (Re K̂(jω) = b a1 ω² / |Q|²)."""
+    num, den = np.array([b, 0.0]), np.array([1.0, a1, 0.5])
+    A, B, C, D = realize(num, den)
+    w = np.linspace(0.1, 2.0, 20)
+    c = CouplingFit("Heave", "Heave", 2, num, den, A, B, C, D, stable=a1 > 0, passive=b * a1 > 0,
+                    metrics={"R2A": 0.999, "R2B": 0.999, "relerrK": 0.001}, band=(0.1, 2.0),
+                    omega=w, added_mass_inf=1e6)
+    fit = RadiationFit({("Heave", "Heave"): c}, ("Heave",), np.array([[1e6]]),
+                       source={"file": "synthetic"}, version=cummins.__version__)
+    cummins.write_model(fit, path)
+    return path
+
+
+def test_check_unstable_and_not_passive_models_fail(tmp_path):
+    code, out, _ = run(["check", _bad_model(tmp_path / "u.nc", 1.0, -0.2)])
+    assert code == 1 and "Heave–Heave: unstable" in out
+    code, out, _ = run(["check", _bad_model(tmp_path / "np.nc", -1.0, 0.8), "--json"])
+    res = json.loads(out)
+    assert code == 1 and res["failures"] == ["Heave–Heave: not passive"]
+    assert res["couplings"][0]["passivity_test"] == "exact test"
+    code, out, _ = run(["check", tmp_path / "np.nc", "--no-passive", "--no-mimo"])
+    assert code == 0
+
+
+def test_check_input_errors(tmp_path, semisub):
+    code, _, err = run(["check", tmp_path / "none.nc"])
+    assert code == 3 and "no such file" in err
+    code, _, err = run(["check", semisub])  # data, not a model
+    assert code in (3, 5) and "cummins: error:" in err and "Traceback" not in err
+
+
+# ----------------------------------------------------------------------------- export
+
+
+def test_export_every_target(fitted, tmp_path):
+    code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "s.ss"])
+    assert code == 0, err
+    ss = cummins.read_hydrodyn_ss(tmp_path / "s.ss")
+    model = cummins.read_model(fitted["model"])
+    w = np.array([0.1, 0.5, 1.0])
+    Kf = cummins.radiation_model(model).frequency_response(w)
+    np.testing.assert_allclose(ss.frequency_response(w), Kf, rtol=1e-6, atol=1e-6 * abs(Kf).max())
+    code, _, err = run(["export", fitted["model"], "--to", "json", "-o", tmp_path / "m.json"])
+    assert code == 0, err
+    data = json.loads((tmp_path / "m.json").read_text())
+    got = {(c["influenced_dof"], c["radiating_dof"]): c for c in data["couplings"]}
+    for key, c in model.couplings.items():
+        assert got[key]["num"] == c.num.tolist() and got[key]["den"] == c.den.tolist()
+    assert data["source"]["sha256"] == model.source["sha256"]
+    code, _, err = run(["export", fitted["model"], "--to", "bemio", "-o", tmp_path / "s.h5"])
+    assert code == 0, err
+    import h5py
+
+    with h5py.File(tmp_path / "s.h5") as h:
+        assert "body1/hydro_coeffs/radiation_damping/state_space/A/all" in h
+
+
+def test_export_refuses_and_explains(fitted, tmp_path):
+    out = tmp_path / "s.ss"
+    out.write_text("old")
+    code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", out])
+    assert code == 6 and "pass --force" in err and out.read_text() == "old"
+    # MSS needs the rigid-body mass, which the bundled WAMIT files do not hold
+    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat"])
+    assert code == 3 and "inertia_matrix" in err
+    assert not (tmp_path / "s.mat").exists()
+    code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "d.ss",
+                        "--dofs", "9"])
+    assert code == 2 and "index 1..6" in err
+
+
+def test_export_data_moved(fitted, tmp_path):
+    # the data file recorded in the model is gone: bemio needs it, the error says --data
+    fit = cummins.read_model(fitted["model"])
+    import dataclasses
+
+    moved = dataclasses.replace(fit, source={**fit.source, "file": str(tmp_path / "gone.1")})
+    cummins.write_model(moved, tmp_path / "m.nc")
+    code, _, err = run(["export", tmp_path / "m.nc", "--to", "bemio", "-o", tmp_path / "s.h5"])
+    assert code == 3 and "pass --data FILE" in err
+
+
+# ----------------------------------------------------------------------------- simulate
+
+
+def test_simulate_netcdf_and_csv(cylinder_model, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "motions.nc"
+    code, o, err = run(["simulate", cylinder_model, "--hs", "2", "--tp", "8", "--duration", "120",
+                        "--dt", "0.1", "-o", out, "--json"])
+    assert code == 0, err
+    summary = json.loads(o)
+    with xr.open_dataset(out) as ds:
+        assert ds["displacement"].shape == (1201, 1)
+        assert ds.attrs["cummins_version"] == cummins.__version__
+        assert ds.attrs["source_sha256"] == summary["source_sha256"] != ""
+        assert json.loads(ds.attrs["options"])["wave"]["hs"] == 2.0
+        x = ds["displacement"].values[:, 0]
+    assert summary["statistics"]["Heave"]["std"] == pytest.approx(x.std(), rel=1e-12)
+    assert 0 < x.std() < 5.0  # a wave of Hs = 2 m moves a floating cylinder, not by 5 m
+    csv = tmp_path / "motions.csv"
+    code, _, err = run(["simulate", cylinder_model, "--amplitude", "1", "--period", "10",
+                        "--duration", "60", "-o", csv, "-q"])
+    assert code == 0, err
+    lines = csv.read_text().splitlines()
+    assert lines[0].startswith("# cummins_version:")
+    header = [ln for ln in lines if not ln.startswith("#")][0]
+    assert header.startswith("time [s],Heave displacement [m]")
+    body = [ln for ln in lines if not ln.startswith("#")]
+    data = np.loadtxt(body[1:], delimiter=",")
+    assert data.shape == (601, 4)  # time, displacement, velocity, force of the one DOF
+    np.testing.assert_allclose(data[:, 0], np.arange(601) * 0.1, atol=1e-9)
+
+
+def test_simulate_usage_and_data_errors(cylinder_model, fitted, tmp_path):
+    code, _, err = run(["simulate", cylinder_model, "--hs", "2", "-o", tmp_path / "m.nc"])
+    assert code == 2 and "--hs and --tp" in err
+    code, _, err = run(["simulate", cylinder_model, "--hs", "2", "--tp", "8", "--amplitude", "1",
+                        "--period", "9", "-o", tmp_path / "m.nc"])
+    assert code == 2 and "either" in err
+    code, _, err = run(["simulate", cylinder_model, "--hs", "-1", "--tp", "8",
+                        "-o", tmp_path / "m.nc"])
+    assert code == 2 and "--hs must be > 0" in err
+    code, _, err = run(["simulate", cylinder_model, "--hs", "2", "--tp", "8",
+                        "-o", tmp_path / "m.txt"])
+    assert code == 2 and ".nc (NetCDF) or .csv" in err
+    # the semisub data have no inertia matrix: a data error naming what is missing
+    code, _, err = run(["simulate", fitted["model"], "--hs", "2", "--tp", "8", "--duration", "10",
+                        "-o", tmp_path / "m.nc"])
+    assert code == 3 and "needs inertia_matrix" in err
+
+
+# ----------------------------------------------------------------------------- report
+
+
+def test_report_of_a_saved_model(cylinder_model, tmp_path):
+    out = tmp_path / "r.html"
+    code, _, err = run(["report", "--model", cylinder_model, "-o", out])
+    assert code == 0, err
+    page = parse_report(out.read_text(encoding="utf-8"))
+    fit = cummins.read_model(cylinder_model)
+    assert [r["coupling"] for r in page.rows] == ["Heave,Heave"]
+    assert float(page.rows[0]["relerrK"]) == fit[("Heave", "Heave")].metrics["relerrK"]
+    # the cylinder has M and G: the force-to-motion figure is there too
+    assert len(page.imgs) == 2
+    assert page.metadata["source"]["sha256"] == fit.source["sha256"]
+    code, _, err = run(["report", "--model", cylinder_model, "-o", out])
+    assert code == 6 and "pass --force" in err
+
+
+def test_report_fits_when_given_data(data_dir, tmp_path):
+    out = tmp_path / "r.html"
+    data = data_dir / "capytaine" / "cylinder_heave_deep.nc"
+    code, o, err = run(["report", data, "-o", out, "--save-config", tmp_path / "run.toml",
+                        "--json"])
+    assert code == 0, err
+    page = parse_report(out.read_text(encoding="utf-8"))
+    assert page.rows[0]["order"] == str(json.loads(o)["couplings"][0]["order"])
+    assert tomllib.loads((tmp_path / "run.toml").read_text())["fit"]["order"]["Heave,Heave"] == int(
+        page.rows[0]["order"])
+
+
+# ----------------------------------------------------------------------------- demo
+
+
+def test_demo_writes_model_report_summary(demo, library_fit):
+    d = demo["dir"]
+    for name in ("semisub-model.nc", "report.html", "summary.json", "run.toml"):
+        assert (d / name).is_file()
+    summary = json.loads((d / "summary.json").read_text())
+    assert summary == demo["json"]
+    assert summary["all_stable"] is True and summary["all_passive"] is True
+
+
+def test_demo_report_table_matches_fit_radiation(demo, library_fit):
+    hydro, ref = library_fit
+    page = parse_report((demo["dir"] / "report.html").read_text(encoding="utf-8"))
+    assert len(page.rows) == len(ref.couplings)
+    index = {d: k for k, d in enumerate(ref.dofs)}
+    for row, key in zip(page.rows, sorted(ref.couplings, key=lambda k: (index[k[0]], index[k[1]])),
+                        strict=True):
+        c = ref[key]
+        assert row["coupling"] == ",".join(key)
+        assert int(row["order"]) == c.order
+        for m in ("R2A", "R2B", "relerrK"):
+            assert float(row[m]) == c.metrics[m]  # the same numbers, to the last bit
+        assert row["stable"] == "true"
+        assert row["passive"] == ("true" if c.is_diagonal else "null")
+        assert float(row["added_mass_inf"]) == c.added_mass_inf
+    assert len(page.imgs) == len(ref.couplings)  # no inertia matrix: no force-to-motion figure
+    assert page.external == []
+
+
+def test_demo_refuses_to_overwrite(demo, tmp_path):
+    code, _, err = run(["demo", "-o", demo["dir"]])
+    assert code == 6 and "already holds" in err and "--force" in err
+    code, _, err = run(["demo", "-o", tmp_path / "a" / "b"])
+    assert code == 6 and "does not exist" in err
