@@ -21,6 +21,8 @@ Every reader ends in :func:`validate_hydro`, so later steps never re-check their
 
 from __future__ import annotations
 
+import os
+import sys
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -213,6 +215,17 @@ def build_hydro(
     return validate_hydro(ds) if validate else ds
 
 
+def _stacklevel_outside_package() -> int:
+    """``stacklevel`` that makes a warning point at the first caller outside cummins."""
+    pkg = os.path.dirname(os.path.abspath(__file__))
+    frame = sys._getframe(1)
+    level = 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(pkg):
+        frame = frame.f_back
+        level += 1
+    return level
+
+
 def _diag_scale(M: np.ndarray) -> np.ndarray:
     """Per-DOF scale max_ω |M_kk(ω)| of a (nw, n, n) stack."""
     return np.abs(np.diagonal(M, axis1=-2, axis2=-1)).max(axis=0)
@@ -386,7 +399,9 @@ def validate_hydro(
     if warn:
         for f in check_hydro(ds, zero_tolerance=zero_tolerance):
             if f.severity == "warning":
-                warnings.warn(f"{src}: {f.message}", HydroDataWarning, stacklevel=2)
+                warnings.warn(
+                    f"{src}: {f.message}", HydroDataWarning, stacklevel=_stacklevel_outside_package()
+                )
     nonzero = ~_zero_mask(ds, zero_tolerance)
     ds["coupling_nonzero"] = ((DIM_INFLUENCED, DIM_RADIATING), nonzero)
     return ds
