@@ -75,18 +75,27 @@ def test_data_response_errors():
 
 
 @pytest.mark.parametrize(
-    "path",
-    ["mss/semisub/semisub.1", "capytaine/barge_6dof_deep.nc"],
+    ("path", "fitter"),
+    [
+        # the semisub's roll and pitch resonances (ω ≈ 0.16 rad/s) sit where B is tiny: there
+        # |H| = 1/(ω B̂) and a relerrK-driven fit at 1 % misses (19) by 3 % (fit_radiation
+        # defaults: H_55 3.2 %); fitting every coupling to relerrK < 0.1 % (fit_all) is needed
+        ("mss/semisub/semisub.1", "fit_all"),
+        ("capytaine/barge_6dof_deep.nc", "fit_radiation"),
+    ],
 )
-def test_six_dof_parametric_matches_non_parametric(data_dir, path):
+def test_six_dof_parametric_matches_non_parametric(data_dir, path, fitter):
+    import cummins
+
     hydro = read(data_dir / path)
-    fit = fit_all(hydro)
+    fit = fit_all(hydro) if fitter == "fit_all" else cummins.fit_radiation(hydro)
     assert fit.all_stable
     model = cummins_model(fit, hydro)
     cmp = compare_force_to_motion(model, hydro)
     assert len(cmp) == 6
     for dof, m in cmp.items():
         # issue 5: within 2 % over the data band for every diagonal term, both as the error of
-        # |H| relative to its peak and as the complex L2 error (measured ≤ 1.3 %)
+        # |H| relative to its peak and as the complex L2 error (measured ≤ 1.3 % semisub,
+        # ≤ 1.5 % barge)
         assert m["max_abs"] < 0.02, (dof, m)
         assert m["l2"] < 0.02, (dof, m)

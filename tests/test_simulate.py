@@ -99,7 +99,7 @@ def sdof_model(m=2.0, k=8.0, radiation=None, extra_damping=None):
 @pytest.fixture(scope="module")
 def cylinder(data_dir):
     h = read(data_dir / "capytaine" / "cylinder_heave_deep.nc")
-    fit = fit_all(h)
+    fit = cummins.fit_radiation(h)  # the package's identification, defaults (order 5 here)
     return h, fit, cummins_model(fit, h)
 
 
@@ -230,10 +230,9 @@ def test_cylinder_irregular_state_space_agrees_with_direct_convolution(cylinder)
     cv = simulate_convolution(h, t, model=model, force=F)
     x_ss, x_cv = ss.displacement.values[:, 0], cv.displacement.values[:, 0]
     err = rms(x_ss - x_cv) / rms(x_cv)
-    # issue 5: within 1 % RMS of the response. About 0.2 % is K̂ against K (the fit: the
-    # convolution with K̂(t) instead of K(t) moves it by 0.19 %), the rest the reference's
-    # Newmark/trapezoid error.
-    assert err < 0.01  # measured 0.32 % (seed 1; 0.28-0.34 % for seeds 1-3)
+    # issue 5: within 1 % RMS of the response. What remains is K̂ against K (the fit) and the
+    # reference's Newmark/trapezoid error.
+    assert err < 0.01  # measured 0.17 % (seed 1; 0.18 % seed 2)
     v_ss, v_cv = ss.velocity.values[:, 0], cv.velocity.values[:, 0]
     assert rms(v_ss - v_cv) / rms(v_cv) < 0.01
     assert rms(x_cv) > 0.5  # a real response (Hs = 3 m near the heave resonance), not ~0
@@ -267,7 +266,7 @@ def test_regular_wave_amplitude_matches_the_rao_of_the_data(cylinder, omega):
     H = force_to_motion_data(h, [omega]).values[0, 0, 0]
     X = h.excitation_force.sel(omega=omega).values[0, 0]
     rao = abs(H * X)
-    assert amp == pytest.approx(rao, rel=0.01)  # issue 5: within 1 % (measured ≤ 0.06 %)
+    assert amp == pytest.approx(rao, rel=0.01)  # issue 5: within 1 % (measured ≤ 0.063 %)
 
 
 # ----------------------------------------------------------------------------- energy (passivity)
