@@ -350,7 +350,8 @@ def plot_order_selection(fit: CouplingFit, *, ax: Axes | None = None) -> Axes:
         if name in sel:
             curves.append((f"1 − {name}", 1.0 - np.asarray(sel[name], dtype=float)))
     for name, val in sel.items():
-        if name in ("order", "accepted", "relerrK", "R2A", "R2B"):
+        # other error curves the selection recorded (e.g. before passivity enforcement)
+        if not name.startswith("relerr") or name == "relerrK":
             continue
         arr = np.asarray(val)
         if arr.shape == orders.shape and np.issubdtype(arr.dtype, np.number):

@@ -145,11 +145,18 @@ def _bool_cell(v: bool | None, *, none: str = "n/a") -> str:
     return f'<td class="{cls}" data-value="{str(bool(v)).lower()}">{"yes" if v else "no"}</td>'
 
 
-def _num_cell(v: Any) -> str:
+def _num_cell(v: Any, kind: str = "g") -> str:
+    """A number: shown rounded (R² to 5 decimals, relative errors in %), exact in data-value."""
     if v is None:
         return '<td class="na" data-value="null">–</td>'
     val = float(v)
-    return f'<td data-value="{val!r}">{_e(_fmt(val))}</td>'
+    if kind == "r2" and math.isfinite(val):
+        shown = f"{val:.5f}"
+    elif kind == "pct" and math.isfinite(val):
+        shown = f"{100 * val:.3f} %"
+    else:
+        shown = _fmt(val)
+    return f'<td data-value="{val!r}">{_e(shown)}</td>'
 
 
 def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
@@ -185,9 +192,9 @@ def _couplings_table(fit: RadiationFit) -> str:
             f'<td data-value="{_e(r["coupling"])}"><a href="#c-{_e(r["label"])}">'
             f'{_e(r["coupling"].replace(",", " – "))}</a> <span class="muted">({r["label"]})</span></td>',
             f'<td data-value="{r["order"]}">{r["order"]}</td>',
-            _num_cell(r["R2A"]),
-            _num_cell(r["R2B"]),
-            _num_cell(r["relerrK"]),
+            _num_cell(r["R2A"], "r2"),
+            _num_cell(r["R2B"], "r2"),
+            _num_cell(r["relerrK"], "pct"),
             _bool_cell(r["stable"]),
             _bool_cell(r["passive"], none="n/a (off-diagonal)"),
             _num_cell(r["added_mass_inf"]),
@@ -260,9 +267,16 @@ def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any,
         res = check_passivity(target)
     except Exception as exc:  # a report must not fail because one check could not run
         return None, f"MIMO passivity could not be checked: {exc}"
-    passive = getattr(res, "passive", res)
-    passive = None if passive is None else bool(passive)
-    return passive, ("passive" if passive else "NOT passive") + " (exact test of K̂ + K̂ᴴ ⪰ 0)"
+    passive = bool(getattr(res, "passive", res))
+    text = ("passive" if passive else "NOT passive") + " (exact test of K̂(jω) + K̂(jω)ᴴ ⪰ 0)"
+    bands = getattr(res, "bands", ())
+    if not passive and bands:
+        text += "; violated in " + ", ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in bands[:6])
+        text += " rad/s" + (" …" if len(bands) > 6 else "")
+        margin = getattr(res, "margin", None)
+        if margin is not None:
+            text += f", worst margin {margin:.2e}"
+    return passive, text
 
 
 def _coupling_figure(hydro: Any, c: CouplingFit, label: str) -> str:
@@ -361,6 +375,7 @@ def report_html(
     title = title or f"cummins report – {name}"
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     passive_mimo, passive_text = _mimo_passivity(fit, model)
+    mimo_class = {True: "ok", False: "bad", None: "na"}[passive_mimo]
     n_states = model.radiation.n_states if model is not None else fit.total_order
     diag = [c for c in fit.couplings.values() if c.is_diagonal]
     summary = _kv([
@@ -368,7 +383,7 @@ def report_html(
                              + (" (upper triangle; K̂ji = K̂ij by reciprocity)" if fit.symmetric else "")),
         ("all stable", '<span class="ok">yes</span>' if fit.all_stable else '<span class="bad">no</span>'),
         ("diagonal passive", f'{sum(bool(c.passive) for c in diag)} of {len(diag)}'),
-        ("MIMO passivity", _e(passive_text)),
+        ("MIMO passivity", f'<span class="{mimo_class}">{_e(passive_text)}</span>'),
         ("A∞", _e("from the data" if fit.ainf_mode == "data" else "estimated jointly (section 9)")),
         ("states of the radiation model", f"{n_states}"),
     ])
