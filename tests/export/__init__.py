@@ -7,8 +7,10 @@ non-rigid DOFs), on fits of known rational K̂(s) built here.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -85,8 +87,9 @@ def transfer(fit: RadiationFit, omega: np.ndarray) -> np.ndarray:
     return K
 
 
+@functools.lru_cache(maxsize=None)
 def read_quietly(path: Path):
-    """read_hydro, with the data-quality warnings of the shared data sets silenced.
+    """read_hydro, with the data-quality warnings of the shared data sets silenced (cached).
 
     They are facts of the data documented in their READMEs (barge: 2 % Sway-Roll damping
     asymmetry; FPSO: negative damping spikes above ~2.5 rad/s), not of the exporters.
@@ -96,6 +99,7 @@ def read_quietly(path: Path):
         return read_hydro(path)
 
 
-def real_fit(hydro) -> RadiationFit:
-    """cummins.fit_radiation with its defaults (automatic order, passivity enforced)."""
-    return fit_radiation(hydro)
+@functools.lru_cache(maxsize=None)
+def real_fit(path: Path, order: Any = "auto") -> RadiationFit:
+    """cummins.fit_radiation of the data in ``path`` (cached: several test modules share it)."""
+    return fit_radiation(read_quietly(path), order=order)

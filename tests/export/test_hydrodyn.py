@@ -17,7 +17,7 @@ W = np.logspace(-2, 2, 200)
 @pytest.fixture(scope="module")
 def fit(data_dir):
     """The paper's semisub (WAMIT), fitted by cummins: couplings 11,15,22,24,33,44,55,66."""
-    return real_fit(read_quietly(data_dir / "mss" / "semisub" / "semisub.1"))
+    return real_fit(data_dir / "mss" / "semisub" / "semisub.1")
 
 
 def _file_matrices(path):

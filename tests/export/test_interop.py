@@ -25,9 +25,9 @@ def barge(data_dir):
 
 
 @pytest.fixture(scope="module")
-def fit(barge):
+def fit(data_dir):
     """cummins' own fit of the barge (not reciprocal to 1 %, so both triangles are fitted)."""
-    return real_fit(barge)
+    return real_fit(data_dir / "capytaine" / "barge_6dof_deep.nc")
 
 
 def _close(H, K, tol=1e-10):

@@ -28,8 +28,11 @@ def hydro(fpso_path):
 
 
 @pytest.fixture(scope="module")
-def fit(hydro):
-    return real_fit(hydro)  # a port-starboard symmetric ship: 11 13 15 22 24 26 33 35 44 46 55 66
+def fit(fpso_path):
+    # A port-starboard symmetric ship: couplings 11 13 15 22 24 26 33 35 44 46 55 66. A fixed
+    # order keeps this test about the export (every diagonal fit is stable and passive at 8;
+    # relerrK 0.7-21 %, the worst being 13 and 35, which jump between 0.8 and 2 rad/s).
+    return real_fit(fpso_path, order=8)
 
 
 @pytest.fixture(scope="module")
@@ -88,10 +91,10 @@ def test_signs_agree_with_mss_own_data(abc, fit, fpso_path):
         Kd = v["B"][i, j, k] + 1j * used * (v["A"][i, j, k] - Ainf[i, j])
         An, Bn, Cn = abc["Ar"][i, j], abc["Br"][i, j], abc["Cr"][i, j]
         H = np.array([(Cn @ np.linalg.solve(1j * x * np.eye(An.shape[0]) - An, Bn))[0, 0] for x in used])
-        # same sign and shape: correlation near +1 (the worst FPSO fits, 13 and 35, are ~10 % off,
-        # DESIGN.md); a sign error in the axis change would give -1
+        # same sign and shape: a fit with relative error e has a correlation of about
+        # sqrt(1 - e^2) (13 at 21 %: ~0.98); a sign error in the axis change would give about -1
         corr = np.real(np.vdot(Kd, H)) / (np.linalg.norm(Kd) * np.linalg.norm(H))
-        assert corr > 0.98, (i + 1, j + 1, corr)
+        assert corr > 0.9, (i + 1, j + 1, corr)
     np.testing.assert_allclose(abc["MA"], Ainf, rtol=1e-12, atol=1e-12 * np.abs(Ainf).max())
     np.testing.assert_allclose(abc["MRB"], v["MRB"], rtol=1e-12, atol=1e-12 * np.abs(v["MRB"]).max())
     G = v["C"][:, :, -1]
