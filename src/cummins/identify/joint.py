@@ -86,6 +86,10 @@ SPREAD_TOLERANCE = 0.02
 #: Fractions by which the upper band limit is lowered to probe the sensitivity of the estimate
 #: ("the top 20–30 % of the band": the FPSO's 2.0 … 3.0 rad/s check is a 33 % cut).
 BAND_CUTS = (0.1, 0.2, 0.3)
+#: Fixed-point tolerance (× max|A|) while orders are being judged, and for the returned
+#: estimate. Judging needs far less precision than the 1e-10 the final estimate gets.
+LOOP_TOL = 1e-7
+FINAL_TOL = 1e-10
 #: Fraction of the highest frequencies used for the A ≈ a + c/ω² trend that starts the search.
 TREND_FRACTION = 0.25
 
@@ -348,7 +352,7 @@ def ainf_sensitivity(
     for m in orders:
         if 2 * int(m) >= 2 * w.size:
             continue
-        e = estimate_ainf(w, A, B, int(m), weights=wt, starts=[ainf], max_iter=max_iter)
+        e = estimate_ainf(w, A, B, int(m), weights=wt, starts=[ainf], max_iter=max_iter, tol=LOOP_TOL)
         variants.append({"order": int(m), "omega_max": float(w.max()), "ainf": e.ainf})
     for f in band_cuts:
         hi = (1.0 - float(f)) * float(w.max())
@@ -357,7 +361,7 @@ def ainf_sensitivity(
             continue
         e = estimate_ainf(
             w[keep], A[keep], B[keep], n, weights=None if wt is None else wt[keep],
-            starts=[ainf], max_iter=max_iter,
+            starts=[ainf], max_iter=max_iter, tol=LOOP_TOL,
         )
         variants.append({"order": n, "omega_max": float(w[keep].max()), "ainf": e.ainf})
     vals = np.array([v["ainf"] for v in variants])
@@ -408,8 +412,8 @@ def _select_order_joint(
     common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive)
     curve: dict[str, list[Any]] = {}
 
-    def judged(n: int, start: list[float]) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
-        est = estimate_ainf(omega, A, B, n, weights=weights, starts=start, max_iter=max_iter)
+    def judged(n: int, start: list[float], tol: float = LOOP_TOL) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
+        est = estimate_ainf(omega, A, B, n, weights=weights, starts=start, max_iter=max_iter, tol=tol)
         K = _kernel(omega, A, B, est.ainf)
         rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
         row = dict(row)
@@ -422,7 +426,7 @@ def _select_order_joint(
         n = check_order(order, npts)
         if 2 * n >= 2 * npts:
             raise FitError(f"order {n} is too high for joint A∞ identification with {npts} frequencies")
-        est, (rf, num, den), row = judged(n, starts)
+        est, (rf, num, den), row = judged(n, starts, FINAL_TOL)
         info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
         info.update(row.get("_extra", {}))
         return est, rf, num, den, {}, info
@@ -473,18 +477,18 @@ def _select_order_joint(
             "joint A∞ identification: no judged order was stable and within the peak guard "
             f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve.get('order')}"
         )
-    # The chosen order again from the data starts: keep whichever end point costs less.
+    # The chosen order again, to full precision from its own estimate and from the data
+    # starts: keep whichever end point costs less.
     n = rf.order
-    other = [s for s in starts if abs(s - est.ainf) > 1e-6 * (float(np.abs(A).max()) or 1.0)]
-    if other:
-        alt = estimate_ainf(omega, A, B, n, weights=weights, starts=other, max_iter=max_iter)
-        if alt.cost < est.cost * (1 - 1e-6):
-            K = _kernel(omega, A, B, alt.ainf)
-            rf2, num2, den2, row2 = judge_order(omega, K, A, B, alt.ainf, n, **common)
-            if row2["stable"] and row2["peak_ratio"] <= GUARD_FACTOR:
-                log.debug("order %d: the data start gave a lower cost, A∞ %.6g -> %.6g", n,
-                          est.ainf, alt.ainf)
-                est, rf, num, den, extra = alt, rf2, num2, den2, row2.get("_extra", {})
+    alt = estimate_ainf(
+        omega, A, B, n, weights=weights, starts=[est.ainf, *starts], max_iter=max_iter, tol=FINAL_TOL
+    )
+    if alt.ainf != est.ainf and alt.cost <= est.cost * (1 + 1e-9):
+        K = _kernel(omega, A, B, alt.ainf)
+        rf2, num2, den2, row2 = judge_order(omega, K, A, B, alt.ainf, n, **common)
+        if row2["stable"] and row2["peak_ratio"] <= GUARD_FACTOR:
+            log.debug("order %d: refined A∞ %.9g -> %.9g", n, est.ainf, alt.ainf)
+            est, rf, num, den, extra = alt, rf2, num2, den2, row2.get("_extra", {})
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
     return est, rf, num, den, curve, info
@@ -684,7 +688,6 @@ def added_mass_inf_matrix(
     fit: RadiationFit | Mapping[tuple[str, str], CouplingFit],
     *,
     dofs: Any = None,
-    symmetric: bool | None = None,
     warn: bool = True,
 ) -> np.ndarray:
     """The full A∞ matrix assembled from the per-coupling values of a fit.
@@ -695,28 +698,25 @@ def added_mass_inf_matrix(
         A :class:`RadiationFit`, or a mapping ``{(influenced, radiating): CouplingFit}``.
     dofs
         DOF names in matrix order (default ``fit.dofs``; required for a mapping).
-    symmetric
-        Mirror each coupling to its transpose (reciprocity). Default ``fit.symmetric``, True
-        for a mapping. When both (i, j) and (j, i) were fitted, their mean is used.
     warn
         Emit a :class:`cummins.errors.CumminsWarning` when the matrix is not positive definite.
 
     Returns
     -------
     numpy.ndarray
-        n×n, symmetric, zero for couplings that were not fitted (identically zero couplings).
-        Use :func:`check_added_mass_inf` for the smallest eigenvalue.
+        n×n and symmetric (A∞ is a kinetic-energy form, reciprocity A∞_ij = A∞_ji): a coupling
+        fitted in one triangle only is mirrored, one fitted in both is the mean of the two;
+        couplings that were not fitted (identically zero) are zero. Use
+        :func:`check_added_mass_inf` for the smallest eigenvalue.
     """
     if isinstance(fit, RadiationFit):
         couplings = fit.couplings
         names = list(fit.dofs) if dofs is None else [str(d) for d in dofs]
-        sym = fit.symmetric if symmetric is None else bool(symmetric)
     else:
         couplings = fit
         if dofs is None:
             raise ModelError("dofs are required when a mapping of CouplingFits is given")
         names = [str(d) for d in dofs]
-        sym = True if symmetric is None else bool(symmetric)
     n = len(names)
     total = np.zeros((n, n))
     count = np.zeros((n, n))
@@ -726,11 +726,10 @@ def added_mass_inf_matrix(
         i, j = names.index(a), names.index(b)
         total[i, j] += f.added_mass_inf
         count[i, j] += 1
-        if sym and i != j:
+        if i != j:
             total[j, i] += f.added_mass_inf
             count[j, i] += 1
     M = np.divide(total, count, out=np.zeros((n, n)), where=count > 0)
-    M = 0.5 * (M + M.T) if sym else M
     if warn:
         chk = check_added_mass_inf(M, names)
         if not chk["positive_definite"]:

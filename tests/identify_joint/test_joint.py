@@ -1,0 +1,228 @@
+"""Joint A∞ identification (section 9) against known truth: rational K(s) with a known A∞.
+
+A(ω) = A∞ + Im K(jω)/ω and B(ω) = Re K(jω) (the inverse of (52)-(53)) are sampled without
+noise, so the estimate must come back to rounding, whatever the starting value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from cummins.errors import CumminsWarning, FitError, ModelError
+from cummins.hydro import build_hydro
+from cummins.identify.core import evaluate
+from cummins.identify.joint import (
+    added_mass_inf_matrix,
+    ainf_sensitivity,
+    check_added_mass_inf,
+    estimate_ainf,
+    fit_coupling_joint,
+    trend_start,
+)
+
+
+def _sections(wk, zeta, gain):
+    """K(s) = Σ g s/(s² + 2ζω s + ω²): zero at 0, relative degree 1, stable, passive if g > 0."""
+    num, den = np.zeros(1), np.ones(1)
+    for w0, z, g in zip(wk, zeta, gain):
+        n2, d2 = np.array([g, 0.0]), np.array([1.0, 2 * z * w0, w0**2])
+        num = np.polyadd(np.polymul(num, d2), np.polymul(n2, den))
+        den = np.polymul(den, d2)
+    return num, den
+
+
+TRUE_NUM, TRUE_DEN = _sections((0.5, 1.2, 2.0), (0.3, 0.2, 0.4), (2.0e6, 1.5e6, 1.0e6))
+TRUE_AINF = 3.3e6
+OMEGA = np.linspace(0.05, 3.0, 50)
+
+
+def _data(omega=OMEGA, ainf=TRUE_AINF, num=TRUE_NUM, den=TRUE_DEN):
+    K = np.polyval(num, 1j * omega) / np.polyval(den, 1j * omega)
+    return ainf + K.imag / omega, K.real
+
+
+def test_known_truth_recovered_to_rounding():
+    A, B = _data()
+    est = estimate_ainf(OMEGA, A, B, 6)
+    # noise-free data of an order-6 model: the fixed point is the truth (tolerance 1e-10 of
+    # max|A| in the search, so 1e-8 relative is a safe margin)
+    assert est.converged
+    assert abs(est.ainf - TRUE_AINF) / TRUE_AINF < 1e-8
+    got = np.sort_complex(np.roots(est.fit.den))
+    want = np.sort_complex(np.roots(TRUE_DEN))
+    assert np.max(np.abs(got - want) / np.abs(want)) < 1e-7
+    # the fit carries the constraints of 8.3.2 by construction
+    assert est.fit.num.size == 6 and est.fit.num[-1] == 0.0 and est.fit.den[0] == 1.0
+
+
+@pytest.mark.parametrize("start", [0.0, -5 * TRUE_AINF, 10 * TRUE_AINF])
+def test_known_truth_from_far_starts(start):
+    # The cost has a narrow valley next to a flat plateau (DESIGN.md); the variable-projection
+    # steps must reach it from anywhere, without a scan.
+    A, B = _data()
+    est = estimate_ainf(OMEGA, A, B, 6, starts=[start])
+    assert abs(est.ainf - TRUE_AINF) / TRUE_AINF < 1e-8
+
+
+def test_negative_offdiagonal_ainf_and_paper_weights():
+    # an off-diagonal-like coupling: negative A∞, a non-passive K (one negative gain)
+    num, den = _sections((0.4, 1.5), (0.25, 0.3), (-1.0e6, 2.5e5))
+    A, B = _data(ainf=-7.5e5, num=num, den=den)
+    for weights in (None, 1.0 / OMEGA**2):
+        est = estimate_ainf(OMEGA, A, B, 4, weights=weights)
+        assert abs(est.ainf + 7.5e5) / 7.5e5 < 1e-8
+
+
+def test_too_low_order_is_not_exact_but_close():
+    # Below the true order the estimate cannot be exact; it must still be a sensible number
+    # (the heave-like tail is well inside the band): within 5 % here.
+    A, B = _data()
+    est = estimate_ainf(OMEGA, A, B, 4)
+    assert abs(est.ainf - TRUE_AINF) / TRUE_AINF < 0.05
+    assert abs(est.ainf - TRUE_AINF) / TRUE_AINF > 1e-8
+
+
+def test_trend_start_follows_omega_minus_two():
+    w = np.linspace(1.0, 5.0, 20)
+    A = 2.0 - 3.0 / w**2
+    assert trend_start(w, A) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_sensitivity_of_exact_data_is_tiny():
+    A, B = _data()
+    est = estimate_ainf(OMEGA, A, B, 6)
+    sens = ainf_sensitivity(OMEGA, A, B, 6, est.ainf)
+    assert sens["ainf_well_determined"]
+    # orders 7, 8 and bands cut by 10-30 % all give back the truth (over-parametrised models
+    # of exact data stay exact)
+    assert len(sens["ainf_variants"]) == 6
+    assert sens["ainf_relative_spread"] < 1e-6
+
+
+def _hydro(ainf=TRUE_AINF):
+    A, B = _data(ainf=ainf)
+    n = OMEGA.size
+    dofs = ["Surge", "Heave"]
+    AA = np.zeros((n, 2, 2))
+    BB = np.zeros((n, 2, 2))
+    AA[:, 1, 1], BB[:, 1, 1] = A, B
+    AA[:, 0, 0], BB[:, 0, 0] = A / 3.0, B / 3.0
+    return build_hydro(OMEGA, AA, BB, dofs)
+
+
+def test_fit_coupling_joint_known_truth_whole_path():
+    hydro = _hydro()
+    assert "added_mass_inf" not in hydro
+    fit = fit_coupling_joint(hydro, "Heave", "Heave", order=6)
+    assert fit.ainf_estimated
+    assert fit.added_mass_inf == pytest.approx(TRUE_AINF, rel=1e-8)
+    assert fit.stable and fit.passive
+    # every constraint of issue 3, exactly: zero at s = 0, relative degree one, D = 0
+    assert fit.num[-1] == 0.0 and fit.num.size == fit.order and fit.num[0] != 0.0
+    assert fit.D[0, 0] == 0.0
+    Ktrue = np.polyval(TRUE_NUM, 1j * OMEGA) / np.polyval(TRUE_DEN, 1j * OMEGA)
+    rel = np.linalg.norm(fit.frequency_response(OMEGA) - Ktrue) / np.linalg.norm(Ktrue)
+    assert rel < 1e-7
+    assert fit.info["ainf_well_determined"] is True
+    assert fit.info["ainf_estimate"] == fit.added_mass_inf
+    # Â(ω) from the fit reproduces the data, eq. (52)
+    A, _ = _data()
+    np.testing.assert_allclose(fit.added_mass(OMEGA), A, rtol=1e-7)
+
+
+def test_fit_coupling_joint_auto_order_known_truth():
+    fit = fit_coupling_joint(_hydro(), "Heave", "Heave")
+    # the order rule accepts the first order with relerrK <= 1 % and R² >= 0.99; the curve
+    # records Â∞ at every judged order
+    assert fit.order_selection["order"][-1] == fit.order
+    assert len(fit.order_selection["ainf"]) == len(fit.order_selection["order"])
+    assert abs(fit.added_mass_inf - TRUE_AINF) / TRUE_AINF < 0.01
+    assert fit.stable and fit.passive
+
+
+def test_joint_errors():
+    hydro = _hydro()
+    with pytest.raises(FitError, match="unknown coupling"):
+        fit_coupling_joint(hydro, "Heave", "Pitch")
+    with pytest.raises(FitError, match="joint A∞ identification at order"):
+        estimate_ainf(OMEGA[:5], *_data(OMEGA[:5]), 5)
+    with pytest.raises(FitError, match="equal length"):
+        estimate_ainf(OMEGA, np.zeros(3), np.zeros(3), 4)
+    with pytest.raises(FitError, match="identically zero"):
+        fit_coupling_joint(hydro, "Surge", "Heave")
+
+
+def _fits():
+    base = fit_coupling_joint(_hydro(), "Heave", "Heave", order=6)
+
+    def at(a, b, value):
+        return replace(base, influenced_dof=a, radiating_dof=b, added_mass_inf=value)
+
+    return base, at
+
+
+def test_ainf_matrix_mirrors_and_is_positive_definite():
+    _, at = _fits()
+    dofs = ["Surge", "Heave", "Pitch"]
+    fits = {
+        ("Surge", "Surge"): at("Surge", "Surge", 2.0),
+        ("Heave", "Heave"): at("Heave", "Heave", 3.0),
+        ("Pitch", "Pitch"): at("Pitch", "Pitch", 50.0),
+        ("Surge", "Pitch"): at("Surge", "Pitch", -4.0),
+    }
+    M = added_mass_inf_matrix(fits, dofs=dofs)
+    want = np.array([[2.0, 0.0, -4.0], [0.0, 3.0, 0.0], [-4.0, 0.0, 50.0]])
+    np.testing.assert_array_equal(M, want)
+    chk = check_added_mass_inf(M, dofs)
+    assert chk["positive_definite"]
+    # normalised: 1 − |−4|/sqrt(2·50) = 0.6
+    assert chk["min_normalised_eigenvalue"] == pytest.approx(0.6, rel=1e-12)
+    assert chk["min_eigenvalue"] == pytest.approx(np.linalg.eigvalsh(want).min(), rel=1e-12)
+
+
+def test_ainf_matrix_not_positive_definite_warns():
+    _, at = _fits()
+    dofs = ["Surge", "Pitch"]
+    # |A15| > sqrt(A11 A55): just past the boundary (at the boundary the normalised eigenvalue
+    # is exactly 0)
+    fits = {
+        ("Surge", "Surge"): at("Surge", "Surge", 1.0),
+        ("Pitch", "Pitch"): at("Pitch", "Pitch", 4.0),
+        ("Surge", "Pitch"): at("Surge", "Pitch", 2.0 * (1 + 1e-6)),
+    }
+    with pytest.warns(CumminsWarning, match="not positive definite"):
+        M = added_mass_inf_matrix(fits, dofs=dofs)
+    assert not check_added_mass_inf(M, dofs)["positive_definite"]
+    fits[("Surge", "Pitch")] = at("Surge", "Pitch", 2.0 * (1 - 1e-6))
+    assert check_added_mass_inf(added_mass_inf_matrix(fits, dofs=dofs), dofs)["positive_definite"]
+
+
+def test_ainf_matrix_averages_both_triangles_and_skips_null_dofs():
+    _, at = _fits()
+    dofs = ["Sway", "Roll", "Yaw"]
+    fits = {
+        ("Sway", "Sway"): at("Sway", "Sway", 2.0),
+        ("Roll", "Roll"): at("Roll", "Roll", 3.0),
+        ("Sway", "Roll"): at("Sway", "Roll", 1.0),
+        ("Roll", "Sway"): at("Roll", "Sway", 1.2),
+    }
+    M = added_mass_inf_matrix(fits, dofs=dofs)
+    assert M[0, 1] == M[1, 0] == pytest.approx(1.1)
+    chk = check_added_mass_inf(M, dofs)
+    assert chk["null_dofs"] == ["Yaw"] and chk["positive_definite"]
+    with pytest.raises(ModelError, match="dofs are required"):
+        added_mass_inf_matrix(fits)
+
+
+def test_constraint_exact_not_truncated():
+    # The MATLAB toolbox drops the s^n coefficient of R − Â∞S; here R − Â∞S = s P' has degree
+    # n − 1 with P' of degree n − 2 *by construction*: Ã(s) − Â∞ = K̂(s)/s → 0 like 1/s.
+    A, B = _data()
+    est = estimate_ainf(OMEGA, A, B, 6)
+    w = np.array([1e3, 1e4, 1e5])
+    tail = evaluate(est.fit.num, est.fit.den, w) / (1j * w)
+    # |K̂/(jω)| ~ num[0]/ω² at high frequency: relative degree exactly one
+    np.testing.assert_allclose(np.abs(tail) * w**2, abs(est.fit.num[0]), rtol=1e-3)
