@@ -37,6 +37,13 @@ def h5(fit, barge, tmp_path_factory):
 def test_tree_shapes_and_attributes(h5, fit, barge):
     nw, nb = barge.sizes["omega"], barge.sizes["wave_direction"]
     omax = max(f.order for f in fit.couplings.values())
+    with h5py.File(h5, "r") as f:
+        t = f["body1/hydro_coeffs/radiation_damping/impulse_response_fun/t"][:, 0]
+    nt = t.size
+    # the IRF grid resolves the shortest data period (20 points), up to at most the longest
+    w = barge["omega"].values
+    assert nt >= 1001 and t[1] <= 2 * np.pi / (20 * w.max()) * (1 + 1e-12)
+    assert t[-1] <= 2 * np.pi / w.min() * (1 + 1e-12)
     expect = {
         "bem_data/code": (),
         "simulation_parameters/scaled": (1, 1),
@@ -58,8 +65,8 @@ def test_tree_shapes_and_attributes(h5, fit, barge):
         "body1/hydro_coeffs/added_mass/all": (6, 6, nw),
         "body1/hydro_coeffs/added_mass/inf_freq": (6, 6),
         "body1/hydro_coeffs/radiation_damping/all": (6, 6, nw),
-        "body1/hydro_coeffs/radiation_damping/impulse_response_fun/K": (6, 6, 1001),
-        "body1/hydro_coeffs/radiation_damping/impulse_response_fun/t": (1001, 1),
+        "body1/hydro_coeffs/radiation_damping/impulse_response_fun/K": (6, 6, nt),
+        "body1/hydro_coeffs/radiation_damping/impulse_response_fun/t": (nt, 1),
         "body1/hydro_coeffs/radiation_damping/impulse_response_fun/w": (nw, 1),
         "body1/hydro_coeffs/radiation_damping/state_space/A/all": (6, 6, omax, omax),
         "body1/hydro_coeffs/radiation_damping/state_space/B/all": (6, 6, omax, 1),

@@ -79,16 +79,24 @@ def _impulse_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, t: np.ndarray
     return out
 
 
-def _default_irf_time(couplings: dict[Any, Any]) -> np.ndarray:
-    """0 … t_end with 1001 points (as BEMIO), t_end where the slowest mode has decayed to 1e-4."""
+def _default_irf_time(couplings: dict[Any, Any], omega: np.ndarray) -> np.ndarray:
+    """Uniform grid for K(t): at least 1001 points (as BEMIO), 20 per shortest data period.
+
+    It ends where the slowest mode has decayed to 1e-4, but not after the longest period of
+    the data, 2π/ω_min: memory longer than that is not determined by the data (and a slow,
+    nearly unobservable mode would otherwise stretch the grid far beyond where K(t) matters).
+    """
     sigma = np.inf
     for A, *_ in couplings.values():
         re = -np.linalg.eigvals(A).real
         re = re[re > 0]
         if re.size:
             sigma = min(sigma, float(re.min()))
-    t_end = np.log(1e4) / sigma if np.isfinite(sigma) else 100.0
-    return np.linspace(0.0, min(t_end, 1e4), 1001)
+    t_end = 2 * np.pi / float(omega.min())
+    if np.isfinite(sigma):
+        t_end = min(t_end, np.log(1e4) / sigma)
+    dt = 2 * np.pi / (20 * float(omega.max()))
+    return np.linspace(0.0, t_end, max(1001, int(np.ceil(t_end / dt)) + 1))
 
 
 def _model_ainf(model: Any, hydro: xr.Dataset, dofs: list[str]) -> np.ndarray:
@@ -149,8 +157,9 @@ def write_bemio_h5(
     overwrite
         Replace an existing file.
     irf_time
-        Uniform time grid [s] starting at 0 for ``impulse_response_fun``; default 1001 points
-        up to where the slowest pole has decayed to 1e-4 (at most 1e4 s).
+        Uniform time grid [s] starting at 0 for ``impulse_response_fun``; default at least
+        1001 points, 20 per shortest period of the data, up to the longest period 2π/ω_min
+        (or earlier, once the slowest pole has decayed to 1e-4).
     code
         ``bem_data/code``; default ``"CUMMINS"``. Readers key conventions on this name (BEMIO
         files from Nemoh hold [motion, force]; only WAMIT's ``inf_freq`` is a BEM solution),
@@ -226,7 +235,7 @@ def write_bemio_h5(
     Xb = np.conj(X) / (rho * g)  # BEMIO: e^{+iωt}, normalised by ρg
 
     # Per-coupling realisations, scaled to K/ρ, and their quality against the data.
-    t = np.asarray(irf_time, dtype=float) if irf_time is not None else _default_irf_time(couplings)
+    t = np.asarray(irf_time, dtype=float) if irf_time is not None else _default_irf_time(couplings, w)
     if t.ndim != 1 or t.size < 2 or t[0] != 0.0 or not np.allclose(np.diff(t), t[1] - t[0]):
         raise ModelError("irf_time must be a uniform 1-D grid starting at 0 s")
     order = np.zeros((n, n), dtype=int)
