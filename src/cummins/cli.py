@@ -354,6 +354,13 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"({fit.total_order} states in total)")
     fit = _with_source(fit, source, hydro)
+    bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
+    if bad:
+        con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")
+    bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if c.is_diagonal and not c.passive]
+    if bad:
+        con.warn(f"{len(bad)} diagonal coupling(s) not passive: {', '.join(bad)} "
+                 "('cummins check MODEL' exits 1 on this)")
     return fit
 
 

@@ -65,9 +65,25 @@ def hydro():
     )
 
 
-def _metrics(key, omega):
-    """The section-6 metrics of the truth against the (unspoiled) data: zero errors."""
-    return {"R2A": 1.0, "R2B": 1.0, "relerrK": 0.0, "relerrA": 0.0, "relerrB": 0.0}
+def _metrics(key, keep):
+    """The section-6 metrics of the truth against the data it was sampled from, on the kept
+    points (DESIGN.md definitions); ~1e-16 errors, since the data are the truth there."""
+    a, b = DOFS.index(key[0]), DOFS.index(key[1])
+    ds = hydro()
+    w = OMEGA[keep]
+    A = ds["added_mass"].values[keep, a, b]
+    B = ds["radiation_damping"].values[keep, a, b]
+    K = B + 1j * w * (A - AINF[a, b])
+    Kh = kernel(key, w)
+    Ah, Bh = AINF[a, b] + Kh.imag / w, Kh.real
+
+    def r2(x, xh):
+        return float(1 - np.sum((x - xh) ** 2) / np.sum((x - x.mean()) ** 2))
+
+    return {"R2A": r2(A, Ah), "R2B": r2(B, Bh),
+            "relerrK": float(np.linalg.norm(K - Kh) / np.linalg.norm(K)),
+            "relerrA": float(np.linalg.norm(A - Ah) / np.linalg.norm(A)),
+            "relerrB": float(np.linalg.norm(B - Bh) / np.linalg.norm(B))}
 
 
 def coupling_fit(key):
@@ -84,7 +100,7 @@ def coupling_fit(key):
     return CouplingFit(
         influenced_dof=i, radiating_dof=j, order=n, num=num, den=den, A=A, B=B, C=C, D=D,
         stable=bool(np.all(np.roots(den).real < 0)), passive=True if i == j else None,
-        metrics=_metrics(key, OMEGA[keep]), band=(float(OMEGA[0]), float(OMEGA[-1])),
+        metrics=_metrics(key, keep), band=(float(OMEGA[0]), float(OMEGA[-1])),
         omega=OMEGA[keep], dropped=dropped,
         order_selection={"order": list(range(2, n + 3)),
                          "relerrK": [0.3 / k**3 for k in range(2, n + 3)],

@@ -7,7 +7,6 @@ same options): the CLI must report and store them exactly, not re-derive them.
 from __future__ import annotations
 
 import json
-import shutil
 import tomllib
 import warnings
 
