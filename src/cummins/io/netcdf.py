@@ -156,7 +156,7 @@ def write_cummins_hydro(ds: xr.Dataset, path: str | Path, *, overwrite: bool = F
             # No fill value: every float is stored and read back as it is (no NaN masking).
             encoding[name] = {"_FillValue": None}
     if complex_vars:
-        out = out.assign_coords({_COMPLEX_DIM: [ "re", "im"]})
+        out = out.assign_coords({_COMPLEX_DIM: ["re", "im"]})
     gattrs = _encode_attrs(dict(ds.attrs), "dataset")
     gattrs[_MARKER] = HYDRO_FILE_VERSION
     gattrs[_COMPLEX_VARS] = json.dumps(complex_vars)
@@ -247,7 +247,10 @@ def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
                     f"length 2 (re, im), got dims {dims}",
                     path=p,
                 )
-            data = data[0] + 1j * data[1]
+            # Assign the parts: re + 1j * im would turn an imaginary -0.0 into +0.0.
+            merged = np.empty(data.shape[1:], dtype=np.result_type(data.dtype, np.complex64))
+            merged.real, merged.imag = data[0], data[1]
+            data = merged
             dims = dims[1:]
         elif data.dtype.kind == "O":
             data = data.astype(str)
