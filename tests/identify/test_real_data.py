@@ -54,7 +54,7 @@ def test_semisub_at_mss_orders_beats_mss(semisub):
     # Like for like: the toolbox neither enforces passivity nor judges it, so passivity is
     # only decided here (enforcing it at these low orders costs up to 7 % for heave 33).
     order = {k: n for k, (n, _) in MSS_SEMISUB.items()}
-    fit = fit_radiation(semisub, order=order, passivity="check")
+    fit = fit_radiation(semisub, order=order, passivity="check", refine=True)
     for key, (n, mss_err) in MSS_SEMISUB.items():
         c = fit.couplings[key]
         assert c.order == n and c.stable

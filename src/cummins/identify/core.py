@@ -498,6 +498,7 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
     x0 = np.concatenate([np.log(-real), np.log(-upper.real), np.log(upper.imag)])
 
     def poles_of(x):
+        x = np.clip(x, -700.0, 700.0)
         r = -np.exp(x[:nr])
         u = -np.exp(x[nr : nr + upper.size]) + 1j * np.exp(x[nr + upper.size :])
         return r, u
@@ -520,8 +521,14 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
         return None
     r, u = poles_of(sol.x)
     r = np.sort(r)
-    c, fitted = _residues(s, kn, sw, r, u)
+    allp = np.concatenate([r, u])
+    if not np.all(np.isfinite(allp)) or np.abs(allp).max() > 1e6 or np.abs(allp).min() < 1e-8:
+        return None
+    with np.errstate(all="ignore"):
+        c, fitted = _residues(s, kn, sw, r, u)
     cost = float(np.sqrt(np.sum(wt * np.abs(kn - fitted) ** 2))) / norm_k
+    if not (np.isfinite(cost) and np.all(np.isfinite(c))):
+        return None
     return cost, r, u, c
 
 

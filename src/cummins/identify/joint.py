@@ -62,7 +62,7 @@ from ..errors import CumminsWarning, FitError, ModelError
 from ..models import CouplingFit, RadiationFit
 from .core import GUARD_FACTOR, RationalFit, check_order, evaluate, fit_rational, make_coupling_fit
 from .core import refit_numerator
-from .order import judge_order
+from .order import RELAXED_GUARD_FACTOR, judge_order
 from .prepare import prepare_coupling, residual_outliers
 
 __all__ = [
@@ -382,6 +382,13 @@ def ainf_sensitivity(
 # one coupling
 
 
+def row_peak(curve: Mapping[str, list[Any]], n: int) -> float:
+    """The peak ratio judged for order n (GUARD_FACTOR when the order was given)."""
+    if curve and n in curve.get("order", []):
+        return float(curve["peak_ratio"][curve["order"].index(n)])
+    return GUARD_FACTOR
+
+
 def _row_without_extra(row: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in row.items() if k != "_extra"}
 
@@ -437,6 +444,8 @@ def _select_order_joint(
         raise FitError(f"only {npts} frequencies: not enough for joint A∞ identification at order 2")
     best_key: float | None = None
     best_item = None
+    relaxed_key: float | None = None
+    relaxed_item = None
     first_ok = None
     since = 0
     prev: float | None = None
@@ -448,9 +457,16 @@ def _select_order_joint(
         for k, v in _row_without_extra(row).items():
             curve.setdefault(k, []).append(v)
         log.debug("joint order %d: A∞ %.6g, %s", n, est.ainf, _row_without_extra(row))
+        entry = (est, *item, row.get("_extra", {}))
         usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
+        if (
+            row["stable"]
+            and row["peak_ratio"] <= RELAXED_GUARD_FACTOR
+            and (relaxed_key is None or row["relerrK"] < relaxed_key)
+        ):
+            relaxed_key, relaxed_item = row["relerrK"], entry
         if row["accepted"]:
-            first_ok = (est, *item, row.get("_extra", {}))
+            first_ok = entry
             break
         if usable:
             if best_key is None or row["relerrK"] < best_key * (1 - min_gain):
@@ -458,19 +474,24 @@ def _select_order_joint(
             else:
                 since += 1
             if best_key is None or row["relerrK"] < best_key:
-                best_key, best_item = row["relerrK"], (est, *item, row.get("_extra", {}))
-        elif best_key is not None:
-            since += 1
+                best_key, best_item = row["relerrK"], entry
         if since >= patience:
             break
     if first_ok is not None:
         est, rf, num, den, extra = first_ok
         rule = "lowest accepted order"
-    elif best_item is not None:
+    elif best_item is not None and (relaxed_key is None or best_key <= 2 * relaxed_key):
         est, rf, num, den, extra = best_item
         rule = (
             f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
             f"R2A and R2B >= {r2_min} and the peak guard"
+        )
+    elif relaxed_item is not None:
+        est, rf, num, den, extra = relaxed_item
+        rule = (
+            f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
+            f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
+            f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K|"
         )
     else:
         raise FitError(
@@ -486,7 +507,7 @@ def _select_order_joint(
     if alt.ainf != est.ainf and alt.cost <= est.cost * (1 + 1e-9):
         K = _kernel(omega, A, B, alt.ainf)
         rf2, num2, den2, row2 = judge_order(omega, K, A, B, alt.ainf, n, **common)
-        if row2["stable"] and row2["peak_ratio"] <= GUARD_FACTOR:
+        if row2["stable"] and row2["peak_ratio"] <= max(GUARD_FACTOR, row_peak(curve, n)):
             log.debug("order %d: refined A∞ %.9g -> %.9g", n, est.ainf, alt.ainf)
             est, rf, num, den, extra = alt, rf2, num2, den2, row2.get("_extra", {})
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
@@ -585,12 +606,20 @@ def fit_coupling_joint(
         # Model-based wild points, as in the A∞-known fit: points the fitted model misses far
         # beyond every other point; drop them and choose again (once).
         K = _kernel(omega, A, B, est.ainf)
-        out = residual_outliers(K, evaluate(num, den, omega))
+        Kh = evaluate(num, den, omega)
+        # In K the residual of A is multiplied by ω, so a wild A at the lowest frequencies
+        # (ShipX: the first point of every diagonal) hides there; look in Ã = K/(jω) + Â∞ too.
+        out_k = set(residual_outliers(K, Kh).tolist())
+        out_a = set(residual_outliers(K / omega, Kh / omega).tolist())
+        out = np.array(sorted(out_k | out_a), dtype=int)
         if out.size and omega.size - out.size >= 2 * rf.order + 1:
-            r = np.abs(K - evaluate(num, den, omega)) / np.abs(K).max()
+            rk = np.abs(K - Kh) / np.abs(K).max()
+            ra = np.abs(K - Kh) / omega / np.abs(K / omega).max()
             for m in out:
+                where = (f"{rk[m]:.1%} of max|K|" if m in out_k
+                         else f"{ra[m]:.1%} of max|Ã − Â∞| (eq. (55))")
                 dropped.append((float(omega[m]), f"wild point: the order-{rf.order} joint fit "
-                                f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
+                                f"misses it by {where}, far beyond the other points"))
             keep = np.ones(omega.size, bool)
             keep[out] = False
             omega, A, B = omega[keep], A[keep], B[keep]

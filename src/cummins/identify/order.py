@@ -153,7 +153,7 @@ def select_order(
     patience: int = 4,
     min_gain: float = 0.05,
     passive: bool = False,
-    refine: bool = True,
+    refine: bool = False,
 ) -> OrderChoice:
     """Choose the order of one coupling (see the module docstring for the rule).
 
@@ -280,9 +280,13 @@ def _refined(omega, K, added_mass, damping, added_mass_inf, n, common, current):
     """The refined fit of order n if it is no worse on every criterion, else ``current``."""
     rf, num, den, row = current
     opts = dict(common)
-    rf2, num2, den2, row2 = judge_order(
-        omega, K, added_mass, damping, added_mass_inf, n, refine=True, **opts
-    )
+    try:
+        rf2, num2, den2, row2 = judge_order(
+            omega, K, added_mass, damping, added_mass_inf, n, refine=True, **opts
+        )
+    except (FitError, np.linalg.LinAlgError) as exc:
+        log.debug("refinement of order %d failed (%s): the SK fit is kept", n, exc)
+        return current
     ok_guard = row2["stable"] and (row2["peak_ratio"] <= max(GUARD_FACTOR, row["peak_ratio"]))
     if ok_guard and row2["relerrK"] < row["relerrK"] and (row2["accepted"] or not row["accepted"]):
         return rf2, num2, den2, row2

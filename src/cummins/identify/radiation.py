@@ -111,7 +111,7 @@ def fit_coupling(
     passivity: str = "diagonal",
     weights: Any = None,
     max_iter: int = 30,
-    refine: bool = True,
+    refine: bool = False,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
 
@@ -202,7 +202,7 @@ def fit_radiation(
     weights: Any = None,
     symmetric: bool | None = None,
     max_iter: int = 30,
-    refine: bool = True,
+    refine: bool = False,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
 
@@ -245,7 +245,7 @@ def fit_radiation(
     max_iter
         Cap on the SK iterations per fit.
     refine
-        Refine the chosen order by minimising the true cost (30) over the poles (variable
+        (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the true cost (30) over the poles (variable
         projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
         point that is not the least-squares optimum (semisub 44 at n = 6: 8.2 % vs 6.0 %).
 
