@@ -240,7 +240,7 @@ def to_control(obj: Any) -> Any:
 
 
 def to_scipy(obj: Any) -> Any:
-    """A :class:`scipy.signal.StateSpace` of a coupling, the MIMO radiation model or a Cummins model.
+    """A :class:`scipy.signal.StateSpace` of a coupling, the radiation model or a Cummins model.
 
     Same objects and conventions as :func:`to_control` (continuous time, SI units); scipy's
     systems carry no signal names, so inputs and outputs are in DOF order.

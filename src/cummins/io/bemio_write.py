@@ -22,7 +22,8 @@ everything WEC-Sim's ``readBEMIOH5.m`` and ``bodyClass`` read:
 n = 6·N_bodies (body-to-body columns), O = the largest order. Every dataset carries
 ``description`` and ``units`` attributes that describe the stored (normalised) numbers.
 
-WEC-Sim builds its radiation state space from these groups (``bodyClass.irfInfAddedMassAndDamping``):
+WEC-Sim builds its radiation state space from these groups
+(``bodyClass.irfInfAddedMassAndDamping``):
 it stacks ``A/all(i, j, 1:it, 1:it)`` block-diagonally over i then j, puts ``B/all(i, j, 1:it)``
 in column j and ``C/all(i, j, 1, 1:it)`` in row i, and multiplies C by ρ. So each (A, B, C) here
 realises K̂_ij(s)/ρ, and WEC-Sim's product is K̂_ij(s) in SI. It also reads
@@ -176,8 +177,8 @@ def write_bemio_h5(
     Normalisation as BEMIO's ``normalizeBEM``: A/ρ, B/(ρω), X/(ρg), C/(ρg) with
     ``simulation_parameters/scaled`` = 0; excitation in BEMIO's e^{+iωt} convention, i.e. the
     complex conjugate of cummins' value. ``r2t`` is the R² of K̂_ij(jω) against the data's
-    K_ij(jω) = B + jω(A − A∞) on the data frequencies (BEMIO's own is on the IRF), ``conv`` is 1
-    for a realised coupling and 0 for a zero one. If a body's last row or last column would
+    K_ij(jω) = B + jω(A − A∞) on the data frequencies (BEMIO's own is on the IRF), ``conv``
+    is 1 for a realised coupling and 0 for a zero one. If a body's last row or last column would
     have no states at all, WEC-Sim's block assembly would produce too few rows or columns, so a
     one-state zero model (A = −1, B = 0, C = 0, K̂ = 0) fills that cell (``conv`` = 0).
     """
@@ -235,7 +236,10 @@ def write_bemio_h5(
     Xb = np.conj(X) / (rho * g)  # BEMIO: e^{+iωt}, normalised by ρg
 
     # Per-coupling realisations, scaled to K/ρ, and their quality against the data.
-    t = np.asarray(irf_time, dtype=float) if irf_time is not None else _default_irf_time(couplings, w)
+    if irf_time is None:
+        t = _default_irf_time(couplings, w)
+    else:
+        t = np.asarray(irf_time, dtype=float)
     if t.ndim != 1 or t.size < 2 or t[0] != 0.0 or not np.allclose(np.diff(t), t[1] - t[0]):
         raise ModelError("irf_time must be a uniform 1-D grid starting at 0 s")
     order = np.zeros((n, n), dtype=int)
@@ -283,7 +287,8 @@ def write_bemio_h5(
             _put(f.require_group("bem_data"), "code", np.bytes_(code),
                  f"Written by cummins from {source} data; [i, j] = force i due to motion j", "-")
             sp = f.require_group("simulation_parameters")
-            _put(sp, "scaled", np.zeros((1, 1)), "0: values are normalised by rho, rho*w, rho*g", "-")
+            _put(sp, "scaled", np.zeros((1, 1)),
+                 "0: values are normalised by rho, rho*w, rho*g", "-")
             _put(sp, "g", np.full((1, 1), g), "Gravitational acceleration", "m/s^2")
             _put(sp, "rho", np.full((1, 1), rho), "Water density", "kg/m^3")
             _put(sp, "w", _col(w), "Wave frequencies", "rad/s")
@@ -365,8 +370,11 @@ def _write_properties(
     _put(pr, "cb", _col(cb if cb is not None else np.zeros(3)),
          "Center of buoyancy" + ("" if cb is not None else " (not in the source data; zeros)"), "m")
     vol, note = 0.0, " (not in the source data; zero)"
-    if "disp_mass" in hydro.variables and np.asarray(hydro["disp_mass"].values).size in (1, n_bodies):
-        vol, note = float(np.asarray(hydro["disp_mass"].values, float).ravel()[b if n_bodies > 1 else 0]) / rho, ""
+    disp = None
+    if "disp_mass" in hydro.variables:
+        disp = np.asarray(hydro["disp_mass"].values, float).ravel()
+    if disp is not None and disp.size in (1, n_bodies):
+        vol, note = float(disp[b if disp.size > 1 else 0]) / rho, ""
     elif "inertia_matrix" in hydro:
         M = np.asarray(hydro["inertia_matrix"].values, float)
         vol = float(M[6 * b, 6 * b]) / rho

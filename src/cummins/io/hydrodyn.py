@@ -79,7 +79,9 @@ def _body_layout(dofs: Sequence[str]) -> tuple[list[str], np.ndarray]:
     return bodies, slots
 
 
-def _enabled_mask(dofs: Any, model_dofs: Sequence[str], slots: np.ndarray, n_full: int) -> np.ndarray:
+def _enabled_mask(
+    dofs: Any, model_dofs: Sequence[str], slots: np.ndarray, n_full: int
+) -> np.ndarray:
     """Boolean mask over the 6·NBody DOFs of the DOFs to write, from names or flags."""
     present = np.zeros(n_full, dtype=bool)
     present[slots] = True
@@ -104,7 +106,8 @@ def _enabled_mask(dofs: Any, model_dofs: Sequence[str], slots: np.ndarray, n_ful
     if missing.size:
         names = dof_names(n_full // 6)
         raise ModelError(
-            f"dofs: DOFs {[names[k] for k in missing]} are flagged 1 but the model does not have them"
+            f"dofs: DOFs {[names[k] for k in missing]} are flagged 1 but the model does not "
+            "have them"
         )
     return mask
 
@@ -330,7 +333,9 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
         )
     flags = flags[:n_full]
     if any(f not in (0, 1) for f in flags):
-        raise FileFormatError(f"line 2: enabled-DOF flags must be 0 or 1, got {flags}", path=p, line=2)
+        raise FileFormatError(
+            f"line 2: enabled-DOF flags must be 0 or 1, got {flags}", path=p, line=2
+        )
     n3 = _int_prefix(_tokens(lines[2]))
     if not n3 or n3[0] < 1:
         raise FileFormatError(

@@ -1,4 +1,4 @@
-"""MSS (Marine Systems Simulator) ``vesselABC`` file: the fluid-memory models for MSS's Simulink blocks.
+"""MSS (Marine Systems Simulator) ``vesselABC`` file: fluid-memory models for its Simulink blocks.
 
 MSS's ``vessel2ss`` saves one MATLAB struct ``vesselABC`` (``save([name 'ABC'], 'vesselABC')``)
 with the fields
@@ -117,7 +117,6 @@ def write_mss_abc(
                 f"MSS vesselABC needs {missing} from the hydrodynamic data; pass the dataset the "
                 "model was fitted on, or a CumminsModel"
             )
-    assert MRB is not None and MA is not None and G is not None
     s = MSS_AXIS_SIGNS
     T = np.diag(s)
     MRB_m, MA_m, G_m = T @ MRB @ T, T @ MA @ T, T @ G @ T
