@@ -78,7 +78,8 @@ def test_wavestar_values_from_the_wamit_out(data_dir, wavestar):
         b = f["body1/hydro_coeffs/radiation_damping/all"][()]
         re = f["body1/hydro_coeffs/excitation/re"][()]
         im = f["body1/hydro_coeffs/excitation/im"][()]
-    np.testing.assert_array_equal(wavestar.radiation_damping.values, rho * w[:, None, None] * np.moveaxis(b, 2, 0))
+    B = rho * w[:, None, None] * np.moveaxis(b, 2, 0)
+    np.testing.assert_array_equal(wavestar.radiation_damping.values, B)
     # e^{+iωt} in the file -> conjugate
     X = wavestar.excitation_force.isel(wave_direction=0).values
     np.testing.assert_array_equal(X, rho * g * (re[:, 0, :].T - 1j * im[:, 0, :].T))
@@ -100,14 +101,14 @@ def test_rm3_h5_equals_the_nemoh_folder_it_came_from(data_dir, rm3):
         rel = np.abs(a - b).max() / np.abs(b).max()
         assert rel < 1e-15, (var, rel)
     # the KH ρ = 1025 quirk survives in both: C33 = KH.dat, not 1000 g A_wp = 2.786546e6
-    assert rm3.hydrostatic_stiffness.sel(influenced_dof="Heave", radiating_dof="Heave") == pytest.approx(
-        2.856211e6, rel=1e-15
-    )
+    C33 = rm3.hydrostatic_stiffness.sel(influenced_dof="Heave", radiating_dof="Heave")
+    assert C33 == pytest.approx(2.856211e6, rel=1e-15)
     # A∞ of a Nemoh source is an estimate and stays out of added_mass_inf
     assert "added_mass_inf" not in rm3 and "added_mass_inf_estimate" in rm3
     # Nemoh-sourced [zone i, column j] transposed to [force, motion]: as in the Nemoh reader
     A0 = rm3.added_mass.isel(omega=0)
-    assert A0.sel(influenced_dof="Pitch", radiating_dof="Surge") == pytest.approx(1.189604e6, rel=1e-15)
+    A51 = A0.sel(influenced_dof="Pitch", radiating_dof="Surge")
+    assert A51 == pytest.approx(1.189604e6, rel=1e-15)
     assert rm3.attrs["index_order_source"].endswith("transposed")
     # old Python BEMIO kept Nemoh's e^{-iωt} phases: no conjugation
     assert rm3.attrs["excitation_convention_source"].startswith("exp(-i omega t)")
@@ -270,7 +271,8 @@ def test_rho_and_ulen_for_wamit_sources(tmp_path):
     np.testing.assert_allclose(x, [4, 4, 4, 8, 8, 8], rtol=1e-15)
     # a Nemoh source was computed at its ρ: another one is an error
     npath = _write(tmp_path / "n.h5", **d, code="NEMOH")
-    expect_format_error(lambda: read_bemio(npath, rho=1025.0), npath, "rho = 1000", "drop the argument")
+    expect_format_error(lambda: read_bemio(npath, rho=1025.0), npath,
+                        "rho = 1000", "drop the argument")
 
 
 # ------------------------------------------------------------------ bad input

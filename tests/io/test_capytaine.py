@@ -74,7 +74,8 @@ def test_infinite_and_zero_frequency_entries_are_exact(data_dir, name):
     raw = _raw(path)
     np.testing.assert_array_equal(ds.added_mass_inf.values, raw.added_mass.sel(omega=np.inf).values)
     if 0.0 in raw.omega.values:
-        np.testing.assert_array_equal(ds.added_mass_zero.values, raw.added_mass.sel(omega=0.0).values)
+        A0 = raw.added_mass.sel(omega=0.0).values
+        np.testing.assert_array_equal(ds.added_mass_zero.values, A0)
     else:
         # finite-depth file: Capytaine 3.0.0 cannot solve ω = 0 there (README (c))
         assert name == "cylinder_finite_depth.nc"

@@ -89,10 +89,11 @@ def test_zone_is_motion_and_column_is_force(rm3):
 
 def test_stiffness_inertia_and_the_kh_density_quirk(rm3, sphere):
     # RM3 mesh/KH.dat kept as written (README: C33 = 1025 g Awp although Nemoh.cal has 1000)
-    assert rm3.hydrostatic_stiffness.sel(influenced_dof="Heave", radiating_dof="Heave") == 0.2856211e07
+    heave = {"influenced_dof": "Heave", "radiating_dof": "Heave"}
+    assert rm3.hydrostatic_stiffness.sel(heave) == 0.2856211e07
     assert "inertia_matrix" not in rm3  # v2 has only the hull-shell Inertia_hull.dat: not a mass
     # sphere: Mechanics/Kh.dat (= Mesh/KH.dat) and Mechanics/Inertia.dat
-    assert sphere.hydrostatic_stiffness.sel(influenced_dof="Heave", radiating_dof="Heave") == 0.7699646e06
+    assert sphere.hydrostatic_stiffness.sel(heave) == 0.7699646e06
     np.testing.assert_array_equal(np.diag(sphere.inertia_matrix.values)[:3], [0.2613639e06] * 3)
 
 
@@ -100,8 +101,8 @@ def test_irf_tec_is_an_estimate_not_added_mass_inf(rm3, sphere):
     est = rm3.added_mass_inf_estimate
     assert "estimate" in est.attrs["long_name"]
     # README rm3_float_v2: IRF.tec A∞ surge/sway 1.0514e5 kg, heave 1.1120e6, roll/pitch 1.8530e7
-    np.testing.assert_allclose(np.diag(est.values)[:5], [1.0514e5, 1.0514e5, 1.1120e6, 1.8530e7, 1.8530e7],
-                               rtol=1e-4)
+    readme = [1.0514e5, 1.0514e5, 1.1120e6, 1.8530e7, 1.8530e7]
+    np.testing.assert_allclose(np.diag(est.values)[:5], readme, rtol=1e-4)
     assert "added_mass_inf_estimate" not in sphere  # IRF flag 0 there
 
 
@@ -160,7 +161,7 @@ def _rewrite_frequency_column(path: Path, label: str, convert) -> None:
     for line in path.read_text().splitlines():
         if line.startswith("VARIABLES"):
             out.append(f'VARIABLES="{label}"')
-        elif line.strip() and line.split()[0][0] in "0123456789-." and not line.lstrip().startswith('"'):
+        elif line.strip() and line.split()[0][0] in "0123456789-.":
             tok = line.split()
             out.append("  ".join([f"{convert(float(tok[0])):.7E}", *tok[1:]]))
         else:
@@ -204,8 +205,8 @@ def _write_multibody(folder: Path, A: np.ndarray, B: np.ndarray, w: np.ndarray, 
             "--- Post processing ---", "0 0.1 10. ! IRF"]
     (folder / "Nemoh.cal").write_text("\n".join(cal) + "\n")
     n = A.shape[1]
-    head = ['VARIABLES="w (rad/s)"'] + [f'"A   {k // 6 + 1}   {k % 6 + 1}" "B   {k // 6 + 1}   {k % 6 + 1}"'
-                                        for k in range(n)]
+    head = ['VARIABLES="w (rad/s)"']
+    head += [f'"A   {k // 6 + 1}   {k % 6 + 1}" "B   {k // 6 + 1}   {k % 6 + 1}"' for k in range(n)]
     lines = list(head)
     for j in range(n):
         lines.append(f'Zone t="Motion of body {j // 6 + 1} in DoF {j % 6 + 1}",I= {w.size},F=POINT')
@@ -367,5 +368,6 @@ def test_the_corpus_folder_itself_reads(data_dir, tmp_path):
 def test_missing_path_and_wrong_arguments(data_dir, tmp_path):
     with pytest.raises(FileFormatError, match="no such file or folder"):
         read_nemoh(tmp_path / "nothing")
-    expect_format_error(lambda: read_nemoh(data_dir / "nemoh" / SPHERE, rho=1025.0),
-                        data_dir / "nemoh" / SPHERE / "Nemoh.cal", "rho = 1000", "drop the argument")
+    folder = data_dir / "nemoh" / SPHERE
+    expect_format_error(lambda: read_nemoh(folder, rho=1025.0), folder / "Nemoh.cal",
+                        "rho = 1000", "drop the argument")

@@ -1,4 +1,5 @@
-"""cummins' own hydro NetCDF file: exact round trip of every reader's output, atomic writes, bad input."""
+"""cummins' own hydro NetCDF file: exact round trip of every reader's output, atomic writes,
+bad input."""
 
 from __future__ import annotations
 
@@ -13,7 +14,14 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import cummins
-from cummins import FileFormatError, HydroDataError, HydroDataWarning, build_hydro, read_hydro, write_hydro
+from cummins import (
+    FileFormatError,
+    HydroDataError,
+    HydroDataWarning,
+    build_hydro,
+    read_hydro,
+    write_hydro,
+)
 from cummins.io import sniff_format
 from cummins.io.netcdf import read_cummins_hydro, write_cummins_hydro
 
@@ -33,7 +41,9 @@ SOURCES = {
     "bemio-matlab-wamit": ("bemio/wavestar.h5", {}),
     "bemio-python-nemoh": ("bemio/rm3nemoh.h5", {}),
     "wamit-semisub": ("mss/semisub/semisub.1", {}),
-    "wamit-from-capytaine": ("wamit_from_capytaine/barge.1", {"rho": 1025.0, "g": 9.81, "ulen": 1.0}),
+    "wamit-from-capytaine": (
+        "wamit_from_capytaine/barge.1", {"rho": 1025.0, "g": 9.81, "ulen": 1.0}
+    ),
     "mss-semisub": ("mss/semisub/semisub.mat", {}),
     "mss-supply-shipx": ("mss/supply/supply.mat", {}),
 }

@@ -112,7 +112,9 @@ class _H5:
     def scalar(self, key: str, what: str) -> float:
         a = self.finite(key, what).ravel()
         if a.size != 1:
-            raise FileFormatError(f"dataset /{key} has {a.size} values, expected one ({what})", path=self.p)
+            raise FileFormatError(
+                f"dataset /{key} has {a.size} values, expected one ({what})", path=self.p
+            )
         return float(a[0])
 
     def string(self, key: str) -> str:
@@ -147,9 +149,13 @@ def _orient(a: np.ndarray, shape: tuple[int, ...], key: str, p: Path, what: str)
     )
 
 
+def _is_rotation(dof: str) -> bool:
+    return dof.split(BODY_SEPARATOR)[-1] in ("Roll", "Pitch", "Yaw")
+
+
 def _wamit_length_exponents(dofs: list[str], base: int) -> np.ndarray:
     """L^k exponents of WAMIT's non-dimensionalisation: base + (i rotation) + (j rotation)."""
-    rot = np.array([d.split(BODY_SEPARATOR)[-1] in ("Roll", "Pitch", "Yaw") for d in dofs], dtype=int)
+    rot = np.array([_is_rotation(d) for d in dofs], dtype=int)
     return base + rot[:, None] + rot[None, :]
 
 
@@ -211,7 +217,9 @@ def read_bemio(
     try:
         f = h5py.File(p, "r")
     except OSError as exc:
-        raise FileFormatError(f"cannot be opened as HDF5 ({exc}); the file may be truncated", path=p) from exc
+        raise FileFormatError(
+            f"cannot be opened as HDF5 ({exc}); the file may be truncated", path=p
+        ) from exc
     with f:
         try:
             return _read(_H5(f, p), rho, g, ulen)
@@ -293,7 +301,9 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
         k_am = f"{hc}/added_mass/all"
         a = h.finite(k_am, "added mass / rho, [i, j, f]")
         if a.ndim != 3:
-            raise FileFormatError(f"dataset /{k_am} has shape {a.shape}, expected (m, N, {nw})", path=p)
+            raise FileFormatError(
+                f"dataset /{k_am} has shape {a.shape}, expected (m, N, {nw})", path=p
+            )
         if a.shape[2] != nw and a.shape[0] == nw:
             a = a.transpose(2, 1, 0)
         m, ncol = a.shape[0], a.shape[1]
@@ -306,15 +316,20 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
         if ntot is None:
             ntot = ncol
         elif ncol != ntot:
-            raise FileFormatError(f"dataset /{k_am} has {ncol} columns, other bodies {ntot}", path=p)
+            raise FileFormatError(
+                f"dataset /{k_am} has {ncol} columns, other bodies {ntot}", path=p
+            )
         k_rd = f"{hc}/radiation_damping/all"
-        b = _orient(h.finite(k_rd, "radiation damping / (rho w), [i, j, f]"), (m, ncol, nw), k_rd, p,
-                    "radiation damping, like added_mass/all")
+        b = _orient(
+            h.finite(k_rd, "radiation damping / (rho w), [i, j, f]"), (m, ncol, nw), k_rd, p,
+            "radiation damping, like added_mass/all",
+        )
         rows_A.append(a)
         rows_B.append(b)
         k_inf = f"{hc}/added_mass/inf_freq"
         if has_inf and h.has(k_inf):
-            rows_inf.append(_orient(h.finite(k_inf, "A-infinity / rho"), (m, ncol), k_inf, p, "A-infinity"))
+            a_inf = h.finite(k_inf, "A-infinity / rho")
+            rows_inf.append(_orient(a_inf, (m, ncol), k_inf, p, "A-infinity"))
         else:
             has_inf = False
         k_re, k_im = f"{hc}/excitation/re", f"{hc}/excitation/im"
@@ -324,7 +339,9 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             if re_.ndim == 2:  # one heading squeezed
                 re_, im_ = re_[:, None, :], im_[:, None, :]
             if re_.ndim != 3:
-                raise FileFormatError(f"dataset /{k_re} has shape {re_.shape}, expected (m, n_beta, {nw})", path=p)
+                raise FileFormatError(
+                    f"dataset /{k_re} has shape {re_.shape}, expected (m, n_beta, {nw})", path=p
+                )
             if re_.shape[2] != nw and re_.shape[0] == nw:
                 re_, im_ = re_.transpose(2, 1, 0), im_.transpose(2, 1, 0)
             if re_.shape[0] != m or re_.shape[2] != nw or im_.shape != re_.shape:
@@ -338,8 +355,8 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             has_x = False
         k_c = f"{hc}/linear_restoring_stiffness"
         if has_c and h.has(k_c):
-            blocks_C.append(_orient(h.finite(k_c, "hydrostatic stiffness / (rho g)"), (m, m), k_c, p,
-                                    "stiffness of this body"))
+            c_b = h.finite(k_c, "hydrostatic stiffness / (rho g)")
+            blocks_C.append(_orient(c_b, (m, m), k_c, p, "stiffness of this body"))
         else:
             has_c = False
         dofs += _body_dofs(h, key, nb, m)
@@ -387,8 +404,8 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
         Xs = np.concatenate(rows_X, axis=0)  # (n, nbeta, nw)
         X = Xs.transpose(2, 1, 0)  # (nw, nbeta, n)
         if not scaled:
-            rot = np.array([d.split(BODY_SEPARATOR)[-1] in ("Roll", "Pitch", "Yaw") for d in dofs])
-            X = rho_v * g_v * X * (L ** (2 + rot.astype(int)))[None, None, :]
+            rot = np.array([_is_rotation(d) for d in dofs], dtype=int)
+            X = rho_v * g_v * X * (L ** (2 + rot))[None, None, :]
         if conj:
             X = np.conj(X)
         k_dir = "simulation_parameters/wave_dir"

@@ -180,7 +180,9 @@ def _omega_from(ds: xr.Dataset, fdim: str, g: float | None, depth: float, p: Pat
     return w
 
 
-def _prepare(da: xr.DataArray, name: str, fdim: str, core: tuple[str, ...], p: Path) -> xr.DataArray:
+def _prepare(
+    da: xr.DataArray, name: str, fdim: str, core: tuple[str, ...], p: Path
+) -> xr.DataArray:
     """Squeeze length-1 extra dims, restore squeezed core dims, order as ``core``."""
     for d in da.dims:
         if d not in core:

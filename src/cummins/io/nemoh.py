@@ -157,7 +157,8 @@ def _read_cal(p: Path) -> _Cal:
         n, t = next_line(f"a '--- {what}' line")
         if not t.strip().startswith("---"):
             raise FileFormatError(
-                f"expected a '--- {what} ---' section line, got {t.strip()!r}; is this a Nemoh.cal?",
+                f"expected a '--- {what} ---' section line, got {t.strip()!r}; "
+                "is this a Nemoh.cal?",
                 path=p, line=n,
             )
 
@@ -178,7 +179,9 @@ def _read_cal(p: Path) -> _Cal:
     n, t = next_line("number of bodies")
     nb_f = _numbers(p, n, t, 1, "number of bodies")[0]
     if nb_f < 1 or nb_f != int(nb_f):
-        raise FileFormatError(f"number of bodies = {nb_f} must be a positive integer", path=p, line=n)
+        raise FileFormatError(
+            f"number of bodies = {nb_f} must be a positive integer", path=p, line=n
+        )
     bodies: list[_Body] = []
     for b in range(int(nb_f)):
         header(f"Body {b + 1}")
@@ -193,10 +196,13 @@ def _read_cal(p: Path) -> _Cal:
             out = []
             for _ in range(int(k)):
                 n, t = next_line(f"a {what} line")
-                v = _numbers(p, n, t, 7, f"{what}: type (1 translation, 2 rotation), direction, point")
+                v = _numbers(
+                    p, n, t, 7, f"{what}: type (1 translation, 2 rotation), direction, point"
+                )
                 if v[0] not in (1.0, 2.0):
                     raise FileFormatError(
-                        f"{what} type {v[0]:g} is not 1 (translation) or 2 (rotation)", path=p, line=n
+                        f"{what} type {v[0]:g} is not 1 (translation) or 2 (rotation)",
+                        path=p, line=n,
                     )
                 out.append((int(v[0]), tuple(v[1:4]), tuple(v[4:7])))
             return out
@@ -283,7 +289,9 @@ def _read_tec(p: Path, what: str) -> tuple[str, int, list[_Zone]]:
         labels += re.findall(r'"([^"]*)"', lines[i])
         i += 1
     if not labels:
-        raise FileFormatError("the VARIABLES header has no quoted column names", path=p, line=first + 1)
+        raise FileFormatError(
+            "the VARIABLES header has no quoted column names", path=p, line=first + 1
+        )
     ncols = len(labels)
     zones: list[_Zone] = []
     while i < len(lines):
@@ -347,7 +355,8 @@ def _read_tec(p: Path, what: str) -> tuple[str, int, list[_Zone]]:
                 )
             rows.append(vals)
             row_lines.append(start + 1)
-        zones.append(_Zone(m.group(1), zline, np.array(rows, dtype=float).reshape(nrows, ncols), row_lines))
+        table = np.array(rows, dtype=float).reshape(nrows, ncols)
+        zones.append(_Zone(m.group(1), zline, table, row_lines))
     if not zones:
         raise FileFormatError(f"has no 'Zone' lines; expected {what}", path=p)
     return labels[0], ncols, zones
@@ -420,7 +429,8 @@ def _read_matrix(p: Path, n: int | None = None) -> np.ndarray:
     m = np.array(rows, dtype=float)
     if m.ndim != 2 or m.shape[0] != m.shape[1] or (n is not None and m.shape[0] != n):
         want = f"{n} x {n}" if n is not None else "square"
-        raise FileFormatError(f"expected a {want} matrix, got {m.shape[0]} x {m.shape[1] if m.ndim == 2 else 0}", path=p)
+        got = f"{m.shape[0]} x {m.shape[1] if m.ndim == 2 else 0}"
+        raise FileFormatError(f"expected a {want} matrix, got {got}", path=p)
     return m
 
 
@@ -604,7 +614,8 @@ def read_nemoh(
             m = re.search(r"beta\s*=\s*([-+0-9.eE]+)", z.title)
             if m is None:
                 raise FileFormatError(
-                    f"zone title {z.title.strip()!r} has no 'beta = <deg>'", path=exc_path, line=z.line
+                    f"zone title {z.title.strip()!r} has no 'beta = <deg>'",
+                    path=exc_path, line=z.line,
                 )
             heads.append(float(m.group(1)))
         X = np.empty((nw, len(xz), n), dtype=complex)
@@ -614,7 +625,8 @@ def read_nemoh(
                 k = int(np.argmax(np.abs(ph).max(axis=1)))
                 raise FileFormatError(
                     f"phase {np.abs(ph).max():.4g} exceeds pi: ExcitationForce.tec phases are in "
-                    "radians; this file looks like degrees (convert it, or remove it to read A, B only)",
+                    "radians; this file looks like degrees (convert it, or remove it to read "
+                    "A, B only)",
                     path=exc_path, line=z.row_lines[k],
                 )
             # Nemoh's convention is e^{-iωt} like cummins': no conjugation.

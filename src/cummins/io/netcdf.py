@@ -229,7 +229,9 @@ def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
     try:
         complex_vars = json.loads(raw.attrs.get(_COMPLEX_VARS, "[]"))
     except (TypeError, ValueError) as exc:
-        raise FileFormatError(f"global attribute {_COMPLEX_VARS!r} is not valid JSON", path=p) from exc
+        raise FileFormatError(
+            f"global attribute {_COMPLEX_VARS!r} is not valid JSON", path=p
+        ) from exc
 
     data_vars: dict[str, xr.Variable] = {}
     coords: dict[str, xr.Variable] = {}
