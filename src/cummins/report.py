@@ -47,7 +47,8 @@ TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("stable", "stable"),
     ("passive", "passive"),
     ("added_mass_inf", "A∞ [SI]"),
-    ("ainf_estimated", "A∞ estimated"),
+    ("ainf_estimated", "A∞ from"),
+    ("ainf_relative_spread", "A∞ spread"),
     ("dropped", "points dropped"),
 )
 
@@ -159,6 +160,16 @@ def _num_cell(v: Any, kind: str = "g") -> str:
     return f'<td data-value="{val!r}">{_e(shown)}</td>'
 
 
+def _spread_cell(r: Mapping[str, Any]) -> str:
+    v = r.get("ainf_relative_spread")
+    if v is None:
+        return '<td class="na" data-value="null">–</td>'
+    good = r.get("ainf_well_determined")
+    cls = "" if good else ' class="bad"'
+    note = "" if good else " (poorly determined)"
+    return f'<td{cls} data-value="{float(v)!r}">{100 * float(v):.2f} %{note}</td>'
+
+
 def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     """One row per fitted coupling (DOF order), with the numbers of the couplings table."""
     index = {d: k for k, d in enumerate(fit.dofs)}
@@ -178,6 +189,10 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
                 "passive": None if c.passive is None else bool(c.passive),
                 "added_mass_inf": float(c.added_mass_inf),
                 "ainf_estimated": bool(c.ainf_estimated),
+                # joint identification (section 9): how far the estimate moves with the order
+                # and the upper band limit, and whether that is within its tolerance
+                "ainf_relative_spread": c.info.get("ainf_relative_spread"),
+                "ainf_well_determined": c.info.get("ainf_well_determined"),
                 "dropped": len(c.dropped),
             }
         )
@@ -200,6 +215,7 @@ def _couplings_table(fit: RadiationFit) -> str:
             _num_cell(r["added_mass_inf"]),
             f'<td data-value="{str(r["ainf_estimated"]).lower()}">'
             f'{"estimated" if r["ainf_estimated"] else "data"}</td>',
+            _spread_cell(r),
             f'<td data-value="{r["dropped"]}">{r["dropped"]}</td>',
         ]
         body.append(f'<tr data-coupling="{_e(r["coupling"])}">' + "".join(cells) + "</tr>")
@@ -277,6 +293,26 @@ def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any,
         if margin is not None:
             text += f", worst margin {margin:.2e}"
     return passive, text
+
+
+def _ainf_summary(fit: RadiationFit) -> str:
+    if fit.ainf_mode == "data":
+        return "from the data"
+    text = "estimated jointly with K̂ (section 9)"
+    try:
+        from .identify.joint import check_added_mass_inf
+
+        # only the DOFs whose diagonal was fitted: the others have no estimate at all
+        idx = [k for k, d in enumerate(fit.dofs) if (d, d) in fit.couplings]
+        chk = check_added_mass_inf(fit.added_mass_inf[np.ix_(idx, idx)],
+                                   [fit.dofs[k] for k in idx])
+    except ImportError:
+        return _e(text)
+    pd = chk["positive_definite"]
+    return (_e(text) + f'; matrix <span class="{"ok" if pd else "bad"}">'
+            + ("positive definite" if pd else "NOT positive definite")
+            + f"</span> over {len(idx)} DOFs (smallest normalised eigenvalue "
+            f"{chk['min_normalised_eigenvalue']:.3g})")
 
 
 def _coupling_figure(hydro: Any, c: CouplingFit, label: str) -> str:
@@ -384,7 +420,7 @@ def report_html(
         ("all stable", '<span class="ok">yes</span>' if fit.all_stable else '<span class="bad">no</span>'),
         ("diagonal passive", f'{sum(bool(c.passive) for c in diag)} of {len(diag)}'),
         ("MIMO passivity", f'<span class="{mimo_class}">{_e(passive_text)}</span>'),
-        ("A∞", _e("from the data" if fit.ainf_mode == "data" else "estimated jointly (section 9)")),
+        ("A∞", _ainf_summary(fit)),
         ("states of the radiation model", f"{n_states}"),
     ])
     figures = []
