@@ -306,6 +306,11 @@ def _bad(case: str, tmp_path: Path):
         with h5py.File(p, "a") as f:
             del f["body1/hydro_coeffs/added_mass/all"]
         return p, ("/body1/hydro_coeffs/added_mass/all is missing",)
+    if case == "capytaine_excitation_only":
+        _write(p, **d, code="Capytaine", python=True)
+        with h5py.File(p, "a") as f:
+            del f["body1/hydro_coeffs/added_mass"], f["body1/hydro_coeffs/radiation_damping"]
+        return p, ("holds no radiation data", "read_capytaine")
     if case == "nan_damping":
         d["B"][1, 1, 2] = np.nan
         _write(p, **d)
@@ -336,7 +341,7 @@ def _bad(case: str, tmp_path: Path):
 
 
 CASES = ["empty", "text", "binary", "truncated", "no_simulation_parameters", "no_bodies",
-         "no_added_mass", "nan_damping", "inf_excitation", "wrong_frequency_count",
+         "no_added_mass", "capytaine_excitation_only", "nan_damping", "inf_excitation", "wrong_frequency_count",
          "damping_shape", "depth_text", "rho_text", "heading_count"]
 
 

@@ -251,10 +251,14 @@ def _corpus_case(name, raw, tmp_path):
         alt = raw.isel(omega=[0, 1, 2, 2, 3]).assign_coords(omega=[0.0, 0.05, 0.1, 0.1, 0.15])
         alt.to_netcdf(p)
         return p, ("strictly ascending and unique",)
+    if name == "rho_as_text":
+        raw.assign_coords(rho="sea water").to_netcdf(p)
+        return p, ("'rho' = ", "is not a number")
     raise AssertionError(name)
 
 
 CORPUS = [
+    "rho_as_text",
     "empty", "text", "binary", "truncated", "no_added_mass", "nan_in_damping",
     "inf_in_excitation", "sweep_dimension", "no_frequency_dim", "complex_of_three",
     "repeated_frequency",

@@ -317,6 +317,9 @@ def _case(name: str, folder: Path):
     if name == "cal_text_for_rho":
         _edit_line(cal, 2, lambda t: "thousand ! RHO")
         return cal, ("water density RHO",), 2
+    if name == "cal_nan_depth":
+        _edit_line(cal, 4, lambda t: "NaN ! DEPTH")
+        return cal, ("expected finite number(s)", "water depth"), 4
     if name == "cal_truncated":
         lines = cal.read_text().splitlines()
         cal.write_text("\n".join(lines[:15]) + "\n")
@@ -346,7 +349,7 @@ CASES = [
     "truncated_line", "text_in_number", "extra_column", "nan_value", "inf_in_excitation",
     "truncated_file", "empty_file", "binary_file", "unrelated_text", "missing_radiation",
     "missing_zone", "unknown_frequency_unit", "phase_in_degrees", "excitation_other_frequencies",
-    "cal_text_for_rho", "cal_truncated", "cal_missing", "cal_unrelated", "cal_bad_dof_type",
+    "cal_text_for_rho", "cal_nan_depth", "cal_truncated", "cal_missing", "cal_unrelated", "cal_bad_dof_type",
     "kh_wrong_shape", "kh_text",
 ]
 

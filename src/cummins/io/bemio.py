@@ -223,8 +223,13 @@ def read_bemio(
     with f:
         try:
             return _read(_H5(f, p), rho, g, ulen)
-        except (OSError, KeyError, RuntimeError) as exc:  # h5py errors on damaged data
-            raise FileFormatError(f"cannot be read ({type(exc).__name__}: {exc})", path=p) from exc
+        except FileFormatError:
+            raise
+        except (OSError, KeyError, RuntimeError, TypeError, ValueError, IndexError) as exc:
+            # h5py errors on damaged data, or a layout this reader does not foresee
+            raise FileFormatError(
+                f"cannot be read as a WEC-Sim BEMIO file ({type(exc).__name__}: {exc})", path=p
+            ) from exc
 
 
 def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.Dataset:
@@ -299,6 +304,14 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
     for _, key in bodies:
         hc = f"{key}/hydro_coeffs"
         k_am = f"{hc}/added_mass/all"
+        if code == "CAPYTAINE" and not h.has(k_am):
+            # Capytaine's own save_as_bemio_hdf5 writes the excitation forces only.
+            raise FileFormatError(
+                f"dataset /{k_am} is missing: this file (bem_data/code = Capytaine) holds no "
+                "radiation data, as written by Capytaine's save_as_bemio_hdf5; read the "
+                "Capytaine NetCDF file instead (cummins.read_capytaine)",
+                path=p,
+            )
         a = h.finite(k_am, "added mass / rho, [i, j, f]")
         if a.ndim != 3:
             raise FileFormatError(

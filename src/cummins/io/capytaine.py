@@ -137,7 +137,12 @@ def _scalar(ds: xr.Dataset, name: str, given: float | None, p: Path) -> float | 
     """A scalar coordinate of the file, reconciled with the argument of the same name."""
     value = None
     if name in ds.variables:
-        v = np.asarray(ds[name].values, dtype=float)
+        try:
+            v = np.asarray(ds[name].values, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise FileFormatError(
+                f"{name!r} = {ds[name].values!r} is not a number", path=p
+            ) from exc
         if v.size != 1:
             raise FileFormatError(
                 f"{name!r} has {v.size} values {v.ravel()[:4]}; this file is a sweep over "
@@ -258,6 +263,20 @@ def read_capytaine(
     wavenumber k: ω² = g k tanh(k h); wavelength λ: k = 2π/λ).
     """
     p = Path(path)
+    try:
+        return _read(p, rho, g)
+    except FileFormatError:
+        raise
+    except (KeyError, IndexError, TypeError, ValueError) as exc:
+        # a layout this reader does not foresee: still name the file, never a bare traceback
+        raise FileFormatError(
+            f"has an unexpected layout for a Capytaine dataset ({type(exc).__name__}: {exc}); "
+            "expected the variables of capytaine.assemble_dataset",
+            path=p,
+        ) from exc
+
+
+def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     ds = _open(p)
     if "cummins_hydro_version" in ds.attrs:
         from .netcdf import read_cummins_hydro

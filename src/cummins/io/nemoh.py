@@ -106,6 +106,10 @@ def _numbers(p: Path, lineno: int, text: str, count: int, what: str) -> list[flo
         raise FileFormatError(
             f"expected {count} number(s) ({what}), got {text.strip()!r}", path=p, line=lineno
         ) from exc
+    if not all(np.isfinite(vals)):
+        raise FileFormatError(
+            f"expected finite number(s) ({what}), got {text.strip()!r}", path=p, line=lineno
+        )
     return vals
 
 
@@ -535,6 +539,20 @@ def read_nemoh(
       and the file's values are kept.
     """
     p = Path(path)
+    try:
+        return _read(p, rho, g)
+    except FileFormatError:
+        raise
+    except (KeyError, IndexError, TypeError, ValueError, OverflowError) as exc:
+        # a layout this reader does not foresee: still name the folder, never a bare traceback
+        raise FileFormatError(
+            f"has an unexpected Nemoh layout ({type(exc).__name__}: {exc}); expected a Nemoh "
+            "v2/v3 working folder with Nemoh.cal and results/RadiationCoefficients.tec",
+            path=p,
+        ) from exc
+
+
+def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     if not p.exists():
         raise FileFormatError("no such file or folder; check the path", path=p)
     if p.is_file():
