@@ -1276,6 +1276,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             con.error("interrupted")
             return EXIT_INTERRUPT
+        except BrokenPipeError:
+            # the reader of stdout went away (`cummins inspect ... | head`): not an error
+            with contextlib.suppress(OSError):
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())
+            return EXIT_OK
         except Exception as exc:
             code = _exit_code(exc)
             if args.debug:

@@ -360,3 +360,19 @@ def test_demo_refuses_to_overwrite(demo, tmp_path):
     assert code == 6 and "already holds" in err and "--force" in err
     code, _, err = run(["demo", "-o", tmp_path / "a" / "b"])
     assert code == 6 and "does not exist" in err
+
+
+def test_fit_ainf_estimate(data_dir, tmp_path):
+    data = data_dir / "capytaine" / "cylinder_heave_deep.nc"
+    code, out, err = run(["fit", data, "-o", tmp_path / "m.nc", "--ainf", "estimate", "--json",
+                          "-q"])
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["ainf_mode"] == "estimate" and res["options"]["ainf"] == "estimate"
+    row = res["couplings"][0]
+    assert row["ainf_estimated"] is True and row["ainf_relative_spread"] is not None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        truth = float(cummins.read_hydro(data)["added_mass_inf"].values[0, 0])
+    # issue 4: a diagonal A∞ within 1 % of Capytaine's ω = ∞ solution
+    assert row["added_mass_inf"] == pytest.approx(truth, rel=0.01)
