@@ -45,8 +45,8 @@ def test_semisub_all_couplings(semisub_fit):
         assert c.metrics["relerrK"] <= 0.01, (key, c.metrics)
 
 
-@pytest.mark.xfail(reason="roll (16) and pitch (14) need more than order 12 once passive", strict=True)
 def test_semisub_orders_at_most_12(semisub_fit):
+    # issue 3: relerrK <= 1 % "with order <= 12" (the passive model, not the raw fit)
     assert all(c.order <= 12 for c in semisub_fit.couplings.values())
 
 

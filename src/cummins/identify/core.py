@@ -646,11 +646,15 @@ def _result_get(res: Any, name: str, index: int) -> Any:
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """Numerator of C (sI − A)^{-1} B for D = 0: det(sI − A + BC) − det(sI − A)."""
-    n = A.shape[0]
-    num = np.real(np.poly(A - B @ C) - np.poly(A))[1:]
-    if num.size < n:
-        num = np.concatenate([np.zeros(n - num.size), num])
+    """Numerator of C (sI − A)^{-1} B (D = 0) for the poles of A, through the residues.
+
+    det(sI − A + BC) − det(sI − A) is exact in theory but the eigenvalues of A − BC are of the
+    size of C (~|K|, 1e9 for a ship) and expanding them cancels catastrophically; the residues
+    r_k = (C V)_k (V⁻¹ B)_k of the (well-conditioned, modal) realisation do not.
+    """
+    lam, V = np.linalg.eig(A)
+    r = (C.astype(complex) @ V)[0] * np.linalg.solve(V, B.astype(complex))[:, 0]
+    num, _ = _poly_from_pr(lam, r)
     return num
 
 

@@ -625,6 +625,31 @@ def fit_coupling_joint(
             omega, A, B = omega[keep], A[keep], B[keep]
             wts = _weights_for(weights, key, omega)
             est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+        if info.get("order_rule") != "lowest accepted order" and omega.size > 2 * rf.order + 2:
+            # An edge point: a single wild point at the end of the band can be absorbed by a
+            # spurious pole just outside it, which then spikes (peak guard) instead of showing
+            # as a residual. When no order is accepted, try without the lowest and without the
+            # highest frequency, and keep the removal if an order is then accepted.
+            for m, side in ((0, "lowest"), (omega.size - 1, "highest")):
+                keep = np.ones(omega.size, bool)
+                keep[m] = False
+                try:
+                    trial = _select_order_joint(
+                        omega[keep], A[keep], B[keep],
+                        weights=_weights_for(weights, key, omega[keep]), **opts,
+                    )
+                except FitError:
+                    continue
+                if trial[5].get("order_rule") == "lowest accepted order":
+                    dropped.append((float(omega[m]), (
+                        f"wild point at the {side} frequency of the band: with it no order up to "
+                        f"{max(curve.get('order', [rf.order]))} meets the acceptance criteria, "
+                        f"without it order {trial[1].order} does"
+                    )))
+                    omega, A, B = omega[keep], A[keep], B[keep]
+                    wts = _weights_for(weights, key, omega)
+                    est, rf, num, den, curve, info = trial
+                    break
     ainf = est.ainf
     K = _kernel(omega, A, B, ainf)
     sens = ainf_sensitivity(

@@ -85,42 +85,66 @@ def judge_order(
     again: what is accepted is the model that leaves :func:`fit_radiation`, not a model that
     enforcement would later degrade.
     """
-    from .core import evaluate
+    from .core import enforce_passive_numerator, evaluate, refit_numerator
 
-    if refine:
-        rf = fit_rational(omega, K, n, weights=weights, max_iter=max_iter, start="both", refine=True)
-    else:
-        rf = fit_rational(omega, K, n, weights=weights, max_iter=max_iter)
-    num, den, _ = stabilize(omega, K, rf.num, rf.den, weights=weights)
-    stable = bool(np.all(np.roots(den).real < 0))
+    def candidate(pole_weights: Any, stable_only: bool = False) -> dict[str, Any]:
+        if refine:
+            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
+                               refine=True)
+        else:
+            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter)
+        num_, den_, _ = stabilize(omega, K, rf_.num, rf_.den, weights=pole_weights)
+        if pole_weights is not weights:
+            # poles located with other weights, numerator for the user's objective
+            num_ = refit_numerator(omega, K, den_, weights=weights)
+        c = {"rf": rf_, "num": num_, "den": den_, "stable": bool(np.all(np.roots(den_).real < 0)),
+             "enforced": False, "extra": {}}
+        judge(c)
+        c["raw"] = float(c["m"]["relerrK"])
+        if passive and c["stable"] and c["accepted"]:
+            num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights)
+            if extra_.get("passivity_enforced"):
+                c["enforced"] = True
+                c["num"] = num_p
+                judge(c)
+                c["accepted"] = c["accepted"] and bool(extra_.get("passive_after", False))
+                extra_["relerrK_before_enforcement"] = c["raw"]
+                extra_["enforcement_cost_relerrK"] = float(c["m"]["relerrK"]) - c["raw"]
+            c["extra"] = extra_
+        return c
 
-    def judge(num_: np.ndarray) -> tuple[dict[str, float], float, bool]:
-        m_ = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_, den, omega), K=K)
-        pk_ = peak_ratio(num_, den, K)
-        ok_ = bool(
-            stable
+    def judge(c: dict[str, Any]) -> None:
+        m_ = fit_metrics(omega, added_mass, damping, added_mass_inf,
+                         evaluate(c["num"], c["den"], omega), K=K)
+        pk_ = peak_ratio(c["num"], c["den"], K)
+        c["m"], c["pk"] = m_, pk_
+        c["accepted"] = bool(
+            c["stable"]
             and pk_ <= GUARD_FACTOR
             and m_["R2A"] >= r2_min
             and m_["R2B"] >= r2_min
             and m_["relerrK"] <= tolerance
         )
-        return m_, pk_, ok_
 
-    m, pk, accepted = judge(num)
-    raw = float(m["relerrK"])
-    enforced = False
-    extra: dict[str, Any] = {}
-    if passive and stable and accepted:
-        from .core import enforce_passive_numerator
-
-        num_p, extra = enforce_passive_numerator(omega, K, num, den, weights=weights)
-        if extra.get("passivity_enforced"):
-            enforced = True
-            num = num_p
-            m, pk, accepted = judge(num)
-            accepted = accepted and bool(extra.get("passive_after", False))
-            extra["relerrK_before_enforcement"] = raw
-            extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - raw
+    best = candidate(weights)
+    if passive and best["enforced"] and not best["accepted"]:
+        # Enforcement with the poles kept can cost more than the tolerance; poles located with
+        # the weighting of (46) (1/ω², more weight where B is small and violations start) or
+        # 1/ω often admit a passive numerator that fits (semisub 44 at n = 12: 1.7 % -> 0.7 %).
+        w = np.asarray(omega, dtype=float)
+        base = np.ones(w.size) if weights is None else np.asarray(weights, dtype=float)
+        for alt in (base / w**2, base / w):
+            try:
+                c = candidate(alt)
+            except FitError:
+                continue
+            if (c["accepted"], -c["m"]["relerrK"]) > (best["accepted"], -best["m"]["relerrK"]):
+                best = c
+            if best["accepted"]:
+                break
+    rf, num, den, stable = best["rf"], best["num"], best["den"], best["stable"]
+    m, pk, accepted, raw = best["m"], best["pk"], best["accepted"], best["raw"]
+    enforced, extra = best["enforced"], best["extra"]
     row = {
         "order": int(n),
         "relerrK": float(m["relerrK"]),
