@@ -305,6 +305,12 @@ def _case(name: str, folder: Path):
         lines = rad.read_text().splitlines()
         rad.write_text("\n".join(lines[: 7 + 5 * 41]) + "\n")
         return rad, ("has 5 zones", "6 DOFs"), None
+    if name == "zones_swapped":
+        _edit_line(rad, 49, lambda t: t.replace("DoF   2", "DoF   3"))
+        return rad, ("out of order", "expected body 1, DoF 2"), 49
+    if name == "capytaine_imitation":
+        _edit_line(rad, 8, lambda t: 'Zone t="Surge",I=    40,F=POINT')
+        return rad, ("not 'Motion of body <b> in DoF <k>'", "Capytaine"), 8
     if name == "unknown_frequency_unit":
         _edit_line(rad, 1, lambda t: 'VARIABLES="x (furlongs)"')
         return rad, ("cannot tell the unit of the frequency column",), 8
@@ -348,7 +354,7 @@ def _case(name: str, folder: Path):
 CASES = [
     "truncated_line", "text_in_number", "extra_column", "nan_value", "inf_in_excitation",
     "truncated_file", "empty_file", "binary_file", "unrelated_text", "missing_radiation",
-    "missing_zone", "unknown_frequency_unit", "phase_in_degrees", "excitation_other_frequencies",
+    "missing_zone", "zones_swapped", "capytaine_imitation", "unknown_frequency_unit", "phase_in_degrees", "excitation_other_frequencies",
     "cal_text_for_rho", "cal_nan_depth", "cal_truncated", "cal_missing", "cal_unrelated", "cal_bad_dof_type",
     "kh_wrong_shape", "kh_text",
 ]

@@ -404,8 +404,26 @@ def _check_frequencies(zones: list[_Zone], p: Path) -> np.ndarray:
     return x
 
 
-def _zone_numbers(title: str) -> list[int]:
-    return [int(v) for v in re.findall(r"\d+", title)]
+_MOTION = re.compile(r"body\s*(\d+)\s+in\s+DoF\s*(\d+)", re.IGNORECASE)
+
+
+def _check_motion_zones(zones: list[_Zone], cal: _Cal, p: Path) -> None:
+    """Zone j must be 'Motion of body b in DoF k' for the j-th DOF of Nemoh.cal."""
+    expected = [(b + 1, k + 1) for b, body in enumerate(cal.bodies) for k in range(len(body.dofs))]
+    for z, (b, k) in zip(zones, expected):
+        m = _MOTION.search(z.title)
+        if m is None:
+            raise FileFormatError(
+                f"zone title {z.title.strip()!r} is not 'Motion of body <b> in DoF <k>'; is this "
+                "Capytaine's imitation of the Nemoh format (not supported)?",
+                path=p, line=z.line,
+            )
+        if (int(m.group(1)), int(m.group(2))) != (b, k):
+            raise FileFormatError(
+                f"zone {z.title.strip()!r} is out of order: expected body {b}, DoF {k} here "
+                "(zones follow the DOFs of Nemoh.cal)",
+                path=p, line=z.line,
+            )
 
 
 # ----------------------------------------------------------------------------- matrices
@@ -601,6 +619,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
             f"has {len(zones)} zones (one per motion DOF) but Nemoh.cal defines {n} DOFs",
             path=rad_path,
         )
+    _check_motion_zones(zones, cal, rad_path)
     x = _check_frequencies(zones, rad_path)
     w = _omega_from_label(label, x, rad_path, zones[0].line)
     nw = w.size
