@@ -679,7 +679,7 @@ def _cummins_model(fit: Any, hydro: Any) -> Any:
             f"{src}: the whole-body model needs {' and '.join(missing)}, which the data do not "
             "hold (WAMIT: a .frc in form 2 with the mass matrix, and a .hst, beside the .1)"
         )
-    return _api("cummins_model")(fit, hydro)
+    return _api("cummins.simulate:cummins_model")(fit, hydro)
 
 
 def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
@@ -704,7 +704,7 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
             raise UsageError(f"--{name} must be > 0, got {v}")
     fit = _read_model(args.model)
     hydro = _hydro_for_model(fit, args, con)
-    simulate, wave_excitation = _api("simulate"), _api("wave_excitation")
+    simulate, wave_excitation = _api("cummins.simulate:simulate"), _api("cummins.simulate:wave_excitation")
     model = _cummins_model(fit, hydro)
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
     wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
@@ -899,6 +899,10 @@ def example_path() -> Any:
     return resources.files("cummins") / "examples" / "semisub" / "semisub.1"
 
 
+#: The sea state of the demo's simulation (a moderate North Sea state; Hs [m], Tp [s]).
+DEMO_SEA = {"hs": 3.0, "tp": 9.0, "duration": 600.0, "dt": 0.1, "seed": 1}
+
+
 def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
     from importlib import resources
 
@@ -911,7 +915,7 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
     if outdir.exists() and not outdir.is_dir():
         raise OutputError(f"{outdir}: exists and is not a folder")
     names = {"model": "semisub-model.nc", "report": "report.html", "summary": "summary.json",
-             "config": "run.toml"}
+             "config": "run.toml", "hydrodyn": "semisub.ss", "motions": "motions.nc"}
     if outdir.is_dir():
         clash = [n for n in names.values() if (outdir / n).exists()]
         if clash and not args.force:
@@ -926,29 +930,30 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
         _check_output(outdir / n, True)
     t_all = time.perf_counter()
     steps: dict[str, Any] = {}
+    written: list[str] = []
     with resources.as_file(example_path()) as src:
         hydro = _read_hydro(src, args, con)
         kw = _fit_kwargs(args, hydro, cfg)
         fit = _do_fit(hydro, kw, con, src)
-        # the recorded path is the installed package's; keep it but say what it is
-        model_file = outdir / names["model"]
-        write_model(fit, model_file, overwrite=True)
-        steps["model"] = str(model_file)
+        write_model(fit, outdir / names["model"], overwrite=True)
         _save_config(outdir / names["config"], fit, True)
-        steps["config"] = str(outdir / names["config"])
+        written += [names["model"], names["config"]]
+        _api("write_hydrodyn_ss")(fit, outdir / names["hydrodyn"], overwrite=True)
+        written.append(names["hydrodyn"])
         model = _try_cummins_model(fit, hydro, con)
         if model is None:
-            steps["whole_body_model"] = (
-                "skipped: the bundled data have no inertia matrix (WAMIT .frc)"
-                if "inertia_matrix" not in hydro else "skipped: not available in this version"
-            )
+            steps["simulation"] = ("skipped: the bundled data have no rigid-body inertia "
+                                   "(a WAMIT .frc with the mass matrix beside the .1)")
         else:
-            steps["whole_body_model"] = {"states": model.radiation.n_states}
+            steps["simulation"] = _demo_simulation(fit, hydro, model, outdir / names["motions"],
+                                                   con)
+            written.append(names["motions"])
         con.progress(f"drawing {len(fit.couplings)} couplings ...")
         with _collect_warnings(con):
             write_report(hydro, fit, outdir / names["report"], model=model, overwrite=True,
                          options={"command": "demo"})
-        steps["report"] = str(outdir / names["report"])
+        written.append(names["report"])
+    steps["files"] = [str(outdir / n) for n in written]
     summary = _fit_summary(fit, {"outputs": steps,
                                  "wall_time_s": time.perf_counter() - t_all,
                                  "example": "semi-submersible, Perez & Fossen (2009) 10.1"})
@@ -957,14 +962,39 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
     with atomic_output(outdir / names["summary"], overwrite=True) as tmp:
         tmp.write_text(json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n",
                        encoding="utf-8")
+    written.append(names["summary"])
     if args.json:
         _print_json(con, summary)
     elif not args.quiet:
         con.out(_fit_table(fit))
         con.out("")
-        con.out(f"wrote {outdir}/: {', '.join(names.values())}")
+        if isinstance(steps["simulation"], str):
+            con.out(f"simulation {steps['simulation']}")
+        con.out(f"wrote {outdir}/: {', '.join(written)}")
         con.out(f"open {outdir / names['report']} in a browser")
     return EXIT_OK
+
+
+def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: _Console
+                     ) -> dict[str, Any]:
+    """An irregular-sea run of the demo's Cummins model, written like `cummins simulate`."""
+    import numpy as np
+
+    sea = DEMO_SEA
+    t = np.arange(0.0, sea["duration"] + 0.5 * sea["dt"], sea["dt"])
+    con.progress(f"simulating {sea['duration']:g} s in Hs = {sea['hs']:g} m, "
+                 f"Tp = {sea['tp']:g} s ...")
+    t0 = time.perf_counter()
+    with _collect_warnings(con):
+        force = _api("cummins.simulate:wave_excitation")(hydro, t, hs=sea["hs"], tp=sea["tp"], heading=0.0,
+                                        seed=sea["seed"])
+        res = _api("cummins.simulate:simulate")(model, t, force=force)
+    wall = time.perf_counter() - t0
+    meta = {"cummins_version": __version__, "source_file": str(fit.source.get("file", "")),
+            "source_sha256": str(fit.source.get("sha256", "")),
+            "options": json.dumps({"wave": {**sea, "heading_deg": 0.0}})}
+    _write_motions(res, out, meta, True)
+    return {"sea": sea, "wall_time_s": wall, "statistics": _motion_summary(res)}
 
 
 # ----------------------------------------------------------------------------- parser
@@ -993,7 +1023,7 @@ examples:
   cummins fit supply.mat -o model.nc --ainf estimate
   cummins fit semisub.1 -o model.nc --save-config run.toml   # record every choice
   cummins fit --config run.toml -o again.nc                   # repeat the run exactly
-  cummins fit semisub.1 -o model.nc --set max_iterations=50    # any fit_radiation option
+  cummins fit semisub.1 -o model.nc --set max_iter=50          # any fit_radiation option
 
 couplings are named by two 1-based DOF indices ("33", "15") or two DOF names
 ("Heave,Heave"). A run config (TOML) has the tables [input] (file, format, sha256), [fit]
@@ -1041,8 +1071,9 @@ _DEMO_EPILOG = """\
 example:
   cummins demo -o demo-out
 Fits the bundled semi-submersible of Perez & Fossen (2009, section 10.1; WAMIT data from the
-Marine Systems Simulator) and writes semisub-model.nc, report.html, summary.json and run.toml
-into the folder.
+Marine Systems Simulator) and writes into the folder: semisub-model.nc (the model), run.toml
+(every choice, to repeat the run), semisub.ss (OpenFAST HydroDyn), motions.nc (600 s in
+Hs = 3 m, Tp = 9 s, when the data hold the rigid-body inertia), report.html and summary.json.
 """
 
 

@@ -376,3 +376,33 @@ def test_fit_ainf_estimate(data_dir, tmp_path):
         truth = float(cummins.read_hydro(data)["added_mass_inf"].values[0, 0])
     # issue 4: a diagonal A∞ within 1 % of Capytaine's ω = ∞ solution
     assert row["added_mass_inf"] == pytest.approx(truth, rel=0.01)
+
+
+def test_demo_outputs_listed(demo):
+    files = demo["json"]["outputs"]["files"]
+    names = sorted(p.rsplit("/", 1)[-1] for p in files)
+    bundled_has_mass = "skipped" not in str(demo["json"]["outputs"]["simulation"])
+    want = {"semisub-model.nc", "run.toml", "semisub.ss", "report.html"}
+    assert set(names) == want | ({"motions.nc"} if bundled_has_mass else set())
+    ss = cummins.read_hydrodyn_ss(demo["dir"] / "semisub.ss")
+    assert ss.n_states == cummins.radiation_model(
+        cummins.read_model(demo["dir"] / "semisub-model.nc")).n_states
+
+
+def test_demo_simulation_step(cylinder_model, data_dir, tmp_path):
+    # the step the demo runs when its data hold the rigid-body inertia (the cylinder does)
+    import xarray as xr
+
+    from cummins.cli import _Console, _demo_simulation
+
+    fit = cummins.read_model(cylinder_model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
+    model = cummins.cummins_model(fit, hydro)
+    res = _demo_simulation(fit, hydro, model, tmp_path / "motions.nc", _Console(quiet=True))
+    with xr.open_dataset(tmp_path / "motions.nc") as ds:
+        x = ds["displacement"].values[:, 0]
+        assert ds.attrs["source_sha256"] == fit.source["sha256"]
+    assert res["statistics"]["Heave"]["std"] == pytest.approx(x.std(), rel=1e-12)
+    assert res["sea"]["hs"] == 3.0 and x.size == 6001
