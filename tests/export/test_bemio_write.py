@@ -9,10 +9,11 @@ import pytest
 
 from cummins import read_bemio
 from cummins.errors import HydroDataError, HydroDataWarning
+from cummins.hydro import nonzero_couplings
 from cummins.io.bemio_write import write_bemio_h5
 from cummins.kernels import impulse_response
 
-from . import read_quietly, real_fit, transfer
+from . import known_fit, read_quietly, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 W = np.logspace(-2, 2, 200)
@@ -213,3 +214,58 @@ def test_failure_while_writing_leaves_no_file(fit, barge, tmp_path, monkeypatch)
     with pytest.raises(OSError, match="disk full"):
         write_bemio_h5(barge, fit, tmp_path / "x.h5")
     assert list(tmp_path.iterdir()) == []
+
+
+def _wecsim_assembly(hc, rho, cols):
+    """bodyClass's loop over (ii, jj) with MATLAB's growth: B gains column jj and C row ii only
+    when a cell with states is met (an all-zero last row/column would leave them short)."""
+    it = hc["state_space/it"][()].astype(int)
+    sA, sB, sC = (hc[f"state_space/{k}/all"][()] for k in "ABC")
+    blocks, n_rows, n_cols = [], 0, 0
+    for ii in range(it.shape[0]):
+        for jInd, jj in enumerate(cols):
+            k = it[ii, jj]
+            if k:
+                blocks.append((ii, jInd, sA[ii, jj, :k, :k], sB[ii, jj, :k, 0], sC[ii, jj, 0, :k]))
+                n_rows, n_cols = max(n_rows, ii + 1), max(n_cols, jInd + 1)
+    N = sum(b[2].shape[0] for b in blocks)
+    Af, Bf, Cf = np.zeros((N, N)), np.zeros((N, n_cols)), np.zeros((n_rows, N))
+    s = 0
+    for ii, jInd, A, B, C in blocks:
+        k = A.shape[0]
+        Af[s : s + k, s : s + k], Bf[s : s + k, jInd], Cf[ii, s : s + k] = A, B, C
+        s += k
+    return Af, Bf, Cf * rho
+
+
+def test_two_bodies_body_to_body_and_empty_yaw(data_dir, tmp_path):
+    """Two coupled cylinders (12 DOF): yaw is identically zero (axisymmetric bodies), so the
+    last row and column of each body have no coupling; WEC-Sim must still get 6 rows and all
+    columns."""
+    hydro = read_quietly(data_dir / "capytaine" / "two_cylinders_deep.nc")
+    dofs = [str(d) for d in hydro["influenced_dof"].values]
+    pairs = [(i, j) for i, j in nonzero_couplings(hydro) if dofs.index(i) <= dofs.index(j)]
+    scale = np.abs(np.diagonal(hydro["radiation_damping"].values, axis1=1, axis2=2)).max(axis=0)
+    fit = known_fit(dofs, pairs, np.where(scale > 0, scale, 1.0), seed=2)
+    path = write_bemio_h5(hydro, fit, tmp_path / "two.h5")
+    rho = hydro.attrs["rho"]
+    w50 = W[::4]  # 400 states: 50 frequencies keep the test short
+    K = transfer(fit, w50)
+    with h5py.File(path, "r") as f:
+        for b in range(2):
+            hc = f[f"body{b + 1}/hydro_coeffs/radiation_damping"]
+            assert f[f"body{b + 1}/hydro_coeffs/added_mass/all"].shape == (6, 12, hydro.sizes["omega"])
+            assert f[f"body{b + 1}/properties/dof_start"][0, 0] == 6 * b + 1
+            rows = slice(6 * b, 6 * b + 6)
+            for cols in (list(range(12)), list(range(6 * b, 6 * b + 6))):  # B2B on / off
+                Af, Bf, Cf = _wecsim_assembly(hc, rho, cols)
+                assert Bf.shape[1] == len(cols) and Cf.shape[0] == 6
+                I = np.eye(Af.shape[0])
+                H = np.stack([Cf @ np.linalg.solve(1j * w * I - Af, Bf) for w in w50])
+                ref = K[:, rows][:, :, cols]
+                assert np.abs(H - ref).max() <= 1e-10 * np.abs(ref).max()
+            # the filler cells are one-state zero models, flagged conv = 0
+            assert hc["state_space/it"][5, 6 * b + 5] == 1 and hc["state_space/conv"][5, 6 * b + 5] == 0
+    with pytest.warns(HydroDataWarning):  # the data's own small asymmetries
+        back = read_bemio(path)
+    np.testing.assert_allclose(back["added_mass"].values, hydro["added_mass"].values, rtol=1e-13)

@@ -95,7 +95,12 @@ def test_signs_agree_with_mss_own_data(abc, fit, fpso_path):
         # sqrt(1 - e^2) (13 at 21 %: ~0.98); a sign error in the axis change would give about -1
         corr = np.real(np.vdot(Kd, H)) / (np.linalg.norm(Kd) * np.linalg.norm(H))
         assert corr > 0.9, (i + 1, j + 1, corr)
-    np.testing.assert_allclose(abc["MA"], Ainf, rtol=1e-12, atol=1e-12 * np.abs(Ainf).max())
+    # MA is the fit's A∞ in MSS axes; the fit symmetrises the data's A∞ (mean of ij and ji), so
+    # against MSS's A(:,:,end) it may differ by half the data's own asymmetry, and no more
+    T = np.diag(SIGNS)
+    np.testing.assert_array_equal(abc["MA"], T @ fit.added_mass_inf @ T)
+    slack = np.abs(Ainf - Ainf.T) / 2 + 1e-12 * np.abs(Ainf).max()
+    assert np.all(np.abs(abc["MA"] - Ainf) <= slack)
     np.testing.assert_allclose(abc["MRB"], v["MRB"], rtol=1e-12, atol=1e-12 * np.abs(v["MRB"]).max())
     G = v["C"][:, :, -1]
     np.testing.assert_allclose(abc["G"], G, rtol=1e-12, atol=1e-12 * np.abs(G).max())
