@@ -198,8 +198,13 @@ def _poles_and_residues(c: np.ndarray, real: np.ndarray, upper: np.ndarray) -> t
 def _nullspace_row(a: np.ndarray) -> np.ndarray:
     """Orthonormal basis Z (n × (n−1)) of {x : a·x = 0} (a Householder reflection of a)."""
     n = a.size
-    q, _ = np.linalg.qr(a.reshape(n, 1), mode="complete")
-    return q[:, 1:]
+    v = np.array(a, dtype=float)
+    norm = float(np.linalg.norm(v))
+    if norm == 0.0:
+        return np.eye(n)[:, 1:]
+    v[0] += np.copysign(norm, v[0])
+    H = np.eye(n) - (2.0 / float(v @ v)) * np.outer(v, v)
+    return H[:, 1:]
 
 
 def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -690,15 +695,21 @@ def enforce_passive_numerator(
     w, k, wt = _check_data(omega, K, weights)
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
-    info = _passivity_info(num, den, "passivity_min_before")
-    if info["passive_after"]:
-        info["passivity_enforced"] = False
-        return num, info
     from ..validate.passivity import enforce_siso_passivity
 
     Ar, Br, Cr, _ = realize(num, den)
     n = den.size - 1
+    # enforce_siso_passivity decides passivity exactly first and returns C unchanged when the
+    # model is passive, so no separate test is needed before it.
     Cn, pinfo = enforce_siso_passivity(Ar, Br, Cr, w, k, weights=None if weights is None else np.sqrt(wt))
+    info: dict[str, Any] = {"passivity_min_before": float(pinfo.get("min_before", 0.0))}
+    if not pinfo.get("changed", True):
+        info["passive_after"] = bool(pinfo.get("passive", False))
+        info["passivity_enforced"] = False
+        if not info["passive_after"]:
+            info["passivity_violation_bands"] = _jsonable(pinfo.get("bands_before", []))
+        return num, info
+    info["passivity_violation_bands"] = _jsonable(pinfo.get("bands_before", []))
     Cn = np.asarray(Cn, dtype=float).reshape(1, n)
     num_new = _ss_to_num(Ar, Br, Cn)
     num_new[-1] = 0.0

@@ -174,7 +174,7 @@ def select_order(
     r2_min: float = 0.99,
     weights: Any = None,
     max_iter: int = 30,
-    patience: int = 4,
+    patience: int = 6,
     min_gain: float = 0.05,
     passive: bool = False,
     refine: bool = False,
@@ -230,59 +230,71 @@ def select_order(
             f"only {npts} frequencies: not enough to determine even order {min_order}; "
             "supply more data"
         )
-    best: tuple[float, int] | None = None
-    best_item = None
-    relaxed: tuple[float, int] | None = None
-    relaxed_item = None
+    cands: list[dict[str, Any]] = []
     first_ok = None
+    best_err: float | None = None
     since = 0
     for n in range(int(min_order), top + 1):
         rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n, **common)
         for k in curve:
             curve[k].append(row[k])
         log.debug("order %d: %s", n, row)
-        usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
-        if (
-            row["stable"]
-            and row["peak_ratio"] <= RELAXED_GUARD_FACTOR
-            and (relaxed is None or row["relerrK"] < relaxed[0])
-        ):
-            relaxed, relaxed_item = (row["relerrK"], n), (rf, num, den, row["_extra"])
+        cand = {"n": n, "rf": rf, "num": num, "den": den, "extra": row["_extra"],
+                "err": row["relerrK"], "pk": row["peak_ratio"], "stable": row["stable"],
+                "enforced": row["enforced"]}
+        cands.append(cand)
         if row["accepted"]:
-            first_ok = (rf, num, den, row["_extra"])
+            first_ok = cand
             break
-        if usable:
-            if best is None or row["relerrK"] < best[0] * (1 - min_gain):
+        if row["stable"] and row["peak_ratio"] <= RELAXED_GUARD_FACTOR:
+            if best_err is None or row["relerrK"] < best_err * (1 - min_gain):
                 since = 0
             else:
                 since += 1
-            if best is None or row["relerrK"] < best[0]:
-                best, best_item = (row["relerrK"], n), (rf, num, den, row["_extra"])
+            if best_err is None or row["relerrK"] < best_err:
+                best_err = row["relerrK"]
         if since >= patience:
             log.debug("order search stopped at %d: no gain over %d orders", n, patience)
             break
     if first_ok is not None:
-        rf, num, den, extra = first_ok
+        chosen = first_ok
         rule = "lowest accepted order"
-    elif best_item is not None and (relaxed_item is None or best[0] <= relaxed[0] * 2):
-        rf, num, den, extra = best_item
-        rule = (
-            f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
-            f"R2A and R2B >= {r2_min} and the peak guard"
-        )
-    elif relaxed_item is not None:
-        rf, num, den, extra = relaxed_item
-        rule = (
-            f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
-            f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
-            f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
-            "coarsely peaks between the data points)"
-        )
     else:
-        raise FitError(
-            "no judged order was stable and within the peak guard "
-            f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve['order']}"
-        )
+        strict = [c for c in cands if c["stable"] and c["pk"] <= GUARD_FACTOR]
+        relaxed = [c for c in cands if c["stable"] and c["pk"] <= RELAXED_GUARD_FACTOR]
+        if passive:
+            # what leaves fit_radiation is the passive model: judge the best few after
+            # enforcement, not before (FPSO 44: 1.3 % raw became 3.5 % once passive)
+            for c in sorted(strict, key=lambda c: c["err"])[:3] + sorted(
+                relaxed, key=lambda c: c["err"]
+            )[:3]:
+                _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+        bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
+        br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None
+        if bs is not None and (br is None or bs["err"] <= 2 * br["err"]):
+            chosen = bs
+            rule = (
+                f"best judged order: no order up to {curve['order'][-1]} met relerrK <= "
+                f"{tolerance}, R2A and R2B >= {r2_min} and the peak guard"
+            )
+        elif br is not None:
+            chosen = br
+            rule = (
+                f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
+                f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
+                f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
+                "coarsely peaks between the data points)"
+            )
+        else:
+            raise FitError(
+                "no judged order was stable and within the peak guard "
+                f"(max|K̂| <= {RELAXED_GUARD_FACTOR} max|K|); orders tried {curve['order']}"
+            )
+        if chosen["enforced"]:
+            i = curve["order"].index(chosen["n"])
+            curve["relerrK"][i] = chosen["err"]
+            curve["enforced"][i] = True
+    rf, num, den, extra = chosen["rf"], chosen["num"], chosen["den"], chosen["extra"]
     if refine:
         n = rf.order
         i = curve["order"].index(n)
@@ -298,6 +310,26 @@ def select_order(
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
     return OrderChoice(rf, num, den, curve, info)
+
+
+def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
+    """Enforce passivity on candidate ``c`` in place (new num, err, extra)."""
+    from .core import enforce_passive_numerator, evaluate
+
+    if c["enforced"]:
+        return
+    try:
+        num_p, extra = enforce_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
+    except (FitError, np.linalg.LinAlgError):
+        return
+    if not extra.get("passivity_enforced"):
+        c["extra"] = extra
+        return
+    m = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_p, c["den"], omega), K=K)
+    extra["relerrK_before_enforcement"] = c["err"]
+    extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - c["err"]
+    c.update(num=num_p, err=float(m["relerrK"]), extra=extra, enforced=True,
+             pk=max(c["pk"], peak_ratio(num_p, c["den"], K)))
 
 
 def _refined(omega, K, added_mass, damping, added_mass_inf, n, common, current):

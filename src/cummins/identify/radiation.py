@@ -12,7 +12,7 @@ import xarray as xr
 
 from ..conventions import DIM_INFLUENCED
 from ..errors import FitError, HydroDataError
-from ..hydro import SYMMETRY_TOLERANCE, nonzero_couplings
+from ..hydro import nonzero_couplings
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
 from .order import select_order
@@ -23,11 +23,17 @@ __all__ = ["fit_radiation", "fit_coupling", "apply_mimo_passivity", "is_reciproc
 log = logging.getLogger(__name__)
 
 _PASSIVITY = ("diagonal", "check", "mimo")
+
+#: Zero-speed radiation data are reciprocal (A_ij = A_ji, B_ij = B_ji); BEM codes break it
+#: numerically by a few per cent of sqrt(max|X_ii| max|X_jj|) (FPSO B15/B51: 6.3 % at
+#: 1.27 rad/s, Capytaine barge ~1 %). Up to this level the data are taken as reciprocal and
+#: their symmetric part is fitted; beyond it each triangle is fitted on its own.
+RECIPROCITY_TOLERANCE = 0.1
 _AINF = ("auto", "data", "estimate")
 
 
 def is_reciprocal(
-    hydro: xr.Dataset, *, tolerance: float = SYMMETRY_TOLERANCE, omega_max: float | None = None
+    hydro: xr.Dataset, *, tolerance: float = RECIPROCITY_TOLERANCE, omega_max: float | None = None
 ) -> bool:
     """A_ij = A_ji and B_ij = B_ji to ``tolerance`` × sqrt(max|X_ii| max|X_jj|).
 
@@ -48,6 +54,21 @@ def is_reciprocal(
         if np.nanmax(rel) > tolerance:
             return False
     return True
+
+
+def symmetrised(hydro: xr.Dataset) -> xr.Dataset:
+    """A copy whose A, B (and A∞) are replaced by their symmetric parts (X + Xᵀ)/2.
+
+    The best estimate of a reciprocal kernel from data that break reciprocity numerically;
+    the fit of K̂_ij then stands for K̂_ji as well (:attr:`RadiationFit.symmetric`).
+    """
+    out = hydro.copy(deep=False)
+    for var in ("added_mass", "radiation_damping", "added_mass_inf"):
+        if var in out:
+            da = out[var]
+            vals = np.asarray(da.values, dtype=float)
+            out[var] = da.copy(data=0.5 * (vals + np.swapaxes(vals, -1, -2)))
+    return out
 
 
 def _ainf_value(hydro: xr.Dataset, mode: str) -> str:
@@ -240,8 +261,9 @@ def fit_radiation(
         None (uniform on K), ``"paper"`` (1/ω² on K, the weighting of (46)), a callable of ω,
         or a dict per coupling.
     symmetric
-        Fit only the upper triangle (K̂_ji = K̂_ij). Default: True when the data are
-        reciprocal (A and B symmetric to 1 %).
+        Fit only the upper triangle (K̂_ji = K̂_ij), on the symmetric part of the data
+        (:func:`symmetrised`). Default: True when the data are reciprocal to
+        :data:`RECIPROCITY_TOLERANCE` below the first irregular frequency.
     max_iter
         Cap on the SK iterations per fit.
     refine
@@ -264,6 +286,8 @@ def fit_radiation(
         sym = is_reciprocal(hydro, omega_max=cut)
     else:
         sym = bool(symmetric)
+    if sym:
+        hydro = symmetrised(hydro)
     if couplings is None:
         pairs = nonzero_couplings(hydro)
         if sym:
