@@ -500,12 +500,43 @@ def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
 
 
 def cmd_inspect(args: argparse.Namespace, con: _Console) -> int:
-    path = _check_input(args.file)
-    hydro = _read_hydro(path, args, con, drop_data_warnings=True)
-    info = _inspect_data(hydro, path)
-    if args.json:
-        _print_json(con, {"cummins_version": __version__, **info})
+    files = list(args.file)
+    if len(files) == 1:
+        info = _inspect_one(files[0], args, con)
+        if args.json:
+            _print_json(con, {"cummins_version": __version__, **info})
+        else:
+            _print_inspect(con, info)
         return EXIT_OK
+    # several files: one result each, an unreadable file reported and the rest still shown
+    results: list[dict[str, Any]] = []
+    code = EXIT_OK
+    for k, f in enumerate(files, 1):
+        con.progress(f"[{k}/{len(files)}] {f}")
+        try:
+            info = _inspect_one(f, args, con)
+        except (FileFormatError, HydroDataError, OSError) as exc:
+            con.error(str(exc))
+            code = EXIT_INPUT
+            results.append({"file": str(f), "error": str(exc)})
+            continue
+        results.append(info)
+        if not args.json:
+            _print_inspect(con, info)
+            con.out("")
+    if args.json:
+        _print_json(con, {"cummins_version": __version__, "files": results})
+    return code
+
+
+def _inspect_one(file: str, args: argparse.Namespace, con: _Console) -> dict[str, Any]:
+    path = _check_input(file)
+    hydro = _read_hydro(path, args, con, drop_data_warnings=True)
+    return _inspect_data(hydro, path)
+
+
+def _print_inspect(con: _Console, info: Mapping[str, Any]) -> None:
+    path = info["file"]
     yes = {True: "yes", False: "no"}
     dofs = info["dofs"]
     nz = info["nonzero_couplings"]
@@ -536,7 +567,6 @@ def cmd_inspect(args: argparse.Namespace, con: _Console) -> int:
             con.out(f"    [{f['severity']}] {f['message']}")
     else:
         con.out("  data-quality findings: none")
-    return EXIT_OK
 
 
 # ----------------------------------------------------------------------------- fit
@@ -859,10 +889,12 @@ def _try_cummins_model(fit: Any, hydro: Any, con: _Console) -> Any:
 
 
 def cmd_report(args: argparse.Namespace, con: _Console) -> int:
-    from .report import write_report
-
     _need_matplotlib()
     cfg = _load_config(args)
+    files = list(args.file or [])
+    if len(files) > 1:
+        return _report_many(files, args, cfg, con)
+    args.file = files[0] if files else None
     out = _check_output(args.output, args.force)
     if args.save_config:
         _check_output(args.save_config, args.force)
@@ -877,6 +909,16 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
         fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path)
     if args.save_config:
         _save_config(args.save_config, fit, args.force)
+    _write_one_report(hydro, fit, out, args, con)
+    if args.json:
+        _print_json(con, _fit_summary(fit, {"report": str(out)}))
+    return EXIT_OK
+
+
+def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
+                      con: _Console) -> None:
+    from .report import write_report
+
     model = _try_cummins_model(fit, hydro, con)
     con.progress(f"drawing {len(fit.couplings)} couplings ...")
     t0 = time.perf_counter()
@@ -884,8 +926,37 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
         write_report(hydro, fit, out, model=model, overwrite=args.force,
                      options={"command": "report", "model": args.model})
     con.progress(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+
+
+def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, Any],
+                 con: _Console) -> int:
+    """One page per dataset, <name>.html in the folder -o; the same fit options for all."""
+    if args.model or args.save_config:
+        raise UsageError("--model and --save-config take one data file, not several")
+    outdir = Path(args.output)
+    if outdir.exists() and not outdir.is_dir():
+        raise OutputError(f"{outdir}: with several data files, -o must be a folder")
+    if not outdir.exists():
+        parent = outdir.parent if str(outdir.parent) else Path(".")
+        if not parent.is_dir():
+            raise OutputError(f"{parent}: the parent folder does not exist")
+        outdir.mkdir()
+    stems = [Path(f).stem or Path(f).name for f in files]
+    dup = sorted({s for s in stems if stems.count(s) > 1})
+    if dup:
+        raise UsageError(f"several data files share the name {dup}: their pages would collide")
+    outs = [_check_output(outdir / f"{s}.html", args.force) for s in stems]
+    for f in files:
+        _check_input(f)
+    summaries = []
+    for k, (f, out) in enumerate(zip(files, outs, strict=True), 1):
+        con.progress(f"[{k}/{len(files)}] {f}")
+        hydro = _read_hydro(f, args, con)
+        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, Path(f))
+        _write_one_report(hydro, fit, out, args, con)
+        summaries.append(_fit_summary(fit, {"report": str(out)}))
     if args.json:
-        _print_json(con, _fit_summary(fit, {"report": str(out)}))
+        _print_json(con, {"cummins_version": __version__, "reports": summaries})
     return EXIT_OK
 
 
@@ -1064,6 +1135,7 @@ examples:
   cummins report semisub.1 -o report.html                   fit with defaults, then report
   cummins report semisub.1 -o report.html --config run.toml
   cummins report --model model.nc -o report.html            report a saved model
+  cummins report a.1 b.nc c.mat -o reports/                 one page per dataset
 The page is self-contained (figures embedded, no network): open it from disk.
 """
 
@@ -1136,9 +1208,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "excitation, hydrostatics, inertia), the non-zero couplings "
                                    "and the data-quality findings.",
                        epilog="examples:\n  cummins inspect semisub.1\n"
-                              "  cummins inspect barge.nc --json | jq .nonzero_couplings\n")
-    p.add_argument("file", help="WAMIT .1, Capytaine/cummins .nc, MSS .mat, BEMIO .h5 or a "
-                                "Nemoh folder")
+                              "  cummins inspect barge.nc --json | jq .nonzero_couplings\n"
+                              "  cummins inspect data/*.nc data/*.1   (several files)\n")
+    p.add_argument("file", nargs="+", help="WAMIT .1, Capytaine/cummins .nc, MSS .mat, BEMIO "
+                                           ".h5 or a Nemoh folder (several: one result each)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
     _reader_opts(p)
     p.set_defaults(func=cmd_inspect)
@@ -1224,8 +1297,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "HTML page: data summary and warnings, couplings table, "
                                    "every figure, options, version and input hash.",
                        epilog=_REPORT_EPILOG)
-    p.add_argument("file", nargs="?", help="hydrodynamic data")
-    p.add_argument("-o", "--output", required=True, metavar="REPORT.html", help="page to write")
+    p.add_argument("file", nargs="*", help="hydrodynamic data (several: one page each, -o a "
+                                           "folder)")
+    p.add_argument("-o", "--output", required=True, metavar="REPORT.html",
+                   help="page to write (a folder for several data files)")
     p.add_argument("--model", metavar="MODEL.nc", help="report this saved model instead of fitting")
     p.add_argument("--force", action="store_true", help="replace existing output files")
     p.add_argument("--json", action="store_true", help="print a per-coupling JSON summary")

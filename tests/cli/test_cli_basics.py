@@ -121,3 +121,13 @@ def test_inspect_without_ainf_says_how_to_fit(tmp_path, data_dir):
 def test_quiet_silences_progress(semisub):
     code, out, err = run(["inspect", semisub, "-q"])
     assert code == 0 and err == "" and out
+
+
+def test_inspect_several_files_reports_each(data_dir, semisub, tmp_path):
+    cyl = data_dir / "capytaine" / "cylinder_heave_deep.nc"
+    code, out, err = run(["inspect", cyl, tmp_path / "nope.nc", semisub, "--json"])
+    assert code == 3  # one file was missing: the others are still shown
+    files = json.loads(out)["files"]
+    assert [("error" in f) for f in files] == [False, True, False]
+    assert files[2]["n_omega"] == 29 and files[0]["dofs"] == ["Heave"]
+    assert "[2/3]" in err and "no such file" in err

@@ -406,3 +406,21 @@ def test_demo_simulation_step(cylinder_model, data_dir, tmp_path):
         assert ds.attrs["source_sha256"] == fit.source["sha256"]
     assert res["statistics"]["Heave"]["std"] == pytest.approx(x.std(), rel=1e-12)
     assert res["sea"]["hs"] == 3.0 and x.size == 6001
+
+
+def test_report_several_datasets_one_page_each(data_dir, tmp_path):
+    a = data_dir / "capytaine" / "cylinder_heave_deep.nc"
+    b = data_dir / "capytaine" / "cylinder_heave_deep_nolid.nc"
+    code, out, err = run(["report", a, b, "-o", tmp_path / "pages", "--json"])
+    assert code == 0, err
+    reports = json.loads(out)["reports"]
+    assert [r["report"] for r in reports] == [str(tmp_path / "pages" / f"{p.stem}.html")
+                                              for p in (a, b)]
+    for r in reports:
+        page = parse_report((tmp_path / "pages" / r["report"].rsplit("/", 1)[-1]).read_text())
+        assert float(page.rows[0]["relerrK"]) == r["couplings"][0]["relerrK"]
+    assert "[2/2]" in err
+    code, _, err = run(["report", a, b, "-o", tmp_path / "pages"])
+    assert code == 6 and "pass --force" in err
+    code, _, err = run(["report", a, b, "-o", tmp_path / "x", "--model", "m.nc"])
+    assert code == 2 and "one data file" in err
