@@ -30,8 +30,8 @@ def hydro(fpso_path):
 @pytest.fixture(scope="module")
 def fit(fpso_path):
     # A port-starboard symmetric ship: couplings 11 13 15 22 24 26 33 35 44 46 55 66. A fixed
-    # order keeps this test about the export (every diagonal fit is stable and passive at 8;
-    # relerrK 0.7-21 %, the worst being 13 and 35, which jump between 0.8 and 2 rad/s).
+    # order keeps this test about the export (the worst couplings at 8 are 13 and 35, which jump
+    # between 0.8 and 2 rad/s: ~20-30 % error, DESIGN.md says no method got below ~15 % there).
     return real_fit(fpso_path, order=8)
 
 
@@ -92,7 +92,7 @@ def test_signs_agree_with_mss_own_data(abc, fit, fpso_path):
         An, Bn, Cn = abc["Ar"][i, j], abc["Br"][i, j], abc["Cr"][i, j]
         H = np.array([(Cn @ np.linalg.solve(1j * x * np.eye(An.shape[0]) - An, Bn))[0, 0] for x in used])
         # same sign and shape: a fit with relative error e has a correlation of about
-        # sqrt(1 - e^2) (13 at 21 %: ~0.98); a sign error in the axis change would give about -1
+        # sqrt(1 - e^2) (e = 30 %: 0.95); a sign error in the axis change would give about -1
         corr = np.real(np.vdot(Kd, H)) / (np.linalg.norm(Kd) * np.linalg.norm(H))
         assert corr > 0.9, (i + 1, j + 1, corr)
     # MA is the fit's A∞ in MSS axes; the fit symmetrises the data's A∞ (mean of ij and ji), so
