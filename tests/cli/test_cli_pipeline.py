@@ -7,6 +7,7 @@ same options): the CLI must report and store them exactly, not re-derive them.
 from __future__ import annotations
 
 import json
+import os
 import tomllib
 import warnings
 
@@ -424,3 +425,26 @@ def test_report_several_datasets_one_page_each(data_dir, tmp_path):
     assert code == 6 and "pass --force" in err
     code, _, err = run(["report", a, b, "-o", tmp_path / "x", "--model", "m.nc"])
     assert code == 2 and "one data file" in err
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0,
+                    reason="root may write into a read-only folder; needs an ordinary user")
+def test_fit_read_only_folder(semisub, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        code, _, err = run(["fit", semisub, "-o", ro / "m.nc"])
+        assert code == 6 and "not writable" in err
+    finally:
+        ro.chmod(0o700)
+
+
+def test_fit_set_passes_any_option_and_records_it(semisub, tmp_path):
+    code, out, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--couplings", "33",
+                          "--order", "6", "--set", "max_iter=12", "--set", "r2_min=0.95",
+                          "--json", "-q"])
+    assert code == 0, err
+    opts = json.loads(out)["options"]
+    assert opts["max_iter"] == 12 and opts["r2_min"] == 0.95 and opts["order"] == 6
+    assert cummins.read_model(tmp_path / "m.nc").options["max_iter"] == 12
