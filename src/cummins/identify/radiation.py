@@ -18,7 +18,14 @@ from .core import evaluate, make_coupling_fit
 from .order import select_order
 from .prepare import irregular_frequencies, prepare_coupling, residual_outliers
 
-__all__ = ["fit_radiation", "fit_coupling", "apply_mimo_passivity", "is_reciprocal"]
+__all__ = [
+    "fit_radiation",
+    "fit_coupling",
+    "apply_mimo_passivity",
+    "is_reciprocal",
+    "symmetrised",
+    "negligible_couplings",
+]
 
 log = logging.getLogger(__name__)
 
@@ -29,6 +36,29 @@ _PASSIVITY = ("diagonal", "check", "mimo")
 #: 1.27 rad/s, Capytaine barge ~1 %). Up to this level the data are taken as reciprocal and
 #: their symmetric part is fitted; beyond it each triangle is fitted on its own.
 RECIPROCITY_TOLERANCE = 0.1
+#: A coupling whose A and B never exceed this fraction of sqrt(max|X_ii| max|X_jj|) is BEM
+#: noise around a coupling that symmetry makes zero (two Capytaine cylinders meshed without
+#: symmetry: sway-heave 2e-5, heave-roll 3e-6), not a fluid-memory effect to model; genuine
+#: weak couplings are 1e-2 and up (same data: surge-heave 0.12).
+NEGLIGIBLE_COUPLING = 1e-4
+
+
+def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COUPLING) -> list[tuple[str, str]]:
+    """Off-diagonal couplings whose A and B are below ``tolerance`` of their diagonals."""
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    A = hydro["added_mass"].values
+    B = hydro["radiation_damping"].values
+    a = np.abs(np.diagonal(A, axis1=1, axis2=2)).max(axis=0)
+    b = np.abs(np.diagonal(B, axis1=1, axis2=2)).max(axis=0)
+    out = []
+    for i, p in enumerate(names):
+        for j, q in enumerate(names):
+            if i == j:
+                continue
+            sa, sb = np.sqrt(a[i] * a[j]), np.sqrt(b[i] * b[j])
+            if np.abs(A[:, i, j]).max() <= tolerance * sa and np.abs(B[:, i, j]).max() <= tolerance * sb:
+                out.append((p, q))
+    return out
 _AINF = ("auto", "data", "estimate")
 
 
@@ -224,6 +254,7 @@ def fit_radiation(
     symmetric: bool | None = None,
     max_iter: int = 30,
     refine: bool = False,
+    negligible: float = NEGLIGIBLE_COUPLING,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
 
@@ -266,6 +297,10 @@ def fit_radiation(
         :data:`RECIPROCITY_TOLERANCE` below the first irregular frequency.
     max_iter
         Cap on the SK iterations per fit.
+    negligible
+        Off-diagonal couplings below this fraction of their diagonals are skipped as BEM
+        noise (:data:`NEGLIGIBLE_COUPLING`; 0 fits every non-zero coupling); they are listed
+        in ``options["negligible_couplings"]``.
     refine
         (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the true cost (30) over the poles (variable
         projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
@@ -303,6 +338,12 @@ def fit_radiation(
                 log.info("coupling %s is identically zero: skipped", p)
                 continue
             pairs.append(p)
+    tiny = set(negligible_couplings(hydro, tolerance=negligible)) if negligible > 0 else set()
+    skipped = [p for p in pairs if p in tiny]
+    if skipped:
+        log.info("%d coupling(s) below %g of their diagonals skipped as BEM noise: %s",
+                 len(skipped), negligible, skipped)
+    pairs = [p for p in pairs if p not in tiny]
     fits: dict[tuple[str, str], CouplingFit] = {}
     for p in pairs:
         fits[p] = fit_coupling(
@@ -335,6 +376,8 @@ def fit_radiation(
         "symmetric": sym,
         "max_iter": int(max_iter),
         "refine": bool(refine),
+        "negligible": float(negligible),
+        "negligible_couplings": [list(p) for p in skipped],
     }
     result = RadiationFit(
         couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,
