@@ -629,8 +629,14 @@ def fit_coupling_joint(
             # An edge point: a single wild point at the end of the band can be absorbed by a
             # spurious pole just outside it, which then spikes (peak guard) instead of showing
             # as a residual. When no order is accepted, try without the lowest and without the
-            # highest frequency, and keep the removal if an order is then accepted.
+            # highest frequency, and keep the removal if an order is then accepted. Only an
+            # edge point among the three worst-fitted points (in K or in Ã) is suspected.
+            K = _kernel(omega, A, B, est.ainf)
+            r = np.abs(K - evaluate(num, den, omega))
+            worst = set(np.argsort(r)[-3:].tolist()) | set(np.argsort(r / omega)[-3:].tolist())
             for m, side in ((0, "lowest"), (omega.size - 1, "highest")):
+                if m not in worst:
+                    continue
                 keep = np.ones(omega.size, bool)
                 keep[m] = False
                 try:
