@@ -72,8 +72,9 @@ def _load_capytaine(path):
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="barge heave (2.4 %) and roll (4.2 %) miss 2 %: their wiggles at 2.2-2.6 rad/s are "
-    "fitted best by an unstable pole pair (measured), i.e. not causal with the given A∞",
+    reason="barge heave (2.3 %) and roll (3.7 %) miss 2 %: their wiggles at 2.2-2.6 rad/s are "
+    "fitted best by an unstable pole pair (0.4 %), i.e. not causal with the given A∞; a joint "
+    "estimate moves A∞33 by -0.44 % and reaches 1.7 % (roll 2.5 %)",
     strict=False,
 )
 @pytest.mark.parametrize("name", ["barge_6dof_deep.nc"])
@@ -84,6 +85,63 @@ def test_capytaine_barge(data_dir, name):
     names = list(fit.dofs)
     expect = {p for p in nz if not fit.symmetric or names.index(p[0]) <= names.index(p[1])}
     assert set(fit.couplings) == expect
+    for key, c in fit.couplings.items():
+        assert c.stable, key
+        if c.is_diagonal:
+            assert c.passive, key
+        assert c.metrics["relerrK"] <= 0.02, (key, c.metrics["relerrK"])
+
+
+@pytest.fixture(scope="module")
+def fpso_fit(data_dir):
+    import warnings
+
+    with warnings.catch_warnings():
+        # the FPSO data break reciprocity by up to 6.8 % and have negative damping spikes:
+        # that is what is being tested
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        # fpso.out carries no rho/g/ULEN (MSS README: 1025 kg/m^3, 9.81 m/s^2, ULEN = 1 m)
+        ds = cummins.read_hydro(data_dir / "mss" / "fpso" / "fpso.1", rho=1025.0, g=9.81, ulen=1.0)
+    return ds, fit_radiation(ds)
+
+
+@pytest.mark.slow
+def test_fpso_spikes_detected_and_models_sound(fpso_fit):
+    ds, fit = fpso_fit
+    # 12 couplings: upper triangle of the port-starboard symmetric hull (MSS README)
+    assert len(fit.couplings) == 12 and fit.symmetric
+    for key, c in fit.couplings.items():
+        assert c.stable, key
+        # irregular-frequency spikes above ~2.5 rad/s (B22 -19 % at 3.16, B66 -27 % at 3.93
+        # rad/s) are found without being told: nothing at or above 3.157 rad/s is fitted
+        dropped = {round(w, 3) for w, _ in c.dropped}
+        assert {3.157, 3.927} <= dropped, key
+        assert c.omega.max() < 3.15, key
+        assert all(reason for _, reason in c.dropped)
+        # R²B >= 0.99 on every coupling (the toolbox stops at 0.81 for 35)
+        assert c.metrics["R2B"] >= 0.99, (key, c.metrics)
+        if c.is_diagonal:
+            assert c.passive, key
+
+
+@pytest.mark.slow
+def test_fpso_diagonal_accuracy(fpso_fit):
+    _, fit = fpso_fit
+    bad = {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
+           if c.is_diagonal and c.metrics["relerrK"] > 0.02}
+    # Roll-roll is the known miss: its passive fit costs 3-5 % (see the report of issue 3)
+    assert set(bad) <= {("Roll", "Roll")}, bad
+
+
+@pytest.mark.slow
+def test_two_cylinders(data_dir):
+    ds = _load_capytaine(data_dir / "capytaine" / "two_cylinders_deep.nc")
+    fit = fit_radiation(ds)
+    names = list(fit.dofs)
+    skipped = {tuple(p) for p in fit.options["negligible_couplings"]}
+    expect = {p for p in cummins.nonzero_couplings(ds)
+              if names.index(p[0]) <= names.index(p[1]) and p not in skipped}
+    assert fit.symmetric and set(fit.couplings) == expect
     for key, c in fit.couplings.items():
         assert c.stable, key
         if c.is_diagonal:
