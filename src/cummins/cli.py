@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import inspect as _inspect
 import json
 import logging
 import math
@@ -245,14 +244,10 @@ def _parse_value(text: str) -> Any:
 
 
 def _fit_signature() -> set[str] | None:
-    fit_radiation = _api("fit_radiation")
-    try:
-        params = _inspect.signature(fit_radiation).parameters
-    except (TypeError, ValueError):
-        return None
-    if any(p.kind is p.VAR_KEYWORD for p in params.values()):
-        return None
-    return {n for n, p in params.items() if p.kind is p.KEYWORD_ONLY}
+    from .config import _fit_parameters
+
+    _api("fit_radiation")  # a clear MissingFeature if the fitting is not there
+    return _fit_parameters()
 
 
 def _fit_kwargs(args: argparse.Namespace, hydro: Any, cfg: Mapping[str, Any]) -> dict[str, Any]:

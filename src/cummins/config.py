@@ -291,9 +291,29 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
     """
     src = dict(fit.source)
     options = dict(fit.options)
+    known = _fit_parameters()
+    if known is not None:
+        # fit_radiation also records outcomes beside its choices (e.g. which couplings it
+        # found negligible); only the choices are options a repeated run can take
+        options = {k: v for k, v in options.items() if k in known}
     if options.get("ainf", "auto") == "auto":
         options["ainf"] = fit.ainf_mode
     return run_config(
         input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
         fit_options=options, orders={k: c.order for k, c in fit.couplings.items()}, extra=extra,
     )
+
+
+def _fit_parameters() -> set[str] | None:
+    """Keyword parameters of :func:`cummins.fit_radiation`, or None if they cannot be listed."""
+    import inspect
+
+    try:
+        from . import fit_radiation
+
+        params = inspect.signature(fit_radiation).parameters
+    except (ImportError, AttributeError, TypeError, ValueError):
+        return None
+    if any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        return None
+    return {n for n, p in params.items() if p.kind is p.KEYWORD_ONLY}
