@@ -113,7 +113,8 @@ def _string(s: str) -> str:
         .replace("\t", "\\t")
         .replace("\r", "\\r")
     )
-    esc = "".join(c if ord(c) >= 0x20 or c in "\\" else f"\\u{ord(c):04x}" for c in esc)
+    # TOML basic strings allow no control characters (U+0000-U+001F, U+007F) unescaped
+    esc = "".join(f"\\u{ord(c):04x}" if ord(c) < 0x20 or ord(c) == 0x7F else c for c in esc)
     return f'"{esc}"'
 
 
