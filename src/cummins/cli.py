@@ -592,6 +592,21 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
 # ----------------------------------------------------------------------------- check
 
 
+def _structure_failures(c: Any) -> list[str]:
+    """Table 2, properties 1-3: K̂(0) = 0 and relative degree exactly one (D = 0 is checked by
+    CouplingFit itself)."""
+    import numpy as np
+
+    out = []
+    scale = float(np.abs(c.num).max()) if c.num.size else 0.0
+    if c.num.size and abs(float(c.num[-1])) > 1e-12 * max(scale, np.finfo(float).tiny):
+        out.append("K̂(0) != 0 (no zero at s = 0)")
+    if c.num.size != c.order or not scale or c.num[0] == 0:
+        out.append(f"relative degree != 1 (deg num = {np.trim_zeros(c.num, 'f').size - 1}, "
+                   f"deg den = {c.order})")
+    return out
+
+
 def _passivity_of(c: Any) -> tuple[bool | None, str]:
     """Passivity of one diagonal coupling decided again, exactly, from num/den."""
     try:
@@ -621,6 +636,7 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
         else:
             passive, how = _passivity_of(c)
         r = {**row, "stable": stable, "passive": passive, "passivity_test": how, "failed": []}
+        r["failed"] += _structure_failures(c)
         if not stable:
             r["failed"].append("unstable")
         stable_all = stable_all and stable
@@ -1097,8 +1113,9 @@ couplings are named by two 1-based DOF indices ("33", "15") or two DOF names
 """
 
 _CHECK_EPILOG = """\
-requirements: every coupling stable; every diagonal coupling passive (Table 2; decided again
-exactly from the stored coefficients; --no-passive to skip); optional metric thresholds.
+requirements: every coupling has a zero at s = 0 and relative degree one, is stable, and every
+diagonal coupling is passive (Table 2; decided again exactly from the stored coefficients;
+--no-passive to skip); optional metric thresholds.
 The assembled MIMO model is tested for passivity too and the result printed; it is a
 requirement only with --require-mimo (per-coupling passivity does not imply it).
 examples:

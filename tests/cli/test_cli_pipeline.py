@@ -160,10 +160,10 @@ def test_check_mimo_requirement(fitted):
     assert res["requirements"]["mimo_passive"] is True
 
 
-def _bad_model(path, b, a1):
-    """A one-coupling model file with K̂ = b s / (s² + a1 s + 0.5): a1 < 0 unstable, b < 0 not
-    passive (Re K̂(jω) = b a1 ω² / |Q|²)."""
-    num, den = np.array([b, 0.0]), np.array([1.0, a1, 0.5])
+def _bad_model(path, b, a1, k0=0.0):
+    """A one-coupling model file with K̂ = (b s + k0) / (s² + a1 s + 0.5): a1 < 0 unstable,
+    b < 0 not passive (Re K̂(jω) = b a1 ω² / |Q|² for k0 = 0), k0 != 0 no zero at s = 0."""
+    num, den = np.array([b, k0]), np.array([1.0, a1, 0.5])
     A, B, C, D = realize(num, den)
     w = np.linspace(0.1, 2.0, 20)
     c = CouplingFit("Heave", "Heave", 2, num, den, A, B, C, D, stable=a1 > 0, passive=b * a1 > 0,
@@ -184,6 +184,8 @@ def test_check_unstable_and_not_passive_models_fail(tmp_path):
     assert res["couplings"][0]["passivity_test"] == "exact test"
     code, out, _ = run(["check", tmp_path / "np.nc", "--no-passive", "--no-mimo"])
     assert code == 0
+    code, out, _ = run(["check", _bad_model(tmp_path / "k0.nc", 1.0, 0.8, k0=0.3), "--json"])
+    assert code == 1 and json.loads(out)["failures"][0].startswith("Heave–Heave: K̂(0) != 0")
 
 
 def test_check_input_errors(tmp_path, semisub):
