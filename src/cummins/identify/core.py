@@ -765,7 +765,8 @@ def make_coupling_fit(
     order_selection
         The cost-versus-order curve (see :class:`CouplingFit`).
     info
-        Extras to keep (JSON-serialisable).
+        Extras to keep (JSON-serialisable). ``info["passive_after"] = True`` certifies that
+        ``num/den`` already passed the exact passivity test (it is then not repeated).
     enforce_passivity
         For a diagonal coupling that is not passive, make it passive by a minimal change of
         its residues (:func:`cummins.validate.passivity.enforce_siso_passivity`).
@@ -807,7 +808,13 @@ def make_coupling_fit(
         )
 
     passive: bool | None = None
-    if influenced == radiating:
+    # ``info["passive_after"] is True`` says the caller certified exactly this num/den with the
+    # exact test (order selection does); it is not repeated.
+    certified = extra.pop("passive_after", None) is True and not reflected
+    if influenced == radiating and certified:
+        passive = True
+        extra.setdefault("enforcement_cost_relerrK", 0.0)
+    elif influenced == radiating:
         if enforce_passivity:
             num_p, pinfo = enforce_passive_numerator(w, k, num, den, weights=wt)
         else:
