@@ -287,7 +287,7 @@ def plot_retardation(
     ax.plot(t, impulse_response(fit, t), color="tab:blue", lw=1.4, ls="--", label="K̂(t) model")
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"K(t) [{kunit}/s]")
+    ax.set_ylabel(f"K(t) [{kunit.replace('/s', '/s²')}]")
     ax.set_title("retardation function")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
