@@ -22,8 +22,9 @@ import cummins
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {
-    "semisub": (ROOT / "tests/data/mss/semisub/semisub.1", 7.3),
-    "fpso": (ROOT / "tests/data/mss/fpso/fpso.1", 12.6),
+    "semisub": (ROOT / "tests/data/mss/semisub/semisub.1", 7.3, []),
+    # the FPSO's WAMIT files carry no rho/g/ULEN: the values of the MSS README
+    "fpso": (ROOT / "tests/data/mss/fpso/fpso.1", 12.6, ["--rho", "1025", "--g", "9.81", "--ulen", "1"]),
 }
 
 
@@ -33,7 +34,6 @@ def _read(path: Path):
         try:
             return cummins.read_hydro(path)
         except cummins.FileFormatError:
-            # the FPSO's WAMIT files carry no rho/g/ULEN: the values of the MSS README
             return cummins.read_hydro(path, rho=1025.0, g=9.81, ulen=1.0)
 
 
@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     have_cli = (ROOT / "src/cummins/cli.py").exists()
     print(f"{'vessel':8s} {'couplings':>9s} {'in-process':>11s} {'MSS/Octave':>10s} {'ratio':>7s}"
           f" {'cummins fit':>12s} {'ratio':>7s}")
-    for name, (path, mss) in CASES.items():
+    for name, (path, mss, cli_args) in CASES.items():
         ds = _read(path)
         fit = cummins.fit_radiation(ds)  # warm-up (imports, caches)
         times = []
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                 for k in range(max(1, args.repeat // 2)):
                     out = Path(tmp) / f"m{k}.nc"
                     t0 = time.perf_counter()
-                    r = subprocess.run([*cmd, "fit", str(path), "-o", str(out)],
+                    r = subprocess.run([*cmd, "fit", str(path), "-o", str(out), "-q", *cli_args],
                                        capture_output=True, text=True)
                     ct.append(time.perf_counter() - t0)
                     if r.returncode != 0:

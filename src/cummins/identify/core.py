@@ -430,25 +430,30 @@ def fit_rational(
         raise FitError(f"start must be 'levy' or 'poles', got {start!r}")
     p = _clean_poles(p, stable)
 
-    def residue_fit(poles: np.ndarray):
-        real, upper = _split(poles)
-        c, fitted = _residues(s, kn, sw, real, upper)
-        cost = float(np.sqrt(np.sum(wt * np.abs(kn - fitted) ** 2))) / norm_k
-        return cost, real, upper, c
+    swk = _stack(sw * kn)
 
-    best = residue_fit(p)
-    best_poles = p
+    def residue_fit(poles: np.ndarray):
+        # the basis of these poles serves both the residue fit and the next relocation
+        real, upper = _split(poles)
+        Phi = _basis(s, real, upper)
+        Z = _nullspace_row(_basis_at_zero(real, upper))
+        PZ = Phi @ Z
+        y = _lstsq(_stack(sw[:, None] * PZ), swk)
+        c = Z @ y
+        cost = float(np.sqrt(np.sum(wt * np.abs(kn - PZ @ y) ** 2))) / norm_k
+        return cost, real, upper, c, Phi, PZ
+
+    cur = residue_fit(p)
+    best = cur
     prev_cost = best[0]
     small_before = False
     converged = False
     it = 0
     for it in range(1, max_iter + 1):
-        real, upper = _split(p)
-        Phi = _basis(s, real, upper)
-        Z = _nullspace_row(_basis_at_zero(real, upper))
+        _, real, upper, _, Phi, PZ = cur
         # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n)
-        M = np.concatenate([Phi @ Z, -kn[:, None] * Phi], axis=1)
-        x = _lstsq(_stack(sw[:, None] * M), _stack(sw * kn))
+        M = np.concatenate([PZ, -kn[:, None] * Phi], axis=1)
+        x = _lstsq(_stack(sw[:, None] * M), swk)
         ct = x[n - 1 :]
         # zeros of σ(s) = 1 + Σ c̃ φ(s): eigenvalues of A − b c̃ᵀ in the real realisation
         nr = real.size
@@ -470,7 +475,7 @@ def fit_rational(
         cur = residue_fit(p)
         log.debug("order %d iteration %d: cost %.3e, max|σ−1| %.2e", n, it, cur[0], sigma_dev)
         if cur[0] <= best[0]:
-            best, best_poles = cur, p
+            best = cur
         small = abs(cur[0] - prev_cost) <= cost_rtol * max(cur[0], 1e-300)
         if sigma_dev <= tol or (small and small_before):
             converged = True
@@ -478,7 +483,7 @@ def fit_rational(
         small_before = small
         prev_cost = cur[0]
 
-    cost, real, upper, c = best
+    cost, real, upper, c = best[:4]
     if refine:
         ref = _varpro_refine(s, kn, sw, wt, norm_k, real, upper)
         if ref is not None and ref[0] < cost:
@@ -487,7 +492,6 @@ def fit_rational(
     poles = poles_n * w_ref
     res = res_n * w_ref / alpha
     num, den = _poly_from_pr(poles, res)
-    del best_poles
     return RationalFit(
         num=num, den=den, iterations=it, converged=converged, cost=cost, poles=poles, residues=res
     )
