@@ -1120,8 +1120,9 @@ def enforce_passivity(
     model_or_fit
         A :class:`~cummins.models.RadiationFit` (preferred: the couplings, their poles and
         reciprocity are known) or a :class:`~cummins.models.RadiationModel` (each block
-        (influenced, radiating) is one coupling; blocks (i, j) and (j, i) with identical
-        realisations are kept identical).
+        (influenced, radiating) is one coupling, and blocks may share the states of a column,
+        as in :func:`cummins.identify.compact.fit_compact`; blocks (i, j) and (j, i) with
+        identical realisations are kept identical).
     hydro
         Optional hydrodynamic dataset: the fit then stays closest to the data K(jω) at each
         coupling's fitted frequencies, and the cost is reported as relerrK before/after.
@@ -1244,14 +1245,19 @@ def enforce_passivity(
             groups.append(
                 _Group((i, j), Ab, Bb, cb, [(index[i], index[j])], np.geomspace(wmin / 10, wmax * 10, 100), np.zeros(0))
             )
-        # shared column states (realize.radiation_model reuse) are not separable into couplings
-        cover = np.zeros(m0.n_states, int)
-        for s0, s1 in set(m0.blocks.values()):
-            cover[s0:s1] += 1
-        if np.any(cover != 1) or sum(len(g.terms) * g.n for g in groups) != m0.n_states:
+        # the groups must reproduce the model exactly (A block diagonal over the blocks' ranges,
+        # nothing outside them); columns whose states are shared by several rows (compact
+        # models) are fine: each row's part is its own group
+        x_chk = np.concatenate([g.c0 for g in groups])
+        Ag, Bg, Cg = _assemble(groups, x_chk, nd)
+        wmin0, wmax0 = _pole_scale(m0.A)
+        wt = np.geomspace(wmin0 / 3, wmax0 * 3, 7)
+        H0 = _response(m0.A, m0.B, m0.C, wt)
+        Hg = _response(Ag, Bg, Cg, wt)
+        if not np.allclose(Hg, H0, rtol=1e-8, atol=1e-10 * np.abs(H0).max()):
             raise ModelError(
-                "enforce_passivity: this RadiationModel shares states between couplings; pass the "
-                "RadiationFit instead"
+                "enforce_passivity: this RadiationModel is not a union of per-coupling blocks "
+                "(blocks do not reproduce K̂); pass the RadiationFit instead"
             )
 
     # ---- targets and weights
@@ -1259,6 +1265,8 @@ def enforce_passivity(
         i, j = dofs[g.terms[0][0]], dofs[g.terms[0][1]]
         if data is not None:
             wd, Kd, Kt, _, _ = data
+            if fit is None:
+                g.omega = wd  # a model does not record its fitted band: use all the data
             sel = _match_omega(wd, g.omega, g.key)
             g.omega = wd[sel]
             g.target = Kt[sel, index[i], index[j]]

@@ -1,0 +1,444 @@
+"""Compact MIMO realisation: common poles for all couplings of a group of coupled DOFs.
+
+The per-coupling fits of sections 8.1–8.4 give every K̂_ij its own poles, and the MIMO model
+(20) is the block-diagonal union of their realisations (each off-diagonal coupling realised
+twice, once per side of the diagonal). The couplings of one body radiate the same waves, so
+their resonances are shared: fitting them jointly with one set of poles per group of coupled
+DOFs (surge–heave–pitch, sway–roll–yaw, ...) needs n states per DOF of the group instead of
+the sum of the per-coupling orders.
+
+The poles are found by vector fitting (Gustavsen & Semlyen 1999, "relaxed" pole
+relocation with the fast QR reduction per coupling), with the constraints of Table 2 kept:
+every K̂_ij is strictly proper with relative degree one (K̂ = Σ r_k/(s − p_k), no direct
+term), has its zero at s = 0 (Σ r_k/p_k = 0, built into the parametrisation), and is stable
+(unstable poles are reflected). K̂_ij = K̂_ji exactly (one set of residues per pair).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import xarray as xr
+
+from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
+from ..errors import FitError, HydroDataError
+from ..models import RadiationFit, RadiationModel
+
+__all__ = ["fit_compact"]
+
+log = logging.getLogger(__name__)
+
+#: Peak guard of DESIGN.md: max|K̂(jω)| on a dense grid ≤ 1.1 max|K(jω_data)| per coupling.
+PEAK_GUARD = 1.1
+GUARD_GRID = np.geomspace(1e-4, 1e3, 4000)
+
+
+# --------------------------------------------------------------------------------------------
+# pole-residue basis in real form
+# --------------------------------------------------------------------------------------------
+
+
+def _sort_poles(p: np.ndarray) -> np.ndarray:
+    """Real poles, then one representative (Im > 0) per complex pair."""
+    tol = 1e-10 * max(np.abs(p).max(), 1.0)
+    real = np.sort(p[np.abs(p.imag) <= tol].real).astype(complex)
+    cplx = p[p.imag > tol]
+    return np.concatenate([real, cplx[np.argsort(cplx.imag)]])
+
+
+def _full(poles: np.ndarray) -> np.ndarray:
+    """All poles, conjugates included."""
+    return np.concatenate([poles, np.conj(poles[poles.imag != 0])])
+
+
+def _n_states(poles: np.ndarray) -> int:
+    return int(sum(1 if abs(q.imag) == 0 else 2 for q in poles))
+
+
+def _basis(s: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """Real basis functions φ_k(s), shape (len(s), n_states).
+
+    A real pole a gives 1/(s − a); a pair a, ā gives 1/(s − a) + 1/(s − ā) and
+    j/(s − a) − j/(s − ā), so K̂ = Σ c_k φ_k with real c has residues c1 − j c2 at a.
+    """
+    cols = []
+    for a in poles:
+        if a.imag == 0:
+            cols.append(1.0 / (s - a.real))
+        else:
+            u, v = 1.0 / (s - a), 1.0 / (s - np.conj(a))
+            cols += [u + v, 1j * u - 1j * v]
+    return np.stack(cols, axis=1)
+
+
+def _realisation(poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) with c (sI − A)⁻¹ b = Σ c_k φ_k(s) for the real basis of :func:`_basis`."""
+    n = _n_states(poles)
+    A = np.zeros((n, n))
+    b = np.zeros(n)
+    k = 0
+    for a in poles:
+        if a.imag == 0:
+            A[k, k] = a.real
+            b[k] = 1.0
+            k += 1
+        else:
+            # φ1 = 2(s − σ)/((s−σ)² + ω²), φ2 = −2ω/((s−σ)² + ω²) with a = σ + jω
+            s_, w_ = a.real, a.imag
+            A[k : k + 2, k : k + 2] = [[s_, w_], [-w_, s_]]
+            b[k : k + 2] = [2.0, 0.0]
+            k += 2
+    return A, b
+
+
+def _start_poles(n: int, w_lo: float, w_hi: float) -> np.ndarray:
+    """n/2 lightly damped pairs log-spaced over the band (one real pole if n is odd)."""
+    m = n // 2
+    wi = np.geomspace(w_lo, w_hi, m) if m > 1 else np.array([np.sqrt(w_lo * w_hi)])
+    p = list(-wi / 10.0 + 1j * wi)
+    if n % 2:
+        p = [complex(-np.sqrt(w_lo * w_hi), 0.0)] + p
+    return np.array(p, dtype=complex)
+
+
+def _stabilise(p: np.ndarray) -> np.ndarray:
+    p = p.copy()
+    bad = p.real >= 0
+    p[bad] = -np.abs(p[bad].real) - 1e-6 * np.abs(p[bad]) + 1j * p[bad].imag
+    return p
+
+
+# --------------------------------------------------------------------------------------------
+# vector fitting of one group of couplings
+# --------------------------------------------------------------------------------------------
+
+
+def _zero_nullspace(poles: np.ndarray) -> np.ndarray:
+    """Basis N of the residues c with K̂(0) = Σ c_k φ_k(0) = 0 (Table 2, property 1)."""
+    row = _basis(np.array([0.0 + 0.0j]), poles).real
+    return scipy.linalg.null_space(row / np.linalg.norm(row))
+
+
+def _relocate(
+    s: np.ndarray, data: list[tuple[np.ndarray, np.ndarray]], poles: np.ndarray
+) -> np.ndarray:
+    """One relaxed vector-fitting step: new common poles from all couplings at once.
+
+    For each coupling c, σ(s) K_c(s) ≈ Σ r_ck φ_k(s) with σ(s) = d̃ + Σ r̃_k φ_k(s); the rows of
+    the QR factor belonging to the σ unknowns are stacked over couplings (fast VF), with the
+    relaxation Σ Re σ(jω_l) = N_ω fixing the scale. The new poles are the zeros of σ.
+    """
+    Phi = _basis(s, poles)
+    n = Phi.shape[1]
+    N = _zero_nullspace(poles)
+    PhiN = Phi @ N
+    rows, rhs = [], []
+    for idx, K in data:
+        w = 1.0 / max(np.linalg.norm(K), 1e-300)
+        Kc = K * w
+        # unknowns: y (n−1, numerator in the null space), r̃ (n), d̃ (1)
+        M = np.hstack([PhiN[idx], -Kc[:, None] * Phi[idx], -Kc[:, None]])
+        Mr = np.vstack([M.real, M.imag])
+        Q, R = np.linalg.qr(Mr)
+        k = PhiN.shape[1]
+        rows.append(R[k:, k:])
+        rhs.append(np.zeros(R.shape[0] - k))
+    # relaxation row: Σ_l Re σ(jω_l) = len(s), scaled like the rest
+    scale = np.sqrt(sum(np.sum(r**2) for r in rows)) / len(s)
+    relax = np.concatenate([Phi.real.sum(axis=0), [float(len(s))]]) * scale
+    Mall = np.vstack(rows + [relax[None, :]])
+    ball = np.concatenate(rhs + [[len(s) * scale]])
+    sol, *_ = np.linalg.lstsq(Mall, ball, rcond=None)
+    rt, d = sol[:n], sol[n]
+    if abs(d) < 1e-8:
+        d = 1e-8 if d >= 0 else -1e-8
+    A, b = _realisation(poles)
+    Z = A - np.outer(b, rt) / d
+    newp = np.linalg.eigvals(Z)
+    return _sort_poles(_stabilise(newp))
+
+
+def _residues(s: np.ndarray, K: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """Least-squares residues c (real basis) with K̂(0) = 0, for fixed poles."""
+    Phi = _basis(s, poles)
+    N = _zero_nullspace(poles)
+    M = Phi @ N
+    Mr = np.vstack([M.real, M.imag])
+    y, *_ = np.linalg.lstsq(Mr, np.concatenate([K.real, K.imag]), rcond=None)
+    return N @ y
+
+
+def _fit_group(
+    s: np.ndarray, data: list[tuple[np.ndarray, np.ndarray]], n: int, w_lo: float, w_hi: float,
+    iterations: int,
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    poles = _sort_poles(_start_poles(n, w_lo, w_hi))
+    for it in range(iterations):
+        newp = _relocate(s, data, poles)
+        if _n_states(newp) != n:
+            break
+        moved = float(
+            np.max(np.abs(np.sort_complex(_full(newp)) - np.sort_complex(_full(poles))))
+            / np.abs(poles).max()
+        )
+        poles = newp
+        log.debug("fit_compact: order %d, iteration %d, pole change %.2e", n, it, moved)
+        if moved < 1e-10:
+            break
+    res = [_residues(s[idx], K, poles) for idx, K in data]
+    return poles, res
+
+
+# --------------------------------------------------------------------------------------------
+# public entry point
+# --------------------------------------------------------------------------------------------
+
+
+def _components(nz: np.ndarray) -> list[list[int]]:
+    import scipy.sparse.csgraph
+
+    n = nz.shape[0]
+    ncomp, lab = scipy.sparse.csgraph.connected_components(nz | nz.T)
+    return [sorted(np.flatnonzero(lab == k).tolist()) for k in range(ncomp)]
+
+
+def fit_compact(
+    hydro: xr.Dataset,
+    *,
+    reference: RadiationFit | None = None,
+    order: int | Mapping[tuple[str, ...], int] | str = "auto",
+    tolerance: float = 0.01,
+    max_order: int = 40,
+    iterations: int = 30,
+    band: tuple[float, float] | None = None,
+    dofs: Sequence[str] | None = None,
+) -> RadiationModel:
+    """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
+
+    Parameters
+    ----------
+    hydro
+        Hydrodynamic data with ``added_mass_inf`` (A∞ known).
+    reference
+        A per-coupling :class:`RadiationFit` to compare with: each coupling is then fitted on
+        the frequencies that coupling used, and ``order="auto"`` raises the common order of a
+        group until every coupling of it is at least as accurate (relerrK) as the reference.
+        Its A∞ is used.
+    order
+        ``"auto"``, an int (real states per DOF, the same for every group) or a dict
+        ``{group DOF names (tuple): n}``.
+    tolerance
+        Without a reference, the relerrK every coupling must reach for ``"auto"``.
+    max_order
+        Highest common order tried per group.
+    iterations
+        Cap on vector-fitting pole relocations per order.
+    band
+        (ω_min, ω_max) [rad/s] of the data used when there is no reference.
+    dofs
+        DOFs to model (default all).
+
+    Returns
+    -------
+    RadiationModel
+        States grouped by radiating DOF (n per DOF of its group), ``blocks[(i, j)]`` the
+        state range of column j read by row i, ``info`` with ``groups`` (DOFs, order, poles),
+        ``per_coupling`` metrics (R2A, R2B, relerrK, relerrA, relerrB, and the reference's
+        relerrK and order when given), ``n_states`` and ``reference_states`` (the states of
+        the per-coupling realisation, :func:`cummins.realize.radiation_model`).
+
+    Notes
+    -----
+    Goes beyond the paper, which fits each K̂_ik on its own (12). Only the upper triangle is
+    fitted (data symmetrised, (K_ij + K_ji)/2): a compact model is reciprocal by construction.
+    Each coupling's residual is weighted by 1/||K_ij|| so that the common poles serve the
+    relative accuracy of all couplings. Orders are counted in real states per DOF; complex
+    pole pairs make even orders the natural steps.
+    """
+    from ..realize import radiation_model
+    from ..validate.metrics import fit_metrics
+
+    if "added_mass_inf" not in hydro:
+        raise HydroDataError(
+            "fit_compact needs A∞ in the data (added_mass_inf); identify it first "
+            "(fit_radiation(ainf='estimate'))"
+        )
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    use = list(names) if dofs is None else [str(d) for d in dofs]
+    for d in use:
+        if d not in names:
+            raise HydroDataError(f"fit_compact: DOF {d!r} not in the data {names}")
+    sub = hydro.sel({DIM_INFLUENCED: use, DIM_RADIATING: use})
+    w_all = np.asarray(sub[DIM_OMEGA].values, dtype=float)
+    Am = sub["added_mass"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
+    Bm = sub["radiation_damping"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
+    ainf = (
+        np.asarray(reference.added_mass_inf, dtype=float)[np.ix_(
+            [reference.dofs.index(d) for d in use], [reference.dofs.index(d) for d in use]
+        )]
+        if reference is not None
+        else np.asarray(sub["added_mass_inf"].values, dtype=float)
+    )
+    # reciprocity: fit the symmetric part
+    As = 0.5 * (Am + np.swapaxes(Am, 1, 2))
+    Bs = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
+    Ks = Bs + 1j * w_all[:, None, None] * (As - ainf[None])
+    nd = len(use)
+
+    # which couplings, on which frequencies
+    if reference is not None:
+        pairs = {}
+        for i in range(nd):
+            for j in range(i, nd):
+                cf = reference.get(use[i], use[j])
+                if cf is None:
+                    cf = reference.couplings.get((use[j], use[i]))
+                if cf is not None:
+                    idx = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(cf.omega, 12)))
+                    if idx.size < cf.omega.size:
+                        raise HydroDataError(
+                            f"fit_compact: the reference coupling {cf.key} used frequencies that "
+                            "are not in hydro; pass the dataset the reference was fitted to"
+                        )
+                    pairs[(i, j)] = idx
+    else:
+        from ..hydro import nonzero_couplings
+
+        nzp = set(nonzero_couplings(sub))
+        lo, hi = (w_all.min(), w_all.max()) if band is None else band
+        idx = np.flatnonzero((w_all >= lo) & (w_all <= hi))
+        pairs = {
+            (i, j): idx
+            for i in range(nd)
+            for j in range(i, nd)
+            if (use[i], use[j]) in nzp or (use[j], use[i]) in nzp
+        }
+    if not pairs:
+        raise FitError("fit_compact: no non-zero coupling to fit")
+    nz = np.zeros((nd, nd), dtype=bool)
+    for i, j in pairs:
+        nz[i, j] = True
+    groups = [g for g in _components(nz) if any((i, j) in pairs for i in g for j in g)]
+
+    wl = [w_all[idx] for idx in pairs.values()]
+    w_lo = min(float(x.min()) for x in wl)
+    w_hi = max(float(x.max()) for x in wl)
+    ws = float(np.sqrt(w_lo * w_hi))  # frequency normalisation: s̃ = s / ws
+
+    group_results = []
+    for g in groups:
+        gp = [(i, j) for (i, j) in pairs if i in g and j in g]
+        gname = tuple(use[k] for k in g)
+        target = {}
+        for i, j in gp:
+            if reference is not None:
+                cf = reference.get(use[i], use[j]) or reference.couplings[(use[j], use[i])]
+                target[(i, j)] = float(cf.metrics.get("relerrK", tolerance))
+            else:
+                target[(i, j)] = tolerance
+        # union of the frequencies of the group, each coupling with its own subset
+        gidx = np.unique(np.concatenate([pairs[p] for p in gp]))
+        s = 1j * w_all[gidx] / ws
+        data = [(np.searchsorted(gidx, pairs[p]), Ks[pairs[p], p[0], p[1]]) for p in gp]
+        if isinstance(order, str):
+            if order != "auto":
+                raise FitError(f"order must be 'auto', an int or a dict, got {order!r}")
+            orders = list(range(2, max_order + 1, 2))
+        elif isinstance(order, Mapping):
+            if gname not in order:
+                raise FitError(f"order: no entry for the DOF group {gname}; groups are {[tuple(use[k] for k in gg) for gg in groups]}")
+            orders = [int(order[gname])]
+        else:
+            orders = [int(order)]
+        best = None
+        for n in orders:
+            poles, res = _fit_group(s, data, n, w_lo / ws, w_hi / ws, iterations)
+            errs = {}
+            peak_ok = True
+            for p, (li, K), c in zip(gp, data, res):
+                kh = _basis(s[li], poles) @ c
+                errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
+                kg = _basis(1j * GUARD_GRID / ws, poles) @ c
+                peak_ok &= bool(np.abs(kg).max() <= PEAK_GUARD * np.abs(K).max())
+            ok = all(errs[p] <= target[p] for p in gp) and peak_ok
+            log.info("fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok)
+            best = (n, poles, res, errs, ok, peak_ok)
+            if ok:
+                break
+        assert best is not None
+        n, poles, res, errs, ok, peak_ok = best
+        if not ok:
+            log.warning(
+                "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
+                gname, n, errs,
+            )
+        group_results.append((g, gname, gp, n, poles, res, data, gidx, errs, ok, peak_ok))
+
+    # ---- assembly: per radiating DOF j (DOF order), the n states of its group's poles
+    A_blocks, B_cols, state_dof = [], [], []
+    col_range: dict[int, tuple[int, int]] = {}
+    col_real: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    n_tot = 0
+    gof = {k: gr for gr in group_results for k in gr[0]}
+    for j in range(nd):
+        if j not in gof:
+            continue
+        _, _, _, n, poles, *_ = gof[j]
+        Ar, br = _realisation(poles * ws)  # back to physical frequency
+        col_range[j] = (n_tot, n_tot + Ar.shape[0])
+        col_real[j] = (Ar, br)
+        A_blocks.append(Ar)
+        B_cols.append((j, br))
+        state_dof += [j] * Ar.shape[0]
+        n_tot += Ar.shape[0]
+    A = scipy.linalg.block_diag(*A_blocks) if A_blocks else np.zeros((0, 0))
+    B = np.zeros((n_tot, nd))
+    for j, br in B_cols:
+        s0, s1 = col_range[j]
+        B[s0:s1, j] = br
+    C = np.zeros((nd, n_tot))
+    blocks: dict[tuple[str, str], tuple[int, int]] = {}
+    per: dict[str, dict[str, Any]] = {}
+    ginfo = []
+    for g, gname, gp, n, poles, res, data, gidx, errs, ok, peak_ok in group_results:
+        ginfo.append({
+            "dofs": list(gname), "order": int(n), "targets_met": bool(ok), "peak_guard": bool(peak_ok),
+            "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
+        })
+        for (i, j), c in zip(gp, res):
+            # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
+            cphys = c * ws
+            for a, b in ((i, j), (j, i)):
+                s0, s1 = col_range[b]
+                C[a, s0:s1] = cphys
+                blocks[(use[a], use[b])] = (s0, s1)
+            idx = pairs[(i, j)]
+            w = w_all[idx]
+            Ar, br = col_real[j]
+            kh = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w])
+            met = fit_metrics(w, As[idx, i, j], Bs[idx, i, j], ainf[i, j], kh, K=Ks[idx, i, j])
+            entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
+            entry["order"] = int(n)
+            entry["CB"] = float(cphys @ br)
+            if reference is not None:
+                cf = reference.get(use[i], use[j]) or reference.couplings[(use[j], use[i])]
+                entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
+                entry["reference_order"] = int(cf.order)
+            per[f"{use[i]},{use[j]}"] = entry
+    ref_states = int(radiation_model(reference).n_states) if reference is not None else None
+    info = {
+        "method": "compact (common poles per DOF group, vector fitting)",
+        "groups": ginfo,
+        "per_coupling": per,
+        "n_states": int(n_tot),
+        "reference_states": ref_states,
+        "frequency_scale": ws,
+    }
+    return RadiationModel(
+        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use), state_dof=np.array(state_dof, dtype=int),
+        blocks=blocks, passive=None, info=info,
+    )
