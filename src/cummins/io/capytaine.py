@@ -52,19 +52,19 @@ def _open(p: Path) -> xr.Dataset:
             "dataset saved with capytaine.export_dataset or xarray.Dataset.to_netcdf",
             path=p,
         )
-    errors: list[str] = []
-    # auto_complex reads native complex (compound) variables as complex numbers.
-    for kwargs in ({"engine": "netcdf4", "auto_complex": True}, {}):
-        try:
-            with xr.open_dataset(p, decode_times=False, decode_timedelta=False, **kwargs) as f:
-                return f.load()
-        except Exception as exc:  # the backends raise OSError, ValueError, TypeError, ...
-            errors.append(f"{type(exc).__name__}: {exc}")
-    raise FileFormatError(
-        f"is not a readable NetCDF file ({errors[-1]}); expected a Capytaine dataset saved "
-        "with capytaine.export_dataset or xarray.Dataset.to_netcdf",
-        path=p,
-    )
+    # Native complex (NetCDF-4 compound {r, i}) variables arrive as structured arrays and are
+    # merged in _merge_complex. netCDF4's auto_complex=True is not used: with the bundled
+    # netCDF-C/HDF5 2.2 it leaves the file half-open, and a later open of the same file can
+    # crash the interpreter (seen as a segfault in H5F_addr_decode).
+    try:
+        with xr.open_dataset(p, decode_times=False, decode_timedelta=False) as f:
+            return f.load()
+    except Exception as exc:  # the backends raise OSError, ValueError, TypeError, ...
+        raise FileFormatError(
+            f"is not a readable NetCDF file ({type(exc).__name__}: {exc}); expected a Capytaine "
+            "dataset saved with capytaine.export_dataset or xarray.Dataset.to_netcdf",
+            path=p,
+        ) from exc
 
 
 def _as_str(values: Any) -> list[str]:
