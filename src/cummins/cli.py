@@ -622,12 +622,18 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
     fit = _read_model(args.model)
+    hydro, data_note = _check_data(fit, args, con)
+    if hydro is not None:
+        from .report import fitted_hydro
+
+        hydro = fitted_hydro(hydro, fit)  # the data as the fit saw them
     results: list[dict[str, Any]] = []
     failures: list[str] = []
     stable_all = True
     for row in _coupling_rows(fit):
         key = tuple(row["coupling"].split(","))
         c = fit.couplings[key]
+        against = _against_data(c, hydro) if hydro is not None else {}
         stable = bool(np.all(np.real(np.linalg.eigvals(c.A)) < 0))
         if not c.is_diagonal:
             passive, how = None, "not required"
@@ -648,6 +654,16 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
         if args.max_relerr is not None and (row["relerrK"] is None
                                             or row["relerrK"] > args.max_relerr):
             r["failed"].append(f"relerrK > {args.max_relerr}")
+        if against:
+            r["data"] = against
+            if args.max_peak_ratio is not None and against["peak_ratio"] > args.max_peak_ratio:
+                r["failed"].append(f"max|K̂| = {against['peak_ratio']:.3g} × max|K data| > "
+                                   f"{args.max_peak_ratio}")
+            stored = row["relerrK"]
+            if stored is not None and not math.isclose(against["relerrK"], stored, rel_tol=1e-6,
+                                                       abs_tol=1e-12):
+                r["failed"].append(f"stored relerrK {stored:.4g} != {against['relerrK']:.4g} "
+                                   "on the data (fitted on other data?)")
         if r["failed"]:
             failures.append(f"{row['coupling'].replace(',', '–')}: {', '.join(r['failed'])}")
         results.append(r)
@@ -662,14 +678,21 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     if args.json:
         _print_json(con, {"cummins_version": __version__, "model": str(args.model),
                           "source": dict(fit.source), "ok": ok, "couplings": results,
-                          "mimo": mimo, "failures": failures,
+                          "mimo": mimo, "failures": failures, "data": data_note,
                           "requirements": {"stable": True, "passive": args.passive,
                                            "mimo_passive": args.require_mimo,
-                                           "min_r2": args.min_r2, "max_relerr": args.max_relerr}})
+                                           "min_r2": args.min_r2, "max_relerr": args.max_relerr,
+                                           "max_peak_ratio": args.max_peak_ratio}})
     else:
         con.out(f"{args.model}: {len(results)} couplings, fitted by cummins {fit.version} on "
                 f"{dict(fit.source).get('file', '?')}")
         con.out(_fit_table(fit))
+        con.out(f"against the data: {data_note}")
+        if hydro is not None:
+            worst = max(results, key=lambda r: r.get("data", {}).get("peak_ratio", 0.0))
+            if worst.get("data"):
+                con.out(f"  largest max|K̂(jω)| / max|K data|: {worst['data']['peak_ratio']:.3g} "
+                        f"({worst['coupling'].replace(',', '–')}; DESIGN.md guard 1.1)")
         if mimo.get("checked"):
             if mimo["passive"]:
                 con.out(f"MIMO passivity: passive ({mimo.get('n_states')} states)")
@@ -690,6 +713,43 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
             for f in failures:
                 con.out(f"  {f}")
     return EXIT_OK if ok else EXIT_REQUIREMENT
+
+
+def _check_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any, str]:
+    """The data of the model for the checks against it, or (None, why not)."""
+    data = args.data or dict(fit.source).get("file")
+    if args.data is None and (not data or not Path(str(data)).exists()):
+        return None, f"not checked (the recorded data {data!r} are not found; pass --data)"
+    hydro = _read_hydro(data, args, con, drop_data_warnings=True)
+    want = dict(fit.source).get("sha256")
+    if want and _sha256(data) != want:
+        con.warn(f"{data}: SHA-256 differs from the one recorded in the model")
+        return hydro, f"{data} (SHA-256 differs from the model's!)"
+    return hydro, f"{data} (SHA-256 matches)" if want else str(data)
+
+
+#: Dense grid of the usability guard (DESIGN.md): 4000 log points in 1e-4…1e3 rad/s.
+_GUARD_GRID = (1e-4, 1e3, 4000)
+
+
+def _against_data(c: Any, hydro: Any) -> dict[str, float]:
+    """relerrK on the frequencies the fit used, and max|K̂(jω)| over the dense grid relative to
+    max|K| of the data (DESIGN.md: a fit is usable only if this is <= 1.1)."""
+    import numpy as np
+
+    sel = {"influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof}
+    w_all = np.asarray(hydro["omega"].values, dtype=float)
+    A = np.asarray(hydro["added_mass"].sel(sel).values, dtype=float)
+    B = np.asarray(hydro["radiation_damping"].sel(sel).values, dtype=float)
+    K = B + 1j * w_all * (A - c.added_mass_inf)
+    idx = np.abs(w_all[None, :] - np.asarray(c.omega)[:, None]).argmin(axis=1)
+    Kd = K[idx]
+    Kh = c.frequency_response(w_all[idx])
+    lo, hi, n = _GUARD_GRID
+    dense = np.union1d(np.logspace(np.log10(lo), np.log10(hi), n), w_all)
+    peak = float(np.abs(c.frequency_response(dense)).max())
+    return {"relerrK": float(np.linalg.norm(Kd - Kh) / np.linalg.norm(Kd)),
+            "peak_ratio": peak / float(np.abs(Kd).max())}
 
 
 def _mimo_check(fit: Any) -> dict[str, Any]:
@@ -1115,7 +1175,9 @@ couplings are named by two 1-based DOF indices ("33", "15") or two DOF names
 _CHECK_EPILOG = """\
 requirements: every coupling has a zero at s = 0 and relative degree one, is stable, and every
 diagonal coupling is passive (Table 2; decided again exactly from the stored coefficients;
---no-passive to skip); optional metric thresholds.
+--no-passive to skip); against the data (recorded in the model, or --data): the stored
+relerrK is reproduced and max|K̂(jω)| stays within 1.1 max|K| (the guard against spikes
+between or beyond the data points); optional metric thresholds.
 The assembled MIMO model is tested for passivity too and the result printed; it is a
 requirement only with --require-mimo (per-coupling passivity does not imply it).
 examples:
@@ -1249,6 +1311,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("model", help="model file written by 'cummins fit'")
     p.add_argument("--min-r2", type=float, metavar="X", help="require R²A and R²B >= X")
     p.add_argument("--max-relerr", type=float, metavar="X", help="require relerrK <= X")
+    p.add_argument("--max-peak-ratio", type=float, default=1.1, metavar="X",
+                   help="require max|K̂(jω)| over 1e-4…1e3 rad/s <= X · max|K| of the data "
+                        "(default 1.1, DESIGN.md; needs the data)")
+    p.add_argument("--data", metavar="FILE",
+                   help="the data the model was fitted on (default: as recorded in the model)")
     p.add_argument("--no-passive", dest="passive", action="store_false",
                    help="do not require passivity of the diagonal couplings")
     p.add_argument("--no-mimo", dest="mimo", action="store_false",
@@ -1257,6 +1324,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also require the assembled MIMO model to be passive "
                         "(K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω)")
     p.add_argument("--json", action="store_true", help="print JSON for scripts")
+    _reader_opts(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser("simulate", parents=[common], formatter_class=fmt,

@@ -315,7 +315,19 @@ def _ainf_summary(fit: RadiationFit) -> str:
             f"{chk['min_normalised_eigenvalue']:.3g})")
 
 
-def _coupling_figure(hydro: Any, c: CouplingFit, label: str) -> str:
+def fitted_hydro(hydro: Any, fit: RadiationFit) -> Any:
+    """The data as the fit saw them: the symmetric part (X + Xᵀ)/2 of A, B, A∞ when only the
+    upper triangle was fitted (reciprocity), else the data themselves."""
+    if not fit.symmetric:
+        return hydro
+    try:
+        from .identify.radiation import symmetrised
+    except ImportError:
+        return hydro
+    return symmetrised(hydro)
+
+
+def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool = False) -> str:
     from .plot import plot_coupling
 
     axes = plot_coupling(hydro, c)
@@ -329,6 +341,8 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str) -> str:
         f"Coupling {c.influenced_dof} – {c.radiating_dof} ({label}), order {c.order}. "
         "Top: |K|, phase, B and A of the data (dots) and of the fit (line), A∞ dashed; "
         "bottom: K(t) and K̂(t), passivity margin, cost versus order."
+        + (" Data: the symmetric part (X + Xᵀ)/2 that was fitted (reciprocity)."
+           if symmetric and not c.is_diagonal else "")
     )
     details = ""
     if info:
@@ -426,9 +440,11 @@ def report_html(
     figures = []
     f2d = _f2d_figure(hydro, fit, model)
     index = {d: k for k, d in enumerate(fit.dofs)}
+    fitted_data = fitted_hydro(hydro, fit)
     for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
         label = f"{index[key[0]] + 1}{index[key[1]] + 1}"
-        figures.append(_coupling_figure(hydro, fit.couplings[key], label))
+        figures.append(_coupling_figure(fitted_data, fit.couplings[key], label,
+                                        symmetric=fit.symmetric))
     cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
                                  if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "

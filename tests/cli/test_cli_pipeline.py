@@ -450,3 +450,23 @@ def test_fit_set_passes_any_option_and_records_it(semisub, tmp_path):
     opts = json.loads(out)["options"]
     assert opts["max_iter"] == 12 and opts["r2_min"] == 0.95 and opts["order"] == 6
     assert cummins.read_model(tmp_path / "m.nc").options["max_iter"] == 12
+
+
+def test_check_against_the_data(cylinder_model, data_dir):
+    code, out, err = run(["check", cylinder_model, "--json"])
+    res = json.loads(out)
+    assert code == 0 and "SHA-256 matches" in res["data"]
+    row = res["couplings"][0]
+    fit = cummins.read_model(cylinder_model)
+    # the stored relerrK is reproduced from the data (same definition, DESIGN.md)
+    assert row["data"]["relerrK"] == pytest.approx(fit[("Heave", "Heave")].metrics["relerrK"],
+                                                   rel=1e-9)
+    assert 0.99 <= row["data"]["peak_ratio"] <= 1.1  # the guard of DESIGN.md holds
+    code, out, _ = run(["check", cylinder_model, "--max-peak-ratio", "0.5"])
+    assert code == 1 and "> 0.5" in out
+    # other data (same cylinder without the irregular-frequency lid): hash and relerrK differ
+    other = data_dir / "capytaine" / "cylinder_heave_deep_nolid.nc"
+    code, out, err = run(["check", cylinder_model, "--data", other, "--json"])
+    res = json.loads(out)
+    assert code == 1 and "SHA-256 differs" in err
+    assert "fitted on other data?" in res["failures"][0]
