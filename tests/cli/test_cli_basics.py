@@ -131,3 +131,10 @@ def test_inspect_several_files_reports_each(data_dir, semisub, tmp_path):
     assert [("error" in f) for f in files] == [False, True, False]
     assert files[2]["n_omega"] == 29 and files[0]["dofs"] == ["Heave"]
     assert "[2/3]" in err and "no such file" in err
+
+
+def test_general_options_before_the_command(tmp_path, semisub):
+    code, _, err = run(["--debug", "inspect", tmp_path / "nope.1"])
+    assert code == 3 and "Traceback" in err
+    code, _, err = run(["-q", "inspect", semisub])
+    assert code == 0 and err == ""
