@@ -233,7 +233,11 @@ def test_two_bodies_give_body_prefixed_dofs_and_the_right_entries(tmp_path):
     X = rng.normal(size=(w.size, 2, n)) + 1j * rng.normal(size=(w.size, 2, n))
     folder = tmp_path / "two"
     _write_multibody(folder, A, B, w, X, [0.0, 90.0])
+    (folder / "Mechanics").mkdir()
+    K = np.diag(np.arange(1.0, 13.0)) * 1e5
+    np.savetxt(folder / "Mechanics" / "Kh.dat", K, fmt="%15.7E")  # v3: one (6 Nbody)^2 matrix
     ds = read_expecting(read_nemoh, folder, {"asymmetry"})
+    np.testing.assert_array_equal(ds.hydrostatic_stiffness.values, K)
     assert list(ds.influenced_dof.values) == [f"body{b}__{d}" for b in (1, 2) for d in RIGID_DOFS]
     np.testing.assert_array_equal(ds.added_mass.values, A)
     np.testing.assert_array_equal(ds.radiation_damping.values, B)
@@ -242,7 +246,6 @@ def test_two_bodies_give_body_prefixed_dofs_and_the_right_entries(tmp_path):
     np.testing.assert_allclose(ds.wave_direction.values, [0.0, np.pi / 2], rtol=1e-15)
     assert ds.attrs["water_depth"] == np.inf  # DEPTH 0 = infinite
     assert ds.attrs["rho"] == 1025.0
-    assert "hydrostatic_stiffness" not in ds  # no KH files in this folder
 
 
 # ------------------------------------------------------------------ bad input

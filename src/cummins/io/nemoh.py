@@ -470,23 +470,32 @@ def _rigid_rows(cal: _Cal, names: list[str]) -> list[int]:
     return idx
 
 
+def _square_for_dofs(path: Path, n: int, nb: int, rows: list[int]) -> np.ndarray:
+    """A matrix file of size n (the DOFs) or 6·Nbody (all rigid DOFs, then selected)."""
+    m = _read_matrix(path)
+    if m.shape[0] == n:
+        return m
+    if m.shape[0] == 6 * nb and rows:
+        return m[np.ix_(rows, rows)]
+    raise FileFormatError(
+        f"expected a {n} x {n} matrix (one row per DOF of Nemoh.cal) or {6 * nb} x {6 * nb}, "
+        f"got {m.shape[0]} x {m.shape[1]}",
+        path=path,
+    )
+
+
 def _stiffness(folder: Path, cal: _Cal, names: list[str]) -> tuple[np.ndarray | None, Path | None]:
     n = len(names)
-    full = _find_path(folder, "Mechanics/Kh.dat")
-    if full is not None:
-        return _read_matrix(full, n), full
     rows = _rigid_rows(cal, names)
     nb = len(cal.bodies)
+    full = _find_path(folder, "Mechanics/Kh.dat")
+    if full is not None:
+        return _square_for_dofs(full, n, nb, rows), full
     if nb == 1:
         kh = _find_path(folder, "mesh/KH.dat", "mesh/KH_0.dat", "mesh/KH_1.dat")
         if kh is None:
             return None, None
-        m = _read_matrix(kh)
-        if m.shape[0] == n:
-            return m, kh
-        if m.shape[0] == 6 and rows:
-            return m[np.ix_(rows, rows)], kh
-        raise FileFormatError(f"expected a {n} x {n} or 6 x 6 matrix, got {m.shape}", path=kh)
+        return _square_for_dofs(kh, n, nb, rows), kh
     for first in (0, 1):
         files = [_find_path(folder, f"mesh/KH_{b + first}.dat") for b in range(nb)]
         if all(f is not None for f in files):
@@ -691,7 +700,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     M = None
     inertia = _find_path(folder, "Mechanics/Inertia.dat")
     if inertia is not None:
-        M = _read_matrix(inertia, n)
+        M = _square_for_dofs(inertia, n, len(cal.bodies), _rigid_rows(cal, names))
         if not np.any(M):
             log.info("%s: Inertia.dat is all zero; not used", inertia)
             M = None
