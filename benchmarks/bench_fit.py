@@ -2,7 +2,8 @@
 
 Run: ``.venv/bin/python benchmarks/bench_fit.py [--repeat 5]``. Prints the median wall time of
 ``cummins.fit_radiation`` with default settings (in-process, after a warm-up run that pays the
-imports), and of the ``cummins fit`` command (subprocess) when the CLI exists, next to the
+imports; CPU time beside it, since a shared machine inflates wall time), and of the
+``cummins fit`` command (subprocess) when the CLI exists, next to the
 toolbox's 7.3 s (semisub) and 12.6 s (FPSO) for ``vessel2ss`` under GNU Octave.
 """
 
@@ -42,17 +43,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
     have_cli = (ROOT / "src/cummins/cli.py").exists()
-    print(f"{'vessel':8s} {'couplings':>9s} {'in-process':>11s} {'MSS/Octave':>10s} {'ratio':>7s}"
-          f" {'cummins fit':>12s} {'ratio':>7s}")
+    print(f"{'vessel':8s} {'couplings':>9s} {'in-process':>11s} {'(CPU)':>9s} {'MSS/Octave':>10s}"
+          f" {'ratio':>7s} {'cummins fit':>12s} {'ratio':>7s}")
     for name, (path, mss, cli_args) in CASES.items():
         ds = _read(path)
         fit = cummins.fit_radiation(ds)  # warm-up (imports, caches)
-        times = []
+        times, cpu = [], []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             cummins.fit_radiation(ds)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         t = statistics.median(times)
+        tc = statistics.median(cpu)
         cli = ""
         if have_cli:
             exe = shutil.which("cummins") or ""
@@ -72,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
                 if ct:
                     c = statistics.median(ct)
                     cli = f"{c:10.3f} s {mss / c:6.1f}x"
-        print(f"{name:8s} {len(fit.couplings):9d} {t:9.3f} s {mss:8.1f} s {mss / t:6.1f}x {cli}")
+        print(f"{name:8s} {len(fit.couplings):9d} {t:9.3f} s {tc:7.3f} s {mss:8.1f} s "
+              f"{mss / t:6.1f}x {cli}")
     return 0
 
 

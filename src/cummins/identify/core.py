@@ -215,6 +215,12 @@ def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return x / norms
 
 
+def _wstack(Mc: np.ndarray, sw: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Weighted real-stacked form [w_re Re; w_im Im] (rows l of the real and imaginary parts)."""
+    shape = (-1,) + (1,) * (Mc.ndim - 1)
+    return np.concatenate([sw[0].reshape(shape) * Mc.real, sw[1].reshape(shape) * Mc.imag], axis=0)
+
+
 def _stack(Mc: np.ndarray) -> np.ndarray:
     """Real-stacked form [Re; Im] of a complex system."""
     return np.concatenate([Mc.real, Mc.imag], axis=0)
@@ -228,8 +234,8 @@ def _residues(s: np.ndarray, k: np.ndarray, sw: np.ndarray, real: np.ndarray, up
     """Real basis coefficients c minimising Σ w |K − Σ c φ(s)|² subject to Σ c φ(0) = 0."""
     Phi = _basis(s, real, upper)
     Z = _nullspace_row(_basis_at_zero(real, upper))
-    M = _stack(sw[:, None] * (Phi @ Z))
-    y = _lstsq(M, _stack(sw * k))
+    M = _wstack(Phi @ Z, sw)
+    y = _lstsq(M, _wstack(k, sw))
     c = Z @ y
     return c, Phi @ c
 
@@ -274,12 +280,23 @@ def _monomial_refit(s: np.ndarray, k: np.ndarray, sw: np.ndarray, den: np.ndarra
     n = den.size - 1
     q = np.polyval(den, s)
     V = np.stack([s**m / q for m in range(n - 1, 0, -1)], axis=1)
-    b = _lstsq(_stack(sw[:, None] * V), _stack(sw * k))
+    b = _lstsq(_wstack(V, sw), _wstack(k, sw))
     return np.concatenate([b, [0.0]])
 
 
 # --------------------------------------------------------------------------------------------
 # the fit
+
+
+def _row_weights(wt: np.ndarray, re_weights: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Square roots of the weights of the real and imaginary rows."""
+    if re_weights is None:
+        sw = np.sqrt(wt)
+        return sw, sw
+    rw = np.asarray(re_weights, dtype=float)
+    if rw.shape != (n,) or not (np.all(np.isfinite(rw)) and np.all(rw >= 0)):
+        raise FitError(f"re_weights must be {n} finite values >= 0")
+    return np.sqrt(wt * rw), np.sqrt(wt)
 
 
 def _normalise(w: np.ndarray, k: np.ndarray) -> tuple[float, float]:
@@ -295,8 +312,8 @@ def _levy(s: np.ndarray, k: np.ndarray, sw: np.ndarray, n: int) -> np.ndarray:
     # unknowns: b_1..b_{n-1} of s·P'(s) = Σ b_m s^m, and q_0..q_{n-1} of Q = s^n + Σ q_m s^m
     num_cols = np.stack([s**m for m in range(1, n)], axis=1)
     den_cols = np.stack([-k * s**m for m in range(n)], axis=1)
-    M = _stack(sw[:, None] * np.concatenate([num_cols, den_cols], axis=1))
-    x = _lstsq(M, _stack(sw * k * s**n))
+    M = _wstack(np.concatenate([num_cols, den_cols], axis=1), sw)
+    x = _lstsq(M, _wstack(k * s**n, sw))
     q = np.concatenate([[1.0], x[n - 1 :][::-1]])
     return np.roots(q)
 
@@ -338,6 +355,7 @@ def fit_rational(
     stable: bool = True,
     start: str = "levy",
     refine: bool = False,
+    re_weights: Any = None,
 ) -> RationalFit:
     """Fit K̂(s) = s P'(s)/Q(s), deg P' = n − 2, Q monic of degree n, to K(jω) (8.3.2).
 
@@ -369,6 +387,10 @@ def fit_rational(
         ``"levy"``: start from Levy's linearised fit (33)-(38); ``"poles"``: from lightly
         damped poles spread over the band (vector-fitting start); ``"both"``: run both and
         keep the lower cost (SK fixed points depend on the start).
+    re_weights
+        Extra factor per frequency on the weight of the real part, Re(K − K̂) = B − B̂ (default
+        1). Weighting B relative to its own size where it is tiny (low frequencies) keeps the
+        sign of B̂ there, which passivity needs.
     refine
         After SK, minimise the true non-linear cost (30) over the poles, the residues being
         the exact constrained least squares for each set of poles (variable projection,
@@ -405,7 +427,7 @@ def fit_rational(
     """
     if start == "both":
         kw = dict(weights=weights, max_iter=max_iter, tol=tol, cost_rtol=cost_rtol,
-                  stable=stable, refine=refine)
+                  stable=stable, refine=refine, re_weights=re_weights)
         a = fit_rational(omega, K, order, start="levy", **kw)
         b = fit_rational(omega, K, order, start="poles", **kw)
         return a if a.cost <= b.cost else b
@@ -416,8 +438,8 @@ def fit_rational(
     w_ref, alpha = _normalise(w, k)
     s = 1j * w / w_ref
     kn = alpha * k
-    sw = np.sqrt(wt)
-    norm_k = float(np.sqrt(np.sum(wt * np.abs(kn) ** 2)))
+    sw = _row_weights(wt, re_weights, w.size)
+    norm_k = float(np.linalg.norm(_wstack(kn, sw)))
 
     if start == "levy":
         with np.errstate(all="ignore"):
@@ -430,7 +452,7 @@ def fit_rational(
         raise FitError(f"start must be 'levy' or 'poles', got {start!r}")
     p = _clean_poles(p, stable)
 
-    swk = _stack(sw * kn)
+    swk = _wstack(kn, sw)
 
     def residue_fit(poles: np.ndarray):
         # the basis of these poles serves both the residue fit and the next relocation
@@ -438,9 +460,9 @@ def fit_rational(
         Phi = _basis(s, real, upper)
         Z = _nullspace_row(_basis_at_zero(real, upper))
         PZ = Phi @ Z
-        y = _lstsq(_stack(sw[:, None] * PZ), swk)
+        y = _lstsq(_wstack(PZ, sw), swk)
         c = Z @ y
-        cost = float(np.sqrt(np.sum(wt * np.abs(kn - PZ @ y) ** 2))) / norm_k
+        cost = float(np.linalg.norm(_wstack(kn - PZ @ y, sw))) / norm_k
         return cost, real, upper, c, Phi, PZ
 
     cur = residue_fit(p)
@@ -453,7 +475,7 @@ def fit_rational(
         _, real, upper, _, Phi, PZ = cur
         # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n)
         M = np.concatenate([PZ, -kn[:, None] * Phi], axis=1)
-        x = _lstsq(_stack(sw[:, None] * M), swk)
+        x = _lstsq(_wstack(M, sw), swk)
         ct = x[n - 1 :]
         # zeros of σ(s) = 1 + Σ c̃ φ(s): eigenvalues of A − b c̃ᵀ in the real realisation
         nr = real.size
@@ -518,7 +540,7 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
             _, fitted = _residues(s, kn, sw, r, u)
         except np.linalg.LinAlgError:
             return np.full(2 * s.size, 1e3)
-        return _stack(sw * (kn - fitted))
+        return _wstack(kn - fitted, sw)
 
     try:
         with np.errstate(all="ignore"):
@@ -535,13 +557,15 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
         return None
     with np.errstate(all="ignore"):
         c, fitted = _residues(s, kn, sw, r, u)
-    cost = float(np.sqrt(np.sum(wt * np.abs(kn - fitted) ** 2))) / norm_k
+    cost = float(np.linalg.norm(_wstack(kn - fitted, sw))) / norm_k
     if not (np.isfinite(cost) and np.all(np.isfinite(c))):
         return None
     return cost, r, u, c
 
 
-def refit_numerator(omega: Any, K: Any, den: Any, *, weights: Any = None) -> np.ndarray:
+def refit_numerator(
+    omega: Any, K: Any, den: Any, *, weights: Any = None, re_weights: Any = None
+) -> np.ndarray:
     """Least-squares numerator s·P'(s) (deg P' = n − 2) for a fixed denominator.
 
     Parameters
@@ -576,7 +600,7 @@ def refit_numerator(omega: Any, K: Any, den: Any, *, weights: Any = None) -> np.
     w_ref, alpha = _normalise(w, k)
     s = 1j * w / w_ref
     kn = alpha * k
-    sw = np.sqrt(wt)
+    sw = _row_weights(wt, re_weights, w.size)
     dn = den * w_ref ** -np.arange(n + 1)  # Q(s) = w_ref^n Q'(s/w_ref)
     p = np.roots(dn)
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(n, np.inf))
