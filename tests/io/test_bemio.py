@@ -275,6 +275,17 @@ def test_rho_and_ulen_for_wamit_sources(tmp_path):
                         "rho = 1000", "drop the argument")
 
 
+def test_missing_rho_can_be_passed(tmp_path):
+    d = _synthetic()
+    path = _write(tmp_path / "r.h5", **d)
+    ref = read_bemio(path)
+    with h5py.File(path, "a") as f:
+        del f["simulation_parameters/rho"]
+    expect_format_error(lambda: read_bemio(path), path, "/simulation_parameters/rho is missing",
+                        "pass rho=")
+    xr.testing.assert_identical(read_bemio(path, rho=1000.0), ref)
+
+
 # ------------------------------------------------------------------ bad input
 def _bad(case: str, tmp_path: Path):
     p = tmp_path / f"{case}.h5"

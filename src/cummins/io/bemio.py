@@ -241,17 +241,26 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             "WEC-Sim BEMIO file",
             path=p,
         )
-    code = h.string("bem_data/code").upper()
+    # early Python BEMIO files keep the code under simulation_parameters/bem_code
+    code = (h.string("bem_data/code") or h.string("simulation_parameters/bem_code")).upper()
     python_writer = h.has("bemio_information")
     w = h.finite("simulation_parameters/w", "wave frequencies [rad/s]").ravel()
     if w.size == 0 or np.any(w <= 0):
         raise FileFormatError("dataset /simulation_parameters/w must hold frequencies > 0", path=p)
     nw = w.size
-    rho_f = h.scalar("simulation_parameters/rho", "water density [kg/m^3]")
-    g_f = h.scalar("simulation_parameters/g", "gravity [m/s^2]")
+    stored_const = {}
+    for name, given, what in (("rho", rho, "water density [kg/m^3]"), ("g", g, "gravity [m/s^2]")):
+        key = f"simulation_parameters/{name}"
+        if not h.has(key) and given is not None:
+            stored_const[name] = float(given)
+        else:
+            stored_const[name] = h.scalar(key, f"{what}; or pass {name}=")
+    rho_f, g_f = stored_const["rho"], stored_const["g"]
     scaled = False
     if h.has("simulation_parameters/scaled"):
         scaled = bool(h.scalar("simulation_parameters/scaled", "0/False = normalised values"))
+    elif h.has("simulation_parameters/dimensional"):  # early Python BEMIO: True = dimensional
+        scaled = bool(h.scalar("simulation_parameters/dimensional", "True = dimensional"))
     redimensionalise_freely = code == "WAMIT" and not scaled
     rho_v, g_v = rho_f, g_f
     for name, stored, given in (("rho", rho_f, rho), ("g", g_f, g)):
