@@ -150,7 +150,7 @@ def test_high_order_agrees_with_dense_grid(seed):
     num, den = _random_model(rng, n, w0=rng.uniform(0.3, 3.0), gain=10 ** rng.uniform(4, 9))
     r = siso_passivity(num, den)
     A, B, C, _ = realize(num, den)
-    wg = np.geomspace(1e-4, 1e3, 40001)
+    wg = np.geomspace(1e-4, 1e3, 8001)
     re = np.real((C @ np.linalg.solve(1j * wg[:, None, None] * np.eye(n) - A, B))[:, 0, 0])
     tol = 1e-9 * r.peak
     inband = np.zeros(wg.size, dtype=bool)

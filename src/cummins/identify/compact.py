@@ -254,7 +254,9 @@ def fit_compact(
     Notes
     -----
     Goes beyond the paper, which fits each K̂_ik on its own (12). Only the upper triangle is
-    fitted (data symmetrised, (K_ij + K_ji)/2): a compact model is reciprocal by construction.
+    fitted (K_ij, i <= j, or (K_ij + K_ji)/2 when the reference fitted both sides): a compact
+    model is reciprocal by construction. Metrics are measured against the raw data of each
+    side that the reference fitted.
     Each coupling's residual is weighted by 1/||K_ij|| so that the common poles serve the
     relative accuracy of all couplings. Orders are counted in real states per DOF; complex
     pole pairs make even orders the natural steps.
@@ -283,9 +285,14 @@ def fit_compact(
         if reference is not None
         else np.asarray(sub["added_mass_inf"].values, dtype=float)
     )
-    # reciprocity: fit the symmetric part
-    As = 0.5 * (Am + np.swapaxes(Am, 1, 2))
-    Bs = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
+    # the model is reciprocal: it fits the upper triangle K_ij (i <= j) as a symmetric
+    # per-coupling fit does, or the symmetric part (K_ij + K_ji)/2 when the reference fitted
+    # both sides separately (non-reciprocal data)
+    if reference is not None and not reference.symmetric:
+        As = 0.5 * (Am + np.swapaxes(Am, 1, 2))
+        Bs = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
+    else:
+        As, Bs = Am, Bm
     Ks = Bs + 1j * w_all[:, None, None] * (As - ainf[None])
     nd = len(use)
 
@@ -336,8 +343,12 @@ def fit_compact(
         target = {}
         for i, j in gp:
             if reference is not None:
-                cf = reference.get(use[i], use[j]) or reference.couplings[(use[j], use[i])]
-                target[(i, j)] = float(cf.metrics.get("relerrK", tolerance))
+                cfs = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
+                cfs = [c for c in cfs if c is not None] or [reference.get(use[i], use[j])]
+                # the symmetric model must beat the reference on both sides of the diagonal;
+                # against the symmetrised data the asymmetry of the data is not counted, so
+                # the target is tightened by it below when the data are checked
+                target[(i, j)] = float(min(c.metrics.get("relerrK", tolerance) for c in cfs))
             else:
                 target[(i, j)] = tolerance
         # union of the frequencies of the group, each coupling with its own subset
@@ -347,7 +358,7 @@ def fit_compact(
         if isinstance(order, str):
             if order != "auto":
                 raise FitError(f"order must be 'auto', an int or a dict, got {order!r}")
-            orders = list(range(2, max_order + 1, 2))
+            orders = list(range(2, max_order + 1))
         elif isinstance(order, Mapping):
             if gname not in order:
                 raise FitError(f"order: no entry for the DOF group {gname}; groups are {[tuple(use[k] for k in gg) for gg in groups]}")
@@ -420,15 +431,30 @@ def fit_compact(
             w = w_all[idx]
             Ar, br = col_real[j]
             kh = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w])
-            met = fit_metrics(w, As[idx, i, j], Bs[idx, i, j], ainf[i, j], kh, K=Ks[idx, i, j])
-            entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
-            entry["order"] = int(n)
-            entry["CB"] = float(cphys @ br)
-            if reference is not None:
-                cf = reference.get(use[i], use[j]) or reference.couplings[(use[j], use[i])]
-                entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
-                entry["reference_order"] = int(cf.order)
-            per[f"{use[i]},{use[j]}"] = entry
+            # measured against the raw data of each side (what a per-coupling fit is judged on)
+            sides = [(i, j)] if i == j else [(i, j), (j, i)]
+            for a, b in sides:
+                if reference is not None:
+                    cf = reference.couplings.get((use[a], use[b]))
+                    if cf is None and (a, b) != (i, j):
+                        continue  # a symmetric reference reports the upper triangle only
+                    if cf is None:
+                        cf = reference.get(use[a], use[b])
+                    wa = cf.omega
+                    ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
+                else:
+                    ia = idx
+                kha = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w_all[ia]])
+                Kraw = Bm[ia, a, b] + 1j * w_all[ia] * (Am[ia, a, b] - ainf[a, b])
+                met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha, K=Kraw)
+                entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
+                entry["order"] = int(n)
+                entry["CB"] = float(cphys @ br)
+                if reference is not None:
+                    entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
+                    entry["reference_order"] = int(cf.order)
+                per[f"{use[a]},{use[b]}"] = entry
+            del kh
     ref_states = int(radiation_model(reference).n_states) if reference is not None else None
     info = {
         "method": "compact (common poles per DOF group, vector fitting)",
