@@ -64,11 +64,14 @@ h2 { font-size: 1.25rem; margin-top: 2rem; border-bottom: 1px solid var(--line);
      padding-bottom: .2rem; }
 h3 { font-size: 1.05rem; margin: 1.2rem 0 .4rem; }
 .muted { color: var(--muted); }
+header p, pre { overflow-wrap: anywhere; }
 table { border-collapse: collapse; margin: .5rem 0; font-variant-numeric: tabular-nums; }
 th, td { border: 1px solid var(--line); padding: .25rem .55rem; text-align: right; }
 th { background: var(--soft); }
 td:first-child, th:first-child { text-align: left; }
-table.kv td { text-align: left; }
+table.kv td { text-align: left; overflow-wrap: anywhere; }
+table.kv { max-width: 100%; }
+#couplings td { white-space: nowrap; }
 table.kv td:first-child { font-weight: 600; background: var(--soft); }
 .scroll { overflow-x: auto; }
 .ok { color: var(--ok); font-weight: 600; }
@@ -226,9 +229,9 @@ def _couplings_table(fit: RadiationFit) -> str:
 
 
 def _kv(rows: list[tuple[str, str]]) -> str:
-    return '<table class="kv">' + "".join(
+    return '<div class="scroll"><table class="kv">' + "".join(
         f"<tr><td>{_e(k)}</td><td>{v}</td></tr>" for k, v in rows
-    ) + "</table>"
+    ) + "</table></div>"
 
 
 def _data_summary(hydro: Any, fit: RadiationFit) -> str:
