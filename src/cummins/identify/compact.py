@@ -216,6 +216,7 @@ def fit_compact(
     iterations: int = 30,
     band: tuple[float, float] | None = None,
     dofs: Sequence[str] | None = None,
+    reference_factor: float = 1.0,
 ) -> RadiationModel:
     """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
 
@@ -241,6 +242,9 @@ def fit_compact(
         (ω_min, ω_max) [rad/s] of the data used when there is no reference.
     dofs
         DOFs to model (default all).
+    reference_factor
+        With a reference, ``"auto"`` aims at ``reference_factor`` × the reference's relerrK
+        per coupling (< 1 leaves room for a later passivity enforcement).
 
     Returns
     -------
@@ -348,7 +352,9 @@ def fit_compact(
                 # the symmetric model must beat the reference on both sides of the diagonal;
                 # against the symmetrised data the asymmetry of the data is not counted, so
                 # the target is tightened by it below when the data are checked
-                target[(i, j)] = float(min(c.metrics.get("relerrK", tolerance) for c in cfs))
+                target[(i, j)] = reference_factor * float(
+                    min(c.metrics.get("relerrK", tolerance) for c in cfs)
+                )
             else:
                 target[(i, j)] = tolerance
         # union of the frequencies of the group, each coupling with its own subset

@@ -349,7 +349,7 @@ def fit_rational(
     order: int,
     *,
     weights: Any = None,
-    max_iter: int = 30,
+    max_iter: int = 20,
     tol: float = 1e-10,
     cost_rtol: float = 1e-4,
     stable: bool = True,

@@ -173,6 +173,13 @@ def trend_start(omega: Any, added_mass: Any, *, fraction: float = TREND_FRACTION
     return a if np.isfinite(a) else float(A[-1])
 
 
+def data_starts(omega: Any, added_mass: Any) -> list[float]:
+    """Starting values of the A∞ search from the data alone: A(ω_max) and the a + c/ω² trend."""
+    w = np.asarray(omega, dtype=float)
+    A = np.asarray(added_mass, dtype=float)
+    return [float(A[np.argmax(w)]), trend_start(w, A)]
+
+
 def estimate_ainf(
     omega: Any,
     added_mass: Any,
@@ -242,7 +249,7 @@ def estimate_ainf(
     scale = float(np.abs(A).max()) or 1.0
     K0 = _kernel(w, A, B, 0.0)
     if starts is None:
-        starts = [float(A[-1]), trend_start(w, A)]
+        starts = data_starts(w, A)
     starts = [float(s) for s in np.atleast_1d(np.asarray(starts, dtype=float))]
     # starts closer than 1e-6 max|A| lead to the same end point
     uniq: list[float] = []
@@ -330,6 +337,13 @@ def ainf_sensitivity(
         Other orders to try (default n + 1, n + 2, those the data can determine).
     band_cuts
         Fractions f: the estimate at order n is repeated on ω ≤ (1 − f) ω_max.
+
+    Notes
+    -----
+    Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`), keeping
+    the lowest-cost end point: J(a∞) can have several stationary points when the data do not
+    pin A∞ down, and starting only from Â∞ would report the local stability of one of them as
+    if it were the uncertainty of A∞.
     spread_tolerance
         Relative spread up to which A∞ is called well determined.
 
@@ -352,7 +366,8 @@ def ainf_sensitivity(
     for m in orders:
         if 2 * int(m) >= 2 * w.size:
             continue
-        e = estimate_ainf(w, A, B, int(m), weights=wt, starts=[ainf], max_iter=max_iter, tol=LOOP_TOL)
+        e = estimate_ainf(w, A, B, int(m), weights=wt, starts=[ainf, *data_starts(w, A)],
+                          max_iter=max_iter, tol=LOOP_TOL)
         variants.append({"order": int(m), "omega_max": float(w.max()), "ainf": e.ainf})
     for f in band_cuts:
         hi = (1.0 - float(f)) * float(w.max())
@@ -361,7 +376,7 @@ def ainf_sensitivity(
             continue
         e = estimate_ainf(
             w[keep], A[keep], B[keep], n, weights=None if wt is None else wt[keep],
-            starts=[ainf], max_iter=max_iter, tol=LOOP_TOL,
+            starts=[ainf, *data_starts(w[keep], A[keep])], max_iter=max_iter, tol=LOOP_TOL,
         )
         variants.append({"order": n, "omega_max": float(w[keep].max()), "ainf": e.ainf})
     vals = np.array([v["ainf"] for v in variants])
@@ -405,7 +420,7 @@ def _select_order_joint(
     weights: Any,
     max_iter: int,
     passive: bool,
-    patience: int = 4,
+    patience: int = 6,
     min_gain: float = 0.05,
 ) -> tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]], dict[str, Any]]:
     """Order selection (8.3.3) with A∞ estimated at every order.
@@ -413,7 +428,9 @@ def _select_order_joint(
     Each order is judged by :func:`cummins.identify.order.judge_order` on K(jω; Â∞(n)) with the
     same rule as the A∞-known fit (R²A and R²B ≥ r2_min, relerrK ≤ tolerance, stable, peak
     guard, passive model for diagonals). The lowest accepted order wins; otherwise the best
-    judged one. The curve records Â∞ at every judged order.
+    judged one. The curve records Â∞ at every judged order. The plateau stop waits 6 orders
+    instead of 4: relerrK is measured against K(jω; Â∞(n)), which moves with n, so the curve is
+    noisier (semisub heave: 0.057 at n = 7, four orders without gain, then < 0.01).
     """
     npts = omega.size
     common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive)
@@ -428,7 +445,7 @@ def _select_order_joint(
         row["ainf_converged"] = est.converged
         return est, (rf, num, den), row
 
-    starts = [float(A[-1]), trend_start(omega, A)]
+    starts = data_starts(omega, A)
     if not isinstance(order, str):
         n = check_order(order, npts)
         if 2 * n >= 2 * npts:

@@ -72,7 +72,7 @@ def judge_order(
     n: int,
     *,
     weights: Any = None,
-    max_iter: int = 30,
+    max_iter: int = 20,
     tolerance: float = 0.01,
     r2_min: float = 0.99,
     passive: bool = False,
@@ -127,7 +127,7 @@ def judge_order(
         )
 
     best = candidate(weights)
-    if passive and best["enforced"] and not best["accepted"]:
+    if passive and best["enforced"] and not best["accepted"] and best["m"]["relerrK"] <= 3 * tolerance:
         # Enforcement with the poles kept can cost more than the tolerance; poles located with
         # the weighting of (46) (1/ω², more weight where B is small and violations start) or
         # 1/ω often admit a passive numerator that fits (semisub 44 at n = 12: 1.7 % -> 0.7 %).
@@ -173,7 +173,7 @@ def select_order(
     tolerance: float = 0.01,
     r2_min: float = 0.99,
     weights: Any = None,
-    max_iter: int = 30,
+    max_iter: int = 20,
     patience: int = 6,
     min_gain: float = 0.05,
     passive: bool = False,
@@ -265,9 +265,9 @@ def select_order(
         if passive:
             # what leaves fit_radiation is the passive model: judge the best few after
             # enforcement, not before (FPSO 44: 1.3 % raw became 3.5 % once passive)
-            for c in sorted(strict, key=lambda c: c["err"])[:3] + sorted(
+            for c in sorted(strict, key=lambda c: c["err"])[:2] + sorted(
                 relaxed, key=lambda c: c["err"]
-            )[:3]:
+            )[:2]:
                 _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
         bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
         br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None

@@ -161,7 +161,7 @@ def fit_coupling(
     wild_points: Any = "auto",
     passivity: str = "diagonal",
     weights: Any = None,
-    max_iter: int = 30,
+    max_iter: int = 20,
     refine: bool = False,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
@@ -252,7 +252,7 @@ def fit_radiation(
     passivity: str = "diagonal",
     weights: Any = None,
     symmetric: bool | None = None,
-    max_iter: int = 30,
+    max_iter: int = 20,
     refine: bool = False,
     negligible: float = NEGLIGIBLE_COUPLING,
 ) -> RadiationFit:
