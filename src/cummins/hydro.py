@@ -257,8 +257,8 @@ def _zero_mask(ds: xr.Dataset, tol: float) -> np.ndarray:
             if zero[i, i] or zero[j, j]:
                 zero[i, j] = True
                 continue
-            za = amax[i, j] <= tol * np.sqrt(a[i] * a[j])
-            zb = bmax[i, j] <= tol * np.sqrt(b[i] * b[j])
+            za = amax[i, j] <= tol * np.sqrt(a[i]) * np.sqrt(a[j])
+            zb = bmax[i, j] <= tol * np.sqrt(b[i]) * np.sqrt(b[j])
             zero[i, j] = bool(za and zb)
     return zero
 
@@ -280,7 +280,8 @@ def check_hydro(
     w = ds[DIM_OMEGA].values
     for var in ("added_mass", "radiation_damping"):
         M = ds[var].values
-        scale = np.sqrt(np.outer(_diag_scale(M), _diag_scale(M)))
+        d = np.sqrt(_diag_scale(M))  # sqrt first: no overflow for huge values
+        scale = np.outer(d, d)
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.abs(M - np.swapaxes(M, 1, 2)).max(axis=0) / scale
         rel = np.where(np.isfinite(rel), rel, 0.0)
