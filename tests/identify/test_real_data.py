@@ -72,7 +72,7 @@ def _load_capytaine(path):
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="barge heave (2.3 %) and roll (3.7 %) miss 2 %: their wiggles at 2.2-2.6 rad/s are "
+    reason="barge heave (2.3 %) and roll (3.7-4.1 %) miss 2 %: their wiggles at 2.2-2.6 rad/s are "
     "fitted best by an unstable pole pair (0.4 %), i.e. not causal with the given A∞; a joint "
     "estimate moves A∞33 by -0.44 % and reaches 1.7 % (roll 2.5 %)",
     strict=False,
