@@ -555,9 +555,16 @@ def _kernel_on_grid(
             "simulate_convolution: pass hydrodynamic data (a Dataset) or K(t) (a DataArray from "
             f"retardation_function), got {type(hydro_or_kernel).__name__}"
         )
-    # truncate where every K_ij has decayed below tolerance x its own peak, for good
-    peak = np.abs(K).max(axis=0)
-    live = np.abs(K) > tolerance * np.where(peak > 0, peak, np.inf)[None]
+    # Couplings that are identically zero by the hull's symmetry (hydro.coupling_nonzero) are
+    # BEM noise: drop them, as the fit does. The rest is truncated where every K_ij has decayed
+    # below tolerance x sqrt(peak_ii peak_jj) for good (scaled by the diagonals, so that a
+    # coupling that is small everywhere does not keep the whole kernel alive).
+    if isinstance(hydro_or_kernel, xr.Dataset) and "coupling_nonzero" in hydro_or_kernel:
+        nz = hydro_or_kernel["coupling_nonzero"].sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs}).values
+        K = K * np.asarray(nz, dtype=bool)[None]
+    dpk = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
+    scale = np.sqrt(np.outer(dpk, dpk))
+    live = np.abs(K) > tolerance * np.where(scale > 0, scale, np.inf)[None]
     idx = np.nonzero(live.any(axis=(1, 2)))[0]
     keep = int(idx[-1]) + 1 if idx.size else 1
     keep = max(keep, 2)
@@ -579,7 +586,7 @@ def simulate_convolution(
     force: Any = None,
     x0: Any = None,
     v0: Any = None,
-    tail: bool = False,
+    tail: bool = True,
     kernel_tolerance: float = KERNEL_TOLERANCE,
     kernel_duration: float | None = None,
 ) -> xr.Dataset:
@@ -600,7 +607,10 @@ def simulate_convolution(
     force, x0, v0
         As in :func:`simulate` (the force is sampled; linear between samples).
     tail
-        Use the asymptotic tail (29) in K(t).
+        Use the asymptotic tail (29) in K(t) (default). Without it, a damping that is still
+        B(Ω) ≠ 0 at the last frequency is cut off, and K(t) carries the ripple
+        (2/π) B(Ω) sin(Ωt)/t of (27) that decays only like 1/t (barge roll: still 1e-3 of its
+        peak after 260 s), so the kernel cannot be truncated early.
     kernel_tolerance
         K(t) is truncated after the last time any K_ij(t) exceeds this fraction of its peak.
     kernel_duration
