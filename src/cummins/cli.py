@@ -184,15 +184,32 @@ def _collect_warnings(con: _Console, *, drop: tuple[type[Warning], ...] = ()) ->
             con.warn(msg)
 
 
+#: Reader options: recorded in a run config's [input] table, since they change the data.
+READER_OPTIONS = ("format", "rho", "g", "ulen")
+
+
+def _reader_kwargs(args: argparse.Namespace, cfg: Mapping[str, Any] | None = None
+                   ) -> dict[str, Any]:
+    """read_hydro options from the command line, else from the config's [input] table."""
+    inp = dict((cfg or {}).get("input", {}))
+    kw = {}
+    for k in READER_OPTIONS:
+        v = getattr(args, k, None)
+        if v is None and k in ("rho", "g", "ulen"):
+            v = inp.get(k)
+        if v is not None:
+            kw[k] = v
+    return kw
+
+
 def _read_hydro(path: str | Path, args: argparse.Namespace, con: _Console, *,
-                drop_data_warnings: bool = False) -> Any:
+                drop_data_warnings: bool = False, cfg: Mapping[str, Any] | None = None) -> Any:
     from .errors import HydroDataWarning
 
     read_hydro = _api("read_hydro")
 
     p = _check_input(path)
-    kw = {k: getattr(args, k, None) for k in ("format", "rho", "g", "ulen")}
-    kw = {k: v for k, v in kw.items() if v is not None}
+    kw = _reader_kwargs(args, cfg)
     con.progress(f"reading {p}")
     drop = (HydroDataWarning,) if drop_data_warnings else ()
     with _collect_warnings(con, drop=drop):
@@ -379,11 +396,16 @@ def _with_source(fit: Any, source: Path, hydro: Any) -> Any:
     return dataclasses.replace(fit, source=src) if changed else fit
 
 
-def _save_config(path: str | Path, fit: Any, force: bool,
+def _save_config(path: str | Path, fit: Any, force: bool, args: argparse.Namespace,
+                 cfg: Mapping[str, Any] | None = None,
                  extra: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
     from .config import fit_config, write_config
 
-    return write_config(fit_config(fit, extra=extra), path, overwrite=force)
+    run = fit_config(fit, extra=extra)
+    reader = {k: v for k, v in _reader_kwargs(args, cfg).items() if k != "format"}
+    if reader:
+        run.setdefault("input", {}).update(reader)
+    return write_config(run, path, overwrite=force)
 
 
 def _coupling_rows(fit: Any) -> list[dict[str, Any]]:
@@ -574,13 +596,13 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
     out = _check_output(args.output, args.force)
     if args.save_config:
         _check_output(args.save_config, args.force)
-    hydro = _read_hydro(path, args, con)
+    hydro = _read_hydro(path, args, con, cfg=cfg)
     kw = _fit_kwargs(args, hydro, cfg)
     fit = _do_fit(hydro, kw, con, path)
     write_model(fit, out, overwrite=args.force)
     con.progress(f"wrote {out}")
     if args.save_config:
-        _save_config(args.save_config, fit, args.force)
+        _save_config(args.save_config, fit, args.force, args, cfg)
         con.progress(f"wrote {args.save_config}")
     if args.json:
         _print_json(con, _fit_summary(fit, {"model_file": str(out)}))
@@ -976,10 +998,10 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
         hydro = _hydro_for_model(fit, args, con)
     else:
         path = _input_from_config(args, cfg, con)
-        hydro = _read_hydro(path, args, con)
+        hydro = _read_hydro(path, args, con, cfg=cfg)
         fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path)
     if args.save_config:
-        _save_config(args.save_config, fit, args.force)
+        _save_config(args.save_config, fit, args.force, args, cfg)
     _write_one_report(hydro, fit, out, args, con)
     if args.json:
         _print_json(con, _fit_summary(fit, {"report": str(out)}))
@@ -1022,7 +1044,7 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     summaries = []
     for k, (f, out) in enumerate(zip(files, outs, strict=True), 1):
         con.progress(f"[{k}/{len(files)}] {f}")
-        hydro = _read_hydro(f, args, con)
+        hydro = _read_hydro(f, args, con, cfg=cfg)
         fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, Path(f))
         _write_one_report(hydro, fit, out, args, con)
         summaries.append(_fit_summary(fit, {"report": str(out)}))
@@ -1074,11 +1096,11 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
     steps: dict[str, Any] = {}
     written: list[str] = []
     with resources.as_file(example_path()) as src:
-        hydro = _read_hydro(src, args, con)
+        hydro = _read_hydro(src, args, con, cfg=cfg)
         kw = _fit_kwargs(args, hydro, cfg)
         fit = _do_fit(hydro, kw, con, src)
         write_model(fit, outdir / names["model"], overwrite=True)
-        _save_config(outdir / names["config"], fit, True)
+        _save_config(outdir / names["config"], fit, True, args, cfg)
         written += [names["model"], names["config"]]
         _api("write_hydrodyn_ss")(fit, outdir / names["hydrodyn"], overwrite=True)
         written.append(names["hydrodyn"])

@@ -287,8 +287,10 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
     """The run configuration that repeats ``fit`` (a RadiationFit) exactly.
 
     Records the input (file, format, SHA-256), every option of the fit, the A∞ mode actually
-    used (``"auto"`` resolved to ``"data"`` or ``"estimate"``) and the order chosen for each
-    coupling, so that the repeated run skips the order search and gives the same models.
+    used (``"auto"`` resolved to ``"data"`` or ``"estimate"``), the order chosen for each
+    coupling and the data points each coupling dropped (``[fit.wild_points]``, frequencies in
+    rad/s), so that the repeated run skips the order search and the wild-point search and
+    gives the same models.
     """
     src = dict(fit.source)
     options = dict(fit.options)
@@ -299,6 +301,13 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
         options = {k: v for k, v in options.items() if k in known}
     if options.get("ainf", "auto") == "auto":
         options["ainf"] = fit.ainf_mode
+    if known is None or "wild_points" in known:
+        # The automatic wild-point test judges the models of the order search, so with the
+        # orders pinned it could drop other points: pin the points each coupling dropped.
+        options["wild_points"] = {
+            coupling_key(i, j): [float(w) for w, _ in c.dropped]
+            for (i, j), c in fit.couplings.items()
+        }
     return run_config(
         input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
         fit_options=options, orders={k: c.order for k, c in fit.couplings.items()}, extra=extra,

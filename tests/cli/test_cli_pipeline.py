@@ -470,3 +470,26 @@ def test_check_against_the_data(cylinder_model, data_dir):
     res = json.loads(out)
     assert code == 1 and "SHA-256 differs" in err
     assert "fitted on other data?" in res["failures"][0]
+
+
+def test_saved_config_repeats_wild_points(data_dir, tmp_path):
+    # FPSO: irregular frequencies above ~3.2 rad/s and a model-based wild point in sway at
+    # 2.71 rad/s that the order search finds (DESIGN.md); pinned orders alone would not repeat
+    # the latter, so the config pins the dropped points too
+    fpso = data_dir / "mss" / "fpso" / "fpso.1"
+    code, out, err = run(["fit", fpso, "--rho", "1025", "--couplings", "22", "33",
+                          "-o", tmp_path / "a.nc", "--save-config", tmp_path / "run.toml", "-q"])
+    assert code == 0, err
+    cfg = tomllib.loads((tmp_path / "run.toml").read_text())
+    a = cummins.read_model(tmp_path / "a.nc")
+    for key, c in a.couplings.items():
+        assert cfg["fit"]["wild_points"][",".join(key)] == [w for w, _ in c.dropped]
+    assert cfg["input"]["rho"] == 1025.0  # reader options are choices of the run too
+    code, _, err = run(["fit", "--config", tmp_path / "run.toml",
+                        "-o", tmp_path / "b.nc", "-q"])
+    assert code == 0, err
+    b = cummins.read_model(tmp_path / "b.nc")
+    for key in a.couplings:
+        np.testing.assert_array_equal(a[key].num, b[key].num)
+        np.testing.assert_array_equal(a[key].den, b[key].den)
+        assert [w for w, _ in a[key].dropped] == [w for w, _ in b[key].dropped]
