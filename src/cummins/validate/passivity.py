@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import logging
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -1182,6 +1183,28 @@ def enforce_passivity(
     before = check_passivity(model0, rtol=rtol)
     nd = len(dofs)
     index = {d: k for k, d in enumerate(dofs)}
+    if fit is not None and not before.passive:
+        # only the decoupled groups that violate are changed: the others keep their residues
+        bad = set().union(*(set(b) for b in before.band_dofs))
+        keep = {k: cf for k, cf in fit.couplings.items() if not (k[0] in bad and k[1] in bad)}
+        if keep:
+            from dataclasses import replace as _replace
+
+            sub = _replace(fit, couplings={k: cf for k, cf in fit.couplings.items() if k not in keep})
+            r = enforce_passivity(
+                sub, hydro, max_iter=max_iter, margin=margin, rtol=rtol,
+                project_data=project_data, on_failure=on_failure,
+            )
+            merged = _replace(r.fit, couplings={**keep, **r.fit.couplings})
+            cost = dict(_costs_unchanged(keep, hydro, fit))
+            cost.update(r.cost)
+            after = check_passivity(merged, rtol=rtol) if r.changed else before
+            model1 = _with_passive(_as_model(merged), after, extra={
+                "mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
+            return PassivityEnforcement(
+                model1, merged, before, after, cost, r.data_passive, r.data_min_eig,
+                r.iterations, r.changed,
+            )
 
     # ---- data
     data = None
@@ -1329,14 +1352,19 @@ def enforce_passivity(
     rows: list[np.ndarray] = []
     rhs: list[float] = []
 
+    # DOFs that some coupling touches (a DOF without any is K̂ = 0 there: Φ = 0 is allowed)
+    act = np.array(sorted({k for g in groups for t in g.terms for k in t}), dtype=int)
+
     def cuts_at(x: np.ndarray, wpts: np.ndarray) -> None:
         for w in wpts:
             K, bases = _khat(groups, x, nd, float(w))
             Ks = scale[:, None] * K * scale[None, :]
+            Ks = Ks[np.ix_(act, act)]
             lam, V = np.linalg.eigh(Ks + Ks.conj().T)
             shape = min(1.0, (w / wlo) ** 2, (whi / w) ** 2)
             for k in np.flatnonzero(lam < margin * shape)[:3]:
-                u = scale * V[:, k]
+                u = np.zeros(nd, dtype=complex)
+                u[act] = scale[act] * V[:, k]
                 row = np.zeros(nvar)
                 for g, o, b in zip(groups, off, bases):
                     coef = sum(np.conj(u[i]) * u[j] for i, j in g.terms)
@@ -1357,11 +1385,12 @@ def enforce_passivity(
                 for i, j in g.terms:
                     Lm[i, j] += v @ c
                     Lm[j, i] += v @ c
-            Ls = scale[:, None] * Lm * scale[None, :]
+            Ls = (scale[:, None] * Lm * scale[None, :])[np.ix_(act, act)]
             lam, V = np.linalg.eigh(Ls)
             ref = margin / whi**2 if which == "low" else margin * wlo**2
             for k in np.flatnonzero(lam < ref):
-                u = scale * V[:, k]
+                u = np.zeros(nd)
+                u[act] = scale[act] * V[:, k]
                 row = np.zeros(nvar)
                 for g, o, v in zip(groups, off, vecs):
                     coef = sum(u[i] * u[j] for i, j in g.terms)
@@ -1435,6 +1464,18 @@ def enforce_passivity(
         )
     model1 = _with_passive(model1, after, extra={"mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
     return PassivityEnforcement(model1, new_fit, before, after, cost, data_passive, data_min, it, True)
+
+
+def _costs_unchanged(keep: Mapping, hydro: Any, fit: Any) -> dict[str, dict[str, float]]:
+    out = {}
+    for (i, j), cf in keep.items():
+        r = float(cf.metrics.get("relerrK", np.nan))
+        out[f"{i},{j}"] = (
+            {"relerrK_before": r, "relerrK_after": r, "ratio": 1.0}
+            if hydro is not None
+            else {"relative_change": 0.0}
+        )
+    return out
 
 
 def _match_omega(wd: np.ndarray, wf: np.ndarray, key: Any) -> np.ndarray:
@@ -1549,17 +1590,129 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
     return replace(fit, couplings=new)
 
 
-def enforce_radiation_passivity(fit: Any, hydro: Any = None, **kwargs: Any) -> Any:
+def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: float) -> dict:
+    """CouplingFits of ``group`` re-fitted with common poles (:func:`~cummins.identify.compact.fit_compact`)."""
+    from dataclasses import replace
+
+    from ..identify.compact import fit_compact
+    from ..validate.metrics import fit_metrics
+
+    m = fit_compact(hydro, reference=fit, dofs=list(group), reference_factor=factor)
+    idx = {d: k for k, d in enumerate(m.dofs)}
+    ginfo = m.info["groups"][0]
+    poles = np.array([complex(a, b) for a, b in ginfo["poles"]])
+    full = np.concatenate([poles, np.conj(poles[poles.imag != 0])])
+    den = np.real(np.poly(full))
+    wd, Kd, Ad, Bd = _data_kernel(hydro, tuple(m.dofs), None)
+    out = {}
+    for key, cf in fit.couplings.items():
+        if key[0] not in idx or key[1] not in idx:
+            continue
+        i, j = idx[key[0]], idx[key[1]]
+        s0, s1 = m.blocks[(key[0], key[1])]
+        A = m.A[s0:s1, s0:s1].copy()
+        b = m.B[s0:s1, j].copy()
+        c = m.C[i, s0:s1].copy()
+        num = _num_of(A, b, c, den)
+        num[-1] = 0.0
+        sel = _match_omega(wd, cf.omega, key)
+        kh = _response(A, b[:, None], c[None, :], cf.omega)[:, 0, 0]
+        ainf = float(fit.added_mass_inf[fit.dofs.index(key[0]), fit.dofs.index(key[1])])
+        K = Bd[sel, i, j] + 1j * wd[sel] * (Ad[sel, i, j] - ainf)
+        met = fit_metrics(cf.omega, Ad[sel, i, j], Bd[sel, i, j], ainf, kh, K=K)
+        info = dict(cf.info)
+        info["compact"] = {"group": list(group), "order": int(ginfo["order"]),
+                           "relerrK_per_coupling_fit": float(cf.metrics.get("relerrK", np.nan))}
+        out[key] = replace(
+            cf, order=int(den.size - 1), num=num, den=den, A=A, B=b[:, None], C=c[None, :],
+            D=np.zeros((1, 1)), stable=True, metrics=met,
+            passive=(siso_passivity_ss(A, b[:, None], c[None, :]).passive if cf.is_diagonal else None),
+            info=info, order_selection={},
+        )
+    return out
+
+
+def enforce_radiation_passivity(
+    fit: Any, hydro: Any = None, *, max_cost: float = 1.1, compact: bool = True, **kwargs: Any
+) -> Any:
     """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
 
-    Calls :func:`enforce_passivity` and returns its ``fit``; each changed coupling carries
-    ``info["mimo_passivity"]`` = {relerrK_before, relerrK_after, ratio}. Raises
-    :class:`~cummins.errors.FitError` when no passive model exists with the fitted poles.
-    Options (``max_iter``, ``margin``, ``rtol``, ``project_data``) are those of
-    :func:`enforce_passivity`.
+    1. The residues of the given couplings are changed as little as possible
+       (:func:`enforce_passivity`).
+    2. Where that costs more than ``max_cost`` × the relerrK of a coupling of a group of
+       coupled DOFs (and ``compact`` and ``hydro`` are given), the group is re-fitted with
+       common poles (:func:`cummins.identify.compact.fit_compact`, at least as accurate as the
+       per-coupling fits) and that model is made passive instead; per group, the variant whose
+       worst relerrK ratio against the original fit is smaller is kept.
+
+    Every coupling returned carries ``info["mimo_passivity"]`` (relerrK before/after of the
+    enforcement step it went through) and, if re-fitted, ``info["compact"]``. The result is
+    certified by :func:`check_passivity`. Raises :class:`~cummins.errors.FitError` when no
+    passive model is found. Other options go to :func:`enforce_passivity`.
+
+    Notes
+    -----
+    Why the fallback: at low frequency the damping matrix of a body is close to singular
+    (one radiated wave pattern dominates; semisub surge–pitch: λ_min(B) ~ 1e-6…1e-11 of the
+    diagonal scale below 0.6 rad/s), so per-coupling fit errors of ~1e-3 make K̂ + K̂^H
+    indefinite there, and with each coupling's poles fixed the residues cannot correct that
+    without changing the fit near the peak (measured on the semisub: relerrK × 2.5–6). With
+    common poles the same correction is nearly free.
     """
+    from dataclasses import replace
+
     from ..models import RadiationFit
 
     if not isinstance(fit, RadiationFit):
         raise ModelError(f"enforce_radiation_passivity: expected a RadiationFit, got {type(fit).__name__}")
-    return enforce_passivity(fit, hydro, on_failure="raise", **kwargs).fit
+    base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
+    res_a = enforce_passivity(fit, hydro, on_failure="raise", **kwargs)
+    if not res_a.changed:
+        return fit
+
+    def ratios(newfit: Any) -> dict:
+        out = {}
+        for k, cf in newfit.couplings.items():
+            b = base[k]
+            a = float(cf.metrics.get("relerrK", np.nan))
+            out[k] = a / b if b > 0 else (1.0 if a == 0 else np.inf)
+        return out
+
+    ra = ratios(res_a.fit) if hydro is not None else {k: 1.0 for k in fit.couplings}
+    comps = [c for c in res_a.report_before.components if len(c) > 1]
+    bad = [c for c in comps if any(ra[k] > max_cost for k in fit.couplings if k[0] in c and k[1] in c)]
+    if not (compact and hydro is not None and bad):
+        return res_a.fit
+    chosen = dict(res_a.fit.couplings)
+    best = {grp: max(ra[k] for k in fit.couplings if k[0] in grp and k[1] in grp) for grp in bad}
+    # common poles with some accuracy to spare (the enforcement spends part of it)
+    for factor in (0.5, 0.25):
+        todo = [g for g in bad if best[g] > max_cost]
+        if not todo:
+            break
+        new = dict(fit.couplings)
+        for grp in todo:
+            try:
+                new.update(_compact_couplings(fit, hydro, grp, factor))
+            except (FitError, ModelError) as exc:  # keep the residue-only result for this group
+                log.info("enforce_radiation_passivity: compact refit of %s failed: %s", grp, exc)
+        fit_b = replace(fit, couplings=new)
+        try:
+            res_b = enforce_passivity(fit_b, hydro, on_failure="raise", **kwargs)
+        except FitError as exc:
+            log.info("enforce_radiation_passivity: compact variant not made passive: %s", exc)
+            continue
+        fb = res_b.fit if res_b.changed else fit_b
+        rb = ratios(fb)
+        for grp in todo:
+            keys = [k for k in fit.couplings if k[0] in grp and k[1] in grp]
+            worst = max(rb[k] for k in keys)
+            if worst < best[grp]:
+                best[grp] = worst
+                for k in keys:
+                    chosen[k] = fb.couplings[k]
+    out = replace(fit, couplings=chosen)
+    rep = check_passivity(out)
+    if not rep.passive:  # cannot happen: passivity is decided per decoupled group
+        raise FitError(f"enforce_radiation_passivity: the combined model is not passive ({rep.bands})")
+    return out
