@@ -226,3 +226,24 @@ def test_constraint_exact_not_truncated():
     tail = evaluate(est.fit.num, est.fit.den, w) / (1j * w)
     # |K̂/(jω)| ~ num[0]/ω² at high frequency: relative degree exactly one
     np.testing.assert_allclose(np.abs(tail) * w**2, abs(est.fit.num[0]), rtol=1e-3)
+
+
+def test_wild_added_mass_at_the_lowest_frequency_is_dropped():
+    # ShipX-like: A at the lowest frequency 40 % off. In K the error is multiplied by ω (small
+    # there), so it must be found in the Ã space; with it dropped the truth comes back.
+    A, B = _data()
+    A = A.copy()
+    A[0] *= 0.6
+    n = OMEGA.size
+    AA, BB = np.zeros((n, 1, 1)), np.zeros((n, 1, 1))
+    AA[:, 0, 0], BB[:, 0, 0] = A, B
+    hydro = build_hydro(OMEGA, AA, BB, ["Heave"])
+    # at the true order the model cannot bend to the wild point, which then stands out
+    fit = fit_coupling_joint(hydro, "Heave", "Heave", order=6)
+    assert [w for w, _ in fit.dropped] == [OMEGA[0]]
+    assert "wild point" in fit.dropped[0][1]
+    assert fit.added_mass_inf == pytest.approx(TRUE_AINF, rel=1e-8)
+    assert fit.metrics["R2A"] >= 0.99 and fit.passive
+    # with the order free, extra poles may absorb it instead; A∞ must not suffer either way
+    free = fit_coupling_joint(hydro, "Heave", "Heave")
+    assert free.added_mass_inf == pytest.approx(TRUE_AINF, rel=1e-6)

@@ -130,8 +130,8 @@ def test_semisub_well_determined_diagonals_are_right(semisub):
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="measured relerrK against the true-A∞ K: surge 2.3 % (A∞ +3.0 %, flagged poorly "
-    "determined); all other diagonals <= 2 %",
+    reason="measured relerrK against the true-A∞ K: surge 2.3 % (A∞ +3.0 %) and yaw 2.6 % "
+    "(A∞ -2.3 %), both flagged poorly determined (spread 8.5 %); the others <= 1 %",
 )
 def test_semisub_relerrK_against_true_K(semisub):
     hydro, truth, names, rfit = semisub
@@ -209,3 +209,77 @@ def test_barge_surge_sway_yaw_within_one_percent(barge):
     for d in ("Surge", "Sway", "Yaw"):
         k = names.index(d)
         assert _rel(rfit.get(d, d).added_mass_inf, truth[k, k]) < 0.01, d
+
+
+@pytest.fixture(scope="module")
+def supply(data_dir):
+    hydro = _read(data_dir / "mss" / "supply" / "supply.mat")
+    assert "added_mass_inf" not in hydro  # ShipX strip theory: no A∞ at all
+    return hydro, fit_radiation(hydro)  # ainf="auto" must estimate
+
+
+@pytest.mark.slow
+def test_supply_every_coupling_gets_a_model_and_an_ainf(supply):
+    hydro, rfit = supply
+    assert rfit.ainf_mode == "estimate"
+    names = [str(d) for d in hydro["influenced_dof"].values]
+    fitted = {tuple(sorted(k, key=names.index)) for k in rfit.couplings}
+    want = {tuple(sorted(k, key=names.index)) for k in cummins.nonzero_couplings(hydro)}
+    assert fitted == want
+    for fit in rfit.couplings.values():
+        assert fit.ainf_estimated and np.isfinite(fit.added_mass_inf)
+        assert fit.stable, fit.key
+        if fit.is_diagonal:
+            assert fit.passive, fit.key
+        # issue 4: R²A and R²B >= 0.99 on the data band (the fitted points; the dropped ones
+        # are listed with their reasons in fit.dropped)
+        assert fit.metrics["R2A"] >= 0.99 and fit.metrics["R2B"] >= 0.99, fit.key
+    M = added_mass_inf_matrix(rfit)
+    assert check_added_mass_inf(M, names)["positive_definite"]
+    np.testing.assert_array_equal(M, M.T)
+
+
+@pytest.fixture(scope="module")
+def two_cylinders(data_dir):
+    hydro, truth = _hide(_read(data_dir / "capytaine" / "two_cylinders_deep.nc"))
+    names = [str(d) for d in hydro["influenced_dof"].values]
+    B = hydro["radiation_damping"].values
+    peak = np.abs(B).max(axis=0)
+    d = np.sqrt(np.outer(np.diag(peak), np.diag(peak)))
+    # the diagonals and the strongly coupled pairs (max|B_ij| / sqrt(max B_ii max B_jj) >= 0.3,
+    # README: up to 0.75): all 100 non-zero couplings take minutes
+    pairs = [
+        (a, b) for a, b in cummins.nonzero_couplings(hydro)
+        if names.index(a) <= names.index(b)
+        and (a == b or peak[names.index(a), names.index(b)] >= 0.3 * d[names.index(a), names.index(b)])
+    ]
+    return hydro, truth, names, fit_radiation(hydro, ainf="estimate", couplings=pairs)
+
+
+@pytest.mark.slow
+def test_two_cylinders_offdiagonal_within_5_percent_or_flagged(two_cylinders):
+    _, truth, names, rfit = two_cylinders
+    assert rfit.all_stable and rfit.all_passive
+    n_off = 0
+    for (a, b), fit in rfit.couplings.items():
+        i, j = names.index(a), names.index(b)
+        if i != j:
+            n_off += 1
+            assert _rel(fit.added_mass_inf, truth[i, j]) < 0.05 or not fit.info["ainf_well_determined"], (a, b)
+    assert n_off >= 4
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.7 % (spread 0.3 %, so "
+    "flagged well determined); surge, sway, heave, roll within 0.1-0.7 %. A(ω_max) is still "
+    "16-18 % from A∞ in roll/pitch and the mesh is converged to a few % only "
+    "(tests/data/capytaine/README.md)",
+)
+def test_two_cylinders_diagonals_within_one_percent(two_cylinders):
+    _, truth, names, rfit = two_cylinders
+    for (a, b), fit in rfit.couplings.items():
+        if a == b:
+            k = names.index(a)
+            assert _rel(fit.added_mass_inf, truth[k, k]) < 0.01, a
