@@ -80,7 +80,10 @@ def kernel_frequency_response(hydro: xr.Dataset, *, added_mass_inf: Any = None) 
             DIM_RADIATING: hydro[DIM_RADIATING].values,
         },
         name="kernel_frequency_response",
-        attrs={"long_name": "K(jω) = B + jω(A − A∞), eq. (10)", "units": "kg/s | kg m/s | kg m^2/s"},
+        attrs={
+            "long_name": "K(jω) = B + jω(A − A∞), eq. (10)",
+            "units": "kg/s | kg m/s | kg m^2/s",
+        },
     )
 
 
@@ -115,7 +118,9 @@ def retardation_weights(omega: np.ndarray, t: np.ndarray) -> np.ndarray:
     w = np.asarray(omega, dtype=float)
     tt = np.abs(np.asarray(t, dtype=float).ravel())
     if w.ndim != 1 or w.size < 2 or not np.all(np.diff(w) > 0):
-        raise HydroDataError("retardation_weights: omega must be 1-D, strictly increasing, >= 2 points")
+        raise HydroDataError(
+            "retardation_weights: omega must be 1-D, strictly increasing, >= 2 points"
+        )
     h = np.diff(w)
     m = 0.5 * (w[1:] + w[:-1])
     # (nt, nseg): -2/h * sin(m t)/t * sin(h t / 2)/t, times the slope numerator (b_{k+1} - b_k)
@@ -326,7 +331,14 @@ def impulse_response(fit_or_model: Any, t: Any) -> np.ndarray | xr.DataArray:
     return xr.DataArray(
         out,
         dims=("time", DIM_INFLUENCED, DIM_RADIATING),
-        coords={"time": ("time", tt, {"units": "s"}), DIM_INFLUENCED: list(dofs), DIM_RADIATING: list(dofs)},
+        coords={
+            "time": ("time", tt, {"units": "s"}),
+            DIM_INFLUENCED: list(dofs),
+            DIM_RADIATING: list(dofs),
+        },
         name="impulse_response",
-        attrs={"long_name": "K̂(t) = C exp(At) B of the fitted model", "units": "kg/s^2 | kg m/s^2 | kg m^2/s^2"},
+        attrs={
+            "long_name": "K̂(t) = C exp(At) B of the fitted model",
+            "units": "kg/s^2 | kg m/s^2 | kg m^2/s^2",
+        },
     )

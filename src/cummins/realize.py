@@ -158,12 +158,15 @@ def radiation_model(
             try:
                 i, j = (str(x) for x in pair)
             except (TypeError, ValueError) as exc:
-                raise ModelError(f"couplings: expected (influenced, radiating) pairs, got {pair!r}") from exc
+                raise ModelError(
+                    f"couplings: expected (influenced, radiating) pairs, got {pair!r}"
+                ) from exc
             if i not in index or j not in index:
                 raise ModelError(f"couplings: {pair} names a DOF outside {tuple(dofs)}")
             if fit.get(i, j) is None:
                 raise ModelError(
-                    f"couplings: no fit for ({i}, {j}); fitted couplings are {sorted(fit.couplings)}"
+                    f"couplings: no fit for ({i}, {j}); "
+                    f"fitted couplings are {sorted(fit.couplings)}"
                 )
             wanted.append((i, j))
         wanted = list(dict.fromkeys(wanted))
@@ -187,7 +190,9 @@ def radiation_model(
             current_col = j
         Ab, Bb, Cb = cf.A, cf.B, cf.C
         if cf.D.size and np.any(cf.D != 0):
-            raise ModelError(f"coupling ({i}, {j}) has D != 0; fluid-memory models have relative degree 1")
+            raise ModelError(
+                f"coupling ({i}, {j}) has D != 0; fluid-memory models have relative degree 1"
+            )
         reuse = next(
             (
                 (s0, s1)
@@ -218,7 +223,7 @@ def radiation_model(
     C = np.zeros((nd, n))
     for i, s0, s1, Cb in outputs:
         C[index[i], s0:s1] += Cb[0]
-    per_dof = np.bincount(np.asarray(state_dof, dtype=int), minlength=nd) if n else np.zeros(nd, int)
+    per_dof = np.bincount(np.asarray(state_dof, dtype=int), minlength=nd)
     info = {
         "n_states": int(n),
         "states_per_dof": [int(x) for x in per_dof],

@@ -62,7 +62,9 @@ def _matrix(name: str, value: Any, n: int, *, what: str = "") -> np.ndarray:
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ModelError(f"{name}: expected a real ({n}, {n}) matrix, got {type(value).__name__}") from exc
+        raise ModelError(
+            f"{name}: expected a real ({n}, {n}) matrix, got {type(value).__name__}"
+        ) from exc
     if a.ndim == 1 and a.size == n:
         a = np.diag(a)
     if a.shape != (n, n):
@@ -143,7 +145,9 @@ def cummins_model(
                 + f"; pass mass= (an ({n}, {n}) matrix [kg | kg m | kg m^2])"
             )
     if added_mass_inf is None:
-        added_mass_inf = ainf_default if ainf_default is not None else _hydro_matrix(hydro, "added_mass_inf", dofs)
+        added_mass_inf = ainf_default
+        if added_mass_inf is None:
+            added_mass_inf = _hydro_matrix(hydro, "added_mass_inf", dofs)
         if added_mass_inf is None:
             raise ModelError(
                 f"no infinite-frequency added mass: the {source} carries none and the data have no "
@@ -160,8 +164,11 @@ def cummins_model(
     M = _matrix("mass", mass, n, what=shape)
     Ainf = _matrix("added_mass_inf", added_mass_inf, n, what=shape)
     G = _matrix("stiffness", stiffness, n, what=shape)
-    Be = None if extra_damping is None else _matrix("extra_damping", extra_damping, n, what=shape)
-    Ge = None if extra_stiffness is None else _matrix("extra_stiffness", extra_stiffness, n, what=shape)
+    Be = Ge = None
+    if extra_damping is not None:
+        Be = _matrix("extra_damping", extra_damping, n, what=shape)
+    if extra_stiffness is not None:
+        Ge = _matrix("extra_stiffness", extra_stiffness, n, what=shape)
     Mt = M + Ainf
     if not np.all(np.isfinite(np.linalg.cond(Mt))) or np.linalg.cond(Mt) > 1e14:
         raise ModelError(
@@ -183,7 +190,9 @@ def cummins_model(
     )
 
 
-def cummins_state_space(model: CumminsModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def cummins_state_space(
+    model: CumminsModel,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The Cummins model (4) as one LTI system.
 
     States z = [ξ, ξ̇, x_rad] (n + n + n_rad), input τ_exc (n), outputs [ξ; ξ̇] (2n)::
@@ -239,7 +248,9 @@ def _time_grid(t: Any, *, min_points: int = 2, name: str = "t") -> tuple[np.ndar
     d = np.diff(tt)
     if not np.all(d > 0):
         k = int(np.argmax(d <= 0))
-        raise ModelError(f"{name} must be strictly increasing; t[{k + 1}] = {tt[k + 1]} <= t[{k}] = {tt[k]}")
+        raise ModelError(
+            f"{name} must be strictly increasing; t[{k + 1}] = {tt[k + 1]} <= t[{k}] = {tt[k]}"
+        )
     dt = (tt[-1] - tt[0]) / (tt.size - 1)
     dev = np.abs(d - dt).max()
     if dev > 1e-6 * dt:
@@ -269,7 +280,8 @@ def _force_array(force: Any, t: np.ndarray, dofs: list[str]) -> np.ndarray:
                 raise ModelError(f"force has no DOFs {missing} (it has {names})")
             force = force.sel({dim: dofs})
         ft = np.asarray(force["time"].values, dtype=float) if "time" in force.coords else t
-        if ft.shape != t.shape or not np.allclose(ft, t, rtol=0, atol=1e-9 * max(1.0, abs(t).max())):
+        atol = 1e-9 * max(1.0, float(np.abs(t).max()))
+        if ft.shape != t.shape or not np.allclose(ft, t, rtol=0, atol=atol):
             raise ModelError("force: its time coordinate differs from t; build it on the same grid")
         arr = np.asarray(force.transpose("time", dim).values, dtype=float)
     else:
@@ -280,7 +292,9 @@ def _force_array(force: Any, t: np.ndarray, dofs: list[str]) -> np.ndarray:
         if arr.ndim == 1 and n == 1:
             arr = arr[:, None]
     if arr.shape != (t.size, n):
-        raise ModelError(f"force: expected shape (len(t), n_dof) = ({t.size}, {n}), got {arr.shape}")
+        raise ModelError(
+            f"force: expected shape (len(t), n_dof) = ({t.size}, {n}), got {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ModelError("force contains NaN or inf")
     return arr
@@ -414,14 +428,25 @@ def _propagate(
 
 
 def _result(
-    model_dofs: list[str], t: np.ndarray, xi: np.ndarray, v: np.ndarray, F: np.ndarray, attrs: dict[str, Any]
+    model_dofs: list[str],
+    t: np.ndarray,
+    xi: np.ndarray,
+    v: np.ndarray,
+    F: np.ndarray,
+    attrs: dict[str, Any],
 ) -> xr.Dataset:
     units = ["rad" if is_rotation(d) else "m" for d in model_dofs]
     return xr.Dataset(
         {
-            "displacement": (("time", DIM_DOF), xi, {"units": "m | rad", "long_name": "displacement ξ"}),
-            "velocity": (("time", DIM_DOF), v, {"units": "m/s | rad/s", "long_name": "velocity ξ̇"}),
-            "force": (("time", DIM_DOF), F, {"units": "N | N m", "long_name": "excitation force τ_exc"}),
+            "displacement": (
+                ("time", DIM_DOF), xi, {"units": "m | rad", "long_name": "displacement ξ"}
+            ),
+            "velocity": (
+                ("time", DIM_DOF), v, {"units": "m/s | rad/s", "long_name": "velocity ξ̇"}
+            ),
+            "force": (
+                ("time", DIM_DOF), F, {"units": "N | N m", "long_name": "excitation force τ_exc"}
+            ),
         },
         coords={
             "time": ("time", t, {"units": "s"}),
@@ -473,7 +498,9 @@ def simulate(
     the hold assumption on the force. The propagation is batched (:func:`_propagate`).
     """
     if not isinstance(model, CumminsModel):
-        raise ModelError(f"simulate: expected a CumminsModel (see cummins_model), got {type(model).__name__}")
+        raise ModelError(
+            f"simulate: expected a CumminsModel (see cummins_model), got {type(model).__name__}"
+        )
     if hold not in ("zoh", "foh"):
         raise ModelError(f"hold must be 'zoh' or 'foh', got {hold!r}")
     tt, dt = _time_grid(t)
@@ -516,7 +543,9 @@ def mechanical_energy(model: CumminsModel, result: xr.Dataset) -> xr.DataArray:
     G = model.stiffness + model.extra_stiffness
     Gs = 0.5 * (G + G.T)
     E = 0.5 * np.einsum("ti,ij,tj->t", v, Mt, v) + 0.5 * np.einsum("ti,ij,tj->t", x, Gs, x)
-    return xr.DataArray(E, dims=("time",), coords={"time": result["time"]}, name="energy", attrs={"units": "J"})
+    return xr.DataArray(
+        E, dims=("time",), coords={"time": result["time"]}, name="energy", attrs={"units": "J"}
+    )
 
 
 # ----------------------------------------------------------------------------- direct convolution
@@ -547,8 +576,11 @@ def _kernel_on_grid(
             raise ModelError("kernel: a DataArray K(t) needs a 'time' dimension")
         tk = np.asarray(Kda["time"].values, dtype=float)
         if tk[0] != 0 or tk.size < 2 or not np.allclose(np.diff(tk), dt, rtol=1e-6, atol=0):
-            raise ModelError(f"kernel: K(t) must start at t = 0 with the simulation step dt = {dt} s")
-        K = np.asarray(Kda.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs}).transpose("time", DIM_INFLUENCED, DIM_RADIATING).values)
+            raise ModelError(
+                f"kernel: K(t) must start at t = 0 with the simulation step dt = {dt} s"
+            )
+        Kda = Kda.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
+        K = np.asarray(Kda.transpose("time", DIM_INFLUENCED, DIM_RADIATING).values)
         how = "given K(t)"
     else:
         raise ModelError(
@@ -560,7 +592,8 @@ def _kernel_on_grid(
     # below tolerance x sqrt(peak_ii peak_jj) for good (scaled by the diagonals, so that a
     # coupling that is small everywhere does not keep the whole kernel alive).
     if isinstance(hydro_or_kernel, xr.Dataset) and "coupling_nonzero" in hydro_or_kernel:
-        nz = hydro_or_kernel["coupling_nonzero"].sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs}).values
+        nz = hydro_or_kernel["coupling_nonzero"]
+        nz = nz.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs}).values
         K = K * np.asarray(nz, dtype=bool)[None]
     dpk = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
     scale = np.sqrt(np.outer(dpk, dpk))
@@ -569,7 +602,8 @@ def _kernel_on_grid(
     keep = int(idx[-1]) + 1 if idx.size else 1
     keep = max(keep, 2)
     K = K[:keep]
-    return K, {"kernel": how, "kernel_duration": float((keep - 1) * dt), "kernel_tolerance": tolerance}
+    info = {"kernel": how, "kernel_duration": float((keep - 1) * dt), "kernel_tolerance": tolerance}
+    return K, info
 
 
 def simulate_convolution(
@@ -652,14 +686,19 @@ def simulate_convolution(
             added_mass_inf = _hydro_matrix(hyd, "added_mass_inf", dof_list)
         if stiffness is None:
             stiffness = _hydro_matrix(hyd, "hydrostatic_stiffness", dof_list)
-        for name, val in (("mass", mass), ("added_mass_inf", added_mass_inf), ("stiffness", stiffness)):
+        parts = (("mass", mass), ("added_mass_inf", added_mass_inf), ("stiffness", stiffness))
+        for name, val in parts:
             if val is None:
                 raise ModelError(f"simulate_convolution: no {name}; pass {name}= or model=")
         M = _matrix("mass", mass, n)
         Ainf = _matrix("added_mass_inf", added_mass_inf, n)
         G = _matrix("stiffness", stiffness, n)
-        Be = np.zeros((n, n)) if extra_damping is None else _matrix("extra_damping", extra_damping, n)
-        Ge = np.zeros((n, n)) if extra_stiffness is None else _matrix("extra_stiffness", extra_stiffness, n)
+        Be = np.zeros((n, n))
+        Ge = np.zeros((n, n))
+        if extra_damping is not None:
+            Be = _matrix("extra_damping", extra_damping, n)
+        if extra_stiffness is not None:
+            Ge = _matrix("extra_stiffness", extra_stiffness, n)
     n = len(dof_list)
     tt, dt = _time_grid(t)
     F = _force_array(force, tt, dof_list)
@@ -709,7 +748,9 @@ def simulate_convolution(
 # ----------------------------------------------------------------------------- waves
 
 
-def wave_spectrum(omega: Any, *, hs: float, tp: float, spectrum: str = "jonswap", gamma: float = 3.3) -> np.ndarray:
+def wave_spectrum(
+    omega: Any, *, hs: float, tp: float, spectrum: str = "jonswap", gamma: float = 3.3
+) -> np.ndarray:
     """One-sided wave spectrum S(ω) [m² s/rad] with ∫_0^∞ S dω = Hs²/16.
 
     Parameters
@@ -756,7 +797,9 @@ def wave_spectrum(omega: Any, *, hs: float, tp: float, spectrum: str = "jonswap"
     return (hs**2 / 16.0) / m0 * shape(np.asarray(omega, dtype=float))
 
 
-def _excitation_at(hydro: xr.Dataset, heading: float, dofs: list[str]) -> tuple[np.ndarray, np.ndarray]:
+def _excitation_at(
+    hydro: xr.Dataset, heading: float, dofs: list[str]
+) -> tuple[np.ndarray, np.ndarray]:
     src = hydro.attrs.get("source_file") or "the dataset"
     if "excitation_force" not in hydro:
         raise HydroDataError(f"{src} has no excitation_force; wave excitation needs it")
@@ -764,7 +807,9 @@ def _excitation_at(hydro: xr.Dataset, heading: float, dofs: list[str]) -> tuple[
     hit = np.nonzero(np.abs(np.angle(np.exp(1j * (beta - heading)))) < 1e-6)[0]
     if hit.size == 0:
         have = ", ".join(f"{b:.6g} rad ({np.degrees(b):.4g} deg)" for b in beta)
-        raise HydroDataError(f"{src}: no excitation for heading {heading!r} rad; the data have {have}")
+        raise HydroDataError(
+            f"{src}: no excitation for heading {heading!r} rad; the data have {have}"
+        )
     X = hydro["excitation_force"].isel({DIM_DIRECTION: int(hit[0])})
     X = X.sel({DIM_INFLUENCED: dofs}).transpose(DIM_OMEGA, DIM_INFLUENCED)
     return np.asarray(hydro[DIM_OMEGA].values, dtype=float), np.asarray(X.values, dtype=complex)
@@ -832,16 +877,24 @@ def wave_excitation(
     5 % of the spectrum's variance).
     """
     tt, dt = _time_grid(t)
-    dof_list = [str(d) for d in hydro[DIM_INFLUENCED].values] if dofs is None else [str(d) for d in dofs]
+    names = hydro[DIM_INFLUENCED].values if dofs is None else dofs
+    dof_list = [str(d) for d in names]
     w, X = _excitation_at(hydro, float(heading), dof_list)
-    attrs: dict[str, Any] = {"heading_rad": float(heading), "units": "N | N m", "time_convention": "exp(-i omega t)"}
+    attrs: dict[str, Any] = {
+        "heading_rad": float(heading),
+        "units": "N | N m",
+        "time_convention": "exp(-i omega t)",
+    }
     if regular is not None:
         try:
             amp, wr = (float(x) for x in regular)
         except (TypeError, ValueError) as exc:
             raise ModelError("regular: expected (amplitude [m], omega [rad/s])") from exc
         if not (w[0] <= wr <= w[-1]):
-            raise HydroDataError(f"regular wave omega = {wr} rad/s is outside the data band [{w[0]}, {w[-1]}] rad/s")
+            raise HydroDataError(
+                f"regular wave omega = {wr} rad/s is outside the data band "
+                f"[{w[0]}, {w[-1]}] rad/s"
+            )
         Xr = _interp_complex(w, X, np.array([wr]))[0]
         ph = np.exp(-1j * wr * tt)
         F = np.real(np.outer(ph, amp * Xr))
@@ -849,7 +902,10 @@ def wave_excitation(
         attrs.update(wave="regular", amplitude=amp, omega=wr)
     else:
         if hs is None or tp is None:
-            raise ModelError("wave_excitation: give hs= and tp= for an irregular sea, or regular=(amplitude, omega)")
+            raise ModelError(
+                "wave_excitation: give hs= and tp= for an irregular sea, "
+                "or regular=(amplitude, omega)"
+            )
         # N ≥ len(t), a fast FFT size: the record is (nearly) one period of the sea, so it
         # does not repeat and its variance is (nearly) the spectrum's
         N = int(scipy.fft.next_fast_len(tt.size))
@@ -862,8 +918,9 @@ def wave_excitation(
         frac = float(np.sum(S[inband]) * dw / m0)
         if frac < 0.95:
             warnings.warn(
-                f"only {frac:.1%} of the wave variance lies in the data band [{w[0]:.4g}, {w[-1]:.4g}] rad/s "
-                f"(and below the Nyquist frequency {np.pi / dt:.4g} rad/s); the excitation misses the rest",
+                f"only {frac:.1%} of the wave variance lies in the data band "
+                f"[{w[0]:.4g}, {w[-1]:.4g}] rad/s (and below the Nyquist frequency "
+                f"{np.pi / dt:.4g} rad/s); the excitation misses the rest",
                 HydroDataWarning,
                 stacklevel=2,
             )
@@ -917,7 +974,9 @@ def write_motions(ds: xr.Dataset, path: str | Path, *, overwrite: bool = False) 
     suffix = p.suffix.lower()
     for var in ("displacement", "velocity"):
         if var not in ds:
-            raise ModelError(f"write_motions: the dataset has no {var!r} (is it a simulation result?)")
+            raise ModelError(
+                f"write_motions: the dataset has no {var!r} (is it a simulation result?)"
+            )
     if suffix not in (".nc", ".csv"):
         raise ModelError(f"write_motions: {p}: unknown suffix {p.suffix!r}; use .nc or .csv")
     with atomic_output(p, overwrite=overwrite) as tmp:
@@ -927,12 +986,20 @@ def write_motions(ds: xr.Dataset, path: str | Path, *, overwrite: bool = False) 
             dofs = [str(d) for d in ds[DIM_DOF].values]
             cols = [np.asarray(ds["time"].values, dtype=float)]
             head = ["time [s]"]
-            for var, (ut, ur) in (("displacement", ("m", "rad")), ("velocity", ("m/s", "rad/s")), ("force", ("N", "N m"))):
+            columns = (
+                ("displacement", ("m", "rad")),
+                ("velocity", ("m/s", "rad/s")),
+                ("force", ("N", "N m")),
+            )
+            for var, (ut, ur) in columns:
                 if var not in ds:
                     continue
                 vals = ds[var].transpose("time", DIM_DOF).values
                 for k, d in enumerate(dofs):
                     cols.append(vals[:, k])
                     head.append(f"{d} {var} [{ur if is_rotation(d) else ut}]")
-            np.savetxt(tmp, np.column_stack(cols), delimiter=",", header=",".join(head), comments="", fmt="%.10g")
+            np.savetxt(
+                tmp, np.column_stack(cols), delimiter=",", header=",".join(head),
+                comments="", fmt="%.10g",
+            )
     return p

@@ -2,7 +2,7 @@
 (19) from the data, and a metric comparing them.
 
 The parametric responses are taken from the Cummins state space (:func:`cummins.simulate.
-cummins_state_space`): Ĥ(jω) = C (jωI − A)⁻¹ B gives ξ and ξ̇ for the force τ_exc. This equals
+cummins_state_space`): Ĥ(jω) = C (jωI − A)⁻¹ B gives ξ and ξ̇ for the force τ_exc. It equals
 (21)–(22) but avoids forming [I + G̃K̂]⁻¹ from separately evaluated factors, which is
 ill-conditioned near the undamped resonances of G̃(s) (23).
 """
@@ -25,11 +25,18 @@ DIMS = (DIM_OMEGA, "motion_dof", "force_dof")
 
 
 def _wrap(H: np.ndarray, omega: np.ndarray, dofs: list[str], kind: str, how: str) -> xr.DataArray:
-    units = {"displacement": "m/N | rad/(N m) | ...", "velocity": "m/(N s) | rad/(N m s) | ..."}[kind]
+    units = {
+        "displacement": "m/N | rad/(N m) | ...",
+        "velocity": "m/(N s) | rad/(N m s) | ...",
+    }[kind]
     return xr.DataArray(
         H,
         dims=DIMS,
-        coords={DIM_OMEGA: (DIM_OMEGA, omega, {"units": "rad/s"}), "motion_dof": dofs, "force_dof": dofs},
+        coords={
+            DIM_OMEGA: (DIM_OMEGA, omega, {"units": "rad/s"}),
+            "motion_dof": dofs,
+            "force_dof": dofs,
+        },
         name=f"force_to_{kind}",
         attrs={"long_name": f"force-to-{kind} response, {how}", "units": units},
     )
@@ -42,7 +49,9 @@ def _omega(omega: Any) -> np.ndarray:
     return w
 
 
-def force_to_motion(model: CumminsModel, omega: Any, *, output: str = "displacement") -> xr.DataArray:
+def force_to_motion(
+    model: CumminsModel, omega: Any, *, output: str = "displacement"
+) -> xr.DataArray:
     """Parametric force-to-displacement (21) or force-to-velocity (22) response of the model.
 
     Ĥ_f2d(jω) = [−ω²(M + A∞) + jω(K̂(jω) + B_e) + G + G_e]⁻¹, Ĥ_f2v = jω Ĥ_f2d.
@@ -145,11 +154,13 @@ def force_to_motion_data(
         bad = np.abs(wd[idx] - w) > 1e-9 * np.maximum(1.0, w)
         if bad.any():
             raise HydroDataError(
-                f"{src}: omega = {w[bad][:3]} rad/s are not data frequencies; (19) is known only there"
+                f"{src}: omega = {w[bad][:3]} rad/s are not data frequencies; "
+                "(19) is known only there"
             )
     w = wd[idx]
-    A = hydro["added_mass"].sel(sel).transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values[idx]
-    B = hydro["radiation_damping"].sel(sel).transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values[idx]
+    order = (DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING)
+    A = hydro["added_mass"].sel(sel).transpose(*order).values[idx]
+    B = hydro["radiation_damping"].sel(sel).transpose(*order).values[idx]
     Z = (
         -(w**2)[:, None, None] * (M[None] + A)
         + 1j * w[:, None, None] * (B + Be[None])
@@ -158,7 +169,9 @@ def force_to_motion_data(
     try:
         H = np.linalg.inv(Z)
     except np.linalg.LinAlgError as exc:
-        raise HydroDataError(f"{src}: the impedance of (19) is singular at some frequency ({exc})") from exc
+        raise HydroDataError(
+            f"{src}: the impedance of (19) is singular at some frequency ({exc})"
+        ) from exc
     if output == "velocity":
         H = 1j * w[:, None, None] * H
     return _wrap(H, w, dof_list, output, "data, eq. (19)")
