@@ -229,8 +229,8 @@ def test_constraint_exact_not_truncated():
 
 
 def test_wild_added_mass_at_the_lowest_frequency_is_dropped():
-    # ShipX-like: A at the lowest frequency 40 % off. In K the error is multiplied by ω (small
-    # there), so it must be found in the Ã space; with it dropped the truth comes back.
+    # ShipX-like: A at the lowest frequency 40 % off. It must be found (in K or in Ã, where it
+    # is not scaled down by ω) and dropped, and the truth comes back.
     A, B = _data()
     A = A.copy()
     A[0] *= 0.6
@@ -247,3 +247,18 @@ def test_wild_added_mass_at_the_lowest_frequency_is_dropped():
     # with the order free, extra poles may absorb it instead; A∞ must not suffer either way
     free = fit_coupling_joint(hydro, "Heave", "Heave")
     assert free.added_mass_inf == pytest.approx(TRUE_AINF, rel=1e-6)
+
+
+def test_joint_fit_round_trips_through_the_model_file(tmp_path):
+    from cummins.identify import fit_radiation
+    from cummins.io.model import read_model, write_model
+
+    rfit = fit_radiation(_hydro(), order=6)  # no A∞ in the data: ainf="auto" estimates it
+    assert rfit.ainf_mode == "estimate"
+    np.testing.assert_allclose(np.diag(rfit.added_mass_inf), [TRUE_AINF / 3, TRUE_AINF], rtol=1e-8)
+    back = read_model(write_model(rfit, tmp_path / "joint.nc"))
+    for key, fit in rfit.couplings.items():
+        other = back.couplings[key]
+        assert other.ainf_estimated and other.added_mass_inf == fit.added_mass_inf
+        assert other.info["ainf_well_determined"] == fit.info["ainf_well_determined"]
+        np.testing.assert_array_equal(other.num, fit.num)

@@ -144,9 +144,9 @@ def test_semisub_relerrK_against_true_K(semisub):
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "measured: surge +3.2 %, sway -1.2 %, heave -1.4 % (roll -0.15 %, pitch +0.02 %, yaw "
-        "-0.2 %); the semisub data stop at 1.4 rad/s where A is still 9-14 % from A∞. Surge "
-        "and heave are flagged ainf_well_determined=False, sway is not (spread 0.9 %)"
+        "measured: surge +3.0 %, yaw -2.3 % (sway -0.7 %, heave -0.1 %, roll -0.2 %, pitch "
+        "+0.06 %); the semisub data stop at 1.4 rad/s where A is still 9-14 % from A∞. Surge "
+        "and yaw are flagged ainf_well_determined=False (spread 8.5 %), the others are not"
     ),
 )
 def test_semisub_every_diagonal_within_one_percent(semisub):

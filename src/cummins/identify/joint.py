@@ -88,7 +88,7 @@ SPREAD_TOLERANCE = 0.02
 BAND_CUTS = (0.1, 0.2, 0.3)
 #: Fixed-point tolerance (× max|A|) while orders are being judged, and for the returned
 #: estimate. Judging needs far less precision than the 1e-10 the final estimate gets.
-LOOP_TOL = 1e-7
+LOOP_TOL = 1e-6
 FINAL_TOL = 1e-10
 #: Fraction of the highest frequencies used for the A ≈ a + c/ω² trend that starts the search.
 TREND_FRACTION = 0.25
