@@ -301,6 +301,8 @@ def _fit_kwargs(args: argparse.Namespace, hydro: Any, cfg: Mapping[str, Any]) ->
         kw["max_order"] = args.max_order
     if getattr(args, "ainf", None):
         kw["ainf"] = args.ainf
+    if getattr(args, "passivity", None):
+        kw["passivity"] = args.passivity
     if getattr(args, "couplings", None):
         kw["couplings"] = [_parse_coupling(c, dofs) for c in args.couplings]
     for item in getattr(args, "set", None) or []:
@@ -724,8 +726,8 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
                         f"has a negative eigenvalue in {bands} rad/s, worst margin "
                         f"{mimo.get('margin', float('nan')):.2e})"
                         + ("" if args.require_mimo else
-                           " -- not required (--require-mimo); refit with --set "
-                           "passivity=\"mimo\" to enforce it"))
+                           " -- not required (--require-mimo); refit with --passivity mimo "
+                           "to enforce it"))
         else:
             con.out(f"MIMO passivity: not checked ({mimo.get('reason')})")
         if ok:
@@ -1185,6 +1187,7 @@ examples:
   cummins fit semisub.1 -o model.nc
   cummins fit semisub.1 -o model.nc --order 33=8 15=5 --band 0.05 1.4
   cummins fit supply.mat -o model.nc --ainf estimate
+  cummins fit semisub.1 -o model.nc --passivity mimo         # the whole K̂(s) passive
   cummins fit semisub.1 -o model.nc --save-config run.toml   # record every choice
   cummins fit --config run.toml -o again.nc                   # repeat the run exactly
   cummins fit semisub.1 -o model.nc --set max_iter=50          # any fit_radiation option
@@ -1279,6 +1282,9 @@ def _fit_opts(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ainf", choices=["data", "estimate"],
                    help="A∞ from the data, or estimated jointly (section 9; automatic when the "
                         "data have none)")
+    g.add_argument("--passivity", choices=["diagonal", "mimo", "check"],
+                   help="enforce passivity per diagonal coupling (default), also of the whole "
+                        "MIMO model, or only decide it")
     g.add_argument("--couplings", nargs="+", metavar="IJ",
                    help="fit only these couplings (33 15 or Heave,Heave ...)")
     g.add_argument("--set", action="append", metavar="KEY=VALUE",

@@ -493,3 +493,16 @@ def test_saved_config_repeats_wild_points(data_dir, tmp_path):
         np.testing.assert_array_equal(a[key].num, b[key].num)
         np.testing.assert_array_equal(a[key].den, b[key].den)
         assert [w for w, _ in a[key].dropped] == [w for w, _ in b[key].dropped]
+
+
+def test_fit_passivity_mimo_then_check_requires_it(data_dir, tmp_path):
+    # cylinder in finite depth: surge, heave, pitch coupled (3 DOF, 4 couplings)
+    data = data_dir / "capytaine" / "cylinder_finite_depth.nc"
+    code, out, err = run(["fit", data, "-o", tmp_path / "m.nc", "--passivity", "mimo", "--json",
+                          "-q"])
+    assert code == 0, err
+    assert json.loads(out)["options"]["passivity"] == "mimo"
+    code, out, _ = run(["check", tmp_path / "m.nc", "--require-mimo", "--json"])
+    res = json.loads(out)
+    assert res["mimo"]["checked"] and res["mimo"]["passive"] is True
+    assert code == 0, res["failures"]
