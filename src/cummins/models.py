@@ -340,3 +340,17 @@ class CumminsModel:
             object.__setattr__(self, name, a)
         if self.radiation.dofs != self.dofs:
             raise ModelError(f"radiation model DOFs {self.radiation.dofs} differ from {self.dofs}")
+
+    @property
+    def n_states(self) -> int:
+        """States of the whole model: 2 n_dof (ξ, ξ̇) plus the radiation states."""
+        return 2 * len(self.dofs) + self.radiation.n_states
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D): input τ_exc, outputs [ξ; ξ̇], states [ξ, ξ̇, x_rad].
+
+        See :func:`cummins.simulate.cummins_state_space`.
+        """
+        from .simulate import cummins_state_space
+
+        return cummins_state_space(self)
