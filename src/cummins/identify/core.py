@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 
 from ..errors import FitError
 from ..models import CouplingFit
@@ -208,10 +209,17 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
 
 
 def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Least squares by QR/SVD on a column-scaled real matrix (never normal equations)."""
+    """Least squares by column-pivoted QR (LAPACK gelsy) on a column-scaled real matrix.
+
+    Never the normal equations (38): their condition number is the square of the matrix's.
+    Pivoted QR also copes with rank deficiency (e.g. two nearly equal poles), 2-3× faster than
+    the SVD for these small dense systems.
+    """
     norms = np.linalg.norm(M, axis=0)
     norms[norms == 0] = 1.0
-    x, *_ = np.linalg.lstsq(M / norms, rhs, rcond=None)
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(rhs))):
+        raise np.linalg.LinAlgError("non-finite entries in the least-squares system")
+    x, *_ = scipy.linalg.lstsq(M / norms, rhs, lapack_driver="gelsy", check_finite=False)
     return x / norms
 
 
