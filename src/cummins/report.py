@@ -367,7 +367,11 @@ def _f2d_figure(hydro: Any, fit: RadiationFit, model: CumminsModel | None) -> st
     target: Any = model if model is not None else fit
     if model is None and not all(n in hydro for n in ("inertia_matrix", "hydrostatic_stiffness")):
         return None
-    axes = plot_force_to_motion(hydro, target)
+    try:
+        axes = plot_force_to_motion(hydro, target)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        # e.g. a DOF without mass, stiffness or hydrodynamics: (19) is singular there
+        return (f'<p class="muted">Force-to-displacement responses not drawn: {_e(exc)}</p>')
     if not axes:
         return None
     img = _png(axes[0].figure)
