@@ -83,11 +83,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"barge 6 DOF, {args.duration:.0f} s at dt = {args.dt} s ({t.size} steps); "
           f"{os.cpu_count()} cores, load average {load:.1f}, BLAS threads "
           f"{os.environ.get('OPENBLAS_NUM_THREADS')}")
-    print(f"  radiation model: {model.radiation.n_states} states from {len(fit.couplings)} couplings "
-          f"(fit_radiation {t_fit:.1f} s); Cummins state space {model.radiation.n_states + 12} states")
+    nr = model.radiation.n_states
+    print(f"  radiation model: {nr} states from {len(fit.couplings)} couplings "
+          f"(fit_radiation {t_fit:.1f} s); Cummins state space {model.n_states} states")
     print(f"  convolution kernel: {cv.attrs['kernel_duration']:.2f} s "
-          f"({int(round(cv.attrs['kernel_duration'] / args.dt)) + 1} samples, tolerance {cv.attrs['kernel_tolerance']})")
-    print(f"  state space  : {t_ss * 1e3:9.1f} ms (best of {len(ss_times)}; all {', '.join(f'{x * 1e3:.1f}' for x in ss_times)} ms)")
+          f"({int(round(cv.attrs['kernel_duration'] / args.dt)) + 1} samples, "
+          f"tolerance {cv.attrs['kernel_tolerance']})")
+    every = ", ".join(f"{x * 1e3:.1f}" for x in ss_times)
+    print(f"  state space  : {t_ss * 1e3:9.1f} ms (best of {len(ss_times)}; all {every} ms)")
     print(f"  convolution  : {t_cv * 1e3:9.1f} ms")
     print(f"  speed ratio  : {t_cv / t_ss:9.1f} x   (aim >= 100)")
     print(f"  real time    : {args.duration / t_ss:9.0f} x   (aim >= 10000)")
@@ -100,7 +103,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"    {d:6s} no response (head seas, symmetric hull)")
             continue
         rel = np.sqrt(np.mean((a - b) ** 2)) / r
-        print(f"    {d:6s} rms {r:10.4g} {'rad' if d in ('Roll', 'Pitch', 'Yaw') else 'm  '}  diff {rel:8.3%}")
+        unit = "rad" if d in ("Roll", "Pitch", "Yaw") else "m  "
+        print(f"    {d:6s} rms {r:10.4g} {unit}  diff {rel:8.3%}")
     return 0
 
 

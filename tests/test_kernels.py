@@ -86,7 +86,8 @@ def test_weights_are_even_in_time_and_linear():
     rng = np.random.default_rng(1)
     B1, B2 = rng.normal(size=(2, 31))
     K = retardation_function((w, np.c_[B1, B2]), t)
-    np.testing.assert_allclose(K[:, 0] + 2 * K[:, 1], retardation_function((w, B1 + 2 * B2), t), atol=1e-12)
+    both = retardation_function((w, B1 + 2 * B2), t)
+    np.testing.assert_allclose(K[:, 0] + 2 * K[:, 1], both, atol=1e-12)
 
 
 def test_tail_is_closed_form_of_beta_over_omega_squared():
@@ -144,11 +145,13 @@ def test_impulse_response_matches_scipy():
     den = np.array([1.0, 2.0, 5.0, 3.0, 1.5])
     t = np.linspace(0, 20, 201)
     _, ref = scipy.signal.impulse((num, den), T=t)
-    np.testing.assert_allclose(impulse_response(coupling(num, den), t), ref, atol=1e-10 * np.abs(ref).max())
+    got = impulse_response(coupling(num, den), t)
+    np.testing.assert_allclose(got, ref, atol=1e-10 * np.abs(ref).max())
 
 
 def test_impulse_response_defective_matrix_uses_expm():
     # K̂ = s/(s+1)² = 1/(s+1) − 1/(s+1)²: K̂(t) = (1 − t) e^{−t}; repeated pole, Jordan block
     num, den = np.array([1.0, 0.0]), np.array([1.0, 2.0, 1.0])
     t = np.linspace(0, 10, 51)
-    np.testing.assert_allclose(impulse_response(coupling(num, den), t), (1 - t) * np.exp(-t), atol=1e-12)
+    got = impulse_response(coupling(num, den), t)
+    np.testing.assert_allclose(got, (1 - t) * np.exp(-t), atol=1e-12)

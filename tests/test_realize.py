@@ -1,4 +1,5 @@
-"""MIMO assembly (20): a state space built from known SISO parts has exactly their transfer matrix."""
+"""MIMO assembly (20): a state space built from known SISO parts has exactly their transfer
+matrix."""
 
 from __future__ import annotations
 
@@ -35,7 +36,10 @@ def poly_from_poles(poles):
 PARTS = {
     ("Surge", "Surge"): ([3.0, 1.0, 0.0], poly_from_poles([-0.3 + 0.8j, -0.3 - 0.8j, -1.5])),
     ("Surge", "Pitch"): ([-2.0, 0.0], poly_from_poles([-0.5 + 0.4j, -0.5 - 0.4j])),
-    ("Heave", "Heave"): ([5.0, 0.5, 2.0, 0.0], poly_from_poles([-0.2 + 1j, -0.2 - 1j, -0.7 + 0.3j, -0.7 - 0.3j])),
+    ("Heave", "Heave"): (
+        [5.0, 0.5, 2.0, 0.0],
+        poly_from_poles([-0.2 + 1j, -0.2 - 1j, -0.7 + 0.3j, -0.7 - 0.3j]),
+    ),
     ("Pitch", "Pitch"): ([1.0, 0.0], poly_from_poles([-0.4 + 0.6j, -0.4 - 0.6j])),
 }
 W = np.logspace(-3, 2, 400)
@@ -85,7 +89,9 @@ def test_unsymmetric_fit_uses_each_coupling_as_given():
     parts = dict(PARTS)
     parts[("Pitch", "Surge")] = ([-1.0, 0.0], poly_from_poles([-0.9, -0.2]))
     fits = {k: coupling(*k, *v) for k, v in parts.items()}
-    rm = radiation_model(RadiationFit(couplings=fits, dofs=DOFS, added_mass_inf=np.eye(3), symmetric=False))
+    rm = radiation_model(
+        RadiationFit(couplings=fits, dofs=DOFS, added_mass_inf=np.eye(3), symmetric=False)
+    )
     E = expected(parts, symmetric=False)
     assert np.abs(rm.frequency_response(W) - E).max() <= REL * np.abs(E).max()
 
@@ -94,7 +100,9 @@ def test_same_denominator_in_one_column_shares_states():
     den = poly_from_poles([-0.3 + 0.8j, -0.3 - 0.8j])
     parts = {("Surge", "Surge"): ([1.0, 0.0], den), ("Pitch", "Surge"): ([-0.5, 0.0], den)}
     fits = {k: coupling(*k, *v) for k, v in parts.items()}
-    rm = radiation_model(RadiationFit(couplings=fits, dofs=DOFS, added_mass_inf=np.eye(3), symmetric=False))
+    rm = radiation_model(
+        RadiationFit(couplings=fits, dofs=DOFS, added_mass_inf=np.eye(3), symmetric=False)
+    )
     assert rm.n_states == 2
     assert rm.blocks[("Surge", "Surge")] == rm.blocks[("Pitch", "Surge")]
     assert rm.info["shared"] == [["Pitch", "Surge"]]
@@ -135,7 +143,8 @@ def random_parts(draw):
             den = poly_from_poles(poles)
             order = den.size - 1
             # num = s·P'(s), deg P' = n − 2 (zero at s = 0, relative degree one)
-            coef = draw(st.lists(st.floats(-10, 10).filter(lambda x: abs(x) > 0.1), min_size=order, max_size=order))
+            coeff = st.floats(-10, 10).filter(lambda x: abs(x) > 0.1)
+            coef = draw(st.lists(coeff, min_size=order, max_size=order))
             num = np.array([*coef[: order - 1], 0.0]) if order > 1 else np.array([coef[0]])
             if order == 1:
                 continue  # a first-order K̂ cannot have both a zero at 0 and relative degree 1
@@ -148,7 +157,10 @@ def random_parts(draw):
 def test_property_assembly_equals_parts(case):
     dofs, parts = case
     fits = {k: coupling(*k, *v) for k, v in parts.items()}
-    rm = radiation_model(RadiationFit(couplings=fits, dofs=dofs, added_mass_inf=np.eye(len(dofs)), symmetric=False))
+    ainf = np.eye(len(dofs))
+    rm = radiation_model(
+        RadiationFit(couplings=fits, dofs=dofs, added_mass_inf=ainf, symmetric=False)
+    )
     w = np.logspace(-2, 1.5, 60)
     H = rm.frequency_response(w)
     # couplings of one column with the same denominator share states (see radiation_model)

@@ -1,4 +1,5 @@
-"""Force-to-motion (section 6): parametric (21) from the model against non-parametric (19) from the data."""
+"""Force-to-motion (section 6): parametric (21) from the model against non-parametric (19) from
+the data."""
 
 from __future__ import annotations
 
@@ -43,9 +44,12 @@ def test_known_truth_parametric_equals_non_parametric():
     Hm = force_to_motion(model, hydro.omega.values)
     Hd = force_to_motion_data(hydro, extra_damping=model.extra_damping)
     assert Hm.dims == ("omega", "motion_dof", "force_dof")
-    np.testing.assert_allclose(Hm.values, Hd.values, rtol=1e-9, atol=1e-12 * np.abs(Hd.values).max())
+    atol = 1e-12 * np.abs(Hd.values).max()
+    np.testing.assert_allclose(Hm.values, Hd.values, rtol=1e-9, atol=atol)
     Vm = force_to_motion(model, hydro.omega.values, output="velocity")
-    np.testing.assert_allclose(Vm.values, 1j * hydro.omega.values[:, None, None] * Hm.values, rtol=1e-9, atol=1e-12 * np.abs(Vm.values).max())
+    jw = 1j * hydro.omega.values[:, None, None]
+    atol = 1e-12 * np.abs(Vm.values).max()
+    np.testing.assert_allclose(Vm.values, jw * Hm.values, rtol=1e-9, atol=atol)
     cmp = compare_force_to_motion(model, hydro)
     assert max(v["l2"] for v in cmp.values()) < 1e-9
 
@@ -56,7 +60,8 @@ def test_compare_detects_a_wrong_model():
     fits = dict(fit.couplings)
     num, den = PARTS[("Heave", "Heave")]
     fits[("Heave", "Heave")] = coupling("Heave", "Heave", 1.1 * np.asarray(num), den)
-    wrong = cummins_model(RadiationFit(couplings=fits, dofs=DOFS, added_mass_inf=fit.added_mass_inf), hydro)
+    wrong_fit = RadiationFit(couplings=fits, dofs=DOFS, added_mass_inf=fit.added_mass_inf)
+    wrong = cummins_model(wrong_fit, hydro)
     cmp = compare_force_to_motion(wrong, hydro)
     assert cmp["Heave"]["max_abs"] > 0.02
 

@@ -74,7 +74,8 @@ def fit_all(hydro, *, target=1e-3, orders=range(4, 17)):
             if cf.metrics["relerrK"] < target:
                 break
         fits[(i, j)] = best
-    return RadiationFit(couplings=fits, dofs=tuple(dofs), added_mass_inf=hydro.added_mass_inf.values)
+    ainf = hydro.added_mass_inf.values
+    return RadiationFit(couplings=fits, dofs=tuple(dofs), added_mass_inf=ainf)
 
 
 def read(path):
@@ -93,7 +94,9 @@ def sdof_model(m=2.0, k=8.0, radiation=None, extra_damping=None):
         A=np.zeros((0, 0)), B=np.zeros((0, 1)), C=np.zeros((1, 0)), D=np.zeros((1, 1)),
         dofs=("Heave",), state_dof=np.zeros(0, int),
     )
-    return cummins_model(rad, mass=[[m]], added_mass_inf=[[0.0]], stiffness=[[k]], extra_damping=extra_damping)
+    return cummins_model(
+        rad, mass=[[m]], added_mass_inf=[[0.0]], stiffness=[[k]], extra_damping=extra_damping
+    )
 
 
 @pytest.fixture(scope="module")
@@ -109,8 +112,10 @@ def cylinder(data_dir):
 def test_cummins_model_errors_name_the_argument():
     w = np.linspace(0.1, 2, 10)
     h = cummins.build_hydro(w, np.ones((10, 1, 1)), np.zeros((10, 1, 1)), ["Heave"])
-    fit = RadiationFit(couplings={("Heave", "Heave"): coupling("Heave", "Heave", [1.0, 0.0], [1, 1, 1])},
-                       dofs=("Heave",), added_mass_inf=[[1.0]])
+    part = coupling("Heave", "Heave", [1.0, 0.0], [1, 1, 1])
+    fit = RadiationFit(
+        couplings={("Heave", "Heave"): part}, dofs=("Heave",), added_mass_inf=[[1.0]]
+    )
     with pytest.raises(ModelError, match=r"mass="):
         cummins_model(fit, h)
     with pytest.raises(ModelError, match=r"stiffness="):
@@ -128,7 +133,8 @@ def test_state_space_transfer_is_the_laplace_transform_of_eq_4():
     fits = {("Heave", "Heave"): coupling("Heave", "Heave", [2.0, 0.0], [1.0, 1.2, 0.8]),
             ("Heave", "Pitch"): coupling("Heave", "Pitch", [0.3, 0.0], [1.0, 0.5, 2.0]),
             ("Pitch", "Pitch"): coupling("Pitch", "Pitch", [1.0, 1.0, 0.0], [1.0, 2.0, 3.0, 1.0])}
-    fit = RadiationFit(couplings=fits, dofs=("Heave", "Pitch"), added_mass_inf=[[1.0, 0.2], [0.2, 3.0]])
+    ainf = [[1.0, 0.2], [0.2, 3.0]]
+    fit = RadiationFit(couplings=fits, dofs=("Heave", "Pitch"), added_mass_inf=ainf)
     M, G, Be = np.diag([4.0, 9.0]), np.array([[5.0, 0.5], [0.5, 7.0]]), np.diag([0.1, 0.0])
     model = cummins_model(fit, mass=M, stiffness=G, extra_damping=Be)
     A, B, C, D = cummins_state_space(model)
@@ -141,7 +147,8 @@ def test_state_space_transfer_is_the_laplace_transform_of_eq_4():
         s = 1j * wk
         ref = np.linalg.inv(s * s * (M + fit.added_mass_inf) + s * (Kh[k] + Be) + G)
         np.testing.assert_allclose(H[k, :2], ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
-        np.testing.assert_allclose(H[k, 2:], s * ref, rtol=1e-10, atol=1e-12 * np.abs(s * ref).max())
+        atol = 1e-12 * np.abs(s * ref).max()
+        np.testing.assert_allclose(H[k, 2:], s * ref, rtol=1e-10, atol=atol)
 
 
 # ----------------------------------------------------------------------------- exact discretisation
@@ -161,9 +168,11 @@ def test_zoh_exact_for_steps_and_foh_exact_for_ramps():
     t = np.arange(0, 10, 0.25)
     wn, k = 2.0, 8.0
     step = simulate(model, t, force=np.full((t.size, 1), 4.0), hold="zoh")
-    np.testing.assert_allclose(step.displacement.values[:, 0], 4.0 / k * (1 - np.cos(wn * t)), atol=1e-12)
+    x_step = 4.0 / k * (1 - np.cos(wn * t))
+    np.testing.assert_allclose(step.displacement.values[:, 0], x_step, atol=1e-12)
     ramp = simulate(model, t, force=(3.0 * t)[:, None], hold="foh")
-    np.testing.assert_allclose(ramp.displacement.values[:, 0], 3.0 / k * (t - np.sin(wn * t) / wn), atol=1e-12)
+    x_ramp = 3.0 / k * (t - np.sin(wn * t) / wn)
+    np.testing.assert_allclose(ramp.displacement.values[:, 0], x_ramp, atol=1e-12)
     # ZOH on a ramp is a half-step late: first-order error, visible
     late = simulate(model, t, force=(3.0 * t)[:, None], hold="zoh")
     assert np.abs(late.displacement.values[:, 0] - ramp.displacement.values[:, 0]).max() > 1e-3
@@ -249,7 +258,8 @@ def test_convolution_with_the_model_kernel_converges_to_the_exact_solution(cylin
         ss = simulate(model, t, force=F, hold="foh")
         Kh = impulse_response(model.radiation, np.arange(0, 60, dt))
         cv = simulate_convolution(Kh, t, model=model, force=F, kernel_tolerance=1e-8)
-        errs.append(rms(ss.displacement.values[:, 0] - cv.displacement.values[:, 0]) / rms(ss.displacement.values[:, 0]))
+        x_ss, x_cv = ss.displacement.values[:, 0], cv.displacement.values[:, 0]
+        errs.append(rms(x_ss - x_cv) / rms(x_ss))
     assert errs[1] < errs[0] / 3.0  # second order: ratio 4 expected
 
 
@@ -260,7 +270,9 @@ def test_regular_wave_amplitude_matches_the_rao_of_the_data(cylinder, omega):
     t = np.arange(0, 1200 + dt / 2, dt)
     F = wave_excitation(h, t, regular=(1.0, omega))
     x = simulate(model, t, force=F, hold="foh").displacement.values[:, 0]
-    late = t >= 900.0  # transients of the heave resonance have died out (checked: 900 s vs 1200 s agree to 1e-6)
+    # transients of the heave resonance have died out (checked: from 900 s or 1200 s, the
+    # amplitudes agree to 1e-6)
+    late = t >= 900.0
     G = np.c_[np.cos(omega * t[late]), np.sin(omega * t[late])]
     amp = np.hypot(*np.linalg.lstsq(G, x[late], rcond=None)[0])
     H = force_to_motion_data(h, [omega]).values[0, 0, 0]
@@ -283,8 +295,10 @@ def test_free_decay_energy_never_exceeds_its_start_passive_model():
         num = np.polyadd(np.polymul(num, d), np.polymul([a, 0.0], den))
         den = np.polymul(den, d)
     del P
-    fit = RadiationFit(couplings={("Heave", "Heave"): coupling("Heave", "Heave", np.trim_zeros(num, "f"), den, True)},
-                       dofs=("Heave",), added_mass_inf=[[1.0]])
+    part = coupling("Heave", "Heave", np.trim_zeros(num, "f"), den, True)
+    fit = RadiationFit(
+        couplings={("Heave", "Heave"): part}, dofs=("Heave",), added_mass_inf=[[1.0]]
+    )
     assert np.all(fit["Heave", "Heave"].damping(np.logspace(-3, 3, 2000)) >= 0)
     model = cummins_model(fit, mass=[[2.0]], stiffness=[[4.0]])
     t = np.arange(0, 200, 0.05)
@@ -292,10 +306,12 @@ def test_free_decay_energy_never_exceeds_its_start_passive_model():
     assert np.all(E <= E[0] * (1 + 1e-12))
     assert E[-1] < 1e-3 * E[0]  # and it does go away
     # boundary: a non-passive K̂ (negative damping) feeds energy in, and the check catches it
-    bad = RadiationFit(couplings={("Heave", "Heave"): coupling("Heave", "Heave", [-0.3, 0.0], [1.0, 0.4, 1.44])},
-                       dofs=("Heave",), added_mass_inf=[[1.0]])
-    Eb = mechanical_energy(cummins_model(bad, mass=[[2.0]], stiffness=[[4.0]]),
-                           free_decay(cummins_model(bad, mass=[[2.0]], stiffness=[[4.0]]), t, x0=[1.0])).values
+    neg = coupling("Heave", "Heave", [-0.3, 0.0], [1.0, 0.4, 1.44])
+    bad = RadiationFit(
+        couplings={("Heave", "Heave"): neg}, dofs=("Heave",), added_mass_inf=[[1.0]]
+    )
+    bad_model = cummins_model(bad, mass=[[2.0]], stiffness=[[4.0]])
+    Eb = mechanical_energy(bad_model, free_decay(bad_model, t, x0=[1.0])).values
     assert Eb.max() > 1.5 * Eb[0]
 
 
@@ -328,7 +344,8 @@ def test_wave_excitation_regular_and_irregular(cylinder):
     X = h.excitation_force.sel(omega=0.8).values[0, 0]
     reg = wave_excitation(h, t, regular=(2.0, 0.8))
     # e^{-iωt} convention: F(t) = Re(X a e^{-iωt}) for η(t) = a cos(ωt)
-    np.testing.assert_allclose(reg.values[:, 0], np.real(X * 2.0 * np.exp(-0.8j * t)), rtol=1e-12, atol=1e-6 * abs(X))
+    F_ref = np.real(X * 2.0 * np.exp(-0.8j * t))
+    np.testing.assert_allclose(reg.values[:, 0], F_ref, rtol=1e-12, atol=1e-6 * abs(X))
     np.testing.assert_allclose(reg.wave_elevation.values, 2.0 * np.cos(0.8 * t), atol=1e-12)
     a = wave_excitation(h, t, hs=3.0, tp=9.0, seed=7)
     b = wave_excitation(h, t, hs=3.0, tp=9.0, seed=7)
@@ -366,3 +383,23 @@ def test_write_motions_nc_and_csv(tmp_path):
         write_motions(ds, q)
     with pytest.raises(ModelError, match=".nc or .csv"):
         write_motions(ds, tmp_path / "m.txt")
+
+
+def test_model_state_space_method_and_state_count():
+    model = sdof_model()
+    A, B, C, D = model.state_space()
+    assert model.n_states == A.shape[0] == 2
+    np.testing.assert_array_equal(A, cummins_state_space(model)[0])
+
+
+def test_convolution_input_errors(cylinder):
+    h, _, model = cylinder
+    t = np.arange(0, 10, 0.1)
+    with pytest.raises(ModelError, match="Dataset"):
+        simulate_convolution(np.zeros(3), t, model=model)  # type: ignore[arg-type]
+    Kh = impulse_response(model.radiation, np.arange(0, 5, 0.2))
+    with pytest.raises(ModelError, match="simulation step"):
+        simulate_convolution(Kh, t, model=model)
+    bare = h.drop_vars("inertia_matrix")
+    with pytest.raises(ModelError, match="mass="):
+        simulate_convolution(bare, t)
