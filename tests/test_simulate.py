@@ -321,8 +321,21 @@ def test_free_decay_energy_cylinder_fit(cylinder):
     t = np.arange(0, 300, 0.05)
     ds = free_decay(model, t, x0=[1.0])
     E = mechanical_energy(model, ds).values
+    # Passivity bounds the work the fluid memory can return: ∫_0^t ξ̇ μ ≥ 0, so E(t) ≤ E(0).
+    # It does not make E monotone: the memory states hold energy and give some back (here E
+    # rises in 850 of 6000 steps, by up to 1e-4 E(0)), so the bound, not monotonicity, is tested.
     assert np.all(E <= E[0] * (1 + 1e-9))
     assert E[-1] < 0.05 * E[0]
+
+
+def test_cylinder_decay_test_agrees_with_convolution(cylinder):
+    h, fit, model = cylinder
+    dt = 0.025
+    t = np.arange(0, 120, dt)
+    x_ss = free_decay(model, t, x0=[1.0]).displacement.values[:, 0]
+    x_cv = simulate_convolution(h, t, model=model, x0=[1.0]).displacement.values[:, 0]
+    # measured 0.15 % RMS at dt = 0.025 s (0.6 % at 0.05 s: the reference's O(dt²) error)
+    assert rms(x_ss - x_cv) / rms(x_cv) < 0.01
 
 
 # ----------------------------------------------------------------------------- waves
