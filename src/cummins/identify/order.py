@@ -77,13 +77,15 @@ def judge_order(
     r2_min: float = 0.99,
     passive: bool = False,
     refine: bool = False,
+    budget: dict[str, int] | None = None,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
 
     With ``passive`` (diagonal couplings), an order whose stable fit passes is then made
     passive (:func:`cummins.validate.passivity.enforce_siso_passivity`, poles kept) and judged
     again: what is accepted is the model that leaves :func:`fit_radiation`, not a model that
-    enforcement would later degrade.
+    enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
+    orders may try the alternative pole weightings (each costs two more enforcements).
     """
     from .core import enforce_passive_numerator, evaluate, refit_numerator
 
@@ -127,7 +129,15 @@ def judge_order(
         )
 
     best = candidate(weights)
-    if passive and best["enforced"] and not best["accepted"] and best["m"]["relerrK"] <= 3 * tolerance:
+    if (
+        passive
+        and best["enforced"]
+        and not best["accepted"]
+        and best["m"]["relerrK"] <= 3 * tolerance
+        and (budget is None or budget.get("alternatives", 0) > 0)
+    ):
+        if budget is not None:
+            budget["alternatives"] -= 1
         # Enforcement with the poles kept can cost more than the tolerance; poles located with
         # the weighting of (46) (1/ω², more weight where B is small and violations start) or
         # 1/ω often admit a passive numerator that fits (semisub 44 at n = 12: 1.7 % -> 0.7 %).
@@ -231,6 +241,7 @@ def select_order(
             "supply more data"
         )
     cands: list[dict[str, Any]] = []
+    common["budget"] = {"alternatives": 3}
     first_ok = None
     best_err: float | None = None
     since = 0
