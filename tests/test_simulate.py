@@ -315,6 +315,33 @@ def test_free_decay_energy_never_exceeds_its_start_passive_model():
     assert Eb.max() > 1.5 * Eb[0]
 
 
+def test_energy_with_storage_never_increases():
+    # Known truth with a known storage function: K̂ = Σ a_k s/(s² + 2ζ_k w_k s + w_k²) realised
+    # as ẋ1 = x2, ẋ2 = −w² x1 − 2ζw x2 + ξ̇, μ = a x2. With V = Σ (a/2)(x2² + w² x1²),
+    # d(E + V)/dt = −Σ 2 a ζ w x2² ≤ 0 at every instant (KYP storage of a passive system).
+    parts = [(3.0, 0.2, 0.7), (1.0, 0.05, 1.9)]
+    A = np.zeros((4, 4))
+    B = np.zeros((4, 1))
+    C = np.zeros((1, 4))
+    for k, (a, z, w) in enumerate(parts):
+        A[2 * k : 2 * k + 2, 2 * k : 2 * k + 2] = [[0.0, 1.0], [-w * w, -2 * z * w]]
+        B[2 * k + 1, 0] = 1.0
+        C[0, 2 * k + 1] = a
+    rad = RadiationModel(A=A, B=B, C=C, D=np.zeros((1, 1)), dofs=("Heave",),
+                         state_dof=np.zeros(4, int))
+    model = cummins_model(rad, mass=[[2.0]], added_mass_inf=[[1.0]], stiffness=[[4.0]])
+    t = np.arange(0, 100, 0.02)
+    ds = simulate(model, t, x0=[1.0], v0=[0.5], radiation_states=True)
+    x = ds.radiation_state.values
+    V = sum(0.5 * a * (x[:, 2 * k + 1] ** 2 + w * w * x[:, 2 * k] ** 2)
+            for k, (a, z, w) in enumerate(parts))
+    total = mechanical_energy(model, ds).values + V
+    assert np.all(np.diff(total) <= 1e-12 * total[0])
+    assert total[-1] < 1e-3 * total[0]
+    # ... while the mechanical energy alone does rise at times (energy given back by the memory)
+    assert np.any(np.diff(mechanical_energy(model, ds).values) > 0)
+
+
 def test_free_decay_energy_cylinder_fit(cylinder):
     h, fit, model = cylinder
     assert fit["Heave", "Heave"].passive  # the fit is passive (decided exactly by the fitting code)

@@ -466,6 +466,7 @@ def simulate(
     v0: Any = None,
     hold: str = "zoh",
     block: int = BLOCK_STEPS,
+    radiation_states: bool = False,
 ) -> xr.Dataset:
     """Simulate the Cummins model (4) exactly on a uniform time grid.
 
@@ -485,6 +486,9 @@ def simulate(
         ``"zoh"`` (force constant over each step) or ``"foh"`` (linear between samples).
     block
         Steps per block of the batched propagation (speed only; results are the same).
+    radiation_states
+        Also return the fluid-memory states x_rad as ``radiation_state`` (time,
+        radiation_state_index), e.g. to evaluate a storage function (costs more).
 
     Returns
     -------
@@ -512,7 +516,7 @@ def simulate(
     z0 = np.zeros(A.shape[0])
     z0[:n] = _vector("x0", x0, n)
     z0[n : 2 * n] = _vector("v0", v0, n)
-    Cd = np.eye(2 * n, A.shape[0])
+    Cd = np.eye(A.shape[0] if radiation_states else 2 * n, A.shape[0])
     Y, _ = _propagate(Phi, G0, G1, Cd, F, z0, block=block)
     attrs = {
         "method": "state space, exact discretisation",
@@ -521,7 +525,20 @@ def simulate(
         "n_states": int(A.shape[0]),
         "n_radiation_states": int(model.radiation.n_states),
     }
-    return _result(dofs, tt, Y[:, :n], Y[:, n:], F, attrs)
+    ds = _result(dofs, tt, Y[:, :n], Y[:, n : 2 * n], F, attrs)
+    if radiation_states:
+        ds["radiation_state"] = (
+            ("time", "radiation_state_index"),
+            Y[:, 2 * n :],
+            {"long_name": "fluid-memory states x_rad (see RadiationModel.blocks)"},
+        )
+        ds = ds.assign_coords(
+            radiation_state_dof=(
+                "radiation_state_index",
+                [dofs[k] for k in model.radiation.state_dof],
+            )
+        )
+    return ds
 
 
 def free_decay(model: CumminsModel, t: Any, *, x0: Any = None, v0: Any = None) -> xr.Dataset:
