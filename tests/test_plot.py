@@ -52,13 +52,14 @@ def test_kernel_panels_show_data_fit_and_dropped_point(hydro, fit):
     assert isinstance(ax_m, Axes) and isinstance(ax_p, Axes)
     lines = {ln.get_label(): ln for ln in ax_m.get_lines()}
     data, model, dropped = lines["data"], lines[f"fit, n = {c.order}"], lines["dropped"]
-    K = hydro["radiation_damping"].sel(influenced_dof="Heave", radiating_dof="Heave").values + 1j * (
-        S.OMEGA * (hydro["added_mass"].sel(influenced_dof="Heave", radiating_dof="Heave").values
-                   - S.AINF[0, 0]))
+    sel = {"influenced_dof": "Heave", "radiating_dof": "Heave"}
+    A = hydro["added_mass"].sel(sel).values
+    K = hydro["radiation_damping"].sel(sel).values + 1j * S.OMEGA * (A - S.AINF[0, 0])
     np.testing.assert_allclose(data.get_ydata(), np.abs(K), rtol=1e-12)
     w = np.asarray(model.get_xdata())
     # the line is the model: |K̂(jω)| of the true rational function
-    np.testing.assert_allclose(model.get_ydata(), np.abs(S.kernel(("Heave", "Heave"), w)), rtol=1e-9)
+    np.testing.assert_allclose(model.get_ydata(), np.abs(S.kernel(("Heave", "Heave"), w)),
+                               rtol=1e-9)
     assert w.min() < S.OMEGA.min() and w.max() > S.OMEGA.max()  # drawn beyond the data
     np.testing.assert_allclose(dropped.get_xdata(), [S.OMEGA[S.WILD]])
     assert ax_p.get_ylabel() == "phase [deg]"

@@ -227,7 +227,8 @@ def _parse_coupling(token: str, dofs: Sequence[str]) -> tuple[str, str]:
         i, j = (x.strip() for x in t.split(",", 1))
         for d in (i, j):
             if d not in dofs:
-                raise UsageError(f"coupling {token!r}: unknown DOF {d!r}; the data have {list(dofs)}")
+                raise UsageError(
+                    f"coupling {token!r}: unknown DOF {d!r}; the data have {list(dofs)}")
         return i, j
     if len(t) == 2 and t.isdigit() and len(dofs) <= 9:
         a, b = int(t[0]), int(t[1])
@@ -829,7 +830,8 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
             raise UsageError(f"--{name} must be > 0, got {v}")
     fit = _read_model(args.model)
     hydro = _hydro_for_model(fit, args, con)
-    simulate, wave_excitation = _api("cummins.simulate:simulate"), _api("cummins.simulate:wave_excitation")
+    simulate = _api("cummins.simulate:simulate")
+    wave_excitation = _api("cummins.simulate:wave_excitation")
     model = _cummins_model(fit, hydro)
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
     wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
@@ -1152,8 +1154,8 @@ def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: _Console
                  f"Tp = {sea['tp']:g} s ...")
     t0 = time.perf_counter()
     with _collect_warnings(con):
-        force = _api("cummins.simulate:wave_excitation")(hydro, t, hs=sea["hs"], tp=sea["tp"], heading=0.0,
-                                        seed=sea["seed"])
+        excitation = _api("cummins.simulate:wave_excitation")
+        force = excitation(hydro, t, hs=sea["hs"], tp=sea["tp"], heading=0.0, seed=sea["seed"])
         res = _api("cummins.simulate:simulate")(model, t, force=force)
     wall = time.perf_counter() - t0
     meta = {"cummins_version": __version__, "source_file": str(fit.source.get("file", "")),
@@ -1481,8 +1483,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     con = _Console(quiet=args.quiet)
-    level = logging.ERROR if args.quiet else (
-        logging.WARNING if not args.verbose else logging.INFO if args.verbose == 1 else logging.DEBUG)
+    if args.quiet:
+        level = logging.ERROR
+    else:
+        level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
     func: Callable[[argparse.Namespace, _Console], int] = args.func
     with _logging(level):
         try:

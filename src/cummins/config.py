@@ -225,7 +225,8 @@ def read_config(path: str | Path) -> dict[str, Any]:
         )
     for k, v in data.items():
         if not isinstance(v, dict):
-            raise FileFormatError(f"{k!r} must be a table ([{k}]), got a {type(v).__name__}", path=p)
+            raise FileFormatError(f"{k!r} must be a table ([{k}]), got a {type(v).__name__}",
+                                  path=p)
     return data
 
 

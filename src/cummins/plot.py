@@ -107,7 +107,9 @@ def _new_axes(ax: Axes | None, figsize: tuple[float, float] = (6.0, 4.0)) -> Axe
     return Figure(figsize=figsize).add_subplot()
 
 
-def _new_axes_column(axes: Sequence[Axes] | None, n: int, figsize: tuple[float, float]) -> list[Axes]:
+def _new_axes_column(
+    axes: Sequence[Axes] | None, n: int, figsize: tuple[float, float]
+) -> list[Axes]:
     if axes is not None:
         axes = list(axes)
         if len(axes) != n:

@@ -208,7 +208,8 @@ def _couplings_table(fit: RadiationFit) -> str:
     for r in coupling_rows(fit):
         cells = [
             f'<td data-value="{_e(r["coupling"])}"><a href="#c-{_e(r["label"])}">'
-            f'{_e(r["coupling"].replace(",", " – "))}</a> <span class="muted">({r["label"]})</span></td>',
+            f'{_e(r["coupling"].replace(",", " – "))}</a> '
+            f'<span class="muted">({r["label"]})</span></td>',
             f'<td data-value="{r["order"]}">{r["order"]}</td>',
             _num_cell(r["R2A"], "r2"),
             _num_cell(r["R2B"], "r2"),
@@ -338,7 +339,8 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
     img = _png(fig)
     extra = []
     if c.dropped:
-        extra.append("dropped points: " + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
+        extra.append("dropped points: "
+                     + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
     info = _jsonable(dict(c.info)) if c.info else {}
     cap = (
         f"Coupling {c.influenced_dof} – {c.radiating_dof} ({label}), order {c.order}. "
@@ -436,9 +438,10 @@ def report_html(
     n_states = model.radiation.n_states if model is not None else fit.total_order
     diag = [c for c in fit.couplings.values() if c.is_diagonal]
     summary = _kv([
-        ("couplings fitted", f"{len(fit.couplings)}"
-                             + (" (upper triangle; K̂ji = K̂ij by reciprocity)" if fit.symmetric else "")),
-        ("all stable", '<span class="ok">yes</span>' if fit.all_stable else '<span class="bad">no</span>'),
+        ("couplings fitted", f"{len(fit.couplings)}" + (
+            " (upper triangle; K̂ji = K̂ij by reciprocity)" if fit.symmetric else "")),
+        ("all stable", '<span class="ok">yes</span>' if fit.all_stable
+         else '<span class="bad">no</span>'),
         ("diagonal passive", f'{sum(bool(c.passive) for c in diag)} of {len(diag)}'),
         ("MIMO passivity", f'<span class="{mimo_class}">{_e(passive_text)}</span>'),
         ("A∞", _ainf_summary(fit)),
@@ -464,7 +467,8 @@ def report_html(
         f'<meta name="generator" content="cummins {_e(__version__)}">',
         f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
         f"<header><h1>{_e(title)}</h1><p class=\"muted\">cummins {_e(__version__)} · "
-        f"{_e(now)} · input SHA-256 <code>{_e(src.get('sha256', 'not recorded'))}</code></p></header>",
+        f"{_e(now)} · input SHA-256 <code>{_e(src.get('sha256', 'not recorded'))}</code>"
+        "</p></header>",
         "<h2 id=\"data\">Data</h2>",
         _data_summary(hydro, fit),
         "<h3>Data-quality findings</h3>",

@@ -54,7 +54,8 @@ def test_usage_errors_exit_2():
 def test_missing_file_is_an_input_error_without_traceback(tmp_path):
     code, out, err = run(["inspect", tmp_path / "nope.1"])
     assert code == 3
-    assert err.strip().splitlines()[-1] == f"cummins: error: {tmp_path / 'nope.1'}: no such file or folder; check the path"
+    want = f"cummins: error: {tmp_path / 'nope.1'}: no such file or folder; check the path"
+    assert err.strip().splitlines()[-1] == want
     assert "Traceback" not in err and out == ""
 
 

@@ -93,8 +93,8 @@ def test_fit_existing_output_needs_force(fitted, semisub, tmp_path):
 @pytest.mark.parametrize("where", ["missing_folder", "parent_is_file", "is_folder"])
 def test_fit_unwritable_output(where, semisub, tmp_path):
     (tmp_path / "afile").write_text("x")
-    out = {"missing_folder": tmp_path / "no" / "m.nc", "parent_is_file": tmp_path / "afile" / "m.nc",
-           "is_folder": tmp_path}[where]
+    out = {"missing_folder": tmp_path / "no" / "m.nc",
+           "parent_is_file": tmp_path / "afile" / "m.nc", "is_folder": tmp_path}[where]
     code, _, err = run(["fit", semisub, "-o", out])
     assert code == 6, err
     assert "cummins: reading" not in err  # refused before any work
