@@ -94,7 +94,9 @@ def judge_order(
             rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
                                refine=True)
         else:
-            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter)
+            # SK's fixed point depends on its start (semisub 44 at n = 6: Levy 8.2 %, spread
+            # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order): take the better of both
+            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both")
         num_, den_, _ = stabilize(omega, K, rf_.num, rf_.den, weights=pole_weights)
         if pole_weights is not weights:
             # poles located with other weights, numerator for the user's objective
