@@ -155,3 +155,21 @@ def test_impulse_response_defective_matrix_uses_expm():
     t = np.linspace(0, 10, 51)
     got = impulse_response(coupling(num, den), t)
     np.testing.assert_allclose(got, (1 - t) * np.exp(-t), atol=1e-12)
+
+
+def test_compare_kernels_on_a_fit_of_the_cylinder(data_dir):
+    import cummins
+    from cummins.kernels import compare_kernels
+
+    h = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
+    fit = cummins.fit_radiation(h)
+    t = np.arange(0, 40, 0.05)
+    ds = compare_kernels(fit, h, t, tail=True)
+    assert set(ds) == {"K", "K_hat", "relerr"}
+    # a 0.6 % relerrK fit (on K(jω)) reproduces K(t) to about the same (measured 0.73 % with
+    # the tail, 0.68 % without): what is left is the window of the 4 rad/s band (27) and the
+    # fit's behaviour beyond it
+    rel = float(ds.relerr.sel(influenced_dof="Heave", radiating_dof="Heave"))
+    assert rel < 0.02
+    plain = compare_kernels(fit, h, t, tail=False)
+    assert float(plain.relerr.sel(influenced_dof="Heave", radiating_dof="Heave")) > 0

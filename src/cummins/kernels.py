@@ -27,6 +27,7 @@ __all__ = [
     "retardation_weights",
     "tail_coefficient",
     "impulse_response",
+    "compare_kernels",
 ]
 
 log = logging.getLogger(__name__)
@@ -341,4 +342,54 @@ def impulse_response(fit_or_model: Any, t: Any) -> np.ndarray | xr.DataArray:
             "long_name": "K̂(t) = C exp(At) B of the fitted model",
             "units": "kg/s^2 | kg m/s^2 | kg m^2/s^2",
         },
+    )
+
+
+def compare_kernels(
+    fit_or_model: Any, hydro: xr.Dataset, t: Any, *, tail: bool = False
+) -> xr.Dataset:
+    """K(t) from the data (9) beside K̂(t) of the model, the distortion of section 7 made visible.
+
+    Parameters
+    ----------
+    fit_or_model
+        A RadiationFit or RadiationModel (DOFs a subset of the data's).
+    hydro
+        The data.
+    t
+        Times [s], ≥ 0.
+    tail
+        Extend the data with the asymptotic tail (29) when forming K(t).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``K`` and ``K_hat`` over (time, influenced_dof, radiating_dof) and ``relerr``
+        (influenced_dof, radiating_dof) = ‖K_ij − K̂_ij‖₂ / ‖K_ij‖₂ over t (NaN where K_ij ≡ 0).
+
+    Notes
+    -----
+    K(t) by (24) is the true kernel seen through the window of the finite data band (27), so a
+    difference here is not all model error: the model K̂ was fitted to K(jω) on the band and
+    continues beyond it with its own high-frequency behaviour.
+    """
+    Kh = impulse_response(fit_or_model, t)
+    if not isinstance(Kh, xr.DataArray):
+        raise ModelError("compare_kernels: pass a RadiationFit or RadiationModel (with DOF names)")
+    dofs = [str(d) for d in Kh[DIM_INFLUENCED].values]
+    Kd = retardation_function(hydro, Kh["time"].values, tail=tail)
+    assert isinstance(Kd, xr.DataArray)
+    known = [str(d) for d in Kd[DIM_INFLUENCED].values]
+    missing = [d for d in dofs if d not in known]
+    if missing:
+        raise HydroDataError(
+            f"compare_kernels: the data have no DOFs {missing} (they have {known})"
+        )
+    Kd = Kd.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
+    num = np.sqrt(((Kd - Kh) ** 2).sum("time"))
+    den = np.sqrt((Kd**2).sum("time"))
+    rel = xr.where(den > 0, num / den.where(den > 0), np.nan)
+    return xr.Dataset(
+        {"K": Kd, "K_hat": Kh, "relerr": rel},
+        attrs={"tail": int(bool(tail)), "omega_max": Kd.attrs.get("omega_max", np.nan)},
     )
