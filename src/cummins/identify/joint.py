@@ -61,7 +61,7 @@ from ..conventions import DIM_INFLUENCED
 from ..errors import CumminsWarning, FitError, ModelError
 from ..models import CouplingFit, RadiationFit
 from .core import GUARD_FACTOR, RationalFit, check_order, evaluate, fit_rational, make_coupling_fit
-from .core import refit_numerator
+from .core import _basis, _basis_at_zero, _lstsq, _nullspace_row, _split, _stack
 from .order import RELAXED_GUARD_FACTOR, judge_order
 from .prepare import prepare_coupling, residual_outliers
 
@@ -138,21 +138,26 @@ def _abs_cost(fit: RationalFit, K: np.ndarray, wt: np.ndarray) -> float:
 
 
 def _best_ainf_for_den(
-    omega: np.ndarray, K0: np.ndarray, den: np.ndarray, wt: np.ndarray, weights: Any
+    omega: np.ndarray, K0: np.ndarray, poles: np.ndarray, sw: np.ndarray
 ) -> float:
-    """a*(Q): the exact least-squares a for a fixed denominator (variable projection).
+    """a*(Q): the exact least-squares a for fixed poles (variable projection).
 
-    The residual K0 − jω a − N(s)/Q(s) is affine in a and the numerator N is a linear function
-    of the data it is fitted to (:func:`refit_numerator`), so with r0 = K0 − N(K0)/Q and
-    r1 = jω − N(jω)/Q the residual is r0 − a r1 and a* = Re⟨r1, r0⟩_w / ‖r1‖²_w.
+    For fixed poles the model K̂ = Σ c_k φ_k(s) with K̂(0) = 0 (the real partial-fraction basis
+    of :mod:`cummins.identify.core`, relative degree one by construction) is linear in c, and
+    the residual K0 − jω a − K̂ is linear in (c, a): one least-squares solve, in the normalised
+    variable s/ω_ref, gives a* exactly.
     """
-    x = 1j * omega
-    r0 = K0 - evaluate(refit_numerator(omega, K0, den, weights=weights), den, omega)
-    r1 = x - evaluate(refit_numerator(omega, x, den, weights=weights), den, omega)
-    den_r = float(np.sum(wt * np.abs(r1) ** 2))
-    if not np.isfinite(den_r) or den_r == 0.0:
+    w_ref = float(np.sqrt(omega.min() * omega.max()))
+    s = 1j * omega / w_ref
+    real, upper = _split(np.asarray(poles, dtype=complex) / w_ref)
+    Phi = _basis(s, real, upper)
+    Z = _nullspace_row(_basis_at_zero(real, upper))
+    M = np.concatenate([Phi @ Z, s[:, None]], axis=1)  # jω a = (s ω_ref) a
+    x = _lstsq(_stack(sw[:, None] * M), _stack(sw * K0))
+    a = float(x[-1]) / w_ref
+    if not np.isfinite(a):
         raise FitError("A∞ search: the denominator leaves no freedom for A∞ (internal error)")
-    return float(np.real(np.sum(wt * np.conj(r1) * r0)) / den_r)
+    return a
 
 
 def trend_start(omega: Any, added_mass: Any, *, fraction: float = TREND_FRACTION) -> float:
@@ -246,6 +251,7 @@ def estimate_ainf(
             f"frequencies give only {2 * w.size} equations; lower the order"
         )
     wt = np.ones(w.size) if weights is None else np.asarray(weights, dtype=float)
+    sw = np.sqrt(wt)
     scale = float(np.abs(A).max()) or 1.0
     K0 = _kernel(w, A, B, 0.0)
     if starts is None:
@@ -267,7 +273,7 @@ def estimate_ainf(
         K = K0 - 1j * w * a
         with np.errstate(all="ignore"):
             rf = fit_rational(w, K, n, weights=weights, max_iter=max_iter)
-        a_star = _best_ainf_for_den(w, K0, rf.den, wt, weights)
+        a_star = _best_ainf_for_den(w, K0, rf.poles, sw)
         return a_star - a, rf, _abs_cost(rf, K, wt)
 
     best: AinfEstimate | None = None
