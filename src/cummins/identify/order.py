@@ -9,7 +9,9 @@ OrdMax + 1 when nothing passes (DESIGN.md). Here an order is accepted only when
   "win" on the data points with poles far above the band or nearly undamped spike between or
   beyond the data).
 
-The lowest accepted order is returned. When none passes, the best *judged* order (lowest
+Each order is fitted from both SK starts (Levy, spread poles) and the lower cost is kept; for
+diagonal couplings what is judged is the model after passivity enforcement. The lowest
+accepted order is returned. When none passes, the best *judged* order (lowest
 relerrK among those that pass the guard and are stable) is returned and ``info`` says so;
 if the best order within the strict guard is more than twice as inaccurate as one within
 :data:`RELAXED_GUARD_FACTOR`, the latter is returned and ``info`` says so. The search also
