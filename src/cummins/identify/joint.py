@@ -30,6 +30,13 @@ stationary point of J. The fixed point is found by secant steps on a*(Q(a)) − 
 the data (A at the highest frequency, the A ≈ a + c/ω² trend of the top of the band, the previous
 order's estimate), keeping the lowest-cost end point. Each step is one constrained fit.
 
+The cost is uniform on K by default, i.e. ω²-weighted on the Ã residual (60). The information
+about A∞ sits at the top of the band, where A has (almost) levelled off; uniform weights on Ã
+(``weights="paper"``) divide the residual there by ω. On the FPSO (band up to 3 rad/s, orders
+3-10) they gave A35 within −1.2 … −8.1 % against −0.0 … −1.8 % with uniform weights on K, and
+A33 at order 3 −1.4 % against +0.1 %; on the barge and the semisub neither was better beyond the
+order-to-order scatter. So they are an option, not the default.
+
 Every returned K̂ comes out of :func:`cummins.identify.core.make_coupling_fit` (stabilised,
 realised, diagonal passivity decided exactly and enforced), so nothing is truncated: the MATLAB
 toolbox drops the s^n coefficient of R − Â∞S instead of constraining it, which wrecks K̂ at
