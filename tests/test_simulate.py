@@ -443,3 +443,23 @@ def test_convolution_input_errors(cylinder):
     bare = h.drop_vars("inertia_matrix")
     with pytest.raises(ModelError, match="mass="):
         simulate_convolution(bare, t)
+
+
+def test_barge_six_dof_state_space_agrees_with_convolution(data_dir):
+    # the MIMO path in time: 8 fitted couplings (with Surge-Pitch, Sway-Roll), coupled M and G
+    h = read(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    model = cummins_model(cummins.fit_radiation(h), h)
+    dt = 0.05
+    t = np.arange(0, 400 + dt / 2, dt)
+    F = wave_excitation(h, t, hs=3.0, tp=9.0, heading=0.0, seed=3)
+    ss = simulate(model, t, force=F, hold="foh")
+    cv = simulate_convolution(h, t, model=model, force=F)
+    for dof in ("Heave", "Pitch"):
+        a = ss.displacement.sel(dof=dof).values
+        b = cv.displacement.sel(dof=dof).values
+        # measured 0.60 % (heave) and 0.40 % (pitch); 1 % as for the cylinder
+        assert rms(a - b) / rms(b) < 0.01, dof
+    # Surge is free (no stiffness): its slow drift depends on B̂11 below the first data
+    # frequency, where the fit and the linear interpolation of (9) differ by design, so it is
+    # not compared. Sway, roll, yaw are not excited in head seas (symmetric hull):
+    assert np.abs(ss.displacement.sel(dof="Roll").values).max() < 1e-9
