@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 import cummins
-from cummins.errors import HydroDataError, HydroDataWarning, ModelError
+from cummins.errors import HydroDataError, HydroDataWarning, ModelError, PassivityWarning
 from cummins.hydro import nonzero_couplings
 from cummins.kernels import impulse_response, kernel_frequency_response
 from cummins.models import CouplingFit, RadiationFit, RadiationModel
@@ -311,7 +311,9 @@ def test_free_decay_energy_never_exceeds_its_start_passive_model():
         couplings={("Heave", "Heave"): neg}, dofs=("Heave",), added_mass_inf=[[1.0]]
     )
     bad_model = cummins_model(bad, mass=[[2.0]], stiffness=[[4.0]])
-    Eb = mechanical_energy(bad_model, free_decay(bad_model, t, x0=[1.0])).values
+    with pytest.warns(PassivityWarning, match="unstable: pole at"):
+        decay = free_decay(bad_model, t, x0=[1.0])
+    Eb = mechanical_energy(bad_model, decay).values
     assert Eb.max() > 1.5 * Eb[0]
 
 

@@ -29,7 +29,7 @@ import scipy.linalg
 import xarray as xr
 
 from .conventions import DIM_DIRECTION, DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING, is_rotation
-from .errors import HydroDataError, HydroDataWarning, ModelError
+from .errors import HydroDataError, HydroDataWarning, ModelError, PassivityWarning
 from .models import CumminsModel, RadiationFit, RadiationModel
 
 __all__ = [
@@ -457,6 +457,24 @@ def _result(
     )
 
 
+def _warn_if_unstable(A: np.ndarray) -> None:
+    lam = np.linalg.eigvals(A)
+    if lam.size == 0:
+        return
+    # free DOFs (no stiffness) give poles at 0, computed as ±rounding: not a growth
+    tol = 1e-8 * max(1.0, float(np.abs(lam).max()))
+    bad = lam[lam.real > tol]
+    if bad.size:
+        worst = bad[np.argmax(bad.real)]
+        warnings.warn(
+            f"the Cummins model is unstable: pole at {worst:.4g} rad/s (and {bad.size - 1} more), "
+            "so the response grows without bound; a non-passive radiation model K̂ can do "
+            "this (check fit.all_passive, or enforce passivity when fitting)",
+            PassivityWarning,
+            stacklevel=3,
+        )
+
+
 def simulate(
     model: CumminsModel,
     t: Any,
@@ -512,6 +530,7 @@ def simulate(
     n = len(dofs)
     F = _force_array(force, tt, dofs)
     A, B, _, _ = cummins_state_space(model)
+    _warn_if_unstable(A)
     Phi, G0, G1 = discretize(A, B, dt, hold=hold)
     z0 = np.zeros(A.shape[0])
     z0[:n] = _vector("x0", x0, n)
