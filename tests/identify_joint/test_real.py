@@ -272,8 +272,8 @@ def test_two_cylinders_offdiagonal_within_5_percent_or_flagged(two_cylinders):
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.7 % (spread 0.3 %, so "
-    "flagged well determined); surge, sway, heave, roll within 0.1-0.7 %. A(ω_max) is still "
+    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.7 % (spread 0.8 %, so "
+    "flagged well determined); surge, sway, heave, roll within 0.0-0.7 %. A(ω_max) is still "
     "16-18 % from A∞ in roll/pitch and the mesh is converged to a few % only "
     "(tests/data/capytaine/README.md)",
 )
