@@ -58,6 +58,9 @@ def test_fpso_heave_pitch_within_table3(fpso_fits):
         # these are well determined (DESIGN.md: ±0.25 % at every order >= 4) and say so
         assert fit.info["ainf_well_determined"], key
         assert fit.stable and fit.passive
+        # A33, A55 at the top of the band (2.94 rad/s) are 1.3 % and 1.0 % below A∞ (fpso.1):
+        # the estimate lies just beyond the data, from below as for a diagonal A → A∞ − c/ω²
+        assert 0.0 < fit.info["ainf_extrapolation"] < 0.03, key
 
 
 def test_fpso_heave_pitch_coupling(fpso_fits):

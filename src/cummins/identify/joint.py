@@ -602,7 +602,10 @@ def fit_coupling_joint(
         ``added_mass_inf`` = Â∞, ``ainf_estimated=True``; K̂ has a zero at s = 0, relative
         degree exactly one, is stable, and passive for a diagonal coupling (unless
         ``passivity="check"`` found it not). ``info`` holds the A∞ sensitivity (module
-        docstring) and ``A_at_omega_max``; ``order_selection["ainf"]`` is Â∞ per judged order.
+        docstring), ``A_at_omega_max``, ``ainf_extrapolation`` = (Â∞ − A(ω_max))/|Â∞| (how far
+        the estimate lies beyond the data; large values, e.g. 0.47 for the barge surge, mean the
+        estimate rests on the model's tail, which the spread need not reveal) and
+        ``max_abs_added_mass``; ``order_selection["ainf"]`` is Â∞ per judged order.
     """
     from .radiation import _is_point_dict, _per_coupling, _weights_for
 
@@ -701,6 +704,8 @@ def fit_coupling_joint(
         ainf_search_converged=bool(est.converged),
         ainf_cost=float(est.cost),
         A_at_omega_max=float(A[np.argmax(omega)]),
+        # how far the estimate lies beyond the data: (Â∞ − A(ω_max)) / |Â∞|
+        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf)) if ainf else float("inf"),
         max_abs_added_mass=float(np.abs(A).max()),
     )
     if not sens["ainf_well_determined"]:
