@@ -482,7 +482,7 @@ def simulate(
     force: Any = None,
     x0: Any = None,
     v0: Any = None,
-    hold: str = "zoh",
+    hold: str = "foh",
     block: int = BLOCK_STEPS,
     radiation_states: bool = False,
 ) -> xr.Dataset:
@@ -501,7 +501,10 @@ def simulate(
         Initial displacement [m | rad] and velocity [m/s | rad/s]; the fluid-memory states
         start at rest (no motion before t[0]).
     hold
-        ``"zoh"`` (force constant over each step) or ``"foh"`` (linear between samples).
+        ``"foh"`` (default: force linear between samples, right for a sampled smooth force
+        such as waves) or ``"zoh"`` (force constant over each step, right for a piecewise-
+        constant input; on a smooth force it lags by half a step: 2 % RMS error on the
+        cylinder in waves at dt = 0.05 s, against 0.014 % for FOH).
     block
         Steps per block of the batched propagation (speed only; results are the same).
     radiation_states
