@@ -262,3 +262,37 @@ def test_joint_fit_round_trips_through_the_model_file(tmp_path):
         assert other.ainf_estimated and other.added_mass_inf == fit.added_mass_inf
         assert other.info["ainf_well_determined"] == fit.info["ainf_well_determined"]
         np.testing.assert_array_equal(other.num, fit.num)
+
+
+def _hydro_band(omega, num, den, ainf=TRUE_AINF):
+    K = np.polyval(num, 1j * omega) / np.polyval(den, 1j * omega)
+    A, B = ainf + K.imag / omega, K.real
+    return build_hydro(omega, A[:, None, None], B[:, None, None], ["Heave"])
+
+
+def test_flag_says_when_the_band_hides_a_mode():
+    # A mode at 6 rad/s: seen by a band to 10 rad/s (A∞ exact, well determined), invisible to a
+    # band to 1.5 rad/s, where A is still 59 % from A∞: the estimate is then off by a few
+    # percent and the sensitivity must say that it is poorly determined.
+    num, den = _sections((0.5, 1.2, 6.0), (0.3, 0.2, 0.5), (2.0e6, 1.5e6, 3.0e6))
+    wide = fit_coupling_joint(_hydro_band(np.linspace(0.05, 10.0, 50), num, den), "Heave", "Heave")
+    assert wide.added_mass_inf == pytest.approx(TRUE_AINF, rel=1e-8)
+    assert wide.info["ainf_well_determined"]
+    narrow = fit_coupling_joint(_hydro_band(np.linspace(0.05, 1.5, 50), num, den), "Heave", "Heave")
+    err = abs(narrow.added_mass_inf / TRUE_AINF - 1)
+    assert err > 0.005
+    assert not narrow.info["ainf_well_determined"]
+    assert narrow.info["ainf_relative_spread"] > err  # the spread covers the error here
+    assert narrow.info["ainf_extrapolation"] > 0.5
+    assert narrow.stable and narrow.passive
+
+
+def test_forced_estimate_ignores_the_data_ainf():
+    from cummins.identify import fit_radiation
+
+    A, B = _data()
+    with_ainf = build_hydro(OMEGA, A[:, None, None], B[:, None, None], ["Heave"],
+                            added_mass_inf=np.array([[1.0e9]]))  # a wrong value, to be ignored
+    rfit = fit_radiation(with_ainf, ainf="estimate", order=6)
+    assert rfit.ainf_mode == "estimate"
+    assert rfit.added_mass_inf[0, 0] == pytest.approx(TRUE_AINF, rel=1e-8)
