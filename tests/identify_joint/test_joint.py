@@ -153,6 +153,13 @@ def test_joint_errors():
         estimate_ainf(OMEGA, np.zeros(3), np.zeros(3), 4)
     with pytest.raises(FitError, match="identically zero"):
         fit_coupling_joint(hydro, "Surge", "Heave")
+    # A∞ is one more unknown than in the A∞-known fit: 2n < 2N real equations
+    with pytest.raises(FitError, match="too high for joint A∞ identification with 50 frequencies"):
+        fit_coupling_joint(hydro, "Heave", "Heave", order=50)
+    with pytest.raises(FitError, match="order must be an integer >= 2"):
+        fit_coupling_joint(hydro, "Heave", "Heave", order=1)
+    with pytest.raises(FitError, match="passivity must be"):
+        fit_coupling_joint(hydro, "Heave", "Heave", passivity="always")
 
 
 def _fits():
