@@ -603,7 +603,11 @@ def _kernel_on_grid(
     from .kernels import retardation_function
 
     if isinstance(hydro_or_kernel, xr.Dataset):
-        tmax = span if duration is None else min(span, float(duration))
+        # Beyond 2π/Δω (Δω the finest data spacing) K(t) of sampled data is dominated by the
+        # echo of the frequency grid, not by the body: never look further.
+        w = np.asarray(hydro_or_kernel[DIM_OMEGA].values, dtype=float)
+        echo = 2 * np.pi / float(np.diff(w).min()) if w.size > 1 else span
+        tmax = min(span, echo) if duration is None else min(span, float(duration))
         m = int(np.floor(tmax / dt + 1e-9)) + 1
         tk = np.arange(m) * dt
         Kda = retardation_function(hydro_or_kernel, tk, tail=tail)
@@ -687,7 +691,9 @@ def simulate_convolution(
     kernel_tolerance
         K(t) is truncated after the last time any K_ij(t) exceeds this fraction of its peak.
     kernel_duration
-        Upper bound [s] on the kernel length (default: the simulation span).
+        Upper bound [s] on the kernel length (default: the simulation span, and at most
+        2π/Δω for the finest data spacing Δω, beyond which K(t) of sampled data is the echo
+        of the frequency grid).
 
     Returns
     -------
@@ -712,10 +718,7 @@ def simulate_convolution(
         M, Ainf, G = model.mass, model.added_mass_inf, model.stiffness
         Be, Ge = model.extra_damping, model.extra_stiffness
     else:
-        if isinstance(hydro_or_kernel, xr.Dataset):
-            known = [str(d) for d in hydro_or_kernel[DIM_INFLUENCED].values]
-        else:
-            known = [str(d) for d in hydro_or_kernel[DIM_INFLUENCED].values]
+        known = [str(d) for d in hydro_or_kernel[DIM_INFLUENCED].values]
         dof_list = known if dofs is None else [str(d) for d in dofs]
         n = len(dof_list)
         hyd = hydro_or_kernel if isinstance(hydro_or_kernel, xr.Dataset) else None
