@@ -79,6 +79,8 @@ __all__ = [
     "fit_coupling_joint",
     "added_mass_inf_matrix",
     "check_added_mass_inf",
+    "data_starts",
+    "trend_start",
     "SPREAD_TOLERANCE",
     "BAND_CUTS",
 ]
