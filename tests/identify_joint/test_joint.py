@@ -290,6 +290,8 @@ def test_flag_says_when_the_band_hides_a_mode():
     assert err > 0.005
     assert not narrow.info["ainf_well_determined"]
     assert narrow.info["ainf_relative_spread"] > err  # the spread covers the error here
+    lo, hi = narrow.info["ainf_range"]
+    assert lo <= TRUE_AINF <= hi and lo <= narrow.added_mass_inf <= hi
     assert narrow.info["ainf_extrapolation"] > 0.5
     assert narrow.stable and narrow.passive
 

@@ -366,7 +366,8 @@ def ainf_sensitivity(
     -------
     dict
         ``ainf_variants`` (list of ``{"order", "omega_max", "ainf"}``, the first being the
-        estimate itself), ``ainf_spread`` = max − min [SI], ``ainf_relative_spread`` =
+        estimate itself), ``ainf_range`` = [min, max] and ``ainf_median`` of the variants [SI],
+        ``ainf_spread`` = max − min [SI], ``ainf_relative_spread`` =
         spread/|Â∞|, ``ainf_spread_vs_max_added_mass`` = spread/max|A|,
         ``ainf_well_determined`` (relative spread ≤ ``spread_tolerance``).
     """
@@ -400,6 +401,8 @@ def ainf_sensitivity(
     scale = float(np.abs(A).max()) or 1.0
     return {
         "ainf_variants": variants,
+        "ainf_range": [float(vals.min()), float(vals.max())],
+        "ainf_median": float(np.median(vals)),
         "ainf_spread": spread,
         "ainf_relative_spread": float(rel),
         "ainf_spread_vs_max_added_mass": spread / scale,
