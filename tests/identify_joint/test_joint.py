@@ -10,6 +10,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cummins.errors import CumminsWarning, FitError, ModelError
 from cummins.hydro import build_hydro
@@ -305,3 +307,21 @@ def test_forced_estimate_ignores_the_data_ainf():
     rfit = fit_radiation(with_ainf, ainf="estimate", order=6)
     assert rfit.ainf_mode == "estimate"
     assert rfit.added_mass_inf[0, 0] == pytest.approx(TRUE_AINF, rel=1e-8)
+
+
+@settings(max_examples=12, deadline=None, derandomize=True)
+@given(
+    freqs=st.lists(st.floats(0.2, 2.5), min_size=1, max_size=3, unique=True),
+    zeta=st.floats(0.1, 0.5),
+    ainf_scale=st.floats(-3.0, 3.0),
+)
+def test_property_any_passive_section_model_is_recovered(freqs, zeta, ainf_scale):
+    # well-separated modes inside the band, each Σ g s/(s² + 2ζω s + ω²) with g > 0
+    freqs = sorted(freqs)
+    if any(b / a < 1.3 for a, b in zip(freqs, freqs[1:])):
+        return
+    num, den = _sections(freqs, [zeta] * len(freqs), [1.0e6] * len(freqs))
+    ainf = ainf_scale * 1.0e6
+    A, B = _data(ainf=ainf, num=num, den=den)
+    est = estimate_ainf(OMEGA, A, B, 2 * len(freqs))
+    assert abs(est.ainf - ainf) <= 1e-7 * np.abs(A).max()
