@@ -104,8 +104,26 @@ def realize(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
             f"num/den must be strictly proper: deg num = {num.size - 1}, deg den = {den.size - 1}"
         )
     modal = _modal(num, den)
+    if modal is not None and not _realises(modal, num, den):
+        # Close (not repeated) poles give large, cancelling residues: the modal form then loses
+        # digits against num/den, which define the model; the balanced companion form does not.
+        modal = None
     A, B, C = modal if modal is not None else _companion(num, den)
     return A, B, C, np.zeros((1, 1))
+
+
+def _realises(abc: tuple[np.ndarray, ...], num: np.ndarray, den: np.ndarray, rtol: float = 1e-9) -> bool:
+    """True if the realisation reproduces num/den to ``rtol`` of its peak around its poles."""
+    from .models import ss_frequency_response
+
+    A, B, C = abc
+    mag = np.abs(np.linalg.eigvals(A))
+    lo, hi = max(mag.min(), 1e-12), max(mag.max(), 1e-12)
+    w = np.concatenate([np.geomspace(lo / 10, hi * 10, 60), mag[mag > 0]])
+    s = 1j * w
+    ref = np.polyval(num, s) / np.polyval(den, s)
+    got = ss_frequency_response(A, B, C, np.zeros((1, 1)), w)[:, 0, 0]
+    return bool(np.abs(got - ref).max() <= rtol * np.abs(ref).max())
 
 
 def radiation_model(
