@@ -91,6 +91,11 @@ log = logging.getLogger(__name__)
 #: :func:`ainf_sensitivity` lie within this fraction of |Â∞| of each other. 2 %: the FPSO heave
 #: and pitch estimates, which are known to be good (DESIGN.md: within ±0.25 % at every order
 #: ≥ 4), move by < 0.5 %; its heave–pitch coupling, which is not (±10 % with order), moves by more.
+#: Measured on the shared data (FPSO, semisub, barge, two cylinders; A∞ hidden): the 31 couplings
+#: called well determined were within 3 % of the BEM's A∞ (20 of them within 1 %); the flagged
+#: ones were off by up to several hundred percent (small off-diagonal terms). The spread is not a
+#: bound: an estimate that is stable over orders and band limits can still be biased by the
+#: part of B beyond the band (barge sway −1.9 %, spread 0.7 %).
 SPREAD_TOLERANCE = 0.02
 #: Fractions by which the upper band limit is lowered to probe the sensitivity of the estimate
 #: ("the top 20–30 % of the band": the FPSO's 2.0 … 3.0 rad/s check is a 33 % cut).
