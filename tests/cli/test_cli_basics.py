@@ -98,7 +98,7 @@ def test_inspect_json(semisub):
     code, out, _ = run(["inspect", semisub, "--json", "-q"])
     assert code == 0
     info = json.loads(out)
-    assert info["added_mass_inf"] is True and info["inertia_matrix"] is False
+    assert info["added_mass_inf"] is True and info["inertia_matrix"] is True  # from semisub.frc
     assert info["n_omega"] == 29
     pairs = {tuple(p) for p in info["nonzero_couplings"]}
     assert ("Surge", "Pitch") in pairs and ("Pitch", "Surge") in pairs and len(pairs) == 10

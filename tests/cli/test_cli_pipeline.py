@@ -10,6 +10,7 @@ import json
 import os
 import tomllib
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -221,13 +222,28 @@ def test_export_every_target(fitted, tmp_path):
         assert "body1/hydro_coeffs/radiation_damping/state_space/A/all" in h
 
 
+def _semisub_without_frc(fitted, tmp_path):
+    """A copy of the bundled semisub WAMIT files without semisub.frc (so: no inertia matrix)."""
+    import shutil
+
+    src = Path(cummins.read_model(fitted["model"]).source["file"])
+    d = tmp_path / "nofrc"
+    d.mkdir(exist_ok=True)
+    for q in src.parent.glob("semisub.*"):
+        if q.suffix != ".frc":
+            shutil.copy(q, d / q.name)
+    return d / "semisub.1"
+
+
 def test_export_refuses_and_explains(fitted, tmp_path):
     out = tmp_path / "s.ss"
     out.write_text("old")
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", out])
     assert code == 6 and "pass --force" in err and out.read_text() == "old"
-    # MSS needs the rigid-body mass, which the bundled WAMIT files do not hold
-    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat"])
+    # MSS needs the rigid-body mass: data without the .frc beside the .1 do not hold it
+    nofrc = _semisub_without_frc(fitted, tmp_path)
+    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat",
+                        "--data", nofrc])
     assert code == 3 and "inertia_matrix" in err
     assert not (tmp_path / "s.mat").exists()
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "d.ss",
@@ -291,9 +307,9 @@ def test_simulate_usage_and_data_errors(cylinder_model, fitted, tmp_path):
     code, _, err = run(["simulate", cylinder_model, "--hs", "2", "--tp", "8",
                         "-o", tmp_path / "m.txt"])
     assert code == 2 and ".nc (NetCDF) or .csv" in err
-    # the semisub data have no inertia matrix: a data error naming what is missing
+    # semisub data without the .frc have no inertia matrix: a data error naming what is missing
     code, _, err = run(["simulate", fitted["model"], "--hs", "2", "--tp", "8", "--duration", "10",
-                        "-o", tmp_path / "m.nc"])
+                        "-o", tmp_path / "m.nc", "--data", _semisub_without_frc(fitted, tmp_path)])
     assert code == 3 and "needs inertia_matrix" in err
 
 
@@ -354,7 +370,8 @@ def test_demo_report_table_matches_fit_radiation(demo, library_fit):
         assert row["stable"] == "true"
         assert row["passive"] == ("true" if c.is_diagonal else "null")
         assert float(row["added_mass_inf"]) == c.added_mass_inf
-    assert len(page.imgs) == len(ref.couplings)  # no inertia matrix: no force-to-motion figure
+    # one figure per coupling, plus the force-to-motion figure (the bundled .frc holds M)
+    assert len(page.imgs) == len(ref.couplings) + 1
     assert page.external == []
 
 
