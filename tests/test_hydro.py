@@ -63,3 +63,19 @@ def test_asymmetry_warning_names_worst_pair():
     A[:, 1, 0] = 0.2
     with pytest.warns(HydroDataWarning, match=r"worst pair \((Heave, Pitch|Pitch, Heave)\)"):
         build_hydro(w, A, B, ["Heave", "Pitch"])
+
+
+def test_functions_named_like_their_modules_stay_functions():
+    import subprocess
+    import sys
+
+    code = (
+        "import cummins, cummins.simulate, cummins.realize\n"
+        "from cummins.simulate import cummins_model\n"
+        "import types\n"
+        "assert not isinstance(cummins.simulate, types.ModuleType)\n"
+        "assert not isinstance(cummins.realize, types.ModuleType)\n"
+        "assert callable(cummins.simulate) and callable(cummins.realize)\n"
+        "import sys; assert 'matplotlib' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

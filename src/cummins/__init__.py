@@ -53,23 +53,40 @@ _EXPORTS: dict[str, str] = {
     # kernels
     "kernel_frequency_response": "kernels",
     "retardation_function": "kernels",
+    "impulse_response": "kernels",
+    "compare_kernels": "kernels",
     # realisation, validation
     "realize": "realize",
     "radiation_model": "realize",
     "check_passivity": "validate",
     "enforce_passivity": "validate",
     "fit_metrics": "validate",
+    "force_to_motion": "validate.response",
+    "force_to_motion_data": "validate.response",
+    "compare_force_to_motion": "validate.response",
     # whole-body model and simulation
     "cummins_model": "simulate",
     "simulate": "simulate",
     "simulate_convolution": "simulate",
     "wave_excitation": "simulate",
+    "wave_spectrum": "simulate",
+    "cummins_state_space": "simulate",
+    "free_decay": "simulate",
+    "mechanical_energy": "simulate",
+    "write_motions": "simulate",
     # interoperability
     "to_control": "interop",
     "to_scipy": "interop",
 }
 
 __all__ = ["__version__", *sorted(_EXPORTS)]
+
+# Two public functions share their name with the module that defines them. Bind the functions
+# now: a submodule sets its name on the package only when first loaded, so after this
+# ``cummins.simulate`` and ``cummins.realize`` stay the functions whatever is imported later
+# (``from cummins.simulate import ...`` still reaches the module).
+from .realize import realize  # noqa: E402
+from .simulate import simulate  # noqa: E402
 
 
 def __getattr__(name: str) -> Any:
