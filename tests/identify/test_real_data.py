@@ -127,10 +127,11 @@ def test_fpso_spikes_detected_and_models_sound(fpso_fit):
 @pytest.mark.slow
 def test_fpso_diagonal_accuracy(fpso_fit):
     _, fit = fpso_fit
+    # issue 3: diagonal relerrK <= 2 % on the retained band. Roll-roll needs its poles refitted
+    # under passivity (1.2-1.5 % unconstrained; 4.7-5.8 % with the poles kept, 1.9 % refitted)
     bad = {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
            if c.is_diagonal and c.metrics["relerrK"] > 0.02}
-    # Roll-roll is the known miss: its passive fit costs 3-5 % (see the report of issue 3)
-    assert set(bad) <= {("Roll", "Roll")}, bad
+    assert not bad, bad
 
 
 @pytest.mark.slow

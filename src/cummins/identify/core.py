@@ -712,6 +712,231 @@ def _passivity_info(num: np.ndarray, den: np.ndarray, min_key: str) -> dict[str,
     return out
 
 
+#: Dense grid [rad/s] relative to the data band on which :func:`grid_passive_numerator` screens
+#: passivity: 1e-3 ω_min … 1e3 ω_max. Re K̂ grows like ω² below the band and decays like 1/ω²
+#: above it, so three decades either side reach the asymptotic regime of every fit seen here.
+SCREEN_POINTS = 400
+#: Relative margin (× max|K|) kept at the screening points (as in the exact enforcement).
+SCREEN_MARGIN = 1e-7
+#: Weight of the peak-guard penalty in :func:`refine_passive` (per grid point, on the excess of
+#: |K̂| over GUARD_FACTOR max|K|, against the weighted data residual): large, so that the guard
+#: acts as a constraint.
+PEAK_PENALTY = 10.0
+#: Smallest damping ratio (−Re p / Im p, approximately) the poles of :func:`refine_passive` may
+#: take: the lightest physical radiation poles seen in the data here have ζ ≈ 0.006 (FPSO roll).
+ZETA_MIN = 1e-3
+
+
+def _screen_grid(w: np.ndarray) -> np.ndarray:
+    lo, hi = float(w.min()), float(w.max())
+    return np.unique(np.concatenate([np.geomspace(lo * 1e-3, hi * 1e3, SCREEN_POINTS), w]))
+
+
+def _ldp_nnls(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
+    """min ||z|| subject to E z ≥ f through the NNLS dual (Lawson & Hanson 1974, ch. 23)."""
+    import scipy.optimize
+
+    m = E.shape[1]
+    if E.shape[0] == 0:
+        return np.zeros(m)
+    sc = np.linalg.norm(E, axis=1)
+    sc[sc == 0] = 1.0
+    En, fn = E / sc[:, None], f / sc
+    fs = float(np.abs(fn).max())
+    if fs == 0.0:
+        return np.zeros(m)
+    G = np.vstack([En.T, (fn / fs)[None, :]])
+    e = np.zeros(m + 1)
+    e[m] = 1.0
+    try:
+        u, _ = scipy.optimize.nnls(G, e, maxiter=50 * (G.shape[0] + G.shape[1]))
+    except RuntimeError:
+        return None
+    r = G @ u - e
+    if np.linalg.norm(r) < 1e-10 or abs(r[m]) < 1e-14:
+        return None  # inconsistent constraints
+    return -fs * r[:m] / r[m]
+
+
+def _passive_residues(s, kn, sw, Pg, h, real, upper):
+    """Residues minimising Σ w |K − K̂|² with K̂(0) = 0 and Re K̂ ≥ h at the rows of ``Pg``.
+
+    (Normalised variables.) Returns (c, weighted residual vector) or None. An active-set loop:
+    the violated grid points (and their neighbours) are constrained, then the points the new
+    solution violates are added, until there are none (a handful of rounds, not 400 rows).
+    """
+    Phi = _basis(s, real, upper)
+    Z = _nullspace_row(_basis_at_zero(real, upper))
+    M = _wstack(Phi @ Z, sw)
+    rhs = _wstack(kn, sw)
+    cs = np.linalg.norm(M, axis=0)
+    cs[cs == 0] = 1.0
+    Q, R = np.linalg.qr(M / cs)
+    if not np.all(np.isfinite(R)) or np.abs(np.diag(R)).min() < 1e-13 * np.abs(np.diag(R)).max():
+        return None
+    ystar = np.linalg.solve(R, Q.T @ rhs)
+    Gz = (Pg @ Z).real / cs  # rows of Re K̂ at the grid in the scaled unknowns
+    E = np.linalg.solve(R.T, Gz.T).T
+    f = h - Gz @ ystar
+    act = np.zeros(f.size, bool)
+    viol = f > 0
+    z = np.zeros(E.shape[1])
+    for _ in range(12):
+        if not viol.any():
+            break
+        act |= viol | np.roll(viol, 1) | np.roll(viol, -1)
+        z = _ldp_nnls(E[act], f[act])
+        if z is None:
+            return None
+        viol = (E @ z < f - 1e-9 * np.abs(f).max()) & ~act
+    y = (ystar + np.linalg.solve(R, z)) / cs
+    return Z @ y, rhs - M @ y
+
+
+def grid_passive_numerator(
+    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None
+) -> tuple[np.ndarray, bool]:
+    """Cheap screen of passivity enforcement: the constraint Re K̂ ≥ 0 on a dense grid only.
+
+    The same convex programme as the exact enforcement
+    (:func:`cummins.validate.passivity.enforce_siso_passivity`: min Σ w |K − K̂|² over the
+    residues, poles kept, K̂(0) = 0 kept), but with the constraints imposed at once on the
+    points of :func:`_screen_grid` instead of being added where the exact test finds
+    violations. It estimates what enforcement will cost, so that order selection runs the
+    exact test only on candidates that can be accepted. Nothing it returns is certified.
+
+    Returns
+    -------
+    num, changed
+        The numerator [SI] (``num`` itself when the model is already ≥ 0 on the grid) and
+        whether it was changed.
+    """
+    w, k, wt = _check_data(omega, K, weights)
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    den = den / den[0]
+    n = den.size - 1
+    g = _screen_grid(w)
+    w_ref, alpha = _normalise(w, k)
+    p = np.roots(den * w_ref ** -np.arange(n + 1))
+    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(n, np.inf))
+    if not (sep.min() > 1e-6 * max(np.abs(p).max(), 1e-300) and np.all(p.real < 0)):
+        return num, False  # repeated poles: leave it to the exact enforcement
+    real, upper = _split(_symmetrise(p))
+    Pg = _basis(1j * g / w_ref, real, upper)
+    # the current model in this basis: its residues in normalised units
+    numn = alpha * num * w_ref ** -(n - np.arange(1, n + 1))
+    c0 = _coef_in_basis(p, numn, den * w_ref ** -np.arange(n + 1), real, upper)
+    peak = float(np.abs(alpha * k).max())
+    shape = np.minimum(1.0, np.minimum((g / w.min()) ** 2, (w.max() / g) ** 2))
+    h = SCREEN_MARGIN * peak * shape
+    if np.all((Pg @ c0).real >= h - 1e-10 * peak * shape):
+        return num, False
+    sw = _row_weights(wt, None, w.size)
+    out = _passive_residues(1j * w / w_ref, alpha * k, sw, Pg, h, real, upper)
+    if out is None:
+        return num, False
+    c = out[0]
+    poles_n, res_n = _poles_and_residues(c, real, upper)
+    num_p, _ = _poly_from_pr(poles_n * w_ref, res_n * w_ref / alpha)
+    return num_p, True
+
+
+def _coef_in_basis(p, numn, denn, real, upper) -> np.ndarray:
+    """Real basis coefficients (see :func:`_basis`) of numn/denn with simple poles p."""
+    r_real = np.polyval(numn, real) / np.polyval(np.polyder(denn), real)
+    r_up = np.polyval(numn, upper) / np.polyval(np.polyder(denn), upper)
+    return np.concatenate([r_real.real, np.column_stack([r_up.real, r_up.imag]).ravel()])
+
+
+def passive_on_grid(num: Any, den: Any, omega: Any) -> bool:
+    """Re K̂(jω) ≥ −1e-10 max|K̂| on the screening grid of the band ``omega`` (not a proof)."""
+    g = _screen_grid(np.asarray(omega, dtype=float))
+    kh = evaluate(num, den, g)
+    return bool(kh.real.min() >= -1e-10 * np.abs(kh).max())
+
+
+def refine_passive(
+    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None, max_nfev: int | None = None
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Passive fit with the poles free: min over poles and residues of Σ w |K − K̂|², Re K̂ ≥ 0.
+
+    Enforcement with the poles kept (8.3.5) can cost several times the fit's own error when
+    a pole sits just outside the band (FPSO roll: 1.2 % -> 4.7 %). Here the poles move too:
+    variable projection (Golub & Pereyra 1973) over stable poles (Re p = −e^a), the residues
+    for each set of poles being the passivity-constrained least squares of
+    :func:`grid_passive_numerator` (K̂(0) = 0, Re K̂ ≥ 0 on the dense screening grid). Starts
+    from ``num/den``. The result is not certified: pass it through the exact enforcement.
+
+    Returns
+    -------
+    (num, den) [SI] or None when the refinement failed or did not improve on the start.
+    """
+    import scipy.optimize
+
+    w, k, wt = _check_data(omega, K, weights)
+    den = np.asarray(den, dtype=float) / float(den[0])
+    num = np.asarray(num, dtype=float) / float(np.asarray(den)[0])
+    n = den.size - 1
+    w_ref, alpha = _normalise(w, k)
+    p = np.roots(den * w_ref ** -np.arange(n + 1))
+    if not np.all(p.real < 0):
+        return None
+    real, upper = _split(_symmetrise(p))
+    nr = real.size
+    g = _screen_grid(w)
+    sg = 1j * g / w_ref
+    s = 1j * w / w_ref
+    kn = alpha * k
+    sw = _row_weights(wt, None, w.size)
+    peak = float(np.abs(kn).max())
+    shape = np.minimum(1.0, np.minimum((g / w.min()) ** 2, (w.max() / g) ** 2))
+    h = SCREEN_MARGIN * peak * shape
+    x0 = np.concatenate([np.log(-real), np.log(np.maximum(-upper.real - ZETA_MIN * upper.imag,
+                                                          1e-8 * upper.imag)), np.log(upper.imag)])
+    bad = np.full(2 * w.size, 10.0 * float(np.linalg.norm(_wstack(kn, sw))))
+
+    def poles_of(x):
+        # damping ratio kept above ZETA_MIN: nearly undamped poles are the spurious "wins" of
+        # DESIGN.md, and on the imaginary axis the model is no longer stable
+        x = np.clip(x, -20.0, 20.0)
+        im = np.exp(x[nr + upper.size :])
+        return -np.exp(x[:nr]), -(np.exp(x[nr : nr + upper.size]) + ZETA_MIN * im) + 1j * im
+
+    bad = np.concatenate([bad, np.zeros(g.size)])
+    cap = GUARD_FACTOR * peak
+
+    def resid(x):
+        r, u = poles_of(x)
+        with np.errstate(all="ignore"):
+            try:
+                Pg = _basis(sg, r, u)
+                out = _passive_residues(s, kn, sw, Pg, h, r, u)
+            except (np.linalg.LinAlgError, ValueError):
+                return bad
+            if out is None or not np.all(np.isfinite(out[1])):
+                return bad
+            # the peak guard (DESIGN.md) as a penalty: free poles must not buy relerrK with a
+            # spike between or beyond the data
+            over = np.maximum(np.abs(Pg @ out[0]) - cap, 0.0)
+        return np.concatenate([out[1], PEAK_PENALTY * over])
+
+    r0 = resid(x0)
+    try:
+        sol = scipy.optimize.least_squares(resid, x0, method="lm", xtol=1e-8, ftol=1e-8,
+                                           max_nfev=max_nfev or x0.size + 1)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if not np.all(np.isfinite(sol.x)) or np.linalg.norm(sol.fun) >= np.linalg.norm(r0):
+        return None
+    r, u = poles_of(sol.x)
+    out = _passive_residues(s, kn, sw, _basis(sg, r, u), h, r, u)
+    if out is None:
+        return None
+    poles_n, res_n = _poles_and_residues(out[0], r, u)
+    return _poly_from_pr(poles_n * w_ref, res_n * w_ref / alpha)
+
+
 def enforce_passive_numerator(
     omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None
 ) -> tuple[np.ndarray, dict[str, Any]]:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FitError
+from ..errors import FitError, ModelError
 from ..validate.metrics import fit_metrics
 from .core import GUARD_FACTOR, RationalFit, check_order, fit_rational, peak_ratio, stabilize
 
@@ -37,6 +37,16 @@ __all__ = ["OrderChoice", "select_order", "judge_order", "RELAXED_GUARD_FACTOR"]
 #: (a coarsely sampled resonance, FPSO roll: 1.2-2.6) if it is at least twice as accurate as
 #: the best order within the strict guard; spurious poles peak at 10-10⁴ (DESIGN.md).
 RELAXED_GUARD_FACTOR = 3.0
+#: An order whose dense-grid passivity estimate misses the tolerance by more than this factor is
+#: rejected without the exact enforcement (the two agree to 3-4 digits on FPSO and semisub fits;
+#: the slack covers the exact programme's fewer constraint points).
+SCREEN_SLACK = 1.05
+#: The second SK start is fitted when the first one's relerrK is within this factor of the
+#: tolerance or of the best relerrK of the coupling so far.
+SECOND_START_GATE = np.inf
+#: How many of the best passive candidates of a coupling that meets no tolerance get their
+#: poles refitted under passivity (:func:`cummins.identify.core.refine_passive`, 0.2-1 s each).
+REFINE_PASSIVE = 2
 
 log = logging.getLogger(__name__)
 
@@ -89,31 +99,52 @@ def judge_order(
     enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
     orders may try the alternative pole weightings (each costs two more enforcements).
     """
-    from .core import enforce_passive_numerator, evaluate, refit_numerator
+    from .core import (
+        enforce_passive_numerator,
+        evaluate,
+        grid_passive_numerator,
+        passive_on_grid,
+        refit_numerator,
+    )
 
-    def candidate(pole_weights: Any, stable_only: bool = False) -> dict[str, Any]:
+    def candidate(pole_weights: Any, start: str) -> dict[str, Any]:
         if refine:
             rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
                                refine=True)
         else:
-            # SK's fixed point depends on its start (semisub 44 at n = 6: Levy 8.2 %, spread
-            # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order): take the better of both
-            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both")
+            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start=start)
         num_, den_, _ = stabilize(omega, K, rf_.num, rf_.den, weights=pole_weights)
         if pole_weights is not weights:
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
-        c = {"rf": rf_, "num": num_, "den": den_, "stable": bool(np.all(np.roots(den_).real < 0)),
-             "enforced": False, "extra": {}}
+        c = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
+             "stable": bool(np.all(np.roots(den_).real < 0)), "enforced": False,
+             "certified": not passive, "extra": {}}
         judge(c)
         c["raw"] = float(c["m"]["relerrK"])
         if passive and c["stable"] and c["accepted"]:
+            if not passive_on_grid(num_, den_, omega):
+                # Screen first: the same programme on a dense grid costs a few ms where the
+                # exact enforcement (one exact test per round) costs 50-100 ms, and predicts its
+                # relerrK to 3-4 digits (FPSO 44, 55). Only an order it can accept goes on.
+                num_g, changed = grid_passive_numerator(omega, K, num_, den_, weights=weights)
+                if changed:
+                    trial = dict(c, num=num_g)
+                    judge(trial)
+                    if not trial["accepted"] and trial["m"]["relerrK"] > SCREEN_SLACK * tolerance:
+                        c.update(num=num_g, m=trial["m"], pk=trial["pk"], accepted=False,
+                                 enforced=True)
+                        c["extra"] = {"relerrK_before_enforcement": c["raw"],
+                                      "enforcement_cost_relerrK": float(c["m"]["relerrK"])
+                                      - c["raw"], "passivity_screen": "dense grid (estimate)"}
+                        return c
             num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights)
+            c["certified"] = bool(extra_.get("passive_after", False))
             if extra_.get("passivity_enforced"):
                 c["enforced"] = True
                 c["num"] = num_p
                 judge(c)
-                c["accepted"] = c["accepted"] and bool(extra_.get("passive_after", False))
+                c["accepted"] = c["accepted"] and c["certified"]
                 extra_["relerrK_before_enforcement"] = c["raw"]
                 extra_["enforcement_cost_relerrK"] = float(c["m"]["relerrK"]) - c["raw"]
             c["extra"] = extra_
@@ -132,7 +163,30 @@ def judge_order(
             and m_["relerrK"] <= tolerance
         )
 
-    best = candidate(weights)
+    def better(a: dict[str, Any], b: dict[str, Any]) -> bool:
+        return (a["accepted"], -a["m"]["relerrK"]) > (b["accepted"], -b["m"]["relerrK"])
+
+    best = candidate(weights, "levy")
+    if not refine and not best["accepted"]:
+        # SK's fixed point depends on its start (semisub 44 at n = 6: Levy 8.2 %, spread
+        # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order). The second start is run
+        # only where it can change the outcome: near the tolerance, or near the best relerrK
+        # of this coupling so far (the "best judged" order when none is accepted).
+        gate = max(SECOND_START_GATE * tolerance,
+                   SECOND_START_GATE * (budget or {}).get("best_err", np.inf))
+        if best["raw"] <= gate or not best["stable"] or best["pk"] > RELAXED_GUARD_FACTOR:
+            c2 = candidate(weights, "poles")
+            if better(c2, best):
+                best = c2
+    if budget is not None and best["stable"] and best["pk"] <= RELAXED_GUARD_FACTOR:
+        budget["best_err"] = min(budget.get("best_err", np.inf), float(best["m"]["relerrK"]))
+    if budget is not None and best["stable"]:
+        # the unconstrained stable fit, for the model-based wild-point test (not passivity's
+        # business: a point is wild when no good fit of the data goes near it)
+        prev = budget.get("raw_model")
+        pk_raw = best["pk"] if not best["enforced"] else peak_ratio(best["num_raw"], best["den"], K)
+        if pk_raw <= GUARD_FACTOR and (prev is None or best["raw"] < prev[2]):
+            budget["raw_model"] = (best["num_raw"], best["den"], best["raw"], n)
     if (
         passive
         and best["enforced"]
@@ -149,14 +203,18 @@ def judge_order(
         base = np.ones(w.size) if weights is None else np.asarray(weights, dtype=float)
         for alt in (base / w**2, base / w):
             try:
-                c = candidate(alt)
+                c = candidate(alt, "levy")
             except FitError:
                 continue
-            if (c["accepted"], -c["m"]["relerrK"]) > (best["accepted"], -best["m"]["relerrK"]):
+            if better(c, best):
                 best = c
             if best["accepted"]:
                 break
     rf, num, den, stable = best["rf"], best["num"], best["den"], best["stable"]
+    if not best["certified"]:
+        # a screened estimate is not a model that may leave fit_radiation: hand back the raw
+        # stable fit, flagged, so that whoever uses it enforces passivity exactly
+        num = best["num_raw"]
     m, pk, accepted, raw = best["m"], best["pk"], best["accepted"], best["raw"]
     enforced, extra = best["enforced"], best["extra"]
     row = {
@@ -169,6 +227,7 @@ def judge_order(
         "accepted": accepted,
         "relerrK_unconstrained": raw,
         "enforced": enforced,
+        "certified": bool(best["certified"]),
         "_extra": extra,
     }
     return rf, num, den, row
@@ -256,7 +315,9 @@ def select_order(
         log.debug("order %d: %s", n, row)
         cand = {"n": n, "rf": rf, "num": num, "den": den, "extra": row["_extra"],
                 "err": row["relerrK"], "pk": row["peak_ratio"], "stable": row["stable"],
-                "enforced": row["enforced"]}
+                "enforced": row["enforced"] and row["certified"],
+                "certified": row["certified"], "raw": row["relerrK_unconstrained"],
+                "screened": row["enforced"] and not row["certified"]}
         cands.append(cand)
         if row["accepted"]:
             first_ok = cand
@@ -278,12 +339,37 @@ def select_order(
         strict = [c for c in cands if c["stable"] and c["pk"] <= GUARD_FACTOR]
         relaxed = [c for c in cands if c["stable"] and c["pk"] <= RELAXED_GUARD_FACTOR]
         if passive:
-            # what leaves fit_radiation is the passive model: judge the best few after
-            # enforcement, not before (FPSO 44: 1.3 % raw became 3.5 % once passive)
-            for c in sorted(strict, key=lambda c: c["err"])[:2] + sorted(
-                relaxed, key=lambda c: c["err"]
-            )[:2]:
-                _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+            # what leaves fit_radiation is the passive model: judge after enforcement, not
+            # before (FPSO 44: 1.3 % raw became 3.5 % once passive). The dense-grid screen
+            # ranks every usable order by its passive relerrK; the best two within each guard
+            # are then enforced exactly, and only certified models can be chosen.
+            for c in relaxed:
+                _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+            order_ = sorted(relaxed, key=lambda c: c["err"])
+            top = sorted(strict, key=lambda c: c["err"])[:2] + order_[:2]
+            ids = {id(c) for c in top}
+            for c in top + order_:
+                if id(c) in ids or not any(d["certified"] for d in relaxed):
+                    _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+            # Enforcement with the poles kept can cost several times the fit's error (FPSO 44:
+            # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive)
+            # (the passive refit cannot do much better than the unconstrained fit: take the
+            # candidates with the lowest unconstrained relerrK)
+            cands_r = sorted({id(d): d for d in top}.values(), key=lambda d: d["raw"])
+            for c in [d for d in cands_r if d["certified"] and d["err"] > tolerance][:REFINE_PASSIVE]:
+                r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+                if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
+                    relaxed.append(r)
+                    if r["pk"] <= GUARD_FACTOR:
+                        strict.append(r)
+                    order_.append(r)
+            log.debug("passive candidates (order, relerrK, peak ratio, certified): %s",
+                      [(c["n"], round(c["err"], 5), round(c["pk"], 3), c["certified"])
+                       for c in order_])
+            # the guards sort the orders by the peak of their unconstrained fit (spurious poles
+            # peak at 10-10⁴ max|K|); enforcement moves residues only and is judged by relerrK
+            strict = [c for c in strict if c["certified"]]
+            relaxed = [c for c in relaxed if c["certified"]]
         bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
         br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None
         if bs is not None and (br is None or bs["err"] <= 2 * br["err"]):
@@ -324,6 +410,9 @@ def select_order(
             curve["refined_relerrK"][i] = row2["relerrK"]
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
+    raw_model = common["budget"].get("raw_model")
+    if raw_model is not None:
+        info["_raw_model"] = raw_model
     return OrderChoice(rf, num, den, curve, info)
 
 
@@ -331,20 +420,65 @@ def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> 
     """Enforce passivity on candidate ``c`` in place (new num, err, extra)."""
     from .core import enforce_passive_numerator, evaluate
 
-    if c["enforced"]:
+    if c["enforced"] and c["certified"]:
         return
     try:
         num_p, extra = enforce_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
     except (FitError, np.linalg.LinAlgError):
         return
+    c["certified"] = bool(extra.get("passive_after", False))
     if not extra.get("passivity_enforced"):
         c["extra"] = extra
         return
     m = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_p, c["den"], omega), K=K)
-    extra["relerrK_before_enforcement"] = c["err"]
-    extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - c["err"]
+    extra["relerrK_before_enforcement"] = c["raw"]
+    extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - c["raw"]
     c.update(num=num_p, err=float(m["relerrK"]), extra=extra, enforced=True,
              pk=max(c["pk"], peak_ratio(num_p, c["den"], K)))
+
+
+def _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights):
+    """Candidate ``c`` with poles and residues refitted under passivity, certified, or None."""
+    from .core import enforce_passive_numerator, evaluate, refine_passive
+
+    try:
+        out = refine_passive(omega, K, c["num_raw"] if "num_raw" in c else c["num"], c["den"],
+                             weights=weights)
+        if out is None:
+            return None
+        num_r, den_r = out
+        if not np.all(np.roots(den_r).real < 0):
+            return None
+        num_p, extra = enforce_passive_numerator(omega, K, num_r, den_r, weights=weights)
+    except (FitError, ModelError, np.linalg.LinAlgError):
+        return None
+    if not extra.get("passive_after") or not np.all(np.roots(den_r).real < 0):
+        return None
+    m = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_p, den_r, omega), K=K)
+    if not m["relerrK"] < c["err"]:
+        return None
+    extra["relerrK_before_enforcement"] = c["raw"]
+    extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - c["raw"]
+    extra["passivity_poles_refitted"] = True
+    extra["relerrK_passive_poles_kept"] = c["err"]
+    return dict(c, num=num_p, den=den_r, err=float(m["relerrK"]), extra=extra, enforced=True,
+                certified=True, pk=peak_ratio(num_p, den_r, K))
+
+
+def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
+    """Dense-grid estimate of candidate ``c`` once passive: ``err`` and ``pk`` (not certified)."""
+    from .core import evaluate, grid_passive_numerator
+
+    if c["certified"] or c["enforced"] or c.get("screened"):
+        return
+    try:
+        num_g, changed = grid_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
+    except (FitError, np.linalg.LinAlgError):
+        return
+    if changed:
+        m = fit_metrics(omega, added_mass, damping, added_mass_inf,
+                        evaluate(num_g, c["den"], omega), K=K)
+        c["err"] = float(m["relerrK"])
 
 
 def _refined(omega, K, added_mass, damping, added_mass_inf, n, common, current):

@@ -208,13 +208,17 @@ def fit_coupling(
     omega, K, A, B = prep.omega, prep.K, prep.added_mass, prep.damping
     dropped = list(prep.dropped)
     if wild_points == "auto" or (isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)):
-        # Model-based wild points: points the fitted stable model misses far more than every
-        # other point; drop them and choose the order again (once).
-        out = residual_outliers(K, evaluate(choice.num, choice.den, omega))
-        if out.size and omega.size - out.size >= 2 * choice.fit.order:
-            r = np.abs(K - evaluate(choice.num, choice.den, omega)) / np.abs(K).max()
+        # Model-based wild points: points the most accurate stable fit within the peak guard
+        # (before passivity enforcement: a passive model that misses a sharp resonance does
+        # not make its peak wild; FPSO 44) misses far more than every other point; drop them
+        # and choose the order again (once).
+        num_o, den_o, _, n_o = choice.info.get("_raw_model") or (
+            choice.num, choice.den, None, choice.fit.order)
+        out = residual_outliers(K, evaluate(num_o, den_o, omega))
+        if out.size and omega.size - out.size >= 2 * max(n_o, choice.fit.order):
+            r = np.abs(K - evaluate(num_o, den_o, omega)) / np.abs(K).max()
             for m in out:
-                dropped.append((float(omega[m]), f"wild point: the order-{choice.fit.order} fit "
+                dropped.append((float(omega[m]), f"wild point: the stable order-{n_o} fit "
                                 f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
             keep = np.ones(omega.size, bool)
             keep[out] = False
@@ -223,6 +227,7 @@ def fit_coupling(
             choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
     info = dict(choice.info)
     info.pop("judged", None)
+    info.pop("_raw_model", None)
     return make_coupling_fit(
         key[0], key[1], omega, K, choice.num, choice.den,
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
