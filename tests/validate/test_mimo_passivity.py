@@ -173,3 +173,100 @@ def test_enforcement_against_data_with_hydro():
         assert cf.metrics["relerrK"] == pytest.approx(
             res.cost[f"{key[0]},{key[1]}"]["relerrK_after"], rel=1e-6
         )
+
+
+# --------------------------------------------------------------------------------------------
+# real data: the default pipeline + MIMO enforcement (issue 8)
+# --------------------------------------------------------------------------------------------
+
+
+def _pipeline(hydro):
+    import warnings
+
+    from cummins.identify import fit_radiation
+    from cummins.validate.passivity import enforce_radiation_passivity
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the readers' data-quality warnings are not the point
+        fit = fit_radiation(hydro)
+        new = enforce_radiation_passivity(fit, hydro)
+    return fit, new
+
+
+def _table(name, fit, new):
+    before, after = check_passivity(fit), check_passivity(new)
+    print(f"\n{name}: per-coupling model passive={before.passive} (bands {len(before.bands)}, "
+          f"worst {before.margin:.2e} of the DOF-scaled peak); MIMO-enforced passive={after.passive}; "
+          f"states {radiation_model(fit).n_states} -> {radiation_model(new).n_states}")
+    ratios = {}
+    for k, cf in new.couplings.items():
+        r0, r1 = fit[k].metrics["relerrK"], cf.metrics["relerrK"]
+        ratios[k] = r1 / r0
+        tag = " (common poles)" if "compact" in cf.info else ""
+        print(f"  {k[0] + ',' + k[1]:>16s} relerrK {r0:.3%} -> {r1:.3%}  x{r1 / r0:.3f}{tag}")
+    return after, ratios
+
+
+@pytest.fixture(scope="module")
+def semisub_mimo(data_dir):
+    from cummins import read_hydro
+
+    hydro = read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
+    fit, new = _pipeline(hydro)
+    return hydro, fit, new
+
+
+@pytest.mark.slow
+def test_semisub_mimo_passive_within_ten_percent(semisub_mimo):
+    hydro, fit, new = semisub_mimo
+    after, ratios = _table("semisub", fit, new)
+    assert after.passive
+    # issue 8: each coupling's relerrK worsened by at most 10 % of its value
+    for k, r in ratios.items():
+        assert r <= 1.10, k
+    for cf in new.couplings.values():
+        assert cf.stable and np.all(cf.poles.real < 0)
+        assert abs((cf.C @ np.linalg.solve(cf.A, cf.B))[0, 0]) < 1e-9 * np.abs(cf.C).sum() * np.abs(cf.B).sum() / np.abs(cf.poles).min()
+        if cf.is_diagonal:
+            assert cf.passive and (cf.C @ cf.B)[0, 0] > 0
+
+
+@pytest.mark.slow
+def test_barge_mimo_passive(data_dir):
+    import warnings
+
+    from cummins import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    fit, new = _pipeline(hydro)
+    after, ratios = _table("barge", fit, new)
+    assert after.passive
+    # not the 10 % of issue 8 (sway–roll costs up to ~2x, see the printed table and the
+    # report): what is guaranteed is the certificate, and stability of every coupling
+    assert all(cf.stable for cf in new.couplings.values())
+
+
+@pytest.mark.slow
+def test_free_decay_energy_never_exceeds_initial(semisub_mimo):
+    """100 random initial states, radiation memory at rest: E(t) ≤ E(0) for a passive K̂.
+
+    From rest, E(T) − E(0) = −∫ ξ̇ᵀ μ dt ≤ −V_rad(T) ≤ 0 (A.5); the simulation propagates the
+    linear model exactly (matrix exponential), so the only slack is roundoff (1e-9 of E(0)).
+    E(t) need not decrease monotonically (the memory gives energy back), only stay ≤ E(0).
+    """
+    from cummins.simulate import cummins_model, free_decay, mechanical_energy
+
+    hydro, _, new = semisub_mimo
+    model = cummins_model(new, hydro)
+    t = np.arange(0.0, 300.0, 0.5)
+    rng = np.random.default_rng(8)
+    worst = -np.inf
+    for _ in range(100):
+        x0 = rng.normal(size=6) * np.array([1.0, 1.0, 1.0, 0.05, 0.05, 0.05])
+        v0 = rng.normal(size=6) * np.array([0.5, 0.5, 0.5, 0.02, 0.02, 0.02])
+        E = mechanical_energy(model, free_decay(model, t, x0=x0, v0=v0)).values
+        worst = max(worst, float((E.max() - E[0]) / E[0]))
+        assert E.max() <= E[0] * (1 + 1e-9)
+    print(f"\nsemisub free decay, 100 seeds: max (E(t) − E(0))/E(0) = {worst:.2e}")

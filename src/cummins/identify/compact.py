@@ -217,6 +217,7 @@ def fit_compact(
     band: tuple[float, float] | None = None,
     dofs: Sequence[str] | None = None,
     reference_factor: float = 1.0,
+    min_order: int = 2,
 ) -> RadiationModel:
     """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
 
@@ -242,6 +243,8 @@ def fit_compact(
         (ω_min, ω_max) [rad/s] of the data used when there is no reference.
     dofs
         DOFs to model (default all).
+    min_order
+        Lowest common order tried by ``"auto"``.
     reference_factor
         With a reference, ``"auto"`` aims at ``reference_factor`` × the reference's relerrK
         per coupling (< 1 leaves room for a later passivity enforcement).
@@ -364,7 +367,7 @@ def fit_compact(
         if isinstance(order, str):
             if order != "auto":
                 raise FitError(f"order must be 'auto', an int or a dict, got {order!r}")
-            orders = list(range(2, max_order + 1))
+            orders = list(range(max(2, int(min_order)), max_order + 1))
         elif isinstance(order, Mapping):
             if gname not in order:
                 raise FitError(f"order: no entry for the DOF group {gname}; groups are {[tuple(use[k] for k in gg) for gg in groups]}")

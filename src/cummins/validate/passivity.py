@@ -24,6 +24,7 @@ enforce_passivity(model_or_fit, ...)
 
 from __future__ import annotations
 
+import functools
 import logging
 import warnings
 from collections.abc import Mapping
@@ -95,10 +96,11 @@ def _response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omega: np.ndarray) ->
     w = np.atleast_1d(np.asarray(omega, dtype=float))
     n = A.shape[0]
     if n > 30:
-        # large MIMO models: one eigendecomposition (block-diagonal modal A is well conditioned)
-        lam, V = np.linalg.eig(A)
-        if np.linalg.cond(V) < 1e6:
-            ViB = np.linalg.solve(V, B.astype(complex))
+        # large MIMO models: one eigendecomposition, cached (the tests evaluate the same A
+        # hundreds of times); block-diagonal modal A is well conditioned
+        lam, V, Vi = _eig_cached(A.tobytes(), n)
+        if Vi is not None:
+            ViB = Vi @ B
             CV = C @ V
             inv = 1.0 / (1j * w[:, None] - lam[None, :])
             return np.einsum("ok,wk,ki->woi", CV, inv, ViB)
@@ -107,6 +109,15 @@ def _response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omega: np.ndarray) ->
     for k, wk in enumerate(w):
         out[k] = C @ np.linalg.solve(1j * wk * I - A, B)
     return out
+
+
+@functools.lru_cache(maxsize=16)
+def _eig_cached(abytes: bytes, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    A = np.frombuffer(abytes, dtype=float).reshape(n, n)
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) >= 1e6:
+        return lam, V, None
+    return lam, V, np.linalg.inv(V)
 
 
 def _pole_scale(A: np.ndarray) -> tuple[float, float]:
@@ -1554,39 +1565,35 @@ def _num_of(A: np.ndarray, B: np.ndarray, c: np.ndarray, den: np.ndarray) -> np.
 
 
 def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
+    """New CouplingFits: the same A, B (poles untouched, no re-realisation that could undo the
+    certified margins), the new C, the numerator recomputed for the record, metrics re-measured
+    against the data when there are data."""
     from dataclasses import replace
 
-    from ..identify.core import rebuild_coupling_fit
+    from ..validate.metrics import fit_metrics
 
     new = {}
     for g, c in zip(groups, cs):
         cf = fit.couplings[g.key]
         num = _num_of(g.A, g.B, c, cf.den)
+        num[-1] = 0.0
         extra = {"mimo_passivity": dict(cost[f"{g.key[0]},{g.key[1]}"])}
-        passive = None
-        if cf.is_diagonal:
-            passive = siso_passivity(np.concatenate([num[:-1], [0.0]]), cf.den).passive
+        Cn = np.asarray(c, dtype=float)[None, :]
+        passive = siso_passivity_ss(cf.A, cf.B, Cn).passive if cf.is_diagonal else None
+        info = dict(cf.info)
+        info.update(extra)
+        metrics = dict(cf.metrics)
         if data is not None:
             wd, Kd, _, Ad, Bd = data
             sel = _match_omega(wd, cf.omega, g.key)
             i, j = index[g.key[0]], index[g.key[1]]
-            new[g.key] = rebuild_coupling_fit(
-                cf, num, K=Kd[sel, i, j], added_mass=Ad[sel, i, j], damping=Bd[sel, i, j],
-                passive=passive, info=extra,
+            kh = _response(cf.A, cf.B, Cn, cf.omega)[:, 0, 0]
+            metrics = fit_metrics(
+                cf.omega, Ad[sel, i, j], Bd[sel, i, j], cf.added_mass_inf, kh, K=Kd[sel, i, j]
             )
         else:
-            from ..realize import realize
-
-            num = num.copy()
-            num[-1] = 0.0
-            Ar, Br, Cr, Dr = realize(num, cf.den)
-            info = dict(cf.info)
-            info.update(extra)
             info["mimo_passivity"]["metrics_not_remeasured"] = True
-            new[g.key] = replace(
-                cf, num=num, A=Ar, B=Br, C=Cr, D=Dr,
-                passive=cf.passive if passive is None else passive, info=info,
-            )
+        new[g.key] = replace(cf, num=num, C=Cn, metrics=metrics, passive=passive, info=info)
     return replace(fit, couplings=new)
 
 
@@ -1597,7 +1604,11 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     from ..identify.compact import fit_compact
     from ..validate.metrics import fit_metrics
 
-    m = fit_compact(hydro, reference=fit, dofs=list(group), reference_factor=factor)
+    ref_orders = [cf.order for k, cf in fit.couplings.items() if k[0] in group and k[1] in group]
+    m = fit_compact(
+        hydro, reference=fit, dofs=list(group), reference_factor=factor,
+        min_order=max(ref_orders), max_order=max(ref_orders) + 12,
+    )
     idx = {d: k for k, d in enumerate(m.dofs)}
     ginfo = m.info["groups"][0]
     poles = np.array([complex(a, b) for a, b in ginfo["poles"]])
@@ -1686,7 +1697,7 @@ def enforce_radiation_passivity(
     chosen = dict(res_a.fit.couplings)
     best = {grp: max(ra[k] for k in fit.couplings if k[0] in grp and k[1] in grp) for grp in bad}
     # common poles with some accuracy to spare (the enforcement spends part of it)
-    for factor in (0.5, 0.25):
+    for factor in (0.5, 0.3):
         todo = [g for g in bad if best[g] > max_cost]
         if not todo:
             break
