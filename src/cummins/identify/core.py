@@ -394,7 +394,8 @@ def fit_rational(
     start
         ``"levy"``: start from Levy's linearised fit (33)-(38); ``"poles"``: from lightly
         damped poles spread over the band (vector-fitting start); ``"both"``: run both and
-        keep the lower cost (SK fixed points depend on the start).
+        keep the lower cost (SK fixed points depend on the start); or an array of n
+        starting poles [rad/s] (e.g. the poles of the order below plus one: a warm start).
     re_weights
         Extra factor per frequency on the weight of the real part, Re(K − K̂) = B − B̂ (default
         1). Weighting B relative to its own size where it is tiny (low frequencies) keeps the
@@ -433,7 +434,7 @@ def fit_rational(
     The paper fits K/(jω) (46), which weights |K − K̂|² by 1/ω²; the default here weights K
     uniformly (the measure relerrK of DESIGN.md); pass ``weights = 1/omega**2`` for (46).
     """
-    if start == "both":
+    if isinstance(start, str) and start == "both":
         kw = dict(weights=weights, max_iter=max_iter, tol=tol, cost_rtol=cost_rtol,
                   stable=stable, refine=refine, re_weights=re_weights)
         a = fit_rational(omega, K, order, start="levy", **kw)
@@ -449,7 +450,12 @@ def fit_rational(
     sw = _row_weights(wt, re_weights, w.size)
     norm_k = float(np.linalg.norm(_wstack(kn, sw)))
 
-    if start == "levy":
+    if not isinstance(start, str):
+        # starting poles given [rad/s] (e.g. those of the order below, plus one): n of them
+        p = np.asarray(start, dtype=complex).ravel() / w_ref
+        if p.size != n or not np.all(np.isfinite(p)):
+            raise FitError(f"start must be 'levy', 'poles', 'both' or {n} finite poles")
+    elif start == "levy":
         with np.errstate(all="ignore"):
             p = _levy(s, kn, sw, n)
         if not np.all(np.isfinite(p)):
@@ -716,6 +722,8 @@ def _passivity_info(num: np.ndarray, den: np.ndarray, min_key: str) -> dict[str,
 #: passivity: 1e-3 ω_min … 1e3 ω_max. Re K̂ grows like ω² below the band and decays like 1/ω²
 #: above it, so three decades either side reach the asymptotic regime of every fit seen here.
 SCREEN_POINTS = 400
+#: Grid points (besides the data) of :func:`refine_passive`, evaluated ~100 times per refinement.
+REFINE_POINTS = 120
 #: Relative margin (× max|K|) kept at the screening points (as in the exact enforcement).
 SCREEN_MARGIN = 1e-7
 #: Weight of the peak-guard penalty in :func:`refine_passive` (per grid point, on the excess of
@@ -727,9 +735,9 @@ PEAK_PENALTY = 10.0
 ZETA_MIN = 1e-3
 
 
-def _screen_grid(w: np.ndarray) -> np.ndarray:
+def _screen_grid(w: np.ndarray, points: int = SCREEN_POINTS) -> np.ndarray:
     lo, hi = float(w.min()), float(w.max())
-    return np.unique(np.concatenate([np.geomspace(lo * 1e-3, hi * 1e3, SCREEN_POINTS), w]))
+    return np.unique(np.concatenate([np.geomspace(lo * 1e-3, hi * 1e3, points), w]))
 
 
 def _ldp_nnls(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
@@ -884,7 +892,9 @@ def refine_passive(
         return None
     real, upper = _split(_symmetrise(p))
     nr = real.size
-    g = _screen_grid(w)
+    # a coarser grid than the screen's: the exact enforcement that follows removes what slips
+    # between its points (a small change, the poles being right)
+    g = _screen_grid(w, REFINE_POINTS)
     sg = 1j * g / w_ref
     s = 1j * w / w_ref
     kn = alpha * k

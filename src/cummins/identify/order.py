@@ -43,10 +43,13 @@ RELAXED_GUARD_FACTOR = 3.0
 SCREEN_SLACK = 1.05
 #: The second SK start is fitted when the first one's relerrK is within this factor of the
 #: tolerance or of the best relerrK of the coupling so far.
-SECOND_START_GATE = np.inf
+SECOND_START_GATE = 1.5
 #: How many of the best passive candidates of a coupling that meets no tolerance get their
 #: poles refitted under passivity (:func:`cummins.identify.core.refine_passive`, 0.2-1 s each).
 REFINE_PASSIVE = 2
+#: A certified model whose relerrK exceeds its dense-grid estimate by more than this factor sends
+#: the choice back to the rule (the estimate ranked it).
+CERTIFY_SLACK = 1.05
 
 log = logging.getLogger(__name__)
 
@@ -166,18 +169,28 @@ def judge_order(
     def better(a: dict[str, Any], b: dict[str, Any]) -> bool:
         return (a["accepted"], -a["m"]["relerrK"]) > (b["accepted"], -b["m"]["relerrK"])
 
-    best = candidate(weights, "levy")
-    if not refine and not best["accepted"]:
+    prev = None if budget is None else budget.get("prev")
+    if not refine and prev is not None and prev[0].size == n - 1:
+        # Warm start from the poles of the order below plus one (the SK fits of successive
+        # orders are then nested: FPSO 26 at n = 20 3.8 % against 5.2-7.0 % from the cold
+        # starts); a cold start is added where the warm one did not improve on the order below
+        # or lands near the tolerance, so a poor chain cannot persist.
+        best = candidate(weights, _warm_start(prev[0], n, omega))
+        cold = ["levy"] if (best["raw"] >= prev[1] or best["raw"] <= SECOND_START_GATE * tolerance
+                            or not best["stable"] or best["pk"] > RELAXED_GUARD_FACTOR) else []
+    else:
+        best = candidate(weights, "levy")
         # SK's fixed point depends on its start (semisub 44 at n = 6: Levy 8.2 %, spread
-        # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order). The second start is run
-        # only where it can change the outcome: near the tolerance, or near the best relerrK
-        # of this coupling so far (the "best judged" order when none is accepted).
-        gate = max(SECOND_START_GATE * tolerance,
-                   SECOND_START_GATE * (budget or {}).get("best_err", np.inf))
-        if best["raw"] <= gate or not best["stable"] or best["pk"] > RELAXED_GUARD_FACTOR:
-            c2 = candidate(weights, "poles")
-            if better(c2, best):
-                best = c2
+        # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order)
+        cold = [] if refine else ["poles"]
+    for st in cold:
+        if best["accepted"]:
+            break
+        c2 = candidate(weights, st)
+        if better(c2, best):
+            best = c2
+    if budget is not None and best["stable"]:
+        budget["prev"] = (np.asarray(best["rf"].poles), float(best["raw"]))
     if budget is not None and best["stable"] and best["pk"] <= RELAXED_GUARD_FACTOR:
         budget["best_err"] = min(budget.get("best_err", np.inf), float(best["m"]["relerrK"]))
     if budget is not None and best["stable"]:
@@ -231,6 +244,26 @@ def judge_order(
         "_extra": extra,
     }
     return rf, num, den, row
+
+
+def _warm_start(poles: np.ndarray, n: int, omega: np.ndarray) -> np.ndarray:
+    """n starting poles [rad/s]: the n − 1 given ones plus one.
+
+    Odd n: a real pole at the centre of the band is added. Even n: the real pole nearest the
+    band centre becomes a lightly damped pair at its frequency (ζ ≈ 0.1), as in the starting
+    poles of vector fitting.
+    """
+    p = np.asarray(poles, dtype=complex)
+    wc = float(np.sqrt(np.min(omega) * np.max(omega)))
+    is_real = np.abs(p.imag) <= 1e-9 * max(float(np.abs(p).max()), 1e-300)
+    if n % 2 or not is_real.any():
+        return np.concatenate([p, [complex(-wc, 0.0)]])[:n] if n % 2 else np.concatenate(
+            [p[~is_real], [complex(-wc / 10, wc), complex(-wc / 10, -wc)]])[:n]
+    real = p[is_real].real
+    k = int(np.argmin(np.abs(np.log(np.abs(real) / wc))))
+    a = abs(real[k])
+    rest = np.delete(real, k).astype(complex)
+    return np.concatenate([p[~is_real], rest, [complex(-a / 10, a), complex(-a / 10, -a)]])
 
 
 def select_order(
@@ -339,58 +372,40 @@ def select_order(
         strict = [c for c in cands if c["stable"] and c["pk"] <= GUARD_FACTOR]
         relaxed = [c for c in cands if c["stable"] and c["pk"] <= RELAXED_GUARD_FACTOR]
         if passive:
-            # what leaves fit_radiation is the passive model: judge after enforcement, not
+            # What leaves fit_radiation is the passive model: judge after enforcement, not
             # before (FPSO 44: 1.3 % raw became 3.5 % once passive). The dense-grid screen
-            # ranks every usable order by its passive relerrK; the best two within each guard
-            # are then enforced exactly, and only certified models can be chosen.
+            # estimates every usable order's passive relerrK (to 3-4 digits); the exact
+            # enforcement then certifies the order the rule picks, and the pick is repeated
+            # if certification fails or costs more than the estimate.
             for c in relaxed:
                 _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
-            order_ = sorted(relaxed, key=lambda c: c["err"])
-            top = sorted(strict, key=lambda c: c["err"])[:2] + order_[:2]
-            ids = {id(c) for c in top}
-            for c in top + order_:
-                if id(c) in ids or not any(d["certified"] for d in relaxed):
-                    _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
             # Enforcement with the poles kept can cost several times the fit's error (FPSO 44:
-            # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive)
-            # (the passive refit cannot do much better than the unconstrained fit: take the
-            # candidates with the lowest unconstrained relerrK)
+            # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
+            # passive refit cannot do much better than the unconstrained fit: the candidates
+            # are the best two of each guard by estimate, taken by unconstrained relerrK.
+            top = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
+                relaxed, key=lambda c: c["err"])[:2]
             cands_r = sorted({id(d): d for d in top}.values(), key=lambda d: d["raw"])
-            for c in [d for d in cands_r if d["certified"] and d["err"] > tolerance][:REFINE_PASSIVE]:
+            for c in [d for d in cands_r if d["err"] > tolerance][:REFINE_PASSIVE]:
                 r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
                 if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
                     relaxed.append(r)
                     if r["pk"] <= GUARD_FACTOR:
                         strict.append(r)
-                    order_.append(r)
             log.debug("passive candidates (order, relerrK, peak ratio, certified): %s",
                       [(c["n"], round(c["err"], 5), round(c["pk"], 3), c["certified"])
-                       for c in order_])
-            # the guards sort the orders by the peak of their unconstrained fit (spurious poles
-            # peak at 10-10⁴ max|K|); enforcement moves residues only and is judged by relerrK
-            strict = [c for c in strict if c["certified"]]
-            relaxed = [c for c in relaxed if c["certified"]]
-        bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
-        br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None
-        if bs is not None and (br is None or bs["err"] <= 2 * br["err"]):
-            chosen = bs
-            rule = (
-                f"best judged order: no order up to {curve['order'][-1]} met relerrK <= "
-                f"{tolerance}, R2A and R2B >= {r2_min} and the peak guard"
-            )
-        elif br is not None:
-            chosen = br
-            rule = (
-                f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
-                f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
-                f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
-                "coarsely peaks between the data points)"
-            )
-        else:
-            raise FitError(
-                "no judged order was stable and within the peak guard "
-                f"(max|K̂| <= {RELAXED_GUARD_FACTOR} max|K|); orders tried {curve['order']}"
-            )
+                       for c in sorted(relaxed, key=lambda c: c["err"])])
+        while True:
+            chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min)
+            if not passive or chosen["certified"]:
+                break
+            est = chosen["err"]
+            _make_passive(chosen, omega, K, added_mass, damping, added_mass_inf, weights)
+            if not chosen["certified"]:
+                strict = [c for c in strict if c is not chosen]
+                relaxed = [c for c in relaxed if c is not chosen]
+            elif chosen["err"] <= CERTIFY_SLACK * est:
+                break
         if chosen["enforced"]:
             i = curve["order"].index(chosen["n"])
             curve["relerrK"][i] = chosen["err"]
@@ -414,6 +429,29 @@ def select_order(
     if raw_model is not None:
         info["_raw_model"] = raw_model
     return OrderChoice(rf, num, den, curve, info)
+
+
+def _pick(strict, relaxed, curve, tolerance, r2_min):
+    """The rule of the module docstring when no order is accepted: (candidate, rule text)."""
+    bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
+    br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None
+    if bs is not None and (br is None or bs["err"] <= 2 * br["err"]):
+        return bs, (
+            f"best judged order: no order up to {curve['order'][-1]} met relerrK <= "
+            f"{tolerance}, R2A and R2B >= {r2_min} and the peak guard"
+        )
+    if br is not None:
+        return br, (
+            f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
+            f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
+            f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
+            "coarsely peaks between the data points)"
+        )
+    raise FitError(
+        "no judged order was stable, within the peak guard "
+        f"(max|K̂| <= {RELAXED_GUARD_FACTOR} max|K|) and (for a diagonal coupling) certified "
+        f"passive; orders tried {curve['order']}"
+    )
 
 
 def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
