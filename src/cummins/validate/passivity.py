@@ -1607,14 +1607,17 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     ref_orders = [cf.order for k, cf in fit.couplings.items() if k[0] in group and k[1] in group]
     m = fit_compact(
         hydro, reference=fit, dofs=list(group), reference_factor=factor,
-        min_order=max(ref_orders), max_order=max(ref_orders) + 12,
+        min_order=max(ref_orders), max_order=max(ref_orders) + 12, iterations=15,
     )
     idx = {d: k for k, d in enumerate(m.dofs)}
     ginfo = m.info["groups"][0]
     poles = np.array([complex(a, b) for a, b in ginfo["poles"]])
     full = np.concatenate([poles, np.conj(poles[poles.imag != 0])])
     den = np.real(np.poly(full))
-    wd, Kd, Ad, Bd = _data_kernel(hydro, tuple(m.dofs), None)
+    sel_dofs = [fit.dofs.index(d) for d in m.dofs]
+    wd, Kd, Ad, Bd = _data_kernel(
+        hydro, tuple(m.dofs), np.asarray(fit.added_mass_inf)[np.ix_(sel_dofs, sel_dofs)]
+    )
     out = {}
     for key, cf in fit.couplings.items():
         if key[0] not in idx or key[1] not in idx:
