@@ -72,9 +72,13 @@ def _load_capytaine(path):
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="barge heave (2.3 %) and roll (3.7-4.1 %) miss 2 %: their wiggles at 2.2-2.6 rad/s are "
-    "fitted best by an unstable pole pair (0.4 %), i.e. not causal with the given A∞; a joint "
-    "estimate moves A∞33 by -0.44 % and reaches 1.7 % (roll 2.5 %)",
+    reason="barge heave (2.3 %) and roll (2.5 %) miss 2 % (pitch 1.3 %, others < 0.9 %): their "
+    "data are not causal with the given A-inf at 2.0-2.8 rad/s, above the first irregular "
+    "frequency 1.54 rad/s where the README reports mesh-convergence differences of 1.3-3.9 % "
+    "of max B: free poles fit heave to 0.2 % (roll 1.1 %) with an unstable pair at 2.43 rad/s; "
+    "stable fits stay at 2.2-2.3 % (roll 2.7-3.0 %) up to order 24; Kramers-Kronig residual "
+    "of A there 1.8 % (roll 1.2 %) of max|K| against 0.4 % (0.5 %) below 1.5 rad/s. "
+    "See test_barge_heave_misfit_is_not_causal",
     strict=False,
 )
 @pytest.mark.parametrize("name", ["barge_6dof_deep.nc"])
@@ -90,6 +94,31 @@ def test_capytaine_barge(data_dir, name):
         if c.is_diagonal:
             assert c.passive, key
         assert c.metrics["relerrK"] <= 0.02, (key, c.metrics["relerrK"])
+
+
+def test_barge_heave_misfit_is_not_causal(data_dir):
+    """Why the barge misses 2 %: no stable (causal) model fits its heave data to 2 %.
+
+    With the poles left free, SK puts an unstable pair at ~2.43 rad/s and fits to 0.2 %;
+    with stable poles the same order stays above 2 %. A pole in the right half-plane is
+    the anti-causal Hilbert pair of the wiggle of B at 2.2-2.6 rad/s: data and A∞ disagree
+    there (Capytaine README: first irregular frequency 1.54 rad/s, mesh-convergence
+    differences of 1.3-3.9 % of max B at 2.5 rad/s). Bounds: the issue's 2 %, and the 0.5 %
+    a consistent data set reaches with free poles (semisub, FPSO below 1 %).
+    """
+    from cummins.identify.core import fit_rational
+    from cummins.identify.prepare import prepare_coupling
+
+    ds = _load_capytaine(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    i = [str(d) for d in ds["influenced_dof"].values].index("Heave")
+    prep = prepare_coupling(ds, "Heave", "Heave",
+                            added_mass_inf=float(ds["added_mass_inf"].values[i, i]))
+    free = fit_rational(prep.omega, prep.K, 12, stable=False, start="both")
+    causal = fit_rational(prep.omega, prep.K, 12, stable=True, start="both")
+    unstable = free.poles[(free.poles.real > 0) & (free.poles.imag > 0)]
+    assert free.cost < 0.005
+    assert np.any((unstable.imag > 2.2) & (unstable.imag < 2.7)), free.poles
+    assert causal.cost > 0.02
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,16 @@ OrdMax + 1 when nothing passes (DESIGN.md). Here an order is accepted only when
   "win" on the data points with poles far above the band or nearly undamped spike between or
   beyond the data).
 
-Each order is fitted from both SK starts (Levy, spread poles) and the lower cost is kept; for
-diagonal couplings what is judged is the model after passivity enforcement. The lowest
+The first order is fitted from both SK starts (Levy, spread poles); each higher order from
+the poles of the order below plus one (a warm start, so successive fits are nested), with a
+Levy start added where the warm one does not improve on the order below or lands near the
+tolerance. For diagonal couplings what is judged is the model after passivity enforcement:
+a dense-grid version of the enforcement (:func:`cummins.identify.core.grid_passive_numerator`)
+estimates its cost first, and the exact enforcement and test
+(:func:`cummins.validate.passivity.enforce_siso_passivity`) certify the orders that can be
+accepted and the order finally picked. When enforcement with the poles kept costs more than
+the tolerance, the best candidates are refitted with the poles free under passivity
+(:func:`cummins.identify.core.refine_passive`, then certified exactly). The lowest
 accepted order is returned. When none passes, the best *judged* order (lowest
 relerrK among those that pass the guard and are stable) is returned and ``info`` says so;
 if the best order within the strict guard is more than twice as inaccurate as one within
@@ -47,6 +55,8 @@ SECOND_START_GATE = 1.5
 #: How many of the best passive candidates of a coupling that meets no tolerance get their
 #: poles refitted under passivity (:func:`cummins.identify.core.refine_passive`, 0.2-1 s each).
 REFINE_PASSIVE = 2
+#: ... when enforcement with the poles kept accounts for more than this share of its relerrK.
+REFINE_SHARE = 0.2
 #: A certified model whose relerrK exceeds its dense-grid estimate by more than this factor sends
 #: the choice back to the rule (the estimate ranked it).
 CERTIFY_SLACK = 1.05
@@ -320,10 +330,14 @@ def select_order(
     curve: dict[str, list[Any]] = {k: [] for k in _CURVE_KEYS}
     if not isinstance(order, str):
         n = check_order(order, np.asarray(omega).size)
-        rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n, **common)
         if refine:
+            rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n,
+                                            **common)
             rf, num, den, row = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
                                          (rf, num, den, row))
+        else:
+            rf, num, den, row = _given_order(omega, K, added_mass, damping, added_mass_inf, n,
+                                             int(min_order), common)
         info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
         info.update(row.pop("_extra"))
         return OrderChoice(rf, num, den, {}, info)
@@ -386,7 +400,10 @@ def select_order(
             top = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
                 relaxed, key=lambda c: c["err"])[:2]
             cands_r = sorted({id(d): d for d in top}.values(), key=lambda d: d["raw"])
-            for c in [d for d in cands_r if d["err"] > tolerance][:REFINE_PASSIVE]:
+            # (only where enforcement is a real part of the error: barge heave loses 0.05 % of
+            # 2.3 % to it, and moving its poles cannot help)
+            for c in [d for d in cands_r if d["err"] > tolerance
+                      and d["err"] - d["raw"] > REFINE_SHARE * d["err"]][:REFINE_PASSIVE]:
                 r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
                 if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
                     relaxed.append(r)
@@ -429,6 +446,40 @@ def select_order(
     if raw_model is not None:
         info["_raw_model"] = raw_model
     return OrderChoice(rf, num, den, curve, info)
+
+
+def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, common):
+    """Order n fitted as the automatic search fits it, so that a saved order repeats the run.
+
+    The warm-start chain runs from ``min_order`` up to n (the fit of order n depends on the
+    fits below it); for a diagonal coupling the order-n model then goes through the same
+    passive steps as a best-judged order (screen, refit with free poles when enforcement
+    with the poles kept costs more than the tolerance, exact certification).
+    """
+    opts = dict(common)
+    opts["budget"] = {"alternatives": 3}
+    out = None
+    for m in range(min(min_order, n), n + 1):
+        out = judge_order(omega, K, added_mass, damping, added_mass_inf, m, **opts)
+    rf, num, den, row = out
+    if not common.get("passive") or row["accepted"] or row["certified"] or not row["stable"]:
+        return rf, num, den, row
+    tol = common["tolerance"]
+    c = {"n": n, "rf": rf, "num": num, "den": den, "extra": row["_extra"], "err": row["relerrK"],
+         "pk": row["peak_ratio"], "stable": True, "enforced": False, "certified": False,
+         "raw": row["relerrK_unconstrained"], "screened": row["enforced"]}
+    _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
+    if c["err"] > tol and c["err"] - c["raw"] > REFINE_SHARE * c["err"]:
+        r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
+        if r is not None:
+            c = r
+    if not c["certified"]:
+        _make_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
+    if c["certified"]:
+        row = dict(row, relerrK=c["err"], peak_ratio=c["pk"], enforced=c["enforced"],
+                   certified=True, _extra=c["extra"])
+        return rf, c["num"], c["den"], row
+    return rf, num, den, row
 
 
 def _pick(strict, relaxed, curve, tolerance, r2_min):
