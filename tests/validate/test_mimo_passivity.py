@@ -256,17 +256,34 @@ def test_free_decay_energy_never_exceeds_initial(semisub_mimo):
     linear model exactly (matrix exponential), so the only slack is roundoff (1e-9 of E(0)).
     E(t) need not decrease monotonically (the memory gives energy back), only stay ≤ E(0).
     """
-    from cummins.simulate import cummins_model, free_decay, mechanical_energy
+    import scipy.linalg
+
+    from cummins.simulate import cummins_model, cummins_state_space, free_decay, mechanical_energy
 
     hydro, _, new = semisub_mimo
     model = cummins_model(new, hydro)
-    t = np.arange(0.0, 300.0, 0.5)
+    dt, nt = 0.5, 600
+    t = np.arange(nt) * dt
     rng = np.random.default_rng(8)
-    worst = -np.inf
-    for _ in range(100):
-        x0 = rng.normal(size=6) * np.array([1.0, 1.0, 1.0, 0.05, 0.05, 0.05])
-        v0 = rng.normal(size=6) * np.array([0.5, 0.5, 0.5, 0.02, 0.02, 0.02])
-        E = mechanical_energy(model, free_decay(model, t, x0=x0, v0=v0)).values
-        worst = max(worst, float((E.max() - E[0]) / E[0]))
-        assert E.max() <= E[0] * (1 + 1e-9)
-    print(f"\nsemisub free decay, 100 seeds: max (E(t) − E(0))/E(0) = {worst:.2e}")
+    n = len(model.dofs)
+    X0 = rng.normal(size=(n, 100)) * np.array([1.0, 1.0, 1.0, 0.05, 0.05, 0.05])[:, None]
+    V0 = rng.normal(size=(n, 100)) * np.array([0.5, 0.5, 0.5, 0.02, 0.02, 0.02])[:, None]
+    # all 100 seeds at once: z(t_k) = e^{A k dt} z0 exactly (the model is LTI and unforced)
+    A, *_ = cummins_state_space(model)
+    Phi = scipy.linalg.expm(A * dt)
+    Z = np.zeros((A.shape[0], 100))
+    Z[:n], Z[n : 2 * n] = X0, V0
+    Mt = model.mass + model.added_mass_inf
+    G = 0.5 * (model.stiffness + model.stiffness.T)
+    E = np.empty((nt, 100))
+    for k in range(nt):
+        x, v = Z[:n], Z[n : 2 * n]
+        E[k] = 0.5 * np.einsum("is,ij,js->s", v, Mt, v) + 0.5 * np.einsum("is,ij,js->s", x, G, x)
+        Z = Phi @ Z
+    rise = (E.max(axis=0) - E[0]) / E[0]
+    print(f"\nsemisub free decay, 100 seeds, 300 s: max (E(t) − E(0))/E(0) = {rise.max():.2e}, "
+          f"E(300 s)/E(0) in [{(E[-1] / E[0]).min():.3f}, {(E[-1] / E[0]).max():.3f}]")
+    assert np.all(rise <= 1e-9)
+    # the package's own simulation agrees for one seed
+    Es = mechanical_energy(model, free_decay(model, t, x0=X0[:, 0], v0=V0[:, 0])).values
+    np.testing.assert_allclose(Es, E[:, 0], rtol=1e-8)
