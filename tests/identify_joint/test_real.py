@@ -133,8 +133,8 @@ def test_semisub_well_determined_diagonals_are_right(semisub):
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="measured relerrK against the true-A∞ K: surge 2.3 % (A∞ +3.0 %) and yaw 2.6 % "
-    "(A∞ -2.3 %), both flagged poorly determined (spread 8.5 %); the others <= 1 %",
+    reason="measured relerrK against the true-A∞ K: surge 2.9 % (A∞ +3.8 %) and yaw 2.6 % "
+    "(A∞ -2.3 %), both flagged poorly determined; the others <= 1.5 %",
 )
 def test_semisub_relerrK_against_true_K(semisub):
     hydro, truth, names, rfit = semisub
@@ -147,9 +147,9 @@ def test_semisub_relerrK_against_true_K(semisub):
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "measured: surge +3.0 %, yaw -2.3 % (sway -0.7 %, heave -0.1 %, roll -0.2 %, pitch "
-        "+0.06 %); the semisub data stop at 1.4 rad/s where A is still 9-14 % from A∞. Surge "
-        "and yaw are flagged ainf_well_determined=False (spread 8.5 %), the others are not"
+        "measured: surge +3.8 %, sway -1.1 %, yaw -2.3 % (heave -0.1 %, roll -0.2 %, pitch "
+        "+0.06 %); the semisub data stop at 1.4 rad/s where A is still 9-14 % from A∞. Surge, "
+        "sway and yaw are flagged ainf_well_determined=False (spreads 8.5-9.3 %), the others not"
     ),
 )
 def test_semisub_every_diagonal_within_one_percent(semisub):

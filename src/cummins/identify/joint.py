@@ -104,6 +104,10 @@ BAND_CUTS = (0.1, 0.2, 0.3)
 #: estimate. Judging needs far less precision than the 1e-10 the final estimate gets.
 LOOP_TOL = 1e-6
 FINAL_TOL = 1e-10
+#: Secant steps per start while judging orders: on a smooth map 1e-6 is reached in 2-4 steps;
+#: where the fit jumps, more steps buy nothing. (The sensitivity variants get the default 8:
+#: an unconverged variant would widen the spread for a reason that is not in the data.)
+LOOP_STEPS = 4
 #: Fraction of the highest frequencies used for the A ≈ a + c/ω² trend that starts the search.
 TREND_FRACTION = 0.25
 
@@ -460,7 +464,8 @@ def _select_order_joint(
     curve: dict[str, list[Any]] = {}
 
     def judged(n: int, start: list[float], tol: float = LOOP_TOL) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
-        est = estimate_ainf(omega, A, B, n, weights=weights, starts=start, max_iter=max_iter, tol=tol)
+        est = estimate_ainf(omega, A, B, n, weights=weights, starts=start, max_iter=max_iter, tol=tol,
+                            max_steps=LOOP_STEPS if tol == LOOP_TOL else 8)
         K = _kernel(omega, A, B, est.ainf)
         rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
         row = dict(row)
