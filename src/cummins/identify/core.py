@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 
 from ..errors import FitError
 from ..models import CouplingFit
@@ -219,8 +220,33 @@ def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     norms[norms == 0] = 1.0
     if not (np.all(np.isfinite(M)) and np.all(np.isfinite(rhs))):
         raise np.linalg.LinAlgError("non-finite entries in the least-squares system")
-    x, *_ = scipy.linalg.lstsq(M / norms, rhs, lapack_driver="gelsy", check_finite=False)
-    return x / norms
+    m, n = M.shape
+    if m < n or rhs.ndim != 1:
+        x, *_ = scipy.linalg.lstsq(M / norms, rhs, lapack_driver="gelsy", check_finite=False)
+        return x / norms
+    # LAPACK gelsy called directly, as scipy.linalg.lstsq does it (same cond = eps, same
+    # workspace): the wrapper's checks cost a third of the solve for these small systems,
+    # which the SK iterations solve thousands of times per vessel
+    lwork = _gelsy_lwork(m, n)
+    _, x, _, _, info = _GELSY(M / norms, rhs[:, None], np.zeros((n, 1), dtype=np.int32),
+                              _EPS, lwork, True, False)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"LAPACK gelsy failed (info = {info})")
+    return x[:n, 0] / norms
+
+
+_GELSY, _GELSY_LWORK = scipy.linalg.lapack.get_lapack_funcs(("gelsy", "gelsy_lwork"),
+                                                            (np.zeros((1, 1)),))
+_EPS = float(np.finfo(float).eps)
+_LWORK: dict[tuple[int, int], int] = {}
+
+
+def _gelsy_lwork(m: int, n: int) -> int:
+    key = (m, n)
+    if key not in _LWORK:
+        work, info = _GELSY_LWORK(m, n, 1, _EPS)
+        _LWORK[key] = max(int(work), 1) if info == 0 else max(1, 2 * m * n + n)
+    return _LWORK[key]
 
 
 def _wstack(Mc: np.ndarray, sw: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
