@@ -278,9 +278,16 @@ def _poly_from_pr(poles: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.nd
     """num, den (real, descending) of Σ r/(s − p); num has length n and num[-1] forced to 0."""
     n = poles.size
     den = np.real(np.poly(poles))
+    # Π_{j≠k} (s − p_j) as (product of the factors before k) * (product after k): 3n
+    # convolutions instead of the n² of expanding each product anew
+    pre = [np.ones(1, dtype=complex)]
+    for k in range(n - 1):
+        pre.append(np.convolve(pre[-1], [1.0, -poles[k]]))
     num = np.zeros(n, dtype=complex)
-    for k in range(n):
-        num += res[k] * np.poly(np.delete(poles, k))
+    suf = np.ones(1, dtype=complex)
+    for k in range(n - 1, -1, -1):
+        num += res[k] * np.convolve(pre[k], suf)
+        suf = np.convolve(suf, [1.0, -poles[k]])
     num = np.real(num)
     # The zero at s = 0 holds to rounding by construction (Σ r/p = 0); make it exact (43).
     num[-1] = 0.0
