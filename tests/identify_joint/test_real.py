@@ -41,8 +41,11 @@ def fpso(data_dir):
 
 @pytest.fixture(scope="module")
 def fpso_fits(fpso):
+    # the user's path (`cummins fit --ainf estimate`): fit_radiation, which fits reciprocal
+    # data on their symmetric part
     hydro, _ = fpso
-    return {key: fit_coupling_joint(hydro, *key) for key in FPSO_AINF}
+    rfit = fit_radiation(hydro, ainf="estimate", couplings=list(FPSO_AINF))
+    return {key: rfit.get(*key) for key in FPSO_AINF}
 
 
 def _rel(est, true):
@@ -68,9 +71,12 @@ def test_fpso_heave_pitch_coupling(fpso_fits):
     # issue 4: within 3 % (MATLAB toolbox: 13.3 %)
     assert _rel(fit.added_mass_inf, FPSO_AINF[("Heave", "Pitch")]) < 0.03
     # ... but the data do not pin it down: A35 at 2.5 rad/s is still 26 % from A∞ and the
-    # estimate swings with order (DESIGN.md); the sensitivity must say so, not hide it.
+    # estimate swings with order (DESIGN.md); the sensitivity must say so, not hide it, and
+    # the range of its variants must hold the true value.
     assert not fit.info["ainf_well_determined"]
     assert fit.info["ainf_relative_spread"] > 0.02
+    lo, hi = fit.info["ainf_range"]
+    assert lo <= FPSO_AINF[("Heave", "Pitch")] <= hi
     assert fit.stable and fit.passive is None
 
 
