@@ -281,9 +281,9 @@ def test_two_cylinders_offdiagonal_within_5_percent_or_flagged(two_cylinders):
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.7 % (spread 0.8 %, so "
-    "flagged well determined); surge, sway, heave, roll within 0.0-0.7 %. A(ω_max) is still "
-    "16-18 % from A∞ in roll/pitch and the mesh is converged to a few % only "
+    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.9 % (spread 0.9 %, so "
+    "flagged well determined); roll -0.9 %, surge +0.35 %, sway -0.6 %, heave -0.01 %. A(ω_max) "
+    "is still 16-18 % from A∞ in roll/pitch and the mesh is converged to a few % only "
     "(tests/data/capytaine/README.md)",
 )
 def test_two_cylinders_diagonals_within_one_percent(two_cylinders):

@@ -91,7 +91,7 @@ log = logging.getLogger(__name__)
 #: :func:`ainf_sensitivity` lie within this fraction of |Â∞| of each other. 2 %: the FPSO heave
 #: and pitch estimates, which are known to be good (DESIGN.md: within ±0.25 % at every order
 #: ≥ 4), move by < 0.5 %; its heave–pitch coupling, which is not (±10 % with order), moves by more.
-#: Measured on the shared data (FPSO, semisub, barge, two cylinders; A∞ hidden): the 31 couplings
+#: Measured on the shared data (FPSO, semisub, barge, two cylinders; A∞ hidden): the 30 couplings
 #: called well determined were within 3 % of the BEM's A∞ (20 of them within 1 %); the flagged
 #: ones were off by up to several hundred percent (small off-diagonal terms). The spread is not a
 #: bound: an estimate that is stable over orders and band limits can still be biased by the
