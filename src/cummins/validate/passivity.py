@@ -956,20 +956,33 @@ class _Group:
 
 
 def _assemble(groups: list[_Group], x: np.ndarray, nd: int) -> tuple[np.ndarray, ...]:
-    """Block-diagonal (A, B, C) with one copy of each group's states per term."""
-    As, Brows, C_cols = [], [], []
+    """Block-diagonal (A, B, C): terms driven by the same DOF with identical (A, B) share
+    their states (common-pole columns), every other term gets its own copy."""
+    As: list[np.ndarray] = []
+    Bcols: list[tuple[int, np.ndarray]] = []
+    shared: dict[tuple[int, bytes, bytes], int] = {}
+    outs: list[tuple[int, int, np.ndarray]] = []
+    n = 0
     for g, c in zip(groups, _split_x(groups, x)):
         for i, j in g.terms:
-            As.append(g.A)
-            Bb = np.zeros((g.n, nd))
-            Bb[:, j] = g.B
-            Brows.append(Bb)
-            Cb = np.zeros((nd, g.n))
-            Cb[i] = c
-            C_cols.append(Cb)
+            key = (j, g.A.tobytes(), g.B.tobytes())
+            s0 = shared.get(key)
+            if s0 is None:
+                s0 = n
+                shared[key] = s0
+                As.append(g.A)
+                Bcols.append((j, g.B))
+                n += g.n
+            outs.append((i, s0, c))
     A = scipy.linalg.block_diag(*As) if As else np.zeros((0, 0))
-    B = np.vstack(Brows) if Brows else np.zeros((0, nd))
-    C = np.hstack(C_cols) if C_cols else np.zeros((nd, 0))
+    B = np.zeros((n, nd))
+    k = 0
+    for (j, b), a in zip(Bcols, As):
+        B[k : k + a.shape[0], j] = b
+        k += a.shape[0]
+    C = np.zeros((nd, n))
+    for i, s0, c in outs:
+        C[i, s0 : s0 + c.size] += c
     return A, B, C
 
 
