@@ -325,3 +325,13 @@ def test_property_any_passive_section_model_is_recovered(freqs, zeta, ainf_scale
     A, B = _data(ainf=ainf, num=num, den=den)
     est = estimate_ainf(OMEGA, A, B, 2 * len(freqs))
     assert abs(est.ainf - ainf) <= 1e-7 * np.abs(A).max()
+
+
+def test_dense_grid_search_on_a_subset_is_refined_on_all_points():
+    # 400 frequencies (Nemoh-like): the search while judging runs on a subset of them, the
+    # returned estimate on all of them, so the truth still comes back to rounding
+    w = np.linspace(0.02, 3.0, 400)
+    fit = fit_coupling_joint(_hydro_band(w, TRUE_NUM, TRUE_DEN), "Heave", "Heave")
+    assert fit.omega.size == 400
+    assert fit.added_mass_inf == pytest.approx(TRUE_AINF, rel=1e-6)
+    assert fit.info["ainf_well_determined"]

@@ -108,6 +108,10 @@ FINAL_TOL = 1e-10
 #: where the fit jumps, more steps buy nothing. (The sensitivity variants get the default 8:
 #: an unconverged variant would widen the spread for a reason that is not in the data.)
 LOOP_STEPS = 4
+#: Above this many frequencies, the A∞ search while judging orders and for the sensitivity runs
+#: on every k-th point (always keeping the highest): each constrained fit costs ~N, and 150
+#: points resolve every hull response here; the returned estimate is refined on all points.
+SEARCH_POINTS = 150
 #: Fraction of the highest frequencies used for the A ≈ a + c/ω² trend that starts the search.
 TREND_FRACTION = 0.25
 
@@ -194,6 +198,16 @@ def trend_start(omega: Any, added_mass: Any, *, fraction: float = TREND_FRACTION
     coef, *_ = np.linalg.lstsq(M, As, rcond=None)
     a = float(coef[0])
     return a if np.isfinite(a) else float(A[-1])
+
+
+def _search_subset(omega: np.ndarray, order: int) -> np.ndarray:
+    """Indices of the points the A∞ search uses (all of them up to :data:`SEARCH_POINTS`)."""
+    n = omega.size
+    if n <= SEARCH_POINTS:
+        return np.arange(n)
+    k = int(np.ceil(n / SEARCH_POINTS))
+    idx = np.unique(np.concatenate([np.arange(0, n, k), [n - 1]]))
+    return idx if idx.size > order + 1 else np.arange(n)
 
 
 def data_starts(omega: Any, added_mass: Any) -> list[float]:
@@ -364,7 +378,8 @@ def ainf_sensitivity(
 
     Notes
     -----
-    Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`), keeping
+    Above :data:`SEARCH_POINTS` frequencies the variants are searched on a regular subset of
+    them. Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`), keeping
     the lowest-cost end point: J(a∞) can have several stationary points when the data do not
     pin A∞ down, and starting only from Â∞ would report the local stability of one of them as
     if it were the uncertainty of A∞.
@@ -386,6 +401,10 @@ def ainf_sensitivity(
     wt = None if weights is None else np.asarray(weights, dtype=float)
     n = int(order)
     variants = [{"order": n, "omega_max": float(w.max()), "ainf": float(ainf)}]
+    sub = _search_subset(w, n + 2)
+    if sub.size < w.size:
+        w, A, B = w[sub], A[sub], B[sub]
+        wt = None if wt is None else wt[sub]
     if orders is None:
         orders = [n + 1, n + 2]
     for m in orders:
@@ -464,8 +483,11 @@ def _select_order_joint(
     curve: dict[str, list[Any]] = {}
 
     def judged(n: int, start: list[float], tol: float = LOOP_TOL) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
-        est = estimate_ainf(omega, A, B, n, weights=weights, starts=start, max_iter=max_iter, tol=tol,
-                            max_steps=LOOP_STEPS if tol == LOOP_TOL else 8)
+        sub = _search_subset(omega, n) if tol == LOOP_TOL else np.arange(npts)
+        est = estimate_ainf(
+            omega[sub], A[sub], B[sub], n, weights=None if weights is None else weights[sub],
+            starts=start, max_iter=max_iter, tol=tol, max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
+        )
         K = _kernel(omega, A, B, est.ainf)
         rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
         row = dict(row)
@@ -549,7 +571,9 @@ def _select_order_joint(
     alt = estimate_ainf(
         omega, A, B, n, weights=weights, starts=[est.ainf, *starts], max_iter=max_iter, tol=FINAL_TOL
     )
-    if alt.ainf != est.ainf and alt.cost <= est.cost * (1 + 1e-9):
+    # (costs compare only on the same points: with a subset search the full-grid estimate wins)
+    subset_search = _search_subset(omega, n).size < npts
+    if alt.ainf != est.ainf and (subset_search or alt.cost <= est.cost * (1 + 1e-9)):
         K = _kernel(omega, A, B, alt.ainf)
         rf2, num2, den2, row2 = judge_order(omega, K, A, B, alt.ainf, n, **common)
         if row2["stable"] and row2["peak_ratio"] <= max(GUARD_FACTOR, row_peak(curve, n)):
