@@ -1660,7 +1660,13 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
 
 
 def enforce_radiation_passivity(
-    fit: Any, hydro: Any = None, *, max_cost: float = 1.1, compact: bool = True, **kwargs: Any
+    fit: Any,
+    hydro: Any = None,
+    *,
+    max_cost: float = 1.1,
+    compact: bool = True,
+    compact_max_dofs: int = 4,
+    **kwargs: Any,
 ) -> Any:
     """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
 
@@ -1670,7 +1676,9 @@ def enforce_radiation_passivity(
        coupled DOFs (and ``compact`` and ``hydro`` are given), the group is re-fitted with
        common poles (:func:`cummins.identify.compact.fit_compact`, at least as accurate as the
        per-coupling fits) and that model is made passive instead; per group, the variant whose
-       worst relerrK ratio against the original fit is smaller is kept.
+       worst relerrK ratio against the original fit is smaller is kept. Groups of more than
+       ``compact_max_dofs`` DOFs keep the residue-only result (the common-pole refit and its
+       enforcement grow fast with the group: two coupled cylinders, 6 DOFs, > 20 min).
 
     Every coupling returned carries ``info["mimo_passivity"]`` (relerrK before/after of the
     enforcement step it went through) and, if re-fitted, ``info["compact"]``. The result is
@@ -1707,7 +1715,11 @@ def enforce_radiation_passivity(
 
     ra = ratios(res_a.fit) if hydro is not None else {k: 1.0 for k in fit.couplings}
     comps = [c for c in res_a.report_before.components if len(c) > 1]
-    bad = [c for c in comps if any(ra[k] > max_cost for k in fit.couplings if k[0] in c and k[1] in c)]
+    bad = [
+        c for c in comps
+        if len(c) <= compact_max_dofs
+        and any(ra[k] > max_cost for k in fit.couplings if k[0] in c and k[1] in c)
+    ]
     if not (compact and hydro is not None and bad):
         return res_a.fit
     chosen = dict(res_a.fit.couplings)
