@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
+from ._json import jsonable as _jsonable
 from .errors import CumminsError, FileFormatError, FitError, HydroDataError, ModelError
 
 __all__ = ["main", "EXIT_CODES"]
@@ -96,27 +97,6 @@ class _Console:
 
 def _print_json(con: _Console, obj: Any) -> None:
     con.out(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
-
-
-def _jsonable(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, Mapping):
-        return {
-            (",".join(map(str, k)) if isinstance(k, tuple) else str(k)): _jsonable(v)
-            for k, v in obj.items()
-        }
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return _jsonable(obj.item())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return str(obj)  # JSON has no inf/nan; "inf" is unambiguous
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
 
 
 # ----------------------------------------------------------------------------- helpers

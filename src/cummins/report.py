@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from ._json import jsonable as _jsonable
 from .models import CouplingFit, CumminsModel, RadiationFit
 
 __all__ = ["write_report", "report_html", "coupling_rows", "TABLE_COLUMNS"]
@@ -115,25 +116,6 @@ def _fmt(x: Any, digits: int = 4) -> str:
     if math.isnan(v):
         return "nan"
     return f"{v:.{digits}g}"
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, Mapping):
-        return {
-            (",".join(map(str, k)) if isinstance(k, tuple) else str(k)): _jsonable(v)
-            for k, v in obj.items()
-        }
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return str(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
 
 
 def _png(fig: Any, *, dpi: int = 80) -> str:
