@@ -361,12 +361,11 @@ def fit_radiation(
     if mode == "data":
         ainf_mat = np.asarray(hydro["added_mass_inf"].values, dtype=float)
     else:
-        ainf_mat = np.zeros((n, n))
-        for (a, b), f in fits.items():
-            ia, ib = names.index(a), names.index(b)
-            ainf_mat[ia, ib] = f.added_mass_inf
-            if sym:
-                ainf_mat[ib, ia] = f.added_mass_inf
+        # joint estimates (section 9): symmetric (mirrored, or the mean of both triangles),
+        # zero for skipped couplings, checked for positive definiteness (warns if not)
+        from .joint import added_mass_inf_matrix
+
+        ainf_mat = added_mass_inf_matrix(fits, dofs=names)
     options = {
         "order": _jsonable_option(order),
         "band": _jsonable_option(band),
