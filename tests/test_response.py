@@ -11,7 +11,7 @@ from cummins.errors import HydroDataError, ModelError
 from cummins.models import RadiationFit
 from cummins.simulate import cummins_model
 from cummins.validate.response import compare_force_to_motion, force_to_motion, force_to_motion_data
-from test_simulate import coupling, fit_all, read
+from test_simulate import coupling, read
 
 DOFS = ("Heave", "Pitch")
 PARTS = {
@@ -80,20 +80,22 @@ def test_data_response_errors():
 
 
 @pytest.mark.parametrize(
-    ("path", "fitter"),
+    ("path", "tolerance"),
     [
         # the semisub's roll and pitch resonances (ω ≈ 0.16 rad/s) sit where B is tiny: there
-        # |H| = 1/(ω B̂) and a relerrK-driven fit at 1 % misses (19) by 3 % (fit_radiation
-        # defaults: H_55 3.2 %); fitting every coupling to relerrK < 0.1 % (fit_all) is needed
-        ("mss/semisub/semisub.1", "fit_all"),
-        ("capytaine/barge_6dof_deep.nc", "fit_radiation"),
+        # |H| = 1/(ω B̂), so a fit judged at relerrK 1 % (the default) misses (19) by 6 % in
+        # pitch; the documented remedy is a tighter fit tolerance (measured: pitch 0.24 % of
+        # peak |H|, 1.3 % complex L2 at tolerance=1e-3)
+        ("mss/semisub/semisub.1", 1e-3),
+        ("capytaine/barge_6dof_deep.nc", None),
     ],
 )
-def test_six_dof_parametric_matches_non_parametric(data_dir, path, fitter):
+def test_six_dof_parametric_matches_non_parametric(data_dir, path, tolerance):
     import cummins
 
     hydro = read(data_dir / path)
-    fit = fit_all(hydro) if fitter == "fit_all" else cummins.fit_radiation(hydro)
+    opts = {} if tolerance is None else {"tolerance": tolerance}
+    fit = cummins.fit_radiation(hydro, **opts)
     assert fit.all_stable
     model = cummins_model(fit, hydro)
     cmp = compare_force_to_motion(model, hydro)
