@@ -50,6 +50,9 @@ _EXPORTS: dict[str, str] = {
     # identification
     "fit_radiation": "identify",
     "fit_coupling": "identify",
+    "fit_coupling_joint": "identify",
+    "added_mass_inf_matrix": "identify",
+    "fit_compact": "identify",
     # kernels
     "kernel_frequency_response": "kernels",
     "retardation_function": "kernels",

@@ -20,6 +20,9 @@ _EXPORTS = {
     "make_coupling_fit": "core",
     "rebuild_coupling_fit": "core",
     "RationalFit": "core",
+    "fit_coupling_joint": "joint",
+    "added_mass_inf_matrix": "joint",
+    "fit_compact": "compact",
 }
 
 __all__ = sorted(_EXPORTS)
