@@ -347,7 +347,7 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
         fit = fit_radiation(hydro, **kw)
     dt = time.perf_counter() - t0
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
-                 f"({fit.total_order} states in total)")
+                 f"(orders sum to {fit.total_order})")
     fit = _with_source(fit, source, hydro)
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
