@@ -441,23 +441,33 @@ def _read_model(path: str | Path) -> Any:
     return _api("read_model")(p)
 
 
-def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
-    """The data a model was fitted on: --data, else the file recorded in the model."""
+def _model_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any, str]:
+    """The data a model was fitted on (--data, else the file recorded in the model) and a note
+    on where they came from, or (None, why not)."""
     data = getattr(args, "data", None)
     src = dict(fit.source)
     if data is None:
-        rec = src.get("file")
-        if not rec or not Path(str(rec)).exists():
-            raise HydroDataError(
-                f"this command needs the hydrodynamic data of the model (M, G, excitation); "
-                f"the model records {rec!r}, which is not found: pass --data FILE"
-            )
-        data = rec
+        data = src.get("file")
+        if not data or not Path(str(data)).exists():
+            return None, f"not checked (the recorded data {data!r} are not found; pass --data)"
     hydro = _read_hydro(data, args, con, drop_data_warnings=True)
     want = src.get("sha256")
     if want and _sha256(data) != want:
         con.warn(f"{data}: SHA-256 differs from the one recorded in the model: is this the data "
                  "the model was fitted on?")
+        return hydro, f"{data} (SHA-256 differs from the model's!)"
+    return hydro, f"{data} (SHA-256 matches)" if want else str(data)
+
+
+def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
+    """The data a model was fitted on, or HydroDataError if they are not found."""
+    hydro, _ = _model_data(fit, args, con)
+    if hydro is None:
+        raise HydroDataError(
+            f"this command needs the hydrodynamic data of the model (M, G, excitation); "
+            f"the model records {dict(fit.source).get('file')!r}, which is not found: "
+            "pass --data FILE"
+        )
     return hydro
 
 
@@ -627,7 +637,7 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
     fit = _read_model(args.model)
-    hydro, data_note = _check_data(fit, args, con)
+    hydro, data_note = _model_data(fit, args, con)
     if hydro is not None:
         from .report import fitted_hydro
 
@@ -718,19 +728,6 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
             for f in failures:
                 con.out(f"  {f}")
     return EXIT_OK if ok else EXIT_REQUIREMENT
-
-
-def _check_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any, str]:
-    """The data of the model for the checks against it, or (None, why not)."""
-    data = args.data or dict(fit.source).get("file")
-    if args.data is None and (not data or not Path(str(data)).exists()):
-        return None, f"not checked (the recorded data {data!r} are not found; pass --data)"
-    hydro = _read_hydro(data, args, con, drop_data_warnings=True)
-    want = dict(fit.source).get("sha256")
-    if want and _sha256(data) != want:
-        con.warn(f"{data}: SHA-256 differs from the one recorded in the model")
-        return hydro, f"{data} (SHA-256 differs from the model's!)"
-    return hydro, f"{data} (SHA-256 matches)" if want else str(data)
 
 
 #: Dense grid of the usability guard (DESIGN.md): 4000 log points in 1e-4…1e3 rad/s.
