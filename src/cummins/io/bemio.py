@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS
+from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS, is_rotation
 from ..errors import FileFormatError, HydroDataError
 from ..hydro import build_hydro
 
@@ -149,13 +149,8 @@ def _orient(a: np.ndarray, shape: tuple[int, ...], key: str, p: Path, what: str)
     )
 
 
-def _is_rotation(dof: str) -> bool:
-    return dof.split(BODY_SEPARATOR)[-1] in ("Roll", "Pitch", "Yaw")
-
-
-def _wamit_length_exponents(dofs: list[str], base: int) -> np.ndarray:
+def _wamit_length_exponents(rot: np.ndarray, base: int) -> np.ndarray:
     """L^k exponents of WAMIT's non-dimensionalisation: base + (i rotation) + (j rotation)."""
-    rot = np.array([_is_rotation(d) for d in dofs], dtype=int)
     return base + rot[:, None] + rot[None, :]
 
 
@@ -402,11 +397,12 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             Ainf = Ainf.T
     A = np.moveaxis(A, 2, 0)
     B = np.moveaxis(B, 2, 0)
+    rot = np.array([is_rotation(d) for d in dofs], dtype=int)
     if not scaled:
         L = 1.0 if (ulen is None or code != "WAMIT") else float(ulen)
         if not np.isfinite(L) or L <= 0:
             raise FileFormatError(f"ulen = {ulen} must be a positive length [m]", path=p)
-        kA = _wamit_length_exponents(dofs, 3)
+        kA = _wamit_length_exponents(rot, 3)
         A = rho_v * A * L**kA
         B = rho_v * w[:, None, None] * B * L**kA
         if Ainf is not None:
@@ -419,14 +415,13 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             C[k : k + blk.shape[0], k : k + blk.shape[0]] = blk
             k += blk.shape[0]
         if not scaled:
-            C = rho_v * g_v * C * L ** _wamit_length_exponents(dofs, 2)
+            C = rho_v * g_v * C * L ** _wamit_length_exponents(rot, 2)
     X = beta = None
     conj = not (python_writer and code == "NEMOH")
     if has_x:
         Xs = np.concatenate(rows_X, axis=0)  # (n, nbeta, nw)
         X = Xs.transpose(2, 1, 0)  # (nw, nbeta, n)
         if not scaled:
-            rot = np.array([_is_rotation(d) for d in dofs], dtype=int)
             X = rho_v * g_v * X * (L ** (2 + rot))[None, None, :]
         if conj:
             X = np.conj(X)
