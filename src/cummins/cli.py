@@ -119,6 +119,14 @@ def _check_output(path: str | Path, force: bool) -> Path:
     return p
 
 
+def _make_folder(path: Path) -> None:
+    """Create the output folder ``path`` (not its parents: a missing parent is a typo)."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise OutputError(f"{parent}: the parent folder does not exist")
+    path.mkdir()
+
+
 def _api(name: str) -> Any:
     """A public function of cummins, or MissingFeature if this installation lacks it."""
     import importlib
@@ -1011,10 +1019,7 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     if outdir.exists() and not outdir.is_dir():
         raise OutputError(f"{outdir}: with several data files, -o must be a folder")
     if not outdir.exists():
-        parent = outdir.parent if str(outdir.parent) else Path(".")
-        if not parent.is_dir():
-            raise OutputError(f"{parent}: the parent folder does not exist")
-        outdir.mkdir()
+        _make_folder(outdir)
     stems = [Path(f).stem or Path(f).name for f in files]
     dup = sorted({s for s in stems if stems.count(s) > 1})
     if dup:
@@ -1067,10 +1072,7 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
             raise OutputError(f"{outdir}: already holds {', '.join(clash)}; pass --force to "
                               "replace them or choose another folder")
     else:
-        parent = outdir.parent if str(outdir.parent) else Path(".")
-        if not parent.is_dir():
-            raise OutputError(f"{parent}: the parent folder does not exist")
-        outdir.mkdir()
+        _make_folder(outdir)
     for n in names.values():
         _check_output(outdir / n, True)
     t_all = time.perf_counter()
