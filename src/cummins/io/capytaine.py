@@ -35,8 +35,6 @@ log = logging.getLogger(__name__)
 FREQUENCY_DIMS = ("omega", "period", "freq", "wavenumber", "wavelength")
 _COMPLEX = "complex"
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
-# Dimensions that may appear on the variables read here; anything else is a parameter sweep.
-_KNOWN_DIMS = {*FREQUENCY_DIMS, DIM_INFLUENCED, DIM_RADIATING, DIM_DIRECTION, _COMPLEX}
 
 
 def _open(p: Path) -> xr.Dataset:
