@@ -456,17 +456,15 @@ def _read_matrix(p: Path, n: int | None = None) -> np.ndarray:
     return m
 
 
-def _rigid_rows(cal: _Cal, names: list[str]) -> list[int]:
+def _rigid_rows(cal: _Cal) -> list[int]:
     """Row index in a 6-per-body matrix (KH.dat) of each DOF, or [] if not all rigid."""
     idx: list[int] = []
-    k = 0
     for b, body in enumerate(cal.bodies):
         for kind, direction, _ in body.dofs:
             base = _dof_name(kind, direction)
             if base is None:
                 return []
             idx.append(6 * b + RIGID_DOFS.index(base))
-            k += 1
     return idx
 
 
@@ -486,7 +484,7 @@ def _square_for_dofs(path: Path, n: int, nb: int, rows: list[int]) -> np.ndarray
 
 def _stiffness(folder: Path, cal: _Cal, names: list[str]) -> tuple[np.ndarray | None, Path | None]:
     n = len(names)
-    rows = _rigid_rows(cal, names)
+    rows = _rigid_rows(cal)
     nb = len(cal.bodies)
     full = _find_path(folder, "Mechanics/Kh.dat")
     if full is not None:
@@ -700,7 +698,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     M = None
     inertia = _find_path(folder, "Mechanics/Inertia.dat")
     if inertia is not None:
-        M = _square_for_dofs(inertia, n, len(cal.bodies), _rigid_rows(cal, names))
+        M = _square_for_dofs(inertia, n, len(cal.bodies), _rigid_rows(cal))
         if not np.any(M):
             log.info("%s: Inertia.dat is all zero; not used", inertia)
             M = None
