@@ -313,14 +313,6 @@ def _frequencies(
     return np.sqrt(g * nu * np.tanh(nu * depth))
 
 
-def _group_frequencies(
-    table: _Table, col: int, positive: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Unique values of column ``col`` on the rows in ``positive`` and each row's index."""
-    uniq, inverse = np.unique(table.values[positive, col], return_inverse=True)
-    return uniq, inverse
-
-
 def _check_duplicates(table: _Table, key: np.ndarray, rows: np.ndarray, what: str) -> None:
     """Raise on the second occurrence of an integer ``key`` (same entry written twice)."""
     if key.size == 0:
@@ -494,7 +486,7 @@ def read_wamit(
         raise FileFormatError(
             "has no finite-frequency lines (PER > 0); A(ω) and B(ω) cannot be built", path=p1
         )
-    first_col, inverse = _group_frequencies(t1, 0, pos_rows)
+    first_col, inverse = np.unique(per[pos_rows], return_inverse=True)
     nf = first_col.size
     omega = _frequencies(first_col, iperout, g=g_f, ulen=L, depth=water_depth, path=p1)
     for rows, label in ((zero_rows, "the ω = 0 entry"), (inf_rows, "the ω = ∞ entry")):
