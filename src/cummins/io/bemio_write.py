@@ -107,14 +107,9 @@ def _model_ainf(model: Any, hydro: xr.Dataset, dofs: list[str]) -> np.ndarray:
         ainf = np.array(hydro["added_mass_inf"].values, dtype=float)
     else:
         ainf = np.full((n, n), np.nan)
-    src = None
-    if isinstance(model, RadiationFit):
-        src = (model.dofs, model.added_mass_inf)
-    elif isinstance(model, CumminsModel):
-        src = (model.dofs, model.added_mass_inf)
-    if src is not None:
-        idx = [dofs.index(d) for d in src[0]]
-        ainf[np.ix_(idx, idx)] = src[1]
+    if isinstance(model, (RadiationFit, CumminsModel)):
+        idx = [dofs.index(d) for d in model.dofs]
+        ainf[np.ix_(idx, idx)] = model.added_mass_inf
     if not np.all(np.isfinite(ainf)):
         raise HydroDataError(
             "BEMIO needs A∞ (added_mass/inf_freq): the data have none and the model gives none "
