@@ -815,8 +815,6 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
             raise UsageError(f"--{name} must be > 0, got {v}")
     fit = _read_model(args.model)
     hydro = _hydro_for_model(fit, args, con)
-    simulate = _api("cummins.simulate:simulate")
-    wave_excitation = _api("cummins.simulate:wave_excitation")
     model = _cummins_model(fit, hydro)
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
     wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
@@ -828,11 +826,7 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
             wave["gamma"] = args.gamma
     con.progress(f"simulating {args.duration:g} s at dt = {args.dt:g} s "
                  f"({t.size} steps, {model.radiation.n_states} radiation states) ...")
-    t0 = time.perf_counter()
-    with _collect_warnings(con):
-        force = wave_excitation(hydro, t, **wave)
-        res = simulate(model, t, force=force)
-    dt = time.perf_counter() - t0
+    res, dt = _simulate_waves(hydro, model, t, wave, con)
     con.progress(f"simulated in {dt:.2f} s (real-time factor {args.duration / max(dt, 1e-9):.0f})")
     options = {"wave": {**wave, "heading_deg": args.heading}, "duration": args.duration,
                "dt": args.dt}
@@ -854,6 +848,19 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         for d, st in summary.items():
             con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}")
     return EXIT_OK
+
+
+def _simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con: _Console
+                    ) -> tuple[Any, float]:
+    """The motions of ``model`` in the wave (wave_excitation keywords) on the times ``t`` [s],
+    and the wall time [s] it took."""
+    wave_excitation = _api("cummins.simulate:wave_excitation")
+    simulate = _api("cummins.simulate:simulate")
+    t0 = time.perf_counter()
+    with _collect_warnings(con):
+        force = wave_excitation(hydro, t, **wave)
+        res = simulate(model, t, force=force)
+    return res, time.perf_counter() - t0
 
 
 def _motion_summary(res: Any) -> dict[str, dict[str, float]]:
@@ -1131,12 +1138,8 @@ def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: _Console
     t = np.arange(0.0, sea["duration"] + 0.5 * sea["dt"], sea["dt"])
     con.progress(f"simulating {sea['duration']:g} s in Hs = {sea['hs']:g} m, "
                  f"Tp = {sea['tp']:g} s ...")
-    t0 = time.perf_counter()
-    with _collect_warnings(con):
-        excitation = _api("cummins.simulate:wave_excitation")
-        force = excitation(hydro, t, hs=sea["hs"], tp=sea["tp"], heading=0.0, seed=sea["seed"])
-        res = _api("cummins.simulate:simulate")(model, t, force=force)
-    wall = time.perf_counter() - t0
+    wave = {"hs": sea["hs"], "tp": sea["tp"], "heading": 0.0, "seed": sea["seed"]}
+    res, wall = _simulate_waves(hydro, model, t, wave, con)
     meta = {"cummins_version": __version__, "source_file": str(fit.source.get("file", "")),
             "source_sha256": str(fit.source.get("sha256", "")),
             "options": json.dumps({"wave": {**sea, "heading_deg": 0.0}})}
