@@ -275,6 +275,15 @@ def check_hydro(
     Reports asymmetry of A and B (worst pair and size), negative diagonal damping (the
     frequencies, likely irregular frequencies or noise), and identically zero couplings.
     """
+    return _findings(
+        ds, symmetry_tolerance, negative_damping_tolerance, _zero_mask(ds, zero_tolerance)
+    )
+
+
+def _findings(
+    ds: xr.Dataset, symmetry_tolerance: float, negative_damping_tolerance: float, zero: np.ndarray
+) -> list[Finding]:
+    """The findings of :func:`check_hydro`, given the zero-coupling mask (:func:`_zero_mask`)."""
     findings: list[Finding] = []
     dofs = [str(d) for d in ds[DIM_INFLUENCED].values]
     w = ds[DIM_OMEGA].values
@@ -320,7 +329,6 @@ def check_hydro(
                     },
                 )
             )
-    zero = _zero_mask(ds, zero_tolerance)
     zero_pairs = [(dofs[i], dofs[j]) for i in range(len(dofs)) for j in range(len(dofs)) if zero[i, j]]
     if zero_pairs:
         findings.append(
@@ -397,14 +405,14 @@ def validate_hydro(
         val = ds.attrs.get(key)
         if val is None or not np.isfinite(val) or val <= 0:
             raise HydroDataError(f"{src}: attribute {key!r} must be a positive number, got {val!r}")
+    zero = _zero_mask(ds, zero_tolerance)
     if warn:
-        for f in check_hydro(ds, zero_tolerance=zero_tolerance):
+        for f in _findings(ds, SYMMETRY_TOLERANCE, NEGATIVE_DAMPING_TOLERANCE, zero):
             if f.severity == "warning":
                 warnings.warn(
                     f"{src}: {f.message}", HydroDataWarning, stacklevel=_stacklevel_outside_package()
                 )
-    nonzero = ~_zero_mask(ds, zero_tolerance)
-    ds["coupling_nonzero"] = ((DIM_INFLUENCED, DIM_RADIATING), nonzero)
+    ds["coupling_nonzero"] = ((DIM_INFLUENCED, DIM_RADIATING), ~zero)
     return ds
 
 
