@@ -48,13 +48,8 @@ def radiation_model_of(obj: Any) -> RadiationModel:
     if isinstance(obj, CumminsModel):
         return obj.radiation
     if isinstance(obj, RadiationFit):
-        try:
-            from .realize import radiation_model
-        except ImportError as exc:  # pragma: no cover - only while realize.py lacks it
-            raise ModelError(
-                "cummins.realize.radiation_model is not available in this installation; "
-                "pass a RadiationModel instead of a RadiationFit"
-            ) from exc
+        from .realize import radiation_model
+
         return radiation_model(obj)
     raise ModelError(
         f"expected a RadiationFit, RadiationModel or CumminsModel, got {type(obj).__name__}"
@@ -155,13 +150,8 @@ def _cummins_matrices(
     model: CumminsModel,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
     """The whole-body state space of ``model`` from :func:`cummins.simulate.cummins_state_space`."""
-    try:
-        from .simulate import cummins_state_space
-    except ImportError as exc:
-        raise ModelError(
-            "cummins.simulate.cummins_state_space is not available in this installation; "
-            "convert model.radiation instead"
-        ) from exc
+    from .simulate import cummins_state_space
+
     ss = cummins_state_space(model)
     A, B, C, D = _unpack_ss(ss)
     n = len(model.dofs)

@@ -259,11 +259,9 @@ def _findings(hydro: Any) -> str:
 
 
 def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:
-    """(passive or None, text) of the exact MIMO passivity test, when it is available."""
-    try:
-        from .validate.passivity import check_passivity  # type: ignore[attr-defined]
-    except ImportError:
-        return None, "MIMO passivity test not available in this version"
+    """(passive, text) of the exact MIMO passivity test; (None, why) if it could not run."""
+    from .validate.passivity import check_passivity
+
     target: Any = model.radiation if model is not None else fit
     try:
         res = check_passivity(target)
@@ -285,15 +283,11 @@ def _ainf_summary(fit: RadiationFit) -> str:
     if fit.ainf_mode == "data":
         return "from the data"
     text = "estimated jointly with K̂ (section 9)"
-    try:
-        from .identify.joint import check_added_mass_inf
+    from .identify.joint import check_added_mass_inf
 
-        # only the DOFs whose diagonal was fitted: the others have no estimate at all
-        idx = [k for k, d in enumerate(fit.dofs) if (d, d) in fit.couplings]
-        chk = check_added_mass_inf(fit.added_mass_inf[np.ix_(idx, idx)],
-                                   [fit.dofs[k] for k in idx])
-    except ImportError:
-        return _e(text)
+    # only the DOFs whose diagonal was fitted: the others have no estimate at all
+    idx = [k for k, d in enumerate(fit.dofs) if (d, d) in fit.couplings]
+    chk = check_added_mass_inf(fit.added_mass_inf[np.ix_(idx, idx)], [fit.dofs[k] for k in idx])
     pd = chk["positive_definite"]
     return (_e(text) + f'; matrix <span class="{"ok" if pd else "bad"}">'
             + ("positive definite" if pd else "NOT positive definite")
@@ -306,10 +300,8 @@ def fitted_hydro(hydro: Any, fit: RadiationFit) -> Any:
     upper triangle was fitted (reciprocity), else the data themselves."""
     if not fit.symmetric:
         return hydro
-    try:
-        from .identify.radiation import symmetrised
-    except ImportError:
-        return hydro
+    from .identify.radiation import symmetrised
+
     return symmetrised(hydro)
 
 
