@@ -632,10 +632,8 @@ def _structure_failures(c: Any) -> list[str]:
 
 def _passivity_of(c: Any) -> tuple[bool | None, str]:
     """Passivity of one diagonal coupling decided again, exactly, from num/den."""
-    try:
-        from .validate.passivity import siso_passivity
-    except ImportError:
-        return c.passive, "as recorded"
+    from .validate.passivity import siso_passivity
+
     res = siso_passivity(c.num, c.den)
     passive = getattr(res, "passive", None)
     return (None if passive is None else bool(passive)), "exact test"
