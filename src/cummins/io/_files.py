@@ -1,4 +1,5 @@
-"""File helpers shared by every writer: atomic output and input hashing."""
+"""File helpers shared by the readers and writers: atomic output, input hashing, and the
+translation of an unusable-data error into one that names the file."""
 
 from __future__ import annotations
 
@@ -9,9 +10,9 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import FileFormatError
+from ..errors import FileFormatError, HydroDataError
 
-__all__ = ["atomic_output", "file_sha256"]
+__all__ = ["atomic_output", "file_sha256", "data_error_names_file"]
 
 
 @contextlib.contextmanager
@@ -55,3 +56,18 @@ def file_sha256(path: str | Path) -> str:
             for chunk in iter(lambda: fh.read(1 << 20), b""):
                 h.update(chunk)
     return h.hexdigest()
+
+
+@contextlib.contextmanager
+def data_error_names_file(path: str | Path, *, source: str | Path | None = None) -> Iterator[None]:
+    """Re-raise a :class:`HydroDataError` of the block (``build_hydro``) as a FileFormatError.
+
+    The data a reader assembled were parsed fine but are not usable (NaN, a bad ω grid, ...);
+    the user needs the file named, so the error becomes "``path``: the data are not usable:
+    ...", without the ``source`` prefix (default ``path``) that ``build_hydro`` puts in front.
+    """
+    try:
+        yield
+    except HydroDataError as exc:
+        msg = str(exc).removeprefix(f"{path if source is None else source}: ")
+        raise FileFormatError(f"the data are not usable: {msg}", path=path) from exc

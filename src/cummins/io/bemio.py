@@ -28,8 +28,9 @@ import numpy as np
 import xarray as xr
 
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS, is_rotation
-from ..errors import FileFormatError, HydroDataError
+from ..errors import FileFormatError
 from ..hydro import build_hydro
+from ._files import data_error_names_file
 
 __all__ = ["read_bemio"]
 
@@ -449,7 +450,7 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
         ),
         "index_order_source": "[motion, force], transposed" if transposed else "[force, motion]",
     }
-    try:
+    with data_error_names_file(p):
         ds = build_hydro(
             w, A, B, dofs,
             added_mass_inf=Ainf if code == "WAMIT" else None,
@@ -460,9 +461,6 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             source_format="bemio", source_file=str(p),
             attrs=attrs,
         )
-    except HydroDataError as exc:
-        msg = str(exc).removeprefix(f"{p}: ")
-        raise FileFormatError(f"the data are not usable: {msg}", path=p) from exc
     if Ainf is not None and code != "WAMIT":
         ds["added_mass_inf_estimate"] = (
             (DIM_INFLUENCED, DIM_RADIATING),

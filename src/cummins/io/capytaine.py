@@ -24,8 +24,9 @@ import numpy as np
 import xarray as xr
 
 from ..conventions import DIM_DIRECTION, DIM_INFLUENCED, DIM_RADIATING
-from ..errors import FileFormatError, HydroDataError
+from ..errors import FileFormatError
 from ..hydro import build_hydro
+from ._files import data_error_names_file
 
 __all__ = ["read_capytaine", "FREQUENCY_DIMS"]
 
@@ -386,7 +387,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     for k, v in ds.attrs.items():
         key = str(k) if str(k).startswith("capytaine") else f"capytaine_{k}"
         attrs[key] = v
-    try:
+    with data_error_names_file(p):
         return build_hydro(
             w, A, B, dofs,
             excitation_force=X,
@@ -397,6 +398,3 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
             source_format="capytaine", source_file=str(p),
             attrs=attrs,
         )
-    except HydroDataError as exc:
-        msg = str(exc).removeprefix(f"{p}: ")
-        raise FileFormatError(f"the data are not usable: {msg}", path=p) from exc

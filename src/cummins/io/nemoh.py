@@ -38,8 +38,9 @@ import numpy as np
 import xarray as xr
 
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS
-from ..errors import FileFormatError, HydroDataError, HydroDataWarning
+from ..errors import FileFormatError, HydroDataWarning
 from ..hydro import build_hydro
+from ._files import data_error_names_file
 
 __all__ = ["read_nemoh"]
 
@@ -723,7 +724,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
             "-90 deg, heave 0 deg) matches Capytaine's convention"
         ),
     }
-    try:
+    with data_error_names_file(rad_path, source=folder):
         ds = build_hydro(
             w, A, B, names,
             excitation_force=X,
@@ -735,9 +736,6 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
             source_format="nemoh", source_file=str(folder),
             attrs=attrs,
         )
-    except HydroDataError as exc:
-        msg = str(exc).removeprefix(f"{folder}: ")
-        raise FileFormatError(f"the data are not usable: {msg}", path=rad_path) from exc
     if a_inf_est is not None:
         ds["added_mass_inf_estimate"] = (
             (DIM_INFLUENCED, DIM_RADIATING),
