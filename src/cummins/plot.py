@@ -21,7 +21,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
@@ -48,8 +47,6 @@ PASSIVITY_GRID = (1e-4, 1e3, 4000)
 _DATA = {"marker": "o", "ms": 3.5, "ls": "none", "color": "0.15", "label": "data"}
 _FIT = {"lw": 1.6, "color": "tab:blue", "label": "fit"}
 _DROP = {"marker": "x", "ms": 6, "mew": 1.6, "ls": "none", "color": "tab:red"}
-
-matplotlib.rcParams.setdefault("figure.dpi", 100)
 
 
 # ----------------------------------------------------------------------------- data access
