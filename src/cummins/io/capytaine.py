@@ -370,13 +370,11 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
         if name not in ds.variables:
             continue
         da = _prepare(ds[name], name, fdim, (DIM_INFLUENCED, DIM_RADIATING), p)
-        if _as_str(da[DIM_INFLUENCED].values) != dofs and sorted(
-            _as_str(da[DIM_INFLUENCED].values)
-        ) != sorted(dofs):
+        infl = _as_str(da[DIM_INFLUENCED].values)
+        if sorted(infl) != sorted(dofs):
             raise FileFormatError(f"{name} has DOFs other than {dofs}", path=p)
         da = da.assign_coords(
-            {DIM_INFLUENCED: _as_str(da[DIM_INFLUENCED].values),
-             DIM_RADIATING: _as_str(da[DIM_RADIATING].values)}
+            {DIM_INFLUENCED: infl, DIM_RADIATING: _as_str(da[DIM_RADIATING].values)}
         ).sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
         m = np.asarray(da.values, dtype=float)
         if not np.all(np.isfinite(m)):
