@@ -56,10 +56,8 @@ def sniff_format(path: str | Path) -> str:
         return "mss"
     if head.startswith(b"CDF") or suffix == ".nc":
         return _sniff_netcdf(p)
+    # NetCDF-4 files are HDF5 files too; those named .nc were sent to _sniff_netcdf above.
     if head.startswith(_HDF5_MAGIC) or suffix in {".h5", ".hdf5"}:
-        # NetCDF-4 files are HDF5 files too.
-        if suffix == ".nc":
-            return _sniff_netcdf(p)
         return "bemio"
     if suffix in _WAMIT_SUFFIXES:
         return "wamit"
