@@ -12,6 +12,7 @@ from typing import Any
 import xarray as xr
 
 from ..errors import FileFormatError
+from ._files import HDF5_SIGNATURE
 
 __all__ = ["read_hydro", "write_hydro", "sniff_format", "FORMATS"]
 
@@ -25,7 +26,6 @@ FORMATS: dict[str, tuple[str, str]] = {
     "cummins": ("netcdf", "read_cummins_hydro"),
 }
 
-_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 _WAMIT_SUFFIXES = {".1", ".3", ".hst", ".out", ".2", ".3fk", ".3sc", ".gdf", ".frc", ".pot", ".cfg"}
 
 
@@ -57,7 +57,7 @@ def sniff_format(path: str | Path) -> str:
     if head.startswith(b"CDF") or suffix == ".nc":
         return _sniff_netcdf(p)
     # NetCDF-4 files are HDF5 files too; those named .nc were sent to _sniff_netcdf above.
-    if head.startswith(_HDF5_MAGIC) or suffix in {".h5", ".hdf5"}:
+    if head.startswith(HDF5_SIGNATURE) or suffix in {".h5", ".hdf5"}:
         return "bemio"
     if suffix in _WAMIT_SUFFIXES:
         return "wamit"

@@ -14,6 +14,9 @@ from ..errors import FileFormatError, HydroDataError
 
 __all__ = ["atomic_output", "file_sha256", "data_error_names_file"]
 
+#: First 8 bytes of every HDF5 file (NetCDF-4 and BEMIO .h5 files included).
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
 
 @contextlib.contextmanager
 def atomic_output(path: str | Path, *, overwrite: bool = False, suffix: str = "") -> Iterator[Path]:

@@ -30,13 +30,12 @@ import xarray as xr
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS, is_rotation
 from ..errors import FileFormatError
 from ..hydro import build_hydro
-from ._files import data_error_names_file
+from ._files import HDF5_SIGNATURE, data_error_names_file
 
 __all__ = ["read_bemio"]
 
 log = logging.getLogger(__name__)
 
-_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 _BODY = re.compile(r"^body(\d+)$")
 
 
@@ -204,7 +203,7 @@ def read_bemio(
         head = fh.read(8)
     if not head:
         raise FileFormatError("is empty; expected a WEC-Sim BEMIO .h5 file", path=p)
-    if head != _HDF5_MAGIC:
+    if head != HDF5_SIGNATURE:
         raise FileFormatError(
             "is not an HDF5 file (no HDF5 signature); expected a WEC-Sim BEMIO .h5 file", path=p
         )

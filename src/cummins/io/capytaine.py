@@ -26,7 +26,7 @@ import xarray as xr
 from ..conventions import DIM_DIRECTION, DIM_INFLUENCED, DIM_RADIATING
 from ..errors import FileFormatError
 from ..hydro import build_hydro
-from ._files import data_error_names_file
+from ._files import HDF5_SIGNATURE, data_error_names_file
 
 __all__ = ["read_capytaine", "FREQUENCY_DIMS"]
 
@@ -35,7 +35,6 @@ log = logging.getLogger(__name__)
 #: Names Capytaine may give the frequency dimension.
 FREQUENCY_DIMS = ("omega", "period", "freq", "wavenumber", "wavelength")
 _COMPLEX = "complex"
-_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 
 
 def _open(p: Path) -> xr.Dataset:
@@ -45,7 +44,7 @@ def _open(p: Path) -> xr.Dataset:
         raise FileFormatError("is empty; expected a Capytaine NetCDF file", path=p)
     with p.open("rb") as fh:
         head = fh.read(8)
-    if not (head.startswith(b"CDF") or head.startswith(_HDF5_MAGIC)):
+    if not (head.startswith(b"CDF") or head.startswith(HDF5_SIGNATURE)):
         raise FileFormatError(
             "is not a NetCDF file (no NetCDF-3 or NetCDF-4/HDF5 signature); expected a Capytaine "
             "dataset saved with capytaine.export_dataset or xarray.Dataset.to_netcdf",
