@@ -104,11 +104,21 @@ def _response(A: np.ndarray, B: np.ndarray, C: np.ndarray, omega: np.ndarray) ->
             CV = C @ V
             inv = 1.0 / (1j * w[:, None] - lam[None, :])
             return np.einsum("ok,wk,ki->woi", CV, inv, ViB)
-    out = np.empty((w.size, C.shape[0], B.shape[1]), dtype=complex)
-    I = np.eye(n)
-    for k, wk in enumerate(w):
-        out[k] = C @ np.linalg.solve(1j * wk * I - A, B)
-    return out
+    return C @ _resolvent(A, B, 1j * w)
+
+
+def _resolvent(A: np.ndarray, B: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(s_k I − A)^{-1} B at each complex s_k, stacked on a first axis of len(s).
+
+    One batched LU solve for all points (the same LAPACK factorisation per point as a loop of
+    solves, without the Python loop); B may be a vector (n,) or a matrix (n, m).
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    n = A.shape[0]
+    M = s[:, None, None] * np.eye(n) - A
+    rhs = B[:, None] if B.ndim == 1 else B
+    out = np.linalg.solve(M, np.broadcast_to(rhs, (s.size, *rhs.shape)))
+    return out[..., 0] if B.ndim == 1 else out
 
 
 @functools.lru_cache(maxsize=16)
@@ -597,7 +607,7 @@ def enforce_siso_passivity(
         return C.copy(), info
 
     # basis vectors of K̂(jω) in c: G[l, k] = [(jω_l I − A)^{-1} B]_k
-    Gd = np.stack([np.linalg.solve(1j * wl * np.eye(n) - A, B[:, 0]) for wl in w])
+    Gd = _resolvent(A, B[:, 0], 1j * w)
     M = np.vstack([(wt[:, None] * Gd).real, (wt[:, None] * Gd).imag])
     rhs = np.concatenate([(wt * Kd).real, (wt * Kd).imag])
     a0, a_low, a_high = _lowhigh_rows(A, B)
@@ -650,7 +660,7 @@ def enforce_siso_passivity(
     it = 0
     for it in range(1, max_iter + 1):
         pts = np.array(sorted(set(points)))
-        Gp = np.stack([np.linalg.solve(1j * wp * np.eye(n) - A, B[:, 0]) for wp in pts])
+        Gp = _resolvent(A, B[:, 0], 1j * pts)
         allrows = np.vstack([np.array(rows), Gp.real])
         # the margin follows the asymptotic shape outside the data band (Re K̂ ~ ω² below it,
         # ~ 1/ω² above it), so a point far out does not demand a large c or d
@@ -951,8 +961,7 @@ class _Group:
 
     def basis(self, w: np.ndarray) -> np.ndarray:
         """(len(w), n): K̂(jω) = basis @ c."""
-        n = self.n
-        return np.stack([np.linalg.solve(1j * wk * np.eye(n) - self.A, self.B) for wk in w])
+        return _resolvent(self.A, self.B, 1j * np.asarray(w, dtype=float))
 
 
 def _assemble(groups: list[_Group], x: np.ndarray, nd: int) -> tuple[np.ndarray, ...]:
@@ -1571,7 +1580,7 @@ def _num_of(A: np.ndarray, B: np.ndarray, c: np.ndarray, den: np.ndarray) -> np.
     N = 2 * n + 2
     sig = np.exp(2j * np.pi * np.arange(N) / N)
     sk = ws * sig
-    vals = np.array([c @ np.linalg.solve(s * np.eye(n) - A, B) for s in sk]) * np.polyval(den, sk)
+    vals = (_resolvent(A, B, sk) @ c) * np.polyval(den, sk)
     beta = np.fft.fft(vals) / N  # beta[m] = coefficient of σ^m
     coef = np.real(beta[:n]) / ws ** np.arange(n)  # ascending in s
     return coef[::-1].copy()
