@@ -70,7 +70,8 @@ from ..models import CouplingFit, RadiationFit
 from .core import GUARD_FACTOR, RationalFit, check_order, evaluate, fit_rational, make_coupling_fit
 from .core import _basis, _basis_at_zero, _lstsq, _nullspace_row, _split, _stack
 from .order import RELAXED_GUARD_FACTOR, judge_order
-from .prepare import prepare_coupling, residual_outliers
+from .prepare import coupling_weights, kernel_response, per_coupling, prepare_coupling
+from .prepare import residual_outliers, wild_point_option
 
 __all__ = [
     "AinfEstimate",
@@ -146,11 +147,6 @@ class AinfEstimate:
 
 # --------------------------------------------------------------------------------------------
 # the search
-
-
-def _kernel(omega: np.ndarray, A: np.ndarray, B: np.ndarray, a: float) -> np.ndarray:
-    """K(jω; a) = B + jω(A − a), eq. (48) with a candidate A∞."""
-    return B + 1j * omega * (A - a)
 
 
 def _abs_cost(fit: RationalFit, K: np.ndarray, wt: np.ndarray) -> float:
@@ -285,7 +281,7 @@ def estimate_ainf(
     wt = np.ones(w.size) if weights is None else np.asarray(weights, dtype=float)
     sw = np.sqrt(wt)
     scale = float(np.abs(A).max()) or 1.0
-    K0 = _kernel(w, A, B, 0.0)
+    K0 = kernel_response(w, A, B, 0.0)
     if starts is None:
         starts = data_starts(w, A)
     starts = [float(s) for s in np.atleast_1d(np.asarray(starts, dtype=float))]
@@ -488,7 +484,7 @@ def _select_order_joint(
             omega[sub], A[sub], B[sub], n, weights=None if weights is None else weights[sub],
             starts=start, max_iter=max_iter, tol=tol, max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
         )
-        K = _kernel(omega, A, B, est.ainf)
+        K = kernel_response(omega, A, B, est.ainf)
         rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
         row = dict(row)
         row["ainf"] = est.ainf
@@ -574,7 +570,7 @@ def _select_order_joint(
     # (costs compare only on the same points: with a subset search the full-grid estimate wins)
     subset_search = _search_subset(omega, n).size < npts
     if alt.ainf != est.ainf and (subset_search or alt.cost <= est.cost * (1 + 1e-9)):
-        K = _kernel(omega, A, B, alt.ainf)
+        K = kernel_response(omega, A, B, alt.ainf)
         rf2, num2, den2, row2 = judge_order(omega, K, A, B, alt.ainf, n, **common)
         if row2["stable"] and row2["peak_ratio"] <= max(GUARD_FACTOR, row_peak(curve, n)):
             log.debug("order %d: refined A∞ %.9g -> %.9g", n, est.ainf, alt.ainf)
@@ -646,38 +642,31 @@ def fit_coupling_joint(
         estimate rests on the model's tail, which the spread need not reveal) and
         ``max_abs_added_mass``; ``order_selection["ainf"]`` is Â∞ per judged order.
     """
-    from .radiation import _is_point_dict, _per_coupling, _weights_for
-
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     key = (str(influenced), str(radiating))
     if key[0] not in names or key[1] not in names:
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
     if passivity not in ("diagonal", "check", "mimo"):
         raise FitError(f"passivity must be 'diagonal', 'check' or 'mimo', got {passivity!r}")
-    auto_wild = wild_points == "auto" or (
-        isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)
-    )
-    wp = _per_coupling(wild_points, key, "auto") if (
-        isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)
-    ) else wild_points
+    wp, auto_wild = wild_point_option(wild_points, key)
     # A∞ does not enter the band or the irregular-frequency rule (negative diagonal damping).
     prep = prepare_coupling(hydro, key[0], key[1], added_mass_inf=0.0, band=band, wild_points=wp)
     omega, A, B = prep.omega, prep.added_mass, prep.damping
     dropped = list(prep.dropped)
     if not np.any(A != 0) and not np.any(B != 0):
         raise FitError(f"coupling {key} is identically zero: there is nothing to fit (skip it)")
-    n_req = _per_coupling(order, key, "auto")
+    n_req = per_coupling(order, key, "auto")
     diag = key[0] == key[1]
     opts = dict(
         order=n_req, max_order=max_order, tolerance=tolerance, r2_min=r2_min,
         max_iter=max_iter, passive=diag and passivity != "check",
     )
-    wts = _weights_for(weights, key, omega)
+    wts = coupling_weights(weights, key, omega)
     est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
     if auto_wild:
         # Model-based wild points, as in the A∞-known fit: points the fitted model misses far
         # beyond every other point; drop them and choose again (once).
-        K = _kernel(omega, A, B, est.ainf)
+        K = kernel_response(omega, A, B, est.ainf)
         Kh = evaluate(num, den, omega)
         # In K the residual of A is multiplied by ω, so a wild A at the lowest frequencies
         # (ShipX: the first point of every diagonal) hides there; look in Ã = K/(jω) + Â∞ too.
@@ -695,7 +684,7 @@ def fit_coupling_joint(
             keep = np.ones(omega.size, bool)
             keep[out] = False
             omega, A, B = omega[keep], A[keep], B[keep]
-            wts = _weights_for(weights, key, omega)
+            wts = coupling_weights(weights, key, omega)
             est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
         if info.get("order_rule") != "lowest accepted order" and omega.size > 2 * rf.order + 2:
             # An edge point: a single wild point at the end of the band can be absorbed by a
@@ -703,7 +692,7 @@ def fit_coupling_joint(
             # as a residual. When no order is accepted, try without the lowest and without the
             # highest frequency, and keep the removal if an order is then accepted. Only an
             # edge point among the three worst-fitted points (in K or in Ã) is suspected.
-            K = _kernel(omega, A, B, est.ainf)
+            K = kernel_response(omega, A, B, est.ainf)
             r = np.abs(K - evaluate(num, den, omega))
             worst = set(np.argsort(r)[-3:].tolist()) | set(np.argsort(r / omega)[-3:].tolist())
             for m, side in ((0, "lowest"), (omega.size - 1, "highest")):
@@ -714,7 +703,7 @@ def fit_coupling_joint(
                 try:
                     trial = _select_order_joint(
                         omega[keep], A[keep], B[keep],
-                        weights=_weights_for(weights, key, omega[keep]), **opts,
+                        weights=coupling_weights(weights, key, omega[keep]), **opts,
                     )
                 except FitError:
                     continue
@@ -725,11 +714,11 @@ def fit_coupling_joint(
                         f"without it order {trial[1].order} does"
                     )))
                     omega, A, B = omega[keep], A[keep], B[keep]
-                    wts = _weights_for(weights, key, omega)
+                    wts = coupling_weights(weights, key, omega)
                     est, rf, num, den, curve, info = trial
                     break
     ainf = est.ainf
-    K = _kernel(omega, A, B, ainf)
+    K = kernel_response(omega, A, B, ainf)
     sens = ainf_sensitivity(
         omega, A, B, rf.order, ainf, weights=wts, band_cuts=band_cuts,
         spread_tolerance=spread_tolerance, max_iter=max_iter,

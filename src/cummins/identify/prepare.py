@@ -152,6 +152,48 @@ def _explicit_points(w: np.ndarray, points: Any, key: tuple[str, str]) -> list[i
     return out
 
 
+def per_coupling(value: Any, key: tuple[str, str], default: Any) -> Any:
+    """The entry of a per-coupling option dict for ``key`` (or its transpose), else ``value``."""
+    if isinstance(value, Mapping):
+        return value.get(key, value.get((key[1], key[0]), default))
+    return value
+
+
+def coupling_weights(weights: Any, key: tuple[str, str], omega: np.ndarray) -> np.ndarray | None:
+    """The weights w_l on |K − K̂|² of one coupling at ``omega`` [rad/s] (None: uniform)."""
+    w = per_coupling(weights, key, None)
+    if w is None:
+        return None
+    if callable(w):
+        return np.asarray(w(omega), dtype=float)
+    if isinstance(w, str):
+        if w == "paper":  # the weighting of (46): |K/(jω) − P'/Q|², i.e. 1/ω² on K
+            return 1.0 / omega**2
+        if w == "uniform":
+            return None
+        raise FitError(f"weights must be None, 'uniform', 'paper', a callable or a dict, got {w!r}")
+    raise FitError(
+        "weights must be None, 'uniform', 'paper', a callable of omega [rad/s] or a dict of "
+        f"them per coupling, got {type(w).__name__}"
+    )
+
+
+def _is_point_dict(wild_points: Any) -> bool:
+    """A dict of explicit frequency lists per coupling (as opposed to per-coupling modes)."""
+    return isinstance(wild_points, Mapping) and all(
+        not isinstance(v, str) for v in wild_points.values()
+    )
+
+
+def wild_point_option(wild_points: Any, key: tuple[str, str]) -> tuple[Any, bool]:
+    """``wild_points`` of a fit for one coupling: what :func:`prepare_coupling` takes, and
+    whether the model-based wild-point search runs after the fit (``"auto"`` or a dict of
+    per-coupling modes)."""
+    modes = isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)
+    wp = per_coupling(wild_points, key, "auto") if modes else wild_points
+    return wp, bool(wild_points == "auto" or modes)
+
+
 def prepare_coupling(
     hydro: xr.Dataset,
     influenced: str,

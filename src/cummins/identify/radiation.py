@@ -16,7 +16,8 @@ from ..hydro import nonzero_couplings
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
 from .order import select_order
-from .prepare import irregular_frequencies, prepare_coupling, residual_outliers
+from .prepare import coupling_weights, irregular_frequencies, per_coupling, prepare_coupling
+from .prepare import residual_outliers, wild_point_option
 
 __all__ = [
     "fit_radiation",
@@ -123,30 +124,6 @@ def _ainf_value(hydro: xr.Dataset, mode: str) -> str:
     return mode
 
 
-def _per_coupling(value: Any, key: tuple[str, str], default: Any) -> Any:
-    if isinstance(value, Mapping):
-        return value.get(key, value.get((key[1], key[0]), default))
-    return value
-
-
-def _weights_for(weights: Any, key: tuple[str, str], omega: np.ndarray) -> np.ndarray | None:
-    w = _per_coupling(weights, key, None)
-    if w is None:
-        return None
-    if callable(w):
-        return np.asarray(w(omega), dtype=float)
-    if isinstance(w, str):
-        if w == "paper":  # the weighting of (46): |K/(jω) − P'/Q|², i.e. 1/ω² on K
-            return 1.0 / omega**2
-        if w == "uniform":
-            return None
-        raise FitError(f"weights must be None, 'uniform', 'paper', a callable or a dict, got {w!r}")
-    raise FitError(
-        "weights must be None, 'uniform', 'paper', a callable of omega [rad/s] or a dict of "
-        f"them per coupling, got {type(w).__name__}"
-    )
-
-
 def fit_coupling(
     hydro: xr.Dataset,
     influenced: str,
@@ -191,23 +168,22 @@ def fit_coupling(
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
     i, j = names.index(key[0]), names.index(key[1])
     ainf_ij = float(hydro["added_mass_inf"].values[i, j])
+    wp, auto_wild = wild_point_option(wild_points, key)
     prep = prepare_coupling(
-        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band,
-        wild_points=_per_coupling(wild_points, key, "auto") if isinstance(wild_points, Mapping)
-        and not _is_point_dict(wild_points) else wild_points,
+        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band, wild_points=wp
     )
-    n_req = _per_coupling(order, key, "auto")
+    n_req = per_coupling(order, key, "auto")
     opts = dict(
         max_order=max_order, tolerance=tolerance, r2_min=r2_min, max_iter=max_iter,
         passive=(key[0] == key[1] and passivity != "check"), refine=refine,
     )
-    wts = _weights_for(weights, key, prep.omega)
+    wts = coupling_weights(weights, key, prep.omega)
     choice = select_order(
         prep.omega, prep.K, prep.added_mass, prep.damping, ainf_ij, order=n_req, weights=wts, **opts
     )
     omega, K, A, B = prep.omega, prep.K, prep.added_mass, prep.damping
     dropped = list(prep.dropped)
-    if wild_points == "auto" or (isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)):
+    if auto_wild:
         # Model-based wild points: points the most accurate stable fit within the peak guard
         # (before passivity enforcement: a passive model that misses a sharp resonance does
         # not make its peak wild; FPSO 44) misses far more than every other point; drop them
@@ -223,7 +199,7 @@ def fit_coupling(
             keep = np.ones(omega.size, bool)
             keep[out] = False
             omega, K, A, B = omega[keep], K[keep], A[keep], B[keep]
-            wts = _weights_for(weights, key, omega)
+            wts = coupling_weights(weights, key, omega)
             choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
     info = dict(choice.info)
     info.pop("judged", None)
@@ -233,13 +209,6 @@ def fit_coupling(
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
         band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
         enforce_passivity=(passivity == "diagonal"), weights=wts,
-    )
-
-
-def _is_point_dict(wild_points: Any) -> bool:
-    """A dict of explicit frequency lists per coupling (as opposed to per-coupling modes)."""
-    return isinstance(wild_points, Mapping) and all(
-        not isinstance(v, str) for v in wild_points.values()
     )
 
 
