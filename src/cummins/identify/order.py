@@ -37,7 +37,20 @@ import numpy as np
 
 from ..errors import FitError, ModelError
 from ..validate.metrics import fit_metrics
-from .core import GUARD_FACTOR, RationalFit, check_order, fit_rational, peak_ratio, stabilize
+from .core import (
+    GUARD_FACTOR,
+    RationalFit,
+    check_order,
+    enforce_passive_numerator,
+    evaluate,
+    fit_rational,
+    grid_passive_numerator,
+    passive_on_grid,
+    peak_ratio,
+    refine_passive,
+    refit_numerator,
+    stabilize,
+)
 
 __all__ = ["OrderChoice", "select_order", "judge_order", "RELAXED_GUARD_FACTOR"]
 
@@ -112,14 +125,6 @@ def judge_order(
     enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
     orders may try the alternative pole weightings (each costs two more enforcements).
     """
-    from .core import (
-        enforce_passive_numerator,
-        evaluate,
-        grid_passive_numerator,
-        passive_on_grid,
-        refit_numerator,
-    )
-
     def candidate(pole_weights: Any, start: str) -> dict[str, Any]:
         if refine:
             rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
@@ -507,8 +512,6 @@ def _pick(strict, relaxed, curve, tolerance, r2_min):
 
 def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
     """Enforce passivity on candidate ``c`` in place (new num, err, extra)."""
-    from .core import enforce_passive_numerator, evaluate
-
     if c["enforced"] and c["certified"]:
         return
     try:
@@ -528,8 +531,6 @@ def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> 
 
 def _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights):
     """Candidate ``c`` with poles and residues refitted under passivity, certified, or None."""
-    from .core import enforce_passive_numerator, evaluate, refine_passive
-
     try:
         out = refine_passive(omega, K, c["num_raw"] if "num_raw" in c else c["num"], c["den"],
                              weights=weights)
@@ -556,8 +557,6 @@ def _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights):
 
 def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
     """Dense-grid estimate of candidate ``c`` once passive: ``err`` and ``pk`` (not certified)."""
-    from .core import evaluate, grid_passive_numerator
-
     if c["certified"] or c["enforced"] or c.get("screened"):
         return
     try:
