@@ -774,29 +774,14 @@ def _screen_grid(w: np.ndarray, points: int = SCREEN_POINTS) -> np.ndarray:
 
 
 def _ldp_nnls(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
-    """min ||z|| subject to E z ≥ f through the NNLS dual (Lawson & Hanson 1974, ch. 23)."""
-    import scipy.optimize
+    """min ||z|| subject to E z ≥ f, None if infeasible or if NNLS does not converge (then the
+    caller keeps its current model): :func:`cummins.validate.passivity.least_distance`."""
+    from ..validate.passivity import least_distance
 
-    m = E.shape[1]
-    if E.shape[0] == 0:
-        return np.zeros(m)
-    sc = np.linalg.norm(E, axis=1)
-    sc[sc == 0] = 1.0
-    En, fn = E / sc[:, None], f / sc
-    fs = float(np.abs(fn).max())
-    if fs == 0.0:
-        return np.zeros(m)
-    G = np.vstack([En.T, (fn / fs)[None, :]])
-    e = np.zeros(m + 1)
-    e[m] = 1.0
     try:
-        u, _ = scipy.optimize.nnls(G, e, maxiter=50 * (G.shape[0] + G.shape[1]))
+        return least_distance(E, f)
     except RuntimeError:
         return None
-    r = G @ u - e
-    if np.linalg.norm(r) < 1e-10 or abs(r[m]) < 1e-14:
-        return None  # inconsistent constraints
-    return -fs * r[:m] / r[m]
 
 
 def _passive_residues(s, kn, sw, Pg, h, real, upper):

@@ -475,7 +475,7 @@ def siso_passivity(num: Any, den: Any, *, rtol: float = RTOL) -> SisoPassivity:
 # --------------------------------------------------------------------------------------------
 
 
-def _ldp(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
+def least_distance(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     """min ||z|| subject to E z ≥ f (least-distance programming), None if infeasible.
 
     Lawson & Hanson (1974), ch. 23: with u ≥ 0 minimising ||[Eᵀ; fᵀ] u − e_{m+1}||, the
@@ -670,7 +670,7 @@ def enforce_siso_passivity(
         RN = allrows @ N / colscale[None, :]
         E = np.linalg.solve(R.T, RN.T).T
         f = allrhs - RN @ ystar
-        z = _ldp(E, f)
+        z = least_distance(E, f)
         if z is None:
             break
         Cn = c_of(z)[None, :]
@@ -1031,7 +1031,7 @@ def _solve_cuts(
     Rw = np.array(rows) @ Nc
     E = scipy.linalg.solve_triangular(R2, Rw.T, trans="T").T
     f = np.asarray(rhs) - Rw @ ytil
-    z = _ldp(E, f)
+    z = least_distance(E, f)
     if z is None:
         return None
     return Nc @ (ytil + scipy.linalg.solve_triangular(R2, z))
