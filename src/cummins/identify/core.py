@@ -710,21 +710,6 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     return float(np.abs(kh).max() / np.abs(K).max())
 
 
-def _passivity(num: np.ndarray, den: np.ndarray) -> Any:
-    from ..validate.passivity import siso_passivity
-
-    return siso_passivity(num, den)
-
-
-def _result_get(res: Any, name: str, index: int) -> Any:
-    """Field of a passivity result, whether it is a mapping, an object or a tuple."""
-    if isinstance(res, Mapping):
-        return res[name]
-    if hasattr(res, name):
-        return getattr(res, name)
-    return res[index]
-
-
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
     """Numerator of C (sI − A)^{-1} B (D = 0) for the poles of A, through the residues.
 
@@ -739,15 +724,12 @@ def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
 
 
 def _passivity_info(num: np.ndarray, den: np.ndarray, min_key: str) -> dict[str, Any]:
-    res = _passivity(num, den)
-    out: dict[str, Any] = {
-        "passive_after": bool(_result_get(res, "passive", 0)),
-        min_key: float(_result_get(res, "min_value", 3)),
-    }
+    from ..validate.passivity import siso_passivity
+
+    res = siso_passivity(num, den)
+    out: dict[str, Any] = {"passive_after": bool(res.passive), min_key: float(res.min_value)}
     if not out["passive_after"]:
-        out["passivity_violation_bands"] = [
-            [float(a), float(b)] for a, b in _result_get(res, "bands", 1)
-        ]
+        out["passivity_violation_bands"] = [[float(a), float(b)] for a, b in res.bands]
     return out
 
 

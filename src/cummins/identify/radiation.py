@@ -362,19 +362,10 @@ def fit_radiation(
 
 
 def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
-    """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
+    """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit,
+    by :func:`cummins.validate.passivity.enforce_radiation_passivity`."""
+    from ..validate.passivity import enforce_radiation_passivity
 
-    The hook for :mod:`cummins.validate.passivity`: it is expected to provide
-    ``enforce_radiation_passivity(fit, hydro) -> RadiationFit`` (built with
-    :func:`cummins.identify.core.rebuild_coupling_fit`); until it does, this raises FitError.
-    """
-    try:
-        from ..validate.passivity import enforce_radiation_passivity
-    except ImportError as exc:
-        raise FitError(
-            "passivity='mimo' needs cummins.validate.passivity.enforce_radiation_passivity, "
-            "which this version does not provide; use passivity='diagonal'"
-        ) from exc
     return enforce_radiation_passivity(fit, hydro)
 
 
