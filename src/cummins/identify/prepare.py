@@ -187,11 +187,12 @@ def _is_point_dict(wild_points: Any) -> bool:
 
 def wild_point_option(wild_points: Any, key: tuple[str, str]) -> tuple[Any, bool]:
     """``wild_points`` of a fit for one coupling: what :func:`prepare_coupling` takes, and
-    whether the model-based wild-point search runs after the fit (``"auto"`` or a dict of
-    per-coupling modes)."""
+    whether the model-based wild-point search runs after the fit: only where this coupling's
+    mode is ``"auto"`` (a dict of per-coupling modes defaults to ``"auto"`` for couplings it
+    does not name)."""
     modes = isinstance(wild_points, Mapping) and not _is_point_dict(wild_points)
     wp = per_coupling(wild_points, key, "auto") if modes else wild_points
-    return wp, bool(wild_points == "auto" or modes)
+    return wp, isinstance(wp, str) and wp == "auto"
 
 
 def prepare_coupling(

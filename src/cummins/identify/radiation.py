@@ -291,7 +291,8 @@ def fit_radiation(
         raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     if symmetric is None:
-        cut = irregular_frequencies(hydro)[0] if wild_points == "auto" else None
+        auto = isinstance(wild_points, str) and wild_points == "auto"
+        cut = irregular_frequencies(hydro)[0] if auto else None
         sym = is_reciprocal(hydro, omega_max=cut)
     else:
         sym = bool(symmetric)
