@@ -422,7 +422,8 @@ def _fit_table(fit: Any) -> str:
             f"{'yes' if r['stable'] else 'NO':>6} {pas:>7} {r['added_mass_inf']:>12.5g} "
             f"{'yes' if r['ainf_estimated'] else 'no':>4}"
             + ("" if r.get("ainf_well_determined") in (None, True) else
-               f"  A∞ poorly determined (spread {100 * r['ainf_relative_spread']:.1f} %)")
+               f"  A∞ poorly determined (spread {100 * r['ainf_relative_spread']:.1f} %, tail "
+               f"up to {100 * (r.get('ainf_tail_sensitivity') or 0.0):.1f} %)")
         )
     return "\n".join(lines)
 

@@ -50,6 +50,7 @@ TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("added_mass_inf", "A∞ [SI]"),
     ("ainf_estimated", "A∞ from"),
     ("ainf_relative_spread", "A∞ spread"),
+    ("ainf_tail_sensitivity", "A∞ tail"),
     ("dropped", "points dropped"),
 )
 
@@ -145,13 +146,14 @@ def _num_cell(v: Any, kind: str = "g") -> str:
     return f'<td data-value="{val!r}">{_e(shown)}</td>'
 
 
-def _spread_cell(r: Mapping[str, Any]) -> str:
-    v = r.get("ainf_relative_spread")
+def _spread_cell(r: Mapping[str, Any], key: str = "ainf_relative_spread") -> str:
+    """A∞ spread or tail sensitivity; red (and "poorly determined" once) when not well determined."""
+    v = r.get(key)
     if v is None:
         return '<td class="na" data-value="null">–</td>'
     good = r.get("ainf_well_determined")
     cls = "" if good else ' class="bad"'
-    note = "" if good else " (poorly determined)"
+    note = "" if good or key != "ainf_relative_spread" else " (poorly determined)"
     return f'<td{cls} data-value="{float(v)!r}">{100 * float(v):.2f} %{note}</td>'
 
 
@@ -177,6 +179,8 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
                 # joint identification (section 9): how far the estimate moves with the order
                 # and the upper band limit, and whether that is within its tolerance
                 "ainf_relative_spread": c.info.get("ainf_relative_spread"),
+                # ... and how far the damping beyond the band could move it (Kramers–Kronig)
+                "ainf_tail_sensitivity": c.info.get("ainf_tail_sensitivity"),
                 "ainf_well_determined": c.info.get("ainf_well_determined"),
                 "dropped": len(c.dropped),
             }
@@ -202,6 +206,7 @@ def _couplings_table(fit: RadiationFit) -> str:
             f'<td data-value="{str(r["ainf_estimated"]).lower()}">'
             f'{"estimated" if r["ainf_estimated"] else "data"}</td>',
             _spread_cell(r),
+            _spread_cell(r, "ainf_tail_sensitivity"),
             f'<td data-value="{r["dropped"]}">{r["dropped"]}</td>',
         ]
         body.append(f'<tr data-coupling="{_e(r["coupling"])}">' + "".join(cells) + "</tr>")

@@ -104,6 +104,29 @@ def test_sensitivity_of_exact_data_is_tiny():
     assert sens["ainf_relative_spread"] < 1e-6
 
 
+@pytest.mark.parametrize("p", [1.0, 2.0, 4.0])
+def test_tail_sensitivity_bounds_the_kramers_kronig_tail(p):
+    """Known truth: B(x) = B(X)(X/x)^p beyond the band top X changes A∞ by exactly
+    (2/π)∫_X^∞ B(x)/x² dx = (2/π) B(X) / ((p + 1) X) at ω ≪ X (Kramers–Kronig); the
+    sensitivity is the slowest admissible tail, p = 1, so it equals the p = 1 value and bounds
+    the others (K(0⁺) finite needs p > 1)."""
+    from scipy.integrate import quad
+
+    from cummins.identify.joint import tail_sensitivity
+
+    X, bX, ainf = 3.0, 2.5e5, 4.0e6
+    w = np.linspace(0.1, X, 30)
+    B = bX * np.exp(-((w - X) ** 2))  # any shape inside the band; only B(X) matters
+    exact = 2 / np.pi * quad(lambda x: bX * (X / x) ** p / x**2, X, np.inf)[0] / ainf
+    sens = tail_sensitivity(w, B, ainf)
+    assert exact == pytest.approx(2 / np.pi * bX / ((p + 1) * X) / ainf, rel=1e-9)
+    assert sens >= exact * (1 - 1e-12)
+    if p == 1.0:
+        assert sens == pytest.approx(exact, rel=1e-9)
+    assert tail_sensitivity(w, B, -ainf) == sens  # relative to |A∞|
+    assert tail_sensitivity(w, B, 0.0) == float("inf")
+
+
 def _hydro(ainf=TRUE_AINF):
     A, B = _data(ainf=ainf)
     n = OMEGA.size

@@ -130,6 +130,7 @@ def test_semisub_models_stable_and_passive(semisub):
 def test_semisub_well_determined_diagonals_are_right(semisub):
     # what the flag promises: a diagonal called well determined is within 1 % (issue 4)
     _, truth, names, rfit = semisub
+    _print_flags("semisub", rfit, truth, names)
     for (a, _), fit in rfit.couplings.items():
         if fit.info["ainf_well_determined"]:
             k = names.index(a)
@@ -202,15 +203,42 @@ def test_barge_heave_roll_pitch_within_one_percent(barge):
         assert _rel(fit.added_mass_inf, truth[k, k]) < 0.01, d
 
 
+def _print_flags(name, rfit, truth, names):
+    print(f"\n{name}: A∞ estimate vs BEM, spread over orders/band limits, tail sensitivity")
+    for (a, b), fit in rfit.couplings.items():
+        i, j = names.index(a), names.index(b)
+        inf = fit.info
+        print(f"  {a:>12s},{b:<12s} {100 * (fit.added_mass_inf / truth[i, j] - 1):+8.2f} %  "
+              f"spread {100 * inf['ainf_relative_spread']:6.2f} %  tail "
+              f"{100 * inf['ainf_tail_sensitivity']:6.2f} %  well determined "
+              f"{inf['ainf_well_determined']}")
+
+
+@pytest.mark.slow
+def test_barge_well_determined_diagonals_are_right(barge):
+    # what the flag promises (issue 4: "says so instead of printing a confident wrong number"):
+    # a diagonal called well determined is within the issue's 1 %. Surge, sway and yaw are
+    # stable over orders and band limits (spread 0.7-2.2 %) but B is still 25-28 % of its peak
+    # at 3 rad/s: the tail sensitivity (~9 %) flags them.
+    _, truth, names, rfit = barge
+    _print_flags("barge", rfit, truth, names)
+    for d in names:
+        fit = rfit.get(d, d)
+        if fit.info["ainf_well_determined"]:
+            k = names.index(d)
+            assert _rel(fit.added_mass_inf, truth[k, k]) < 0.01, d
+    for d in ("Surge", "Sway", "Yaw"):
+        assert rfit.get(d, d).info["ainf_tail_sensitivity"] > 0.02, d
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "measured against Capytaine's ω = ∞ solution: surge -1.4 % (spread 2.2 %, flagged), "
-        "sway -1.9 % and yaw -1.3 % (spreads 0.7-0.8 %: flagged well determined, i.e. the "
-        "estimate is stable over orders and band limits but biased); A(ω_max) is still 47 % "
-        "from A∞ for these modes, and Capytaine's A∞ itself moves by ~1.5 % on a finer mesh "
-        "(tests/data/capytaine/README.md)"
+        "measured against Capytaine's ω = ∞ solution: surge -1.4 %, sway -1.9 %, yaw -1.3 %, all "
+        "flagged poorly determined (spreads 0.7-2.2 %, tail sensitivity ~9 %: B is still 25-28 % "
+        "of its peak at ω_max = 3 rad/s and A(ω_max) 47 % from A∞); Capytaine's A∞ itself moves "
+        "by ~1.5 % on a finer mesh (tests/data/capytaine/README.md)"
     ),
 )
 def test_barge_surge_sway_yaw_within_one_percent(barge):
@@ -279,12 +307,24 @@ def test_two_cylinders_offdiagonal_within_5_percent_or_flagged(two_cylinders):
 
 
 @pytest.mark.slow
+def test_two_cylinders_well_determined_diagonals_are_right(two_cylinders):
+    # as for the barge: cyl pitch (+1.9 %, spread 0.9 %) is flagged by its tail sensitivity
+    # (B still 51 % of its peak at 4 rad/s)
+    _, truth, names, rfit = two_cylinders
+    _print_flags("two cylinders", rfit, truth, names)
+    for (a, b), fit in rfit.couplings.items():
+        if a == b and fit.info["ainf_well_determined"]:
+            k = names.index(a)
+            assert _rel(fit.added_mass_inf, truth[k, k]) < 0.01, a
+
+
+@pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.9 % (spread 0.9 %, so "
-    "flagged well determined); roll -0.9 %, surge +0.35 %, sway -0.6 %, heave -0.01 %. A(ω_max) "
-    "is still 16-18 % from A∞ in roll/pitch and the mesh is converged to a few % only "
-    "(tests/data/capytaine/README.md)",
+    reason="measured against Capytaine's ω = ∞ solution: cyl pitch +1.9 % (spread 0.9 %, tail "
+    "sensitivity 9 %: flagged poorly determined); roll -0.9 %, surge +0.35 %, sway -0.6 %, heave "
+    "-0.01 %. A(ω_max) is still 16-18 % from A∞ in roll/pitch and the mesh is converged to a few "
+    "% only (tests/data/capytaine/README.md)",
 )
 def test_two_cylinders_diagonals_within_one_percent(two_cylinders):
     _, truth, names, rfit = two_cylinders

@@ -48,9 +48,10 @@ The data pin A∞ down only as far as B has decayed and A has levelled off insid
 :class:`cummins.models.CouplingFit` of a joint fit carries in ``info`` the spread of the
 estimate over the orders n, n + 1, n + 2 and over upper band limits lowered by 10, 20 and 30 %
 (``ainf_variants``, ``ainf_spread``, ``ainf_relative_spread``,
-``ainf_spread_vs_max_added_mass``) and ``ainf_well_determined`` = relative spread ≤
-``spread_tolerance``. A coupling the data cannot pin down says so rather than printing a
-confident number.
+``ainf_spread_vs_max_added_mass``), how far the damping beyond the band could move it
+(``ainf_tail_sensitivity``, :func:`tail_sensitivity`: Kramers–Kronig with the slowest tail a
+finite K(0⁺) allows), and ``ainf_well_determined`` = both ≤ ``spread_tolerance``. A coupling
+the data cannot pin down says so rather than printing a confident number.
 """
 
 from __future__ import annotations
@@ -81,6 +82,7 @@ __all__ = [
     "added_mass_inf_matrix",
     "check_added_mass_inf",
     "data_starts",
+    "tail_sensitivity",
     "trend_start",
     "SPREAD_TOLERANCE",
     "BAND_CUTS",
@@ -94,9 +96,10 @@ log = logging.getLogger(__name__)
 #: ≥ 4), move by < 0.5 %; its heave–pitch coupling, which is not (±10 % with order), moves by more.
 #: Measured on the shared data (FPSO, semisub, barge, two cylinders; A∞ hidden): the 30 couplings
 #: called well determined were within 3 % of the BEM's A∞ (20 of them within 1 %); the flagged
-#: ones were off by up to several hundred percent (small off-diagonal terms). The spread is not a
-#: bound: an estimate that is stable over orders and band limits can still be biased by the
-#: part of B beyond the band (barge sway −1.9 %, spread 0.7 %).
+#: ones were off by up to several hundred percent (small off-diagonal terms). The spread alone is
+#: not a bound: an estimate that is stable over orders and band limits can still be biased by
+#: the part of B beyond the band (barge sway −1.9 %, spread 0.7 %), so the tail sensitivity
+#: (:func:`tail_sensitivity`) must meet the same tolerance.
 SPREAD_TOLERANCE = 0.02
 #: Fractions by which the upper band limit is lowered to probe the sensitivity of the estimate
 #: ("the top 20–30 % of the band": the FPSO's 2.0 … 3.0 rad/s check is a 33 % cut).
@@ -389,7 +392,8 @@ def ainf_sensitivity(
         estimate itself), ``ainf_range`` = [min, max] and ``ainf_median`` of the variants [SI],
         ``ainf_spread`` = max − min [SI], ``ainf_relative_spread`` =
         spread/|Â∞|, ``ainf_spread_vs_max_added_mass`` = spread/max|A|,
-        ``ainf_well_determined`` (relative spread ≤ ``spread_tolerance``).
+        ``ainf_tail_sensitivity`` (:func:`tail_sensitivity`), ``ainf_well_determined``
+        (relative spread and tail sensitivity both ≤ ``spread_tolerance``).
     """
     w = np.asarray(omega, dtype=float)
     A = np.asarray(added_mass, dtype=float)
@@ -423,6 +427,7 @@ def ainf_sensitivity(
     spread = float(vals.max() - vals.min())
     rel = spread / abs(ainf) if ainf != 0 else np.inf
     scale = float(np.abs(A).max()) or 1.0
+    tail = tail_sensitivity(omega, damping, ainf)
     return {
         "ainf_variants": variants,
         "ainf_range": [float(vals.min()), float(vals.max())],
@@ -430,9 +435,33 @@ def ainf_sensitivity(
         "ainf_spread": spread,
         "ainf_relative_spread": float(rel),
         "ainf_spread_vs_max_added_mass": spread / scale,
-        "ainf_well_determined": bool(len(variants) > 1 and rel <= spread_tolerance),
+        "ainf_tail_sensitivity": tail,
+        "ainf_well_determined": bool(
+            len(variants) > 1 and rel <= spread_tolerance and tail <= spread_tolerance
+        ),
         "ainf_spread_tolerance": float(spread_tolerance),
     }
+
+
+def tail_sensitivity(omega: Any, damping: Any, ainf: float) -> float:
+    """How far the damping beyond the band could move A∞, relative to |A∞|: |B(X)| / (π X |A∞|).
+
+    Kramers–Kronig: A(ω) − A∞ = (2/π) PV∫₀^∞ B(x) / (x² − ω²) dx, so the part of B above the
+    band top X, which no fit sees, moves A∞ by (2/π)∫_X^∞ B(x) / (x² − ω²) dx. K(t = 0⁺) =
+    (2/π)∫₀^∞ B dω is finite, so B decays faster than 1/x; for a tail B(X)(X/x)^p with p ≥ 1
+    the term is (2/π) B(X) / ((p + 1) X) at ω ≪ X: anywhere between 0 (B gone at X) and
+    B(X) / (π X) (the slowest admissible decay). The joint fit picks one tail (its poles'); this
+    is how much another admissible tail could change the answer. It is small where B has
+    decayed inside the band (semisub heave, roll and pitch ≤ 1.2 %) and large for the
+    horizontal modes of wall-sided bodies (barge surge, sway and yaw ~9 %), whose estimates were
+    stable over orders and band limits and still 1.3–1.9 % off.
+    """
+    w = np.asarray(omega, dtype=float)
+    B = np.asarray(damping, dtype=float)
+    if not ainf:
+        return float("inf")
+    k = int(np.argmax(w))
+    return float(abs(B[k]) / (np.pi * w[k] * abs(ainf)))
 
 
 # --------------------------------------------------------------------------------------------
@@ -739,8 +768,9 @@ def fit_coupling_joint(
     if not sens["ainf_well_determined"]:
         log.info(
             "coupling %s: A∞ = %.6g is poorly determined by the data (estimates spread over "
-            "%.1f%% of it across orders and band limits)", key, ainf,
-            100 * sens["ainf_relative_spread"],
+            "%.1f%% of it across orders and band limits; the damping beyond the band could move "
+            "it by up to %.1f%%)", key, ainf, 100 * sens["ainf_relative_spread"],
+            100 * sens["ainf_tail_sensitivity"],
         )
     return make_coupling_fit(
         key[0], key[1], omega, K, num, den,
