@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cummins.errors import PassivityWarning
+
 from cummins.models import CouplingFit, RadiationFit
 from cummins.realize import radiation_model, realize
 from cummins.validate.passivity import check_passivity, enforce_passivity, siso_passivity
@@ -180,17 +182,29 @@ def test_enforcement_against_data_with_hydro():
 # --------------------------------------------------------------------------------------------
 
 
-def _pipeline(hydro):
+def _pipeline(hydro, caught=None):
     import warnings
 
     from cummins.identify import fit_radiation
     from cummins.validate.passivity import enforce_radiation_passivity
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the readers' data-quality warnings are not the point
+    with warnings.catch_warnings(record=True) as got:
+        warnings.simplefilter("always")  # the readers' data-quality warnings are not the point
         fit = fit_radiation(hydro)
         new = enforce_radiation_passivity(fit, hydro)
+    if caught is not None:
+        caught.extend(str(w.message) for w in got if issubclass(w.category, PassivityWarning))
     return fit, new
+
+
+def _ten_percent_or_xfail(name, ratios):
+    """Issue 8's criterion, each coupling's relerrK worsened by at most 10 % of its value; the
+    certificate is asserted before this, so a miss here is reported as an xfail with the
+    measured ratios instead of hiding a broken certificate."""
+    worst = sorted(ratios.items(), key=lambda kv: -kv[1])
+    if worst[0][1] > 1.10:
+        pytest.xfail(f"{name}: relerrK ratios above 1.10: " + ", ".join(
+            f"{k[0]},{k[1]} x{r:.2f}" for k, r in worst if r > 1.10))
 
 
 def _table(name, fit, new):
@@ -243,9 +257,55 @@ def test_barge_mimo_passive(data_dir):
     fit, new = _pipeline(hydro)
     after, ratios = _table("barge", fit, new)
     assert after.passive
-    # not the 10 % of issue 8 (sway–roll costs up to ~2x, see the printed table and the
-    # report): what is guaranteed is the certificate, and stability of every coupling
     assert all(cf.stable for cf in new.couplings.values())
+    _ten_percent_or_xfail("barge", ratios)
+
+
+def _read_quiet(path, **kw):
+    import warnings
+
+    from cummins import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # reciprocity / negative-damping warnings of the readers
+        return read_hydro(path, **kw)
+
+
+@pytest.mark.slow
+def test_fpso_mimo_passive_and_data_not_passive_said(data_dir):
+    # fpso.out carries no rho/g/ULEN (MSS README: 1025 kg/m^3, 9.81 m/s^2, ULEN = 1 m)
+    hydro = _read_quiet(data_dir / "mss" / "fpso" / "fpso.1", rho=1025.0, g=9.81, ulen=1.0)
+    said = []
+    fit, new = _pipeline(hydro, said)
+    after, ratios = _table("FPSO", fit, new)
+    assert after.passive
+    assert all(cf.stable for cf in new.couplings.values())
+    for cf in new.couplings.values():
+        if cf.is_diagonal:
+            assert cf.passive
+    # the FPSO's B(ω) is not positive semidefinite (irregular-frequency spikes, 6.8 %
+    # reciprocity error): issue 8 wants that said, and the nearest passive data fitted
+    assert any("data are not passive" in m for m in said), said
+    dist = {k: cf.info["mimo_passivity"].get("data_distance_to_passive")
+            for k, cf in new.couplings.items() if "mimo_passivity" in cf.info}
+    print("FPSO data distance to the nearest passive data (relerrK units):",
+          {f"{k[0]},{k[1]}": round(v, 4) for k, v in dist.items() if v is not None})
+    assert any(v is not None and v > 0 for v in dist.values())
+    _ten_percent_or_xfail("FPSO", ratios)
+
+
+@pytest.mark.slow
+def test_two_cylinders_mimo_passive(data_dir):
+    hydro = _read_quiet(data_dir / "capytaine" / "two_cylinders_deep.nc")
+    fit, new = _pipeline(hydro)
+    after, ratios = _table("two cylinders", fit, new)
+    assert after.passive
+    assert all(cf.stable for cf in new.couplings.values())
+    # the 12-DOF body-body model decouples into the symmetric (surge, heave, pitch of both
+    # bodies) and antisymmetric (sway, roll) groups; yaw is null (README)
+    comps = sorted(len(c) for c in after.components)
+    assert comps[-1] == 6
+    _ten_percent_or_xfail("two cylinders", ratios)
 
 
 @pytest.mark.slow

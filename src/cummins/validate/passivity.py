@@ -940,6 +940,10 @@ def check_passivity(model: Any, *, rtol: float = RTOL) -> PassivityReport:
 #: Per-coupling weights use max(relerrK_before, floor) so that an exact coupling does not get an
 #: infinite weight (1e-3: below every relerrK reached on real data, DESIGN.md).
 RELERR_FLOOR = 1e-3
+#: Cap on the cutting-plane rounds decided by the dense-grid screen alone (each is a
+#: least-distance solve and a batched eigvalsh; ``max_iter`` caps the rounds that end in the
+#: exact test).
+GRID_ROUNDS = 200
 
 
 @dataclass
@@ -1024,6 +1028,19 @@ def _khat(groups: list[_Group], x: np.ndarray, nd: int, w: float) -> tuple[np.nd
     return K, bases
 
 
+def _screen_grid(groups: list[_Group], wlo: float, whi: float, wmin: float, wmax: float) -> np.ndarray:
+    """Frequencies for the between-rounds screen of :func:`enforce_passivity`: a log grid over
+    the poles' and the data's range and beyond, plus each pole's resonance ±1 half-width."""
+    lo, hi = min(wlo, wmin) * 1e-2, max(whi, wmax) * 1e2
+    pts = [np.geomspace(lo, hi, 600)]
+    for g in groups:
+        p = np.linalg.eigvals(g.A)
+        p = p[p.imag > 0]
+        pts.append(np.concatenate([p.imag, p.imag - np.abs(p.real), p.imag + np.abs(p.real)]))
+    w = np.unique(np.concatenate(pts))
+    return w[w > 0]
+
+
 def _solve_cuts(
     R2: np.ndarray, Nc: np.ndarray, ytil: np.ndarray, rows: list[np.ndarray], rhs: list[float]
 ) -> np.ndarray | None:
@@ -1054,7 +1071,11 @@ class PassivityEnforcement:
     cost
         ``{"i,j": {"relerrK_before", "relerrK_after", "ratio"}}`` per fitted coupling, measured
         against the data (``hydro``); without data ``{"i,j": {"relative_change"}}``, the
-        relative change of the coupling's response at its fitted frequencies.
+        relative change of the coupling's response at its fitted frequencies. When the data are
+        not passive and were projected (``project_data``), also
+        ``relerrK_passive_data_before``/``_after`` (the same measure against the nearest passive
+        data, the enforcement's target) and ``data_distance_to_passive`` (‖K − K_passive‖/‖K‖:
+        what no passive model can avoid, in units of relerrK).
     data_passive
         Whether B(ω) ⪰ 0 at every data frequency (None without data); see ``data_min_eig``.
     data_min_eig
@@ -1162,7 +1183,8 @@ def enforce_passivity(
         coupling's fitted frequencies, and the cost is reported as relerrK before/after.
         Without it the change of the model's own response is minimised.
     max_iter
-        Cap on the cutting-plane rounds.
+        Cap on the cutting-plane rounds that end in the exact test (rounds the dense-grid
+        screen decides are capped by :data:`GRID_ROUNDS`).
     margin
         Smallest eigenvalue kept at the constraint points, relative to the DOF-scaled model.
     rtol
@@ -1440,16 +1462,57 @@ def enforce_passivity(
         if np.isfinite(rep.worst_omega):
             cuts_at(x, np.array([rep.worst_omega]))
 
+    # Dense-grid screen between rounds: K̂(jω) on a fixed grid is linear in the residues, so the
+    # per-group bases are computed once and each round costs a batched eigvalsh; the exact test
+    # (a 2n-state pencil: 0.4 s per call for two cylinders, 12 DOFs) runs only once the grid
+    # finds no violation, and certifies or hands back the bands the grid missed.
+    wgrid = _screen_grid(groups, wlo, whi, wmin_all, wmax_all)
+    gbases = [g.basis(wgrid) for g in groups]
+
+    def refine_grid(bands: Any) -> None:
+        """Sample the bands the exact test found (narrow ones fall between grid points)."""
+        nonlocal wgrid, gbases
+        new = []
+        for lo, hi in bands:
+            a = lo if lo > 0 else wgrid[0]
+            b = hi if np.isfinite(hi) else wgrid[-1]
+            new.append(np.geomspace(a * 0.99, b * 1.01, 15))
+        if new:
+            extra = np.concatenate(new)
+            wgrid = np.concatenate([wgrid, extra])
+            gbases = [np.vstack([gb, g.basis(extra)]) for g, gb in zip(groups, gbases)]
+
+    def grid_violations(x: np.ndarray) -> np.ndarray:
+        K = np.zeros((wgrid.size, nd, nd), dtype=complex)
+        for g, b, c in zip(groups, gbases, _split_x(groups, x)):
+            val = b @ c
+            for i, j in g.terms:
+                K[:, i, j] += val
+        Ks = (scale[None, :, None] * K * scale[None, None, :])[:, act][:, :, act]
+        lam = np.linalg.eigvalsh(Ks + np.conj(np.swapaxes(Ks, 1, 2)))[:, 0]
+        shape = np.minimum(1.0, np.minimum((wgrid / wlo) ** 2, (whi / wgrid) ** 2))
+        return wgrid[lam < 0.5 * margin * shape]
+
     x = x0
     rep = before
     add_cuts(x, rep)
     it = 0
+    screened = 0
     ok = False
-    for it in range(1, max_iter + 1):
+    while it < max_iter and screened < GRID_ROUNDS:
         xn = _solve_cuts(R2, Nc, ytil, rows, rhs)
         if xn is None:
             break
         x = xn
+        bad_w = grid_violations(x)
+        if bad_w.size:
+            screened += 1
+            log.debug("enforce_passivity: round %d, %d cuts, grid violations at %d points",
+                      it, len(rows), bad_w.size)
+            asymptotic_cuts(x)
+            cuts_at(x, bad_w[:: max(1, bad_w.size // 40)])
+            continue
+        it += 1
         A1, B1, C1 = _assemble(groups, x, nd)
         rep = check_passivity(_plain_model(A1, B1, C1, dofs), rtol=rtol)
         log.debug("enforce_passivity: round %d, %d cuts, bands %s", it, len(rows), rep.bands)
@@ -1457,6 +1520,7 @@ def enforce_passivity(
             ok = True
             break
         add_cuts(x, rep)
+        refine_grid(rep.bands)
     if not ok:
         if on_failure == "raise":
             raise FitError(
@@ -1528,10 +1592,13 @@ def _costs(groups, cs, data, dofs, index) -> dict[str, dict[str, float]]:
     out: dict[str, dict[str, float]] = {}
     for k, g in enumerate(groups):
         i, j = g.terms[0]
+        Kt = None
         if data is not None:
-            wd, Kd, *_ = data
+            wd, Kd, Kproj, *_ = data
             sel = _match_omega(wd, g.omega, g.key)
             Kraw = Kd[sel, i, j]
+            if not np.array_equal(Kproj[sel, i, j], Kraw):
+                Kt = Kproj[sel, i, j]
         else:
             Kraw = g.basis(g.omega) @ g.c0
         Bm = g.basis(g.omega)
@@ -1541,11 +1608,21 @@ def _costs(groups, cs, data, dofs, index) -> dict[str, dict[str, float]]:
         if data is None:
             out[f"{g.key[0]},{g.key[1]}"] = {"relative_change": after}
             continue
-        out[f"{g.key[0]},{g.key[1]}"] = {
+        row = {
             "relerrK_before": before,
             "relerrK_after": after,
             "ratio": after / before if before > 0 else (1.0 if after == 0 else float("inf")),
         }
+        if Kt is not None:
+            # the data are not passive and the target was their nearest passive version: the
+            # same measure against it, and how far the data themselves are from it
+            nt = float(np.linalg.norm(Kt)) or 1.0
+            row["relerrK_passive_data_before"] = float(np.linalg.norm(Bm @ g.c0 - Kt)) / nt
+            row["relerrK_passive_data_after"] = (
+                row["relerrK_passive_data_before"] if cs is None
+                else float(np.linalg.norm(Bm @ cs[k] - Kt)) / nt)
+            row["data_distance_to_passive"] = float(np.linalg.norm(Kraw - Kt)) / nK
+        out[f"{g.key[0]},{g.key[1]}"] = row
     return out
 
 
