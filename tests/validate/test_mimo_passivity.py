@@ -347,3 +347,43 @@ def test_free_decay_energy_never_exceeds_initial(semisub_mimo):
     # the package's own simulation agrees for one seed
     Es = mechanical_energy(model, free_decay(model, t, x0=X0[:, 0], v0=V0[:, 0])).values
     np.testing.assert_allclose(Es, E[:, 0], rtol=1e-8)
+
+
+def _energy_rise(fit, mass, stiffness, *, seeds=100, dt=0.25, nt=1200):
+    """max_t (E(t) − E(0))/E(0) per seed of the free Cummins model from random (x0, v0), memory
+    at rest; propagated exactly (matrix exponential), and the largest real part of its poles."""
+    import scipy.linalg
+
+    from cummins.simulate import cummins_model, cummins_state_space
+
+    model = cummins_model(fit, mass=mass, stiffness=stiffness)
+    A, *_ = cummins_state_space(model)
+    Phi = scipy.linalg.expm(A * dt)
+    n = mass.shape[0]
+    rng = np.random.default_rng(8)
+    sc = 1.0 / np.sqrt(np.diag(mass))[:, None]
+    Z = np.zeros((A.shape[0], seeds))
+    Z[:n], Z[n : 2 * n] = rng.normal(size=(n, seeds)) * sc, rng.normal(size=(n, seeds)) * sc
+    E = np.empty((nt, seeds))
+    for k in range(nt):
+        x, v = Z[:n], Z[n : 2 * n]
+        E[k] = 0.5 * np.einsum("is,ij,js->s", v, mass, v) + 0.5 * np.einsum("is,ij,js->s", x, stiffness, x)
+        Z = Phi @ Z
+    return (E.max(axis=0) - E[0]) / E[0], float(np.linalg.eigvals(A).real.max())
+
+
+def test_free_decay_tells_the_non_passive_model_from_the_enforced_one():
+    """The energy test has teeth: the known non-passive 2-DOF model (diagonals passive, the
+    cross term too strong on 0.3 < ω < 0.9 rad/s), put in a Cummins model whose natural
+    frequencies (0.6 rad/s) lie in that band, creates energy from every one of 100 random
+    initial states (the coupled system is unstable), while its enforced version never exceeds
+    E(0) (A.5: from rest, E(T) − E(0) = −∫ ξ̇ᵀμ dt ≤ 0; slack 1e-9 for roundoff)."""
+    fit = two_dof_fit(P1, P1, Q)
+    mass = np.diag([1e7, 1e11])
+    stiffness = mass * 0.6**2
+    rise, growth = _energy_rise(fit, mass, stiffness)
+    assert growth > 0 and np.all(rise > 1.0), (growth, rise.min())
+    fixed = enforce_passivity(fit).fit
+    rise_p, growth_p = _energy_rise(fixed, mass, stiffness)
+    assert growth_p < 0
+    assert np.all(rise_p <= 1e-9), rise_p.max()
