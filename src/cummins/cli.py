@@ -424,6 +424,8 @@ def _fit_table(fit: Any) -> str:
             + ("" if r.get("ainf_well_determined") in (None, True) else
                f"  A∞ poorly determined (spread {100 * r['ainf_relative_spread']:.1f} %, tail "
                f"up to {100 * (r.get('ainf_tail_sensitivity') or 0.0):.1f} %)")
+            + ("" if r.get("data_causal") in (None, True) else
+               f"  data not causal (free poles fit {100 * r['cost_free_poles']:.2f} %)")
         )
     return "\n".join(lines)
 

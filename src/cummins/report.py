@@ -182,6 +182,9 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
                 # ... and how far the damping beyond the band could move it (Kramers–Kronig)
                 "ainf_tail_sensitivity": c.info.get("ainf_tail_sensitivity"),
                 "ainf_well_determined": c.info.get("ainf_well_determined"),
+                # when no order met the tolerance: could a causal model have? (causality_check)
+                "data_causal": (c.info.get("causality") or {}).get("consistent"),
+                "cost_free_poles": (c.info.get("causality") or {}).get("cost_free_poles"),
                 "dropped": len(c.dropped),
             }
         )
@@ -320,6 +323,16 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
     if c.dropped:
         extra.append("dropped points: "
                      + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
+    caus = (c.info or {}).get("causality") or {}
+    if caus.get("consistent") is False:
+        poles = ", ".join(f"{re:.3g} + {im:.3g}j" for re, im in caus["unstable_poles"])
+        extra.append(
+            f"The data are not consistent with a causal model here: with the poles left free, "
+            f"order {caus['order']} fits them to {100 * caus['cost_free_poles']:.2f} % with "
+            f"right-half-plane poles at {poles} rad/s, against {100 * caus['cost_stable']:.2f} % "
+            "for the stable model; no stable order can close that gap (check the BEM mesh, "
+            "irregular frequencies and A∞ near those frequencies)."
+        )
     info = _jsonable(dict(c.info)) if c.info else {}
     cap = (
         f"Coupling {c.influenced_dof} – {c.radiating_dof} ({label}), order {c.order}. "

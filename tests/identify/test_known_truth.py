@@ -110,3 +110,28 @@ def test_refit_numerator_exact_for_true_denominator():
     got = refit_numerator(w, K, den)
     assert np.allclose(got, num, rtol=1e-9, atol=1e-9 * np.abs(num).max())
     assert got[-1] == 0.0
+
+
+def test_causality_check_finds_an_anti_causal_part():
+    """Known truth: a stable order-4 K plus an antistable section a·s/((s − p)(s − p̄))
+    (p = 0.3 + 2j, 5 % of max|K|). No stable model can fit it (the two parts are L²-orthogonal on the
+    axis); the free-pole fit of order 6 recovers p, so the check calls the data not causal. The
+    clean K is called consistent."""
+    from cummins.identify.order import causality_check
+
+    num, den = truth(4)
+    w = np.linspace(0.05, 4.0, 80)
+    s = 1j * w
+    K = np.polyval(num, s) / np.polyval(den, s)
+    p = 0.3 + 2.0j
+    # antistable section a s / ((s − p)(s − p̄)): zero at 0, relative degree 1, as a K̂ term
+    sec = s / ((s - p) * (s - np.conj(p)))
+    Kb = K + 0.05 * np.abs(K).max() / np.abs(sec).max() * sec
+    stable = fit_rational(w, Kb, 6, stable=True, start="both")
+    res = causality_check(w, Kb, 6, stable.cost)
+    assert res["consistent"] is False
+    found = np.array([complex(a, b) for a, b in res["unstable_poles"]])
+    assert found.size and np.min(np.abs(found - p)) < 1e-6 * abs(p)
+    assert res["cost_free_poles"] < 1e-8 < 0.01 < res["cost_stable"]
+    clean = causality_check(w, K, 6, fit_rational(w, K, 6, start="both").cost)
+    assert clean["consistent"] is True and clean["unstable_poles"] == []

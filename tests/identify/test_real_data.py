@@ -110,6 +110,13 @@ def test_barge_heave_misfit_is_not_causal(data_dir):
     from cummins.identify.prepare import prepare_coupling
 
     ds = _load_capytaine(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    # the pipeline itself says so for heave, roll and pitch (causality_check), with the same
+    # right-half-plane pair near 2.4 rad/s in all three
+    fits = fit_radiation(ds, couplings=[("Heave", "Heave"), ("Roll", "Roll"), ("Pitch", "Pitch")])
+    for c in fits.couplings.values():
+        caus = c.info["causality"]
+        assert caus["consistent"] is False, c.key
+        assert any(2.2 < b < 2.7 for _, b in caus["unstable_poles"]), caus
     i = [str(d) for d in ds["influenced_dof"].values].index("Heave")
     prep = prepare_coupling(ds, "Heave", "Heave",
                             added_mass_inf=float(ds["added_mass_inf"].values[i, i]))
@@ -151,6 +158,24 @@ def test_fpso_spikes_detected_and_models_sound(fpso_fit):
         assert c.metrics["R2B"] >= 0.99, (key, c.metrics)
         if c.is_diagonal:
             assert c.passive, key
+
+
+@pytest.mark.slow
+def test_fpso_couplings_that_miss_are_flagged_not_causal(fpso_fit):
+    # DESIGN.md: FPSO 13 and 35 are limited by the data jumps between 0.8 and 2 rad/s. The
+    # pipeline says why: the same order with free poles fits them to < 0.5 % with unstable
+    # poles inside the band (measured 0.12 % and 0.22 % against 5.5 % and 3.9 %).
+    _, fit = fpso_fit
+    for key in (("Surge", "Heave"), ("Heave", "Pitch")):
+        c = fit.couplings[key]
+        caus = c.info["causality"]
+        assert c.metrics["relerrK"] > 0.02 and caus["consistent"] is False, key
+        assert caus["cost_free_poles"] < 0.005 and caus["unstable_poles"], key
+        lo, hi = c.omega.min(), c.omega.max()
+        assert all(lo <= np.hypot(a, b) <= hi for a, b in caus["unstable_poles"])
+    # a coupling that met its tolerance is not second-guessed
+    assert all("causality" not in c.info for c in fit.couplings.values()
+               if c.info.get("order_rule") == "lowest accepted order")
 
 
 @pytest.mark.slow

@@ -52,7 +52,8 @@ from .core import (
     stabilize,
 )
 
-__all__ = ["OrderChoice", "select_order", "judge_order", "RELAXED_GUARD_FACTOR"]
+__all__ = ["OrderChoice", "select_order", "judge_order", "causality_check", "RELAXED_GUARD_FACTOR",
+           "CAUSALITY_FACTOR"]
 
 #: When no order passes, the best order may peak up to this factor above max|K(jω_data)|
 #: (a coarsely sampled resonance, FPSO roll: 1.2-2.6) if it is at least twice as accurate as
@@ -451,6 +452,46 @@ def select_order(
     if raw_model is not None:
         info["_raw_model"] = raw_model
     return OrderChoice(rf, num, den, curve, info)
+
+
+#: The free-pole fit must beat the stable one by this factor for the data to be called not
+#: causal (a diagnostic only: nothing is dropped or refitted because of it). Barge heave: 10x
+#: (0.24 % against 2.3 %), roll 2.4x; consistent data sets: free and stable fits coincide
+#: (semisub, FPSO diagonals: no unstable pole in the band).
+CAUSALITY_FACTOR = 2.0
+
+
+def causality_check(omega: np.ndarray, K: np.ndarray, order: int, stable_cost: float,
+                    *, weights: Any = None, max_iter: int = 20) -> dict[str, Any]:
+    """Is a coupling that misses its tolerance limited by its data rather than by the fit?
+
+    A causal (stable) K̂ cannot represent an anti-causal part of the data: on the whole axis
+    the stable and antistable rational functions are orthogonal in L², so the best stable fit
+    misses the data by about the size of that part. The test fits the same order with the
+    poles left free: if that fit needs poles in the right half-plane inside the band and is
+    :data:`CAUSALITY_FACTOR` times better than ``stable_cost`` (the stable fit's cost on the
+    same points), the data are not consistent with a causal model with this A∞ there (BEM
+    mesh or irregular-frequency errors, or a wrong A∞), and no order will fix it.
+
+    Returns ``{"order", "cost_free_poles", "cost_stable", "unstable_poles" ([[re, im], ...],
+    upper half-plane, rad/s), "consistent"}``.
+    """
+    w = np.asarray(omega, dtype=float)
+    try:
+        free = fit_rational(w, K, int(order), weights=weights, max_iter=max_iter, stable=False,
+                            start="both")
+    except FitError as exc:
+        return {"order": int(order), "error": str(exc), "consistent": None}
+    p = free.poles
+    rhp = p[(p.real > 0) & (p.imag >= 0) & (np.abs(p) >= w.min()) & (np.abs(p) <= w.max())]
+    consistent = not (rhp.size and free.cost * CAUSALITY_FACTOR < stable_cost)
+    return {
+        "order": int(order),
+        "cost_free_poles": float(free.cost),
+        "cost_stable": float(stable_cost),
+        "unstable_poles": [[float(z.real), float(z.imag)] for z in rhp],
+        "consistent": bool(consistent),
+    }
 
 
 def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, common):

@@ -15,7 +15,7 @@ from ..errors import FitError, HydroDataError
 from ..hydro import nonzero_couplings
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
-from .order import select_order
+from .order import causality_check, select_order
 from .prepare import coupling_weights, irregular_frequencies, per_coupling, prepare_coupling
 from .prepare import residual_outliers, wild_point_option
 
@@ -204,6 +204,21 @@ def fit_coupling(
     info = dict(choice.info)
     info.pop("judged", None)
     info.pop("_raw_model", None)
+    if str(info.get("order_rule", "")).startswith("best judged order"):
+        # no order met the tolerance: say whether the data could have (causality_check)
+        # the stable model's cost in the fit's own measure (weighted like fit_rational's)
+        wc = np.ones(omega.size) if wts is None else np.asarray(wts, dtype=float)
+        r = np.abs(K - evaluate(choice.num, choice.den, omega)) ** 2
+        stable_cost = float(np.sqrt(np.sum(wc * r) / np.sum(wc * np.abs(K) ** 2)))
+        info["causality"] = causality_check(omega, K, choice.fit.order, stable_cost,
+                                            weights=wts, max_iter=max_iter)
+        if info["causality"].get("consistent") is False:
+            c = info["causality"]
+            log.info(
+                "coupling %s: the data are not consistent with a causal model (A∞ = %.6g): "
+                "with free poles order %d fits them to %.2f%% with unstable poles %s, against "
+                "%.2f%% for the stable model", key, ainf_ij, c["order"],
+                100 * c["cost_free_poles"], c["unstable_poles"], 100 * c["cost_stable"])
     return make_coupling_fit(
         key[0], key[1], omega, K, choice.num, choice.den,
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,

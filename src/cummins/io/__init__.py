@@ -75,7 +75,8 @@ def _sniff_netcdf(p: Path) -> str:
             if "cummins_model_version" in ds.attrs:
                 raise FileFormatError(
                     "is a cummins model file, not hydrodynamic data; read it with "
-                    "cummins.read_model", path=p
+                    "cummins.read_model (command line: pass it as --model to `cummins report`, "
+                    "or give it to `cummins check`/`simulate`/`export`)", path=p
                 )
     except FileFormatError:
         raise
