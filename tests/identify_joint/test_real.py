@@ -156,7 +156,8 @@ def test_semisub_relerrK_against_true_K(semisub):
     reason=(
         "measured: surge +3.8 %, sway -1.1 %, yaw -2.3 % (heave -0.1 %, roll -0.2 %, pitch "
         "+0.06 %); the semisub data stop at 1.4 rad/s where A is still 9-14 % from A∞. Surge, "
-        "sway and yaw are flagged ainf_well_determined=False (spreads 8.5-9.3 %), the others not"
+        "sway and yaw are flagged ainf_well_determined=False (spreads 8.5-9.3 %, tail sensitivity "
+        "6.4-19 %), the others not (spreads <= 0.8 %, tail <= 1.2 %)"
     ),
 )
 def test_semisub_every_diagonal_within_one_percent(semisub):

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.linalg
 import xarray as xr
 
+from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from ..errors import FitError, HydroDataError
 from ..models import RadiationFit, RadiationModel
@@ -206,6 +207,7 @@ def _components(nz: np.ndarray) -> list[list[int]]:
     return [sorted(np.flatnonzero(lab == k).tolist()) for k in range(ncomp)]
 
 
+@single_blas_thread
 def fit_compact(
     hydro: xr.Dataset,
     *,
@@ -218,6 +220,7 @@ def fit_compact(
     dofs: Sequence[str] | None = None,
     reference_factor: float = 1.0,
     min_order: int = 2,
+    warn_targets: bool = True,
 ) -> RadiationModel:
     """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
 
@@ -248,6 +251,9 @@ def fit_compact(
     reference_factor
         With a reference, ``"auto"`` aims at ``reference_factor`` × the reference's relerrK
         per coupling (< 1 leaves room for a later passivity enforcement).
+    warn_targets
+        Log a warning when a group misses its targets (False: a debug message, for callers
+        that try several variants and keep the best, as the MIMO passivity step does).
 
     Returns
     -------
@@ -392,7 +398,7 @@ def fit_compact(
         assert best is not None
         n, poles, res, errs, ok, peak_ok = best
         if not ok:
-            log.warning(
+            (log.warning if warn_targets else log.debug)(
                 "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
                 gname, n, errs,
             )

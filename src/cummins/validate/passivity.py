@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from .._threads import single_blas_thread
 from ..errors import FitError, ModelError, PassivityWarning
 
 __all__ = [
@@ -1154,6 +1155,7 @@ def _psd_projection(Bm: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
     return Bp, worst, neg_w
 
 
+@single_blas_thread
 def enforce_passivity(
     model_or_fit: Any,
     hydro: Any = None,
@@ -1707,6 +1709,7 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     m = fit_compact(
         hydro, reference=fit, dofs=list(group), reference_factor=factor,
         min_order=max(ref_orders), max_order=max(ref_orders) + 12, iterations=15,
+        warn_targets=False,
     )
     idx = {d: k for k, d in enumerate(m.dofs)}
     ginfo = m.info["groups"][0]
@@ -1745,6 +1748,7 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     return out
 
 
+@single_blas_thread
 def enforce_radiation_passivity(
     fit: Any,
     hydro: Any = None,
