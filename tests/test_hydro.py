@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cummins import HydroDataError, HydroDataWarning, build_hydro, nonzero_couplings
+from cummins.hydro import check_hydro
 
 
 def _stack(w, n=2):
@@ -54,6 +55,24 @@ def test_negative_damping_warning_names_frequencies():
     B[10, 0, 0] = -0.05 * B[:, 0, 0].max()
     with pytest.warns(HydroDataWarning, match=r"Heave, Heave\] is negative at 1 frequencies"):
         build_hydro(w, A, B, ["Heave", "Pitch"])
+
+
+def test_damping_not_psd_warning_names_frequencies_and_dofs():
+    # B11, B22 > 0 everywhere; |B12| = 1.05 sqrt(B11 B22) at one frequency (det < 0 there)
+    w = np.linspace(0.2, 3, 15)
+    A, B = _stack(w)
+    B[6, 0, 1] = B[6, 1, 0] = 1.05 * np.sqrt(B[6, 0, 0] * B[6, 1, 1])
+    B[9, 0, 1] = B[9, 1, 0] = 0.99 * np.sqrt(B[9, 0, 0] * B[9, 1, 1])  # PSD: not flagged
+    with pytest.warns(HydroDataWarning, match="not positive semidefinite") as rec:
+        ds = build_hydro(w, A, B, ["Heave", "Pitch"])
+    msg = str(rec[0].message)
+    assert f"omega = {w[6]:.4g} rad/s;" in msg
+    assert "Heave and Pitch" in msg or "Pitch and Heave" in msg
+    found = [f for f in check_hydro(ds) if f.kind == "damping_not_psd"]
+    assert len(found) == 1 and found[0].details["omega"] == [w[6]]
+    # the scaled eigenvalue: (1 - 1.05) * B11(ω6) / max B11 for equal diagonals
+    lam = -0.05 * B[6, 0, 0] / B[:, 0, 0].max()
+    assert found[0].details["worst_eigenvalue"] == pytest.approx(lam, rel=1e-9)
 
 
 def test_asymmetry_warning_names_worst_pair():

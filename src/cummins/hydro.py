@@ -273,7 +273,8 @@ def check_hydro(
     """Data-quality findings of a structurally valid dataset (nothing is raised or warned).
 
     Reports asymmetry of A and B (worst pair and size), negative diagonal damping (the
-    frequencies, likely irregular frequencies or noise), and identically zero couplings.
+    frequencies, likely irregular frequencies or noise), a damping matrix that is not positive
+    semidefinite (not passive as a whole), and identically zero couplings.
     """
     return _findings(
         ds, symmetry_tolerance, negative_damping_tolerance, _zero_mask(ds, zero_tolerance)
@@ -329,6 +330,7 @@ def _findings(
                     },
                 )
             )
+    findings.extend(_damping_not_psd(w, B, dofs, negative_damping_tolerance))
     zero_pairs = [(dofs[i], dofs[j]) for i in range(len(dofs)) for j in range(len(dofs)) if zero[i, j]]
     if zero_pairs:
         findings.append(
@@ -341,6 +343,47 @@ def _findings(
             )
         )
     return findings
+
+
+def _damping_not_psd(w: np.ndarray, B: np.ndarray, dofs: list[str], tolerance: float) -> list[Finding]:
+    """A finding when B(ω) (symmetric part, each DOF scaled by its peak damping) has an
+    eigenvalue below −``tolerance`` at a frequency where no diagonal does: the data are not
+    passive there as a whole (appendix A.5) though each diagonal is, so no passive model can
+    match them."""
+    if len(dofs) < 2:
+        return []
+    Bs = 0.5 * (B + np.swapaxes(B, 1, 2))
+    peak = np.abs(np.diagonal(Bs, axis1=1, axis2=2)).max(axis=0)
+    keep = peak > 0
+    if keep.sum() < 2:
+        return []
+    idx = np.flatnonzero(keep)
+    d = 1.0 / np.sqrt(peak[idx])
+    Bsc = d[None, :, None] * Bs[:, idx][:, :, idx] * d[None, None, :]
+    lam, V = np.linalg.eigh(Bsc)
+    # frequencies with a negative diagonal are reported as such (negative_damping): this
+    # finding is about the couplings, where every diagonal is fine and the matrix is not
+    diag_ok = np.all(np.diagonal(Bsc, axis1=1, axis2=2) >= -tolerance, axis=1)
+    bad = (lam[:, 0] < -tolerance) & diag_ok
+    if not bad.any():
+        return []
+    lam = np.where(bad[:, None], lam, np.inf)
+    k = int(np.argmin(lam[:, 0]))
+    comp = np.abs(V[k, :, 0])
+    top = [dofs[idx[m]] for m in np.argsort(comp)[::-1][:2]]
+    ws = w[bad]
+    shown = ", ".join(f"{x:.4g}" for x in ws[:8]) + (" ..." if ws.size > 8 else "")
+    return [Finding(
+        "damping_not_psd",
+        f"radiation_damping is not positive semidefinite at {ws.size} frequencies where every "
+        f"diagonal is (omega = "
+        f"{shown} rad/s; worst eigenvalue {lam[k, 0]:.2g} of the damping scaled by each DOF's "
+        f"peak, at {w[k]:.4g} rad/s, mostly {' and '.join(top)}): the data are not passive "
+        "there as a whole, so no passive model can match them (MIMO passivity enforcement fits "
+        "the nearest passive data); likely irregular frequencies or mesh noise",
+        details={"omega": [float(x) for x in ws], "worst_eigenvalue": float(lam[k, 0]),
+                 "worst_omega": float(w[k]), "dofs": top},
+    )]
 
 
 def validate_hydro(

@@ -47,6 +47,20 @@ def read_expecting(reader: Callable, path: Path, kinds: set[str], **kwargs):
                 # printed with 4 significant digits
                 assert abs(w[k] - x) <= 5e-4 * abs(x), (x, w[k])
                 assert B[k] < 0, (dof, x, B[k])
+        elif "radiation_damping is not positive semidefinite at " in msg:
+            found.add("damping_not_psd")
+            listed = re.search(r"\(omega = (?P<w>[^;]+) rad/s;", msg).group("w")
+            w = ds.omega.values
+            Bm = ds.radiation_damping.values
+            Bs = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
+            peak = np.abs(np.diagonal(Bs, axis1=1, axis2=2)).max(axis=0)
+            nz = peak > 0
+            d = 1.0 / np.sqrt(peak[nz])
+            for x in [float(v) for v in listed.replace("...", "").split(",") if v.strip()]:
+                k = int(np.argmin(np.abs(w - x)))
+                Bk = d[:, None] * Bs[k][np.ix_(nz, nz)] * d[None, :]
+                # the DOF-scaled symmetric damping really has a negative eigenvalue there
+                assert np.linalg.eigvalsh(Bk)[0] < 0, (x, np.linalg.eigvalsh(Bk)[0])
         elif "is not symmetric: worst pair (" in msg:
             found.add("asymmetry")
         elif "implies rho =" in msg and "Nemoh.cal has rho" in msg:

@@ -21,8 +21,8 @@ except ImportError:
 # Both files carry irregular-frequency damage (README: rm3 from a Nemoh run without removal;
 # wavestar's B_ii dips below zero above 35 rad/s) and non-reciprocal pairs.
 FILES = {
-    "wavestar.h5": {"asymmetry", "negative_damping"},
-    "rm3nemoh.h5": {"asymmetry", "negative_damping"},
+    "wavestar.h5": {"asymmetry", "negative_damping", "damping_not_psd"},
+    "rm3nemoh.h5": {"asymmetry", "negative_damping", "damping_not_psd"},
 }
 
 

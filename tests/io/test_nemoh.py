@@ -23,7 +23,7 @@ SPHERE = "sphere_v3.0.2"
 # Warnings the real folders give (their READMEs: no irregular-frequency removal, RM3 KH.dat
 # computed with rho = 1025, RM3 not reciprocal at the irregular frequencies 2.31-2.54 rad/s).
 FOLDERS = {
-    RM3: {"kh_rho", "asymmetry", "negative_damping"},
+    RM3: {"kh_rho", "asymmetry", "negative_damping", "damping_not_psd"},
     SPHERE: {"negative_damping"},
 }
 
@@ -373,7 +373,7 @@ def test_bad_input_is_a_file_format_error(data_dir, tmp_path, case):
 def test_the_corpus_folder_itself_reads(data_dir, tmp_path):
     # the bad-input cases start from a good copy: it must read (no Hydrostatics.dat: no KH check)
     folder = _copy(data_dir / "nemoh" / RM3, tmp_path / "rm3", RM3_FILES)
-    ds = read_expecting(read_nemoh, folder, {"asymmetry", "negative_damping"})
+    ds = read_expecting(read_nemoh, folder, {"asymmetry", "negative_damping", "damping_not_psd"})
     assert ds.omega.size == 40
 
 

@@ -183,7 +183,10 @@ def _write_case(folder: Path, *, ulen: float, rho: float, g: float, n: int = 12,
 def test_multibody_12_dof_and_length_scale(tmp_path: Path):
     rho, g, L = 1000.0, 9.80665, 2.5
     periods, Abar, Bbar, Xbar, betas, Cbar = _write_case(tmp_path, ulen=L, rho=rho, g=g)
-    ds = cummins.read_wamit(tmp_path / "multi.1", rho=rho, g=g, ulen=L)
+    # the synthetic B (arbitrary numbers) is not positive semidefinite as a 12 x 12 matrix: the
+    # reader says so, and the test is about the layout
+    with pytest.warns(cummins.HydroDataWarning, match="not positive semidefinite"):
+        ds = cummins.read_wamit(tmp_path / "multi.1", rho=rho, g=g, ulen=L)
     names = [str(d) for d in ds["influenced_dof"].values]
     assert names[:6] == [f"body1__{d}" for d in ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")]
     assert names[6:] == [f"body2__{d}" for d in ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")]
