@@ -72,7 +72,7 @@ def _load_capytaine(path):
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="barge heave (2.4 %) and roll (2.5 %) miss 2 % (pitch 1.3 %, others < 0.9 %): their "
+    reason="barge heave (2.4 %) and roll (2.4 %) miss 2 % (pitch 1.3 %, others < 0.9 %): their "
     "data are not causal with the given A-inf at 2.0-2.8 rad/s, above the first irregular "
     "frequency 1.54 rad/s where the README reports mesh-convergence differences of 1.3-3.9 % "
     "of max B: free poles fit heave to 0.2 % (roll 1.1 %) with an unstable pair at 2.43 rad/s; "

@@ -392,7 +392,7 @@ def fit_rational(
     weights: Any = None,
     max_iter: int = 20,
     tol: float = 1e-10,
-    cost_rtol: float = 1e-4,
+    cost_rtol: float = 1e-3,
     stable: bool = True,
     start: str = "levy",
     refine: bool = False,

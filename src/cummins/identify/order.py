@@ -454,11 +454,12 @@ def select_order(
     return OrderChoice(rf, num, den, curve, info)
 
 
-#: The free-pole fit must beat the stable one by this factor for the data to be called not
-#: causal (a diagnostic only: nothing is dropped or refitted because of it). Barge heave: 10x
-#: (0.24 % against 2.3 %), roll 2.4x; consistent data sets: free and stable fits coincide
-#: (semisub, FPSO diagonals: no unstable pole in the band).
-CAUSALITY_FACTOR = 2.0
+#: The data are called not causal when right-half-plane poles let the free-pole fit remove
+#: more than half of the stable fit's squared misfit (cost ratio above √2): most of what the
+#: stable model misses is then an anti-causal part. A diagnostic only: nothing is dropped or
+#: refitted because of it. Barge heave: ratio ~10 (0.2 % against 2.4 %), roll ~2; on consistent
+#: data the two fits coincide (semisub: no coupling even reaches the check).
+CAUSALITY_FACTOR = float(np.sqrt(2.0))
 
 
 def causality_check(omega: np.ndarray, K: np.ndarray, order: int, stable_cost: float,
@@ -470,11 +471,12 @@ def causality_check(omega: np.ndarray, K: np.ndarray, order: int, stable_cost: f
     misses the data by about the size of that part. The test fits the same order with the
     poles left free: if that fit needs poles in the right half-plane inside the band and is
     :data:`CAUSALITY_FACTOR` times better than ``stable_cost`` (the stable fit's cost on the
-    same points), the data are not consistent with a causal model with this A∞ there (BEM
+    same points; i.e. it removes more than half of the squared misfit), the data are not consistent with a causal model with this A∞ there (BEM
     mesh or irregular-frequency errors, or a wrong A∞), and no order will fix it.
 
-    Returns ``{"order", "cost_free_poles", "cost_stable", "unstable_poles" ([[re, im], ...],
-    upper half-plane, rad/s), "consistent"}``.
+    Returns ``{"order", "cost_free_poles", "cost_stable", "anticausal_share" (1 − (free /
+    stable)²: the share of the stable fit's squared misfit the free poles remove),
+    "unstable_poles" ([[re, im], ...], upper half-plane, rad/s), "consistent"}``.
     """
     w = np.asarray(omega, dtype=float)
     try:
@@ -489,6 +491,7 @@ def causality_check(omega: np.ndarray, K: np.ndarray, order: int, stable_cost: f
         "order": int(order),
         "cost_free_poles": float(free.cost),
         "cost_stable": float(stable_cost),
+        "anticausal_share": float(1.0 - (free.cost / stable_cost) ** 2) if stable_cost > 0 else 0.0,
         "unstable_poles": [[float(z.real), float(z.imag)] for z in rhp],
         "consistent": bool(consistent),
     }
