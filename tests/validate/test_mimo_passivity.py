@@ -387,3 +387,24 @@ def test_free_decay_tells_the_non_passive_model_from_the_enforced_one():
     rise_p, growth_p = _energy_rise(fixed, mass, stiffness)
     assert growth_p < 0
     assert np.all(rise_p <= 1e-9), rise_p.max()
+
+
+@pytest.mark.slow
+def test_symmetric_fit_is_enforced_against_the_data_it_was_fitted_on(data_dir):
+    """A reciprocal fit was made on (X + Xᵀ)/2 (barge B24 and B42 differ by 2 %, README):
+    enforcing it against the raw data must give what enforcing against the symmetric part
+    gives, not charge the enforcement for an asymmetry no symmetric model can have."""
+    from cummins.identify import fit_radiation
+    from cummins.identify.radiation import symmetrised
+
+    hydro = _read_quiet(data_dir / "capytaine" / "barge_6dof_deep.nc")
+    fit = fit_radiation(hydro)
+    assert fit.symmetric
+    raw = enforce_passivity(fit, hydro)
+    sym = enforce_passivity(fit, symmetrised(hydro))
+    assert raw.passive and sym.passive
+    for key, c in sym.cost.items():
+        assert raw.cost[key]["relerrK_after"] == pytest.approx(c["relerrK_after"], rel=1e-9), key
+        # and "before" is the fit's own relerrK: the cost starts where fit_radiation left off
+        i, j = key.split(",")
+        assert c["relerrK_before"] == pytest.approx(fit[(i, j)].metrics["relerrK"], rel=1e-6), key

@@ -1115,6 +1115,19 @@ class PassivityEnforcement:
         }
 
 
+def _fitted_data(fit: Any, hydro: Any) -> Any:
+    """The data as ``fit`` saw them: the symmetric part (X + Xᵀ)/2 of A, B, A∞ when the fit
+    used reciprocity (``fit.symmetric``), else ``hydro`` itself. Targets and costs against the
+    raw K_ij of data that break reciprocity (FPSO B: 6.8 %, barge B24: 2 %) would charge the
+    enforcement for an asymmetry no symmetric model can have (FPSO heave–pitch x3.0 against
+    x1.8, barge surge–pitch x3.6 against x1.0)."""
+    if hydro is None or fit is None or not getattr(fit, "symmetric", False):
+        return hydro
+    from ..identify.radiation import symmetrised
+
+    return symmetrised(hydro)
+
+
 def _data_kernel(hydro: Any, dofs: tuple[str, ...], ainf: np.ndarray | None) -> tuple[np.ndarray, ...]:
     """(ω, K(jω) (nω, nd, nd), A(ω), B(ω)) of the dataset restricted to ``dofs``."""
     from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
@@ -1237,6 +1250,7 @@ def enforce_passivity(
             f"enforce_passivity: expected a RadiationFit or RadiationModel, got {type(model_or_fit).__name__}"
         )
     model0 = _as_model(model_or_fit)
+    hydro = _fitted_data(fit, hydro)
     before = check_passivity(model0, rtol=rtol)
     nd = len(dofs)
     index = {d: k for k, d in enumerate(dofs)}
@@ -1790,6 +1804,7 @@ def enforce_radiation_passivity(
 
     if not isinstance(fit, RadiationFit):
         raise ModelError(f"enforce_radiation_passivity: expected a RadiationFit, got {type(fit).__name__}")
+    hydro = _fitted_data(fit, hydro)
     base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
     res_a = enforce_passivity(fit, hydro, on_failure="raise", **kwargs)
     if not res_a.changed:
