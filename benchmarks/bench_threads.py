@@ -63,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         _threads.ENABLED = True
         dw, dc = (statistics.median(v) for v in res[False])
         ow, oc = (statistics.median(v) for v in res[True])
-        print(f"{name:16s} {dw:11.3f}s {dc:7.3f}s {ow:12.3f}s {oc:7.3f}s {dw / ow:9.2f}x {dc / oc:8.2f}x")
+        print(f"{name:16s} {dw:11.3f}s {dc:7.3f}s {ow:12.3f}s {oc:7.3f}s {dw / ow:9.2f}x "
+              f"{dc / oc:8.2f}x")
     return 0
 
 

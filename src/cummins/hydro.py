@@ -345,7 +345,9 @@ def _findings(
     return findings
 
 
-def _damping_not_psd(w: np.ndarray, B: np.ndarray, dofs: list[str], tolerance: float) -> list[Finding]:
+def _damping_not_psd(
+    w: np.ndarray, B: np.ndarray, dofs: list[str], tolerance: float
+) -> list[Finding]:
     """A finding when B(ω) (symmetric part, each DOF scaled by its peak damping) has an
     eigenvalue below −``tolerance`` at a frequency where no diagonal does: the data are not
     passive there as a whole (appendix A.5) though each diagonal is, so no passive model can

@@ -147,7 +147,7 @@ def _num_cell(v: Any, kind: str = "g") -> str:
 
 
 def _spread_cell(r: Mapping[str, Any], key: str = "ainf_relative_spread") -> str:
-    """A∞ spread or tail sensitivity; red (and "poorly determined" once) when not well determined."""
+    """A∞ spread or tail sensitivity; red (and "poorly determined") if not well determined."""
     v = r.get(key)
     if v is None:
         return '<td class="na" data-value="null">–</td>'

@@ -114,9 +114,9 @@ def test_refit_numerator_exact_for_true_denominator():
 
 def test_causality_check_finds_an_anti_causal_part():
     """Known truth: a stable order-4 K plus an antistable section a·s/((s − p)(s − p̄))
-    (p = 0.3 + 2j, 5 % of max|K|). No stable model can fit it (the two parts are L²-orthogonal on the
-    axis); the free-pole fit of order 6 recovers p, so the check calls the data not causal. The
-    clean K is called consistent."""
+    (p = 0.3 + 2j, 5 % of max|K|). No stable model can fit it (the two parts are L²-orthogonal
+    on the axis); the free-pole fit of order 6 recovers p, so the check calls the data not
+    causal. The clean K is called consistent."""
     from cummins.identify.order import causality_check
 
     num, den = truth(4)

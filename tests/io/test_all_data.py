@@ -53,14 +53,14 @@ WAMIT_SI = {"rho": 1025.0, "g": 9.81, "ulen": 1.0}  # wamit_from_capytaine/READM
 # 1e-3 of the DOF-scaled damping): the FPSO (sway-yaw at 2.9-4.5 rad/s, worst -0.01), the RM3
 # (surge-pitch at 2.39 and 2.62 rad/s) and WaveStar (heave-pitch at 64-80 rad/s, far above its
 # band)
+NOT_PSD = r"radiation_damping is not positive semidefinite"
 CASES = [
     Case("mss/semisub/semisub.1", "wamit", nonzero=SEMISUB_NZ),
     Case("mss/semisub/semisub.mat", "mss", nonzero=SEMISUB_NZ),
     # fpso.out prints no water density; rho = 1025 from the README / vessel.main
     Case("mss/fpso/fpso.1", "wamit", {"rho": 1025.0}, FPSO_NEG, ("negative", "asymmetry",
-         r"radiation_damping is not positive semidefinite"), FPSO_NZ),
-    Case("mss/fpso/fpso.mat", "mss", {}, FPSO_NEG, ("negative", "asymmetry", r"radiation_damping is not positive semidefinite"),
-         FPSO_NZ),
+         NOT_PSD), FPSO_NZ),
+    Case("mss/fpso/fpso.mat", "mss", {}, FPSO_NEG, ("negative", "asymmetry", NOT_PSD), FPSO_NZ),
     Case("mss/supply/supply.mat", "mss"),
     # barge: doubly symmetric mesh (capytaine/README.md); B24/B42 differ by 2 % (mesh error)
     Case("capytaine/barge_6dof_deep.nc", "capytaine", expect=("asymmetry",), nonzero=SEMISUB_NZ),
@@ -72,12 +72,12 @@ CASES = [
     Case("wamit_from_capytaine/barge.1", "wamit", WAMIT_SI, expect=("asymmetry",),
          nonzero=SEMISUB_NZ),
     Case("nemoh/rm3_float_v2", "nemoh", {}, RM3_NEG,
-         ("negative", "asymmetry", r"KH\.dat: .*implies rho = 1025", r"radiation_damping is not positive semidefinite")),
+         ("negative", "asymmetry", r"KH\.dat: .*implies rho = 1025", NOT_PSD)),
     # nemoh/sphere_v3.0.2/README.md: B11 < 0 for ω >= 5.12 rad/s, B33 < 0 for ω >= 4.8 rad/s
     Case("nemoh/sphere_v3.0.2", "nemoh", {}, (("Surge", 5.12),), ("negative",)),
-    Case("bemio/rm3nemoh.h5", "bemio", {}, RM3_NEG, ("negative", "asymmetry", r"radiation_damping is not positive semidefinite")),
+    Case("bemio/rm3nemoh.h5", "bemio", {}, RM3_NEG, ("negative", "asymmetry", NOT_PSD)),
     # WAMIT at model scale, 420 ω up to 84 rad/s: small negative B far above the band
-    Case("bemio/wavestar.h5", "bemio", {}, (), ("negative", "asymmetry", r"radiation_damping is not positive semidefinite")),
+    Case("bemio/wavestar.h5", "bemio", {}, (), ("negative", "asymmetry", NOT_PSD)),
 ]
 
 #: Files that are documentation, licences, or companions read with their case.

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from cummins.errors import PassivityWarning
-
 from cummins.models import CouplingFit, RadiationFit
 from cummins.realize import radiation_model, realize
 from cummins.validate.passivity import check_passivity, enforce_passivity, siso_passivity
@@ -367,7 +366,8 @@ def _energy_rise(fit, mass, stiffness, *, seeds=100, dt=0.25, nt=1200):
     E = np.empty((nt, seeds))
     for k in range(nt):
         x, v = Z[:n], Z[n : 2 * n]
-        E[k] = 0.5 * np.einsum("is,ij,js->s", v, mass, v) + 0.5 * np.einsum("is,ij,js->s", x, stiffness, x)
+        E[k] = (0.5 * np.einsum("is,ij,js->s", v, mass, v)
+                + 0.5 * np.einsum("is,ij,js->s", x, stiffness, x))
         Z = Phi @ Z
     return (E.max(axis=0) - E[0]) / E[0], float(np.linalg.eigvals(A).real.max())
 

@@ -471,8 +471,9 @@ def causality_check(omega: np.ndarray, K: np.ndarray, order: int, stable_cost: f
     misses the data by about the size of that part. The test fits the same order with the
     poles left free: if that fit needs poles in the right half-plane inside the band and is
     :data:`CAUSALITY_FACTOR` times better than ``stable_cost`` (the stable fit's cost on the
-    same points; i.e. it removes more than half of the squared misfit), the data are not consistent with a causal model with this A∞ there (BEM
-    mesh or irregular-frequency errors, or a wrong A∞), and no order will fix it.
+    same points; i.e. it removes more than half of the squared misfit), the data are not
+    consistent with a causal model with this A∞ there (BEM mesh or irregular-frequency
+    errors, or a wrong A∞), and no order will fix it.
 
     Returns ``{"order", "cost_free_poles", "cost_stable", "anticausal_share" (1 − (free /
     stable)²: the share of the stable fit's squared misfit the free poles remove),

@@ -1029,7 +1029,9 @@ def _khat(groups: list[_Group], x: np.ndarray, nd: int, w: float) -> tuple[np.nd
     return K, bases
 
 
-def _screen_grid(groups: list[_Group], wlo: float, whi: float, wmin: float, wmax: float) -> np.ndarray:
+def _screen_grid(
+    groups: list[_Group], wlo: float, whi: float, wmin: float, wmax: float
+) -> np.ndarray:
     """Frequencies for the between-rounds screen of :func:`enforce_passivity`: a log grid over
     the poles' and the data's range and beyond, plus each pole's resonance ±1 half-width."""
     lo, hi = min(wlo, wmin) * 1e-2, max(whi, wmax) * 1e2
@@ -1496,11 +1498,11 @@ def enforce_passivity(
         if new:
             extra = np.concatenate(new)
             wgrid = np.concatenate([wgrid, extra])
-            gbases = [np.vstack([gb, g.basis(extra)]) for g, gb in zip(groups, gbases)]
+            gbases = [np.vstack([gb, g.basis(extra)]) for g, gb in zip(groups, gbases, strict=True)]
 
     def grid_violations(x: np.ndarray) -> np.ndarray:
         K = np.zeros((wgrid.size, nd, nd), dtype=complex)
-        for g, b, c in zip(groups, gbases, _split_x(groups, x)):
+        for g, b, c in zip(groups, gbases, _split_x(groups, x), strict=True):
             val = b @ c
             for i, j in g.terms:
                 K[:, i, j] += val
