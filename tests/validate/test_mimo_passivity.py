@@ -304,7 +304,11 @@ def test_two_cylinders_mimo_passive(data_dir):
     # bodies) and antisymmetric (sway, roll) groups; yaw is null (README)
     comps = sorted(len(c) for c in after.components)
     assert comps[-1] == 6
-    _ten_percent_or_xfail("two cylinders", ratios)
+    # issue 8: each coupling's relerrK worsened by at most 10 % of its value. With common
+    # poles for the 6-DOF group (compact_max_dofs=6) every coupling ends below its
+    # per-coupling relerrK (measured worst 0.84x; residues only: up to 3.8x)
+    for k, r in ratios.items():
+        assert r <= 1.10, (k, r)
 
 
 @pytest.mark.slow

@@ -1771,7 +1771,7 @@ def enforce_radiation_passivity(
     *,
     max_cost: float = 1.1,
     compact: bool = True,
-    compact_max_dofs: int = 4,
+    compact_max_dofs: int = 6,
     **kwargs: Any,
 ) -> Any:
     """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
@@ -1784,7 +1784,9 @@ def enforce_radiation_passivity(
        per-coupling fits) and that model is made passive instead; per group, the variant whose
        worst relerrK ratio against the original fit is smaller is kept. Groups of more than
        ``compact_max_dofs`` DOFs keep the residue-only result (the common-pole refit and its
-       enforcement grow fast with the group: two coupled cylinders, 6 DOFs, > 20 min).
+       enforcement grow fast with the group: the two cylinders' 6-DOF group takes ~70 s, and
+       gets every coupling within 0.84x its per-coupling relerrK, against up to 3.8x with
+       residues only).
 
     Every coupling returned carries ``info["mimo_passivity"]`` (relerrK before/after of the
     enforcement step it went through) and, if re-fitted, ``info["compact"]``. The result is
