@@ -412,3 +412,22 @@ def test_symmetric_fit_is_enforced_against_the_data_it_was_fitted_on(data_dir):
         # and "before" is the fit's own relerrK: the cost starts where fit_radiation left off
         i, j = key.split(",")
         assert c["relerrK_before"] == pytest.approx(fit[(i, j)].metrics["relerrK"], rel=1e-6), key
+
+
+def test_out_of_band_states_leave_the_model_unchanged():
+    """The states added for the out-of-band variant carry zero residues: same K̂(jω) to
+    roundoff, zero at s = 0 and relative degree one kept, 2 states per pair, all stable."""
+    from cummins.validate.passivity import OUT_OF_BAND_PAIRS, _with_out_of_band_states
+
+    fit = two_dof_fit(P1, P1, Q)
+    w = np.geomspace(1e-3, 1e2, 400)
+    for cf in fit.couplings.values():
+        aug = _with_out_of_band_states(cf)
+        assert aug.order == cf.order + 2 * len(OUT_OF_BAND_PAIRS)
+        np.testing.assert_allclose(aug.frequency_response(w), cf.frequency_response(w),
+                                   rtol=1e-9, atol=1e-12 * np.abs(cf.frequency_response(w)).max())
+        assert aug.num[-1] == 0.0 and aug.num.size == aug.order  # zero at 0, rel. degree 1
+        assert np.all(aug.poles.real < 0)
+        top = cf.omega.max()
+        assert sorted(np.round(aug.poles[aug.poles.imag > 0].__abs__() / top, 6))[-4:] == \
+            sorted(round(f, 6) for f, _ in OUT_OF_BAND_PAIRS)

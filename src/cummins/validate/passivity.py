@@ -945,6 +945,15 @@ RELERR_FLOOR = 1e-3
 #: least-distance solve and a batched eigvalsh; ``max_iter`` caps the rounds that end in the
 #: exact test).
 GRID_ROUNDS = 200
+#: Extra states given to a coupling group whose enforcement costs too much with its own poles:
+#: lightly damped pairs just above the band, (ω / ω_max, ζ). Violations beyond the data (the
+#: fits' extrapolations disagree there) then cost little inside the band.
+OUT_OF_BAND_PAIRS = ((1.1, 0.15), (1.4, 0.25), (2.0, 0.4), (3.0, 0.6))
+#: Rounds of re-weighting (weights × ratio³) that make the enforcement cost minimax-like.
+MINIMAX_ROUNDS = 6
+#: The out-of-band variant is tried only when the data's DOF-scaled B(ω) has no eigenvalue
+#: below −this (the data check's tolerance, :data:`cummins.hydro.NEGATIVE_DAMPING_TOLERANCE`).
+OUT_OF_BAND_DATA_TOLERANCE = 1e-3
 
 
 @dataclass
@@ -1117,6 +1126,27 @@ class PassivityEnforcement:
         }
 
 
+def _with_out_of_band_states(cf: Any, pairs: Any = OUT_OF_BAND_PAIRS) -> Any:
+    """The same K̂_ij with states for pole pairs just above its band (zero residues): the
+    realisation grows by 2 per pair, the response is unchanged until the residues move."""
+    from dataclasses import replace
+
+    wtop = float(np.max(cf.omega))
+    A, b, c = cf.A, cf.B[:, 0], cf.C[0]
+    num, den = np.asarray(cf.num, dtype=float), np.asarray(cf.den, dtype=float)
+    for f, z in pairs:
+        wc = float(f) * wtop
+        A = scipy.linalg.block_diag(A, [[0.0, 1.0], [-wc * wc, -2.0 * z * wc]])
+        b = np.concatenate([b, [0.0, wc]])
+        c = np.concatenate([c, [0.0, 0.0]])
+        poly = np.array([1.0, 2.0 * z * wc, wc * wc])
+        num, den = np.polymul(num, poly), np.polymul(den, poly)
+    info = dict(cf.info)
+    info["mimo_out_of_band_pairs"] = [[float(f) * wtop, float(z)] for f, z in pairs]
+    return replace(cf, order=int(A.shape[0]), A=A, B=b[:, None], C=c[None, :], num=num,
+                   den=den, info=info)
+
+
 def _fitted_data(fit: Any, hydro: Any) -> Any:
     """The data as ``fit`` saw them: the symmetric part (X + Xᵀ)/2 of A, B, A∞ when the fit
     used reciprocity (``fit.symmetric``), else ``hydro`` itself. Targets and costs against the
@@ -1180,6 +1210,7 @@ def enforce_passivity(
     rtol: float = RTOL,
     project_data: bool = True,
     on_failure: str = "warn",
+    coupling_weights: Mapping[tuple[str, str], float] | None = None,
 ) -> PassivityEnforcement:
     """The smallest change of the residues (output matrix C) that makes K̂ passive as a whole.
 
@@ -1213,6 +1244,10 @@ def enforce_passivity(
     on_failure
         ``"warn"`` (PassivityWarning, the input comes back unchanged) or ``"raise"``
         (FitError) when no passive model exists with these poles.
+    coupling_weights
+        Extra factors on the couplings' terms of the objective, keyed by coupling (default 1):
+        :func:`enforce_radiation_passivity` raises those of the worst-treated couplings to
+        share the cost more evenly.
 
     Returns
     -------
@@ -1267,6 +1302,7 @@ def enforce_passivity(
             r = enforce_passivity(
                 sub, hydro, max_iter=max_iter, margin=margin, rtol=rtol,
                 project_data=project_data, on_failure=on_failure,
+                coupling_weights=coupling_weights,
             )
             merged = _replace(r.fit, couplings={**keep, **r.fit.couplings})
             cost = dict(_costs_unchanged(keep, hydro, fit))
@@ -1373,6 +1409,8 @@ def enforce_passivity(
         nK = float(np.linalg.norm(Kraw)) or 1.0
         rel0 = float(np.linalg.norm(g.basis(g.omega) @ g.c0 - g.target)) / nK
         g.weight = 1.0 / (nK * max(rel0, RELERR_FLOOR))
+        if coupling_weights is not None:
+            g.weight *= float(coupling_weights.get(g.key, 1.0))
 
     cost0 = _costs(groups, None, data, dofs, index)
     if before.passive:
@@ -1772,6 +1810,7 @@ def enforce_radiation_passivity(
     max_cost: float = 1.1,
     compact: bool = True,
     compact_max_dofs: int = 6,
+    out_of_band: bool = True,
     **kwargs: Any,
 ) -> Any:
     """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
@@ -1787,6 +1826,12 @@ def enforce_radiation_passivity(
        enforcement grow fast with the group: the two cylinders' 6-DOF group takes ~70 s, and
        gets every coupling within 0.84x its per-coupling relerrK, against up to 3.8x with
        residues only).
+    3. Where a group still costs more than ``max_cost`` (and ``out_of_band``, and the data are
+       passive to :data:`OUT_OF_BAND_DATA_TOLERANCE`), its per-coupling fits get states for
+       the pole pairs :data:`OUT_OF_BAND_PAIRS` just above the band, and the enforcement is
+       repeated up to :data:`MINIMAX_ROUNDS` times with the worst-treated couplings' weights
+       raised (× ratio³), so the cost is shared rather than dumped on one coupling. Barge
+       sway–roll: roll x1.58 with its own poles.
 
     Every coupling returned carries ``info["mimo_passivity"]`` (relerrK before/after of the
     enforcement step it went through) and, if re-fitted, ``info["compact"]``. The result is
@@ -1829,12 +1874,12 @@ def enforce_radiation_passivity(
         if len(c) <= compact_max_dofs
         and any(ra[k] > max_cost for k in fit.couplings if k[0] in c and k[1] in c)
     ]
-    if not (compact and hydro is not None and bad):
+    if not ((compact or out_of_band) and hydro is not None and bad):
         return res_a.fit
     chosen = dict(res_a.fit.couplings)
     best = {grp: max(ra[k] for k in fit.couplings if k[0] in grp and k[1] in grp) for grp in bad}
     # common poles with some accuracy to spare (the enforcement spends part of it)
-    for factor in (0.5, 0.3):
+    for factor in (0.5, 0.3) if compact else ():
         todo = [g for g in bad if best[g] > max_cost]
         if not todo:
             break
@@ -1859,6 +1904,32 @@ def enforce_radiation_passivity(
                 best[grp] = worst
                 for k in keys:
                     chosen[k] = fb.couplings[k]
+    # groups still above max_cost: extra states just above the band and a minimax-like
+    # re-weighting. Only where the data are passive (to the data check's tolerance): where
+    # they are not (FPSO), the cost is the data's and the extra freedom buys nothing
+    # (heave-pitch 1.83 -> 1.85) at 20x the time.
+    data_ok = res_a.data_min_eig is None or res_a.data_min_eig >= -OUT_OF_BAND_DATA_TOLERANCE
+    for grp in [g for g in bad if best[g] > max_cost] if (out_of_band and data_ok) else []:
+        keys = [k for k in fit.couplings if k[0] in grp and k[1] in grp]
+        sub = replace(fit, couplings={k: _with_out_of_band_states(fit.couplings[k]) for k in keys})
+        wts: dict[tuple[str, str], float] = {}
+        for _ in range(MINIMAX_ROUNDS):
+            try:
+                res_c = enforce_passivity(sub, hydro, on_failure="raise", coupling_weights=wts,
+                                          **kwargs)
+            except FitError as exc:
+                log.info("enforce_radiation_passivity: out-of-band variant of %s: %s", grp, exc)
+                break
+            fc = res_c.fit if res_c.changed else sub
+            rc = ratios(fc)
+            worst = max(rc[k] for k in keys)
+            if worst < best[grp]:
+                best[grp] = worst
+                for k in keys:
+                    chosen[k] = fc.couplings[k]
+            if worst <= max_cost:
+                break
+            wts = {k: wts.get(k, 1.0) * max(rc[k], 1.0) ** 3 for k in keys}
     out = replace(fit, couplings=chosen)
     rep = check_passivity(out)
     if not rep.passive:  # cannot happen: passivity is decided per decoupled group
