@@ -98,3 +98,18 @@ def test_functions_named_like_their_modules_stay_functions():
         "import sys; assert 'matplotlib' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_findings_survive_subnormal_damping():
+    # found by the NetCDF round-trip property test: B of subnormal numbers (5e-324) and one 1.0
+    # made the DOF scaling overflow and eigh fail; the checks must not crash on legal floats
+    import warnings
+
+    w = np.array([1.0, 2.0, 3.0])
+    B = np.full((3, 3, 3), 5e-324)
+    B[2, 2, 0] = 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HydroDataWarning)  # asymmetry: the point is no crash
+        ds = build_hydro(w, np.zeros((3, 3, 3)), B, ["Surge", "Heave", "Pitch"])
+    assert all(f.kind != "damping_not_psd" or np.isfinite(f.details["worst_eigenvalue"])
+               for f in check_hydro(ds))

@@ -292,7 +292,7 @@ def _findings(
         M = ds[var].values
         d = np.sqrt(_diag_scale(M))  # sqrt first: no overflow for huge values
         scale = np.outer(d, d)
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             rel = np.abs(M - np.swapaxes(M, 1, 2)).max(axis=0) / scale
         rel = np.where(np.isfinite(rel), rel, 0.0)
         i, j = np.unravel_index(np.argmax(rel), rel.shape)
@@ -360,13 +360,16 @@ def _damping_not_psd(
     if keep.sum() < 2:
         return []
     idx = np.flatnonzero(keep)
-    d = 1.0 / np.sqrt(peak[idx])
-    Bsc = d[None, :, None] * Bs[:, idx][:, :, idx] * d[None, None, :]
+    sq = np.sqrt(peak[idx])  # divided one side at a time: no overflow for subnormal peaks
+    with np.errstate(over="ignore", invalid="ignore"):
+        Bsc = Bs[:, idx][:, :, idx] / sq[None, :, None] / sq[None, None, :]
+    finite = np.all(np.isfinite(Bsc), axis=(1, 2))
+    Bsc = np.where(finite[:, None, None], Bsc, 0.0)
     lam, V = np.linalg.eigh(Bsc)
     # frequencies with a negative diagonal are reported as such (negative_damping): this
     # finding is about the couplings, where every diagonal is fine and the matrix is not
     diag_ok = np.all(np.diagonal(Bsc, axis1=1, axis2=2) >= -tolerance, axis=1)
-    bad = (lam[:, 0] < -tolerance) & diag_ok
+    bad = (lam[:, 0] < -tolerance) & diag_ok & finite
     if not bad.any():
         return []
     lam = np.where(bad[:, None], lam, np.inf)
