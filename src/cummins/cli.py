@@ -201,7 +201,14 @@ def _read_hydro(path: str | Path, args: argparse.Namespace, con: _Console, *,
     con.progress(f"reading {p}")
     drop = (HydroDataWarning,) if drop_data_warnings else ()
     with _collect_warnings(con, drop=drop):
-        return read_hydro(p, **kw)
+        try:
+            return read_hydro(p, **kw)
+        except FileFormatError as exc:
+            if not exc.missing:
+                raise
+            # the reader names its keyword arguments; say which options give them here
+            opts = " ".join(f"--{name} VALUE" for name in exc.missing)
+            raise FileFormatError(f"{exc} (command line: {opts})") from None
 
 
 def _dofs(hydro: Any) -> list[str]:

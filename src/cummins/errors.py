@@ -34,11 +34,16 @@ class FileFormatError(ValueError, CumminsError):
         The file concerned (optional).
     line
         1-based line number (optional).
+    missing
+        Names of reader keyword arguments whose values the file lacks (e.g. ``("rho",)``), so
+        that a front end can name its own options for them.
     """
 
-    def __init__(self, message: str, *, path: object = None, line: int | None = None):
+    def __init__(self, message: str, *, path: object = None, line: int | None = None,
+                 missing: tuple[str, ...] = ()):
         self.path = None if path is None else str(path)
         self.line = line
+        self.missing = tuple(missing)
         where = ""
         if self.path is not None:
             where = f"{self.path}"

@@ -51,6 +51,17 @@ def test_usage_errors_exit_2():
     assert code == 2 and "invalid choice: 'ansys'" in err
 
 
+def test_missing_wamit_constants_name_the_command_line_options(data_dir):
+    # fpso.out prints no density (tests/data/mss/README.md): the reader asks for rho=, the
+    # command line says which of its options gives it
+    code, out, err = run(["inspect", data_dir / "mss" / "fpso" / "fpso.1"])
+    assert code == 3 and "Traceback" not in err and out == ""
+    last = err.strip().splitlines()[-1]
+    assert "pass rho=" in last and last.endswith("(command line: --rho VALUE)"), last
+    code, out, _ = run(["inspect", data_dir / "mss" / "fpso" / "fpso.1", "--rho", "1025"])
+    assert code == 0 and "fpso.1" in out
+
+
 def test_missing_file_is_an_input_error_without_traceback(tmp_path):
     code, out, err = run(["inspect", tmp_path / "nope.1"])
     assert code == 3

@@ -428,12 +428,16 @@ def read_wamit(
     if rho_v is None and "rho" in frc:
         rho_v = float(frc["rho"])  # type: ignore[arg-type]
     missing = []
+    names = []
     if rho_v is None:
         missing.append("rho=... (water density, kg/m^3)")
+        names.append("rho")
     if g_v is None:
         missing.append("g=... (gravity, m/s^2)")
+        names.append("g")
     if ulen_v is None:
         missing.append("ulen=... (WAMIT length scale ULEN, m; 1 for most files)")
+        names.append("ulen")
     if missing:
         looked = ", ".join(
             p.name for p in (pout, pgdf, pfrc) if p is not None
@@ -441,7 +445,7 @@ def read_wamit(
         raise FileFormatError(
             "WAMIT data are non-dimensional and the values needed to re-dimensionalise them "
             f"were not found (looked in: {looked}); pass " + " and ".join(missing),
-            path=p1,
+            path=p1, missing=tuple(names),
         )
     for name, val in (("rho", rho_v), ("g", g_v), ("ulen", ulen_v)):
         if not (np.isfinite(val) and val > 0):  # type: ignore[arg-type]
