@@ -655,7 +655,7 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     fit = _read_model(args.model)
     hydro, data_note = _model_data(fit, args, con)
     if hydro is not None:
-        from .report import fitted_hydro
+        from .identify.radiation import fitted_hydro
 
         hydro = fitted_hydro(hydro, fit)  # the data as the fit saw them
     results: list[dict[str, Any]] = []

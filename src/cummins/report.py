@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from ._json import jsonable as _jsonable
+from .identify.radiation import fitted_hydro
 from .models import CouplingFit, CumminsModel, RadiationFit
 
 __all__ = ["write_report", "report_html", "coupling_rows", "TABLE_COLUMNS"]
@@ -301,16 +302,6 @@ def _ainf_summary(fit: RadiationFit) -> str:
             + ("positive definite" if pd else "NOT positive definite")
             + f"</span> over {len(idx)} DOFs (smallest normalised eigenvalue "
             f"{chk['min_normalised_eigenvalue']:.3g})")
-
-
-def fitted_hydro(hydro: Any, fit: RadiationFit) -> Any:
-    """The data as the fit saw them: the symmetric part (X + Xᵀ)/2 of A, B, A∞ when only the
-    upper triangle was fitted (reciprocity), else the data themselves."""
-    if not fit.symmetric:
-        return hydro
-    from .identify.radiation import symmetrised
-
-    return symmetrised(hydro)
 
 
 def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool = False) -> str:

@@ -25,6 +25,7 @@ __all__ = [
     "apply_mimo_passivity",
     "is_reciprocal",
     "symmetrised",
+    "fitted_hydro",
     "negligible_couplings",
 ]
 
@@ -91,8 +92,15 @@ def symmetrised(hydro: xr.Dataset) -> xr.Dataset:
     """A copy whose A, B (and A∞) are replaced by their symmetric parts (X + Xᵀ)/2.
 
     The best estimate of a reciprocal kernel from data that break reciprocity numerically;
-    the fit of K̂_ij then stands for K̂_ji as well (:attr:`RadiationFit.symmetric`).
+    the fit of K̂_ij then stands for K̂_ji as well (:attr:`RadiationFit.symmetric`). Data that
+    are exactly symmetric already (such as this function's own output: (X + Xᵀ)/2 is symmetric
+    bit for bit) come back as they are, so the steps of the MIMO passivity pipeline that each
+    ask for the fitted data do not copy them again.
     """
+    names = [v for v in ("added_mass", "radiation_damping", "added_mass_inf") if v in hydro]
+    if all(np.array_equal(a := np.asarray(hydro[v].values), np.swapaxes(a, -1, -2))
+           for v in names):
+        return hydro
     out = hydro.copy(deep=False)
     for var in ("added_mass", "radiation_damping", "added_mass_inf"):
         if var in out:
@@ -100,6 +108,15 @@ def symmetrised(hydro: xr.Dataset) -> xr.Dataset:
             vals = np.asarray(da.values, dtype=float)
             out[var] = da.copy(data=0.5 * (vals + np.swapaxes(vals, -1, -2)))
     return out
+
+
+def fitted_hydro(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
+    """The data as ``fit`` saw them: :func:`symmetrised` when only the upper triangle was
+    fitted (reciprocity, ``fit.symmetric``), else ``hydro`` itself. Measuring a symmetric fit
+    against the raw K_ij of data that break reciprocity (FPSO B: 6.8 %, barge B24: 2 %) charges
+    it for an asymmetry no symmetric model can have (MIMO enforcement: FPSO heave–pitch x3.0
+    against x1.8, barge surge–pitch x3.6 against x1.0)."""
+    return symmetrised(hydro) if getattr(fit, "symmetric", False) else hydro
 
 
 def _ainf_value(hydro: xr.Dataset, mode: str) -> str:

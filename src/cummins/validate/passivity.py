@@ -1148,16 +1148,13 @@ def _with_out_of_band_states(cf: Any, pairs: Any = OUT_OF_BAND_PAIRS) -> Any:
 
 
 def _fitted_data(fit: Any, hydro: Any) -> Any:
-    """The data as ``fit`` saw them: the symmetric part (X + Xᵀ)/2 of A, B, A∞ when the fit
-    used reciprocity (``fit.symmetric``), else ``hydro`` itself. Targets and costs against the
-    raw K_ij of data that break reciprocity (FPSO B: 6.8 %, barge B24: 2 %) would charge the
-    enforcement for an asymmetry no symmetric model can have (FPSO heave–pitch x3.0 against
-    x1.8, barge surge–pitch x3.6 against x1.0)."""
-    if hydro is None or fit is None or not getattr(fit, "symmetric", False):
+    """:func:`cummins.identify.radiation.fitted_hydro`, or ``hydro`` when there is no fit or
+    no data."""
+    if hydro is None or fit is None:
         return hydro
-    from ..identify.radiation import symmetrised
+    from ..identify.radiation import fitted_hydro
 
-    return symmetrised(hydro)
+    return fitted_hydro(hydro, fit)
 
 
 def _data_kernel(hydro: Any, dofs: tuple[str, ...], ainf: np.ndarray | None) -> tuple[np.ndarray, ...]:
