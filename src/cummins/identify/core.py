@@ -739,6 +739,10 @@ def _passivity_info(num: np.ndarray, den: np.ndarray, min_key: str) -> dict[str,
 SCREEN_POINTS = 400
 #: Grid points (besides the data) of :func:`refine_passive`, evaluated ~100 times per refinement.
 REFINE_POINTS = 120
+#: Trust-region iterations of :func:`refine_passive` (each one Jacobian of n + 1 residuals), and
+#: the relative forward-difference step of that Jacobian
+REFINE_ITERATIONS = 10
+REFINE_STEP = 1e-6
 #: Relative margin (× max|K|) kept at the screening points (as in the exact enforcement).
 SCREEN_MARGIN = 1e-7
 #: Weight of the peak-guard penalty in :func:`refine_passive` (per grid point, on the excess of
@@ -875,6 +879,7 @@ def refine_passive(
     for each set of poles being the passivity-constrained least squares of
     :func:`grid_passive_numerator` (K̂(0) = 0, Re K̂ ≥ 0 on the dense screening grid). Starts
     from ``num/den``. The result is not certified: pass it through the exact enforcement.
+    ``max_nfev`` caps the trust-region iterations (default ``REFINE_ITERATIONS``).
 
     Returns
     -------
@@ -931,10 +936,18 @@ def refine_passive(
             over = np.maximum(np.abs(Pg @ out[0]) - cap, 0.0)
         return np.concatenate([out[1], PEAK_PENALTY * over])
 
+    def jac(x):
+        # forward differences with a step fixed here (relative to the log-parameters): the
+        # residual is only piecewise smooth (the active set of the constrained residues), and
+        # a solver's built-in difference scheme made the outcome move with the scipy version
+        # (MINPACK's LM from 1.16 on: barge roll 3.07 % -> 2.29 %); trust-region reflective
+        # steps on this Jacobian give the same poles to 8 digits on scipy 1.15 and 1.17
+        return scipy.optimize.approx_fprime(x, resid, REFINE_STEP * np.maximum(1.0, np.abs(x)))
+
     r0 = resid(x0)
     try:
-        sol = scipy.optimize.least_squares(resid, x0, method="lm", xtol=1e-8, ftol=1e-8,
-                                           max_nfev=max_nfev or x0.size + 1)
+        sol = scipy.optimize.least_squares(resid, x0, jac=jac, method="trf", xtol=1e-8,
+                                           ftol=1e-8, max_nfev=max_nfev or REFINE_ITERATIONS)
     except (ValueError, np.linalg.LinAlgError):
         return None
     if not np.all(np.isfinite(sol.x)) or np.linalg.norm(sol.fun) >= np.linalg.norm(r0):
