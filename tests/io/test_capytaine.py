@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import warnings
 
 import numpy as np
@@ -146,6 +147,10 @@ def test_wavenumber_axis_in_finite_depth_uses_the_dispersion_relation(data_dir, 
     _same_data(ref, ds, rtol=1e-9)
 
 
+@pytest.mark.skipif(
+    "auto_complex" not in inspect.signature(xr.Dataset.to_netcdf).parameters,
+    reason="writing native complex NetCDF needs xarray >= 2024.10 and netCDF4 >= 1.7",
+)
 def test_native_complex_gives_the_same_dataset(barge, tmp_path):
     raw, ref = barge
     alt = raw.copy()
