@@ -297,6 +297,10 @@ GOOD = [
     "  0.450000E+01     3     3  5.765000E+04  2.000000E+03",
     "  0.500000E+01     1     1  7.245000E+03  1.200000E+02",
     "  0.500000E+01     3     3  5.775000E+04  2.500000E+03",
+    # WAMIT writes the same (I, J) set in every block, the ω = 0 and ω = ∞ ones included
+    # (a block lacking one lost a line); these two close the PER = -1 and PER = 0 blocks.
+    " -0.100000E+01     3     3  6.100000E+04",
+    "  0.000000E+00     3     3  5.500000E+04",
 ]
 
 
@@ -311,9 +315,9 @@ def _with(line_no: int, text: str, *, replace: bool = True) -> str:
 
 BAD_1 = [
     # (id, content, line, fragments of the message)
-    ("truncated-last-line", "\n".join(GOOD[:-1] + ["  0.500000E+01     3     3  5.77"]),
+    ("truncated-last-line", "\n".join(GOOD[:5] + ["  0.500000E+01     3     3  5.77"]),
      6, ["4 values on a line with PER = 5", "expected 5", "truncated"]),
-    ("truncated-in-a-number", "\n".join(GOOD[:-1] + ["  0.500000E+01     3     3  5.775000E+"]),
+    ("truncated-in-a-number", "\n".join(GOOD[:5] + ["  0.500000E+01     3     3  5.775000E+"]),
      6, ["'5.775000E+'", "column 4", "number was expected"]),
     ("text-in-numeric-column", _with(4, "  0.450000E+01     3     3  abc  2.000000E+03"),
      4, ["'abc'", "column 4", "number was expected"]),

@@ -22,9 +22,11 @@ Files beside the ``.1`` that share its stem are used when present:
 
 from __future__ import annotations
 
+import glob
 import logging
 import re
 from dataclasses import dataclass
+from collections import Counter
 from itertools import chain
 from pathlib import Path
 
@@ -104,6 +106,41 @@ def _is_number_line(tokens: list[str]) -> bool:
     return True
 
 
+#: A Fortran double-precision exponent (``1.0D+03``): a number, read as ``1.0E+03``.
+_FORTRAN_D = re.compile(r"(?<=[0-9.])[dD](?=[-+]?[0-9])")
+
+#: A word of a header or title line: two letters in a row, or no digit at all. A damaged
+#: number such as ``1.3O8480E+04`` is neither, so the line holding it is not a header.
+_WORD = re.compile(r"[A-Za-z]{2}|^[^0-9]+$")
+
+#: Largest magnitude taken as a physical value, in SI units (kg, kg m^2, N/m, N, ...). A
+#: 1 km barge's added mass is about 1e9 kg and its roll inertia about 1e16 kg m^2, so 1e20 is
+#: far beyond any floating structure; values above it are damaged digits (or an overflow).
+PHYSICAL_BOUND = 1e20
+
+#: Largest number of modes read (100 six-DOF bodies): a guard on the arrays' size before
+#: they are allocated, so that a damaged mode index cannot ask for gigabytes.
+_MAX_MODES = 600
+
+
+def _is_header_line(tokens: list[str]) -> bool:
+    """A line that is not numbers and has a word: WAMIT's NUMHDR line or a title."""
+    return any(_WORD.search(t) for t in tokens)
+
+
+def _check_bound(table: _Table, rows: np.ndarray, values: np.ndarray, what: str) -> None:
+    """Refuse SI values beyond :data:`PHYSICAL_BOUND` (or overflowed), naming file and line."""
+    bad = ~(np.abs(values) <= PHYSICAL_BOUND)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise table.error(
+            int(rows[k]),
+            f"{what} = {complex(values[k]) if np.iscomplexobj(values) else float(values[k]):g} "
+            f"in SI units, beyond the physical bound |x| <= {PHYSICAL_BOUND:g}; the digits are "
+            "damaged or the value overflowed: re-export the file",
+        )
+
+
 def _parse_table(path: Path, text: str, widths: tuple[int, ...], layout: str) -> _Table:
     """Parse whitespace-separated numeric lines with one of ``widths`` values each.
 
@@ -112,10 +149,21 @@ def _parse_table(path: Path, text: str, widths: tuple[int, ...], layout: str) ->
     ignored. The conversion runs over all tokens at once (no per-line Python work on the good
     path); only a failure falls back to a line-by-line search for the offending line.
     """
+    if "d" in text or "D" in text:
+        text = _FORTRAN_D.sub("E", text)
     lines = text.splitlines()
     tokens = list(map(str.split, lines))
     start = 0
     while start < len(tokens) and not _is_number_line(tokens[start]):
+        if tokens[start] and not _is_header_line(tokens[start]):
+            bad = next(t for t in tokens[start] if not _is_number_line([t]))
+            raise FileFormatError(
+                f"text {bad!r} where a number was expected (line layout '{layout}'); a "
+                "header line has words, this looks like a damaged number: fix the line or "
+                "re-export the file",
+                path=path,
+                line=start + 1,
+            )
         start += 1
     if start == len(tokens):
         raise FileFormatError(
@@ -206,6 +254,24 @@ def _sibling(path: Path, suffix: str) -> Path | None:
     return None
 
 
+def _find_out(stem: Path) -> Path | None:
+    """The ``.out`` report of a case: ``case.out``, else ``case.out.wamit`` or one
+    ``case_<anything>.out[.wamit]`` beside it (as OpenFAST's model folders ship it)."""
+    found = _sibling(stem, ".out")
+    if found is not None:
+        return found
+    folder = stem.parent if str(stem.parent) else Path(".")
+    cands = sorted(
+        q for q in folder.glob(f"{glob.escape(stem.name)}*")
+        if q.is_file() and re.fullmatch(
+            re.escape(stem.name) + r"(_[^.]*)?\.out(\.wamit)?", q.name, flags=re.IGNORECASE
+        )
+    )
+    if len(cands) > 1:
+        logger.debug("several WAMIT reports beside %s: %s; none used", stem, cands)
+    return cands[0] if len(cands) == 1 else None
+
+
 def _stem_path(path: Path) -> Path:
     """``path`` with a WAMIT suffix removed (``case.1`` -> ``case``)."""
     return path.with_suffix("") if path.suffix else path
@@ -227,6 +293,10 @@ def _parse_out(path: Path) -> dict[str, float]:
     m = re.search(r"Water depth:\s*(infinite|" + num[1:-1] + ")", text, flags=re.IGNORECASE)
     if m:
         found["water_depth"] = np.inf if m.group(1).lower() == "infinite" else float(m.group(1))
+    # WAMIT prints one "XBODY = ..." line per body in its BODY PARAMETERS section.
+    n_bodies = len(re.findall(r"\bXBODY\s*=", text))
+    if n_bodies:
+        found["n_bodies"] = n_bodies
     return found
 
 
@@ -247,9 +317,14 @@ def _parse_gdf(path: Path) -> dict[str, float]:
     return {"ulen": ulen, "g": grav}
 
 
-def _parse_cfg(path: Path) -> int | None:
-    """IPEROUT (v7) or IPERIO (v6) from a ``.cfg`` configuration file, None if absent."""
+def _parse_cfg(path: Path) -> tuple[int | None, int | None]:
+    """IPEROUT (v7) or IPERIO (v6) and NBODY from a ``.cfg`` file, None where absent."""
     text = _read_text(path, "configuration (.cfg)")
+    m = re.search(r"^\s*NBODY\s*=\s*(\d+)\s*$", text, flags=re.IGNORECASE | re.MULTILINE)
+    return _parse_iperout(path, text), (int(m.group(1)) if m else None)
+
+
+def _parse_iperout(path: Path, text: str) -> int | None:
     for key in ("IPEROUT", "IPERIO"):
         m = re.search(rf"^\s*{key}\s*=\s*(\S+)", text, flags=re.IGNORECASE | re.MULTILINE)
         if m:
@@ -329,6 +404,94 @@ def _check_duplicates(table: _Table, key: np.ndarray, rows: np.ndarray, what: st
         )
 
 
+def _mode_count(table: _Table, ii: np.ndarray, jj: np.ndarray | None) -> int:
+    """Number of modes from the indices: 6 for one body (where modes that were not solved
+    have no lines), else a multiple of 6 with every mode on some line.
+
+    Checked on the index columns before any (n, n) array is allocated, so that one damaged
+    index (7, 13, 100000) is a clear error naming its line, not a second body or a huge array.
+    """
+    both = ii if jj is None else np.maximum(ii, jj)
+    top = int(both.max()) + 1
+    if top > _MAX_MODES:
+        k = int(np.argmax(both == top - 1))
+        raise table.error(
+            k,
+            f"mode index {top} is beyond the {_MAX_MODES} modes (100 bodies) this reader "
+            "takes; the index is damaged: re-export the file",
+        )
+    present = np.zeros(top, dtype=bool)
+    present[ii] = True
+    if jj is not None:
+        present[jj] = True
+    if top <= 6:
+        # One body: modes that WAMIT did not solve (IMODE = 0) have no lines at all.
+        return 6
+    if top % 6 == 0 and present.all():
+        return top
+    first_absent = int(np.argmin(present)) if not present.all() else top
+    whole = 6 * (first_absent // 6)
+    k = int(np.argmax(both >= whole))
+    absent = np.flatnonzero(~present) + 1
+    why = (
+        f"{top} is not a multiple of 6 (6 modes per body)" if top % 6
+        else f"modes {', '.join(map(str, absent[:6]))}{' ...' if absent.size > 6 else ''} "
+        "appear on no line"
+    )
+    raise table.error(
+        k,
+        f"mode index {int(both[k]) + 1} on this line makes {top} modes, but {why}; the index "
+        "is damaged (or the file holds generalised modes, which cummins does not read): "
+        "re-export the file",
+    )
+
+
+def _check_same_sets(
+    table: _Table, group: np.ndarray, key: np.ndarray, rows: np.ndarray,
+    block_name, entry_name,
+) -> None:
+    """Every block (rows of one ``group``) must hold the same set of ``key`` entries.
+
+    WAMIT writes, in every period block, the entries it computed; a block lacking one that
+    the others have lost a line (read as 0 it would be silently wrong), a block with one
+    that no other has holds a damaged index. The reference is the set most blocks hold.
+    """
+    if key.size == 0:
+        return
+    order = np.lexsort((key, group))
+    g_sorted, k_sorted = group[order], key[order]
+    bounds = np.flatnonzero(np.diff(g_sorted)) + 1
+    sets = np.split(k_sorted, bounds)
+    starts = np.concatenate(([0], bounds))
+    signatures = [s.tobytes() for s in sets]
+    ref_sig, n_ref = Counter(signatures).most_common(1)[0]
+    if n_ref == len(sets):
+        return
+    ref = sets[signatures.index(ref_sig)]
+    for b, sig in enumerate(signatures):
+        if sig == ref_sig:
+            continue
+        block_rows = rows[order[starts[b]: starts[b] + sets[b].size]]
+        gid = int(g_sorted[starts[b]])
+        extra = np.setdiff1d(sets[b], ref)
+        if extra.size:
+            k = int(block_rows[np.argmax(sets[b] == extra[0])])
+            raise table.error(
+                k,
+                f"{entry_name(int(extra[0]))} in {block_name(gid)}, an entry that the "
+                f"{n_ref} blocks like it do not have; the index is damaged: re-export the file",
+            )
+        missing = np.setdiff1d(ref, sets[b])
+        k = int(block_rows.min())
+        raise table.error(
+            k,
+            f"{block_name(gid)} (from this line on) has no {entry_name(int(missing[0]))}"
+            f"{f' (and {missing.size - 1} more)' if missing.size > 1 else ''}, which the "
+            f"{n_ref} blocks like it have; a line was lost, and reading it as 0 would be "
+            "wrong: re-export the file",
+        )
+
+
 def read_wamit(
     path: str | Path,
     *,
@@ -405,7 +568,7 @@ def read_wamit(
         p1 = found1
     p3 = _sibling(stem, ".3") or _sibling(stem, ".2")
     phst = _sibling(stem, ".hst")
-    pout = _sibling(stem, ".out")
+    pout = _find_out(stem)
     pgdf = _sibling(stem, ".gdf")
     pcfg = _sibling(stem, ".cfg")
     pfrc = _sibling(stem, ".frc")
@@ -414,8 +577,10 @@ def read_wamit(
 
     # Constants: explicit arguments, then .out, then .gdf / .frc (only read when needed).
     params: dict[str, float] = {}
+    out_bodies = cfg_bodies = None
     if pout is not None:
         params = _parse_out(pout)
+        out_bodies = params.pop("n_bodies", None)
     water_depth = float(params.get("water_depth", np.inf))
     rho_v = rho if rho is not None else params.get("rho")
     g_v = g if g is not None else params.get("g")
@@ -451,7 +616,7 @@ def read_wamit(
         if not (np.isfinite(val) and val > 0):  # type: ignore[arg-type]
             raise FileFormatError(f"{name} must be a positive number, got {val!r}", path=p1)
     rho_f, g_f, L = float(rho_v), float(g_v), float(ulen_v)  # type: ignore[arg-type]
-    iperout = _parse_cfg(pcfg) if pcfg is not None else None
+    iperout, cfg_bodies = _parse_cfg(pcfg) if pcfg is not None else (None, None)
     iperout = 1 if iperout is None else iperout
 
     # ---- .1: added mass and damping
@@ -469,9 +634,16 @@ def read_wamit(
         )
     ii = _dof_index(t1, 1, "I")
     jj = _dof_index(t1, 2, "J")
-    n_modes = int(max(ii.max(), jj.max())) + 1
-    n_bodies = -(-n_modes // 6)
-    n = 6 * n_bodies
+    n = _mode_count(t1, ii, jj)
+    n_bodies = n // 6
+    for pcheck, nb_found in ((pout, out_bodies), (pcfg, cfg_bodies)):
+        if nb_found is not None and 6 * nb_found != n:
+            raise FileFormatError(
+                f"{pcheck.name} describes {nb_found} bod{'y' if nb_found == 1 else 'ies'} "  # type: ignore[union-attr]
+                f"({6 * nb_found} modes) but the mode indices of this file give {n}; the files "
+                "come from different runs: re-export them together",
+                path=p1,
+            )
     dofs = dof_names(n_bodies)
     exponent = 3 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
     scale = rho_f * L**exponent
@@ -497,18 +669,45 @@ def read_wamit(
         _check_duplicates(t1, ii[rows] * n + jj[rows], rows, f"{label} (I, J)")
     _check_duplicates(t1, (inverse * n + ii[pos_rows]) * n + jj[pos_rows], pos_rows,
                       "this (PER, I, J) entry")
+    group = np.empty(per.size, dtype=np.intp)
+    group[pos_rows] = inverse
+    group[zero_rows] = nf
+    group[inf_rows] = nf + 1
+
+    def block_name(gid: int) -> str:
+        if gid == nf:
+            return f"the ω = 0 block (PER = {per[zero_rows[0]]:g})"
+        if gid == nf + 1:
+            return "the ω = ∞ block (PER = 0)"
+        return f"the block of first column {first_col[gid]:g}"
+
+    def pair_name(key: int) -> str:
+        return f"the (I, J) = ({key // n + 1}, {key % n + 1}) entry"
+
+    _check_same_sets(t1, group, ii * n + jj, np.arange(per.size), block_name, pair_name)
+    if nf * n * n > 50_000_000:
+        raise FileFormatError(
+            f"{nf} frequencies x {n} modes would need {3 * nf * n * n * 8 / 1e9:.1f} GB; "
+            "this is beyond what cummins reads (split the case, or check the file)",
+            path=p1,
+        )
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        a_si = t1.values[:, 3] * scale
+        b_si = t1.values[pos_rows, 4] * scale[pos_rows] * omega[inverse]
+    _check_bound(t1, np.arange(per.size), a_si, "added mass")
+    _check_bound(t1, pos_rows, b_si, "radiation damping")
     A = np.zeros((nf, n, n))
     B = np.zeros((nf, n, n))
     r = pos_rows
-    A[inverse, ii[r], jj[r]] = t1.values[r, 3] * scale[r]
-    B[inverse, ii[r], jj[r]] = t1.values[r, 4] * scale[r] * omega[inverse]
+    A[inverse, ii[r], jj[r]] = a_si[r]
+    B[inverse, ii[r], jj[r]] = b_si
     a_zero = a_inf = None
     if zero_rows.size:
         a_zero = np.zeros((n, n))
-        a_zero[ii[zero_rows], jj[zero_rows]] = t1.values[zero_rows, 3] * scale[zero_rows]
+        a_zero[ii[zero_rows], jj[zero_rows]] = a_si[zero_rows]
     if inf_rows.size:
         a_inf = np.zeros((n, n))
-        a_inf[ii[inf_rows], jj[inf_rows]] = t1.values[inf_rows, 3] * scale[inf_rows]
+        a_inf[ii[inf_rows], jj[inf_rows]] = a_si[inf_rows]
 
     # ---- .3: excitation
     X = beta = None
@@ -592,9 +791,27 @@ def _read_excitation(
         )
     beta_deg, ib = np.unique(t3.values[:, 1], return_inverse=True)
     rows = np.arange(per.size)
-    _check_duplicates(t3, (pick * beta_deg.size + ib) * n + ii, rows, "this (PER, BETA, I) entry")
+    nb = beta_deg.size
+    _check_duplicates(t3, (pick * nb + ib) * n + ii, rows, "this (PER, BETA, I) entry")
+    heads = np.zeros((first_col.size, nb), dtype=bool)
+    heads[pick, ib] = True
+    if not heads.all():
+        f, b = np.argwhere(~heads)[0]
+        raise FileFormatError(
+            f"has no line for heading BETA = {beta_deg[b]:g} deg at first column "
+            f"{first_col[f]:g}, while other periods have it; lines were lost: re-export the file",
+            path=p3,
+        )
+    _check_same_sets(
+        t3, pick * nb + ib, ii, rows,
+        lambda gid: (f"the block of first column {first_col[gid // nb]:g}, BETA = "
+                     f"{beta_deg[gid % nb]:g} deg"),
+        lambda key: f"the mode I = {key + 1} entry",
+    )
     m = 2 + _is_rot(ii).astype(int)
-    val = (t3.values[:, 5] - 1j * t3.values[:, 6]) * (rho * g * L**m)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        val = (t3.values[:, 5] - 1j * t3.values[:, 6]) * (rho * g * L**m)
+    _check_bound(t3, rows, np.maximum(np.abs(val.real), np.abs(val.imag)), "excitation force")
     X = np.zeros((first_col.size, beta_deg.size, n), dtype=complex)
     X[pick, ib, ii] = val
     return X, np.deg2rad(beta_deg)
@@ -614,7 +831,21 @@ def _read_hst(phst: Path, n: int, rho: float, g: float, L: float) -> np.ndarray:
             "match",
         )
     _check_duplicates(th, ii * n + jj, np.arange(ii.size), "this (I, J) entry")
+    if (th.values[:, 2] == 0).any() and ii.size != n * n:
+        # A writer that writes zero entries writes them all (WAMIT writes the n x n matrix).
+        have = np.zeros((n, n), dtype=bool)
+        have[ii, jj] = True
+        i, j = np.argwhere(~have)[0]
+        raise FileFormatError(
+            f"has {ii.size} of the {n} x {n} entries: it writes zero entries, so it writes "
+            f"every entry, but (I, J) = ({i + 1}, {j + 1}) is missing; a line was lost, and "
+            "reading it as 0 would be wrong: re-export the file",
+            path=phst,
+        )
     k_exp = 2 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused just below
+        c_si = th.values[:, 2] * rho * g * L**k_exp
+    _check_bound(th, np.arange(ii.size), c_si, "hydrostatic stiffness")
     C = np.zeros((n, n))
-    C[ii, jj] = th.values[:, 2] * rho * g * L**k_exp
+    C[ii, jj] = c_si
     return C
