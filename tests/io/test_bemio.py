@@ -365,3 +365,50 @@ def test_bad_input_is_a_file_format_error(tmp_path, case):
 def test_missing_file(tmp_path):
     with pytest.raises(FileFormatError, match="no such file"):
         read_bemio(tmp_path / "absent.h5")
+
+
+def _frequency_first(path, *, keys=("added_mass/all",), order=(2, 1, 0)):
+    """Rewrite body1 datasets ``keys`` with frequency first (axes permuted by ``order``)."""
+    with h5py.File(path, "r+") as f:
+        for k in keys:
+            name = f"body1/hydro_coeffs/{k}"
+            data = f[name][()]
+            del f[name]
+            f[name] = data.transpose(order)
+    return path
+
+
+def test_frequency_first_square_asymmetric_array_is_refused(tmp_path):
+    # (nω, 6, 6): [f, j, i] (MATLAB order read unreversed) and [f, i, j] have the same shape;
+    # with A non-reciprocal the two readings differ, so neither may be taken silently.
+    d = _synthetic()
+    d["A"][0, 4] += 0.05
+    p = _frequency_first(_write(tmp_path / "f.h5", **d))
+    with pytest.raises(FileFormatError, match=r"added_mass/all has shape \(5, 6, 6\).*"
+                       r"\[f, j, i\].*\[f, i, j\].*not symmetric"):
+        read_bemio(p)
+
+
+@pytest.mark.parametrize("order", [(2, 1, 0), (2, 0, 1)])
+def test_frequency_first_symmetric_array_reads_the_same_either_way(tmp_path, order):
+    d = _synthetic()  # symmetric A and B: both readings give the same numbers
+    ref = read_bemio(_write(tmp_path / "ref.h5", **d))
+    p = _frequency_first(_write(tmp_path / "f.h5", **d),
+                         keys=("added_mass/all", "radiation_damping/all"), order=order)
+    got = read_bemio(p)
+    np.testing.assert_array_equal(got.added_mass.values, ref.added_mass.values)
+    np.testing.assert_array_equal(got.radiation_damping.values, ref.radiation_damping.values)
+
+
+@pytest.mark.filterwarnings("ignore::cummins.errors.HydroDataWarning")  # the asymmetry made here
+def test_frequency_first_rows_of_one_body_are_told_by_shape(tmp_path):
+    # two bodies: body1's rows are (6, 12, nω); stored (nω, 12, 6) it can only be [f, j, i],
+    # stored (nω, 6, 12) only [f, i, j]
+    d = _synthetic(n=12)
+    d["A"][0, 7] += 0.05
+    ref = read_bemio(_write(tmp_path / "ref.h5", **d, body_rows=[6, 6]))
+    for order in ((2, 1, 0), (2, 0, 1)):
+        p = _frequency_first(_write(tmp_path / f"f{order}.h5", **d, body_rows=[6, 6]),
+                             keys=("added_mass/all", "radiation_damping/all"), order=order)
+        got = read_bemio(p)
+        np.testing.assert_array_equal(got.added_mass.values, ref.added_mass.values)

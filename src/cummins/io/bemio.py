@@ -137,10 +137,44 @@ def _body_dofs(h: _H5, key: str, nbody: int, m: int) -> list[str]:
     return [f"{key}{BODY_SEPARATOR}{d}" for d in base]
 
 
+def _frequency_last(a: np.ndarray, key: str, p: Path, what: str) -> np.ndarray:
+    """A 3-D array stored with frequency first, ``(nω, X, Y)``, brought to ``[.., .., f]``.
+
+    Both BEMIO writers store ``[i, j, f]`` in h5py's order. An array with frequency first is
+    either that order reversed ``[f, j, i]`` (a MATLAB array written without reversing its
+    dimensions) or a C-order writer's ``[f, i, j]``. The shape decides when ``X != Y``: the
+    rows of a body are at most its columns (all DOFs). When ``X == Y`` both readings have the same shape; they are taken only if they give
+    the same numbers (a symmetric matrix), else the file is refused: silently picking one
+    would transpose the coupling terms.
+    """
+    reversed_ = a.transpose(2, 1, 0)  # [f, j, i] -> [i, j, f]
+    c_order = a.transpose(1, 2, 0)  # [f, i, j] -> [i, j, f]
+    if a.shape[1] != a.shape[2]:
+        rows_last = a.shape[2] <= a.shape[1]
+        log.info("%s: /%s is stored with frequency first; read as %s", p, key,
+                 "[f, j, i]" if rows_last else "[f, i, j]")
+        return reversed_ if rows_last else c_order
+    if np.array_equal(reversed_, c_order):
+        return reversed_
+    raise FileFormatError(
+        f"dataset /{key} has shape {a.shape}, frequency first, which neither BEMIO writer "
+        "produces ([i, j, f] in HDF5 order); with as many rows as columns it is either the "
+        "MATLAB order read unreversed, [f, j, i], or a C-order [f, i, j], and the two differ "
+        f"here (the {what} is not symmetric), so it is not guessed: re-write the file with "
+        "frequency as the last axis (WEC-Sim's writeBEMIOH5, or cummins export --to bemio)",
+        path=p,
+    )
+
+
 def _orient(a: np.ndarray, shape: tuple[int, ...], key: str, p: Path, what: str) -> np.ndarray:
     """Accept ``shape`` or its reverse (a MATLAB file read without reversing the dimensions)."""
     if a.shape == shape:
         return a
+    if (a.ndim == 3 and len(shape) == 3 and a.shape[0] == shape[2]
+            and sorted(a.shape[1:]) == sorted(shape[:2])):
+        out = _frequency_last(a, key, p, what.split(",")[0])
+        if out.shape == shape:
+            return out
     if a.shape == shape[::-1]:
         log.info("%s: /%s is stored with reversed dimensions; transposing", p, key)
         return a.transpose(tuple(range(a.ndim))[::-1])
@@ -322,7 +356,7 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
                 f"dataset /{k_am} has shape {a.shape}, expected (m, N, {nw})", path=p
             )
         if a.shape[2] != nw and a.shape[0] == nw:
-            a = a.transpose(2, 1, 0)
+            a = _frequency_last(a, k_am, p, "added mass")
         m, ncol = a.shape[0], a.shape[1]
         if a.shape[2] != nw:
             raise FileFormatError(
@@ -359,7 +393,16 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
                 raise FileFormatError(
                     f"dataset /{k_re} has shape {re_.shape}, expected (m, n_beta, {nw})", path=p
                 )
-            if re_.shape[2] != nw and re_.shape[0] == nw:
+            if re_.shape[2] != nw and re_.shape[0] == nw and im_.shape == re_.shape:
+                if re_.shape[1] == re_.shape[2] and re_.shape[1] != 1:
+                    # [f, beta, i] reversed or [f, i, beta]: both (nω, k, k)
+                    raise FileFormatError(
+                        f"dataset /{k_re} has shape {re_.shape}, frequency first, with as many "
+                        "headings as modes: [f, beta, i] (MATLAB order read unreversed) and "
+                        "[f, i, beta] cannot be told apart; re-write the file as [mode, "
+                        "heading, frequency] (BEMIO's order)",
+                        path=p,
+                    )
                 re_, im_ = re_.transpose(2, 1, 0), im_.transpose(2, 1, 0)
             if re_.shape[0] != m or re_.shape[2] != nw or im_.shape != re_.shape:
                 raise FileFormatError(
