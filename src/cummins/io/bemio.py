@@ -143,9 +143,9 @@ def _frequency_last(a: np.ndarray, key: str, p: Path, what: str) -> np.ndarray:
     Both BEMIO writers store ``[i, j, f]`` in h5py's order. An array with frequency first is
     either that order reversed ``[f, j, i]`` (a MATLAB array written without reversing its
     dimensions) or a C-order writer's ``[f, i, j]``. The shape decides when ``X != Y``: the
-    rows of a body are at most its columns (all DOFs). When ``X == Y`` both readings have the same shape; they are taken only if they give
-    the same numbers (a symmetric matrix), else the file is refused: silently picking one
-    would transpose the coupling terms.
+    rows of a body are at most its columns (all DOFs). When ``X == Y`` both readings have the
+    same shape; they are taken only if they give the same numbers (a symmetric matrix), else
+    the file is refused: silently picking one would transpose the coupling terms.
     """
     reversed_ = a.transpose(2, 1, 0)  # [f, j, i] -> [i, j, f]
     c_order = a.transpose(1, 2, 0)  # [f, i, j] -> [i, j, f]

@@ -25,8 +25,8 @@ from __future__ import annotations
 import glob
 import logging
 import re
-from dataclasses import dataclass
 from collections import Counter
+from dataclasses import dataclass
 from itertools import chain
 from pathlib import Path
 
