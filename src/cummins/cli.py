@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
+from . import errors as _errors
 from ._json import jsonable as _jsonable
 from .errors import CumminsError, FileFormatError, FitError, HydroDataError, ModelError
 
@@ -59,8 +60,8 @@ class UsageError(CumminsError):
     """A bad option value found after argparse (exit 2)."""
 
 
-class OutputError(CumminsError):
-    """An output cannot be written (exit 6)."""
+# An output cannot be written (exit 6): the library's class, so API writes map there too.
+OutputError = _errors.OutputError
 
 
 class RequirementFailed(CumminsError):

@@ -12,6 +12,7 @@ __all__ = [
     "HydroDataError",
     "FitError",
     "ModelError",
+    "OutputError",
     "CumminsWarning",
     "HydroDataWarning",
     "ConvergenceWarning",
@@ -63,6 +64,25 @@ class FitError(RuntimeError, CumminsError):
 
 class ModelError(ValueError, CumminsError):
     """A model object (fit, radiation model, Cummins model) is malformed or misused."""
+
+
+class OutputError(OSError, CumminsError):
+    """An output file could not be written: names the file meant (never a temporary name),
+    what went wrong and what to do. Also an ``OSError``, like the failure it reports.
+
+    No partial file is left at the target: it is either the complete new file or untouched.
+    """
+
+    def __init__(self, message: str, *, path: object = None):
+        self.path = None if path is None else str(path)
+        super().__init__(message if self.path is None else f"{self.path}: {message}")
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class OutputExistsError(OutputError, FileExistsError):
+    """The output file exists and replacing it was not asked for."""
 
 
 class CumminsWarning(UserWarning):

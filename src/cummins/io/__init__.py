@@ -81,6 +81,11 @@ def _sniff_netcdf(p: Path) -> str:
     except FileFormatError:
         raise
     except Exception as exc:  # netCDF4/h5py raise many types for a corrupt file
+        from ._files import checksum_error, hdf5_checksum_failure
+
+        where = hdf5_checksum_failure(p)
+        if where is not None:
+            raise checksum_error(p, where) from exc
         raise FileFormatError(f"is not a readable NetCDF file ({exc})", path=p) from exc
     return "capytaine"
 

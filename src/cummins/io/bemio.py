@@ -30,7 +30,7 @@ import xarray as xr
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS, is_rotation
 from ..errors import FileFormatError
 from ..hydro import build_hydro
-from ._files import HDF5_SIGNATURE, data_error_names_file
+from ._files import HDF5_SIGNATURE, checksum_error, data_error_names_file
 
 __all__ = ["read_bemio"]
 
@@ -91,6 +91,14 @@ class _H5:
         d = self.dataset(key, what)
         try:
             a = np.asarray(d[()], dtype=float)
+        except OSError as exc:
+            if d.fletcher32 and "filter" in str(exc).lower():
+                raise checksum_error(self.p, f"dataset /{key}") from exc
+            raise FileFormatError(
+                f"dataset /{key} cannot be read ({exc}); the file is damaged: copy it again "
+                "or re-create it",
+                path=self.p,
+            ) from exc
         except (TypeError, ValueError) as exc:
             raise FileFormatError(
                 f"dataset /{key} holds {d.dtype}, expected numbers ({what})", path=self.p

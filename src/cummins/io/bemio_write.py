@@ -58,7 +58,11 @@ _U_C = "m^2 | m^3 | m^4 (C/(rho g); translation-translation | mixed | rotation-r
 
 
 def _put(group: h5py.Group, name: str, value: Any, description: str, units: str) -> None:
-    ds = group.create_dataset(name, data=value)
+    arr = np.asarray(value)
+    # HDF5's fletcher32 checksum on every numeric array (a reader sees a flipped bit); HDF5
+    # cannot filter scalars, and strings are not data.
+    checksum = arr.ndim > 0 and arr.dtype.kind in "fiu"
+    ds = group.create_dataset(name, data=value, fletcher32=checksum)
     # Fixed-length byte strings, as MATLAB's h5writeatt writes them.
     ds.attrs["description"] = np.bytes_(description)
     ds.attrs["units"] = np.bytes_(units)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import FileFormatError
 from ..models import CouplingFit, RadiationFit
-from ._files import atomic_output
+from ._files import atomic_output, checksum_error, hdf5_checksum_failure
 
 __all__ = ["write_model", "read_model", "MODEL_FILE_VERSION"]
 
@@ -74,7 +74,8 @@ def write_model(fit: RadiationFit, path: str | Path, *, overwrite: bool = False)
             nc.setncattr("coupling_order", _dumps([list(k) for k in fit.couplings]))
             n = len(fit.dofs)
             nc.createDimension("dof", n)
-            v = nc.createVariable("added_mass_inf", "f8", ("dof", "dof"))
+            # HDF5's fletcher32 checksum on every variable: read_model sees a flipped bit
+            v = nc.createVariable("added_mass_inf", "f8", ("dof", "dof"), fletcher32=True)
             v[:] = np.asarray(fit.added_mass_inf)
             v.setncattr("units", "kg | kg m | kg m^2")
             for idx, (key, c) in enumerate(fit.couplings.items()):
@@ -96,7 +97,7 @@ def write_model(fit: RadiationFit, path: str | Path, *, overwrite: bool = False)
                     ("omega", ("omega",), c.omega),
                     ("dropped_omega", ("n_dropped",), np.array([d[0] for d in c.dropped], float)),
                 ):
-                    var = g.createVariable(name, "f8", dims)
+                    var = g.createVariable(name, "f8", dims, fletcher32=True)
                     var[:] = np.asarray(val, dtype=float)
                 g.setncattr("influenced_dof", c.influenced_dof)
                 g.setncattr("radiating_dof", c.radiating_dof)
@@ -114,15 +115,38 @@ def write_model(fit: RadiationFit, path: str | Path, *, overwrite: bool = False)
 
 
 def read_model(path: str | Path) -> RadiationFit:
-    """Read a model file written by :func:`write_model` into an equal :class:`RadiationFit`."""
-    import netCDF4
+    """Read a model file written by :func:`write_model` into an equal :class:`RadiationFit`.
 
+    A file whose HDF5 checksums fail (a flipped bit: every variable is written with
+    fletcher32) is a :class:`~cummins.errors.FileFormatError` that says so.
+    """
     p = Path(path)
     if not p.is_file():
         raise FileFormatError("no such file; check the path", path=p)
     try:
+        return _read_model(p)
+    except (OSError, RuntimeError) as exc:
+        if isinstance(exc, FileFormatError):
+            raise
+        where = hdf5_checksum_failure(p)
+        if where is not None:
+            raise checksum_error(p, where) from exc
+        raise FileFormatError(
+            f"is not a readable model file ({type(exc).__name__}: {exc}); re-create it with "
+            "`cummins fit`",
+            path=p,
+        ) from exc
+
+
+def _read_model(p: Path) -> RadiationFit:
+    import netCDF4
+
+    try:
         nc = netCDF4.Dataset(p, "r")
     except OSError as exc:
+        where = hdf5_checksum_failure(p)
+        if where is not None:
+            raise checksum_error(p, where) from exc
         raise FileFormatError(f"is not a readable NetCDF file ({exc})", path=p) from exc
     with nc:
         nc.set_auto_mask(False)

@@ -27,7 +27,7 @@ import xarray as xr
 
 from ..errors import FileFormatError, HydroDataError
 from ..hydro import validate_hydro
-from ._files import atomic_output
+from ._files import atomic_output, checksum_error, hdf5_checksum_failure
 
 __all__ = ["write_cummins_hydro", "read_cummins_hydro", "HYDRO_FILE_VERSION"]
 
@@ -155,6 +155,9 @@ def write_cummins_hydro(ds: xr.Dataset, path: str | Path, *, overwrite: bool = F
         if data.dtype.kind == "f":
             # No fill value: every float is stored and read back as it is (no NaN masking).
             encoding[name] = {"_FillValue": None}
+        if data.ndim and data.dtype.kind in "fiu":
+            # HDF5's fletcher32 checksum: a reader sees a flipped bit instead of taking it.
+            encoding.setdefault(name, {})["fletcher32"] = True
     if complex_vars:
         out = out.assign_coords({_COMPLEX_DIM: ["re", "im"]})
     gattrs = _encode_attrs(dict(ds.attrs), "dataset")
@@ -195,6 +198,9 @@ def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
         ) as f:
             raw = f.load()
     except Exception as exc:  # netCDF4 raises OSError, RuntimeError, ... for corrupt files
+        where = hdf5_checksum_failure(p)
+        if where is not None:
+            raise checksum_error(p, where) from exc
         raise FileFormatError(
             f"is not a readable NetCDF-4 file ({type(exc).__name__}: {exc}); write it with "
             "cummins.write_hydro",
