@@ -174,7 +174,7 @@ def _collect_warnings(con: _Console, *, drop: tuple[type[Warning], ...] = ()) ->
 
 
 #: Reader options: recorded in a run config's [input] table, since they change the data.
-READER_OPTIONS = ("format", "rho", "g", "ulen")
+READER_OPTIONS = ("format", "rho", "g", "ulen", "speed")
 
 
 def _reader_kwargs(args: argparse.Namespace, cfg: Mapping[str, Any] | None = None
@@ -1265,6 +1265,8 @@ def _reader_opts(p: argparse.ArgumentParser) -> None:
     g.add_argument("--rho", type=float, help="water density [kg/m^3] if the file lacks it")
     g.add_argument("--g", type=float, help="gravity [m/s^2] if the file lacks it")
     g.add_argument("--ulen", type=float, help="WAMIT length scale ULEN [m] if the file lacks it")
+    g.add_argument("--speed", type=float, metavar="U",
+                   help="forward speed [m/s] to read from an MSS file with several speeds")
 
 
 def _fit_opts(p: argparse.ArgumentParser) -> None:

@@ -151,3 +151,70 @@ def test_ulen_does_not_apply(data_dir: Path):
     with pytest.raises(FileFormatError, match="dimensional SI and have no length scale"):
         cummins.read_mss(p, ulen=2.0)
     assert cummins.read_mss(p, ulen=1.0).sizes["omega"] == 36
+
+
+# ---------------------------------------------------------------------------------------------
+# Forward speed (ShipX/VERES via veres2vessel: vessel.A, vessel.B are 6x6xNw xNspeed)
+
+
+def _speed_file(path, data_dir, speeds=(0.0, 2.5, 5.0), *, velocities=True):
+    """A forward-speed vessel made from the semisub's zero-speed struct: the data at speed k
+    are the zero-speed data times (1 + k), so each speed is recognisable."""
+    import scipy.io
+
+    vessel = scipy.io.loadmat(str(data_dir / "mss" / "semisub" / "semisub.mat"),
+                              simplify_cells=True)["vessel"]
+    n = len(speeds)
+    out = {k: vessel[k] for k in ("freqs", "C", "MRB", "main") if k in vessel}
+    out["A"] = np.stack([vessel["A"] * (1 + k) for k in range(n)], axis=3)
+    out["B"] = np.stack([vessel["B"] * (1 + k) for k in range(n)], axis=3)
+    if velocities:
+        out["velocities"] = np.asarray(speeds, dtype=float)
+    scipy.io.savemat(str(path), {"vessel": out})
+    return path
+
+
+def test_forward_speed_file_needs_a_speed(tmp_path, data_dir):
+    p = _speed_file(tmp_path / "s.mat", data_dir)
+    with pytest.raises(FileFormatError, match=r"3 forward speeds U = 0, 2\.5, 5 m/s.*speed=U"):
+        cummins.read_mss(p)
+    with pytest.raises(FileFormatError, match=r"no data at forward speed 1 m/s.*0, 2\.5, 5"):
+        cummins.read_mss(p, speed=1.0)
+
+
+@pytest.mark.filterwarnings("ignore::cummins.errors.HydroDataWarning")
+def test_forward_speed_is_picked_and_recorded(tmp_path, data_dir):
+    ref = cummins.read_mss(data_dir / "mss" / "semisub" / "semisub.mat")
+    p = _speed_file(tmp_path / "s.mat", data_dir)
+    for k, u in enumerate((0.0, 2.5, 5.0)):
+        ds = cummins.read_mss(p, speed=u)
+        assert ds.attrs["forward_speed"] == u
+        # the synthetic speed-k data are (1 + k) x the zero-speed data, exactly
+        np.testing.assert_array_equal(ds.added_mass.values, (1 + k) * ref.added_mass.values)
+        np.testing.assert_array_equal(ds.radiation_damping.values,
+                                      (1 + k) * ref.radiation_damping.values)
+    ds = cummins.read_hydro(p, speed=5.0)
+    assert ds.attrs["forward_speed"] == 5.0
+    assert ref.attrs["forward_speed"] == 0.0
+
+
+def test_forward_speed_file_without_velocities_is_refused(tmp_path, data_dir):
+    p = _speed_file(tmp_path / "s.mat", data_dir, velocities=False)
+    with pytest.raises(FileFormatError, match="no vessel.velocities"):
+        cummins.read_mss(p, speed=0.0)
+
+
+def test_speed_for_a_zero_speed_format_is_refused(data_dir):
+    with pytest.raises(FileFormatError, match="zero-speed data only"):
+        cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1", speed=2.0)
+
+
+def test_cli_speed_option(tmp_path, data_dir, capsys):
+    from cummins.cli import main
+
+    p = _speed_file(tmp_path / "s.mat", data_dir)
+    assert main(["inspect", str(p)]) == 3
+    assert "--speed U" in capsys.readouterr().err
+    assert main(["-q", "inspect", str(p), "--speed", "2.5"]) == 0
+    assert main(["-q", "inspect", str(p), "--speed", "1"]) == 3
+    assert "no data at forward speed 1 m/s" in capsys.readouterr().err

@@ -97,6 +97,7 @@ def read_hydro(
     rho: float | None = None,
     g: float | None = None,
     ulen: float | None = None,
+    speed: float | None = None,
 ) -> xr.Dataset:
     """Read hydrodynamic data from any supported format into the cummins data model.
 
@@ -111,6 +112,9 @@ def read_hydro(
     rho, g, ulen
         Water density [kg/m^3], gravity [m/s^2] and WAMIT length scale [m], for formats that
         do not store them (used only where the format needs them).
+    speed
+        Forward speed [m/s] to read from an MSS file with forward-speed data
+        (:func:`cummins.read_mss`); other formats hold zero-speed data only.
 
     Returns
     -------
@@ -129,6 +133,14 @@ def read_hydro(
         kwargs["g"] = g
     if ulen is not None:
         kwargs["ulen"] = ulen
+    if speed is not None:
+        if fmt != "mss":
+            raise FileFormatError(
+                f"speed={speed!r} applies to MSS files with forward-speed data; this {fmt} "
+                "file holds zero-speed data only: leave speed out",
+                path=path,
+            )
+        kwargs["speed"] = speed
     return reader(path, **kwargs)
 
 

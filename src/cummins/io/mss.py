@@ -99,6 +99,7 @@ def read_mss(
     rho: float | None = None,
     g: float | None = None,
     ulen: float | None = None,
+    speed: float | None = None,
 ) -> xr.Dataset:
     """Read an MSS ``vessel`` struct (.mat) into the cummins data model, in WAMIT axes.
 
@@ -114,6 +115,12 @@ def read_mss(
     ulen
         Not used: MSS data are dimensional SI. Accepted (as None or 1) so that
         :func:`cummins.read_hydro` can pass its options through.
+    speed
+        Forward speed U [m/s] to read from a file with forward-speed data (ShipX/VERES via
+        ``veres2vessel``: ``vessel.A`` and ``vessel.B`` of shape 6×6×Nω×Nspeed, speeds in
+        ``vessel.velocities``). It must be one of the file's speeds. Without it such a file is
+        refused with the list of its speeds, unless its only speed is 0. The speed read is
+        the attribute ``forward_speed`` [m/s] of the dataset.
 
     Returns
     -------
@@ -154,8 +161,15 @@ def read_mss(
     phases are conjugated. A file does not say which it follows, so the reader cannot convert
     it reliably. Read the WAMIT ``.3`` for excitation.
 
+    **Forward speed.** At a speed U > 0 the strip-theory A(ω) and B(ω) include the speed
+    terms (they are not symmetric: A_ij ≠ A_ji is expected, and the reciprocity warnings say
+    so). Cummins' equation with a radiation model fitted to them describes the vessel moving
+    at that one constant speed, in the frame that moves with it; it does not cover manoeuvring
+    (changing speed or heading), the speed dependence of the restoring or viscous terms, or
+    the encounter-frequency shift of the waves, which the user applies.
+
     **Other fields.** ``vessel.Bv`` (viscous damping), ``motionRAO`` and ``driftfrc`` are not
-    part of the data model and are ignored. Only zero forward speed is read. The struct does
+    part of the data model and are ignored. The struct does
     not record the water depth; ``water_depth`` is set to inf (deep water, as in all MSS
     examples).
     """
@@ -171,15 +185,12 @@ def read_mss(
     A = _field(vessel, "A", p, "added mass, 6x6xN")
     B = _field(vessel, "B", p, "potential damping, 6x6xN")
     nf = freqs.size
+    k_speed, forward_speed = _pick_speed(vessel, A, B, nf, speed, p)
     for name, M in (("A", A), ("B", B)):
         if M.ndim == 2 and nf == 1:
             M = M[:, :, None]
         if M.ndim == 4:
-            raise FileFormatError(
-                f"vessel.{name} has a 4th (forward-speed) dimension {M.shape}; only zero-speed "
-                "data are supported: keep A(:,:,:,1) in MATLAB and save again",
-                path=p,
-            )
+            M = M[:, :, :, k_speed]
         if M.shape != (6, 6, nf):
             raise FileFormatError(
                 f"vessel.{name} has shape {M.shape}; expected (6, 6, {nf}) for the {nf} entries "
@@ -235,6 +246,8 @@ def read_mss(
     C = None
     if "C" in vessel:
         Cm = _field(vessel, "C", p, "hydrostatic stiffness")
+        if Cm.ndim == 4 and Cm.shape[3] == _n_speeds(A):
+            Cm = Cm[:, :, :, k_speed]
         if Cm.ndim == 3 and Cm.shape[:2] == (6, 6):
             ref = Cm[:, :, -1]
             if np.abs(Cm - ref[:, :, None]).max() <= 1e-9 * max(np.abs(ref).max(), 1.0):
@@ -273,5 +286,56 @@ def read_mss(
         water_depth=np.inf,
         source_format="mss",
         source_file=str(p),
-        attrs={"mss_axes_converted": "T M T, T = diag(1,-1,-1,1,-1,-1)"},
+        attrs={"mss_axes_converted": "T M T, T = diag(1,-1,-1,1,-1,-1)",
+               "forward_speed": forward_speed},
     )
+
+
+def _n_speeds(M: np.ndarray) -> int:
+    return int(M.shape[3]) if M.ndim == 4 else 1
+
+
+def _pick_speed(vessel: dict[str, Any], A: np.ndarray, B: np.ndarray, nf: int,
+                speed: float | None, p: Path) -> tuple[int, float]:
+    """Index along the speed axis of ``vessel.A``/``B`` and the speed [m/s] it holds."""
+    n = _n_speeds(A)
+    if _n_speeds(B) != n:
+        raise FileFormatError(
+            f"vessel.A has shape {A.shape} and vessel.B {B.shape}: they must hold the same "
+            "forward speeds (6, 6, N, Nspeed)",
+            path=p,
+        )
+    if "velocities" in vessel:
+        vel = _field(vessel, "velocities", p, "forward speeds [m/s]").ravel()
+    elif A.ndim == 4:
+        raise FileFormatError(
+            f"vessel.A has a forward-speed dimension {A.shape} but the struct has no "
+            "vessel.velocities to say which speeds; add it (veres2vessel writes it)",
+            path=p,
+        )
+    else:
+        vel = np.zeros(1)
+    if vel.size != n:
+        raise FileFormatError(
+            f"vessel.velocities has {vel.size} speeds but vessel.A holds {n} (shape "
+            f"{A.shape}); the struct is inconsistent: re-run veres2vessel",
+            path=p,
+        )
+    listed = ", ".join(f"{v:g}" for v in vel)
+    if speed is None:
+        if n == 1 and vel[0] == 0.0:
+            return 0, 0.0
+        raise FileFormatError(
+            f"holds data at {n} forward speed{'s' if n > 1 else ''} U = {listed} m/s "
+            "(vessel.velocities); pick one with speed=U (command line: --speed U)",
+            path=p,
+        )
+    u = float(speed)
+    match = np.nonzero(np.abs(vel - u) <= 1e-9 * max(1.0, abs(u)))[0]
+    if match.size == 0:
+        raise FileFormatError(
+            f"has no data at forward speed {u:g} m/s; its speeds are U = {listed} m/s "
+            "(vessel.velocities)",
+            path=p,
+        )
+    return int(match[0]), float(vel[match[0]])
