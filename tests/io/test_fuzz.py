@@ -483,3 +483,39 @@ def test_unmutated_file_passes_its_own_check(reader: str, tmp_path: Path):
         warnings.simplefilter("ignore", CumminsWarning)
         ds = read(src)
     make(src)(ds)
+
+
+def _set_one(path: Path, fmt: str, value: float) -> None:
+    """Put ``value`` into one added-mass entry of a copy of a bundled file."""
+    if fmt == "bemio":
+        with h5py.File(path, "r+") as f:
+            f["body1/hydro_coeffs/added_mass/all"][2, 2, 5] = value
+    elif fmt == "mss":
+        vessel = scipy.io.loadmat(str(path), simplify_cells=True)["vessel"]
+        vessel["A"][2, 2, 5] = value
+        scipy.io.savemat(str(path), {"vessel": vessel})
+    else:
+        with xr.open_dataset(path) as f:
+            ds = f.load()
+        a = ds["added_mass"].values.copy()
+        a[5, 0, 0] = value
+        ds["added_mass"] = (ds["added_mass"].dims, a)
+        path.unlink()
+        ds.to_netcdf(path)
+
+
+@pytest.mark.parametrize(("fmt", "src", "read"), [
+    ("bemio", "bemio/rm3nemoh.h5", cummins.read_bemio),
+    ("mss", "mss/semisub/semisub.mat", cummins.read_mss),
+    ("capytaine", "capytaine/cylinder_heave_deep.nc", cummins.read_capytaine),
+])
+def test_value_beyond_the_physical_bound_is_refused(tmp_path: Path, fmt: str, src: str, read):
+    # 1e300 (normalised by rho in BEMIO: still ~1e303 SI) is no added mass of any structure
+    p = tmp_path / Path(src).name
+    shutil.copy(DATA / src, p)
+    _set_one(p, fmt, 1e300)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CumminsWarning)
+        with pytest.raises(FileFormatError, match=rf"{re.escape(str(p))}: added_mass = .*"
+                           r"beyond the physical bound"):
+            read(p)

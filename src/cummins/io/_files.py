@@ -15,6 +15,9 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from ..errors import (
     CumminsError,
@@ -31,6 +34,8 @@ __all__ = [
     "remove_stale_temporaries",
     "hdf5_checksum_failure",
     "checksum_error",
+    "refuse_unphysical",
+    "PHYSICAL_BOUND",
     "file_sha256",
     "data_error_names_file",
 ]
@@ -284,3 +289,42 @@ def checksum_error(path: str | Path, where: str) -> FileFormatError:
         "re-create it",
         path=path,
     )
+
+
+#: Largest magnitude taken as a physical value, in SI units (kg, kg m^2, N s/m, N/m, N ...).
+#: A 1 km barge's added mass is about 1e9 kg and its roll inertia about 1e16 kg m^2, so 1e20
+#: is far beyond any floating structure: larger values are damaged digits or an overflow.
+PHYSICAL_BOUND = 1e20
+
+_BOUNDED = ("added_mass", "radiation_damping", "added_mass_inf", "added_mass_zero",
+            "excitation_force", "hydrostatic_stiffness", "inertia_matrix")
+
+
+def refuse_unphysical(ds: Any, path: str | Path,
+                      where: dict[str, str | Path] | None = None) -> Any:
+    """Raise FileFormatError for a value beyond :data:`PHYSICAL_BOUND` in a read dataset.
+
+    ``where`` maps a variable to the file that holds it when a case has several files
+    (default: ``path``). Returns ``ds``.
+    """
+    for name in _BOUNDED:
+        if name not in ds:
+            continue
+        v = ds[name].values
+        bad = ~(np.abs(v) <= PHYSICAL_BOUND)
+        if not bad.any():
+            continue
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        var = ds[name]
+        labels = ", ".join(
+            f"{d} = {var[d].values[i]:.6g}" if var[d].values.dtype.kind == "f"
+            else f"{d} = {var[d].values[i]}"
+            for d, i in zip(var.dims, idx, strict=True) if d in var.coords
+        )
+        raise FileFormatError(
+            f"{name} = {complex(v[idx]) if np.iscomplexobj(v) else float(v[idx]):g} "
+            f"({labels}) in SI units, beyond the physical bound |x| <= {PHYSICAL_BOUND:g}; the "
+            "value is damaged or overflowed: re-export the file",
+            path=(where or {}).get(name, path),
+        )
+    return ds

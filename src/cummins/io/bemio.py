@@ -30,7 +30,7 @@ import xarray as xr
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS, is_rotation
 from ..errors import FileFormatError
 from ..hydro import build_hydro
-from ._files import HDF5_SIGNATURE, checksum_error, data_error_names_file
+from ._files import HDF5_SIGNATURE, checksum_error, data_error_names_file, refuse_unphysical
 
 __all__ = ["read_bemio"]
 
@@ -511,6 +511,7 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             source_format="bemio", source_file=str(p),
             attrs=attrs,
         )
+    refuse_unphysical(ds, p)
     if Ainf is not None and code != "WAMIT":
         ds["added_mass_inf_estimate"] = (
             (DIM_INFLUENCED, DIM_RADIATING),

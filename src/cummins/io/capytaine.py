@@ -26,7 +26,7 @@ import xarray as xr
 from ..conventions import DIM_DIRECTION, DIM_INFLUENCED, DIM_RADIATING
 from ..errors import FileFormatError
 from ..hydro import build_hydro
-from ._files import HDF5_SIGNATURE, data_error_names_file
+from ._files import HDF5_SIGNATURE, data_error_names_file, refuse_unphysical
 
 __all__ = ["read_capytaine", "FREQUENCY_DIMS"]
 
@@ -385,7 +385,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
         key = str(k) if str(k).startswith("capytaine") else f"capytaine_{k}"
         attrs[key] = v
     with data_error_names_file(p):
-        return build_hydro(
+        ds_out = build_hydro(
             w, A, B, dofs,
             excitation_force=X,
             wave_direction=beta,
@@ -395,3 +395,4 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
             source_format="capytaine", source_file=str(p),
             attrs=attrs,
         )
+    return refuse_unphysical(ds_out, p)

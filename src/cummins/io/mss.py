@@ -18,6 +18,7 @@ import xarray as xr
 from ..conventions import MSS_AXIS_SIGNS, RIGID_DOFS
 from ..errors import FileFormatError, HydroDataWarning
 from ..hydro import build_hydro
+from ._files import refuse_unphysical
 
 __all__ = ["read_mss", "MSS_INF_PLACEHOLDER"]
 
@@ -272,7 +273,7 @@ def read_mss(
             raise FileFormatError(f"vessel.MRB has shape {Mm.shape}; expected (6, 6)", path=p)
         M = Mm * TT + 0.0
 
-    return build_hydro(
+    ds = build_hydro(
         freqs[keep],
         A[keep],
         B[keep],
@@ -289,6 +290,7 @@ def read_mss(
         attrs={"mss_axes_converted": "T M T, T = diag(1,-1,-1,1,-1,-1)",
                "forward_speed": forward_speed},
     )
+    return refuse_unphysical(ds, p)
 
 
 def _n_speeds(M: np.ndarray) -> int:

@@ -40,7 +40,7 @@ import xarray as xr
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_RADIATING, RIGID_DOFS
 from ..errors import FileFormatError, HydroDataWarning
 from ..hydro import build_hydro
-from ._files import data_error_names_file
+from ._files import data_error_names_file, refuse_unphysical
 
 __all__ = ["read_nemoh"]
 
@@ -736,6 +736,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
             source_format="nemoh", source_file=str(folder),
             attrs=attrs,
         )
+    refuse_unphysical(ds, folder, {"added_mass": rad_path, "radiation_damping": rad_path})
     if a_inf_est is not None:
         ds["added_mass_inf_estimate"] = (
             (DIM_INFLUENCED, DIM_RADIATING),

@@ -36,6 +36,7 @@ import xarray as xr
 from ..conventions import dof_names
 from ..errors import FileFormatError
 from ..hydro import build_hydro
+from ._files import PHYSICAL_BOUND
 
 __all__ = ["read_wamit"]
 
@@ -112,11 +113,6 @@ _FORTRAN_D = re.compile(r"(?<=[0-9.])[dD](?=[-+]?[0-9])")
 #: A word of a header or title line: two letters in a row, or no digit at all. A damaged
 #: number such as ``1.3O8480E+04`` is neither, so the line holding it is not a header.
 _WORD = re.compile(r"[A-Za-z]{2}|^[^0-9]+$")
-
-#: Largest magnitude taken as a physical value, in SI units (kg, kg m^2, N/m, N, ...). A
-#: 1 km barge's added mass is about 1e9 kg and its roll inertia about 1e16 kg m^2, so 1e20 is
-#: far beyond any floating structure; values above it are damaged digits (or an overflow).
-PHYSICAL_BOUND = 1e20
 
 #: Largest number of modes read (100 six-DOF bodies): a guard on the arrays' size before
 #: they are allocated, so that a damaged mode index cannot ask for gigabytes.
