@@ -155,7 +155,7 @@ def write_cummins_hydro(ds: xr.Dataset, path: str | Path, *, overwrite: bool = F
         if data.dtype.kind == "f":
             # No fill value: every float is stored and read back as it is (no NaN masking).
             encoding[name] = {"_FillValue": None}
-        if data.ndim and data.dtype.kind in "fiu":
+        if data.ndim and data.dtype.kind in "biuf":
             # HDF5's fletcher32 checksum: a reader sees a flipped bit instead of taking it.
             encoding.setdefault(name, {})["fletcher32"] = True
     if complex_vars:
