@@ -74,7 +74,7 @@ def remove_stale_temporaries(target: str | Path) -> list[Path]:
     parent = target.parent if str(target.parent) else Path(".")
     own = re.compile(_TMP_RE.format(name=re.escape(target.name)))
     legacy = re.compile(rf"\.{re.escape(target.name)}\.[A-Za-z0-9_]{{8}}(\.[A-Za-z0-9]+)?")
-    removed = []
+    removed: list[Path] = []
     now = time.time()
     try:
         entries = list(os.scandir(parent))

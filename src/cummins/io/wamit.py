@@ -152,9 +152,9 @@ def _parse_table(path: Path, text: str, widths: tuple[int, ...], layout: str) ->
     start = 0
     while start < len(tokens) and not _is_number_line(tokens[start]):
         if tokens[start] and not _is_header_line(tokens[start]):
-            bad = next(t for t in tokens[start] if not _is_number_line([t]))
+            damaged = next(t for t in tokens[start] if not _is_number_line([t]))
             raise FileFormatError(
-                f"text {bad!r} where a number was expected (line layout '{layout}'); a "
+                f"text {damaged!r} where a number was expected (line layout '{layout}'); a "
                 "header line has words, this looks like a damaged number: fix the line or "
                 "re-export the file",
                 path=path,
