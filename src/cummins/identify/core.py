@@ -740,8 +740,11 @@ SCREEN_POINTS = 400
 #: Grid points (besides the data) of :func:`refine_passive`, evaluated ~100 times per refinement.
 REFINE_POINTS = 120
 #: Trust-region iterations of :func:`refine_passive` (each one Jacobian of n + 1 residuals), and
-#: the relative forward-difference step of that Jacobian
-REFINE_ITERATIONS = 10
+#: the relative forward-difference step of that Jacobian. A short polish, not a minimisation:
+#: the passive refit is non-convex and its outcome still moves with the budget (MIMO worst
+#: ratios barge/FPSO x1.045/x1.030 at 5, x1.096/x1.53 at 10, x1.15/x1.06 at 20), so the budget
+#: is fixed here rather than left to a solver's defaults.
+REFINE_ITERATIONS = 5
 REFINE_STEP = 1e-6
 #: Relative margin (× max|K|) kept at the screening points (as in the exact enforcement).
 SCREEN_MARGIN = 1e-7
