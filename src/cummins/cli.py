@@ -926,7 +926,7 @@ def cmd_export(args: argparse.Namespace, con: _Console) -> int:
             dofs = None
             if args.dofs:
                 dofs = [_parse_dof(d, fit.dofs) for d in args.dofs]
-            _api("write_hydrodyn_ss")(fit, out, dofs=dofs, overwrite=args.force)
+            _api("write_hydrodyn_ss")(fit, out, dofs=dofs, dt=args.dt, overwrite=args.force)
         elif to == "bemio":
             writer = _api("write_bemio_h5")
             writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
@@ -1393,7 +1393,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", metavar="FILE",
                    help="hydrodynamic data for bemio/mss (default: as recorded in the model)")
     p.add_argument("--dofs", nargs="+", metavar="DOF",
-                   help="hydrodyn: DOFs to enable (names or 1-based indices; default all)")
+                   help="hydrodyn: DOFs to model, the others written as zero (names or 1-based "
+                        "indices; default all)")
+    p.add_argument("--dt", type=float, default=0.05, metavar="S",
+                   help="hydrodyn: the RdtnDT [s] HydroDyn will run the file at; the export "
+                        "refuses a model its integrator cannot integrate at that step "
+                        "(default 0.05)")
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     _reader_opts(p)

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from cummins.errors import CumminsWarning, FileFormatError, ModelError
-from cummins.io.hydrodyn import read_hydrodyn_ss, write_hydrodyn_ss
+from cummins.io.hydrodyn import abm4_max_step, read_hydrodyn_ss, write_hydrodyn_ss
+from cummins.models import RadiationFit
 
-from . import assemble, known_fit, read_quietly, real_fit, transfer
+from . import assemble, known_coupling, known_fit, read_quietly, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 W = np.logspace(-2, 2, 200)
@@ -74,15 +75,16 @@ def test_layout_follows_ss_rad_init(fit, tmp_path):
         assert np.all(A[blk][:, outside] == 0)
 
 
-def test_disabled_dofs_drop_whole_blocks(fit, tmp_path):
+def test_dof_subset_is_zero_rows_with_flags_one(fit, tmp_path):
+    # OpenFAST enables every DOF and aborts on a flag 0 (client README): a subset is written
+    # as zero B columns / C rows with no states, every flag 1, and with no warning.
     model = assemble(fit)
-    with pytest.warns(CumminsWarning, match="flagged 0"):
-        path = write_hydrodyn_ss(model, tmp_path / "s.ss", dofs=["Surge", "Heave", "Pitch"])
-    with pytest.warns(CumminsWarning):
-        path2 = write_hydrodyn_ss(model, tmp_path / "t.ss", dofs=[1, 0, 1, 0, 1, 0])
+    path = write_hydrodyn_ss(model, tmp_path / "s.ss", dofs=["Surge", "Heave", "Pitch"])
+    path2 = write_hydrodyn_ss(model, tmp_path / "t.ss", dofs=[1, 0, 1, 0, 1, 0])
     assert path.read_text().splitlines()[1:] == path2.read_text().splitlines()[1:]
+    assert path.read_text().splitlines()[1].split()[:6] == ["1"] * 6
     back = read_hydrodyn_ss(path)
-    assert back.info["enabled"] == [True, False, True, False, True, False]
+    assert back.info["enabled"] == [True] * 6
     full = write_hydrodyn_ss(model, tmp_path / "full.ss")
     per_full = read_hydrodyn_ss(full).info["states_per_dof"]
     per = back.info["states_per_dof"]
@@ -102,7 +104,9 @@ def test_multibody_and_missing_dofs(tmp_path):
                     np.array([1e5, 1e5]), seed=3)
     path = write_hydrodyn_ss(assemble(fit), tmp_path / "two.ss")
     lines = path.read_text().splitlines()
-    assert lines[1].split()[:12] == ["0", "0", "1", "0", "0", "0"] * 2
+    # DOFs the model does not have: flag 1, no states, zero B column and C row
+    assert lines[1].split()[:12] == ["1"] * 12
+    assert lines[3].split()[:12] == ["0", "0", "8", "0", "0", "0"] * 2  # K11+K21, K12+K22
     back = read_hydrodyn_ss(path)
     assert back.dofs[2] == "body1__Heave" and back.dofs[8] == "body2__Heave"
     H = back.frequency_response(W)[:, [2, 8]][:, :, [2, 8]]
@@ -118,17 +122,14 @@ def test_reader_rejects_what_hydrodyn_rejects(fit, tmp_path):
     lines = text.splitlines()
     bad = tmp_path / "bad.ss"
 
-    bad.write_text(text + "\n")  # a blank last line is a record to HydroDyn
-    with pytest.raises(FileFormatError, match=r"expected \d+ = 4 \+ 2") as e:
-        read_hydrodyn_ss(bad)
-    assert e.value.line == len(lines) + 1
-
+    # A short row: list-directed input takes the missing value from the next line, every
+    # later row shifts, and the file runs out of values (HydroDyn: read error).
     short = lines.copy()
     short[7] = " ".join(short[7].split()[:-1])
     bad.write_text("\n".join(short) + "\n")
-    with pytest.raises(FileFormatError, match="row 4 of A has .* expected") as e:
+    with pytest.raises(FileFormatError, match="the file ends while reading row") as e:
         read_hydrodyn_ss(bad)
-    assert e.value.line == 8
+    assert e.value.line == len(lines)
 
     wrong = lines.copy()
     wrong[3] = "1 " + wrong[3]
@@ -137,30 +138,68 @@ def test_reader_rejects_what_hydrodyn_rejects(fit, tmp_path):
         read_hydrodyn_ss(bad)
     assert e.value.line == 4
 
-    flag = lines.copy()
-    flag[1] = "2" + flag[1][1:]
-    bad.write_text("\n".join(flag) + "\n")
-    with pytest.raises(FileFormatError, match="0 or 1") as e:
-        read_hydrodyn_ss(bad)
-    assert e.value.line == 2
+    for flag in ("2", "0"):  # 0: OpenFAST enables every DOF and aborts on a flag 0
+        bad_flag = lines.copy()
+        bad_flag[1] = flag + bad_flag[1][1:]
+        bad.write_text("\n".join(bad_flag) + "\n")
+        with pytest.raises(FileFormatError, match="flags must all be 1") as e:
+            read_hydrodyn_ss(bad)
+        assert e.value.line == 2
 
-    nan = lines.copy()
-    nan[4] = "x" + nan[4][1:]
-    bad.write_text("\n".join(nan) + "\n")
-    with pytest.raises(FileFormatError, match="not a number") as e:
+    for junk in ("x", "1.0e", "1..0"):
+        nan = lines.copy()
+        nan[4] = junk + " " + nan[4]
+        bad.write_text("\n".join(nan) + "\n")
+        with pytest.raises(FileFormatError, match="not a number") as e:
+            read_hydrodyn_ss(bad)
+        assert e.value.line == 5
+
+    big = lines.copy()
+    big[4] = "1.0+999 " + big[4]
+    bad.write_text("\n".join(big) + "\n")
+    with pytest.raises(FileFormatError, match="overflows") as e:
         read_hydrodyn_ss(bad)
     assert e.value.line == 5
 
 
-def test_reader_accepts_fortran_conventions(fit, tmp_path):
-    # SS_Fitting writes CRLF, D exponents are legal Fortran input, commas separate values.
+def test_reader_reads_what_hydrodyn_reads(fit, tmp_path):
+    # Fortran list-directed input (HydroDyn's ReadAry): CRLF, D exponents, commas, an
+    # exponent without its letter, repeat counts, an extra value at the end of a row, '/'
+    # ending a row early (the rest 0), and a row wrapped onto two lines.
     text = _good_file(fit, tmp_path)
+    ref = read_hydrodyn_ss(tmp_path / "g.ss")
     lines = text.splitlines()
+    N = ref.n_states
     lines[4] = lines[4].replace("e", "D").replace(" ", ", ")
+    row = ref.A[1].copy()
+    row[0] = 1.0e5
+    lines[5] = " ".join(["1.0+05"] + [repr(float(v)) for v in row[1:]]) + " 7.0 extra text"
+    lines[6] = f"{N}*0.0"
+    lines[7] = "0.0 /"
+    # B row 1 wrapped onto two lines (one record more in HydroDyn's count)
+    b1 = lines[4 + N].split()
+    lines[4 + N : 5 + N] = [" ".join(b1[:2]), " ".join(b1[2:])]
     p = tmp_path / "f.ss"
     p.write_bytes(("\r\n".join(lines) + "\r\n").encode())
-    ref = tmp_path / "g.ss"
-    assert np.array_equal(read_hydrodyn_ss(p).A, read_hydrodyn_ss(ref).A)
+    with pytest.warns(CumminsWarning, match="Severe"):
+        got = read_hydrodyn_ss(p)
+    expect = ref.A.copy()
+    expect[1] = row
+    expect[2] = 0.0
+    expect[3] = 0.0
+    assert np.array_equal(got.A, expect)
+    assert np.array_equal(got.B, ref.B) and np.array_equal(got.C, ref.C)
+
+
+def test_reader_warns_on_trailing_blank_line(fit, tmp_path):
+    # HydroDyn counts a blank last line as a record and prints a Severe message, then reads
+    # the same values (client README): a warning, and the same matrices.
+    text = _good_file(fit, tmp_path)
+    p = tmp_path / "blank.ss"
+    p.write_text(text + "\n")
+    with pytest.warns(CumminsWarning, match="Severe"):
+        got = read_hydrodyn_ss(p)
+    assert np.array_equal(got.A, read_hydrodyn_ss(tmp_path / "g.ss").A)
 
 
 def test_never_overwrites_and_leaves_nothing_on_failure(fit, tmp_path):
@@ -175,3 +214,119 @@ def test_never_overwrites_and_leaves_nothing_on_failure(fit, tmp_path):
     with pytest.raises(ModelError, match="not a rigid-body DOF"):
         write_hydrodyn_ss(assemble(bad), tmp_path / "x.ss")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.ss"]
+
+
+# ----------------------------------------------------------------------------- HydroDyn's step
+
+
+def _hydrodyn_abm4(lam: complex, h: float, steps: int) -> np.ndarray:
+    """|x_n| of HydroDyn's SS_Rad_ABM4 on ẋ = λx, x0 = 1, written from its update formulas.
+
+    Steps 0..2 are RK4 (SS_Rad_AB4 falls back to RK4 for n <= 2 and ABM4 keeps the
+    predictor then); later steps predict with AB4 and correct with AM4 (9, 19, −5, 1)/24, the
+    derivative history holding f at the corrected states.
+    """
+    f = lambda x: lam * x  # noqa: E731
+    x = 1.0 + 0j
+    hist = []  # f(x_n), f(x_n-1), ...
+    out = np.empty(steps)
+    for n in range(steps):
+        hist.insert(0, f(x))
+        del hist[4:]
+        if n <= 2:
+            k1 = f(x)
+            k2 = f(x + h / 2 * k1)
+            k3 = f(x + h / 2 * k2)
+            k4 = f(x + h * k3)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        else:
+            xp = x + h / 24 * (55 * hist[0] - 59 * hist[1] + 37 * hist[2] - 9 * hist[3])
+            x = x + h / 24 * (9 * f(xp) + 19 * hist[0] - 5 * hist[1] + hist[2])
+        out[n] = abs(x)
+    return out
+
+
+@pytest.mark.parametrize("zeta", [1.0, 0.5, 0.1, 0.004])
+def test_abm4_max_step_is_hydrodyn_stability_limit(zeta):
+    # The bound from the characteristic polynomial against HydroDyn's recurrence itself:
+    # 1 % below h* the state decays, 1 % above it grows (zeta = 0.004 is the case where the
+    # ray leaves and re-enters the region, found by the grid scan).
+    w0 = 3.0
+    lam = w0 * complex(-zeta, np.sqrt(max(1 - zeta**2, 0.0)))
+    h = float(abm4_max_step(lam))
+    assert h > 0
+    below = _hydrodyn_abm4(lam, 0.99 * h, 40000)
+    above = _hydrodyn_abm4(lam, 1.01 * h, 40000)
+    assert below[-1] < below[:100].max() and np.all(np.isfinite(below))
+    assert above[-1] > 2 * above[:100].max()  # grows (slowly: 1 % past the bound)
+    if zeta == 1.0:
+        # real axis: |λ| h* = 1.285 (the interval (-1.28, 0) of ABM4 in PECE mode)
+        assert abs(h * w0 - 1.285) < 2e-3
+
+
+def test_abm4_max_step_edge_cases():
+    h = abm4_max_step(np.array([[-1.0, 0.0], [1.0 + 1j, -2.0]]))
+    assert h.shape == (2, 2)
+    assert h[0, 1] == 0.0 and h[1, 0] == 0.0  # not in the open left half-plane
+    assert h[1, 1] == pytest.approx(h[0, 0] / 2, rel=1e-9)  # h* scales as 1/|λ|
+
+
+def _fast_fit(w_fast):
+    """Heave–Heave K̂ with a slow mode and a critically damped mode at w_fast rad/s."""
+    c = known_coupling("Heave", "Heave", [(1e5, 0.6, 0.4), (2e3, w_fast, 1.0)])
+    return RadiationFit(couplings={("Heave", "Heave"): c}, dofs=("Heave",),
+                        added_mass_inf=np.eye(1), symmetric=True)
+
+
+def test_writer_refuses_a_pole_hydrodyn_cannot_integrate(tmp_path):
+    # The IEA semi's export that HydroDyn turned into NaN had a pole at -7.6e5 rad/s.
+    fit = _fast_fit(7.6e5)
+    out = tmp_path / "fast.ss"
+    with pytest.raises(ModelError, match=r"RdtnDT = 0\.05 s") as e:
+        write_hydrodyn_ss(fit, out)  # the default step is checked without being asked
+    msg = str(e.value)
+    h_safe = float(abm4_max_step(-7.6e5))
+    assert "K_Heave,Heave" in msg and "-7.6e+05" in msg
+    assert f"largest safe step is {h_safe:.3g} s" in msg.replace("1.69e-06", f"{h_safe:.3g}")
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    # at the step the message names, it is written and reads back
+    safe = float(msg.split("largest safe step is ")[1].split(" s")[0])
+    assert 0.99 * h_safe <= safe <= h_safe
+    write_hydrodyn_ss(fit, out, dt=safe)
+    assert "RdtnDT <= " in out.read_text().splitlines()[0]
+    with pytest.raises(ModelError, match="positive"):
+        write_hydrodyn_ss(fit, tmp_path / "x.ss", dt=0.0)
+
+
+def test_real_fit_passes_the_default_step(fit, tmp_path):
+    # the bundled semisub's default fit is integrable at RdtnDT = 0.05 s, with margin
+    poles = np.linalg.eigvals(assemble(fit).A)
+    assert abm4_max_step(poles).min() > 0.1
+    write_hydrodyn_ss(fit, tmp_path / "s.ss")
+    # ... and refused at a step beyond its fastest pole's limit
+    with pytest.raises(ModelError, match="largest safe step"):
+        write_hydrodyn_ss(fit, tmp_path / "t.ss", dt=1.0)
+
+
+def test_cli_export_checks_the_step(tmp_path):
+    import contextlib
+    import io
+
+    from cummins import write_model
+    from cummins.cli import main
+
+    def run(argv):
+        o, e = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
+            code = main([str(a) for a in argv])
+        return code, o.getvalue(), e.getvalue()
+
+    write_model(_fast_fit(7.6e5), tmp_path / "fast.nc")
+    out = tmp_path / "fast.ss"
+    code, _, err = run(["export", tmp_path / "fast.nc", "--to", "hydrodyn", "-o", out])
+    assert code != 0 and "K_Heave,Heave" in err and "largest safe step" in err
+    assert "Traceback" not in err and not out.exists()
+    code, _, err = run(["export", tmp_path / "fast.nc", "--to", "hydrodyn", "-o", out,
+                        "--dt", "1e-6"])
+    assert code == 0, err
+    assert read_hydrodyn_ss(out).n_states == 4

@@ -6,20 +6,29 @@ Layout, as HydroDyn's ``SS_Rad_Init`` (``modules/hydrodyn/src/SS_Radiation.f90``
 line   content
 ====== ============================================================================
 1      header (any text; ``ReadCom``)
-2      6·NBody integers 0/1: the DOFs the file models (``ReadAry``, list-directed, so
-       text after the numbers is ignored)
+2      6·NBody integers 0/1: the DOFs the file models (``ReadAry``)
 3      N, the total number of states (``ReadVar``)
 4      6·NBody integers: states per DOF, summing to N
 5…     N rows of A (N values each), N rows of B (6·NBody values each), 6·NBody rows of
        C (N values each); B and C always span all 6·NBody DOFs
 ====== ============================================================================
 
-HydroDyn counts every line after line 4 and requires ``(lines − 6·NBody) / 2 = N`` (integer
-division, with the header counted), and ``N = Σ states per DOF``; a blank line at the end
-therefore breaks the file. The model is ``ẋ = A x + B q̇`` and the radiation force is added to
-the body loads as ``F_rad = C x`` (``WAMIT_CalcOutput``: ``m%F_Rdtn = m%SS_Rdtn_y%y``), so C
-carries the minus sign relative to cummins' fluid-memory force μ = C_cummins x (F_rad = −μ).
-Values are SI (N, N m, m/s, rad/s); q̇ is the body velocity in the WAMIT axes.
+Every row is one Fortran list-directed ``READ`` of a known number of values: values are
+separated by blanks or commas, a row may wrap onto the following lines, whatever follows the
+last value on its line is ignored, ``r*v`` repeats v r times, ``1.0+05`` and ``1.0D+05`` are
+10⁵, and ``/`` (or an empty field between commas) ends the row early, leaving the remaining
+values at the zero of the freshly allocated matrix.
+
+Before reading the values HydroDyn also counts the lines after line 4 and checks
+``(1 + lines − 6·NBody) / 2 = N`` (integer division) and ``N = Σ states per DOF``. Both
+failures are reported as ``Severe`` errors and the run goes on: a wrapped row or a trailing
+blank line only adds a spurious message (the values read are the same), but a states-per-DOF
+line that does not add up leaves the matrices misread.
+
+The model is ``ẋ = A x + B q̇`` and the radiation force is added to the body loads as
+``F_rad = C x`` (``WAMIT_CalcOutput``: ``m%F_Rdtn = m%SS_Rdtn_y%y``), so C carries the minus
+sign relative to cummins' fluid-memory force μ = C_cummins x (F_rad = −μ). Values are SI (N,
+N m, m/s, rad/s); q̇ is the body velocity in the WAMIT axes.
 
 States come in contiguous blocks per DOF, in DOF order; the block of DOF j holds the states
 driven by the velocity of DOF j (the couplings K̂_ij for all i), which is what HydroDyn uses
@@ -27,11 +36,19 @@ the states-per-DOF line for when it removes disabled DOFs.
 
 Notes
 -----
-- OpenFAST's WAMIT module enables all 6·NBody DOFs (``SS_Rdtn_InitInp%enabledDOFs = 1``) and
-  reports an error for a DOF enabled there but flagged 0 in the file. A file with disabled DOFs
-  (``dofs=`` here) is therefore only useful to tools that honour the flags; the writer warns.
-- HydroDyn stores the matrices in ``ReKi`` (single precision in default builds), so the
-  realisation should be well scaled; cummins' modal realisations are.
+- OpenFAST's WAMIT module enables all 6·NBody DOFs (``SS_Rdtn_InitInp%enabledDOFs = 1``). A
+  file flagging a DOF 0 gets a Severe error and then sizes its matrices by the sum of the
+  flags while reading 6·NBody columns: the driver writes past an array and aborts. This
+  writer therefore flags every DOF 1 and writes a DOF left out (``dofs=``, or one the model
+  does not have) as a zero B column, a zero C row and no states; the reader refuses a flag 0.
+- HydroDyn integrates the states with its explicit fourth-order Adams–Bashforth–Moulton
+  predictor–corrector at the step ``RdtnDT`` (:func:`abm4_max_step`). A pole outside that
+  method's stability region makes the states grow without bound: the output turns to NaN
+  within seconds and the driver still exits 0. The writer checks every pole at the step it
+  is given (0.05 s unless told otherwise) and refuses a model HydroDyn cannot integrate.
+- The matrices are stored in ``ReKi``: double precision in OpenFAST's default build
+  (``DOUBLE_PRECISION=ON``), single precision in a build configured without it, where a
+  badly scaled realisation loses digits; cummins' modal realisations are well scaled.
 """
 
 from __future__ import annotations
@@ -49,9 +66,199 @@ from ..errors import CumminsWarning, FileFormatError, ModelError
 from ..models import RadiationModel
 from ._files import atomic_output
 
-__all__ = ["write_hydrodyn_ss", "read_hydrodyn_ss"]
+__all__ = ["write_hydrodyn_ss", "read_hydrodyn_ss", "abm4_max_step", "DEFAULT_RDTN_DT"]
 
-_FORTRAN_SEP = re.compile(r"[\s,]+")
+#: HydroDyn's radiation time step ``RdtnDT`` assumed when none is given [s] (the value of
+#: OpenFAST's example decks and the upper end of the range its input file recommends).
+DEFAULT_RDTN_DT = 0.05
+
+# HydroDyn's SS_Rad_ABM4 (PECE): predictor AB4, x* = x_n + h/24 (55 f_n − 59 f_n−1 + 37 f_n−2
+# − 9 f_n−3); corrector x_n+1 = x_n + h/24 (9 f(x*) + 19 f_n − 5 f_n−1 + f_n−2); f_n is
+# re-evaluated at the corrected x_n at the start of the next step.
+_AB4 = np.array([55.0, -59.0, 37.0, -9.0]) / 24.0
+_AM4 = np.array([9.0, 19.0, -5.0, 1.0]) / 24.0
+# |z| = |λ| h beyond which no ray of the stability region reaches (the real-axis bound 1.285
+# is its farthest point); the scan for the first exit stops there.
+_ABM4_REACH = 1.5
+_ABM4_GRID = np.linspace(_ABM4_REACH / 1500, _ABM4_REACH, 1500)
+# Damping ratio above which the stable part of every ray from 0 is a single segment.
+_STAR_DAMPING = 0.02
+
+
+# --------------------------------------------------------------------------------------------
+# HydroDyn's integrator
+
+
+def _abm4_growth(z: np.ndarray) -> np.ndarray:
+    """Largest |root| of HydroDyn's ABM4 (PECE) step applied to ẋ = λx, z = λh (any shape).
+
+    With f = λx the step is x_n+1 = x_n + z (a₀ x* + a₁ x_n + a₂ x_n−1 + a₃ x_n−2),
+    x* = x_n + z Σ b_k x_n−k, so x_n ∝ ζⁿ solves
+    ζ⁴ − (1 + z(a₀+a₁) + z²a₀b₀) ζ³ − (z a₂ + z²a₀b₁) ζ² − (z a₃ + z²a₀b₂) ζ − z²a₀b₃ = 0.
+    """
+    z = np.asarray(z, dtype=complex)
+    a, b = _AM4, _AB4
+    z2 = z * z * a[0]
+    coef = np.stack(
+        [
+            1.0 + z * (a[0] + a[1]) + z2 * b[0],
+            z * a[2] + z2 * b[1],
+            z * a[3] + z2 * b[2],
+            z2 * b[3],
+        ],
+        axis=-1,
+    )
+    comp = np.zeros(z.shape + (4, 4), dtype=complex)
+    comp[..., 0, :] = coef  # companion matrix of ζ⁴ − Σ coef_k ζ^(3−k)
+    comp[..., 1, 0] = comp[..., 2, 1] = comp[..., 3, 2] = 1.0
+    return np.abs(np.linalg.eigvals(comp)).max(axis=-1)
+
+
+def abm4_max_step(poles: Any) -> np.ndarray:
+    """Largest step HydroDyn's ABM4 integrator takes on each pole without growing [s].
+
+    Parameters
+    ----------
+    poles
+        Continuous-time poles λ [rad/s] (any shape).
+
+    Returns
+    -------
+    numpy.ndarray
+        For each pole the step h* such that every step 0 < h < h* keeps λh inside the
+        stability region of HydroDyn's fourth-order Adams–Bashforth–Moulton
+        predictor–corrector (``SS_Rad_ABM4``: AB4 predictor, 4th-order Adams–Moulton
+        corrector, derivative re-evaluated at the corrected state); 0 for a pole with
+        Re λ ≥ 0, which no step integrates.
+
+    Notes
+    -----
+    On ẋ = λx the step is a linear four-term recurrence whose characteristic polynomial
+    (:func:`_abm4_growth`) has coefficients quadratic in z = λh; the step is stable while its
+    roots lie inside the unit circle. Along the negative real axis this holds for
+    −1.285 < z < 0; along a ray at angle θ from the negative real axis the bound is
+    |z| ≈ 0.93 at θ = 45° (damping ratio 0.71), 0.90 at 60° (0.5), 0.91 at 84° (0.1) and falls
+    to 0 as the pole nears the imaginary axis. h* = |z*|/|λ| with |z*| the first exit of the
+    ray. For damping ratios ≥ 0.02 the stable part of each ray is one segment from 0 (checked
+    on a grid of 16 000 points for every direction), found by bisection; closer to the axis
+    (below a damping ratio of about 0.01 the ray leaves, re-enters and leaves again) the ray
+    is scanned on a grid of 1500 points of |z| up to 1.5, beyond any point of the region,
+    then bisected. The first steps, which HydroDyn takes with RK4, have a larger region and
+    do not limit h.
+    """
+    lam = np.asarray(poles, dtype=complex)
+    out = np.zeros(lam.shape)
+    flat = lam.ravel()
+    res = out.reshape(-1)
+    ok = (flat.real < 0.0) & np.isfinite(flat)
+    if not ok.any():
+        return out
+    mag = np.abs(flat[ok])
+    unit = flat[ok] / mag
+    lo = np.zeros(unit.size)
+    hi = np.full(unit.size, _ABM4_REACH)
+    near_axis = -unit.real < _STAR_DAMPING
+    if near_axis.any():
+        grid = _ABM4_GRID
+        grow = _abm4_growth(grid[:, None] * unit[near_axis][None, :]) >= 1.0
+        first = np.where(grow.any(axis=0), grow.argmax(axis=0), grid.size)
+        lo[near_axis] = np.where(first > 0, grid[np.maximum(first - 1, 0)], 0.0)
+        hi[near_axis] = np.where(first < grid.size, grid[np.minimum(first, grid.size - 1)],
+                                 _ABM4_REACH)
+    for _ in range(45):
+        mid = 0.5 * (lo + hi)
+        bad = _abm4_growth(mid * unit) >= 1.0
+        hi = np.where(bad, mid, hi)
+        lo = np.where(bad, lo, mid)
+    res[ok] = lo / mag
+    return out
+
+
+def _abm4_stable_at(poles: np.ndarray, dt: float) -> np.ndarray:
+    """Whether HydroDyn's ABM4 integrates each pole at the step dt (and at every smaller one)."""
+    lam = np.asarray(poles, dtype=complex).ravel()
+    good = (lam.real < 0.0) & np.isfinite(lam)
+    star = good & (-lam.real >= _STAR_DAMPING * np.abs(lam))
+    out = np.zeros(lam.size, dtype=bool)
+    if star.any():  # stable part of the ray is one segment from 0: the end point decides
+        out[star] = _abm4_growth(dt * lam[star]) < 1.0
+    rest = good & ~star
+    if rest.any():
+        out[rest] = abm4_max_step(lam[rest]) >= dt
+    return out
+
+
+def _coupling_units(rad: RadiationModel) -> list[tuple[str, np.ndarray]]:
+    """(label, poles) of each coupling realised in ``rad`` (or each block of states)."""
+    units: list[tuple[str, np.ndarray]] = []
+    seen: dict[tuple[int, int], int] = {}
+    for (i, j), (s0, s1) in dict(rad.blocks).items():
+        if s1 <= s0:
+            continue
+        if (s0, s1) in seen:  # one range realising K̂_ij and K̂_ji (reciprocity)
+            label, poles = units[seen[(s0, s1)]]
+            units[seen[(s0, s1)]] = (f"{label} = K_{i},{j}", poles)
+            continue
+        seen[(s0, s1)] = len(units)
+        units.append((f"K_{i},{j}", np.linalg.eigvals(rad.A[s0:s1, s0:s1])))
+    covered = np.zeros(rad.n_states, dtype=bool)
+    for s0, s1 in seen:
+        covered[s0:s1] = True
+    rest = np.flatnonzero(~covered)
+    if rest.size:
+        import scipy.sparse.csgraph as csgraph
+
+        sub = rad.A[np.ix_(rest, rest)] != 0.0
+        _, labels = csgraph.connected_components(sub, directed=True, connection="weak")
+        for lab in np.unique(labels):
+            idx = rest[labels == lab]
+            drivers = sorted({rad.dofs[d] for d in rad.state_dof[idx]})
+            outs = [rad.dofs[k] for k in np.flatnonzero(np.any(rad.C[:, idx] != 0.0, axis=1))]
+            label = (f"states {idx[0]}..{idx[-1]} (driven by {', '.join(drivers)}; output to "
+                     f"{', '.join(outs) or 'no DOF'})")
+            units.append((label, np.linalg.eigvals(rad.A[np.ix_(idx, idx)])))
+    return units
+
+
+def _check_integrable(rad: RadiationModel, dt: float, path: Path) -> None:
+    """Refuse a model with a pole that HydroDyn's ABM4 cannot integrate at RdtnDT = dt."""
+    units = [(label, poles) for label, poles in _coupling_units(rad) if poles.size]
+    if not units:
+        return
+    if _abm4_stable_at(np.concatenate([p for _, p in units]), dt).all():
+        return
+    worst: list[tuple[float, str, complex]] = []
+    for label, poles in units:
+        h = abm4_max_step(poles)
+        k = int(np.argmin(h))
+        worst.append((float(h[k]), label, complex(poles[k])))
+    h_all = min(w[0] for w in worst)
+    failing = sorted(w for w in worst if w[0] < dt) or [min(worst)]
+    h_safe = _round_down(h_all)
+    lines = []
+    for h, label, lam in failing[:3]:
+        lam_s = f"{lam.real:.4g}" + (f"{lam.imag:+.4g}j" if lam.imag else "")
+        why = ("is not in the left half-plane, so no step integrates it" if h == 0.0 else
+               f"needs RdtnDT <= {_round_down(h):.3g} s")
+        lines.append(f"{label}: pole {lam_s} rad/s {why}")
+    extra = len(failing) - 3
+    more = f" (and {extra} more coupling{'s' if extra > 1 else ''})" if extra > 0 else ""
+    fix = (f"write it for RdtnDT <= {h_safe:.3g} s (dt=, CLI --dt) and set the same RdtnDT in "
+           "HydroDyn, or refit without the fast pole (a lower order or a band ending lower)"
+           if h_all > 0 else "refit: the model is not stable")
+    raise ModelError(
+        f"{path}: HydroDyn's explicit ABM4 integrator cannot integrate this model at RdtnDT = "
+        f"{dt:g} s (its states would grow to NaN while the driver exits 0): "
+        + "; ".join(lines) + more + f". The largest safe step is {h_safe:.3g} s; " + fix
+    )
+
+
+def _round_down(h: float) -> float:
+    """h rounded down to 3 significant digits (so the step printed is itself safe)."""
+    if h <= 0.0 or not np.isfinite(h):
+        return 0.0
+    e = np.floor(np.log10(h)) - 2
+    return float(np.floor(h / 10**e) * 10**e)
 
 
 def _body_layout(dofs: Sequence[str]) -> tuple[list[str], np.ndarray]:
@@ -154,6 +361,7 @@ def write_hydrodyn_ss(
     path: str | Path,
     *,
     dofs: Sequence[str] | Sequence[int] | None = None,
+    dt: float = DEFAULT_RDTN_DT,
     overwrite: bool = False,
 ) -> Path:
     """Write a radiation model as OpenFAST HydroDyn's state-space file ``<WAMITFile>.ss``.
@@ -168,10 +376,16 @@ def write_hydrodyn_ss(
     path
         Output file. HydroDyn opens ``<WAMITFile>.ss``, so name it after the WAMIT root.
     dofs
-        DOFs to enable: names (a subset of the model's DOFs) or 6·NBody flags 0/1. Default:
-        every DOF of the model. A disabled DOF loses its whole block of states (every coupling
-        driven by its velocity), its B column and its C row are zero, and it is flagged 0.
-        DOFs the model does not have are flagged 0 with no states.
+        DOFs to model: names (a subset of the model's DOFs) or 6·NBody flags 0/1. Default:
+        every DOF of the model. A DOF left out loses its whole block of states (every
+        coupling driven by its velocity), and its B column and C row are zero. Every DOF is
+        flagged 1 in the file all the same (OpenFAST enables all 6·NBody DOFs and aborts on
+        a flag 0), as is every DOF the model does not have (zero column and row, no states).
+    dt
+        HydroDyn's ``RdtnDT`` [s] the file will be run at (default 0.05 s). Every pole of
+        the written states must be integrable by HydroDyn's explicit ABM4 scheme at this
+        step (:func:`abm4_max_step`); otherwise nothing is written and the error names the
+        coupling and the largest safe step.
     overwrite
         Replace an existing file.
 
@@ -180,28 +394,47 @@ def write_hydrodyn_ss(
     pathlib.Path
         The file written.
 
+    Raises
+    ------
+    ModelError
+        DOFs that do not map onto HydroDyn's, states that do not form per-DOF blocks, or a
+        pole HydroDyn cannot integrate at ``dt``.
+
     Notes
     -----
     Written as HydroDyn's ``SS_Rad_Init`` reads it (module docstring): C = −C_cummins so that
     HydroDyn's F_rad = C x is the radiation force −μ of eq. (4), the states of each radiating
-    DOF form one contiguous block, and the file has exactly 4 + 2N + 6·NBody lines. Values
-    carry 17 significant digits, so :func:`read_hydrodyn_ss` returns the same matrices.
+    DOF form one contiguous block, one row per line, so the file has exactly 4 + 2N + 6·NBody
+    lines and HydroDyn's line count agrees. Values carry 17 significant digits, so
+    :func:`read_hydrodyn_ss` returns the same matrices.
     """
     from ..interop import radiation_model_of
 
+    try:
+        dt = float(dt)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"dt: expected HydroDyn's RdtnDT in seconds, got {dt!r}") from exc
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ModelError(f"dt: HydroDyn's RdtnDT must be a positive number of seconds, got {dt}")
     rad = radiation_model_of(model)
     bodies, slots = _body_layout(rad.dofs)
     n_full = 6 * len(bodies)
     enabled = _enabled_mask(dofs, rad.dofs, slots, n_full)
     if dofs is not None and not enabled.any():
-        raise ModelError("dofs: no DOF enabled; HydroDyn needs at least one")
+        raise ModelError("dofs: no DOF selected; HydroDyn needs at least one radiating DOF")
     A, B, C, sd = _grouped(rad)
     keep_dof = enabled[slots]  # per model DOF
     keep = keep_dof[sd]
     A, B, C, sd = A[np.ix_(keep, keep)], B[keep], C[:, keep], sd[keep]
     n_states = int(keep.sum())
     if n_states == 0:
-        raise ModelError("the enabled DOFs have no radiation states; nothing to write")
+        raise ModelError("the selected DOFs have no radiation states; nothing to write")
+    # The stability check looks at the states written (those of the selected DOFs).
+    kept = RadiationModel(
+        A=A, B=B, C=C, D=np.zeros((len(rad.dofs), len(rad.dofs))), dofs=rad.dofs,
+        state_dof=sd, blocks=_kept_blocks(rad, keep),
+    )
+    _check_integrable(kept, dt, Path(path))
     B_full = np.zeros((n_states, n_full))
     C_full = np.zeros((n_full, n_states))
     for k, slot in enumerate(slots):
@@ -210,24 +443,19 @@ def write_hydrodyn_ss(
             C_full[slot, :] = -C[k, :]  # HydroDyn adds C x to the loads: F_rad = −μ
     per_dof = np.zeros(n_full, dtype=int)
     np.add.at(per_dof, slots[sd], 1)
-    if dofs is not None and (~enabled).any():
-        warnings.warn(
-            f"{path}: DOFs flagged 0 in the .ss file; OpenFAST's HydroDyn enables all 6·NBody "
-            "DOFs and reports an error for a DOF flagged 0, so use this file only with tools "
-            "that honour the flags",
-            CumminsWarning,
-            stacklevel=2,
-        )
     from .. import __version__
 
     names = ", ".join(b for b in bodies if b) or "one body"
+    left_out = [dof_names(len(bodies))[k] for k in np.flatnonzero(~enabled)]
     header = (
         f"cummins {__version__}: radiation state space (frequency-domain identification, "
-        f"Perez & Fossen 2009), {names}; SI; dx/dt = A x + B qdot, F_rad = C x"
+        f"Perez & Fossen 2009), {names}; SI; dx/dt = A x + B qdot, F_rad = C x; "
+        f"checked for RdtnDT <= {dt:g} s"
+        + (f"; zero (no states): {' '.join(left_out)}" if left_out else "")
     )
     lines = [
         header,
-        " ".join(str(int(f)) for f in enabled) + "    %Enabled DoFs",
+        " ".join("1" for _ in range(n_full)) + "    %Enabled DoFs",
         f"{n_states}    %Radiation states",
         " ".join(str(int(n)) for n in per_dof) + "    %Radiation states per DoF",
     ]
@@ -236,57 +464,116 @@ def write_hydrodyn_ss(
     lines += [_fmt_row(r) for r in C_full]
     target = Path(path)
     with atomic_output(target, overwrite=overwrite) as tmp:
-        # newline="\n": one line per record on every platform; no blank line at the end,
-        # which HydroDyn would count as a record.
+        # newline="\n": one line per record on every platform, and no blank line at the end
+        # (HydroDyn would count it and print a Severe message).
         with open(tmp, "w", encoding="ascii", newline="\n") as fh:
             fh.write("\n".join(lines) + "\n")
     return target
 
 
-# --------------------------------------------------------------------------------------------
-# reader
-
-
-def _tokens(text: str) -> list[str]:
-    # Fortran list-directed input: values separated by blanks or commas.
-    return [t for t in _FORTRAN_SEP.split(text.strip()) if t]
-
-
-def _int_prefix(tokens: list[str]) -> list[int]:
-    out = []
-    for t in tokens:
-        if not re.fullmatch(r"[+-]?\d+", t):
-            break
-        out.append(int(t))
+def _kept_blocks(rad: RadiationModel, keep: np.ndarray) -> dict[tuple[str, str], tuple[int, int]]:
+    """``rad.blocks`` renumbered onto the grouped states that ``keep`` retains."""
+    order = np.argsort(rad.state_dof, kind="stable")
+    new_index = np.full(rad.n_states, -1)
+    new_index[order[keep]] = np.arange(int(keep.sum()))
+    out = {}
+    for key, (s0, s1) in dict(rad.blocks).items():
+        idx = new_index[s0:s1]
+        if s1 > s0 and (idx >= 0).all() and np.array_equal(np.diff(idx), np.ones(idx.size - 1)):
+            out[key] = (int(idx[0]), int(idx[-1]) + 1)
     return out
 
 
-def _floats(tokens: list[str], count: int, path: Path, line: int, what: str) -> np.ndarray:
-    if len(tokens) != count:
-        raise FileFormatError(
-            f"{what} has {len(tokens)} values, expected {count}; HydroDyn reads {count} "
-            "values per row and the rows must not wrap",
-            path=path,
-            line=line,
-        )
-    try:
-        vals = np.array([float(t.replace("D", "E").replace("d", "e")) for t in tokens])
-    except ValueError as exc:
-        raise FileFormatError(f"{what}: not a number ({exc})", path=path, line=line) from exc
-    if not np.all(np.isfinite(vals)):
-        raise FileFormatError(f"{what}: non-finite value", path=path, line=line)
-    return vals
+# --------------------------------------------------------------------------------------------
+# reader: Fortran list-directed input, as HydroDyn's ReadAry/ReadVar do it
+
+# A real as list-directed input takes it: the exponent letter may be left out when the
+# exponent carries its sign (1.0+05), and D/Q exponents are legal.
+_REAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdDqQ][+-]?\d+|[+-]\d+)?")
+_INT = re.compile(r"[+-]?\d+")
+_REPEAT = re.compile(r"(\d+)\*(.*)")
+_FIELD = re.compile(r"\s*,\s*|\s+")
+
+
+class _ListInput:
+    """Sequential list-directed reads of a text, one READ per call, like a Fortran unit."""
+
+    def __init__(self, lines: list[str], path: Path, start: int):
+        self.lines = lines
+        self.path = path
+        self.next = start  # 0-based index of the next record
+
+    def read(self, count: int, kind: str, what: str) -> tuple[list[Any], int, int]:
+        """``count`` values (None for a null) from the next records; (values, first, records)."""
+        values: list[Any] = []
+        first = self.next
+        first_record = True
+        while len(values) < count:
+            if self.next >= len(self.lines):
+                got = len(values)
+                raise FileFormatError(
+                    f"the file ends while reading {what}: {got} of {count} values found since "
+                    f"line {first + 1}. HydroDyn reads each row list-directed, so a short row "
+                    "takes its missing values from the following lines; check the rows above "
+                    "for missing values",
+                    path=self.path,
+                    line=len(self.lines),
+                )
+            text = self.lines[self.next]
+            lineno = self.next + 1
+            self.next += 1
+            slash = text.find("/")
+            body = text if slash < 0 else text[:slash]
+            stripped = body.strip()
+            fields = _FIELD.split(stripped) if stripped else []
+            # An empty field between commas is a null; so is a leading comma in the first
+            # record of a READ. A comma at the end of a record joins the record break.
+            if fields and fields[-1] == "" and stripped.endswith(","):
+                fields = fields[:-1]
+            if fields and fields[0] == "" and not first_record:
+                fields = fields[1:]
+            first_record = False
+            for f in fields:
+                if len(values) >= count:
+                    break  # the rest of the record is skipped
+                m = _REPEAT.fullmatch(f)
+                reps, item = (int(m.group(1)), m.group(2)) if m else (1, f)
+                if m and reps < 1:
+                    raise FileFormatError(f"{what}: repeat count in {f!r} must be >= 1",
+                                          path=self.path, line=lineno)
+                val = None if item == "" else self._value(item, kind, what, lineno)
+                values.extend([val] * min(reps, count - len(values)))
+            if slash >= 0:
+                values.extend([None] * (count - len(values)))  # '/' ends the READ
+        return values, first, self.next - first
+
+    def _value(self, item: str, kind: str, what: str, lineno: int) -> Any:
+        if kind == "int":
+            if not _INT.fullmatch(item):
+                raise FileFormatError(f"{what}: {item!r} is not an integer",
+                                      path=self.path, line=lineno)
+            return int(item)
+        if not _REAL.fullmatch(item):
+            raise FileFormatError(f"{what}: {item!r} is not a number", path=self.path,
+                                  line=lineno)
+        s = re.sub(r"[dDqQ]", "e", item)
+        s = re.sub(r"(?<=[\d.])([+-]\d+)$", r"e\1", s) if "e" not in s.lower() else s
+        v = float(s)
+        if not np.isfinite(v):
+            raise FileFormatError(f"{what}: {item!r} overflows a double", path=self.path,
+                                  line=lineno)
+        return v
 
 
 def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> RadiationModel:
-    """Read an OpenFAST HydroDyn ``.ss`` file by ``SS_Rad_Init``'s rules, strictly.
+    """Read an OpenFAST HydroDyn ``.ss`` file as ``SS_Rad_Init`` reads it.
 
     Parameters
     ----------
     path
         The ``.ss`` file.
     n_bodies
-        NBody, if known. Default: from the number of flags on line 2 (a multiple of 6).
+        NBody, if known. Default: from the number of integers on line 2 (a multiple of 6).
 
     Returns
     -------
@@ -298,9 +585,22 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
     Raises
     ------
     FileFormatError
-        With the line number, for anything HydroDyn would reject or misread: a bad flag or
-        count, a total that differs from the sum of states per DOF, a row with the wrong number
-        of values, a non-number, or a line count other than 4 + 2N + 6·NBody.
+        With the line number, for what HydroDyn fails on or misreads: a flag other than 1
+        (OpenFAST enables every DOF; a 0 makes it abort), a negative count, states per DOF
+        that do not add up to the number of states, a non-number, or a file that ends
+        before all values are read.
+
+    Warns
+    -----
+    CumminsWarning
+        Where HydroDyn's line count disagrees with the number of states (a wrapped row, a
+        blank line): HydroDyn prints a Severe message but reads the same values.
+
+    Notes
+    -----
+    Each row is one list-directed read (module docstring): rows may wrap, values after the
+    last one a row needs are ignored, ``r*v`` repeats, ``1.0+05`` is 10⁵, and ``/`` or an
+    empty field ends a row early with the rest of it 0.
     """
     p = Path(path)
     try:
@@ -316,68 +616,75 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
             "number of states, states per DOF)",
             path=p,
         )
-    flags = _int_prefix(_tokens(lines[1]))
     if n_bodies is None:
-        if not flags or len(flags) % 6:
+        head = lines[1].split("/")[0]
+        ints = 0
+        for t in [t for t in _FIELD.split(head.strip()) if t]:
+            m = _REPEAT.fullmatch(t)
+            if not _INT.fullmatch(m.group(2) if m else t):
+                break
+            ints += int(m.group(1)) if m else 1
+        if not ints or ints % 6:
             raise FileFormatError(
-                f"line 2 must start with 6·NBody flags 0/1 of the enabled DOFs; found "
-                f"{len(flags)} integers",
+                f"line 2 must start with 6·NBody flags of the enabled DOFs; found {ints} "
+                "integers (pass n_bodies= if the flags wrap onto the next line)",
                 path=p,
                 line=2,
             )
-        n_bodies = len(flags) // 6
+        n_bodies = ints // 6
     n_full = 6 * int(n_bodies)
-    if len(flags) < n_full:
+    rd = _ListInput(lines, p, start=1)
+    flags, at, _ = rd.read(n_full, "int", f"the {n_full} enabled-DOF flags")
+    if any(f != 1 for f in flags):
         raise FileFormatError(
-            f"line 2 has {len(flags)} integer flags, expected {n_full} (6 per body)", path=p, line=2
-        )
-    flags = flags[:n_full]
-    if any(f not in (0, 1) for f in flags):
-        raise FileFormatError(
-            f"line 2: enabled-DOF flags must be 0 or 1, got {flags}", path=p, line=2
-        )
-    n3 = _int_prefix(_tokens(lines[2]))
-    if not n3 or n3[0] < 1:
-        raise FileFormatError(
-            "line 3 must start with the number of states, a positive integer", path=p, line=3
-        )
-    n_states = n3[0]
-    per_dof = _int_prefix(_tokens(lines[3]))
-    if len(per_dof) < n_full or any(k < 0 for k in per_dof[:n_full]):
-        raise FileFormatError(
-            f"line 4 must hold {n_full} non-negative integers (states per DOF), got {per_dof}",
+            f"enabled-DOF flags must all be 1, got {[0 if f is None else f for f in flags]}: "
+            "OpenFAST's HydroDyn enables every DOF and aborts (writing past an array) on a "
+            "DOF flagged 0; model a DOF without radiation as a zero B column and C row with "
+            "no states",
             path=p,
-            line=4,
+            line=at + 1,
         )
-    per_dof = per_dof[:n_full]
+    (n_states,), at, _ = rd.read(1, "int", "the number of states")
+    if n_states is None or n_states < 1:
+        raise FileFormatError("the number of states must be a positive integer", path=p,
+                              line=at + 1)
+    per_dof, at, _ = rd.read(n_full, "int", f"the {n_full} states per DOF")
+    per_dof = [0 if k is None else k for k in per_dof]
+    if any(k < 0 for k in per_dof):
+        raise FileFormatError(f"states per DOF must be non-negative, got {per_dof}", path=p,
+                              line=at + 1)
     if sum(per_dof) != n_states:
         raise FileFormatError(
-            f"states per DOF sum to {sum(per_dof)} but line 3 gives {n_states} states "
-            "(HydroDyn: 'the size of the matrices does not correspond to the number of states')",
+            f"states per DOF sum to {sum(per_dof)} but the file gives {n_states} states "
+            "(HydroDyn: 'the size of the matrices does not correspond to the number of "
+            "states', and it reads the matrices wrongly)",
             path=p,
-            line=4,
+            line=at + 1,
         )
-    expected = 4 + 2 * n_states + n_full
-    if len(lines) != expected:
-        raise FileFormatError(
-            f"has {len(lines)} lines, expected {expected} = 4 + 2·{n_states} states + "
-            f"{n_full} DOFs (HydroDyn counts every line, blank ones too)",
-            path=p,
-            line=min(len(lines), expected) + (1 if len(lines) > expected else 0),
+    # HydroDyn's first pass counts the lines after line 4, plus one (SS_Rad_Init's Nlines).
+    n_lines = 1 + len(lines) - 4
+    line_count_ok = (n_lines - n_full) // 2 == n_states
+    rd.next = 4  # HydroDyn rewinds and skips 4 whole lines before the matrices
+
+    def matrix(rows: int, cols: int, name: str) -> np.ndarray:
+        out = np.zeros((rows, cols))
+        for k in range(rows):
+            vals, _, _ = rd.read(cols, "real", f"row {k + 1} of {name}")
+            out[k] = [0.0 if v is None else v for v in vals]
+        return out
+
+    A = matrix(n_states, n_states, "A")
+    B = matrix(n_states, n_full, "B")
+    C = matrix(n_full, n_states, "C")
+    if not line_count_ok:
+        warnings.warn(
+            f"{p}: {len(lines)} lines where one row per line gives {4 + 2 * n_states + n_full} "
+            "(wrapped rows or blank lines): HydroDyn reads the same values but prints "
+            "'Severe error ... the size of the matrices does not correspond to the number of "
+            "states'",
+            CumminsWarning,
+            stacklevel=2,
         )
-    row = 4
-    A = np.empty((n_states, n_states))
-    for k in range(n_states):
-        A[k] = _floats(_tokens(lines[row]), n_states, p, row + 1, f"row {k + 1} of A")
-        row += 1
-    B = np.empty((n_states, n_full))
-    for k in range(n_states):
-        B[k] = _floats(_tokens(lines[row]), n_full, p, row + 1, f"row {k + 1} of B")
-        row += 1
-    C = np.empty((n_full, n_states))
-    for k in range(n_full):
-        C[k] = _floats(_tokens(lines[row]), n_states, p, row + 1, f"row {k + 1} of C")
-        row += 1
     state_dof = np.repeat(np.arange(n_full), per_dof)
     return RadiationModel(
         A=A,
