@@ -89,29 +89,44 @@ _STAR_DAMPING = 0.02
 # HydroDyn's integrator
 
 
-def _abm4_growth(z: np.ndarray) -> np.ndarray:
-    """Largest |root| of HydroDyn's ABM4 (PECE) step applied to ẋ = λx, z = λh (any shape).
+def _abm4_coefficients(z: np.ndarray) -> np.ndarray:
+    """Characteristic polynomial of HydroDyn's ABM4 (PECE) step on ẋ = λx, z = λh.
 
     With f = λx the step is x_n+1 = x_n + z (a₀ x* + a₁ x_n + a₂ x_n−1 + a₃ x_n−2),
     x* = x_n + z Σ b_k x_n−k, so x_n ∝ ζⁿ solves
     ζ⁴ − (1 + z(a₀+a₁) + z²a₀b₀) ζ³ − (z a₂ + z²a₀b₁) ζ² − (z a₃ + z²a₀b₂) ζ − z²a₀b₃ = 0.
+    Returned as coefficients of ζ⁰ … ζ⁴ along the last axis.
     """
     z = np.asarray(z, dtype=complex)
     a, b = _AM4, _AB4
     z2 = z * z * a[0]
-    coef = np.stack(
+    return np.stack(
         [
-            1.0 + z * (a[0] + a[1]) + z2 * b[0],
-            z * a[2] + z2 * b[1],
-            z * a[3] + z2 * b[2],
-            z2 * b[3],
+            -z2 * b[3],
+            -(z * a[3] + z2 * b[2]),
+            -(z * a[2] + z2 * b[1]),
+            -(1.0 + z * (a[0] + a[1]) + z2 * b[0]),
+            np.ones_like(z),
         ],
         axis=-1,
     )
-    comp = np.zeros(z.shape + (4, 4), dtype=complex)
-    comp[..., 0, :] = coef  # companion matrix of ζ⁴ − Σ coef_k ζ^(3−k)
-    comp[..., 1, 0] = comp[..., 2, 1] = comp[..., 3, 2] = 1.0
-    return np.abs(np.linalg.eigvals(comp)).max(axis=-1)
+
+
+def _abm4_stable(z: np.ndarray) -> np.ndarray:
+    """Whether every root of the ABM4 polynomial at z lies strictly inside the unit circle.
+
+    Schur–Cohn test, vectorised: p of degree n has all its roots in |ζ| < 1 iff
+    |a_0| < |a_n| and the degree n−1 polynomial (ā_n p(ζ) − a_0 p*(ζ))/ζ has too, with
+    p*(ζ) = ζⁿ conj(p(1/ζ̄)).
+    """
+    c = _abm4_coefficients(z)
+    ok = np.ones(c.shape[:-1], dtype=bool)
+    while c.shape[-1] > 1:
+        a0, an = c[..., :1], c[..., -1:]
+        ok &= np.abs(a0[..., 0]) < np.abs(an[..., 0])
+        rev = np.conj(c[..., ::-1])
+        c = (np.conj(an) * c - a0 * rev)[..., 1:]
+    return ok
 
 
 def abm4_max_step(poles: Any) -> np.ndarray:
@@ -134,7 +149,7 @@ def abm4_max_step(poles: Any) -> np.ndarray:
     Notes
     -----
     On ẋ = λx the step is a linear four-term recurrence whose characteristic polynomial
-    (:func:`_abm4_growth`) has coefficients quadratic in z = λh; the step is stable while its
+    (:func:`_abm4_coefficients`) has coefficients quadratic in z = λh; the step is stable while its
     roots lie inside the unit circle. Along the negative real axis this holds for
     −1.285 < z < 0; along a ray at angle θ from the negative real axis the bound is
     |z| ≈ 0.93 at θ = 45° (damping ratio 0.71), 0.90 at 60° (0.5), 0.91 at 84° (0.1) and falls
@@ -160,14 +175,14 @@ def abm4_max_step(poles: Any) -> np.ndarray:
     near_axis = -unit.real < _STAR_DAMPING
     if near_axis.any():
         grid = _ABM4_GRID
-        grow = _abm4_growth(grid[:, None] * unit[near_axis][None, :]) >= 1.0
+        grow = ~_abm4_stable(grid[:, None] * unit[near_axis][None, :])
         first = np.where(grow.any(axis=0), grow.argmax(axis=0), grid.size)
         lo[near_axis] = np.where(first > 0, grid[np.maximum(first - 1, 0)], 0.0)
         hi[near_axis] = np.where(first < grid.size, grid[np.minimum(first, grid.size - 1)],
                                  _ABM4_REACH)
     for _ in range(45):
         mid = 0.5 * (lo + hi)
-        bad = _abm4_growth(mid * unit) >= 1.0
+        bad = ~_abm4_stable(mid * unit)
         hi = np.where(bad, mid, hi)
         lo = np.where(bad, lo, mid)
     res[ok] = lo / mag
@@ -181,7 +196,7 @@ def _abm4_stable_at(poles: np.ndarray, dt: float) -> np.ndarray:
     star = good & (-lam.real >= _STAR_DAMPING * np.abs(lam))
     out = np.zeros(lam.size, dtype=bool)
     if star.any():  # stable part of the ray is one segment from 0: the end point decides
-        out[star] = _abm4_growth(dt * lam[star]) < 1.0
+        out[star] = _abm4_stable(dt * lam[star])
     rest = good & ~star
     if rest.any():
         out[rest] = abm4_max_step(lam[rest]) >= dt

@@ -1,0 +1,216 @@
+"""cummins' .ss exports run in OpenFAST's HydroDyn driver with prescribed in-band motion.
+
+For each vessel three runs share one deck and one motion: RdtnMod = 0 (no memory force),
+1 (HydroDyn's own convolution of K(t) from the .1) and 2 (the cummins .ss). The memory force
+of run m is B1Rdt*(m) − B1Rdt*(0). It is compared with the steady state computed from the
+BEM data's own K(jω) at the excitation frequencies (tests/clients/steady.py) over the last
+150 s of 300 s, after a 20 s ramp; the transients of every model have decayed by then.
+
+Tolerance: 5 % RMS per DOF. The driver's explicit ABM4 integration alone differs from an exact
+simulation of the same matrices by 2–4 % RMS at RdtnDT = 0.05 s (measured on this driver, its
+README); the fits add < 1.1 % (measured here, fit against data, same motion). The cummins
+file must also be no worse than HydroDyn's own convolution on the same run.
+"""
+
+from __future__ import annotations
+
+import shutil
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cummins
+from cummins.errors import HydroDataWarning, ModelError
+from cummins.io.hydrodyn import abm4_max_step, write_hydrodyn_ss
+from cummins.models import CouplingFit, RadiationFit
+from cummins.realize import realize
+
+from .hydrodyn_deck import Platform, driver_problem, rdt_channels, run_driver, write_deck, write_motion
+from .steady import data_kernel, in_band_sine, rms_error
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+IEA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
+RDTN_DT = 0.05  # the step write_hydrodyn_ss checks by default
+T_END, WINDOW, RAMP = 300.0, 150.0, 20.0
+TOL = 0.05  # see the module docstring
+
+
+@pytest.fixture(scope="module")
+def driver():
+    why = driver_problem()
+    if why:
+        pytest.skip(why)
+
+
+def _read(path, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HydroDataWarning)  # data facts, documented in READMEs
+        return cummins.read_hydro(path, **kw)
+
+
+def _fit(ds):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HydroDataWarning)
+        return cummins.fit_radiation(ds)
+
+
+def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=RDTN_DT,
+             n_bodies=1, ref=((0.0, 0.0, 0.0),), mods=(0, 1, 2), amp_t=1.0, amp_r=0.01):
+    """Run the deck for each RdtnMod; memory-force RMS error per DOF of each against the data."""
+    plat = Platform(files={**plat_files, "ss": ss}, rho=float(ds.attrs["rho"]),
+                    g=float(ds.attrs["g"]), depth=float(ds.attrs.get("water_depth", np.inf)),
+                    volume=volume, ref=ref)
+    ms = in_band_sine(ds, band, 8, amp_t, amp_r, ramp=RAMP)
+    n = int(round(T_END / dt))
+    t = np.arange(n + 1) * dt
+    q, qd, qdd = ms.motion(t)
+    runs = {}
+    for mod in mods:
+        d = folder / f"rdtnmod{mod}"
+        inp = write_deck(d, plat, rdtn_mod=mod, rdtn_dt=dt, dt=dt, n_steps=n)
+        write_motion(d, t, *(_body_motion(x, n_bodies, ref) for x in (q, qd, qdd)))
+        runs[mod] = run_driver(inp)
+    problems = {m: r.problems() for m, r in runs.items()}
+    channels = rdt_channels(n_bodies)
+    F = {m: np.column_stack([r.column(c) for c in channels]) for m, r in runs.items()
+         if not problems[m]}
+    errors = {}
+    if 0 in F:
+        tt = runs[0].column("Time")
+        win = tt >= T_END - WINDOW
+        K = data_kernel(ds, ms.omega)
+        ref_force = ms.memory_force(K, tt)[win]
+        for m in F:
+            if m:
+                errors[m] = rms_error((F[m] - F[0])[win], ref_force)
+    return problems, errors
+
+
+def _body_motion(x, n_bodies, ref):
+    """The PRP motion of the deck (the first body's 6 DOFs: all bodies move with it)."""
+    return x[:, :6]
+
+
+def _assert_good(problems, errors, dofs):
+    for m, p in problems.items():
+        assert not p, f"RdtnMod = {m}: {p}"
+    e2, e1 = errors[2], errors[1]
+    report = ", ".join(f"{d} {100 * a:.2f}% (conv. {100 * b:.2f}%)" for d, a, b in zip(dofs, e2, e1))
+    assert np.all(e2 <= TOL), report
+    assert np.all(e2 <= e1), report
+
+
+# ----------------------------------------------------------------------------- single bodies
+
+
+@pytest.fixture(scope="module")
+def semisub():
+    src = DATA / "mss" / "semisub"
+    ds = _read(src / "semisub.1")
+    return ds, _fit(ds), {"1": src / "semisub.1", "3": src / "semisub.3", "hst": src / "semisub.hst"}
+
+
+def test_semisub_memory_force_in_hydrodyn(driver, semisub, tmp_path):
+    ds, fit, files = semisub
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")  # checked at RdtnDT = 0.05 s
+    # WAMIT .out: displaced volume 50 713.9 m³
+    problems, errors = run_case(tmp_path, ds, files, [50713.9], ss, band=(0.2, 1.3))
+    _assert_good(problems, errors, fit.dofs)
+
+
+def test_barge_memory_force_in_hydrodyn(driver, tmp_path):
+    ds = _read(DATA / "capytaine" / "barge_6dof_deep.nc")
+    fit = _fit(ds)
+    src = DATA / "wamit_from_capytaine"  # the same Capytaine case in WAMIT format
+    files = {"1": src / "barge.1", "3": src / "barge.3", "hst": src / "barge.hst"}
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    problems, errors = run_case(tmp_path, ds, files, [80 * 20 * 5.0], ss, band=(0.2, 1.3))
+    _assert_good(problems, errors, fit.dofs)
+
+
+def test_dof_subset_runs_in_hydrodyn(driver, semisub, tmp_path):
+    # A subset used to be flagged 0, which made the driver write past an array and abort.
+    ds, fit, files = semisub
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss", dofs=["Surge", "Heave", "Pitch"])
+    problems, _ = run_case(tmp_path, ds, files, [50713.9], ss, band=(0.2, 1.3), mods=(0, 2))
+    assert not problems[0] and not problems[2], problems
+
+
+# ----------------------------------------------------------------------------- the step check
+
+
+def _fast_heave_fit(w_fast):
+    """Heave K̂(s) = r₁s/(s² + 2ζ₁ω₁s + ω₁²) + r₂s/(s + w_fast)², a known passive model."""
+    d1 = np.array([1.0, 2 * 0.4 * 0.6, 0.6**2])
+    d2 = np.array([1.0, 2 * w_fast, w_fast**2])
+    num = np.trim_zeros(np.polyadd(np.polymul([2e5, 0.0], d2), np.polymul([2e3, 0.0], d1)), "f")
+    den = np.polymul(d1, d2)
+    A, B, C, D = realize(num, den)
+    c = CouplingFit(influenced_dof="Heave", radiating_dof="Heave", order=4, num=num, den=den,
+                    A=A, B=B, C=C, D=D, stable=True, passive=True, metrics={},
+                    band=(0.05, 3.0), omega=np.linspace(0.05, 3.0, 10))
+    return RadiationFit(couplings={("Heave", "Heave"): c}, dofs=("Heave",),
+                        added_mass_inf=np.eye(1), symmetric=True)
+
+
+def test_step_check_agrees_with_hydrodyn(driver, semisub, tmp_path):
+    # A critically damped pole pair at -40 rad/s: ABM4's real-axis bound 1.285/40 = 0.032 s.
+    # The writer refuses it at 0.05 s and accepts it at 0.025 s; HydroDyn's driver, run on the
+    # same file, gives NaN at 0.05 s (exit code 0) and finite output at 0.025 s.
+    ds, _, files = semisub
+    fit = _fast_heave_fit(40.0)
+    h = float(abm4_max_step(-40.0))
+    assert 0.025 < h < 0.05
+    with pytest.raises(ModelError, match="largest safe step is 0.0321 s"):
+        write_hydrodyn_ss(fit, tmp_path / "refused.ss")
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss", dt=0.025)
+    bad, _ = run_case(tmp_path / "a", ds, files, [50713.9], ss, band=(0.2, 1.3), mods=(2,))
+    good, _ = run_case(tmp_path / "b", ds, files, [50713.9], ss, band=(0.2, 1.3), mods=(2,),
+                       dt=0.025)
+    assert any("non-finite" in p for p in bad[2]), bad
+    assert not good[2], good
+
+
+# ----------------------------------------------------------------------------- IEA 15 MW semi
+
+
+@pytest.fixture(scope="module")
+def iea():
+    if not IEA.is_dir():
+        pytest.skip(f"IEA 15 MW semi data not found at {IEA}")
+    root = IEA / "IEA-15-240-RWT-UMaineSemi"
+    # WAMIT report (.out under another name): g = 9.80665, rho = 1025, ULEN = 1, 200 m deep,
+    # displaced volume 20 132 m³ (data README)
+    ds = _read(root.with_suffix(".1"), rho=1025.0, g=9.80665, ulen=1.0)
+    files = {"1": root.with_suffix(".1"), "3": root.with_suffix(".3"),
+             "hst": root.with_suffix(".hst")}
+    return ds, _fit(ds), files
+
+
+def test_iea_default_export_is_refused_at_the_default_step(iea, tmp_path):
+    # HydroDyn gave NaN within 2 s for the default export (issue 14); the writer now refuses
+    # it at RdtnDT = 0.05 s, naming the coupling and the largest safe step.
+    _, fit, _ = iea
+    poles = np.linalg.eigvals(cummins.radiation_model(fit).A)
+    if abm4_max_step(poles).min() >= RDTN_DT:
+        pytest.skip("the IEA default fit is integrable at 0.05 s on this branch (see the "
+                    "HydroDyn test below)")
+    with pytest.raises(ModelError, match=r"RdtnDT = 0\.05 s.*K_\w+,\w+: pole .*largest safe step"):
+        write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    assert not (tmp_path / "plat.ss").exists()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=ModelError,
+    reason="the IEA 15 MW semi's default fit has poles HydroDyn's ABM4 cannot integrate at "
+    "RdtnDT = 0.05 s (write_hydrodyn_ss refuses it); identification is being fixed "
+    "separately. Remove this mark when the default fit passes the step check",
+)
+def test_iea_memory_force_in_hydrodyn(driver, iea, tmp_path):
+    ds, fit, files = iea
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    problems, errors = run_case(tmp_path, ds, files, [20132.0], ss, band=(0.2, 1.3))
+    _assert_good(problems, errors, fit.dofs)
