@@ -102,6 +102,17 @@ def write_deck(folder: Path, plat: Platform, *, rdtn_mod: int, rdtn_dt: float, d
     _set(hd, "PtfmRefzt", per_body([r[2] for r in plat.ref]))
     for key in ("PtfmRefztRot", "PtfmCOBxt", "PtfmCOByt", "NAddDOF"):
         _set(hd, key, per_body([0.0] * nb) if key != "NAddDOF" else ", ".join(["0"] * nb))
+    if nb > 1:
+        # NBodyMod = 1: the additional preload, stiffness and damping span all 6·NBody DOFs
+        a = next(i for i, line in enumerate(hd) if "AddF0" in line)
+        b = next(i for i, line in enumerate(hd) if "AddBQuad" in line)
+        n = 6 * nb
+        block = ["0" + ("   AddF0    - Additional preload (N, N-m)" if k == 0 else "")
+                 for k in range(n)]
+        for name in ("AddCLin", "AddBLin", "AddBQuad"):
+            block += ["   ".join(["0"] * n) + (f"   {name}" if k == n - 1 else "")
+                      for k in range(n)]
+        hd[a:b + 1] = block
     if nb > 1:  # output channels of every body
         k = next(i for i, line in enumerate(hd) if line.startswith("END of output channels"))
         extra = [f"B{b}{kind}{c}" for b in range(2, nb + 1) for kind in ("Rdt", "Add")

@@ -36,9 +36,15 @@ class MultiSine:
         r2 = np.where(inside, 0.5 * (np.pi / T) ** 2 * np.cos(np.pi * x), 0.0)
         return r0 * s0, r1 * s0 + r0 * s1, r2 * s0 + 2 * r1 * s1 + r0 * s2
 
-    def memory_force(self, K: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Steady-state F = −μ (n_t, n_dof) for K (n_f, n_dof, n_dof) at self.omega."""
+    def memory_force(self, K: np.ndarray, t: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
+        """Steady-state F = −μ (n_t, n_out) for K (n_f, n_out, n_out) at self.omega.
+
+        ``T`` (n_out, n_dof) maps the prescribed velocities onto the DOFs of K (the bodies'
+        velocities for a rigid motion of the platform reference point); default identity.
+        """
         V = self.amp * self.omega[None, :] * np.exp(1j * self.phase)  # (n_dof, n_f)
+        if T is not None:
+            V = T @ V
         KV = np.einsum("kij,jk->ik", K, V)  # (n_dof, n_f)
         return -np.real(KV[None] * np.exp(1j * self.omega[None, None, :] * t[:, None, None])).sum(-1)
 
@@ -53,13 +59,13 @@ def data_kernel(ds, omega: np.ndarray) -> np.ndarray:
 
 
 def in_band_sine(ds, band: tuple[float, float], n_freq: int, amp_t: float, amp_r: float,
-                 ramp: float, seed: int = 0) -> MultiSine:
+                 ramp: float, seed: int = 0, n_dof: int = 6) -> MultiSine:
     """n_freq data frequencies spread over ``band``, random phases per DOF."""
     w = ds.omega.values
     w = w[np.isfinite(w) & (w >= band[0]) & (w <= band[1])]
     idx = np.unique(np.round(np.linspace(0, w.size - 1, n_freq)).astype(int))
     omega = w[idx]
-    n = ds.sizes["influenced_dof"]
+    n = n_dof
     rng = np.random.default_rng(seed)
     rot = np.array([k % 6 >= 3 for k in range(n)])
     # equal velocity amplitude at every frequency: displacement ∝ 1/ω
@@ -71,3 +77,16 @@ def in_band_sine(ds, band: tuple[float, float], n_freq: int, amp_t: float, amp_r
 def rms_error(got: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Per-column RMS of got − ref relative to the RMS of ref."""
     return np.sqrt(np.mean((got - ref) ** 2, axis=0)) / np.sqrt(np.mean(ref**2, axis=0))
+
+
+def rigid_transfer(refs) -> np.ndarray:
+    """(6·NBody, 6): velocities of body points ``refs`` from the platform's (small motion).
+
+    v_b = v + ω × r_b = v − [r_b]× ω, ω_b = ω.
+    """
+    blocks = []
+    for r in refs:
+        x, y, z = r
+        skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+        blocks.append(np.block([[np.eye(3), -skew], [np.zeros((3, 3)), np.eye(3)]]))
+    return np.vstack(blocks)

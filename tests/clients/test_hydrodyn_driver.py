@@ -28,7 +28,8 @@ from cummins.models import CouplingFit, RadiationFit
 from cummins.realize import realize
 
 from .hydrodyn_deck import Platform, driver_problem, rdt_channels, run_driver, write_deck, write_motion
-from .steady import data_kernel, in_band_sine, rms_error
+from .steady import data_kernel, in_band_sine, rigid_transfer, rms_error
+from .wamit_files import write_wamit
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 IEA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
@@ -62,7 +63,7 @@ def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=R
     plat = Platform(files={**plat_files, "ss": ss}, rho=float(ds.attrs["rho"]),
                     g=float(ds.attrs["g"]), depth=float(ds.attrs.get("water_depth", np.inf)),
                     volume=volume, ref=ref)
-    ms = in_band_sine(ds, band, 8, amp_t, amp_r, ramp=RAMP)
+    ms = in_band_sine(ds, band, 8, amp_t, amp_r, ramp=RAMP)  # PRP motion, 6 DOFs
     n = int(round(T_END / dt))
     t = np.arange(n + 1) * dt
     q, qd, qdd = ms.motion(t)
@@ -70,9 +71,17 @@ def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=R
     for mod in mods:
         d = folder / f"rdtnmod{mod}"
         inp = write_deck(d, plat, rdtn_mod=mod, rdtn_dt=dt, dt=dt, n_steps=n)
-        write_motion(d, t, *(_body_motion(x, n_bodies, ref) for x in (q, qd, qdd)))
+        write_motion(d, t, q, qd, qdd)
         runs[mod] = run_driver(inp)
     problems = {m: r.problems() for m, r in runs.items()}
+    for m, r in runs.items():
+        if m == 2 and n_bodies > 1 and "insufficient LinNames" in r.stdout:
+            # Measured on this driver: any .ss with NBody > 1 (even 12 states of A = −I)
+            # stops HydroDyn's initialisation, RdtnMod = 0 and 1 run.
+            assert not problems[0] and not problems[1], problems
+            pytest.xfail("this HydroDyn driver stops at initialisation for every .ss with "
+                         "NBody > 1 ('MV_InitVarsJac: insufficient LinNames given for "
+                         "WAMIT(1)%SS_Rdtn'), a client limitation")
     channels = rdt_channels(n_bodies)
     F = {m: np.column_stack([r.column(c) for c in channels]) for m, r in runs.items()
          if not problems[m]}
@@ -81,16 +90,11 @@ def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=R
         tt = runs[0].column("Time")
         win = tt >= T_END - WINDOW
         K = data_kernel(ds, ms.omega)
-        ref_force = ms.memory_force(K, tt)[win]
+        ref_force = ms.memory_force(K, tt, rigid_transfer(ref))[win]
         for m in F:
             if m:
                 errors[m] = rms_error((F[m] - F[0])[win], ref_force)
     return problems, errors
-
-
-def _body_motion(x, n_bodies, ref):
-    """The PRP motion of the deck (the first body's 6 DOFs: all bodies move with it)."""
-    return x[:, :6]
 
 
 def _assert_good(problems, errors, dofs):
@@ -214,3 +218,33 @@ def test_iea_memory_force_in_hydrodyn(driver, iea, tmp_path):
     ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
     problems, errors = run_case(tmp_path, ds, files, [20132.0], ss, band=(0.2, 1.3))
     _assert_good(problems, errors, fit.dofs)
+
+
+# ----------------------------------------------------------------------------- two bodies
+
+
+def test_two_cylinders_as_two_hydrodyn_bodies(driver, tmp_path):
+    # HydroDyn models the pair as NBody = 2 with NBodyMod = 1 (one WAMIT data set of
+    # 12 DOFs, coupled): the .ss carries 12 flags and 12 B columns / C rows (a single body
+    # has exactly 6 DOFs in the .ss, so "12 DOFs in one body" cannot be written). Both bodies
+    # move with the platform reference point (the driver prescribes one rigid motion), so
+    # each body's velocity is v + ω × r_b with r_b its reference point, Capytaine's rotation
+    # centre (∓5, 0, −2.5) m; the steady state uses the data's 12 × 12 K(jω).
+    ds = _read(DATA / "capytaine" / "two_cylinders_deep.nc")
+    fit = _fit(ds)
+    (tmp_path / "wamit").mkdir()
+    files = write_wamit(ds, tmp_path / "wamit" / "plat")
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    assert ss.read_text().splitlines()[1].split()[:12] == ["1"] * 12
+    import xarray as xr
+
+    with xr.open_dataset(DATA / "capytaine" / "two_cylinders_deep.nc") as raw:
+        ref = [tuple(float(v) for v in c) for c in raw.rotation_center.values]
+    assert ref == [(-5.0, 0.0, -2.5), (5.0, 0.0, -2.5)]
+    vol = [np.pi * 2.5**2 * 5.0] * 2  # R = 2.5 m, draft 5 m (data README)
+    problems, errors = run_case(tmp_path, ds, files, vol, ss, band=(0.2, 2.0), n_bodies=2,
+                                ref=ref)
+    # yaw of a body of revolution has no radiation force: nothing to compare there
+    keep = [k for k, d in enumerate(fit.dofs) if not d.endswith("Yaw")]
+    _assert_good(problems, {m: e[keep] for m, e in errors.items()},
+                 [fit.dofs[k] for k in keep])
