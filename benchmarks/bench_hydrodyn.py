@@ -123,7 +123,7 @@ def bench(name: str, repeat: int, work: Path) -> None:
     print(f"\n== {name}: {cummins.read_hydrodyn_ss(ss).n_states} states; {note}")
     print(f"   motion: {ms.omega.size} frequencies {ms.omega.min():.3g}-{ms.omega.max():.3g} "
           f"rad/s, {n} steps of {dt:g} s, error over the last {WINDOW:g} s")
-    print(f"   exact steady state of the cummins fit vs data: "
+    print("   exact steady state of the cummins fit vs data: "
           + " ".join(f"{100 * e:5.2f}" for e in fit_err) + " %")
     print(f"   {'run':32s} {'median wall [s]':>15s}   RMS error per DOF [%] "
           f"(Surge Sway Heave Roll Pitch Yaw)")

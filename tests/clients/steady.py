@@ -46,7 +46,8 @@ class MultiSine:
         if T is not None:
             V = T @ V
         KV = np.einsum("kij,jk->ik", K, V)  # (n_dof, n_f)
-        return -np.real(KV[None] * np.exp(1j * self.omega[None, None, :] * t[:, None, None])).sum(-1)
+        phasor = np.exp(1j * self.omega[None, None, :] * t[:, None, None])
+        return -np.real(KV[None] * phasor).sum(-1)
 
 
 def data_kernel(ds, omega: np.ndarray) -> np.ndarray:

@@ -14,7 +14,6 @@ file must also be no worse than HydroDyn's own convolution on the same run.
 
 from __future__ import annotations
 
-import shutil
 import warnings
 from pathlib import Path
 
@@ -27,7 +26,14 @@ from cummins.io.hydrodyn import abm4_max_step, write_hydrodyn_ss
 from cummins.models import CouplingFit, RadiationFit
 from cummins.realize import realize
 
-from .hydrodyn_deck import Platform, driver_problem, rdt_channels, run_driver, write_deck, write_motion
+from .hydrodyn_deck import (
+    Platform,
+    driver_problem,
+    rdt_channels,
+    run_driver,
+    write_deck,
+    write_motion,
+)
 from .steady import data_kernel, in_band_sine, rigid_transfer, rms_error
 from .wamit_files import write_wamit
 
@@ -101,7 +107,8 @@ def _assert_good(problems, errors, dofs):
     for m, p in problems.items():
         assert not p, f"RdtnMod = {m}: {p}"
     e2, e1 = errors[2], errors[1]
-    report = ", ".join(f"{d} {100 * a:.2f}% (conv. {100 * b:.2f}%)" for d, a, b in zip(dofs, e2, e1))
+    report = ", ".join(f"{d} {100 * a:.2f}% (conv. {100 * b:.2f}%)"
+                       for d, a, b in zip(dofs, e2, e1, strict=True))
     assert np.all(e2 <= TOL), report
     assert np.all(e2 <= e1), report
 
@@ -113,7 +120,8 @@ def _assert_good(problems, errors, dofs):
 def semisub():
     src = DATA / "mss" / "semisub"
     ds = _read(src / "semisub.1")
-    return ds, _fit(ds), {"1": src / "semisub.1", "3": src / "semisub.3", "hst": src / "semisub.hst"}
+    files = {e: src / f"semisub.{e}" for e in ("1", "3", "hst")}
+    return ds, _fit(ds), files
 
 
 def test_semisub_memory_force_in_hydrodyn(driver, semisub, tmp_path):
@@ -223,6 +231,7 @@ def test_iea_memory_force_in_hydrodyn(driver, iea, tmp_path):
 # ----------------------------------------------------------------------------- two bodies
 
 
+@pytest.mark.slow  # a 12-DOF fit (~30 s) for a run this driver cannot do (see the xfail)
 def test_two_cylinders_as_two_hydrodyn_bodies(driver, tmp_path):
     # HydroDyn models the pair as NBody = 2 with NBodyMod = 1 (one WAMIT data set of
     # 12 DOFs, coupled): the .ss carries 12 flags and 12 B columns / C rows (a single body

@@ -131,7 +131,7 @@ def read_bemio_like_wecsim(path: Path) -> dict:
         Bf = np.zeros((n, 6))
         Cf = np.zeros((6, n))
         at = 0
-        for a, (i, c), (j, b) in zip(blocks_a, rows, cols):
+        for a, (i, c), (j, b) in zip(blocks_a, rows, cols, strict=True):
             k = a.shape[0]
             Af[at:at + k, at:at + k] = a
             Bf[at:at + k, j] = b

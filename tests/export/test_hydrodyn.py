@@ -9,7 +9,7 @@ from cummins.errors import CumminsWarning, FileFormatError, ModelError
 from cummins.io.hydrodyn import abm4_max_step, read_hydrodyn_ss, write_hydrodyn_ss
 from cummins.models import RadiationFit
 
-from . import assemble, known_coupling, known_fit, read_quietly, real_fit, transfer
+from . import assemble, known_coupling, known_fit, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 W = np.logspace(-2, 2, 200)
