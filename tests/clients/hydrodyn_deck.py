@@ -3,8 +3,9 @@
 The driver and the deck live in ``<repo>/../shared/clients/openfast-hydrodyn/`` (their
 README gives the facts used here: ``motion.dat`` has no header line; the radiation memory
 force of ``RdtnMod = 2`` is ``B1Rdt* (RdtnMod=2) − B1Rdt* (RdtnMod=0)``; a diverging run still
-exits 0, so the output is checked for finite values and the standard output for ``Severe``
-and ``Fatal``).
+exits 0, so the output is checked for finite values and the standard output for error
+messages: ``Severe``, ``Fatal`` and, since HydroDyn prints its Severe errors as "…:Error in
+…", ``Error``).
 """
 
 from __future__ import annotations
@@ -141,19 +142,29 @@ class Run:
         return self.data[:, self.names.index(name)]
 
     def problems(self) -> list[str]:
-        """What makes the run unusable: non-zero exit, Severe/Fatal messages, NaN output."""
+        """What makes the run unusable: non-zero exit, error messages, NaN output.
+
+        HydroDyn prints its Severe errors without the word (e.g. "SS_Rad_Init:Error in the
+        input file .ss: ..."), so any line with Severe, Fatal or Error counts; a clean run
+        of this driver prints none of the three.
+        """
         out = []
         if self.returncode != 0:
             out.append(f"driver exit code {self.returncode}")
-        for word in ("Severe", "Fatal"):
-            if re.search(word, self.stdout, flags=re.IGNORECASE):
-                lines = [ln for ln in self.stdout.splitlines() if word.lower() in ln.lower()]
-                out.append(f"driver printed {word}: {lines[:3]}")
+        bad = [ln.strip() for ln in self.stdout.splitlines()
+               if re.search(r"severe|fatal|error", ln, flags=re.IGNORECASE)]
+        if bad:
+            out.append(f"driver printed errors: {bad[:4]}")
         if self.data.size == 0:
             out.append("drv.out has no rows")
         elif not np.all(np.isfinite(self.data)):
             out.append("drv.out has non-finite values")
         return out
+
+    @property
+    def text(self) -> str:
+        """Standard output with HydroDyn's wrapped message lines joined."""
+        return " ".join(self.stdout.split())
 
 
 def run_driver(drv_inp: Path, timeout: float = 600.0) -> Run:

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import cummins
-from cummins.errors import HydroDataWarning, ModelError
+from cummins.errors import CumminsWarning, HydroDataWarning, ModelError
 from cummins.io.hydrodyn import abm4_max_step, write_hydrodyn_ss
 from cummins.models import CouplingFit, RadiationFit
 from cummins.realize import realize
@@ -257,3 +257,66 @@ def test_two_cylinders_as_two_hydrodyn_bodies(driver, tmp_path):
     keep = [k for k, d in enumerate(fit.dofs) if not d.endswith("Yaw")]
     _assert_good(problems, {m: e[keep] for m, e in errors.items()},
                  [fit.dofs[k] for k in keep])
+
+
+# ----------------------------------------------------------------------------- the reader
+
+
+def _fortran_forms(text: str) -> str:
+    """The same .ss in other list-directed forms HydroDyn reads: runs of zeros as ``k*0.0``,
+    exponents without their letter (``1.5+03``), D exponents, a row ended by ``/`` after its
+    last non-zero value, a row wrapped onto two lines, an extra value after a row."""
+    lines = text.splitlines()
+    n = int(lines[2].split()[0])
+
+    def compact(vals):
+        out, zeros = [], 0
+        for v in vals:
+            if float(v) == 0.0:
+                zeros += 1
+                continue
+            if zeros:
+                out.append(f"{zeros}*0.0")
+                zeros = 0
+            out.append(v.replace("e", ""))  # 1.5e+03 -> 1.5+03
+        return out, zeros
+
+    for k in range(4, 4 + n):  # A: repeat counts, letterless exponents, '/' for the tail
+        vals, tail = compact(lines[k].split())
+        lines[k] = " ".join(vals) + (" /" if tail else "")
+    b = lines[4 + n].split()  # first B row wrapped onto two lines
+    lines[4 + n] = " ".join(b[:3]) + " ,"
+    lines.insert(5 + n, ", ".join(b[3:]))
+    lines[6 + n] = lines[6 + n].replace("e", "D") + " 123.0 and a comment"
+    return "\n".join(lines) + "\n"
+
+
+def test_list_directed_forms_read_the_same_in_hydrodyn_and_cummins(driver, semisub, tmp_path):
+    ds, fit, files = semisub
+    plain = write_hydrodyn_ss(fit, tmp_path / "plain.ss")
+    other = tmp_path / "other.ss"
+    other.write_text(_fortran_forms(plain.read_text()))
+    ref = cummins.read_hydrodyn_ss(plain)
+    with pytest.warns(CumminsWarning, match="Severe"):  # the wrapped row's extra line
+        got = cummins.read_hydrodyn_ss(other)
+    for name in ("A", "B", "C"):
+        assert np.array_equal(getattr(got, name), getattr(ref, name)), name
+    out = {}
+    for label, ss in (("plain", plain), ("other", other)):
+        plat = Platform(files={**files, "ss": ss}, rho=1025.0, g=9.81, depth=np.inf,
+                        volume=[50713.9])
+        inp = write_deck(tmp_path / label, plat, rdtn_mod=2, rdtn_dt=RDTN_DT, dt=RDTN_DT,
+                         n_steps=2000)
+        ms = in_band_sine(ds, (0.2, 1.3), 8, 1.0, 0.01, ramp=RAMP)
+        t = np.arange(2001) * RDTN_DT
+        write_motion(tmp_path / label, t, *ms.motion(t))
+        out[label] = run_driver(inp)
+    assert not out["plain"].problems(), out["plain"].problems()
+    # HydroDyn flags the wrapped row's extra line as Severe, then reads the same values
+    msg = ("SS_Rad_Init:Error in the input file .ss: The size of the matrices does not "
+           "correspond to the number of states!")
+    assert msg in out["other"].text
+    probs = out["other"].problems()  # and nothing else: finite output, exit 0, one message
+    assert len(probs) == 1 and probs[0].count("Error") == 1 and "SS_Rad_Init:Error" in probs[0]
+    cols = [out["plain"].names.index(c) for c in rdt_channels(1)]
+    assert np.array_equal(out["other"].data[:, cols], out["plain"].data[:, cols])

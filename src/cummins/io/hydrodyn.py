@@ -694,9 +694,9 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
     if not line_count_ok:
         warnings.warn(
             f"{p}: {len(lines)} lines where one row per line gives {4 + 2 * n_states + n_full} "
-            "(wrapped rows or blank lines): HydroDyn reads the same values but prints "
-            "'Severe error ... the size of the matrices does not correspond to the number of "
-            "states'",
+            "(wrapped rows or blank lines): HydroDyn reads the same values but reports a "
+            "Severe error, 'Error in the input file .ss: The size of the matrices does not "
+            "correspond to the number of states!'",
             CumminsWarning,
             stacklevel=2,
         )
