@@ -320,3 +320,33 @@ def test_list_directed_forms_read_the_same_in_hydrodyn_and_cummins(driver, semis
     assert len(probs) == 1 and probs[0].count("Error") == 1 and "SS_Rad_Init:Error" in probs[0]
     cols = [out["plain"].names.index(c) for c in rdt_channels(1)]
     assert np.array_equal(out["other"].data[:, cols], out["plain"].data[:, cols])
+
+
+def test_reader_refuses_what_breaks_hydrodyn(driver, semisub, tmp_path):
+    # A DOF flagged 0 (what --dofs used to write) and states per DOF that do not add up:
+    # measured, the driver aborts on the first (SIGABRT, "free(): invalid size") and prints
+    # "SS_Rad_Init:Error ..." then runs on misread matrices (exit 0) on the second;
+    # read_hydrodyn_ss refuses both.
+    ds, fit, files = semisub
+    lines = write_hydrodyn_ss(fit, tmp_path / "plain.ss").read_text().splitlines()
+    flag0 = lines.copy()
+    flag0[1] = "1 0 1 1 1 1" + flag0[1][11:]
+    counts = lines.copy()
+    per = [int(v) for v in counts[3].split()[:6]]
+    per[0] += 1
+    counts[3] = " ".join(map(str, per))
+    for label, text, match in (("flag0", flag0, "flags must all be 1"),
+                               ("counts", counts, "sum to")):
+        ss = tmp_path / f"{label}.ss"
+        ss.write_text("\n".join(text) + "\n")
+        with pytest.raises(cummins.FileFormatError, match=match):
+            cummins.read_hydrodyn_ss(ss)
+        plat = Platform(files={**files, "ss": ss}, rho=1025.0, g=9.81, depth=np.inf,
+                        volume=[50713.9])
+        inp = write_deck(tmp_path / label, plat, rdtn_mod=2, rdtn_dt=RDTN_DT, dt=RDTN_DT,
+                         n_steps=400)
+        t = np.arange(401) * RDTN_DT
+        ms = in_band_sine(ds, (0.2, 1.3), 8, 1.0, 0.01, ramp=RAMP)
+        write_motion(tmp_path / label, t, *ms.motion(t))
+        run = run_driver(inp)
+        assert run.problems(), f"{label}: the driver took it silently"
