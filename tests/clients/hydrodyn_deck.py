@@ -47,10 +47,11 @@ def driver_problem() -> str | None:
 
 def _set(lines: list[str], key: str, value: str) -> None:
     """Replace the value field of the deck line whose keyword (second field) is ``key``."""
-    pat = re.compile(rf"^(\s*)(\S.*?)(\s+{re.escape(key)}\b.*)$")
+    item = r'(?:"[^"]*"|[^\s,"]+)'
+    pat = re.compile(rf"^(\s*)({item}(?:\s*,\s*{item})*)(\s+{re.escape(key)}(?:\s.*)?)$")
     for k, line in enumerate(lines):
         m = pat.match(line)
-        if m and not m.group(2).startswith("-"):
+        if m:
             lines[k] = f"{m.group(1)}{value}{m.group(3)}"
             return
     raise KeyError(f"{key} not found in the deck")
@@ -60,7 +61,9 @@ def _set(lines: list[str], key: str, value: str) -> None:
 class Platform:
     """What the deck needs to know about the WAMIT files ``plat.1/.3/.hst/.ss``."""
 
-    files: dict[str, Path]  # {"1": path, "3": path, "hst": path, "ss": path}
+    files: dict[str, Path] | list[dict[str, Path]]
+    # {"1": path, "3": path, "hst": path, "ss": path}; a list of them, one per body, for
+    # NBodyMod = 3 (separate WAMIT data and .ss per body, no body-to-body coupling)
     rho: float
     g: float
     depth: float  # m; 0 or inf = deep (written as 1000 m, far beyond the wavelengths used)
@@ -76,8 +79,10 @@ def write_deck(folder: Path, plat: Platform, *, rdtn_mod: int, rdtn_dt: float, d
                n_steps: int, rdtn_tmax: float = 100.0) -> Path:
     """Copy the example deck into ``folder`` set up for ``plat``; returns drv.inp."""
     folder.mkdir(parents=True, exist_ok=True)
-    for ext, src in plat.files.items():
-        shutil.copy(src, folder / f"plat.{ext}")
+    separate = isinstance(plat.files, list)
+    for b, files in enumerate(plat.files if separate else [plat.files]):
+        for ext, src in files.items():
+            shutil.copy(src, folder / f"plat{b + 1 if separate else ''}.{ext}")
     nb = plat.n_bodies
 
     def per_body(values: Sequence[float]) -> str:
@@ -104,16 +109,22 @@ def write_deck(folder: Path, plat: Platform, *, rdtn_mod: int, rdtn_dt: float, d
     for key in ("PtfmRefztRot", "PtfmCOBxt", "PtfmCOByt", "NAddDOF"):
         _set(hd, key, per_body([0.0] * nb) if key != "NAddDOF" else ", ".join(["0"] * nb))
     if nb > 1:
-        # NBodyMod = 1: the additional preload, stiffness and damping span all 6·NBody DOFs
+        # the additional preload, stiffness and damping: NBodyMod = 1 spans all 6·NBody DOFs
+        # (6·NBody rows), NBodyMod > 1 has one 6-row set per body side by side
         a = next(i for i, line in enumerate(hd) if "AddF0" in line)
         b = next(i for i, line in enumerate(hd) if "AddBQuad" in line)
-        n = 6 * nb
-        block = ["0" + ("   AddF0    - Additional preload (N, N-m)" if k == 0 else "")
-                 for k in range(n)]
+        rows = 6 if separate else 6 * nb
+        f0 = ", ".join(["0"] * nb) if separate else "0"
+        block = [f0 + ("   AddF0    - Additional preload (N, N-m)" if k == 0 else "")
+                 for k in range(rows)]
         for name in ("AddCLin", "AddBLin", "AddBQuad"):
-            block += ["   ".join(["0"] * n) + (f"   {name}" if k == n - 1 else "")
-                      for k in range(n)]
+            block += ["   ".join(["0"] * 6 * nb) + (f"   {name}" if k == rows - 1 else "")
+                      for k in range(rows)]
         hd[a:b + 1] = block
+    if separate:
+        _set(hd, "NBodyMod", "3")
+        _set(hd, "PotFile", ", ".join(f'"plat{b + 1}"' for b in range(nb)))
+        _set(hd, "WAMITULEN", ", ".join(["1.0"] * nb))
     if nb > 1:  # output channels of every body
         k = next(i for i, line in enumerate(hd) if line.startswith("END of output channels"))
         extra = [f"B{b}{kind}{c}" for b in range(2, nb + 1) for kind in ("Rdt", "Add")

@@ -63,10 +63,16 @@ def _fit(ds):
         return cummins.fit_radiation(ds)
 
 
-def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=RDTN_DT,
-             n_bodies=1, ref=((0.0, 0.0, 0.0),), mods=(0, 1, 2), amp_t=1.0, amp_r=0.01):
-    """Run the deck for each RdtnMod; memory-force RMS error per DOF of each against the data."""
-    plat = Platform(files={**plat_files, "ss": ss}, rho=float(ds.attrs["rho"]),
+def run_case(folder: Path, ds, plat_files, volume, ss, *, band, dt=RDTN_DT, n_bodies=1,
+             ref=((0.0, 0.0, 0.0),), mods=(0, 1, 2), amp_t=1.0, amp_r=0.01, kernel=None):
+    """Run the deck for each RdtnMod; memory-force RMS error per DOF of each against the data.
+
+    ``plat_files`` and ``ss`` are lists (one per body) for NBodyMod = 3; ``kernel`` maps the
+    data's K(jω) onto what the deck models (default: all of it).
+    """
+    files = ([{**f, "ss": s} for f, s in zip(plat_files, ss, strict=True)]
+             if isinstance(plat_files, list) else {**plat_files, "ss": ss})
+    plat = Platform(files=files, rho=float(ds.attrs["rho"]),
                     g=float(ds.attrs["g"]), depth=float(ds.attrs.get("water_depth", np.inf)),
                     volume=volume, ref=ref)
     ms = in_band_sine(ds, band, 8, amp_t, amp_r, ramp=RAMP)  # PRP motion, 6 DOFs
@@ -85,9 +91,10 @@ def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=R
             # Measured on this driver: any .ss with NBody > 1 (even 12 states of A = −I)
             # stops HydroDyn's initialisation, RdtnMod = 0 and 1 run.
             assert not problems[0] and not problems[1], problems
-            pytest.xfail("this HydroDyn driver stops at initialisation for every .ss with "
-                         "NBody > 1 ('MV_InitVarsJac: insufficient LinNames given for "
-                         "WAMIT(1)%SS_Rdtn'), a client limitation")
+            pytest.xfail("this HydroDyn driver stops at initialisation for every coupled .ss "
+                         "with NBody > 1, NBodyMod = 1 ('MV_InitVarsJac: insufficient LinNames "
+                         "given for WAMIT(1)%SS_Rdtn'), a client limitation; one 6-DOF .ss "
+                         "per body with NBodyMod = 3 runs (next test)")
     channels = rdt_channels(n_bodies)
     F = {m: np.column_stack([r.column(c) for c in channels]) for m, r in runs.items()
          if not problems[m]}
@@ -96,6 +103,8 @@ def run_case(folder: Path, ds, plat_files: dict, volume, ss: Path, *, band, dt=R
         tt = runs[0].column("Time")
         win = tt >= T_END - WINDOW
         K = data_kernel(ds, ms.omega)
+        if kernel is not None:
+            K = kernel(K)
         ref_force = ms.memory_force(K, tt, rigid_transfer(ref))[win]
         for m in F:
             if m:
@@ -350,3 +359,37 @@ def test_reader_refuses_what_breaks_hydrodyn(driver, semisub, tmp_path):
         write_motion(tmp_path / label, t, *ms.motion(t))
         run = run_driver(inp)
         assert run.problems(), f"{label}: the driver took it silently"
+
+
+@pytest.mark.slow  # two 6-DOF fits
+def test_two_cylinders_as_separate_hydrodyn_bodies(driver, tmp_path):
+    # What this driver does run for two bodies: NBodyMod = 3, one WAMIT data set and one
+    # 6-DOF .ss per body, body-to-body radiation neglected by HydroDyn in every RdtnMod. The
+    # reference is then the data's K(jω) with the body-to-body blocks set to zero.
+    import xarray as xr
+
+    ds = _read(DATA / "capytaine" / "two_cylinders_deep.nc")
+    with xr.open_dataset(DATA / "capytaine" / "two_cylinders_deep.nc") as raw:
+        ref = [tuple(float(v) for v in c) for c in raw.rotation_center.values]
+    six = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
+    files, ss, dofs = [], [], []
+    for b in (1, 2):
+        names = [f"cyl{b}__{d}" for d in six]
+        sub = ds.sel(influenced_dof=names, radiating_dof=names).assign_coords(
+            influenced_dof=six, radiating_dof=six)
+        (tmp_path / f"body{b}").mkdir()
+        files.append(write_wamit(sub, tmp_path / f"body{b}" / "plat"))
+        ss.append(write_hydrodyn_ss(_fit(sub), tmp_path / f"body{b}" / "plat.ss"))
+        dofs += names
+
+    def uncoupled(K):
+        K = K.copy()
+        K[:, :6, 6:] = 0.0
+        K[:, 6:, :6] = 0.0
+        return K
+
+    vol = [np.pi * 2.5**2 * 5.0] * 2  # R = 2.5 m, draft 5 m (data README)
+    problems, errors = run_case(tmp_path, ds, files, vol, ss, band=(0.2, 2.0), n_bodies=2,
+                                ref=ref, kernel=uncoupled)
+    keep = [k for k, d in enumerate(dofs) if not d.endswith("Yaw")]  # no yaw radiation
+    _assert_good(problems, {m: e[keep] for m, e in errors.items()}, [dofs[k] for k in keep])
