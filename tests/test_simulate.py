@@ -9,15 +9,23 @@ import pytest
 import xarray as xr
 
 import cummins
-from cummins.errors import HydroDataError, HydroDataWarning, ModelError, PassivityWarning
+from cummins.errors import (
+    DriftWarning,
+    HydroDataError,
+    HydroDataWarning,
+    ModelError,
+    PassivityWarning,
+)
 from cummins.hydro import nonzero_couplings
 from cummins.kernels import impulse_response, kernel_frequency_response
 from cummins.models import CouplingFit, RadiationFit, RadiationModel
 from cummins.realize import radiation_model, realize
 from cummins.simulate import (
+    DRIFT_BOUND,
     cummins_model,
     cummins_state_space,
     discretize,
+    drift,
     free_decay,
     mechanical_energy,
     simulate,
@@ -454,7 +462,9 @@ def test_barge_six_dof_state_space_agrees_with_convolution(data_dir):
     dt = 0.05
     t = np.arange(0, 400 + dt / 2, dt)
     F = wave_excitation(h, t, hs=3.0, tp=9.0, heading=0.0, seed=3)
-    ss = simulate(model, t, force=F, hold="foh")
+    # the wave starts at full strength and surge has no restoring: it drifts, and says so
+    with pytest.warns(DriftWarning, match="Surge"):
+        ss = simulate(model, t, force=F, hold="foh")
     cv = simulate_convolution(h, t, model=model, force=F)
     for dof in ("Heave", "Pitch"):
         a = ss.displacement.sel(dof=dof).values
@@ -465,3 +475,88 @@ def test_barge_six_dof_state_space_agrees_with_convolution(data_dir):
     # frequency, where the fit and the linear interpolation of (9) differ by design, so it is
     # not compared. Sway, roll, yaw are not excited in head seas (symmetric hull):
     assert np.abs(ss.displacement.sel(dof="Roll").values).max() < 1e-9
+
+
+# ----------------------------------------------------------------------------- ramp and drift
+
+
+def two_dof_model(k_surge=0.0, extra_stiffness=None, extra_damping=None):
+    """Surge (free unless k_surge) and heave (k = 8 N/m) of a 2 kg body, no fluid memory."""
+    rad = RadiationModel(
+        A=np.zeros((0, 0)), B=np.zeros((0, 2)), C=np.zeros((2, 0)), D=np.zeros((2, 2)),
+        dofs=("Surge", "Heave"), state_dof=np.zeros(0, int),
+    )
+    return cummins_model(
+        rad, mass=np.diag([2.0, 2.0]), added_mass_inf=np.zeros((2, 2)),
+        stiffness=np.diag([k_surge, 8.0]), extra_stiffness=extra_stiffness,
+        extra_damping=extra_damping,
+    )
+
+
+def test_a_free_dof_pushed_by_a_sudden_sine_drifts_and_is_told_so():
+    # F = F0 sin(ωt) from t = 0 on a free mass m: v = F0/(m ω) (1 − cos ωt), a mean velocity
+    # F0/(m ω) = 0.5 m/s that never goes: x grows by 0.5 m/s × 100 s = 50 m, against an
+    # oscillation of amplitude F0/(m ω²) = 0.5 m (standard deviation 0.5/√2 m) about the trend
+    model = two_dof_model()
+    t = np.arange(0, 100 + 0.005, 0.01)
+    F = np.c_[np.sin(t), np.sin(t)]
+    with pytest.warns(DriftWarning, match=r"Surge .*Add mooring stiffness or damping"):
+        res = simulate(model, t, force=F)
+    d = drift(model, res)
+    assert list(d) == ["Surge"]  # heave has its spring: not a free DOF
+    assert d["Surge"]["drifts"]
+    assert d["Surge"]["trend"] == pytest.approx(50.0, rel=0.01)  # closed form above
+    assert d["Surge"]["std_about_trend"] == pytest.approx(0.5 / np.sqrt(2), rel=0.02)
+    # a mooring spring makes surge a restored DOF: no warning, nothing reported
+    moored = two_dof_model(extra_stiffness=np.diag([8.0, 0.0]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = simulate(moored, t, force=F)
+    assert drift(moored, res) == {}
+
+
+def test_a_free_dof_pushed_by_a_sudden_cosine_does_not_drift():
+    # F = F0 cos(ωt): v = F0/(m ω) sin ωt has zero mean, x = F0/(m ω²)(1 − cos ωt) oscillates
+    # about its mean 0.5 m with standard deviation 0.5/√2 m: |mean| = √2 σ, inside the 3 σ bound
+    model = two_dof_model()
+    t = np.arange(0, 100 * np.pi + 0.005, 0.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = simulate(model, t, force=np.c_[np.cos(t), np.zeros_like(t)])
+    d = drift(model, res)["Surge"]
+    assert d["mean"] == pytest.approx(0.5, rel=0.01)
+    assert not d["drifts"] and abs(d["mean"]) < DRIFT_BOUND * d["std_about_trend"]
+
+
+def test_the_wave_ramp_fades_force_and_elevation_in_and_is_recorded(cylinder):
+    h, _, model = cylinder
+    t = np.arange(0, 600, 0.1)
+    full = wave_excitation(h, t, hs=3.0, tp=9.0, seed=7)
+    ramped = wave_excitation(h, t, hs=3.0, tp=9.0, seed=7, ramp=27.0)
+    assert full.attrs["ramp_s"] == 0.0 and ramped.attrs["ramp_s"] == 27.0
+    fade = 0.5 * (1 - np.cos(np.pi * np.clip(t / 27.0, 0, 1)))
+    np.testing.assert_allclose(ramped.values, full.values * fade[:, None], rtol=1e-13, atol=0)
+    np.testing.assert_allclose(ramped.wave_elevation.values, full.wave_elevation.values * fade,
+                               rtol=1e-13, atol=0)
+    assert ramped.values[0, 0] == 0.0
+    np.testing.assert_array_equal(ramped.values[t >= 27.0], full.values[t >= 27.0])
+    res = simulate(model, t, force=ramped)
+    assert res.attrs["ramp_s"] == 27.0
+    for bad in (-1.0, float("nan"), "long"):
+        with pytest.raises(ModelError, match="ramp"):
+            wave_excitation(h, t, hs=3.0, tp=9.0, ramp=bad)
+
+
+def test_a_ramp_removes_most_of_the_drift_of_a_free_dof():
+    # the free mass of above under F0 sin(ωt) faded in over T: the lasting velocity falls from
+    # F0/(m ω) to a small fraction of it (the half-cosine's spectrum at ω, ∝ 1/(ωT)² once
+    # ωT ≫ π); T = 20 periods gives a factor well beyond 100
+    model = two_dof_model()
+    t = np.arange(0, 400 + 0.005, 0.01)
+    F = np.sin(t)
+    fade = 0.5 * (1 - np.cos(np.pi * np.clip(t / (40 * np.pi), 0, 1)))
+    with pytest.warns(DriftWarning):
+        sudden = drift(model, simulate(model, t, force=np.c_[F, F]))["Surge"]
+    gentle = drift(model, simulate(model, t, force=np.c_[F * fade, F * fade],
+                                   check_drift=False))["Surge"]
+    assert abs(gentle["trend"]) < abs(sudden["trend"]) / 100

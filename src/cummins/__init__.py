@@ -22,6 +22,7 @@ _EXPORTS: dict[str, str] = {
     "HydroDataWarning": "errors",
     "ConvergenceWarning": "errors",
     "PassivityWarning": "errors",
+    "DriftWarning": "errors",
     # data model
     "build_hydro": "hydro",
     "validate_hydro": "hydro",

@@ -794,16 +794,130 @@ def _mimo_check(fit: Any) -> dict[str, Any]:
 
 # ----------------------------------------------------------------------------- simulate
 
+#: Default wave ramp of `cummins simulate`, in peak periods (or periods of a regular wave).
+RAMP_PERIODS = 3.0
 
-def _cummins_model(fit: Any, hydro: Any) -> Any:
+
+def _cummins_model(fit: Any, hydro: Any, extra: Mapping[str, Any] | None = None) -> Any:
     missing = [n for n in ("inertia_matrix", "hydrostatic_stiffness") if n not in hydro]
     if missing:
         src = hydro.attrs.get("source_file") or "the data"
+        hint = ("; give the rigid-body inertia with --mass KG and --inertia Roll=KGM2 ... "
+                "or --mass-from FILE (hydrodynamic data holding the mass matrix)"
+                if "inertia_matrix" in missing else "")
         raise HydroDataError(
             f"{src}: the whole-body model needs {' and '.join(missing)}, which the data do not "
             "hold (WAMIT: a .frc in form 2 with the mass matrix, and a .hst, beside the .1)"
+            + hint
         )
-    return _api("cummins.simulate:cummins_model")(fit, hydro)
+    return _api("cummins.simulate:cummins_model")(fit, hydro, **dict(extra or {}))
+
+
+def _per_dof(option: str, tokens: Sequence[str] | None, dofs: Sequence[str],
+             unit: Callable[[str], str]) -> dict[str, float]:
+    """``DOF=VALUE`` tokens (DOF by name or 1-based index) -> {dof: value}."""
+    out: dict[str, float] = {}
+    for tok in tokens or ():
+        if "=" not in tok:
+            raise UsageError(f"{option} {tok!r}: write DOF=VALUE, e.g. {option} "
+                             f"{dofs[0]}=1e5 [{unit(dofs[0])}]")
+        d, v = tok.rsplit("=", 1)
+        dof = _parse_dof(d, dofs)
+        try:
+            val = float(v)
+        except ValueError:
+            raise UsageError(f"{option} {tok!r}: {v!r} is not a number") from None
+        if not (math.isfinite(val) and val >= 0):
+            raise UsageError(f"{option} {tok!r}: the value must be a finite number >= 0 "
+                             f"[{unit(dof)}]")
+        if dof in out:
+            raise UsageError(f"{option}: {dof} is given twice")
+        out[dof] = val
+    return out
+
+
+def _diag(values: Mapping[str, float], dofs: Sequence[str]) -> Any:
+    import numpy as np
+
+    return np.diag([values.get(d, 0.0) for d in dofs])
+
+
+def _stiffness_unit(d: str) -> str:
+    from .conventions import is_rotation
+
+    return "N m/rad" if is_rotation(d) else "N/m"
+
+
+def _damping_unit(d: str) -> str:
+    from .conventions import is_rotation
+
+    return "N m s/rad" if is_rotation(d) else "N s/m"
+
+
+def _moorings(args: argparse.Namespace, dofs: Sequence[str]) -> dict[str, Any]:
+    """cummins_model keywords extra_stiffness/extra_damping from --stiffness/--damping, and what
+    was given (for the output's provenance)."""
+    out: dict[str, Any] = {}
+    k = _per_dof("--stiffness", getattr(args, "stiffness", None), dofs, _stiffness_unit)
+    c = _per_dof("--damping", getattr(args, "damping", None), dofs, _damping_unit)
+    if k:
+        out["extra_stiffness"] = _diag(k, dofs)
+    if c:
+        out["extra_damping"] = _diag(c, dofs)
+    return out
+
+
+def _with_mass(hydro: Any, args: argparse.Namespace, con: _Console) -> Any:
+    """The data with the rigid-body inertia M of --mass/--inertia or --mass-from, if given."""
+    import numpy as np
+
+    from .conventions import is_rotation
+
+    mass = getattr(args, "mass", None)
+    inertia = getattr(args, "inertia", None)
+    mass_from = getattr(args, "mass_from", None)
+    if mass is None and not inertia and mass_from is None:
+        return hydro
+    dofs = _dofs(hydro)
+    if mass_from is not None and (mass is not None or inertia):
+        raise UsageError("give either --mass-from FILE or --mass/--inertia, not both")
+    if mass_from is not None:
+        other = _read_hydro(mass_from, args, con, drop_data_warnings=True)
+        if "inertia_matrix" not in other:
+            raise HydroDataError(f"{mass_from}: holds no mass matrix (inertia_matrix); "
+                                 "give --mass and --inertia instead")
+        have = _dofs(other)
+        lost = [d for d in dofs if d not in have]
+        if lost:
+            raise HydroDataError(f"{mass_from}: its mass matrix has no DOFs {lost} "
+                                 f"(it has {have})")
+        M = np.asarray(other["inertia_matrix"].sel(influenced_dof=dofs, radiating_dof=dofs)
+                       .values, dtype=float)
+        how = f"from {mass_from}"
+    else:
+        rot = [d for d in dofs if is_rotation(d)]
+        trans = [d for d in dofs if not is_rotation(d)]
+        if trans and mass is None:
+            raise UsageError(f"--inertia gives the rotations only; give --mass KG for {trans}")
+        if mass is not None and not (math.isfinite(mass) and mass > 0):
+            raise UsageError(f"--mass must be a positive number [kg], got {mass}")
+        moments = _per_dof("--inertia", inertia, dofs, lambda d: "kg m^2")
+        wrong = [d for d in moments if not is_rotation(d)]
+        if wrong:
+            raise UsageError(f"--inertia {wrong[0]}=...: {wrong[0]} is a translation; its "
+                             "inertia is --mass")
+        lacking = [d for d in rot if not moments.get(d, 0.0) > 0]
+        if lacking:
+            raise UsageError(f"--inertia: give a positive moment of inertia [kg m^2] for "
+                             f"{lacking} (e.g. --inertia {lacking[0]}=1e9)")
+        M = _diag({**{d: float(mass) for d in trans}, **moments}, dofs)
+        how = "diagonal, from --mass/--inertia (no centre-of-gravity offset terms)"
+    if "inertia_matrix" in hydro:
+        con.warn("the data hold a mass matrix; the one given on the command line replaces it")
+    hydro = hydro.copy()
+    hydro["inertia_matrix"] = (("influenced_dof", "radiating_dof"), M,
+                               {"units": "kg | kg m | kg m^2", "source": how})
+    return hydro
 
 
 def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
@@ -826,11 +940,19 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         v = getattr(args, name)
         if v is not None and not v > 0:
             raise UsageError(f"--{name} must be > 0, got {v}")
+    if args.ramp is not None and not (math.isfinite(args.ramp) and args.ramp >= 0):
+        raise UsageError(f"--ramp must be a duration >= 0 [s], got {args.ramp}")
+    ramp = args.ramp if args.ramp is not None else min(
+        RAMP_PERIODS * (args.period if regular else args.tp), 0.5 * args.duration)
+    if ramp >= args.duration:
+        raise UsageError(f"--ramp {ramp:g} s is not shorter than --duration {args.duration:g} s")
     fit = _read_model(args.model)
-    hydro = _hydro_for_model(fit, args, con)
-    model = _cummins_model(fit, hydro)
+    hydro = _with_mass(_hydro_for_model(fit, args, con), args, con)
+    extra = _moorings(args, _dofs(hydro))
+    model = _cummins_model(fit, hydro, extra)
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
-    wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
+    wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed,
+                            "ramp": ramp}
     if regular:
         wave["regular"] = (args.amplitude, 2 * math.pi / args.period)
     else:
@@ -841,25 +963,32 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
                  f"({t.size} steps, {model.radiation.n_states} radiation states) ...")
     res, dt = _simulate_waves(hydro, model, t, wave, con)
     con.progress(f"simulated in {dt:.2f} s (real-time factor {args.duration / max(dt, 1e-9):.0f})")
-    options = {"wave": {**wave, "heading_deg": args.heading}, "duration": args.duration,
-               "dt": args.dt}
+    wave_out = {k: v for k, v in wave.items() if k != "heading"}
+    options = {"wave": {**wave_out, "heading_deg": args.heading}, "duration": args.duration,
+               "dt": args.dt, "ramp_s": ramp,
+               "extra_stiffness": _per_dof("--stiffness", args.stiffness, model.dofs,
+                                           _stiffness_unit),
+               "extra_damping": _per_dof("--damping", args.damping, model.dofs, _damping_unit),
+               "mass": hydro["inertia_matrix"].attrs.get("source", "from the data")}
     meta = {
         "cummins_version": __version__,
         "model_file": str(args.model),
         "source_file": str(dict(fit.source).get("file", "")),
         "source_sha256": str(dict(fit.source).get("sha256", "")),
+        "ramp_s": repr(float(ramp)),
         "options": json.dumps(_jsonable(options)),
     }
     _write_motions(res, out, meta, args.force)
     con.progress(f"wrote {out}")
-    summary = _motion_summary(res)
+    summary = _motion_summary(res, model)
     if args.json:
-        _print_json(con, {**meta, "options": options, "output": str(out), "wall_time_s": dt,
-                          "statistics": summary})
+        _print_json(con, {**meta, "ramp_s": ramp, "options": options, "output": str(out),
+                          "wall_time_s": dt, "statistics": summary})
     elif not args.quiet:
         con.out(f"{'DOF':<20} {'mean':>12} {'std':>12} {'max |x|':>12}")
         for d, st in summary.items():
-            con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}")
+            con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}"
+                    + ("   DRIFTS (no restoring)" if st.get("drifts") else ""))
     return EXIT_OK
 
 
@@ -876,17 +1005,22 @@ def _simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con
     return res, time.perf_counter() - t0
 
 
-def _motion_summary(res: Any) -> dict[str, dict[str, float]]:
-    """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad]."""
+def _motion_summary(res: Any, model: Any = None) -> dict[str, dict[str, Any]]:
+    """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad] and, for a
+    DOF without restoring, its trend and whether it drifts (cummins.simulate.drift)."""
     import numpy as np
 
     x = res["displacement"]
     dof_dim = [d for d in x.dims if d != "time"][0]
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for d in x[dof_dim].values:
         v = np.asarray(x.sel({dof_dim: d}).values, dtype=float)
         out[str(d)] = {"mean": float(v.mean()), "std": float(v.std()),
                        "max_abs": float(np.abs(v).max())}
+    if model is not None:
+        drift = _api("cummins.simulate:drift")
+        for d, v in drift(model, res).items():
+            out[d].update(no_restoring=True, trend=v["trend"], drifts=v["drifts"])
     return out
 
 
@@ -1151,13 +1285,20 @@ def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: _Console
     t = np.arange(0.0, sea["duration"] + 0.5 * sea["dt"], sea["dt"])
     con.progress(f"simulating {sea['duration']:g} s in Hs = {sea['hs']:g} m, "
                  f"Tp = {sea['tp']:g} s ...")
-    wave = {"hs": sea["hs"], "tp": sea["tp"], "heading": 0.0, "seed": sea["seed"]}
+    ramp = RAMP_PERIODS * sea["tp"]
+    wave = {"hs": sea["hs"], "tp": sea["tp"], "heading": 0.0, "seed": sea["seed"], "ramp": ramp}
     res, wall = _simulate_waves(hydro, model, t, wave, con)
     meta = {"cummins_version": __version__, "source_file": str(fit.source.get("file", "")),
-            "source_sha256": str(fit.source.get("sha256", "")),
-            "options": json.dumps({"wave": {**sea, "heading_deg": 0.0}})}
+            "source_sha256": str(fit.source.get("sha256", "")), "ramp_s": repr(ramp),
+            "options": json.dumps({"wave": {**sea, "heading_deg": 0.0}, "ramp_s": ramp})}
     _write_motions(res, out, meta, True)
-    return {"sea": sea, "wall_time_s": wall, "statistics": _motion_summary(res)}
+    stats = _motion_summary(res, model)
+    drifting = [d for d, st in stats.items() if st.get("drifts")]
+    return {"sea": sea, "ramp_s": ramp, "wall_time_s": wall, "statistics": stats,
+            "drifting_dofs": drifting,
+            "note": (f"{', '.join(drifting)} without restoring (no mooring in the data): the "
+                     "motion drifts and is not a response statistic; give --stiffness/--damping "
+                     "to `cummins simulate`" if drifting else "")}
 
 
 # ----------------------------------------------------------------------------- parser
@@ -1213,8 +1354,15 @@ examples:
   cummins simulate model.nc --hs 3 --tp 9 --duration 3600 -o motions.nc
   cummins simulate model.nc --hs 3 --tp 9 --spectrum pm --heading 90 -o motions.csv
   cummins simulate model.nc --amplitude 1 --period 10 --duration 600 -o regular.nc
+  cummins simulate model.nc --hs 3 --tp 9 --stiffness Surge=1e5 Sway=1e5 Yaw=1e8 -o moored.nc
+  cummins simulate model.nc --hs 3 --tp 9 --mass 5e7 --inertia Roll=6e10 Pitch=6e10 Yaw=1e11
+      -o motions.nc                      (data without a mass matrix)
 The data the model was fitted on (for M, G and the excitation) are read from the file recorded
-in the model, or from --data.
+in the model, or from --data. The wave is faded in over --ramp seconds (default 3 peak
+periods): a sudden start sets a DOF without restoring (surge, sway, yaw of an unmoored body)
+drifting. Such a DOF is checked: when the mean or trend of its motion exceeds 3 standard
+deviations of its motion about the trend, a warning says so and the summary marks it
+"drifts"; add a mooring with --stiffness/--damping.
 """
 
 _EXPORT_EPILOG = """\
@@ -1264,6 +1412,23 @@ def _reader_opts(p: argparse.ArgumentParser) -> None:
     g.add_argument("--rho", type=float, help="water density [kg/m^3] if the file lacks it")
     g.add_argument("--g", type=float, help="gravity [m/s^2] if the file lacks it")
     g.add_argument("--ulen", type=float, help="WAMIT length scale ULEN [m] if the file lacks it")
+
+
+def _body_opts(p: argparse.ArgumentParser, *, moorings: bool = True) -> None:
+    g = p.add_argument_group("the body (when the data lack them; moorings)")
+    g.add_argument("--mass", type=float, metavar="KG",
+                   help="rigid-body mass [kg] (with --inertia: a diagonal mass matrix)")
+    g.add_argument("--inertia", nargs="+", metavar="DOF=KGM2",
+                   help="moments of inertia [kg m^2] of the rotations, e.g. Roll=1e9 Pitch=1e9 "
+                        "Yaw=2e9")
+    g.add_argument("--mass-from", metavar="FILE",
+                   help="take the mass matrix from this hydrodynamic data file")
+    if moorings:
+        g.add_argument("--stiffness", nargs="+", metavar="DOF=VALUE",
+                       help="extra (mooring) stiffness per DOF [N/m | N m/rad], e.g. "
+                            "Surge=1e5 Sway=1e5 Yaw=1e8")
+        g.add_argument("--damping", nargs="+", metavar="DOF=VALUE",
+                       help="extra linear damping per DOF [N s/m | N m s/rad], e.g. Surge=1e5")
 
 
 def _fit_opts(p: argparse.ArgumentParser) -> None:
@@ -1377,6 +1542,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0, help="random seed of the phases (default 0)")
     g.add_argument("--duration", type=float, default=3600.0, help="duration [s] (default 3600)")
     g.add_argument("--dt", type=float, default=0.1, help="time step [s] (default 0.1)")
+    g.add_argument("--ramp", type=float, metavar="SECONDS",
+                   help=f"fade the wave in over this time [s] (default {RAMP_PERIODS:g} Tp, or "
+                        f"{RAMP_PERIODS:g} periods of a regular wave, at most half the duration; "
+                        "0: start at full strength)")
+    _body_opts(p)
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     _reader_opts(p)

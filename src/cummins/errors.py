@@ -79,3 +79,7 @@ class ConvergenceWarning(CumminsWarning):
 
 class PassivityWarning(CumminsWarning):
     """A model is not passive, or passivity could not be enforced."""
+
+
+class DriftWarning(CumminsWarning):
+    """A simulated DOF without restoring drifts away (add mooring stiffness or damping)."""

@@ -29,7 +29,7 @@ import scipy.linalg
 import xarray as xr
 
 from .conventions import DIM_DIRECTION, DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING, is_rotation
-from .errors import HydroDataError, HydroDataWarning, ModelError, PassivityWarning
+from .errors import DriftWarning, HydroDataError, HydroDataWarning, ModelError, PassivityWarning
 from .models import CumminsModel, RadiationFit, RadiationModel
 
 __all__ = [
@@ -42,6 +42,7 @@ __all__ = [
     "wave_excitation",
     "wave_spectrum",
     "mechanical_energy",
+    "drift",
     "write_motions",
 ]
 
@@ -53,6 +54,12 @@ DIM_DOF = "dof"
 BLOCK_STEPS = 32
 #: Relative size below which K(t) counts as decayed when the convolution kernel is truncated.
 KERNEL_TOLERANCE = 1e-3
+#: A DOF without restoring drifts when the mean or the trend of its displacement over the
+#: record exceeds this many standard deviations of its motion about that trend (see :func:`drift`).
+DRIFT_BOUND = 3.0
+#: A DOF counts as without restoring when its natural frequency is below this fraction of the
+#: body's highest one (see :func:`drift`).
+FREE_RATIO = 1e-3
 
 
 # ----------------------------------------------------------------------------- the model
@@ -485,6 +492,7 @@ def simulate(
     hold: str = "foh",
     block: int = BLOCK_STEPS,
     radiation_states: bool = False,
+    check_drift: bool = True,
 ) -> xr.Dataset:
     """Simulate the Cummins model (4) exactly on a uniform time grid.
 
@@ -510,12 +518,16 @@ def simulate(
     radiation_states
         Also return the fluid-memory states x_rad as ``radiation_state`` (time,
         radiation_state_index), e.g. to evaluate a storage function (costs more).
+    check_drift
+        Warn (:class:`~cummins.DriftWarning`) when a DOF without restoring drifts (see
+        :func:`drift`).
 
     Returns
     -------
     xarray.Dataset
         ``displacement``, ``velocity``, ``force`` over (time, dof); attrs ``method``,
-        ``hold``, ``dt``, ``n_states``.
+        ``hold``, ``dt``, ``n_states`` and, for a force from :func:`wave_excitation`,
+        ``ramp_s``.
 
     Notes
     -----
@@ -547,7 +559,11 @@ def simulate(
         "n_states": int(A.shape[0]),
         "n_radiation_states": int(model.radiation.n_states),
     }
+    if isinstance(force, xr.DataArray) and "ramp_s" in force.attrs:
+        attrs["ramp_s"] = float(force.attrs["ramp_s"])
     ds = _result(dofs, tt, Y[:, :n], Y[:, n : 2 * n], F, attrs)
+    if check_drift:
+        _warn_if_drifting(model, ds)
     if radiation_states:
         ds["radiation_state"] = (
             ("time", "radiation_state_index"),
@@ -561,6 +577,85 @@ def simulate(
             )
         )
     return ds
+
+
+def drift(model: CumminsModel, result: xr.Dataset) -> dict[str, dict[str, Any]]:
+    """Which DOFs without restoring drift in a simulation result, and by how much.
+
+    Parameters
+    ----------
+    model
+        The model simulated.
+    result
+        Its :func:`simulate` result.
+
+    Returns
+    -------
+    dict
+        For every DOF without restoring: ``mean`` and ``trend`` (the least-squares slope times
+        the record length) of the displacement [m | rad], ``std_about_trend`` (the oscillation
+        left about that line) and ``drifts`` (bool).
+
+    Notes
+    -----
+    A DOF has no restoring when its undamped natural frequency ω_i = √((G + G_e)_ii /
+    (M + A∞)_ii) is zero or below :data:`FREE_RATIO` (10⁻³) times the highest ω_j of the body
+    (surge, sway and yaw of an unmoored floater). Nothing pulls such a DOF back, so a
+    sudden wave start or any zero-frequency content of the force leaves it a velocity that
+    lasts: a steady drift. It ``drifts`` when |mean| or |trend| exceeds :data:`DRIFT_BOUND`
+    (3) standard deviations of the motion about the trend. A stationary zero-mean
+    oscillation stays far inside this bound (the mean of a record of many wave periods is a
+    small fraction of one standard deviation), so crossing it means the record is dominated by
+    the drift, not by the wave-frequency motion.
+    """
+    t = np.asarray(result["time"].values, dtype=float)
+    span = float(t[-1] - t[0])
+    Mt = np.diag(model.mass + model.added_mass_inf)
+    G = np.diag(model.stiffness + model.extra_stiffness)
+    out: dict[str, dict[str, Any]] = {}
+    w2 = np.where(Mt > 0, G / np.where(Mt > 0, Mt, 1.0), 0.0)  # ω_n² [rad²/s²]
+    free = w2 <= FREE_RATIO**2 * max(float(w2.max()), 0.0)
+    for k, d in enumerate(model.dofs):
+        if not free[k]:
+            continue
+        x = np.asarray(result["displacement"].sel({DIM_DOF: d}).values, dtype=float)
+        slope, icpt = np.polyfit(t - t[0], x, 1)
+        about = float(np.std(x - (icpt + slope * (t - t[0]))))
+        mean, trend = float(x.mean()), float(slope * span)
+        big = max(abs(mean), abs(trend))
+        out[str(d)] = {
+            "mean": mean,
+            "trend": trend,
+            "std_about_trend": about,
+            "drifts": bool(big > DRIFT_BOUND * about and big > 0),
+        }
+    return out
+
+
+def _warn_if_drifting(model: CumminsModel, result: xr.Dataset) -> None:
+    bad = {d: v for d, v in drift(model, result).items() if v["drifts"]}
+    if not bad:
+        return
+    t = result["time"].values
+    span = float(t[-1] - t[0])
+
+    def u(d: str) -> str:
+        return "rad" if is_rotation(d) else "m"
+
+    parts = [
+        f"{d} (mean {v['mean']:.3g} {u(d)}, trend {v['trend']:+.3g} {u(d)} over {span:g} s, "
+        f"against {v['std_about_trend']:.3g} {u(d)} of motion about the trend)"
+        for d, v in bad.items()
+    ]
+    first = next(iter(bad))
+    warnings.warn(
+        f"no restoring, and the motion drifts away: {'; '.join(parts)}. Add mooring stiffness "
+        "or damping (cummins_model(extra_stiffness=, extra_damping=); on the command line "
+        f"--stiffness {first}=VALUE, --damping {first}=VALUE), or fade the wave in over "
+        "longer (wave_excitation(ramp=); --ramp)",
+        DriftWarning,
+        stacklevel=3,
+    )
 
 
 def free_decay(model: CumminsModel, t: Any, *, x0: Any = None, v0: Any = None) -> xr.Dataset:
@@ -857,6 +952,12 @@ def _excitation_at(
     return np.asarray(hydro[DIM_OMEGA].values, dtype=float), np.asarray(X.values, dtype=complex)
 
 
+def _ramp(t: np.ndarray, ramp: float) -> np.ndarray:
+    """½ (1 − cos(π (t − t₀)/ramp)) up to t₀ + ramp, then 1: zero value and slope at the start."""
+    x = np.clip((t - t[0]) / ramp, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(np.pi * x))
+
+
 def _interp_complex(w: np.ndarray, X: np.ndarray, wq: np.ndarray) -> np.ndarray:
     """Interpolate X(ω) linearly in modulus and unwrapped phase (phases rotate with ω)."""
     mag = np.abs(X)
@@ -879,6 +980,7 @@ def wave_excitation(
     seed: int | None = None,
     regular: tuple[float, float] | None = None,
     dofs: Any = None,
+    ramp: float = 0.0,
 ) -> xr.DataArray:
     """Wave excitation force τ_exc(t) from the data's excitation force and a wave.
 
@@ -900,12 +1002,18 @@ def wave_excitation(
         ``(amplitude [m], omega [rad/s])`` for a regular wave instead of a spectrum.
     dofs
         DOFs to return (default all of the data).
+    ramp
+        Duration [s] over which the wave (elevation and force) is faded in from zero by a
+        half-cosine, ½ (1 − cos(π (t − t₀)/ramp)); 0 (default) starts the wave at full strength
+        at t₀ = t[0]. A sudden start gives a DOF without restoring (surge, sway, yaw of a
+        floating body) a velocity it keeps: a steady drift. A few peak periods (the command
+        line's default is 3 Tp, or 3 periods of a regular wave) remove it.
 
     Returns
     -------
     xarray.DataArray
         (time, dof) [N | N m], with the wave elevation at the origin as coordinate
-        ``wave_elevation`` [m] and attrs describing the sea.
+        ``wave_elevation`` [m] and attrs describing the sea (``ramp_s``: the ramp [s]).
 
     Notes
     -----
@@ -919,6 +1027,12 @@ def wave_excitation(
     5 % of the spectrum's variance).
     """
     tt, dt = _time_grid(t)
+    try:
+        ramp = float(ramp)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"ramp: expected a duration [s] >= 0, got {ramp!r}") from exc
+    if not (np.isfinite(ramp) and ramp >= 0):
+        raise ModelError(f"ramp: expected a duration [s] >= 0, got {ramp!r}")
     names = hydro[DIM_INFLUENCED].values if dofs is None else dofs
     dof_list = [str(d) for d in names]
     w, X = _excitation_at(hydro, float(heading), dof_list)
@@ -988,6 +1102,11 @@ def wave_excitation(
             domega=float(dw),
             variance_fraction_in_band=frac,
         )
+    if ramp > 0:
+        fade = _ramp(tt, ramp)
+        F = F * fade[:, None]
+        eta = eta * fade
+    attrs["ramp_s"] = ramp
     return xr.DataArray(
         F,
         dims=("time", DIM_DOF),

@@ -536,3 +536,81 @@ def test_fit_passivity_mimo_then_check_requires_it(data_dir, tmp_path):
     res = json.loads(out)
     assert res["mimo"]["checked"] and res["mimo"]["passive"] is True
     assert code == 0, res["failures"]
+
+
+def test_simulate_ramps_the_wave_and_flags_a_drifting_free_dof(fitted, semisub, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "m.nc"
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration",
+                        "600", "-o", out, "--json"])
+    assert code == 0, err
+    summary = json.loads(o)
+    assert summary["ramp_s"] == 27.0  # default: 3 peak periods
+    with xr.open_dataset(out) as ds:
+        assert float(ds.attrs["ramp_s"]) == 27.0
+        assert json.loads(ds.attrs["options"])["ramp_s"] == 27.0
+        assert float(ds["force"].values[0, 2]) == 0.0  # the wave starts from nothing
+    # the unmoored semisub has no surge restoring: flagged, with what to do
+    assert summary["statistics"]["Surge"]["drifts"] is True
+    assert "no restoring" in err and "--stiffness Surge=VALUE" in err
+    assert "drifts" not in summary["statistics"]["Heave"]  # heave is restored
+    # a mooring spring (period ~ 2π √(M11 + A∞11)/k ≈ 400 s) holds it
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration",
+                        "600", "-o", tmp_path / "k.nc", "--json", "--stiffness", "Surge=1e6"])
+    assert code == 0, err
+    st = json.loads(o)
+    assert "drifts" not in st["statistics"]["Surge"] and "no restoring" not in err
+    assert st["options"]["extra_stiffness"] == {"Surge": 1e6}
+    for bad, msg in ((["--stiffness", "Surge"], "write DOF=VALUE"),
+                     (["--stiffness", "Surge=-1"], ">= 0"),
+                     (["--damping", "Foo=1"], "DOF 'Foo'"),
+                     (["--ramp", "-3"], "--ramp must be"),
+                     (["--ramp", "900"], "not shorter than --duration")):
+        code, _, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration",
+                            "600", "-o", tmp_path / "x.nc", *bad])
+        assert code == 2 and msg in err, (bad, err)
+
+
+def test_simulate_takes_the_mass_from_the_command_line(fitted, semisub, tmp_path):
+    import xarray as xr
+
+    nofrc = _semisub_without_frc(fitted, tmp_path)
+    common = ["--hs", "3", "--tp", "9", "--duration", "100", "--stiffness", "Surge=1e6",
+              "Sway=1e6", "Yaw=1e9", "-q"]
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "ref.nc", *common])
+    assert code == 0, err
+    # the mass matrix of another file: the same model as with the full data
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "from.nc", "--data", nofrc,
+                        "--mass-from", semisub, *common])
+    assert code == 0, err
+    with xr.open_dataset(tmp_path / "ref.nc") as a, xr.open_dataset(tmp_path / "from.nc") as b:
+        np.testing.assert_array_equal(a["displacement"].values, b["displacement"].values)
+    # a diagonal mass matrix from --mass/--inertia: what the library gives with that matrix
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(semisub)
+    M = np.diag(np.diag(hydro["inertia_matrix"].values))
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "diag.nc", "--data", nofrc,
+                        "--mass", repr(float(M[0, 0])), "--inertia", f"Roll={float(M[3, 3])!r}",
+                        f"Pitch={float(M[4, 4])!r}", f"Yaw={float(M[5, 5])!r}", *common])
+    assert code == 0, err
+    fit = cummins.read_model(fitted["model"])
+    model = cummins.cummins_model(fit, hydro, mass=M,
+                                  extra_stiffness=np.diag([1e6, 1e6, 0, 0, 0, 1e9]))
+    t = np.arange(0.0, 100.05, 0.1)
+    F = cummins.wave_excitation(hydro, t, hs=3.0, tp=9.0, seed=0, ramp=27.0)
+    with warnings.catch_warnings():
+        # without the centre-of-gravity terms of M the (not MIMO-passive) semisub model has a
+        # slowly growing pole; both sides must agree on it, which is what is tested
+        warnings.simplefilter("ignore")
+        ref = cummins.simulate(model, t, force=F)
+    with xr.open_dataset(tmp_path / "diag.nc") as ds:
+        np.testing.assert_allclose(ds["displacement"].values, ref["displacement"].values,
+                                   rtol=1e-12, atol=1e-14)
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "x.nc", "--data", nofrc,
+                        "--inertia", "Roll=1e9", *common])
+    assert code == 2 and "give --mass KG" in err
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "x.nc", "--data", nofrc,
+                        *common])
+    assert code == 3 and "--mass KG and --inertia" in err
