@@ -174,3 +174,39 @@ def test_axes_argument_is_drawn_into(hydro, fit):
     assert out == (a1, a2)
     with pytest.raises(ValueError, match="expected 2 axes"):
         plot.plot_kernel(hydro, fit[("Heave", "Heave")], axes=(a1,))
+
+
+def test_rounding_size_margins_are_zero_and_title_agrees():
+    # Re K̂ of a passive coupling carrying a dip of 5e-12 of its peak: rounding-size (below
+    # ZERO_MARGIN), so the panel must show it as zero, shade nothing and say "passive"
+    c = _siso(1.0)
+    w = plot.passivity_grid(c)
+    Kh = c.frequency_response(w)
+    scale = np.abs(Kh).max()
+
+    class Dipped:
+        passive = True
+        band = c.band
+        omega = c.omega
+        dropped = c.dropped
+
+        @staticmethod
+        def frequency_response(x):
+            out = c.frequency_response(x).copy()
+            out[np.argmin(np.abs(x - 1e-3))] = -5e-12 * scale  # numerically zero
+            return out
+
+    r = plot.passivity_margin(Dipped, w)
+    assert r.min() == 0.0 and plot.ZERO_MARGIN == 1e-9
+    ax = plot.plot_passivity_margin(Dipped)
+    assert ax.get_title() == "passivity margin (passive)"
+    assert not ax.collections
+    assert "min 0 at" in ax.get_legend().get_texts()[-1].get_text()
+    # a dip beyond the rounding bound stays negative and shaded
+    def deeper(x):
+        out = c.frequency_response(x).copy()
+        out[np.argmin(np.abs(x - 1e-3))] = -1e-6 * scale
+        return out
+
+    Dipped.frequency_response = staticmethod(deeper)
+    assert plot.passivity_margin(Dipped, w).min() == pytest.approx(-1e-6, rel=1e-9)

@@ -166,3 +166,90 @@ def test_report_renders_in_headless_chromium(report, tmp_path):
     assert len(page.imgs) == expected_figures(hydro, fit)
     assert all(s.startswith("data:image/png;base64,") for s in page.imgs)
     assert len(page.rows) == len(fit.couplings)
+
+
+# ----------------------------------------------------------------------------- honest summaries
+
+
+def _two_group_fit():
+    """Surge–Pitch and Sway–Roll, each K = [[a, b], [b, a]] f(s) with f = s/(s² + 0.8 s + 0.5)
+    (Re f > 0 for every ω > 0) and b = 2a: K + Kᴴ has the eigenvalue 2 (a − b) Re f < 0 at
+    every ω > 0, so each group violates passivity on (0, ∞) while every diagonal is passive."""
+    import numpy as np
+
+    from cummins.models import CouplingFit, RadiationFit
+    from cummins.realize import realize
+
+    def c(i, j, b):
+        num, den = np.array([b, 0.0]), np.array([1.0, 0.8, 0.5])
+        A, B, C, D = realize(num, den)
+        return CouplingFit(i, j, 2, num, den, A, B, C, D, True, True if i == j else None, {},
+                           (0.1, 2.0), np.linspace(0.1, 2.0, 5))
+
+    dofs = ("Surge", "Sway", "Roll", "Pitch")
+    cs = {}
+    for i, j in (("Surge", "Pitch"), ("Sway", "Roll")):
+        cs[(i, i)], cs[(j, j)], cs[(i, j)] = c(i, i, 1.0), c(j, j, 1.0), c(i, j, 2.0)
+    return RadiationFit(couplings=cs, dofs=dofs, added_mass_inf=np.eye(4), symmetric=True)
+
+
+def test_summaries_state_mimo_passivity_labelled_by_group():
+    from cummins.report import _merge, mimo_passivity, passivity_summary
+
+    fit = _two_group_fit()
+    assert fit.all_passive  # every diagonal coupling is passive ...
+    m = mimo_passivity(fit)
+    assert m["checked"] and m["passive"] is False  # ... the whole model is not
+    assert sorted(tuple(g["dofs"]) for g in m["groups"]) == [("Surge", "Pitch"),
+                                                             ("Sway", "Roll")]
+    for g in m["groups"]:
+        assert len(g["bands"]) == 1 and g["bands"][0][0] == 0.0 and g["bands"][0][1] == float("inf")
+    assert "Surge–Pitch: 0–∞" in m["text"] and "Sway–Roll: 0–∞" in m["text"]
+    assert m["margin"] < 0
+    s = passivity_summary(fit, m)
+    assert s["all_passive"] is False and s["diagonal_passive"] is True
+    assert _merge([(0.5, 0.6), (0.0, 0.2), (0.55, 0.7), (0.2, 0.3)]) == [(0.0, 0.3), (0.5, 0.7)]
+
+
+def test_report_header_and_metadata_say_not_passive(tmp_path):
+    fit = _two_group_fit()
+    import numpy as np
+
+    w = np.linspace(0.1, 2.0, 30)
+    n = len(fit.dofs)
+    Kw = np.zeros((w.size, n, n), complex)
+    for (i, j), c in fit.couplings.items():
+        a, b = fit.dofs.index(i), fit.dofs.index(j)
+        Kw[:, a, b] = Kw[:, b, a] = c.frequency_response(w)
+    import cummins
+
+    from cummins.errors import HydroDataWarning
+
+    with pytest.warns(HydroDataWarning, match="not positive semidefinite"):  # true: see above
+        hydro = cummins.build_hydro(w, 1.0 * np.eye(n) + Kw.imag / w[:, None, None], Kw.real,
+                                    list(fit.dofs), added_mass_inf=np.eye(n))
+    path = write_report(hydro, fit, tmp_path / "r.html")
+    page = parse(path)
+    assert page.metadata["all_passive"] is False
+    assert page.metadata["diagonal_passive"] is True
+    assert page.metadata["mimo_passivity"]["passive"] is False
+    text = path.read_text(encoding="utf-8")
+    assert "NOT passive" in text and "Surge–Pitch: 0–∞" in text
+
+
+def test_data_not_causal_only_where_relerr_missed_the_tolerance():
+    import dataclasses
+
+    fit = S.radiation_fit()
+    key = ("Heave", "Heave")
+    c = fit.couplings[key]
+    caus = {"consistent": False, "cost_free_poles": 0.01, "cost_stable": 0.05, "order": 4,
+            "unstable_poles": [[0.1, 1.0]]}
+    tol = 0.01
+    for err, shown in ((0.005, None), (0.02, False)):
+        cc = dataclasses.replace(c, metrics={**c.metrics, "relerrK": err},
+                                 info={**c.info, "causality": caus})
+        f = dataclasses.replace(fit, couplings={**fit.couplings, key: cc},
+                                options={**fit.options, "tolerance": tol})
+        row = next(r for r in coupling_rows(f) if r["coupling"] == "Heave,Heave")
+        assert row["data_causal"] is shown, err

@@ -442,7 +442,10 @@ def _fit_table(fit: Any) -> str:
     return "\n".join(lines)
 
 
-def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None,
+                 mimo: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    from .report import passivity_summary
+
     out = {
         "cummins_version": __version__,
         "fit_version": fit.version,
@@ -451,7 +454,7 @@ def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None) -> dict[str, 
         "ainf_mode": fit.ainf_mode,
         "symmetric": fit.symmetric,
         "all_stable": fit.all_stable,
-        "all_passive": fit.all_passive,
+        **passivity_summary(fit, mimo if mimo is not None else _mimo_check(fit)),
         "total_order": fit.total_order,
         "couplings": _coupling_rows(fit),
     }
@@ -620,10 +623,12 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
     if args.save_config:
         _save_config(args.save_config, fit, args.force, args, cfg)
         con.progress(f"wrote {args.save_config}")
+    mimo = _mimo_check(fit)
     if args.json:
-        _print_json(con, _fit_summary(fit, {"model_file": str(out)}))
+        _print_json(con, _fit_summary(fit, {"model_file": str(out)}, mimo))
     elif not args.quiet:
         con.out(_fit_table(fit))
+        con.out(f"MIMO passivity: {mimo['text']}")
     return EXIT_OK
 
 
@@ -730,16 +735,10 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
                 con.out(f"  largest max|K̂(jω)| / max|K data|: {worst['data']['peak_ratio']:.3g} "
                         f"({worst['coupling'].replace(',', '–')}; DESIGN.md guard 1.1)")
         if mimo.get("checked"):
-            if mimo["passive"]:
-                con.out(f"MIMO passivity: passive ({mimo.get('n_states')} states)")
-            else:
-                bands = ", ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in mimo.get("bands", ())[:6])
-                con.out(f"MIMO passivity: NOT passive ({mimo.get('n_states')} states; K̂ + K̂ᴴ "
-                        f"has a negative eigenvalue in {bands} rad/s, worst margin "
-                        f"{mimo.get('margin', float('nan')):.2e})"
-                        + ("" if args.require_mimo else
-                           " -- not required (--require-mimo); refit with --passivity mimo "
-                           "to enforce it"))
+            con.out(f"MIMO passivity: {mimo['text']}"
+                    + ("" if mimo["passive"] or args.require_mimo else
+                       " -- not required (--require-mimo); refit with --passivity mimo "
+                       "to enforce it"))
         else:
             con.out(f"MIMO passivity: not checked ({mimo.get('reason')})")
         if ok:
@@ -776,20 +775,17 @@ def _against_data(c: Any, hydro: Any) -> dict[str, float]:
 
 
 def _mimo_check(fit: Any) -> dict[str, Any]:
-    """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test)."""
+    """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test):
+    cummins.report.mimo_passivity, or why it could not run."""
+    if not fit.all_stable:
+        return {"checked": False, "passive": None, "reason": "a coupling is unstable",
+                "text": "not checked (a coupling is unstable)"}
     try:
-        radiation_model = _api("radiation_model")
-        check_passivity = _api("check_passivity")
-    except MissingFeature as exc:
-        return {"checked": False, "reason": str(exc)}
-    model = radiation_model(fit)
-    res = check_passivity(model)
-    out: dict[str, Any] = {"checked": True, "passive": bool(getattr(res, "passive", res)),
-                           "n_states": model.n_states}
-    for name in ("bands", "band_dofs", "margin", "worst_omega", "worst_value"):
-        if hasattr(res, name):
-            out[name] = getattr(res, name)
-    return out
+        from .report import mimo_passivity
+    except ImportError as exc:
+        return {"checked": False, "passive": None, "reason": str(exc),
+                "text": f"not checked ({exc})"}
+    return mimo_passivity(fit)
 
 
 # ----------------------------------------------------------------------------- simulate
@@ -1255,9 +1251,11 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
                          options={"command": "demo"})
         written.append(names["report"])
     steps["files"] = [str(outdir / n) for n in written]
+    mimo = _mimo_check(fit)
     summary = _fit_summary(fit, {"outputs": steps,
                                  "wall_time_s": time.perf_counter() - t_all,
-                                 "example": "semi-submersible, Perez & Fossen (2009) 10.1"})
+                                 "example": "semi-submersible, Perez & Fossen (2009) 10.1"},
+                           mimo)
     from .io._files import atomic_output
 
     with atomic_output(outdir / names["summary"], overwrite=True) as tmp:
@@ -1268,6 +1266,7 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
         _print_json(con, summary)
     elif not args.quiet:
         con.out(_fit_table(fit))
+        con.out(f"MIMO passivity: {mimo['text']}")
         con.out("")
         if isinstance(steps["simulation"], str):
             con.out(f"simulation {steps['simulation']}")

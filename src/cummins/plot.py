@@ -34,6 +34,7 @@ __all__ = [
     "plot_damping_added_mass",
     "plot_retardation",
     "plot_passivity_margin",
+    "passivity_margin",
     "plot_order_selection",
     "plot_force_to_motion",
     "plot_coupling",
@@ -43,6 +44,12 @@ __all__ = [
 
 #: Dense grid of the passivity check of DESIGN.md: 4000 log-spaced points in 1e-4…1e3 rad/s.
 PASSIVITY_GRID = (1e-4, 1e3, 4000)
+#: Relative passivity margins (Re K̂ / max|K̂|) of at most this size are drawn and reported as
+#: zero. Evaluating K̂(jω) of order ≤ 20 in float64 loses up to about 7 digits to cancellation
+#: between its terms (eps 2.2e-16 × 10⁷ ≈ 2e-9; −6e-12 is seen on the semisub's roll at
+#: ω → 0, where Re K̂ → 0 like ω²), so below this the sign is rounding, not the model. Whether
+#: a coupling is passive is decided by the exact test, not by this grid.
+ZERO_MARGIN = 1e-9
 
 _DATA = {"marker": "o", "ms": 3.5, "ls": "none", "color": "0.15", "label": "data"}
 _FIT = {"lw": 1.6, "color": "tab:blue", "label": "fit"}
@@ -293,19 +300,27 @@ def plot_retardation(
     return ax
 
 
+def passivity_margin(fit: CouplingFit, omega: np.ndarray) -> np.ndarray:
+    """Re K̂_ii(jω) / max|K̂_ii(jω)| on ``omega`` [-], values within :data:`ZERO_MARGIN` of zero
+    set to zero (see there)."""
+    Kh = fit.frequency_response(np.asarray(omega, dtype=float))
+    scale = float(np.abs(Kh).max()) or 1.0
+    r = Kh.real / scale
+    return np.where(np.abs(r) <= ZERO_MARGIN, 0.0, r)
+
+
 def plot_passivity_margin(
     fit: CouplingFit, *, omega: np.ndarray | None = None, ax: Axes | None = None
 ) -> Axes:
     """Re K̂_ii(jω) / max|K̂_ii| over 1e-4…1e3 rad/s (4000 log points and the data frequencies).
 
     A passive diagonal model (Table 2, property 5) stays ≥ 0 everywhere; the symmetric-log axis
-    makes dips of 1e-4 of the peak visible, and any violation is shaded red.
+    makes dips of 1e-4 of the peak visible, and any violation is shaded red. Margins within
+    :data:`ZERO_MARGIN` (1e-9) of zero are rounding and drawn as zero.
     """
     ax = _new_axes(ax)
     w = passivity_grid(fit) if omega is None else np.asarray(omega, dtype=float)
-    Kh = fit.frequency_response(w)
-    scale = float(np.abs(Kh).max()) or 1.0
-    r = Kh.real / scale
+    r = passivity_margin(fit, w)
     ax.semilogx(w, r, color="tab:blue", lw=1.4, label="Re K̂(jω) / max|K̂|")
     ax.axhline(0.0, color="k", lw=0.8)
     neg = r < 0
@@ -313,12 +328,17 @@ def plot_passivity_margin(
         ax.fill_between(w, r, 0.0, where=neg, color="tab:red", alpha=0.4, label="Re K̂ < 0")
     ax.set_yscale("symlog", linthresh=1e-6)
     k = int(np.argmin(r))
+    shown = "0" if r[k] == 0 else f"{r[k]:.2e}"
     ax.plot(w[k], r[k], marker="v", color="tab:red" if r[k] < 0 else "tab:green", ls="none",
-            label=f"min {r[k]:.2e} at {w[k]:.3g} rad/s")
+            label=f"min {shown} at {w[k]:.3g} rad/s")
     _band_lines(ax, fit)
     ax.set_xlabel("ω [rad/s]")
     ax.set_ylabel("Re K̂ / max|K̂| [-]")
     state = {True: "passive", False: "NOT passive", None: "passivity not decided"}[fit.passive]
+    if fit.passive and neg.any():
+        state = "passive by the exact test; the grid dips below zero"
+    elif fit.passive is False and not neg.any():
+        state = "NOT passive: the violation lies between the grid points"
     ax.set_title(f"passivity margin ({state})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small", loc="best")

@@ -27,7 +27,7 @@ import html
 import io
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +37,8 @@ from ._json import jsonable as _jsonable
 from .identify.radiation import fitted_hydro
 from .models import CouplingFit, CumminsModel, RadiationFit
 
-__all__ = ["write_report", "report_html", "coupling_rows", "TABLE_COLUMNS"]
+__all__ = ["write_report", "report_html", "coupling_rows", "mimo_passivity",
+           "passivity_summary", "TABLE_COLUMNS"]
 
 #: Columns of the couplings table: (key, header). The key names the ``data-key`` attribute.
 TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -158,6 +159,15 @@ def _spread_cell(r: Mapping[str, Any], key: str = "ainf_relative_spread") -> str
     return f'<td{cls} data-value="{float(v)!r}">{100 * float(v):.2f} %{note}</td>'
 
 
+def _missed_tolerance(fit: RadiationFit, c: CouplingFit) -> bool:
+    """Whether the coupling's relerrK is above the fit's tolerance (unknown tolerance: True)."""
+    tol = dict(fit.options).get("tolerance")
+    err = c.metrics.get("relerrK")
+    if not isinstance(tol, (int, float)) or err is None:
+        return True
+    return float(err) > float(tol)
+
+
 def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     """One row per fitted coupling (DOF order), with the numbers of the couplings table."""
     index = {d: k for k, d in enumerate(fit.dofs)}
@@ -165,6 +175,7 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
         c = fit.couplings[key]
         m = c.metrics
+        caus = (c.info.get("causality") or {}) if _missed_tolerance(fit, c) else {}
         rows.append(
             {
                 "coupling": f"{key[0]},{key[1]}",
@@ -184,8 +195,10 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
                 "ainf_tail_sensitivity": c.info.get("ainf_tail_sensitivity"),
                 "ainf_well_determined": c.info.get("ainf_well_determined"),
                 # when no order met the tolerance: could a causal model have? (causality_check)
-                "data_causal": (c.info.get("causality") or {}).get("consistent"),
-                "cost_free_poles": (c.info.get("causality") or {}).get("cost_free_poles"),
+                # (only for a coupling whose relerrK missed the tolerance: the causality
+                # check asks whether the data could have met it)
+                "data_causal": caus.get("consistent"),
+                "cost_free_poles": caus.get("cost_free_poles"),
                 "dropped": len(c.dropped),
             }
         )
@@ -267,25 +280,71 @@ def _findings(hydro: Any) -> str:
     return f'<ul class="findings">{lis}</ul>'
 
 
-def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:
-    """(passive, text) of the exact MIMO passivity test; (None, why) if it could not run."""
+def _merge(bands: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Overlapping or touching frequency intervals joined, sorted."""
+    out: list[list[float]] = []
+    for lo, hi in sorted((float(a), float(b)) for a, b in bands):
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return [(a, b) for a, b in out]
+
+
+def _band_text(lo: float, hi: float) -> str:
+    return f"{lo:.3g}–{'∞' if math.isinf(hi) else format(hi, '.3g')}"
+
+
+def mimo_passivity(fit: RadiationFit, model: CumminsModel | None = None) -> dict[str, Any]:
+    """The exact passivity test of the whole radiation model, as summaries state it.
+
+    Parameters
+    ----------
+    fit
+        The fits; assembled with :func:`cummins.realize.radiation_model` unless ``model``
+        (a Cummins model, whose radiation model is tested) is given.
+
+    Returns
+    -------
+    dict
+        ``checked`` (bool; ``reason`` when not), ``passive``, ``test`` (what was tested),
+        ``n_states``, ``margin`` (worst violation relative to the DOF-scaled model, ≤ 0; 0 when
+        passive), ``groups``: one entry per coupled group of DOFs with a violation, ``dofs``
+        and its violation ``bands`` [rad/s] merged where they overlap, and ``text``: one line
+        for people.
+    """
     from .validate.passivity import check_passivity
 
     target: Any = model.radiation if model is not None else fit
+    test = "exact test of K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω > 0 on the assembled MIMO model"
     try:
         res = check_passivity(target)
-    except Exception as exc:  # a report must not fail because one check could not run
-        return None, f"MIMO passivity could not be checked: {exc}"
-    passive = bool(getattr(res, "passive", res))
-    text = ("passive" if passive else "NOT passive") + " (exact test of K̂(jω) + K̂(jω)ᴴ ⪰ 0)"
-    bands = getattr(res, "bands", ())
-    if not passive and bands:
-        text += "; violated in " + ", ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in bands[:6])
-        text += " rad/s" + (" …" if len(bands) > 6 else "")
-        margin = getattr(res, "margin", None)
-        if margin is not None:
-            text += f", worst margin {margin:.2e}"
-    return passive, text
+    except Exception as exc:  # a summary must not fail because one check could not run
+        return {"checked": False, "passive": None, "test": test, "reason": str(exc),
+                "text": f"not checked ({exc})"}
+    by_group: dict[tuple[str, ...], list[tuple[float, float]]] = {}
+    for band, dofs in zip(res.bands, res.band_dofs, strict=True):
+        by_group.setdefault(tuple(dofs), []).append(band)
+    groups = [{"dofs": list(g), "bands": _merge(b)} for g, b in by_group.items()]
+    margin = 0.0 if res.passive else float(res.margin)
+    if res.passive:
+        text = f"passive ({test}; {res.n_states} states)"
+    else:
+        where = "; ".join(
+            "–".join(g["dofs"]) + ": " + ", ".join(_band_text(lo, hi) for lo, hi in g["bands"])
+            for g in groups
+        )
+        text = (f"NOT passive ({test}; {res.n_states} states): K̂ + K̂ᴴ has a negative "
+                f"eigenvalue in {where} rad/s; worst margin {margin:.2e}")
+    return {"checked": True, "passive": bool(res.passive), "test": test,
+            "n_states": int(res.n_states), "margin": margin, "groups": groups,
+            "worst_omega": float(res.worst_omega), "text": text}
+
+
+def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:
+    """(passive, text) of the exact MIMO passivity test; (None, why) if it could not run."""
+    res = mimo_passivity(fit, model)
+    return res["passive"], res["text"]
 
 
 def _ainf_summary(fit: RadiationFit) -> str:
@@ -304,7 +363,8 @@ def _ainf_summary(fit: RadiationFit) -> str:
             f"{chk['min_normalised_eigenvalue']:.3g})")
 
 
-def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool = False) -> str:
+def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool = False,
+                     missed: bool = True) -> str:
     from .plot import plot_coupling
 
     axes = plot_coupling(hydro, c)
@@ -314,7 +374,7 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
     if c.dropped:
         extra.append("dropped points: "
                      + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
-    caus = (c.info or {}).get("causality") or {}
+    caus = ((c.info or {}).get("causality") or {}) if missed else {}
     if caus.get("consistent") is False:
         poles = ", ".join(f"{re:.3g} + {im:.3g}j" for re, im in caus["unstable_poles"])
         extra.append(
@@ -377,9 +437,11 @@ def expected_figures(hydro: Any, fit: RadiationFit, model: CumminsModel | None =
 
 
 def report_metadata(
-    hydro: Any, fit: RadiationFit, *, options: Mapping[str, Any] | None = None
+    hydro: Any, fit: RadiationFit, *, options: Mapping[str, Any] | None = None,
+    mimo: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The machine-readable summary embedded in the report (and printed by ``--json``)."""
+    """The machine-readable summary embedded in the report (and printed by ``--json``);
+    ``mimo``: a :func:`mimo_passivity` result already computed."""
     from . import __version__
 
     return _jsonable(
@@ -392,11 +454,26 @@ def report_metadata(
             "fit_options": dict(fit.options),
             "run_options": dict(options or {}),
             "all_stable": fit.all_stable,
-            "all_passive": fit.all_passive,
+            **passivity_summary(fit, mimo),
             "total_order": fit.total_order,
             "couplings": coupling_rows(fit),
         }
     )
+
+
+def passivity_summary(fit: RadiationFit, mimo: Mapping[str, Any] | None = None
+                      ) -> dict[str, Any]:
+    """The passivity entries of every summary: ``all_passive`` is true only when every diagonal
+    coupling is passive *and* the exact test found the assembled MIMO model passive (None when
+    that test did not run); ``diagonal_passive`` is the per-coupling verdict (Table 2) alone;
+    ``mimo_passivity`` is :func:`mimo_passivity`."""
+    mimo = dict(mimo) if mimo is not None else mimo_passivity(fit)
+    whole = mimo.get("passive")
+    return {
+        "all_passive": None if whole is None else bool(fit.all_passive and whole),
+        "diagonal_passive": bool(fit.all_passive),
+        "mimo_passivity": mimo,
+    }
 
 
 def report_html(
@@ -411,12 +488,13 @@ def report_html(
     from . import __version__
     from .config import KNOWN_TABLES, dumps_toml, fit_config
 
-    meta = report_metadata(hydro, fit, options=options)
+    mimo = mimo_passivity(fit, model)
+    meta = report_metadata(hydro, fit, options=options, mimo=mimo)
     src = dict(fit.source)
     name = Path(str(src.get("file") or hydro.attrs.get("source_file") or "dataset")).name
     title = title or f"cummins report – {name}"
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    passive_mimo, passive_text = _mimo_passivity(fit, model)
+    passive_mimo, passive_text = mimo["passive"], mimo["text"]
     mimo_class = {True: "ok", False: "bad", None: "na"}[passive_mimo]
     n_states = model.radiation.n_states if model is not None else fit.total_order
     diag = [c for c in fit.couplings.values() if c.is_diagonal]
@@ -437,7 +515,8 @@ def report_html(
     for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
         label = f"{index[key[0]] + 1}{index[key[1]] + 1}"
         figures.append(_coupling_figure(fitted_data, fit.couplings[key], label,
-                                        symmetric=fit.symmetric))
+                                        symmetric=fit.symmetric,
+                                        missed=_missed_tolerance(fit, fit.couplings[key])))
     cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
                                  if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "

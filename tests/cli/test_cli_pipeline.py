@@ -365,7 +365,14 @@ def test_demo_writes_model_report_summary(demo, library_fit):
         assert (d / name).is_file()
     summary = json.loads((d / "summary.json").read_text())
     assert summary == demo["json"]
-    assert summary["all_stable"] is True and summary["all_passive"] is True
+    assert summary["all_stable"] is True and summary["diagonal_passive"] is True
+    # all_passive states the whole model as tested (issue 17: the demo model is not MIMO
+    # passive, worst margin -4.3e-3, and the summary said all_passive: true)
+    mimo = summary["mimo_passivity"]
+    assert mimo["checked"] is True
+    assert summary["all_passive"] is (summary["diagonal_passive"] and mimo["passive"])
+    if not mimo["passive"]:
+        assert mimo["groups"] and all(g["dofs"] and g["bands"] for g in mimo["groups"])
 
 
 def test_demo_report_table_matches_fit_radiation(demo, library_fit):
