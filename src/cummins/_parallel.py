@@ -1,6 +1,6 @@
 """The per-coupling fits on several cores (forked worker processes).
 
-The couplings of a body are fitted independently (pure functions of their inputs, DESIGN.md),
+The couplings of a body are fitted independently (pure functions of their inputs),
 so :func:`cummins.fit_radiation` can hand them to worker processes. What this module keeps
 true:
 

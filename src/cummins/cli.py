@@ -354,7 +354,8 @@ def _input_from_config(args: argparse.Namespace, cfg: Mapping[str, Any], con: _C
     return p
 
 
-def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> Any:
+def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path,
+            reader: Mapping[str, Any] | None = None) -> Any:
     from .hydro import nonzero_couplings
 
     fit_radiation = _api("fit_radiation")
@@ -368,7 +369,7 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
     dt = time.perf_counter() - t0
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"(orders sum to {fit.total_order})")
-    fit = _with_source(fit, source, hydro)
+    fit = _with_source(fit, source, hydro, reader)
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
         con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")
@@ -379,24 +380,23 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
     return fit
 
 
-def _with_source(fit: Any, source: Path, hydro: Any) -> Any:
-    """Record the input file and its hash in the fit if the fitting did not (it should)."""
+def _with_source(fit: Any, source: Path, hydro: Any,
+                 reader: Mapping[str, Any] | None = None) -> Any:
+    """Record in the fit what later commands need of its data (cummins.io.model.source_record:
+    absolute path, hash, ρ, g, ULEN, the reader options, M when the data hold it)."""
     import dataclasses
 
+    from .io.model import source_record
+
     src = dict(fit.source)
-    changed = False
-    if not src.get("sha256"):
-        src["sha256"] = _sha256(source)
-        changed = True
-    if not src.get("file"):
-        src["file"] = str(source)
-        changed = True
-    if not src.get("format"):
-        src["format"] = str(hydro.attrs.get("source_format", ""))
-        changed = True
+    rec = source_record(hydro, source, reader_options=dict(reader or {}),
+                        sha256=src.get("sha256") or None)
+    if src.get("format"):
+        rec["format"] = src["format"]
+    src.update(rec)
     if not fit.version:
         fit = dataclasses.replace(fit, version=__version__)
-    return dataclasses.replace(fit, source=src) if changed else fit
+    return dataclasses.replace(fit, source=src)
 
 
 def _save_config(path: str | Path, fit: Any, force: bool, args: argparse.Namespace,
@@ -476,13 +476,51 @@ def _model_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any,
         data = src.get("file")
         if not data or not Path(str(data)).exists():
             return None, f"not checked (the recorded data {data!r} are not found; pass --data)"
-    hydro = _read_hydro(data, args, con, drop_data_warnings=True)
+    same = bool(src.get("file")) and Path(str(data)).resolve() == Path(str(src["file"])).resolve()
+    hydro = _read_hydro(data, _with_recorded_reader(args, src) if same else args, con,
+                        drop_data_warnings=True)
     want = src.get("sha256")
     if want and _sha256(data) != want:
         con.warn(f"{data}: SHA-256 differs from the one recorded in the model: is this the data "
                  "the model was fitted on?")
         return hydro, f"{data} (SHA-256 differs from the model's!)"
     return hydro, f"{data} (SHA-256 matches)" if want else str(data)
+
+
+def _with_recorded_reader(args: argparse.Namespace, src: Mapping[str, Any]
+                          ) -> argparse.Namespace:
+    """The command line with the reader options recorded in the model filled in where the
+    command line does not give them (so --rho, --g, --ulen are not asked for again)."""
+    rec = dict(src.get("reader_options") or {})
+    if not rec:
+        return args
+    merged = argparse.Namespace(**vars(args))
+    for k in READER_OPTIONS:
+        if getattr(merged, k, None) is None and rec.get(k) is not None:
+            setattr(merged, k, rec[k])
+    return merged
+
+
+def _recorded_mass(hydro: Any, fit: Any, con: _Console) -> Any:
+    """The data with the mass matrix recorded in the model, when the data lack one."""
+    import numpy as np
+
+    src = dict(fit.source)
+    if "inertia_matrix" in hydro or "inertia_matrix" not in src:
+        return hydro
+    dofs = [str(d) for d in src.get("inertia_dofs") or fit.dofs]
+    have = _dofs(hydro)
+    if sorted(dofs) != sorted(have):
+        return hydro
+    M = np.asarray(src["inertia_matrix"], dtype=float)
+    if M.shape != (len(dofs), len(dofs)):
+        return hydro
+    order = [dofs.index(d) for d in have]
+    hydro = hydro.copy()
+    hydro["inertia_matrix"] = (("influenced_dof", "radiating_dof"), M[np.ix_(order, order)],
+                               {"units": "kg | kg m | kg m^2", "source": "recorded in the model"})
+    con.progress("mass matrix: as recorded in the model (the data hold none)")
+    return hydro
 
 
 def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
@@ -494,7 +532,7 @@ def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
             f"the model records {dict(fit.source).get('file')!r}, which is not found: "
             "pass --data FILE"
         )
-    return hydro
+    return _recorded_mass(hydro, fit, con)
 
 
 # ----------------------------------------------------------------------------- inspect
@@ -617,7 +655,7 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
         _check_output(args.save_config, args.force)
     hydro = _read_hydro(path, args, con, cfg=cfg)
     kw = _fit_kwargs(args, hydro, cfg)
-    fit = _do_fit(hydro, kw, con, path)
+    fit = _do_fit(hydro, kw, con, path, _reader_kwargs(args, cfg))
     write_model(fit, out, overwrite=args.force)
     con.progress(f"wrote {out}")
     if args.save_config:
@@ -733,7 +771,7 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
             worst = max(results, key=lambda r: r.get("data", {}).get("peak_ratio", 0.0))
             if worst.get("data"):
                 con.out(f"  largest max|K̂(jω)| / max|K data|: {worst['data']['peak_ratio']:.3g} "
-                        f"({worst['coupling'].replace(',', '–')}; DESIGN.md guard 1.1)")
+                        f"({worst['coupling'].replace(',', '–')}; required <= {args.max_peak_ratio:g})")
         if mimo.get("checked"):
             con.out(f"MIMO passivity: {mimo['text']}"
                     + ("" if mimo["passive"] or args.require_mimo else
@@ -750,13 +788,14 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     return EXIT_OK if ok else EXIT_REQUIREMENT
 
 
-#: Dense grid of the usability guard (DESIGN.md): 4000 log points in 1e-4…1e3 rad/s.
+#: Dense grid of the spike guard: 4000 log points in 1e-4…1e3 rad/s.
 _GUARD_GRID = (1e-4, 1e3, 4000)
 
 
 def _against_data(c: Any, hydro: Any) -> dict[str, float]:
     """relerrK on the frequencies the fit used, and max|K̂(jω)| over the dense grid relative to
-    max|K| of the data (DESIGN.md: a fit is usable only if this is <= 1.1)."""
+    max|K| of the data (a fit whose K̂ peaks above 1.1 max|K| between or beyond the data points
+    has spikes the data do not show, and is not usable)."""
     import numpy as np
 
     sel = {"influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof}
@@ -1059,10 +1098,12 @@ def cmd_export(args: argparse.Namespace, con: _Console) -> int:
             _api("write_hydrodyn_ss")(fit, out, dofs=dofs, overwrite=args.force)
         elif to == "bemio":
             writer = _api("write_bemio_h5")
-            writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
+            writer(_with_mass(_hydro_for_model(fit, args, con), args, con), fit, out,
+                   overwrite=args.force)
         elif to == "mss":
             writer = _api("write_mss_abc")
-            writer(fit, _hydro_for_model(fit, args, con), out, overwrite=args.force)
+            writer(fit, _with_mass(_hydro_for_model(fit, args, con), args, con), out,
+                   overwrite=args.force)
     con.progress(f"wrote {out}")
     if args.json:
         _print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
@@ -1138,7 +1179,7 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
     else:
         path = _input_from_config(args, cfg, con)
         hydro = _read_hydro(path, args, con, cfg=cfg)
-        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path)
+        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path, _reader_kwargs(args, cfg))
     if args.save_config:
         _save_config(args.save_config, fit, args.force, args, cfg)
     _write_one_report(hydro, fit, out, args, con)
@@ -1181,7 +1222,8 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     for k, (f, out) in enumerate(zip(files, outs, strict=True), 1):
         con.progress(f"[{k}/{len(files)}] {f}")
         hydro = _read_hydro(f, args, con, cfg=cfg)
-        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, Path(f))
+        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, Path(f),
+                      _reader_kwargs(args, cfg))
         _write_one_report(hydro, fit, out, args, con)
         summaries.append(_fit_summary(fit, {"report": str(out)}))
     if args.json:
@@ -1414,7 +1456,8 @@ def _reader_opts(p: argparse.ArgumentParser) -> None:
 
 
 def _body_opts(p: argparse.ArgumentParser, *, moorings: bool = True) -> None:
-    g = p.add_argument_group("the body (when the data lack them; moorings)")
+    g = p.add_argument_group("the body (when neither the data nor the model hold the mass"
+                             + ("; moorings)" if moorings else ")"))
     g.add_argument("--mass", type=float, metavar="KG",
                    help="rigid-body mass [kg] (with --inertia: a diagonal mass matrix)")
     g.add_argument("--inertia", nargs="+", metavar="DOF=KGM2",
@@ -1505,7 +1548,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-relerr", type=float, metavar="X", help="require relerrK <= X")
     p.add_argument("--max-peak-ratio", type=float, default=1.1, metavar="X",
                    help="require max|K̂(jω)| over 1e-4…1e3 rad/s <= X · max|K| of the data "
-                        "(default 1.1, DESIGN.md; needs the data)")
+                        "(default 1.1: the guard against spikes between or beyond the data "
+                        "points; needs the data)")
     p.add_argument("--data", metavar="FILE",
                    help="the data the model was fitted on (default: as recorded in the model)")
     p.add_argument("--no-passive", dest="passive", action="store_false",
@@ -1563,6 +1607,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="hydrodynamic data for bemio/mss (default: as recorded in the model)")
     p.add_argument("--dofs", nargs="+", metavar="DOF",
                    help="hydrodyn: DOFs to enable (names or 1-based indices; default all)")
+    _body_opts(p, moorings=False)
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     _reader_opts(p)

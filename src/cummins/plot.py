@@ -42,7 +42,7 @@ __all__ = [
     "force_to_displacement",
 ]
 
-#: Dense grid of the passivity check of DESIGN.md: 4000 log-spaced points in 1e-4…1e3 rad/s.
+#: Dense grid of the passivity check: 4000 log-spaced points in 1e-4…1e3 rad/s.
 PASSIVITY_GRID = (1e-4, 1e3, 4000)
 #: Relative passivity margins (Re K̂ / max|K̂|) of at most this size are drawn and reported as
 #: zero. Evaluating K̂(jω) of order ≤ 20 in float64 loses up to about 7 digits to cancellation

@@ -248,17 +248,37 @@ def _semisub_without_frc(fitted, tmp_path):
     return d / "semisub.1"
 
 
+def _model_without_mass(fitted, tmp_path):
+    """The fitted semisub model with the recorded mass matrix taken out of its source."""
+    import dataclasses
+
+    fit = cummins.read_model(fitted["model"])
+    src = {k: v for k, v in fit.source.items() if k not in ("inertia_matrix", "inertia_dofs")}
+    out = tmp_path / "nomass.nc"
+    cummins.write_model(dataclasses.replace(fit, source=src), out, overwrite=True)
+    return out
+
+
 def test_export_refuses_and_explains(fitted, tmp_path):
     out = tmp_path / "s.ss"
     out.write_text("old")
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", out])
     assert code == 6 and "pass --force" in err and out.read_text() == "old"
-    # MSS needs the rigid-body mass: data without the .frc beside the .1 do not hold it
+    # MSS needs the rigid-body mass: data without the .frc beside the .1 do not hold it, nor
+    # does a model that records none
     nofrc = _semisub_without_frc(fitted, tmp_path)
-    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat",
-                        "--data", nofrc])
+    code, _, err = run(["export", _model_without_mass(fitted, tmp_path), "--to", "mss", "-o",
+                        tmp_path / "s.mat", "--data", nofrc])
     assert code == 3 and "inertia_matrix" in err
     assert not (tmp_path / "s.mat").exists()
+    # the fitted model records it, and --mass-from gives it: both export
+    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat",
+                        "--data", nofrc, "-q"])
+    assert code == 0, err
+    code, _, err = run(["export", _model_without_mass(fitted, tmp_path), "--to", "mss", "-o",
+                        tmp_path / "t.mat", "--data", nofrc, "--mass-from",
+                        cummins.read_model(fitted["model"]).source["file"], "-q"])
+    assert code == 0, err
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "d.ss",
                         "--dofs", "9"])
     assert code == 2 and "index 1..6" in err
@@ -320,9 +340,11 @@ def test_simulate_usage_and_data_errors(cylinder_model, fitted, tmp_path):
     code, _, err = run(["simulate", cylinder_model, "--hs", "2", "--tp", "8",
                         "-o", tmp_path / "m.txt"])
     assert code == 2 and ".nc (NetCDF) or .csv" in err
-    # semisub data without the .frc have no inertia matrix: a data error naming what is missing
-    code, _, err = run(["simulate", fitted["model"], "--hs", "2", "--tp", "8", "--duration", "10",
-                        "-o", tmp_path / "m.nc", "--data", _semisub_without_frc(fitted, tmp_path)])
+    # semisub data without the .frc have no inertia matrix, and a model that does not record
+    # one: a data error naming what is missing
+    code, _, err = run(["simulate", _model_without_mass(fitted, tmp_path), "--hs", "2", "--tp",
+                        "8", "--duration", "10", "-o", tmp_path / "m.nc", "--data",
+                        _semisub_without_frc(fitted, tmp_path)])
     assert code == 3 and "needs inertia_matrix" in err
 
 
@@ -615,9 +637,54 @@ def test_simulate_takes_the_mass_from_the_command_line(fitted, semisub, tmp_path
     with xr.open_dataset(tmp_path / "diag.nc") as ds:
         np.testing.assert_allclose(ds["displacement"].values, ref["displacement"].values,
                                    rtol=1e-12, atol=1e-14)
-    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "x.nc", "--data", nofrc,
+    nomass = _model_without_mass(fitted, tmp_path)
+    code, _, err = run(["simulate", nomass, "-o", tmp_path / "x.nc", "--data", nofrc,
                         "--inertia", "Roll=1e9", *common])
     assert code == 2 and "give --mass KG" in err
-    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "x.nc", "--data", nofrc,
-                        *common])
+    code, _, err = run(["simulate", nomass, "-o", tmp_path / "x.nc", "--data", nofrc, *common])
     assert code == 3 and "--mass KG and --inertia" in err
+
+
+def test_the_model_file_records_what_later_commands_need(fitted, semisub, tmp_path):
+    import shutil
+
+    import xarray as xr
+
+    # a WAMIT .1 without .out, .frc, .gdf: rho, g and ULEN have to be given once, to fit
+    d = tmp_path / "bare"
+    d.mkdir()
+    for ext in (".1", ".3", ".hst"):
+        shutil.copy(semisub.with_suffix(ext), d / f"semisub{ext}")
+    code, _, err = run(["fit", d / "semisub.1", "-o", tmp_path / "m.nc", "-q"])
+    assert code == 3 and "--g VALUE" in err  # without them the data cannot be read
+    code, _, err = run(["fit", d / "semisub.1", "-o", tmp_path / "m.nc", "-q", "--rho", "1025",
+                        "--g", "9.81", "--ulen", "1", "--couplings", "33", "55", "35"])
+    assert code == 0, err
+    src = cummins.read_model(tmp_path / "m.nc").source
+    assert src["file"] == str((d / "semisub.1").resolve())
+    assert src["sha256"] == cummins.io._files.file_sha256(d / "semisub.1")
+    assert (src["rho"], src["g"], src["ulen"]) == (1025.0, 9.81, 1.0)
+    assert src["reader_options"] == {"rho": 1025.0, "g": 9.81, "ulen": 1.0}
+    assert "inertia_matrix" not in src  # these data hold no mass matrix
+    # later commands are not asked again
+    code, _, err = run(["check", tmp_path / "m.nc", "-q"])
+    assert code in (0, 1) and "--g VALUE" not in err, err
+    code, _, err = run(["export", tmp_path / "m.nc", "--to", "bemio", "-o", tmp_path / "m.h5",
+                        "-q"])
+    assert code == 0, err
+    # the full semisub model records M, so data without the .frc still simulate, with the
+    # same result as the full data
+    full = cummins.read_model(fitted["model"]).source
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(semisub)
+    np.testing.assert_array_equal(np.asarray(full["inertia_matrix"]),
+                                  hydro["inertia_matrix"].values)
+    common = ["--hs", "3", "--tp", "9", "--duration", "100", "-q"]
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "a.nc", *common])
+    assert code == 0, err
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "b.nc", "--data",
+                        _semisub_without_frc(fitted, tmp_path), *common])
+    assert code == 0, err
+    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        np.testing.assert_array_equal(a["displacement"].values, b["displacement"].values)

@@ -9,6 +9,13 @@ Layout: global attributes ``cummins_model_version``, ``cummins_version``, ``dofs
 ``dropped_reason``, ``order_selection``, ``info``. Floats are stored as float64 variables or as
 JSON numbers (Python's repr round-trips every float64), so :func:`read_model` returns an
 equal object.
+
+The ``source`` attribute is what later commands need of the data, so that they never ask for
+it again (:func:`source_record`): ``file`` (absolute path), ``sha256``, ``format``, ``rho``
+[kg/m³], ``g`` [m/s²], ``water_depth`` [m], ``ulen`` [m] (WAMIT), ``reader_options`` (the
+options the data had to be read with, e.g. ρ, g, ULEN of a WAMIT file without ``.out``) and,
+when the data hold it, ``inertia_matrix`` (the rigid-body mass matrix M [kg | kg m | kg m²],
+rows and columns in ``dofs`` order).
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from ..errors import FileFormatError
 from ..models import CouplingFit, RadiationFit
 from ._files import atomic_output
 
-__all__ = ["write_model", "read_model", "MODEL_FILE_VERSION"]
+__all__ = ["write_model", "read_model", "source_record", "MODEL_FILE_VERSION"]
 
 #: Version of the layout above; bumped when it changes incompatibly.
 MODEL_FILE_VERSION = "1"
@@ -190,3 +197,58 @@ def read_model(path: str | Path) -> RadiationFit:
             source=_loads(nc.getncattr("source"), p, "source"),
             version=str(nc.getncattr("cummins_version")),
         )
+
+
+def source_record(
+    hydro: Any, path: str | Path | None = None, *, reader_options: dict[str, Any] | None = None,
+    sha256: str | None = None,
+) -> dict[str, Any]:
+    """What a model file records of the data it was fitted on (the ``source`` attribute).
+
+    Parameters
+    ----------
+    hydro
+        The hydrodynamic dataset as read.
+    path
+        The file it was read from (default its ``source_file`` attribute); recorded absolute.
+    reader_options
+        Options it had to be read with (``format``, ``rho``, ``g``, ``ulen``), replayed by the
+        commands that read the data again.
+    sha256
+        Its SHA-256, if already known (else computed from ``path``).
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``file``, ``format``, ``sha256``, ``rho``, ``g``, ``water_depth``, ``ulen``,
+        ``reader_options`` and, if the data hold it, ``inertia_matrix`` and ``inertia_dofs``.
+    """
+    from ._files import file_sha256
+
+    attrs = dict(hydro.attrs)
+    f = path if path is not None else attrs.get("source_file")
+    out: dict[str, Any] = {"file": "", "format": str(attrs.get("source_format", "")),
+                           "sha256": sha256 or ""}
+    if f:
+        p = Path(str(f))
+        out["file"] = str(p.resolve()) if p.exists() else str(p)
+        if not out["sha256"] and p.is_file():
+            out["sha256"] = file_sha256(p)
+    for key, attr in (("rho", "rho"), ("g", "g"), ("water_depth", "water_depth"),
+                      ("ulen", "wamit_ulen")):
+        v = attrs.get(attr)
+        if v is not None:
+            try:
+                out[key] = float(v)
+            except (TypeError, ValueError):
+                pass
+    out["reader_options"] = {k: (v if k == "format" else float(v))
+                             for k, v in (reader_options or {}).items() if v is not None}
+    if "inertia_matrix" in hydro:
+        dofs = [str(d) for d in hydro["influenced_dof"].values]
+        M = np.asarray(hydro["inertia_matrix"].sel(influenced_dof=dofs, radiating_dof=dofs)
+                       .values, dtype=float)
+        if np.all(np.isfinite(M)):
+            out["inertia_matrix"] = M.tolist()
+            out["inertia_dofs"] = dofs
+    return out
