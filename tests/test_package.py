@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 import cummins
 
 
@@ -17,3 +19,35 @@ def test_import_does_not_load_optional_dependencies():
     code = "import sys, cummins; print(','.join(m for m in ('matplotlib', 'control') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert out.stdout.strip() == ""
+
+
+def test_examples_path_names_the_bundled_files():
+    p = cummins.examples.path("semisub")
+    assert p.is_file() and p.name == "semisub.1"
+    for ext in (".3", ".hst", ".frc", ".out"):
+        assert p.with_suffix(ext).is_file()
+    assert cummins.examples.names() == ["semisub"]
+    with pytest.raises(ValueError, match="the examples are"):
+        cummins.examples.path("nosuch")
+
+
+def _readme_python():
+    """The first ```python block of the README, as written."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    start = text.index("```python\n") + len("```python\n")
+    return text[start:text.index("```", start)]
+
+
+@pytest.mark.slow
+def test_the_readme_python_snippet_runs_as_written(tmp_path):
+    # in a fresh interpreter, in an empty folder, warnings as errors (a drift or an unstable
+    # model would show up here)
+    code = _readme_python()
+    assert "cummins.examples.path(" in code
+    out = subprocess.run([sys.executable, "-W", "error", "-c", code], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "semisub.ss").is_file()
+    assert "Heave Heave" in out.stdout

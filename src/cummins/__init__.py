@@ -93,7 +93,13 @@ from .realize import realize  # noqa: E402
 from .simulate import simulate  # noqa: E402
 
 
+#: Subpackages reached as attributes (``cummins.examples.path("semisub")``), imported on first use.
+_SUBMODULES = ("examples", "plot", "report", "io", "identify", "validate")
+
+
 def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
     mod = _EXPORTS.get(name)
     if mod is None:
         raise AttributeError(f"module 'cummins' has no attribute {name!r}")
@@ -103,4 +109,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+    return sorted(set(globals()) | set(_EXPORTS) | set(_SUBMODULES))
