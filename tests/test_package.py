@@ -51,3 +51,40 @@ def test_the_readme_python_snippet_runs_as_written(tmp_path):
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "semisub.ss").is_file()
     assert "Heave Heave" in out.stdout
+
+
+def test_import_and_help_load_no_heavy_library():
+    # issue 17: `cummins --help` took ~5 s of eager imports; start-up times themselves are
+    # measured by benchmarks/bench_startup.py (a timing limit here would hinge on the machine)
+    heavy = ("numpy", "scipy", "xarray", "matplotlib", "netCDF4", "control")
+    code = (
+        "import sys, io, contextlib, cummins\n"
+        "first = [m for m in %r if m in sys.modules]\n"
+        "from cummins.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['--help']) == 0\n"
+        "    assert main(['simulate', '--help']) == 0\n"
+        "print(','.join(first) + '|' + ','.join(m for m in %r if m in sys.modules))\n"
+    ) % (heavy, heavy)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert out.stdout.strip() == "|"
+    # the functions that share their module's name stay the functions
+    from cummins.simulate import wave_excitation  # noqa: F401  (loads the module)
+
+    assert callable(cummins.simulate) and cummins.simulate.__name__ == "simulate"
+    assert callable(cummins.realize) and cummins.realize.__name__ == "realize"
+
+
+def test_parallel_workers_leave_ctrl_c_to_the_parent():
+    # issue 17: Ctrl-C during a parallel fit printed a stray "Process ForkPoolWorker-2:"
+    # traceback; the workers ignore SIGINT, the parent stops the pool and reports once
+    import signal
+
+    from cummins._parallel import run_items
+
+    done = []
+    got = run_items(lambda k: signal.getsignal(signal.SIGINT) == signal.SIG_IGN, range(4),
+                    workers=2, progress=lambda d, n, k: done.append((d, n)))
+    assert got == [True] * 4
+    assert sorted(done) == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # parent untouched

@@ -253,3 +253,21 @@ def test_data_not_causal_only_where_relerr_missed_the_tolerance():
                                 options={**fit.options, "tolerance": tol})
         row = next(r for r in coupling_rows(f) if r["coupling"] == "Heave,Heave")
         assert row["data_causal"] is shown, err
+
+
+def test_figures_are_twice_their_layout_size_and_progress_is_told(tmp_path):
+    import re
+
+    hydro, fit = S.hydro(), S.radiation_fit()
+    lines = []
+    path = write_report(hydro, fit, tmp_path / "r.html", progress=lines.append, workers=1)
+    text = path.read_text(encoding="utf-8")
+    tags = re.findall(r'<img alt="[^"]*" width="(\d+)" height="(\d+)" '
+                      r'src="data:image/png;base64,([^"]+)">', text)
+    assert len(tags) == expected_figures(hydro, fit)
+    for w, h, data in tags:
+        pw, ph = png_size(base64.b64decode(data))
+        assert (pw, ph) == (2 * int(w), 2 * int(h))  # sharp on a 2× (high-DPI) screen
+    n = expected_figures(hydro, fit)
+    assert lines[-1] == f"drawn {n}/{n}: force-to-displacement"
+    assert [ln.split(":")[0] for ln in lines] == [f"drawn {k}/{n}" for k in range(1, n + 1)]

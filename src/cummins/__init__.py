@@ -7,6 +7,8 @@ imports optional dependencies (matplotlib, python-control).
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import Any
 
 __version__ = "0.1.0"
@@ -85,13 +87,22 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = ["__version__", *sorted(_EXPORTS)]
 
-# Two public functions share their name with the module that defines them. Bind the functions
-# now: a submodule sets its name on the package only when first loaded, so after this
-# ``cummins.simulate`` and ``cummins.realize`` stay the functions whatever is imported later
-# (``from cummins.simulate import ...`` still reaches the module).
-from .realize import realize  # noqa: E402
-from .simulate import simulate  # noqa: E402
+# Two public functions share their name with the module that defines them: ``cummins.simulate``
+# and ``cummins.realize`` are the functions. Loading a submodule sets its name on the package
+# (``from cummins.simulate import ...`` does), which would hide the function; the package's
+# class refuses that one assignment, so the name keeps resolving to the function through
+# ``__getattr__`` below, and nothing heavy (scipy, xarray) is imported by ``import cummins``.
+_SHADOWED = ("simulate", "realize")
 
+
+class _Package(types.ModuleType):
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _SHADOWED and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 #: Subpackages reached as attributes (``cummins.examples.path("semisub")``), imported on first use.
 _SUBMODULES = ("examples", "plot", "report", "io", "identify", "validate")

@@ -28,6 +28,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import signal
 import sys
 import threading
 import warnings
@@ -91,16 +92,27 @@ def _run_one(index: int) -> tuple[int, bool, Any, list[tuple[Any, ...]]]:
 def _init_worker() -> None:
     global _in_worker
     _in_worker = True
+    # Ctrl-C goes to the whole process group: the parent turns it into KeyboardInterrupt and
+    # stops the pool; a worker that handled it too would print its own traceback
+    # ("Process ForkPoolWorker-2: ...") over the parent's one-line message
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_items(func: Callable[[Any], Any], items: Sequence[Any], workers: Any = "auto", *,
-              min_items: int = MIN_PARALLEL_ITEMS) -> list[Any]:
+              min_items: int = MIN_PARALLEL_ITEMS,
+              progress: Callable[[int, int, int], None] | None = None) -> list[Any]:
     """``[func(item) for item in items]``, on ``resolve_workers(workers, len(items),
-    min_items)`` processes."""
+    min_items)`` processes; ``progress(done, total, index)`` is called in this process as each
+    item finishes."""
     global _task
     n = resolve_workers(workers, len(items), min_items)
     if n <= 1:
-        return [func(item) for item in items]
+        out = []
+        for k, item in enumerate(items):
+            out.append(func(item))
+            if progress is not None:
+                progress(k + 1, len(items), k)
+        return out
     from threadpoolctl import threadpool_limits
 
     _task = lambda k: func(items[k])  # noqa: E731 - inherited by the forked workers
@@ -109,7 +121,12 @@ def run_items(func: Callable[[Any], Any], items: Sequence[Any], workers: Any = "
         # one BLAS thread per worker: set here, inherited through fork (the parent only waits)
         with threadpool_limits(limits=1), ctx.Pool(processes=n, initializer=_init_worker) as pool:
             # which items are slow is unknown: chunks of one keep the load balanced
-            done = sorted(pool.imap_unordered(_run_one, range(len(items)), chunksize=1))
+            got = []
+            for res in pool.imap_unordered(_run_one, range(len(items)), chunksize=1):
+                got.append(res)
+                if progress is not None:
+                    progress(len(got), len(items), res[0])
+            done = sorted(got, key=lambda r: r[0])
     except OSError as exc:  # no processes to be had (limits, memory): do the work here
         log.info("parallel run not possible (%s): running %d items serially", exc, len(items))
         return [func(item) for item in items]

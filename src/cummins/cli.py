@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
-from ._json import jsonable as _jsonable
 from .errors import CumminsError, FileFormatError, FitError, HydroDataError, ModelError
 
 __all__ = ["main", "EXIT_CODES"]
@@ -72,6 +71,13 @@ class MissingFeature(CumminsError):
 
 
 # ----------------------------------------------------------------------------- output
+
+
+def _jsonable(obj: Any) -> Any:
+    # numpy is imported with the JSON helper, so only by commands that print or write JSON
+    from ._json import jsonable
+
+    return jsonable(obj)
 
 
 class _Console:
@@ -1140,6 +1146,16 @@ def _model_json(fit: Any) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- report
 
 
+def _workers(args: argparse.Namespace) -> Any:
+    """--workers as run_items takes it ('auto' when not given)."""
+    w = getattr(args, "workers", None)
+    if not w or w == "auto":
+        return "auto"
+    if not (str(w).isdigit() and int(w) >= 1):
+        raise UsageError(f"--workers {w!r}: give 'auto' or a number of processes >= 1")
+    return int(w)
+
+
 def _need_matplotlib() -> None:
     try:
         import matplotlib  # noqa: F401
@@ -1197,7 +1213,8 @@ def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
     t0 = time.perf_counter()
     with _collect_warnings(con):
         write_report(hydro, fit, out, model=model, overwrite=args.force,
-                     options={"command": "report", "model": args.model})
+                     options={"command": "report", "model": args.model},
+                     progress=con.progress, workers=_workers(args))
     con.progress(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
 
 
@@ -1290,7 +1307,8 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
         con.progress(f"drawing {len(fit.couplings)} couplings ...")
         with _collect_warnings(con):
             write_report(hydro, fit, outdir / names["report"], model=model, overwrite=True,
-                         options={"command": "demo"})
+                         options={"command": "demo"}, progress=con.progress,
+                         workers=_workers(args))
         written.append(names["report"])
     steps["files"] = [str(outdir / n) for n in written]
     mimo = _mimo_check(fit)

@@ -121,10 +121,35 @@ def _fmt(x: Any, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
-def _png(fig: Any, *, dpi: int = 80) -> str:
+#: Pixels per inch of the page's figures as laid out (CSS px: a 13 in figure is 1040 px wide).
+LAYOUT_DPI = 80
+#: The PNGs carry this many pixels per layout pixel, so that they stay sharp on high-DPI
+#: screens (drawing them costs about the same as at 1×: the time goes into the artists).
+PIXEL_RATIO = 2
+
+
+def _png(fig: Any, *, dpi: int = LAYOUT_DPI) -> str:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi * PIXEL_RATIO)
     return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _img(fig: Any, alt: str) -> str:
+    """An <img> of the figure: PNG at PIXEL_RATIO × the layout size it is shown at.
+
+    Minor ticks of logarithmic axes are left out: matplotlib builds an object per tick, and
+    they took about a quarter of the drawing time of a coupling's page for eight unlabelled
+    ticks per decade.
+    """
+    from matplotlib.ticker import NullLocator
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() in ("log", "symlog"):
+                axis.set_minor_locator(NullLocator())
+    w, h = fig.get_size_inches()
+    return (f'<img alt="{_e(alt)}" width="{round(w * LAYOUT_DPI)}" '
+            f'height="{round(h * LAYOUT_DPI)}" src="data:image/png;base64,{_png(fig)}">')
 
 
 def _bool_cell(v: bool | None, *, none: str = "n/a") -> str:
@@ -369,7 +394,7 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
 
     axes = plot_coupling(hydro, c)
     fig = axes["magnitude"].figure
-    img = _png(fig)
+    img = _img(fig, f"coupling {label}")
     extra = []
     if c.dropped:
         extra.append("dropped points: "
@@ -400,8 +425,7 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
         )
     return (
         f'<figure id="c-{_e(label)}" data-figure="coupling" data-coupling="{_e(c.influenced_dof)},'
-        f'{_e(c.radiating_dof)}"><img alt="coupling {_e(label)}" '
-        f'src="data:image/png;base64,{img}"><figcaption>{_e(cap)} {_e(" ".join(extra))}'
+        f'{_e(c.radiating_dof)}">{img}<figcaption>{_e(cap)} {_e(" ".join(extra))}'
         f"</figcaption>{details}</figure>"
     )
 
@@ -419,14 +443,13 @@ def _f2d_figure(hydro: Any, fit: RadiationFit, model: CumminsModel | None) -> st
         return (f'<p class="muted">Force-to-displacement responses not drawn: {_e(exc)}</p>')
     if not axes:
         return None
-    img = _png(axes[0].figure)
+    img = _img(axes[0].figure, "force to displacement")
     cap = (
         "Force-to-displacement |H_ii(jω)|: the data, eq. (19), against the Cummins model with "
         "the fitted K̂, eq. (21)."
     )
     return (
-        f'<figure data-figure="force_to_motion"><img alt="force to displacement" '
-        f'src="data:image/png;base64,{img}"><figcaption>{_e(cap)}</figcaption></figure>'
+        f'<figure data-figure="force_to_motion">{img}<figcaption>{_e(cap)}</figcaption></figure>'
     )
 
 
@@ -483,6 +506,8 @@ def report_html(
     model: CumminsModel | None = None,
     options: Mapping[str, Any] | None = None,
     title: str | None = None,
+    progress: Any = None,
+    workers: Any = "auto",
 ) -> str:
     """The HTML text of the report (see :func:`write_report`)."""
     from . import __version__
@@ -508,15 +533,37 @@ def report_html(
         ("A∞", _ainf_summary(fit)),
         ("states of the radiation model", f"{n_states}"),
     ])
-    figures = []
-    f2d = _f2d_figure(hydro, fit, model)
     index = {d: k for k, d in enumerate(fit.dofs)}
     fitted_data = fitted_hydro(hydro, fit)
-    for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
-        label = f"{index[key[0]] + 1}{index[key[1]] + 1}"
-        figures.append(_coupling_figure(fitted_data, fit.couplings[key], label,
-                                        symmetric=fit.symmetric,
-                                        missed=_missed_tolerance(fit, fit.couplings[key])))
+    keys = sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]]))
+
+    def draw(item: Any) -> str | None:
+        import matplotlib
+
+        # titles at a fixed height: matplotlib otherwise measures every tick label of every
+        # panel to place each title (a fifth of the drawing time)
+        with matplotlib.rc_context({"axes.titley": 1.0}):
+            if item is None:
+                return _f2d_figure(hydro, fit, model)
+            label = f"{index[item[0]] + 1}{index[item[1]] + 1}"
+            return _coupling_figure(fitted_data, fit.couplings[item], label,
+                                    symmetric=fit.symmetric,
+                                    missed=_missed_tolerance(fit, fit.couplings[item]))
+
+    items: list[Any] = [*keys, None]
+    tell = None
+    if progress is not None:
+        def tell(done: int, total: int, k: int) -> None:
+            what = ("force-to-displacement" if items[k] is None
+                    else "coupling " + "–".join(items[k]))
+            progress(f"drawn {done}/{total}: {what}")
+    # every figure is independent of the others: drawn on the cores there are (matplotlib's
+    # artists, not the numbers, take the time)
+    from ._parallel import run_items
+
+    drawn = run_items(draw, items, workers, min_items=2, progress=tell)
+    figures = [d for d in drawn[:-1] if d is not None]
+    f2d = drawn[-1]
     cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
                                  if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "
@@ -577,6 +624,8 @@ def write_report(
     model: CumminsModel | None = None,
     options: Mapping[str, Any] | None = None,
     overwrite: bool = False,
+    progress: Any = None,
+    workers: Any = "auto",
 ) -> Path:
     """Write the self-contained HTML report of ``fit`` on ``hydro`` to ``path``.
 
@@ -593,6 +642,10 @@ def write_report(
         Extra run options to record (command-line choices; mappings become TOML tables).
     overwrite
         Replace an existing file (otherwise :class:`FileExistsError`).
+    progress
+        Called with a line of text as each figure is drawn (e.g. ``print``).
+    workers
+        Processes to draw the figures on: ``"auto"`` (one per core) or a number (1: here).
 
     Returns
     -------
@@ -612,5 +665,6 @@ def write_report(
     with atomic_output(path, overwrite=overwrite) as tmp:
         # rendered inside the block: an existing file or a missing folder is reported before
         # the (slower) figures are drawn, and a failure leaves no partial page behind
-        tmp.write_text(report_html(hydro, fit, model=model, options=options), encoding="utf-8")
+        tmp.write_text(report_html(hydro, fit, model=model, options=options, progress=progress,
+                                   workers=workers), encoding="utf-8")
     return Path(path)
