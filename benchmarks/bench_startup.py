@@ -48,8 +48,8 @@ def _time(code: str, env: dict[str, str], repeat: int) -> float:
 
 
 def _loaded(code: str, env: dict[str, str]) -> list[str]:
-    probe = (f"import sys, io, contextlib\nwith contextlib.redirect_stdout(io.StringIO()):\n"
-             f"    try:\n" + "".join(f"        {ln}\n" for ln in code.split("; ")) +
+    probe = ("import sys, io, contextlib\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+             "    try:\n" + "".join(f"        {ln}\n" for ln in code.split("; ")) +
              "    except SystemExit:\n        pass\n"
              f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", probe], env=env, check=True,

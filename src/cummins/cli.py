@@ -125,6 +125,30 @@ def _check_output(path: str | Path, force: bool) -> Path:
     return p
 
 
+def _output_path(args: argparse.Namespace, name: str, *, binary: str = "") -> tuple[Path, bool]:
+    """The file to write -o to, and whether it goes to stdout (``-o -``, text formats only:
+    written to a temporary ``name``, then copied out by :func:`_send_to_stdout`)."""
+    if str(args.output) != "-":
+        return _check_output(args.output, args.force), False
+    if binary:
+        raise OutputError(f"-o -: {binary}, which cannot be written to stdout; give a file name")
+    if getattr(args, "json", False):
+        raise UsageError("-o - puts the output itself on stdout; it cannot take --json too")
+    import tempfile
+
+    return Path(tempfile.mkdtemp(prefix="cummins-")) / name, True
+
+
+def _send_to_stdout(path: Path) -> None:
+    import shutil
+
+    try:
+        sys.stdout.write(path.read_text(encoding="utf-8"))
+        sys.stdout.flush()
+    finally:
+        shutil.rmtree(path.parent, ignore_errors=True)
+
+
 def _make_folder(path: Path) -> None:
     """Create the output folder ``path`` (not its parents: a missing parent is a typo)."""
     parent = path.parent if str(path.parent) else Path(".")
@@ -362,11 +386,10 @@ def _input_from_config(args: argparse.Namespace, cfg: Mapping[str, Any], con: _C
 
 def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path,
             reader: Mapping[str, Any] | None = None) -> Any:
-    from .hydro import nonzero_couplings
 
     fit_radiation = _api("fit_radiation")
 
-    n = len(kw.get("couplings") or nonzero_couplings(hydro))
+    n = len(kw.get("couplings") or _fitted_couplings(hydro, kw))
     mode = kw.get("ainf", "data" if "added_mass_inf" in hydro else "estimate")
     con.progress(f"fitting {source.name} ({n} non-zero couplings, A∞: {mode}) ...")
     t0 = time.perf_counter()
@@ -470,7 +493,25 @@ def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None,
 
 def _read_model(path: str | Path) -> Any:
     p = _check_input(path)
-    return _api("read_model")(p)
+    try:
+        return _api("read_model")(p)
+    except FileFormatError:
+        if _is_hydro(p):
+            raise FileFormatError(
+                "is hydrodynamic data, not a model file; fit it first: "
+                f"cummins fit {p} -o model.nc (then give model.nc here)", path=p) from None
+        raise
+
+
+def _is_hydro(p: Path) -> bool:
+    """Whether ``p`` reads as hydrodynamic data (for the message of a model command)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _api("read_hydro")(p)
+    except Exception:
+        return False
+    return True
 
 
 def _model_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any, str]:
@@ -544,6 +585,24 @@ def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
 # ----------------------------------------------------------------------------- inspect
 
 
+def _negligible(hydro: Any, kw: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:
+    """The off-diagonal couplings the fit leaves out as BEM noise (the fit's own test)."""
+    from .identify.radiation import negligible_couplings
+
+    tol = (kw or {}).get("negligible")
+    return negligible_couplings(hydro) if tol is None else (
+        negligible_couplings(hydro, tolerance=float(tol)) if float(tol) > 0 else [])
+
+
+def _fitted_couplings(hydro: Any, kw: Mapping[str, Any] | None = None
+                      ) -> list[tuple[str, str]]:
+    """The non-zero couplings that the fit fits: nonzero_couplings without the negligible."""
+    from .hydro import nonzero_couplings
+
+    drop = set(_negligible(hydro, kw))
+    return [p for p in nonzero_couplings(hydro) if tuple(p) not in drop]
+
+
 def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
     import numpy as np
 
@@ -570,7 +629,9 @@ def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
         "rho": hydro.attrs.get("rho"),
         "g": hydro.attrs.get("g"),
         "water_depth": hydro.attrs.get("water_depth"),
-        "nonzero_couplings": [list(p) for p in nonzero_couplings(hydro)],
+        "nonzero_couplings": [list(p) for p in _fitted_couplings(hydro)],
+        "negligible_couplings": [list(p) for p in nonzero_couplings(hydro)
+                                 if tuple(p) in set(_negligible(hydro))],
         "findings": [
             {"kind": f.kind, "severity": f.severity, "message": f.message, "details": f.details}
             for f in check_hydro(hydro)
@@ -641,6 +702,11 @@ def _print_inspect(con: _Console, info: Mapping[str, Any]) -> None:
         (f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in nz
     )
     con.out(f"  non-zero couplings:  {len(nz)} of {len(dofs) ** 2}: {shown}")
+    neg = info.get("negligible_couplings") or []
+    if neg:
+        con.out(f"  negligible:          {len(neg)} more, below 1e-4 of their diagonals (BEM "
+                "noise; the fit leaves them out): "
+                + ", ".join((f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in neg))
     if info["findings"]:
         con.out("  data-quality findings:")
         for f in info["findings"]:
@@ -656,7 +722,7 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
     write_model = _api("write_model")
     cfg = _load_config(args)
     path = _input_from_config(args, cfg, con)
-    out = _check_output(args.output, args.force)
+    out, _ = _output_path(args, "model.nc", binary="a model file is NetCDF (binary)")
     if args.save_config:
         _check_output(args.save_config, args.force)
     hydro = _read_hydro(path, args, con, cfg=cfg)
@@ -706,6 +772,16 @@ def _passivity_of(c: Any) -> tuple[bool | None, str]:
 def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
+    if args.min_r2 is not None and not (0.0 <= args.min_r2 <= 1.0):
+        raise UsageError(f"--min-r2 {args.min_r2:g}: R² is at most 1; give a value in [0, 1] "
+                         "(e.g. 0.99)")
+    if args.max_relerr is not None and not (args.max_relerr > 0
+                                            and math.isfinite(args.max_relerr)):
+        raise UsageError(f"--max-relerr {args.max_relerr:g}: give a relative error > 0 "
+                         "(e.g. 0.02 for 2 %)")
+    if not (args.max_peak_ratio >= 1.0 and math.isfinite(args.max_peak_ratio)):
+        raise UsageError(f"--max-peak-ratio {args.max_peak_ratio:g}: give a ratio >= 1 "
+                         "(max|K̂| cannot stay below the largest data point it fits)")
     fit = _read_model(args.model)
     hydro, data_note = _model_data(fit, args, con)
     if hydro is not None:
@@ -777,7 +853,8 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
             worst = max(results, key=lambda r: r.get("data", {}).get("peak_ratio", 0.0))
             if worst.get("data"):
                 con.out(f"  largest max|K̂(jω)| / max|K data|: {worst['data']['peak_ratio']:.3g} "
-                        f"({worst['coupling'].replace(',', '–')}; required <= {args.max_peak_ratio:g})")
+                        f"({worst['coupling'].replace(',', '–')}; required <= "
+                        f"{args.max_peak_ratio:g})")
         if mimo.get("checked"):
             con.out(f"MIMO passivity: {mimo['text']}"
                     + ("" if mimo["passive"] or args.require_mimo else
@@ -964,9 +1041,10 @@ def _with_mass(hydro: Any, args: argparse.Namespace, con: _Console) -> Any:
 def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
-    out = _check_output(args.output, args.force)
+    out, to_stdout = _output_path(args, "motions.csv")  # -o -: CSV on stdout
     if out.suffix.lower() not in (".nc", ".csv"):
-        raise UsageError(f"{out}: the motions file must end in .nc (NetCDF) or .csv")
+        raise UsageError(f"{out}: the motions file must end in .nc (NetCDF) or .csv (or give "
+                         "-o - for CSV on stdout)")
     if args.duration <= 0 or args.dt <= 0 or args.dt >= args.duration:
         raise UsageError("--duration and --dt must be > 0 with dt < duration")
     regular = args.amplitude is not None or args.period is not None
@@ -989,6 +1067,7 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         raise UsageError(f"--ramp {ramp:g} s is not shorter than --duration {args.duration:g} s")
     fit = _read_model(args.model)
     hydro = _with_mass(_hydro_for_model(fit, args, con), args, con)
+    _check_heading(hydro, args.heading)
     extra = _moorings(args, _dofs(hydro))
     model = _cummins_model(fit, hydro, extra)
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
@@ -1001,7 +1080,8 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         if args.gamma is not None:
             wave["gamma"] = args.gamma
     con.progress(f"simulating {args.duration:g} s at dt = {args.dt:g} s "
-                 f"({t.size} steps, {model.radiation.n_states} radiation states) ...")
+                 f"({t.size} steps, {model.radiation.n_states} radiation states), heading "
+                 f"{args.heading:g} deg, wave faded in over {ramp:g} s ...")
     res, dt = _simulate_waves(hydro, model, t, wave, con)
     con.progress(f"simulated in {dt:.2f} s (real-time factor {args.duration / max(dt, 1e-9):.0f})")
     wave_out = {k: v for k, v in wave.items() if k != "heading"}
@@ -1020,8 +1100,11 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         "options": json.dumps(_jsonable(options)),
     }
     _write_motions(res, out, meta, args.force)
-    con.progress(f"wrote {out}")
     summary = _motion_summary(res, model)
+    if to_stdout:
+        _send_to_stdout(out)
+        return EXIT_OK
+    con.progress(f"wrote {out}")
     if args.json:
         _print_json(con, {**meta, "ramp_s": ramp, "options": options, "output": str(out),
                           "wall_time_s": dt, "statistics": summary})
@@ -1031,6 +1114,24 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
             con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}"
                     + ("   DRIFTS (no restoring)" if st.get("drifts") else ""))
     return EXIT_OK
+
+
+def _check_heading(hydro: Any, heading_deg: float) -> None:
+    """--heading [deg] must be one of the data's wave directions (said in degrees, as given)."""
+    import numpy as np
+
+    src = hydro.attrs.get("source_file") or "the data"
+    if "excitation_force" not in hydro:
+        raise HydroDataError(f"{src}: has no excitation force, so no wave can be simulated "
+                             "(WAMIT: the .3 beside the .1)")
+    if not math.isfinite(heading_deg):
+        raise UsageError(f"--heading {heading_deg}: give a direction in degrees")
+    beta = np.degrees(np.asarray(hydro["wave_direction"].values, dtype=float))
+    diff = np.abs((beta - heading_deg + 180.0) % 360.0 - 180.0)
+    if not np.any(diff < 1e-4):
+        have = ", ".join(f"{b:g}" for b in beta)
+        raise UsageError(f"--heading {heading_deg:g} deg: the data have excitation for the "
+                         f"headings {have} deg only")
 
 
 def _simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con: _Console
@@ -1086,7 +1187,10 @@ def _write_motions(res: Any, out: Path, meta: Mapping[str, str], force: bool) ->
 
 
 def cmd_export(args: argparse.Namespace, con: _Console) -> int:
-    out = _check_output(args.output, args.force)
+    binary = {"bemio": "a BEMIO file is HDF5 (binary)", "mss": "an MSS file is MATLAB .mat "
+              "(binary)"}.get(args.to, "")
+    out, to_stdout = _output_path(args, "model.ss" if args.to == "hydrodyn" else "model.json",
+                                  binary=binary)
     fit = _read_model(args.model)
     to = args.to
     if to == "json":
@@ -1110,6 +1214,9 @@ def cmd_export(args: argparse.Namespace, con: _Console) -> int:
             writer = _api("write_mss_abc")
             writer(fit, _with_mass(_hydro_for_model(fit, args, con), args, con), out,
                    overwrite=args.force)
+    if to_stdout:
+        _send_to_stdout(out)
+        return EXIT_OK
     con.progress(f"wrote {out}")
     if args.json:
         _print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
@@ -1184,7 +1291,7 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
     if len(files) > 1:
         return _report_many(files, args, cfg, con)
     args.file = files[0] if files else None
-    out = _check_output(args.output, args.force)
+    out, to_stdout = _output_path(args, "report.html")
     if args.save_config:
         _check_output(args.save_config, args.force)
     if args.model:
@@ -1199,6 +1306,9 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
     if args.save_config:
         _save_config(args.save_config, fit, args.force, args, cfg)
     _write_one_report(hydro, fit, out, args, con)
+    if to_stdout:
+        _send_to_stdout(out)
+        return EXIT_OK
     if args.json:
         _print_json(con, _fit_summary(fit, {"report": str(out)}))
     return EXIT_OK
@@ -1224,6 +1334,8 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     if args.model or args.save_config:
         raise UsageError("--model and --save-config take one data file, not several")
     outdir = Path(args.output)
+    if str(args.output) == "-":
+        raise OutputError("-o -: several data files give several pages; give a folder")
     if outdir.exists() and not outdir.is_dir():
         raise OutputError(f"{outdir}: with several data files, -o must be a folder")
     if not outdir.exists():
@@ -1271,6 +1383,8 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
 
     cfg = _load_config(args)
     outdir = Path(args.output)
+    if str(args.output) == "-":
+        raise OutputError("-o -: the demo writes a folder of files; give a folder name")
     if outdir.exists() and not outdir.is_dir():
         raise OutputError(f"{outdir}: exists and is not a folder")
     names = {"model": "semisub-model.nc", "report": "report.html", "summary": "summary.json",

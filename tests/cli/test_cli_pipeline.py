@@ -688,3 +688,69 @@ def test_the_model_file_records_what_later_commands_need(fitted, semisub, tmp_pa
     assert code == 0, err
     with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
         np.testing.assert_array_equal(a["displacement"].values, b["displacement"].values)
+
+
+# ----------------------------------------------------------------------------- the boundary
+
+
+def test_arguments_checked_at_the_boundary(fitted, semisub, tmp_path):
+    for opt, msg in ((["--min-r2", "1.5"], "R² is at most 1"),
+                     (["--min-r2", "-0.1"], "in [0, 1]"),
+                     (["--max-relerr", "0"], "relative error > 0"),
+                     (["--max-peak-ratio", "0.5"], "ratio >= 1")):
+        code, _, err = run(["check", fitted["model"], *opt])
+        assert code == 2 and msg in err, (opt, err)
+    # data where a model file is expected: say what it is and what to run
+    code, _, err = run(["check", semisub])
+    assert code == 3 and "is hydrodynamic data, not a model file" in err
+    assert f"cummins fit {semisub} -o model.nc" in err
+    # a heading the data do not have: said in degrees, as given
+    code, _, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--heading",
+                        "45", "-o", tmp_path / "h.nc"])
+    assert code == 2 and "--heading 45 deg" in err and "30, 40" in err
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--heading",
+                        "30", "--duration", "50", "-o", tmp_path / "h.nc", "--json"])
+    assert code == 0, err
+    wave = json.loads(o)["options"]["wave"]
+    assert wave["heading_deg"] == 30.0 and "heading" not in wave  # no radians echoed
+    assert "heading 30 deg" in err
+
+
+def test_output_to_stdout_where_the_format_is_text(fitted, tmp_path):
+    code, o, err = run(["export", fitted["model"], "--to", "json", "-o", "-"])
+    assert code == 0, err
+    assert json.loads(o)["dofs"] == list(cummins.read_model(fitted["model"]).dofs)
+    assert not Path("-").exists()
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration", "20",
+                        "-o", "-", "-q"])
+    assert code == 0, err
+    body = [ln for ln in o.splitlines() if not ln.startswith("#")]
+    assert body[0].startswith("time [s],Surge displacement [m]")
+    assert np.loadtxt(body[1:], delimiter=",").shape[0] == 201
+    for argv, msg in ((["fit", cummins.read_model(fitted["model"]).source["file"]],
+                       "NetCDF (binary)"),
+                      (["export", fitted["model"], "--to", "mss"], "MATLAB .mat (binary)"),
+                      (["demo"], "writes a folder")):
+        code, o, err = run([*argv, "-o", "-"])
+        assert code == 6 and msg in err and o == "", (argv, err)
+    assert not Path("-").exists()
+
+
+def test_inspect_counts_the_couplings_the_fit_fits(data_dir, tmp_path):
+    # two cylinders: 48 of the 100 non-zero couplings are BEM noise the fit leaves out
+    data = data_dir / "capytaine" / "two_cylinders_deep.nc"
+    code, o, err = run(["inspect", data, "--json"])
+    assert code == 0, err
+    info = json.loads(o)
+    from cummins.hydro import nonzero_couplings
+    from cummins.identify.radiation import negligible_couplings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(data)
+    drop = set(negligible_couplings(hydro))
+    assert drop  # the case this test is about
+    assert [tuple(p) for p in info["nonzero_couplings"]] == [
+        p for p in nonzero_couplings(hydro) if p not in drop]
+    assert {tuple(p) for p in info["negligible_couplings"]} == drop & set(
+        nonzero_couplings(hydro))
