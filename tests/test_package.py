@@ -59,13 +59,13 @@ def test_import_and_help_load_no_heavy_library():
     heavy = ("numpy", "scipy", "xarray", "matplotlib", "netCDF4", "control")
     code = (
         "import sys, io, contextlib, cummins\n"
-        "first = [m for m in %r if m in sys.modules]\n"
+        f"first = [m for m in {heavy!r} if m in sys.modules]\n"
         "from cummins.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         "    assert main(['--help']) == 0\n"
         "    assert main(['simulate', '--help']) == 0\n"
-        "print(','.join(first) + '|' + ','.join(m for m in %r if m in sys.modules))\n"
-    ) % (heavy, heavy)
+        f"print(','.join(first) + '|' + ','.join(m for m in {heavy!r} if m in sys.modules))\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert out.stdout.strip() == "|"
     # the functions that share their module's name stay the functions

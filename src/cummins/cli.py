@@ -779,9 +779,9 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
                                             and math.isfinite(args.max_relerr)):
         raise UsageError(f"--max-relerr {args.max_relerr:g}: give a relative error > 0 "
                          "(e.g. 0.02 for 2 %)")
-    if not (args.max_peak_ratio >= 1.0 and math.isfinite(args.max_peak_ratio)):
-        raise UsageError(f"--max-peak-ratio {args.max_peak_ratio:g}: give a ratio >= 1 "
-                         "(max|K̂| cannot stay below the largest data point it fits)")
+    if not (args.max_peak_ratio > 0 and math.isfinite(args.max_peak_ratio)):
+        raise UsageError(f"--max-peak-ratio {args.max_peak_ratio:g}: give a ratio > 0 "
+                         "(e.g. 1.1)")
     fit = _read_model(args.model)
     hydro, data_note = _model_data(fit, args, con)
     if hydro is not None:

@@ -697,7 +697,7 @@ def test_arguments_checked_at_the_boundary(fitted, semisub, tmp_path):
     for opt, msg in ((["--min-r2", "1.5"], "R² is at most 1"),
                      (["--min-r2", "-0.1"], "in [0, 1]"),
                      (["--max-relerr", "0"], "relative error > 0"),
-                     (["--max-peak-ratio", "0.5"], "ratio >= 1")):
+                     (["--max-peak-ratio", "-1"], "ratio > 0")):
         code, _, err = run(["check", fitted["model"], *opt])
         assert code == 2 and msg in err, (opt, err)
     # data where a model file is expected: say what it is and what to run
