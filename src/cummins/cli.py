@@ -1305,7 +1305,8 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
         fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path, _reader_kwargs(args, cfg))
     if args.save_config:
         _save_config(args.save_config, fit, args.force, args, cfg)
-    _write_one_report(hydro, fit, out, args, con)
+    _write_one_report(hydro, fit, out, args, con, shown="the report to stdout" if to_stdout
+                      else None)
     if to_stdout:
         _send_to_stdout(out)
         return EXIT_OK
@@ -1315,7 +1316,7 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
 
 
 def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
-                      con: _Console) -> None:
+                      con: _Console, shown: str | None = None) -> None:
     from .report import write_report
 
     model = _try_cummins_model(fit, hydro, con)
@@ -1325,7 +1326,7 @@ def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
         write_report(hydro, fit, out, model=model, overwrite=args.force,
                      options={"command": "report", "model": args.model},
                      progress=con.progress, workers=_workers(args))
-    con.progress(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+    con.progress(f"wrote {shown or out} in {time.perf_counter() - t0:.1f} s")
 
 
 def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, Any],

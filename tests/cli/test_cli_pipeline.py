@@ -716,7 +716,11 @@ def test_arguments_checked_at_the_boundary(fitted, semisub, tmp_path):
     assert "heading 30 deg" in err
 
 
-def test_output_to_stdout_where_the_format_is_text(fitted, tmp_path):
+def test_output_to_stdout_where_the_format_is_text(fitted, cylinder_model, tmp_path):
+    code, o, err = run(["report", "--model", cylinder_model, "-o", "-"])
+    assert code == 0, err
+    assert o.startswith("<!DOCTYPE html>") and o.rstrip().endswith("</html>")
+    assert "wrote the report to stdout" in err
     code, o, err = run(["export", fitted["model"], "--to", "json", "-o", "-"])
     assert code == 0, err
     assert json.loads(o)["dofs"] == list(cummins.read_model(fitted["model"]).dofs)
