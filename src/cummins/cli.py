@@ -23,7 +23,6 @@ from typing import Any
 
 from . import __version__
 from . import errors as _errors
-from ._json import jsonable as _jsonable
 from .errors import CumminsError, FileFormatError, FitError, HydroDataError, ModelError
 
 __all__ = ["main", "EXIT_CODES"]
@@ -75,6 +74,13 @@ class MissingFeature(CumminsError):
 # ----------------------------------------------------------------------------- output
 
 
+def _jsonable(obj: Any) -> Any:
+    # numpy is imported with the JSON helper, so only by commands that print or write JSON
+    from ._json import jsonable
+
+    return jsonable(obj)
+
+
 class _Console:
     """stdout for results, stderr for progress, warnings and errors; quiet drops progress."""
 
@@ -118,6 +124,30 @@ def _check_output(path: str | Path, force: bool) -> Path:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{parent}: the output folder is not writable")
     return p
+
+
+def _output_path(args: argparse.Namespace, name: str, *, binary: str = "") -> tuple[Path, bool]:
+    """The file to write -o to, and whether it goes to stdout (``-o -``, text formats only:
+    written to a temporary ``name``, then copied out by :func:`_send_to_stdout`)."""
+    if str(args.output) != "-":
+        return _check_output(args.output, args.force), False
+    if binary:
+        raise OutputError(f"-o -: {binary}, which cannot be written to stdout; give a file name")
+    if getattr(args, "json", False):
+        raise UsageError("-o - puts the output itself on stdout; it cannot take --json too")
+    import tempfile
+
+    return Path(tempfile.mkdtemp(prefix="cummins-")) / name, True
+
+
+def _send_to_stdout(path: Path) -> None:
+    import shutil
+
+    try:
+        sys.stdout.write(path.read_text(encoding="utf-8"))
+        sys.stdout.flush()
+    finally:
+        shutil.rmtree(path.parent, ignore_errors=True)
 
 
 def _make_folder(path: Path) -> None:
@@ -355,12 +385,12 @@ def _input_from_config(args: argparse.Namespace, cfg: Mapping[str, Any], con: _C
     return p
 
 
-def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> Any:
-    from .hydro import nonzero_couplings
+def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path,
+            reader: Mapping[str, Any] | None = None) -> Any:
 
     fit_radiation = _api("fit_radiation")
 
-    n = len(kw.get("couplings") or nonzero_couplings(hydro))
+    n = len(kw.get("couplings") or _fitted_couplings(hydro, kw))
     mode = kw.get("ainf", "data" if "added_mass_inf" in hydro else "estimate")
     con.progress(f"fitting {source.name} ({n} non-zero couplings, A∞: {mode}) ...")
     t0 = time.perf_counter()
@@ -369,7 +399,7 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
     dt = time.perf_counter() - t0
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"(orders sum to {fit.total_order})")
-    fit = _with_source(fit, source, hydro)
+    fit = _with_source(fit, source, hydro, reader)
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
         con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")
@@ -380,24 +410,23 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
     return fit
 
 
-def _with_source(fit: Any, source: Path, hydro: Any) -> Any:
-    """Record the input file and its hash in the fit if the fitting did not (it should)."""
+def _with_source(fit: Any, source: Path, hydro: Any,
+                 reader: Mapping[str, Any] | None = None) -> Any:
+    """Record in the fit what later commands need of its data (cummins.io.model.source_record:
+    absolute path, hash, ρ, g, ULEN, the reader options, M when the data hold it)."""
     import dataclasses
 
+    from .io.model import source_record
+
     src = dict(fit.source)
-    changed = False
-    if not src.get("sha256"):
-        src["sha256"] = _sha256(source)
-        changed = True
-    if not src.get("file"):
-        src["file"] = str(source)
-        changed = True
-    if not src.get("format"):
-        src["format"] = str(hydro.attrs.get("source_format", ""))
-        changed = True
+    rec = source_record(hydro, source, reader_options=dict(reader or {}),
+                        sha256=src.get("sha256") or None)
+    if src.get("format"):
+        rec["format"] = src["format"]
+    src.update(rec)
     if not fit.version:
         fit = dataclasses.replace(fit, version=__version__)
-    return dataclasses.replace(fit, source=src) if changed else fit
+    return dataclasses.replace(fit, source=src)
 
 
 def _save_config(path: str | Path, fit: Any, force: bool, args: argparse.Namespace,
@@ -443,7 +472,10 @@ def _fit_table(fit: Any) -> str:
     return "\n".join(lines)
 
 
-def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None,
+                 mimo: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    from .report import passivity_summary
+
     out = {
         "cummins_version": __version__,
         "fit_version": fit.version,
@@ -452,7 +484,7 @@ def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None) -> dict[str, 
         "ainf_mode": fit.ainf_mode,
         "symmetric": fit.symmetric,
         "all_stable": fit.all_stable,
-        "all_passive": fit.all_passive,
+        **passivity_summary(fit, mimo if mimo is not None else _mimo_check(fit)),
         "total_order": fit.total_order,
         "couplings": _coupling_rows(fit),
     }
@@ -462,7 +494,25 @@ def _fit_summary(fit: Any, extra: Mapping[str, Any] | None = None) -> dict[str, 
 
 def _read_model(path: str | Path) -> Any:
     p = _check_input(path)
-    return _api("read_model")(p)
+    try:
+        return _api("read_model")(p)
+    except FileFormatError:
+        if _is_hydro(p):
+            raise FileFormatError(
+                "is hydrodynamic data, not a model file; fit it first: "
+                f"cummins fit {p} -o model.nc (then give model.nc here)", path=p) from None
+        raise
+
+
+def _is_hydro(p: Path) -> bool:
+    """Whether ``p`` reads as hydrodynamic data (for the message of a model command)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _api("read_hydro")(p)
+    except Exception:
+        return False
+    return True
 
 
 def _model_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any, str]:
@@ -474,13 +524,51 @@ def _model_data(fit: Any, args: argparse.Namespace, con: _Console) -> tuple[Any,
         data = src.get("file")
         if not data or not Path(str(data)).exists():
             return None, f"not checked (the recorded data {data!r} are not found; pass --data)"
-    hydro = _read_hydro(data, args, con, drop_data_warnings=True)
+    same = bool(src.get("file")) and Path(str(data)).resolve() == Path(str(src["file"])).resolve()
+    hydro = _read_hydro(data, _with_recorded_reader(args, src) if same else args, con,
+                        drop_data_warnings=True)
     want = src.get("sha256")
     if want and _sha256(data) != want:
         con.warn(f"{data}: SHA-256 differs from the one recorded in the model: is this the data "
                  "the model was fitted on?")
         return hydro, f"{data} (SHA-256 differs from the model's!)"
     return hydro, f"{data} (SHA-256 matches)" if want else str(data)
+
+
+def _with_recorded_reader(args: argparse.Namespace, src: Mapping[str, Any]
+                          ) -> argparse.Namespace:
+    """The command line with the reader options recorded in the model filled in where the
+    command line does not give them (so --rho, --g, --ulen are not asked for again)."""
+    rec = dict(src.get("reader_options") or {})
+    if not rec:
+        return args
+    merged = argparse.Namespace(**vars(args))
+    for k in READER_OPTIONS:
+        if getattr(merged, k, None) is None and rec.get(k) is not None:
+            setattr(merged, k, rec[k])
+    return merged
+
+
+def _recorded_mass(hydro: Any, fit: Any, con: _Console) -> Any:
+    """The data with the mass matrix recorded in the model, when the data lack one."""
+    import numpy as np
+
+    src = dict(fit.source)
+    if "inertia_matrix" in hydro or "inertia_matrix" not in src:
+        return hydro
+    dofs = [str(d) for d in src.get("inertia_dofs") or fit.dofs]
+    have = _dofs(hydro)
+    if sorted(dofs) != sorted(have):
+        return hydro
+    M = np.asarray(src["inertia_matrix"], dtype=float)
+    if M.shape != (len(dofs), len(dofs)):
+        return hydro
+    order = [dofs.index(d) for d in have]
+    hydro = hydro.copy()
+    hydro["inertia_matrix"] = (("influenced_dof", "radiating_dof"), M[np.ix_(order, order)],
+                               {"units": "kg | kg m | kg m^2", "source": "recorded in the model"})
+    con.progress("mass matrix: as recorded in the model (the data hold none)")
+    return hydro
 
 
 def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
@@ -492,10 +580,28 @@ def _hydro_for_model(fit: Any, args: argparse.Namespace, con: _Console) -> Any:
             f"the model records {dict(fit.source).get('file')!r}, which is not found: "
             "pass --data FILE"
         )
-    return hydro
+    return _recorded_mass(hydro, fit, con)
 
 
 # ----------------------------------------------------------------------------- inspect
+
+
+def _negligible(hydro: Any, kw: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:
+    """The off-diagonal couplings the fit leaves out as BEM noise (the fit's own test)."""
+    from .identify.radiation import negligible_couplings
+
+    tol = (kw or {}).get("negligible")
+    return negligible_couplings(hydro) if tol is None else (
+        negligible_couplings(hydro, tolerance=float(tol)) if float(tol) > 0 else [])
+
+
+def _fitted_couplings(hydro: Any, kw: Mapping[str, Any] | None = None
+                      ) -> list[tuple[str, str]]:
+    """The non-zero couplings that the fit fits: nonzero_couplings without the negligible."""
+    from .hydro import nonzero_couplings
+
+    drop = set(_negligible(hydro, kw))
+    return [p for p in nonzero_couplings(hydro) if tuple(p) not in drop]
 
 
 def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
@@ -524,7 +630,9 @@ def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
         "rho": hydro.attrs.get("rho"),
         "g": hydro.attrs.get("g"),
         "water_depth": hydro.attrs.get("water_depth"),
-        "nonzero_couplings": [list(p) for p in nonzero_couplings(hydro)],
+        "nonzero_couplings": [list(p) for p in _fitted_couplings(hydro)],
+        "negligible_couplings": [list(p) for p in nonzero_couplings(hydro)
+                                 if tuple(p) in set(_negligible(hydro))],
         "findings": [
             {"kind": f.kind, "severity": f.severity, "message": f.message, "details": f.details}
             for f in check_hydro(hydro)
@@ -595,6 +703,11 @@ def _print_inspect(con: _Console, info: Mapping[str, Any]) -> None:
         (f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in nz
     )
     con.out(f"  non-zero couplings:  {len(nz)} of {len(dofs) ** 2}: {shown}")
+    neg = info.get("negligible_couplings") or []
+    if neg:
+        con.out(f"  negligible:          {len(neg)} more, below 1e-4 of their diagonals (BEM "
+                "noise; the fit leaves them out): "
+                + ", ".join((f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in neg))
     if info["findings"]:
         con.out("  data-quality findings:")
         for f in info["findings"]:
@@ -610,21 +723,23 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
     write_model = _api("write_model")
     cfg = _load_config(args)
     path = _input_from_config(args, cfg, con)
-    out = _check_output(args.output, args.force)
+    out, _ = _output_path(args, "model.nc", binary="a model file is NetCDF (binary)")
     if args.save_config:
         _check_output(args.save_config, args.force)
     hydro = _read_hydro(path, args, con, cfg=cfg)
     kw = _fit_kwargs(args, hydro, cfg)
-    fit = _do_fit(hydro, kw, con, path)
+    fit = _do_fit(hydro, kw, con, path, _reader_kwargs(args, cfg))
     write_model(fit, out, overwrite=args.force)
     con.progress(f"wrote {out}")
     if args.save_config:
         _save_config(args.save_config, fit, args.force, args, cfg)
         con.progress(f"wrote {args.save_config}")
+    mimo = _mimo_check(fit)
     if args.json:
-        _print_json(con, _fit_summary(fit, {"model_file": str(out)}))
+        _print_json(con, _fit_summary(fit, {"model_file": str(out)}, mimo))
     elif not args.quiet:
         con.out(_fit_table(fit))
+        con.out(f"MIMO passivity: {mimo['text']}")
     return EXIT_OK
 
 
@@ -658,6 +773,16 @@ def _passivity_of(c: Any) -> tuple[bool | None, str]:
 def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
+    if args.min_r2 is not None and not (0.0 <= args.min_r2 <= 1.0):
+        raise UsageError(f"--min-r2 {args.min_r2:g}: R² is at most 1; give a value in [0, 1] "
+                         "(e.g. 0.99)")
+    if args.max_relerr is not None and not (args.max_relerr > 0
+                                            and math.isfinite(args.max_relerr)):
+        raise UsageError(f"--max-relerr {args.max_relerr:g}: give a relative error > 0 "
+                         "(e.g. 0.02 for 2 %)")
+    if not (args.max_peak_ratio > 0 and math.isfinite(args.max_peak_ratio)):
+        raise UsageError(f"--max-peak-ratio {args.max_peak_ratio:g}: give a ratio > 0 "
+                         "(e.g. 1.1)")
     fit = _read_model(args.model)
     hydro, data_note = _model_data(fit, args, con)
     if hydro is not None:
@@ -729,18 +854,13 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
             worst = max(results, key=lambda r: r.get("data", {}).get("peak_ratio", 0.0))
             if worst.get("data"):
                 con.out(f"  largest max|K̂(jω)| / max|K data|: {worst['data']['peak_ratio']:.3g} "
-                        f"({worst['coupling'].replace(',', '–')}; DESIGN.md guard 1.1)")
+                        f"({worst['coupling'].replace(',', '–')}; required <= "
+                        f"{args.max_peak_ratio:g})")
         if mimo.get("checked"):
-            if mimo["passive"]:
-                con.out(f"MIMO passivity: passive ({mimo.get('n_states')} states)")
-            else:
-                bands = ", ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in mimo.get("bands", ())[:6])
-                con.out(f"MIMO passivity: NOT passive ({mimo.get('n_states')} states; K̂ + K̂ᴴ "
-                        f"has a negative eigenvalue in {bands} rad/s, worst margin "
-                        f"{mimo.get('margin', float('nan')):.2e})"
-                        + ("" if args.require_mimo else
-                           " -- not required (--require-mimo); refit with --passivity mimo "
-                           "to enforce it"))
+            con.out(f"MIMO passivity: {mimo['text']}"
+                    + ("" if mimo["passive"] or args.require_mimo else
+                       " -- not required (--require-mimo); refit with --passivity mimo "
+                       "to enforce it"))
         else:
             con.out(f"MIMO passivity: not checked ({mimo.get('reason')})")
         if ok:
@@ -752,13 +872,14 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     return EXIT_OK if ok else EXIT_REQUIREMENT
 
 
-#: Dense grid of the usability guard (DESIGN.md): 4000 log points in 1e-4…1e3 rad/s.
+#: Dense grid of the spike guard: 4000 log points in 1e-4…1e3 rad/s.
 _GUARD_GRID = (1e-4, 1e3, 4000)
 
 
 def _against_data(c: Any, hydro: Any) -> dict[str, float]:
     """relerrK on the frequencies the fit used, and max|K̂(jω)| over the dense grid relative to
-    max|K| of the data (DESIGN.md: a fit is usable only if this is <= 1.1)."""
+    max|K| of the data (a fit whose K̂ peaks above 1.1 max|K| between or beyond the data points
+    has spikes the data do not show, and is not usable)."""
     import numpy as np
 
     sel = {"influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof}
@@ -777,42 +898,154 @@ def _against_data(c: Any, hydro: Any) -> dict[str, float]:
 
 
 def _mimo_check(fit: Any) -> dict[str, Any]:
-    """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test)."""
+    """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test):
+    cummins.report.mimo_passivity, or why it could not run."""
+    if not fit.all_stable:
+        return {"checked": False, "passive": None, "reason": "a coupling is unstable",
+                "text": "not checked (a coupling is unstable)"}
     try:
-        radiation_model = _api("radiation_model")
-        check_passivity = _api("check_passivity")
-    except MissingFeature as exc:
-        return {"checked": False, "reason": str(exc)}
-    model = radiation_model(fit)
-    res = check_passivity(model)
-    out: dict[str, Any] = {"checked": True, "passive": bool(getattr(res, "passive", res)),
-                           "n_states": model.n_states}
-    for name in ("bands", "band_dofs", "margin", "worst_omega", "worst_value"):
-        if hasattr(res, name):
-            out[name] = getattr(res, name)
-    return out
+        from .report import mimo_passivity
+    except ImportError as exc:
+        return {"checked": False, "passive": None, "reason": str(exc),
+                "text": f"not checked ({exc})"}
+    return mimo_passivity(fit)
 
 
 # ----------------------------------------------------------------------------- simulate
 
+#: Default wave ramp of `cummins simulate`, in peak periods (or periods of a regular wave).
+RAMP_PERIODS = 3.0
 
-def _cummins_model(fit: Any, hydro: Any) -> Any:
+
+def _cummins_model(fit: Any, hydro: Any, extra: Mapping[str, Any] | None = None) -> Any:
     missing = [n for n in ("inertia_matrix", "hydrostatic_stiffness") if n not in hydro]
     if missing:
         src = hydro.attrs.get("source_file") or "the data"
+        hint = ("; give the rigid-body inertia with --mass KG and --inertia Roll=KGM2 ... "
+                "or --mass-from FILE (hydrodynamic data holding the mass matrix)"
+                if "inertia_matrix" in missing else "")
         raise HydroDataError(
             f"{src}: the whole-body model needs {' and '.join(missing)}, which the data do not "
             "hold (WAMIT: a .frc in form 2 with the mass matrix, and a .hst, beside the .1)"
+            + hint
         )
-    return _api("cummins.simulate:cummins_model")(fit, hydro)
+    return _api("cummins.simulate:cummins_model")(fit, hydro, **dict(extra or {}))
+
+
+def _per_dof(option: str, tokens: Sequence[str] | None, dofs: Sequence[str],
+             unit: Callable[[str], str]) -> dict[str, float]:
+    """``DOF=VALUE`` tokens (DOF by name or 1-based index) -> {dof: value}."""
+    out: dict[str, float] = {}
+    for tok in tokens or ():
+        if "=" not in tok:
+            raise UsageError(f"{option} {tok!r}: write DOF=VALUE, e.g. {option} "
+                             f"{dofs[0]}=1e5 [{unit(dofs[0])}]")
+        d, v = tok.rsplit("=", 1)
+        dof = _parse_dof(d, dofs)
+        try:
+            val = float(v)
+        except ValueError:
+            raise UsageError(f"{option} {tok!r}: {v!r} is not a number") from None
+        if not (math.isfinite(val) and val >= 0):
+            raise UsageError(f"{option} {tok!r}: the value must be a finite number >= 0 "
+                             f"[{unit(dof)}]")
+        if dof in out:
+            raise UsageError(f"{option}: {dof} is given twice")
+        out[dof] = val
+    return out
+
+
+def _diag(values: Mapping[str, float], dofs: Sequence[str]) -> Any:
+    import numpy as np
+
+    return np.diag([values.get(d, 0.0) for d in dofs])
+
+
+def _stiffness_unit(d: str) -> str:
+    from .conventions import is_rotation
+
+    return "N m/rad" if is_rotation(d) else "N/m"
+
+
+def _damping_unit(d: str) -> str:
+    from .conventions import is_rotation
+
+    return "N m s/rad" if is_rotation(d) else "N s/m"
+
+
+def _moorings(args: argparse.Namespace, dofs: Sequence[str]) -> dict[str, Any]:
+    """cummins_model keywords extra_stiffness/extra_damping from --stiffness/--damping, and what
+    was given (for the output's provenance)."""
+    out: dict[str, Any] = {}
+    k = _per_dof("--stiffness", getattr(args, "stiffness", None), dofs, _stiffness_unit)
+    c = _per_dof("--damping", getattr(args, "damping", None), dofs, _damping_unit)
+    if k:
+        out["extra_stiffness"] = _diag(k, dofs)
+    if c:
+        out["extra_damping"] = _diag(c, dofs)
+    return out
+
+
+def _with_mass(hydro: Any, args: argparse.Namespace, con: _Console) -> Any:
+    """The data with the rigid-body inertia M of --mass/--inertia or --mass-from, if given."""
+    import numpy as np
+
+    from .conventions import is_rotation
+
+    mass = getattr(args, "mass", None)
+    inertia = getattr(args, "inertia", None)
+    mass_from = getattr(args, "mass_from", None)
+    if mass is None and not inertia and mass_from is None:
+        return hydro
+    dofs = _dofs(hydro)
+    if mass_from is not None and (mass is not None or inertia):
+        raise UsageError("give either --mass-from FILE or --mass/--inertia, not both")
+    if mass_from is not None:
+        other = _read_hydro(mass_from, args, con, drop_data_warnings=True)
+        if "inertia_matrix" not in other:
+            raise HydroDataError(f"{mass_from}: holds no mass matrix (inertia_matrix); "
+                                 "give --mass and --inertia instead")
+        have = _dofs(other)
+        lost = [d for d in dofs if d not in have]
+        if lost:
+            raise HydroDataError(f"{mass_from}: its mass matrix has no DOFs {lost} "
+                                 f"(it has {have})")
+        M = np.asarray(other["inertia_matrix"].sel(influenced_dof=dofs, radiating_dof=dofs)
+                       .values, dtype=float)
+        how = f"from {mass_from}"
+    else:
+        rot = [d for d in dofs if is_rotation(d)]
+        trans = [d for d in dofs if not is_rotation(d)]
+        if trans and mass is None:
+            raise UsageError(f"--inertia gives the rotations only; give --mass KG for {trans}")
+        if mass is not None and not (math.isfinite(mass) and mass > 0):
+            raise UsageError(f"--mass must be a positive number [kg], got {mass}")
+        moments = _per_dof("--inertia", inertia, dofs, lambda d: "kg m^2")
+        wrong = [d for d in moments if not is_rotation(d)]
+        if wrong:
+            raise UsageError(f"--inertia {wrong[0]}=...: {wrong[0]} is a translation; its "
+                             "inertia is --mass")
+        lacking = [d for d in rot if not moments.get(d, 0.0) > 0]
+        if lacking:
+            raise UsageError(f"--inertia: give a positive moment of inertia [kg m^2] for "
+                             f"{lacking} (e.g. --inertia {lacking[0]}=1e9)")
+        M = _diag({**{d: float(mass) for d in trans}, **moments}, dofs)
+        how = "diagonal, from --mass/--inertia (no centre-of-gravity offset terms)"
+    if "inertia_matrix" in hydro:
+        con.warn("the data hold a mass matrix; the one given on the command line replaces it")
+    hydro = hydro.copy()
+    hydro["inertia_matrix"] = (("influenced_dof", "radiating_dof"), M,
+                               {"units": "kg | kg m | kg m^2", "source": how})
+    return hydro
 
 
 def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
     import numpy as np
 
-    out = _check_output(args.output, args.force)
+    out, to_stdout = _output_path(args, "motions.csv")  # -o -: CSV on stdout
     if out.suffix.lower() not in (".nc", ".csv"):
-        raise UsageError(f"{out}: the motions file must end in .nc (NetCDF) or .csv")
+        raise UsageError(f"{out}: the motions file must end in .nc (NetCDF) or .csv (or give "
+                         "-o - for CSV on stdout)")
     if args.duration <= 0 or args.dt <= 0 or args.dt >= args.duration:
         raise UsageError("--duration and --dt must be > 0 with dt < duration")
     regular = args.amplitude is not None or args.period is not None
@@ -827,11 +1060,20 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         v = getattr(args, name)
         if v is not None and not v > 0:
             raise UsageError(f"--{name} must be > 0, got {v}")
+    if args.ramp is not None and not (math.isfinite(args.ramp) and args.ramp >= 0):
+        raise UsageError(f"--ramp must be a duration >= 0 [s], got {args.ramp}")
+    ramp = args.ramp if args.ramp is not None else min(
+        RAMP_PERIODS * (args.period if regular else args.tp), 0.5 * args.duration)
+    if ramp >= args.duration:
+        raise UsageError(f"--ramp {ramp:g} s is not shorter than --duration {args.duration:g} s")
     fit = _read_model(args.model)
-    hydro = _hydro_for_model(fit, args, con)
-    model = _cummins_model(fit, hydro)
+    hydro = _with_mass(_hydro_for_model(fit, args, con), args, con)
+    _check_heading(hydro, args.heading)
+    extra = _moorings(args, _dofs(hydro))
+    model = _cummins_model(fit, hydro, extra)
     t = np.arange(0.0, args.duration + 0.5 * args.dt, args.dt)
-    wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed}
+    wave: dict[str, Any] = {"heading": math.radians(args.heading), "seed": args.seed,
+                            "ramp": ramp}
     if regular:
         wave["regular"] = (args.amplitude, 2 * math.pi / args.period)
     else:
@@ -839,29 +1081,58 @@ def cmd_simulate(args: argparse.Namespace, con: _Console) -> int:
         if args.gamma is not None:
             wave["gamma"] = args.gamma
     con.progress(f"simulating {args.duration:g} s at dt = {args.dt:g} s "
-                 f"({t.size} steps, {model.radiation.n_states} radiation states) ...")
+                 f"({t.size} steps, {model.radiation.n_states} radiation states), heading "
+                 f"{args.heading:g} deg, wave faded in over {ramp:g} s ...")
     res, dt = _simulate_waves(hydro, model, t, wave, con)
     con.progress(f"simulated in {dt:.2f} s (real-time factor {args.duration / max(dt, 1e-9):.0f})")
-    options = {"wave": {**wave, "heading_deg": args.heading}, "duration": args.duration,
-               "dt": args.dt}
+    wave_out = {k: v for k, v in wave.items() if k != "heading"}
+    options = {"wave": {**wave_out, "heading_deg": args.heading}, "duration": args.duration,
+               "dt": args.dt, "ramp_s": ramp,
+               "extra_stiffness": _per_dof("--stiffness", args.stiffness, model.dofs,
+                                           _stiffness_unit),
+               "extra_damping": _per_dof("--damping", args.damping, model.dofs, _damping_unit),
+               "mass": hydro["inertia_matrix"].attrs.get("source", "from the data")}
     meta = {
         "cummins_version": __version__,
         "model_file": str(args.model),
         "source_file": str(dict(fit.source).get("file", "")),
         "source_sha256": str(dict(fit.source).get("sha256", "")),
+        "ramp_s": repr(float(ramp)),
         "options": json.dumps(_jsonable(options)),
     }
     _write_motions(res, out, meta, args.force)
+    summary = _motion_summary(res, model)
+    if to_stdout:
+        _send_to_stdout(out)
+        return EXIT_OK
     con.progress(f"wrote {out}")
-    summary = _motion_summary(res)
     if args.json:
-        _print_json(con, {**meta, "options": options, "output": str(out), "wall_time_s": dt,
-                          "statistics": summary})
+        _print_json(con, {**meta, "ramp_s": ramp, "options": options, "output": str(out),
+                          "wall_time_s": dt, "statistics": summary})
     elif not args.quiet:
         con.out(f"{'DOF':<20} {'mean':>12} {'std':>12} {'max |x|':>12}")
         for d, st in summary.items():
-            con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}")
+            con.out(f"{d:<20} {st['mean']:>12.4g} {st['std']:>12.4g} {st['max_abs']:>12.4g}"
+                    + ("   DRIFTS (no restoring)" if st.get("drifts") else ""))
     return EXIT_OK
+
+
+def _check_heading(hydro: Any, heading_deg: float) -> None:
+    """--heading [deg] must be one of the data's wave directions (said in degrees, as given)."""
+    import numpy as np
+
+    src = hydro.attrs.get("source_file") or "the data"
+    if "excitation_force" not in hydro:
+        raise HydroDataError(f"{src}: has no excitation force, so no wave can be simulated "
+                             "(WAMIT: the .3 beside the .1)")
+    if not math.isfinite(heading_deg):
+        raise UsageError(f"--heading {heading_deg}: give a direction in degrees")
+    beta = np.degrees(np.asarray(hydro["wave_direction"].values, dtype=float))
+    diff = np.abs((beta - heading_deg + 180.0) % 360.0 - 180.0)
+    if not np.any(diff < 1e-4):
+        have = ", ".join(f"{b:g}" for b in beta)
+        raise UsageError(f"--heading {heading_deg:g} deg: the data have excitation for the "
+                         f"headings {have} deg only")
 
 
 def _simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con: _Console
@@ -877,17 +1148,22 @@ def _simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con
     return res, time.perf_counter() - t0
 
 
-def _motion_summary(res: Any) -> dict[str, dict[str, float]]:
-    """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad]."""
+def _motion_summary(res: Any, model: Any = None) -> dict[str, dict[str, Any]]:
+    """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad] and, for a
+    DOF without restoring, its trend and whether it drifts (cummins.simulate.drift)."""
     import numpy as np
 
     x = res["displacement"]
     dof_dim = [d for d in x.dims if d != "time"][0]
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for d in x[dof_dim].values:
         v = np.asarray(x.sel({dof_dim: d}).values, dtype=float)
         out[str(d)] = {"mean": float(v.mean()), "std": float(v.std()),
                        "max_abs": float(np.abs(v).max())}
+    if model is not None:
+        drift = _api("cummins.simulate:drift")
+        for d, v in drift(model, res).items():
+            out[d].update(no_restoring=True, trend=v["trend"], drifts=v["drifts"])
     return out
 
 
@@ -912,7 +1188,10 @@ def _write_motions(res: Any, out: Path, meta: Mapping[str, str], force: bool) ->
 
 
 def cmd_export(args: argparse.Namespace, con: _Console) -> int:
-    out = _check_output(args.output, args.force)
+    binary = {"bemio": "a BEMIO file is HDF5 (binary)", "mss": "an MSS file is MATLAB .mat "
+              "(binary)"}.get(args.to, "")
+    out, to_stdout = _output_path(args, "model.ss" if args.to == "hydrodyn" else "model.json",
+                                  binary=binary)
     fit = _read_model(args.model)
     to = args.to
     if to == "json":
@@ -930,10 +1209,15 @@ def cmd_export(args: argparse.Namespace, con: _Console) -> int:
             _api("write_hydrodyn_ss")(fit, out, dofs=dofs, dt=args.dt, overwrite=args.force)
         elif to == "bemio":
             writer = _api("write_bemio_h5")
-            writer(_hydro_for_model(fit, args, con), fit, out, overwrite=args.force)
+            writer(_with_mass(_hydro_for_model(fit, args, con), args, con), fit, out,
+                   overwrite=args.force)
         elif to == "mss":
             writer = _api("write_mss_abc")
-            writer(fit, _hydro_for_model(fit, args, con), out, overwrite=args.force)
+            writer(fit, _with_mass(_hydro_for_model(fit, args, con), args, con), out,
+                   overwrite=args.force)
+    if to_stdout:
+        _send_to_stdout(out)
+        return EXIT_OK
     con.progress(f"wrote {out}")
     if args.json:
         _print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
@@ -970,6 +1254,16 @@ def _model_json(fit: Any) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- report
 
 
+def _workers(args: argparse.Namespace) -> Any:
+    """--workers as run_items takes it ('auto' when not given)."""
+    w = getattr(args, "workers", None)
+    if not w or w == "auto":
+        return "auto"
+    if not (str(w).isdigit() and int(w) >= 1):
+        raise UsageError(f"--workers {w!r}: give 'auto' or a number of processes >= 1")
+    return int(w)
+
+
 def _need_matplotlib() -> None:
     try:
         import matplotlib  # noqa: F401
@@ -998,7 +1292,7 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
     if len(files) > 1:
         return _report_many(files, args, cfg, con)
     args.file = files[0] if files else None
-    out = _check_output(args.output, args.force)
+    out, to_stdout = _output_path(args, "report.html")
     if args.save_config:
         _check_output(args.save_config, args.force)
     if args.model:
@@ -1009,17 +1303,21 @@ def cmd_report(args: argparse.Namespace, con: _Console) -> int:
     else:
         path = _input_from_config(args, cfg, con)
         hydro = _read_hydro(path, args, con, cfg=cfg)
-        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path)
+        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, path, _reader_kwargs(args, cfg))
     if args.save_config:
         _save_config(args.save_config, fit, args.force, args, cfg)
-    _write_one_report(hydro, fit, out, args, con)
+    _write_one_report(hydro, fit, out, args, con, shown="the report to stdout" if to_stdout
+                      else None)
+    if to_stdout:
+        _send_to_stdout(out)
+        return EXIT_OK
     if args.json:
         _print_json(con, _fit_summary(fit, {"report": str(out)}))
     return EXIT_OK
 
 
 def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
-                      con: _Console) -> None:
+                      con: _Console, shown: str | None = None) -> None:
     from .report import write_report
 
     model = _try_cummins_model(fit, hydro, con)
@@ -1027,8 +1325,9 @@ def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
     t0 = time.perf_counter()
     with _collect_warnings(con):
         write_report(hydro, fit, out, model=model, overwrite=args.force,
-                     options={"command": "report", "model": args.model})
-    con.progress(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+                     options={"command": "report", "model": args.model},
+                     progress=con.progress, workers=_workers(args))
+    con.progress(f"wrote {shown or out} in {time.perf_counter() - t0:.1f} s")
 
 
 def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, Any],
@@ -1037,6 +1336,8 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     if args.model or args.save_config:
         raise UsageError("--model and --save-config take one data file, not several")
     outdir = Path(args.output)
+    if str(args.output) == "-":
+        raise OutputError("-o -: several data files give several pages; give a folder")
     if outdir.exists() and not outdir.is_dir():
         raise OutputError(f"{outdir}: with several data files, -o must be a folder")
     if not outdir.exists():
@@ -1052,7 +1353,8 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     for k, (f, out) in enumerate(zip(files, outs, strict=True), 1):
         con.progress(f"[{k}/{len(files)}] {f}")
         hydro = _read_hydro(f, args, con, cfg=cfg)
-        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, Path(f))
+        fit = _do_fit(hydro, _fit_kwargs(args, hydro, cfg), con, Path(f),
+                      _reader_kwargs(args, cfg))
         _write_one_report(hydro, fit, out, args, con)
         summaries.append(_fit_summary(fit, {"report": str(out)}))
     if args.json:
@@ -1083,6 +1385,8 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
 
     cfg = _load_config(args)
     outdir = Path(args.output)
+    if str(args.output) == "-":
+        raise OutputError("-o -: the demo writes a folder of files; give a folder name")
     if outdir.exists() and not outdir.is_dir():
         raise OutputError(f"{outdir}: exists and is not a folder")
     names = {"model": "semisub-model.nc", "report": "report.html", "summary": "summary.json",
@@ -1119,12 +1423,15 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
         con.progress(f"drawing {len(fit.couplings)} couplings ...")
         with _collect_warnings(con):
             write_report(hydro, fit, outdir / names["report"], model=model, overwrite=True,
-                         options={"command": "demo"})
+                         options={"command": "demo"}, progress=con.progress,
+                         workers=_workers(args))
         written.append(names["report"])
     steps["files"] = [str(outdir / n) for n in written]
+    mimo = _mimo_check(fit)
     summary = _fit_summary(fit, {"outputs": steps,
                                  "wall_time_s": time.perf_counter() - t_all,
-                                 "example": "semi-submersible, Perez & Fossen (2009) 10.1"})
+                                 "example": "semi-submersible, Perez & Fossen (2009) 10.1"},
+                           mimo)
     from .io._files import atomic_output
 
     with atomic_output(outdir / names["summary"], overwrite=True) as tmp:
@@ -1135,6 +1442,7 @@ def cmd_demo(args: argparse.Namespace, con: _Console) -> int:
         _print_json(con, summary)
     elif not args.quiet:
         con.out(_fit_table(fit))
+        con.out(f"MIMO passivity: {mimo['text']}")
         con.out("")
         if isinstance(steps["simulation"], str):
             con.out(f"simulation {steps['simulation']}")
@@ -1152,13 +1460,20 @@ def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: _Console
     t = np.arange(0.0, sea["duration"] + 0.5 * sea["dt"], sea["dt"])
     con.progress(f"simulating {sea['duration']:g} s in Hs = {sea['hs']:g} m, "
                  f"Tp = {sea['tp']:g} s ...")
-    wave = {"hs": sea["hs"], "tp": sea["tp"], "heading": 0.0, "seed": sea["seed"]}
+    ramp = RAMP_PERIODS * sea["tp"]
+    wave = {"hs": sea["hs"], "tp": sea["tp"], "heading": 0.0, "seed": sea["seed"], "ramp": ramp}
     res, wall = _simulate_waves(hydro, model, t, wave, con)
     meta = {"cummins_version": __version__, "source_file": str(fit.source.get("file", "")),
-            "source_sha256": str(fit.source.get("sha256", "")),
-            "options": json.dumps({"wave": {**sea, "heading_deg": 0.0}})}
+            "source_sha256": str(fit.source.get("sha256", "")), "ramp_s": repr(ramp),
+            "options": json.dumps({"wave": {**sea, "heading_deg": 0.0}, "ramp_s": ramp})}
     _write_motions(res, out, meta, True)
-    return {"sea": sea, "wall_time_s": wall, "statistics": _motion_summary(res)}
+    stats = _motion_summary(res, model)
+    drifting = [d for d, st in stats.items() if st.get("drifts")]
+    return {"sea": sea, "ramp_s": ramp, "wall_time_s": wall, "statistics": stats,
+            "drifting_dofs": drifting,
+            "note": (f"{', '.join(drifting)} without restoring (no mooring in the data): the "
+                     "motion drifts and is not a response statistic; give --stiffness/--damping "
+                     "to `cummins simulate`" if drifting else "")}
 
 
 # ----------------------------------------------------------------------------- parser
@@ -1214,8 +1529,15 @@ examples:
   cummins simulate model.nc --hs 3 --tp 9 --duration 3600 -o motions.nc
   cummins simulate model.nc --hs 3 --tp 9 --spectrum pm --heading 90 -o motions.csv
   cummins simulate model.nc --amplitude 1 --period 10 --duration 600 -o regular.nc
+  cummins simulate model.nc --hs 3 --tp 9 --stiffness Surge=1e5 Sway=1e5 Yaw=1e8 -o moored.nc
+  cummins simulate model.nc --hs 3 --tp 9 --mass 5e7 --inertia Roll=6e10 Pitch=6e10 Yaw=1e11
+      -o motions.nc                      (data without a mass matrix)
 The data the model was fitted on (for M, G and the excitation) are read from the file recorded
-in the model, or from --data.
+in the model, or from --data. The wave is faded in over --ramp seconds (default 3 peak
+periods): a sudden start sets a DOF without restoring (surge, sway, yaw of an unmoored body)
+drifting. Such a DOF is checked: when the mean or trend of its motion exceeds 3 standard
+deviations of its motion about the trend, a warning says so and the summary marks it
+"drifts"; add a mooring with --stiffness/--damping.
 """
 
 _EXPORT_EPILOG = """\
@@ -1267,6 +1589,24 @@ def _reader_opts(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ulen", type=float, help="WAMIT length scale ULEN [m] if the file lacks it")
     g.add_argument("--speed", type=float, metavar="U",
                    help="forward speed [m/s] to read from an MSS file with several speeds")
+
+
+def _body_opts(p: argparse.ArgumentParser, *, moorings: bool = True) -> None:
+    g = p.add_argument_group("the body (when neither the data nor the model hold the mass"
+                             + ("; moorings)" if moorings else ")"))
+    g.add_argument("--mass", type=float, metavar="KG",
+                   help="rigid-body mass [kg] (with --inertia: a diagonal mass matrix)")
+    g.add_argument("--inertia", nargs="+", metavar="DOF=KGM2",
+                   help="moments of inertia [kg m^2] of the rotations, e.g. Roll=1e9 Pitch=1e9 "
+                        "Yaw=2e9")
+    g.add_argument("--mass-from", metavar="FILE",
+                   help="take the mass matrix from this hydrodynamic data file")
+    if moorings:
+        g.add_argument("--stiffness", nargs="+", metavar="DOF=VALUE",
+                       help="extra (mooring) stiffness per DOF [N/m | N m/rad], e.g. "
+                            "Surge=1e5 Sway=1e5 Yaw=1e8")
+        g.add_argument("--damping", nargs="+", metavar="DOF=VALUE",
+                       help="extra linear damping per DOF [N s/m | N m s/rad], e.g. Surge=1e5")
 
 
 def _fit_opts(p: argparse.ArgumentParser) -> None:
@@ -1344,7 +1684,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-relerr", type=float, metavar="X", help="require relerrK <= X")
     p.add_argument("--max-peak-ratio", type=float, default=1.1, metavar="X",
                    help="require max|K̂(jω)| over 1e-4…1e3 rad/s <= X · max|K| of the data "
-                        "(default 1.1, DESIGN.md; needs the data)")
+                        "(default 1.1: the guard against spikes between or beyond the data "
+                        "points; needs the data)")
     p.add_argument("--data", metavar="FILE",
                    help="the data the model was fitted on (default: as recorded in the model)")
     p.add_argument("--no-passive", dest="passive", action="store_false",
@@ -1380,6 +1721,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0, help="random seed of the phases (default 0)")
     g.add_argument("--duration", type=float, default=3600.0, help="duration [s] (default 3600)")
     g.add_argument("--dt", type=float, default=0.1, help="time step [s] (default 0.1)")
+    g.add_argument("--ramp", type=float, metavar="SECONDS",
+                   help=f"fade the wave in over this time [s] (default {RAMP_PERIODS:g} Tp, or "
+                        f"{RAMP_PERIODS:g} periods of a regular wave, at most half the duration; "
+                        "0: start at full strength)")
+    _body_opts(p)
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     _reader_opts(p)
@@ -1402,6 +1748,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="hydrodyn: the RdtnDT [s] HydroDyn will run the file at; the export "
                         "refuses a model its integrator cannot integrate at that step "
                         "(default 0.05)")
+    _body_opts(p, moorings=False)
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     _reader_opts(p)

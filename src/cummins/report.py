@@ -27,7 +27,7 @@ import html
 import io
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +37,8 @@ from ._json import jsonable as _jsonable
 from .identify.radiation import fitted_hydro
 from .models import CouplingFit, CumminsModel, RadiationFit
 
-__all__ = ["write_report", "report_html", "coupling_rows", "TABLE_COLUMNS"]
+__all__ = ["write_report", "report_html", "coupling_rows", "mimo_passivity",
+           "passivity_summary", "TABLE_COLUMNS"]
 
 #: Columns of the couplings table: (key, header). The key names the ``data-key`` attribute.
 TABLE_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -120,10 +121,35 @@ def _fmt(x: Any, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
 
 
-def _png(fig: Any, *, dpi: int = 80) -> str:
+#: Pixels per inch of the page's figures as laid out (CSS px: a 13 in figure is 1040 px wide).
+LAYOUT_DPI = 80
+#: The PNGs carry this many pixels per layout pixel, so that they stay sharp on high-DPI
+#: screens (drawing them costs about the same as at 1×: the time goes into the artists).
+PIXEL_RATIO = 2
+
+
+def _png(fig: Any, *, dpi: int = LAYOUT_DPI) -> str:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi * PIXEL_RATIO)
     return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _img(fig: Any, alt: str) -> str:
+    """An <img> of the figure: PNG at PIXEL_RATIO × the layout size it is shown at.
+
+    Minor ticks of logarithmic axes are left out: matplotlib builds an object per tick, and
+    they took about a quarter of the drawing time of a coupling's page for eight unlabelled
+    ticks per decade.
+    """
+    from matplotlib.ticker import NullLocator
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() in ("log", "symlog"):
+                axis.set_minor_locator(NullLocator())
+    w, h = fig.get_size_inches()
+    return (f'<img alt="{_e(alt)}" width="{round(w * LAYOUT_DPI)}" '
+            f'height="{round(h * LAYOUT_DPI)}" src="data:image/png;base64,{_png(fig)}">')
 
 
 def _bool_cell(v: bool | None, *, none: str = "n/a") -> str:
@@ -158,6 +184,15 @@ def _spread_cell(r: Mapping[str, Any], key: str = "ainf_relative_spread") -> str
     return f'<td{cls} data-value="{float(v)!r}">{100 * float(v):.2f} %{note}</td>'
 
 
+def _missed_tolerance(fit: RadiationFit, c: CouplingFit) -> bool:
+    """Whether the coupling's relerrK is above the fit's tolerance (unknown tolerance: True)."""
+    tol = dict(fit.options).get("tolerance")
+    err = c.metrics.get("relerrK")
+    if not isinstance(tol, (int, float)) or err is None:
+        return True
+    return float(err) > float(tol)
+
+
 def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     """One row per fitted coupling (DOF order), with the numbers of the couplings table."""
     index = {d: k for k, d in enumerate(fit.dofs)}
@@ -165,6 +200,7 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
         c = fit.couplings[key]
         m = c.metrics
+        caus = (c.info.get("causality") or {}) if _missed_tolerance(fit, c) else {}
         rows.append(
             {
                 "coupling": f"{key[0]},{key[1]}",
@@ -184,8 +220,10 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
                 "ainf_tail_sensitivity": c.info.get("ainf_tail_sensitivity"),
                 "ainf_well_determined": c.info.get("ainf_well_determined"),
                 # when no order met the tolerance: could a causal model have? (causality_check)
-                "data_causal": (c.info.get("causality") or {}).get("consistent"),
-                "cost_free_poles": (c.info.get("causality") or {}).get("cost_free_poles"),
+                # (only for a coupling whose relerrK missed the tolerance: the causality
+                # check asks whether the data could have met it)
+                "data_causal": caus.get("consistent"),
+                "cost_free_poles": caus.get("cost_free_poles"),
                 "dropped": len(c.dropped),
             }
         )
@@ -267,25 +305,71 @@ def _findings(hydro: Any) -> str:
     return f'<ul class="findings">{lis}</ul>'
 
 
-def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:
-    """(passive, text) of the exact MIMO passivity test; (None, why) if it could not run."""
+def _merge(bands: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Overlapping or touching frequency intervals joined, sorted."""
+    out: list[list[float]] = []
+    for lo, hi in sorted((float(a), float(b)) for a, b in bands):
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return [(a, b) for a, b in out]
+
+
+def _band_text(lo: float, hi: float) -> str:
+    return f"{lo:.3g}–{'∞' if math.isinf(hi) else format(hi, '.3g')}"
+
+
+def mimo_passivity(fit: RadiationFit, model: CumminsModel | None = None) -> dict[str, Any]:
+    """The exact passivity test of the whole radiation model, as summaries state it.
+
+    Parameters
+    ----------
+    fit
+        The fits; assembled with :func:`cummins.realize.radiation_model` unless ``model``
+        (a Cummins model, whose radiation model is tested) is given.
+
+    Returns
+    -------
+    dict
+        ``checked`` (bool; ``reason`` when not), ``passive``, ``test`` (what was tested),
+        ``n_states``, ``margin`` (worst violation relative to the DOF-scaled model, ≤ 0; 0 when
+        passive), ``groups``: one entry per coupled group of DOFs with a violation, ``dofs``
+        and its violation ``bands`` [rad/s] merged where they overlap, and ``text``: one line
+        for people.
+    """
     from .validate.passivity import check_passivity
 
     target: Any = model.radiation if model is not None else fit
+    test = "exact test of K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω > 0 on the assembled MIMO model"
     try:
         res = check_passivity(target)
-    except Exception as exc:  # a report must not fail because one check could not run
-        return None, f"MIMO passivity could not be checked: {exc}"
-    passive = bool(getattr(res, "passive", res))
-    text = ("passive" if passive else "NOT passive") + " (exact test of K̂(jω) + K̂(jω)ᴴ ⪰ 0)"
-    bands = getattr(res, "bands", ())
-    if not passive and bands:
-        text += "; violated in " + ", ".join(f"{lo:.3g}–{hi:.3g}" for lo, hi in bands[:6])
-        text += " rad/s" + (" …" if len(bands) > 6 else "")
-        margin = getattr(res, "margin", None)
-        if margin is not None:
-            text += f", worst margin {margin:.2e}"
-    return passive, text
+    except Exception as exc:  # a summary must not fail because one check could not run
+        return {"checked": False, "passive": None, "test": test, "reason": str(exc),
+                "text": f"not checked ({exc})"}
+    by_group: dict[tuple[str, ...], list[tuple[float, float]]] = {}
+    for band, dofs in zip(res.bands, res.band_dofs, strict=True):
+        by_group.setdefault(tuple(dofs), []).append(band)
+    groups = [{"dofs": list(g), "bands": _merge(b)} for g, b in by_group.items()]
+    margin = 0.0 if res.passive else float(res.margin)
+    if res.passive:
+        text = f"passive ({test}; {res.n_states} states)"
+    else:
+        where = "; ".join(
+            "–".join(g["dofs"]) + ": " + ", ".join(_band_text(lo, hi) for lo, hi in g["bands"])
+            for g in groups
+        )
+        text = (f"NOT passive ({test}; {res.n_states} states): K̂ + K̂ᴴ has a negative "
+                f"eigenvalue in {where} rad/s; worst margin {margin:.2e}")
+    return {"checked": True, "passive": bool(res.passive), "test": test,
+            "n_states": int(res.n_states), "margin": margin, "groups": groups,
+            "worst_omega": float(res.worst_omega), "text": text}
+
+
+def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:
+    """(passive, text) of the exact MIMO passivity test; (None, why) if it could not run."""
+    res = mimo_passivity(fit, model)
+    return res["passive"], res["text"]
 
 
 def _ainf_summary(fit: RadiationFit) -> str:
@@ -304,17 +388,18 @@ def _ainf_summary(fit: RadiationFit) -> str:
             f"{chk['min_normalised_eigenvalue']:.3g})")
 
 
-def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool = False) -> str:
+def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool = False,
+                     missed: bool = True) -> str:
     from .plot import plot_coupling
 
     axes = plot_coupling(hydro, c)
     fig = axes["magnitude"].figure
-    img = _png(fig)
+    img = _img(fig, f"coupling {label}")
     extra = []
     if c.dropped:
         extra.append("dropped points: "
                      + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
-    caus = (c.info or {}).get("causality") or {}
+    caus = ((c.info or {}).get("causality") or {}) if missed else {}
     if caus.get("consistent") is False:
         poles = ", ".join(f"{re:.3g} + {im:.3g}j" for re, im in caus["unstable_poles"])
         extra.append(
@@ -340,8 +425,7 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
         )
     return (
         f'<figure id="c-{_e(label)}" data-figure="coupling" data-coupling="{_e(c.influenced_dof)},'
-        f'{_e(c.radiating_dof)}"><img alt="coupling {_e(label)}" '
-        f'src="data:image/png;base64,{img}"><figcaption>{_e(cap)} {_e(" ".join(extra))}'
+        f'{_e(c.radiating_dof)}">{img}<figcaption>{_e(cap)} {_e(" ".join(extra))}'
         f"</figcaption>{details}</figure>"
     )
 
@@ -359,14 +443,13 @@ def _f2d_figure(hydro: Any, fit: RadiationFit, model: CumminsModel | None) -> st
         return (f'<p class="muted">Force-to-displacement responses not drawn: {_e(exc)}</p>')
     if not axes:
         return None
-    img = _png(axes[0].figure)
+    img = _img(axes[0].figure, "force to displacement")
     cap = (
         "Force-to-displacement |H_ii(jω)|: the data, eq. (19), against the Cummins model with "
         "the fitted K̂, eq. (21)."
     )
     return (
-        f'<figure data-figure="force_to_motion"><img alt="force to displacement" '
-        f'src="data:image/png;base64,{img}"><figcaption>{_e(cap)}</figcaption></figure>'
+        f'<figure data-figure="force_to_motion">{img}<figcaption>{_e(cap)}</figcaption></figure>'
     )
 
 
@@ -377,9 +460,11 @@ def expected_figures(hydro: Any, fit: RadiationFit, model: CumminsModel | None =
 
 
 def report_metadata(
-    hydro: Any, fit: RadiationFit, *, options: Mapping[str, Any] | None = None
+    hydro: Any, fit: RadiationFit, *, options: Mapping[str, Any] | None = None,
+    mimo: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The machine-readable summary embedded in the report (and printed by ``--json``)."""
+    """The machine-readable summary embedded in the report (and printed by ``--json``);
+    ``mimo``: a :func:`mimo_passivity` result already computed."""
     from . import __version__
 
     return _jsonable(
@@ -392,11 +477,26 @@ def report_metadata(
             "fit_options": dict(fit.options),
             "run_options": dict(options or {}),
             "all_stable": fit.all_stable,
-            "all_passive": fit.all_passive,
+            **passivity_summary(fit, mimo),
             "total_order": fit.total_order,
             "couplings": coupling_rows(fit),
         }
     )
+
+
+def passivity_summary(fit: RadiationFit, mimo: Mapping[str, Any] | None = None
+                      ) -> dict[str, Any]:
+    """The passivity entries of every summary: ``all_passive`` is true only when every diagonal
+    coupling is passive *and* the exact test found the assembled MIMO model passive (None when
+    that test did not run); ``diagonal_passive`` is the per-coupling verdict (Table 2) alone;
+    ``mimo_passivity`` is :func:`mimo_passivity`."""
+    mimo = dict(mimo) if mimo is not None else mimo_passivity(fit)
+    whole = mimo.get("passive")
+    return {
+        "all_passive": None if whole is None else bool(fit.all_passive and whole),
+        "diagonal_passive": bool(fit.all_passive),
+        "mimo_passivity": mimo,
+    }
 
 
 def report_html(
@@ -406,17 +506,20 @@ def report_html(
     model: CumminsModel | None = None,
     options: Mapping[str, Any] | None = None,
     title: str | None = None,
+    progress: Any = None,
+    workers: Any = "auto",
 ) -> str:
     """The HTML text of the report (see :func:`write_report`)."""
     from . import __version__
     from .config import KNOWN_TABLES, dumps_toml, fit_config
 
-    meta = report_metadata(hydro, fit, options=options)
+    mimo = mimo_passivity(fit, model)
+    meta = report_metadata(hydro, fit, options=options, mimo=mimo)
     src = dict(fit.source)
     name = Path(str(src.get("file") or hydro.attrs.get("source_file") or "dataset")).name
     title = title or f"cummins report – {name}"
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    passive_mimo, passive_text = _mimo_passivity(fit, model)
+    passive_mimo, passive_text = mimo["passive"], mimo["text"]
     mimo_class = {True: "ok", False: "bad", None: "na"}[passive_mimo]
     n_states = model.radiation.n_states if model is not None else fit.total_order
     diag = [c for c in fit.couplings.values() if c.is_diagonal]
@@ -430,14 +533,37 @@ def report_html(
         ("A∞", _ainf_summary(fit)),
         ("states of the radiation model", f"{n_states}"),
     ])
-    figures = []
-    f2d = _f2d_figure(hydro, fit, model)
     index = {d: k for k, d in enumerate(fit.dofs)}
     fitted_data = fitted_hydro(hydro, fit)
-    for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
-        label = f"{index[key[0]] + 1}{index[key[1]] + 1}"
-        figures.append(_coupling_figure(fitted_data, fit.couplings[key], label,
-                                        symmetric=fit.symmetric))
+    keys = sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]]))
+
+    def draw(item: Any) -> str | None:
+        import matplotlib
+
+        # titles at a fixed height: matplotlib otherwise measures every tick label of every
+        # panel to place each title (a fifth of the drawing time)
+        with matplotlib.rc_context({"axes.titley": 1.0}):
+            if item is None:
+                return _f2d_figure(hydro, fit, model)
+            label = f"{index[item[0]] + 1}{index[item[1]] + 1}"
+            return _coupling_figure(fitted_data, fit.couplings[item], label,
+                                    symmetric=fit.symmetric,
+                                    missed=_missed_tolerance(fit, fit.couplings[item]))
+
+    items: list[Any] = [*keys, None]
+    tell = None
+    if progress is not None:
+        def tell(done: int, total: int, k: int) -> None:
+            what = ("force-to-displacement" if items[k] is None
+                    else "coupling " + "–".join(items[k]))
+            progress(f"drawn {done}/{total}: {what}")
+    # every figure is independent of the others: drawn on the cores there are (matplotlib's
+    # artists, not the numbers, take the time)
+    from ._parallel import run_items
+
+    drawn = run_items(draw, items, workers, min_items=2, progress=tell)
+    figures = [d for d in drawn[:-1] if d is not None]
+    f2d = drawn[-1]
     cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
                                  if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "
@@ -498,6 +624,8 @@ def write_report(
     model: CumminsModel | None = None,
     options: Mapping[str, Any] | None = None,
     overwrite: bool = False,
+    progress: Any = None,
+    workers: Any = "auto",
 ) -> Path:
     """Write the self-contained HTML report of ``fit`` on ``hydro`` to ``path``.
 
@@ -514,6 +642,10 @@ def write_report(
         Extra run options to record (command-line choices; mappings become TOML tables).
     overwrite
         Replace an existing file (otherwise :class:`FileExistsError`).
+    progress
+        Called with a line of text as each figure is drawn (e.g. ``print``).
+    workers
+        Processes to draw the figures on: ``"auto"`` (one per core) or a number (1: here).
 
     Returns
     -------
@@ -533,5 +665,6 @@ def write_report(
     with atomic_output(path, overwrite=overwrite) as tmp:
         # rendered inside the block: an existing file or a missing folder is reported before
         # the (slower) figures are drawn, and a failure leaves no partial page behind
-        tmp.write_text(report_html(hydro, fit, model=model, options=options), encoding="utf-8")
+        tmp.write_text(report_html(hydro, fit, model=model, options=options, progress=progress,
+                                   workers=workers), encoding="utf-8")
     return Path(path)

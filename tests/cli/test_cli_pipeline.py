@@ -248,17 +248,37 @@ def _semisub_without_frc(fitted, tmp_path):
     return d / "semisub.1"
 
 
+def _model_without_mass(fitted, tmp_path):
+    """The fitted semisub model with the recorded mass matrix taken out of its source."""
+    import dataclasses
+
+    fit = cummins.read_model(fitted["model"])
+    src = {k: v for k, v in fit.source.items() if k not in ("inertia_matrix", "inertia_dofs")}
+    out = tmp_path / "nomass.nc"
+    cummins.write_model(dataclasses.replace(fit, source=src), out, overwrite=True)
+    return out
+
+
 def test_export_refuses_and_explains(fitted, tmp_path):
     out = tmp_path / "s.ss"
     out.write_text("old")
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", out])
     assert code == 6 and "pass --force" in err and out.read_text() == "old"
-    # MSS needs the rigid-body mass: data without the .frc beside the .1 do not hold it
+    # MSS needs the rigid-body mass: data without the .frc beside the .1 do not hold it, nor
+    # does a model that records none
     nofrc = _semisub_without_frc(fitted, tmp_path)
-    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat",
-                        "--data", nofrc])
+    code, _, err = run(["export", _model_without_mass(fitted, tmp_path), "--to", "mss", "-o",
+                        tmp_path / "s.mat", "--data", nofrc])
     assert code == 3 and "inertia_matrix" in err
     assert not (tmp_path / "s.mat").exists()
+    # the fitted model records it, and --mass-from gives it: both export
+    code, _, err = run(["export", fitted["model"], "--to", "mss", "-o", tmp_path / "s.mat",
+                        "--data", nofrc, "-q"])
+    assert code == 0, err
+    code, _, err = run(["export", _model_without_mass(fitted, tmp_path), "--to", "mss", "-o",
+                        tmp_path / "t.mat", "--data", nofrc, "--mass-from",
+                        cummins.read_model(fitted["model"]).source["file"], "-q"])
+    assert code == 0, err
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "d.ss",
                         "--dofs", "9"])
     assert code == 2 and "index 1..6" in err
@@ -320,9 +340,11 @@ def test_simulate_usage_and_data_errors(cylinder_model, fitted, tmp_path):
     code, _, err = run(["simulate", cylinder_model, "--hs", "2", "--tp", "8",
                         "-o", tmp_path / "m.txt"])
     assert code == 2 and ".nc (NetCDF) or .csv" in err
-    # semisub data without the .frc have no inertia matrix: a data error naming what is missing
-    code, _, err = run(["simulate", fitted["model"], "--hs", "2", "--tp", "8", "--duration", "10",
-                        "-o", tmp_path / "m.nc", "--data", _semisub_without_frc(fitted, tmp_path)])
+    # semisub data without the .frc have no inertia matrix, and a model that does not record
+    # one: a data error naming what is missing
+    code, _, err = run(["simulate", _model_without_mass(fitted, tmp_path), "--hs", "2", "--tp",
+                        "8", "--duration", "10", "-o", tmp_path / "m.nc", "--data",
+                        _semisub_without_frc(fitted, tmp_path)])
     assert code == 3 and "needs inertia_matrix" in err
 
 
@@ -365,7 +387,14 @@ def test_demo_writes_model_report_summary(demo, library_fit):
         assert (d / name).is_file()
     summary = json.loads((d / "summary.json").read_text())
     assert summary == demo["json"]
-    assert summary["all_stable"] is True and summary["all_passive"] is True
+    assert summary["all_stable"] is True and summary["diagonal_passive"] is True
+    # all_passive states the whole model as tested (issue 17: the demo model is not MIMO
+    # passive, worst margin -4.3e-3, and the summary said all_passive: true)
+    mimo = summary["mimo_passivity"]
+    assert mimo["checked"] is True
+    assert summary["all_passive"] is (summary["diagonal_passive"] and mimo["passive"])
+    if not mimo["passive"]:
+        assert mimo["groups"] and all(g["dofs"] and g["bands"] for g in mimo["groups"])
 
 
 def test_demo_report_table_matches_fit_radiation(demo, library_fit):
@@ -536,3 +565,196 @@ def test_fit_passivity_mimo_then_check_requires_it(data_dir, tmp_path):
     res = json.loads(out)
     assert res["mimo"]["checked"] and res["mimo"]["passive"] is True
     assert code == 0, res["failures"]
+
+
+def test_simulate_ramps_the_wave_and_flags_a_drifting_free_dof(fitted, semisub, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "m.nc"
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration",
+                        "600", "-o", out, "--json"])
+    assert code == 0, err
+    summary = json.loads(o)
+    assert summary["ramp_s"] == 27.0  # default: 3 peak periods
+    with xr.open_dataset(out) as ds:
+        assert float(ds.attrs["ramp_s"]) == 27.0
+        assert json.loads(ds.attrs["options"])["ramp_s"] == 27.0
+        assert float(ds["force"].values[0, 2]) == 0.0  # the wave starts from nothing
+    # the unmoored semisub has no surge restoring: flagged, with what to do
+    assert summary["statistics"]["Surge"]["drifts"] is True
+    assert "no restoring" in err and "--stiffness Surge=VALUE" in err
+    assert "drifts" not in summary["statistics"]["Heave"]  # heave is restored
+    # a mooring spring (period ~ 2π √(M11 + A∞11)/k ≈ 400 s) holds it
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration",
+                        "600", "-o", tmp_path / "k.nc", "--json", "--stiffness", "Surge=1e6"])
+    assert code == 0, err
+    st = json.loads(o)
+    assert "drifts" not in st["statistics"]["Surge"] and "no restoring" not in err
+    assert st["options"]["extra_stiffness"] == {"Surge": 1e6}
+    for bad, msg in ((["--stiffness", "Surge"], "write DOF=VALUE"),
+                     (["--stiffness", "Surge=-1"], ">= 0"),
+                     (["--damping", "Foo=1"], "DOF 'Foo'"),
+                     (["--ramp", "-3"], "--ramp must be"),
+                     (["--ramp", "900"], "not shorter than --duration")):
+        code, _, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration",
+                            "600", "-o", tmp_path / "x.nc", *bad])
+        assert code == 2 and msg in err, (bad, err)
+
+
+def test_simulate_takes_the_mass_from_the_command_line(fitted, semisub, tmp_path):
+    import xarray as xr
+
+    nofrc = _semisub_without_frc(fitted, tmp_path)
+    common = ["--hs", "3", "--tp", "9", "--duration", "100", "--stiffness", "Surge=1e6",
+              "Sway=1e6", "Yaw=1e9", "-q"]
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "ref.nc", *common])
+    assert code == 0, err
+    # the mass matrix of another file: the same model as with the full data
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "from.nc", "--data", nofrc,
+                        "--mass-from", semisub, *common])
+    assert code == 0, err
+    with xr.open_dataset(tmp_path / "ref.nc") as a, xr.open_dataset(tmp_path / "from.nc") as b:
+        np.testing.assert_array_equal(a["displacement"].values, b["displacement"].values)
+    # a diagonal mass matrix from --mass/--inertia: what the library gives with that matrix
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(semisub)
+    M = np.diag(np.diag(hydro["inertia_matrix"].values))
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "diag.nc", "--data", nofrc,
+                        "--mass", repr(float(M[0, 0])), "--inertia", f"Roll={float(M[3, 3])!r}",
+                        f"Pitch={float(M[4, 4])!r}", f"Yaw={float(M[5, 5])!r}", *common])
+    assert code == 0, err
+    fit = cummins.read_model(fitted["model"])
+    model = cummins.cummins_model(fit, hydro, mass=M,
+                                  extra_stiffness=np.diag([1e6, 1e6, 0, 0, 0, 1e9]))
+    t = np.arange(0.0, 100.05, 0.1)
+    F = cummins.wave_excitation(hydro, t, hs=3.0, tp=9.0, seed=0, ramp=27.0)
+    with warnings.catch_warnings():
+        # without the centre-of-gravity terms of M the (not MIMO-passive) semisub model has a
+        # slowly growing pole; both sides must agree on it, which is what is tested
+        warnings.simplefilter("ignore")
+        ref = cummins.simulate(model, t, force=F)
+    with xr.open_dataset(tmp_path / "diag.nc") as ds:
+        np.testing.assert_allclose(ds["displacement"].values, ref["displacement"].values,
+                                   rtol=1e-12, atol=1e-14)
+    nomass = _model_without_mass(fitted, tmp_path)
+    code, _, err = run(["simulate", nomass, "-o", tmp_path / "x.nc", "--data", nofrc,
+                        "--inertia", "Roll=1e9", *common])
+    assert code == 2 and "give --mass KG" in err
+    code, _, err = run(["simulate", nomass, "-o", tmp_path / "x.nc", "--data", nofrc, *common])
+    assert code == 3 and "--mass KG and --inertia" in err
+
+
+def test_the_model_file_records_what_later_commands_need(fitted, semisub, tmp_path):
+    import shutil
+
+    import xarray as xr
+
+    # a WAMIT .1 without .out, .frc, .gdf: rho, g and ULEN have to be given once, to fit
+    d = tmp_path / "bare"
+    d.mkdir()
+    for ext in (".1", ".3", ".hst"):
+        shutil.copy(semisub.with_suffix(ext), d / f"semisub{ext}")
+    code, _, err = run(["fit", d / "semisub.1", "-o", tmp_path / "m.nc", "-q"])
+    assert code == 3 and "--g VALUE" in err  # without them the data cannot be read
+    code, _, err = run(["fit", d / "semisub.1", "-o", tmp_path / "m.nc", "-q", "--rho", "1025",
+                        "--g", "9.81", "--ulen", "1", "--couplings", "33", "55", "35"])
+    assert code == 0, err
+    src = cummins.read_model(tmp_path / "m.nc").source
+    assert src["file"] == str((d / "semisub.1").resolve())
+    assert src["sha256"] == cummins.io._files.file_sha256(d / "semisub.1")
+    assert (src["rho"], src["g"], src["ulen"]) == (1025.0, 9.81, 1.0)
+    assert src["reader_options"] == {"rho": 1025.0, "g": 9.81, "ulen": 1.0}
+    assert "inertia_matrix" not in src  # these data hold no mass matrix
+    # later commands are not asked again
+    code, _, err = run(["check", tmp_path / "m.nc", "-q"])
+    assert code in (0, 1) and "--g VALUE" not in err, err
+    code, _, err = run(["export", tmp_path / "m.nc", "--to", "bemio", "-o", tmp_path / "m.h5",
+                        "-q"])
+    assert code == 0, err
+    # the full semisub model records M, so data without the .frc still simulate, with the
+    # same result as the full data
+    full = cummins.read_model(fitted["model"]).source
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(semisub)
+    np.testing.assert_array_equal(np.asarray(full["inertia_matrix"]),
+                                  hydro["inertia_matrix"].values)
+    common = ["--hs", "3", "--tp", "9", "--duration", "100", "-q"]
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "a.nc", *common])
+    assert code == 0, err
+    code, _, err = run(["simulate", fitted["model"], "-o", tmp_path / "b.nc", "--data",
+                        _semisub_without_frc(fitted, tmp_path), *common])
+    assert code == 0, err
+    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        np.testing.assert_array_equal(a["displacement"].values, b["displacement"].values)
+
+
+# ----------------------------------------------------------------------------- the boundary
+
+
+def test_arguments_checked_at_the_boundary(fitted, semisub, tmp_path):
+    for opt, msg in ((["--min-r2", "1.5"], "R² is at most 1"),
+                     (["--min-r2", "-0.1"], "in [0, 1]"),
+                     (["--max-relerr", "0"], "relative error > 0"),
+                     (["--max-peak-ratio", "-1"], "ratio > 0")):
+        code, _, err = run(["check", fitted["model"], *opt])
+        assert code == 2 and msg in err, (opt, err)
+    # data where a model file is expected: say what it is and what to run
+    code, _, err = run(["check", semisub])
+    assert code == 3 and "is hydrodynamic data, not a model file" in err
+    assert f"cummins fit {semisub} -o model.nc" in err
+    # a heading the data do not have: said in degrees, as given
+    code, _, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--heading",
+                        "45", "-o", tmp_path / "h.nc"])
+    assert code == 2 and "--heading 45 deg" in err and "30, 40" in err
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--heading",
+                        "30", "--duration", "50", "-o", tmp_path / "h.nc", "--json"])
+    assert code == 0, err
+    wave = json.loads(o)["options"]["wave"]
+    assert wave["heading_deg"] == 30.0 and "heading" not in wave  # no radians echoed
+    assert "heading 30 deg" in err
+
+
+def test_output_to_stdout_where_the_format_is_text(fitted, cylinder_model, tmp_path):
+    code, o, err = run(["report", "--model", cylinder_model, "-o", "-"])
+    assert code == 0, err
+    assert o.startswith("<!DOCTYPE html>") and o.rstrip().endswith("</html>")
+    assert "wrote the report to stdout" in err
+    code, o, err = run(["export", fitted["model"], "--to", "json", "-o", "-"])
+    assert code == 0, err
+    assert json.loads(o)["dofs"] == list(cummins.read_model(fitted["model"]).dofs)
+    assert not Path("-").exists()
+    code, o, err = run(["simulate", fitted["model"], "--hs", "3", "--tp", "9", "--duration", "20",
+                        "-o", "-", "-q"])
+    assert code == 0, err
+    body = [ln for ln in o.splitlines() if not ln.startswith("#")]
+    assert body[0].startswith("time [s],Surge displacement [m]")
+    assert np.loadtxt(body[1:], delimiter=",").shape[0] == 201
+    for argv, msg in ((["fit", cummins.read_model(fitted["model"]).source["file"]],
+                       "NetCDF (binary)"),
+                      (["export", fitted["model"], "--to", "mss"], "MATLAB .mat (binary)"),
+                      (["demo"], "writes a folder")):
+        code, o, err = run([*argv, "-o", "-"])
+        assert code == 6 and msg in err and o == "", (argv, err)
+    assert not Path("-").exists()
+
+
+def test_inspect_counts_the_couplings_the_fit_fits(data_dir, tmp_path):
+    # two cylinders: 48 of the 100 non-zero couplings are BEM noise the fit leaves out
+    data = data_dir / "capytaine" / "two_cylinders_deep.nc"
+    code, o, err = run(["inspect", data, "--json"])
+    assert code == 0, err
+    info = json.loads(o)
+    from cummins.hydro import nonzero_couplings
+    from cummins.identify.radiation import negligible_couplings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(data)
+    drop = set(negligible_couplings(hydro))
+    assert drop  # the case this test is about
+    assert [tuple(p) for p in info["nonzero_couplings"]] == [
+        p for p in nonzero_couplings(hydro) if p not in drop]
+    assert {tuple(p) for p in info["negligible_couplings"]} == drop & set(
+        nonzero_couplings(hydro))
