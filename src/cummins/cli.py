@@ -624,6 +624,16 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
         _print_json(con, _fit_summary(fit, {"model_file": str(out)}))
     elif not args.quiet:
         con.out(_fit_table(fit))
+    short = {k: c.info.get("requirements_not_met") or [] for k, c in fit.couplings.items()
+             if c.info.get("requirements_met") is False}
+    if short:
+        # the model is written (every coupling has its best stable candidate); what fell
+        # short is said, and the exit status says it too
+        con.warn(f"{len(short)} coupling(s) do not meet the requirements (model written "
+                 f"anyway to {out}):")
+        for (i, j), why in short.items():
+            con.warn(f"  {i}–{j}: {'; '.join(why)}")
+        return EXIT_REQUIREMENT
     return EXIT_OK
 
 

@@ -528,9 +528,12 @@ def test_saved_config_repeats_wild_points(data_dir, tmp_path):
 def test_fit_passivity_mimo_then_check_requires_it(data_dir, tmp_path):
     # cylinder in finite depth: surge, heave, pitch coupled (3 DOF, 4 couplings)
     data = data_dir / "capytaine" / "cylinder_finite_depth.nc"
-    code, out, err = run(["fit", data, "-o", tmp_path / "m.nc", "--passivity", "mimo", "--json",
-                          "-q"])
-    assert code == 0, err
+    code, out, err = run(["fit", data, "-o", tmp_path / "m.nc", "--passivity", "mimo", "--json"])
+    # issue 19: heave of this cylinder misses the 1 % tolerance (3.5 % at the order cap): the
+    # model is written, what fell short is said, and the exit status is 1
+    assert code == 1, err
+    assert "Heave–Heave: relerrK" in err and "> tolerance 1.000%" in err, err
+    assert (tmp_path / "m.nc").exists()
     assert json.loads(out)["options"]["passivity"] == "mimo"
     code, out, _ = run(["check", tmp_path / "m.nc", "--require-mimo", "--json"])
     res = json.loads(out)

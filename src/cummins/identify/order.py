@@ -418,8 +418,11 @@ def select_order(
             log.debug("passive candidates (order, relerrK, peak ratio, certified): %s",
                       [(c["n"], round(c["err"], 5), round(c["pk"], 3), c["certified"])
                        for c in sorted(relaxed, key=lambda c: c["err"])])
+        # the last resort: every stable candidate, whatever its peak (a model that says what
+        # it misses is more use than no model for the whole vessel)
+        usable = [c for c in cands if c["stable"]]
         while True:
-            chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min)
+            chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min, usable)
             if not passive or chosen["certified"]:
                 break
             est = chosen["err"]
@@ -427,6 +430,7 @@ def select_order(
             if not chosen["certified"]:
                 strict = [c for c in strict if c is not chosen]
                 relaxed = [c for c in relaxed if c is not chosen]
+                usable = [c for c in usable if c is not chosen]
             elif chosen["err"] <= CERTIFY_SLACK * est:
                 break
         if chosen["enforced"]:
@@ -532,8 +536,12 @@ def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, co
     return rf, num, den, row
 
 
-def _pick(strict, relaxed, curve, tolerance, r2_min):
-    """The rule of the module docstring when no order is accepted: (candidate, rule text)."""
+def _pick(strict, relaxed, curve, tolerance, r2_min, usable=()):
+    """The rule of the module docstring when no order is accepted: (candidate, rule text).
+
+    When no candidate is within the relaxed guard, the most accurate of ``usable`` (stable;
+    for a diagonal coupling the caller certifies it passive) is returned, with a rule that
+    says the guard was not met; only when there is none at all is this a FitError."""
     bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
     br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None
     if bs is not None and (br is None or bs["err"] <= 2 * br["err"]):
@@ -547,6 +555,13 @@ def _pick(strict, relaxed, curve, tolerance, r2_min):
             f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
             f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
             "coarsely peaks between the data points)"
+        )
+    if usable:
+        bu = min(usable, key=lambda c: (c["pk"], c["err"], c["n"]))
+        return bu, (
+            f"best stable order, peak guard not met: no order up to {curve['order'][-1]} was "
+            f"within max|K̂| <= {RELAXED_GUARD_FACTOR} max|K| (this one peaks at "
+            f"{bu['pk']:.3g} max|K|)"
         )
     raise FitError(
         "no judged order was stable, within the peak guard "

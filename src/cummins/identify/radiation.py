@@ -28,6 +28,8 @@ __all__ = [
     "symmetrised",
     "fitted_hydro",
     "negligible_couplings",
+    "requirements_shortfalls",
+    "with_requirements",
 ]
 
 log = logging.getLogger(__name__)
@@ -176,11 +178,11 @@ def fit_coupling(
     if mode == "estimate":
         from .joint import fit_coupling_joint
 
-        return fit_coupling_joint(
+        return with_requirements(fit_coupling_joint(
             hydro, influenced, radiating, order=order, band=band, tolerance=tolerance,
             r2_min=r2_min, max_order=max_order, wild_points=wild_points,
             passivity=passivity, weights=weights, max_iter=max_iter,
-        )
+        ), tolerance=tolerance, r2_min=r2_min, passivity=passivity)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     if key[0] not in names or key[1] not in names:
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
@@ -222,8 +224,11 @@ def fit_coupling(
     info = dict(choice.info)
     info.pop("judged", None)
     info.pop("_raw_model", None)
-    if str(info.get("order_rule", "")).startswith("best judged order"):
-        # no order met the tolerance: say whether the data could have (causality_check)
+    if str(info.get("order_rule", "")).startswith("best") and choice.curve["relerrK"] and (
+            _chosen_relerr(choice) > tolerance):
+        # no order met the tolerance: say whether the data could have (causality_check); not
+        # asked when the chosen order met the tolerance and fell short on R² or the peak guard
+        # (the data are not at fault for those)
         # the stable model's cost in the fit's own measure (weighted like fit_rational's)
         wc = np.ones(omega.size) if wts is None else np.asarray(wts, dtype=float)
         r = np.abs(K - evaluate(choice.num, choice.den, omega)) ** 2
@@ -237,12 +242,69 @@ def fit_coupling(
                 "with free poles order %d fits them to %.2f%% with unstable poles %s, against "
                 "%.2f%% for the stable model", key, ainf_ij, c["order"],
                 100 * c["cost_free_poles"], c["unstable_poles"], 100 * c["cost_stable"])
-    return make_coupling_fit(
+    return with_requirements(make_coupling_fit(
         key[0], key[1], omega, K, choice.num, choice.den,
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
         band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
         enforce_passivity=(passivity == "diagonal"), weights=wts,
-    )
+    ), tolerance=tolerance, r2_min=r2_min, passivity=passivity)
+
+
+def _chosen_relerr(choice: Any) -> float:
+    """relerrK of the model select_order picked, in its own measure (the curve's entry)."""
+    curve = choice.curve
+    n = choice.fit.order
+    if n in curve["order"]:
+        return float(curve["relerrK"][curve["order"].index(n)])
+    return float(min(curve["relerrK"]))
+
+
+def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min: float = 0.99,
+                            passivity: str = "diagonal") -> list[str]:
+    """What ``fit`` misses of the requirements of :func:`fit_radiation`, each with its number.
+
+    The requirements are those an order must meet to be accepted (:mod:`.order`): stable,
+    relerrK <= ``tolerance``, R²(A) and R²(B) >= ``r2_min``, max|K̂(jω)| <= GUARD_FACTOR ×
+    max|K(jω_data)|, and for a diagonal coupling (unless ``passivity="check"``) passive.
+    Empty when every one is met. The numbers are the fit's own metrics, so that what is
+    printed as "not met" always agrees with the number beside it. Where the user gave the
+    order (``info["order_rule"] == "given"``) the accuracy (relerrK, R²) is what that order
+    gives, not a requirement: the tolerance is the rule that picks the order.
+    """
+    from .core import GUARD_FACTOR
+
+    m = fit.metrics
+    out = []
+    if not fit.stable:
+        out.append("not stable")
+    given = fit.info.get("order_rule") == "given"
+    err = m.get("relerrK")
+    if given:
+        pass
+    elif err is not None and not err <= tolerance:
+        out.append(f"relerrK {err:.3%} > tolerance {tolerance:.3%}")
+    for k in ("R2A", "R2B"):
+        v = m.get(k)
+        if v is not None and not given and not v >= r2_min:
+            out.append(f"{k} {v:.5f} < {r2_min}")
+    pk = fit.info.get("peak_ratio")
+    if pk is not None and not pk <= GUARD_FACTOR:
+        out.append(f"max|K̂(jω)| = {pk:.3g} max|K(jω_data)| > {GUARD_FACTOR} (peak guard)")
+    if fit.is_diagonal and passivity != "check" and fit.passive is not True:
+        out.append("diagonal model not certified passive")
+    return out
+
+
+def with_requirements(fit: CouplingFit, **kw: Any) -> CouplingFit:
+    """``fit`` with ``info["requirements_met"]`` and ``info["requirements_not_met"]`` (the
+    reasons, :func:`requirements_shortfalls`) set."""
+    from dataclasses import replace
+
+    why = requirements_shortfalls(fit, **kw)
+    info = dict(fit.info)
+    info["requirements_met"] = not why
+    info["requirements_not_met"] = why
+    return replace(fit, info=info)
 
 
 def fit_radiation(
@@ -405,6 +467,12 @@ def fit_radiation(
     )
     if passivity == "mimo":
         result = apply_mimo_passivity(result, hydro)
+        # the MIMO step moves residues, hence the metrics: judge the requirements again
+        from dataclasses import replace
+
+        result = replace(result, couplings={
+            k: with_requirements(c, tolerance=tolerance, r2_min=r2_min, passivity=passivity)
+            for k, c in result.couplings.items()})
     return result
 
 
