@@ -53,3 +53,102 @@ def test_requirements_met_agrees_with_the_metrics(data_dir):
         # of a held-out hull was called not causal although it met the tolerance)
         if (c.info.get("causality") or {}).get("consistent") is False:
             assert err > 0.01, key
+
+
+def _inject(ds, rng, count):
+    """Irregular-frequency-like excursions at ``count`` chosen interior frequencies: the
+    whole radiation solution at that frequency is off, ΔK = c v vᵀ (each DOF's share v,
+    scaled by sqrt(max|K_ii| max|K_jj|)), |c| 5-30 % (irregular spikes are 5-30 % of the peak
+    damping, MSS README; 4-23 % on the IEA semi) with both B and ωA moved (phase 30-60° off
+    the axes), as in WAMIT runs without irregular-frequency removal."""
+    ds = ds.copy(deep=True)
+    w = ds["omega"].values
+    n = ds.sizes["influenced_dof"]
+    A = ds["added_mass"].values
+    B = ds["radiation_damping"].values
+    K = B + 1j * w[:, None, None] * (A - ds["added_mass_inf"].values)
+    sc = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
+    inj = np.sort(rng.choice(np.arange(3, w.size - 3)[::4], size=count, replace=False))
+    sizes = {}
+    for m in inj:
+        v = rng.normal(size=n)
+        v /= np.abs(v).max()
+        c = rng.uniform(0.05, 0.3) * np.exp(1j * (rng.uniform(np.pi / 6, np.pi / 3)
+                                                   + np.pi / 2 * rng.integers(4)))
+        dK = c * np.outer(v, v) * np.sqrt(np.outer(sc, sc))
+        B[m] += dK.real
+        A[m] += dK.imag / w[m]
+        sizes[float(w[m])] = np.abs(np.diagonal(dK)) / sc
+    ds["added_mass"].values[:] = A
+    ds["radiation_damping"].values[:] = B
+    return ds, sizes
+
+
+@pytest.mark.parametrize("name", ["barge_6dof_deep.nc", "two_cylinders_deep.nc",
+                                  "cylinder_finite_depth.nc"])
+def test_injected_excursions_are_found_and_little_else(data_dir, name):
+    # known truth: clean Capytaine data, excursions injected at chosen frequencies; issue 19
+    # asks recall >= 95 % and <= 1 % of the clean points dropped, by the data preparation of
+    # every diagonal coupling (what the fit is given)
+    from cummins.identify.prepare import prepare_coupling
+
+    ds0 = _capytaine(data_dir / "capytaine" / name)
+    names = [str(d) for d in ds0["influenced_dof"].values]
+    rng = np.random.default_rng(19)
+    found = injected = false = clean = 0
+    for _ in range(6):
+        ds, sizes = _inject(ds0, rng, 4)
+        w = ds["omega"].values
+        for k, d in enumerate(names):
+            prep = prepare_coupling(ds, d, d, added_mass_inf=float(ds["added_mass_inf"].values[k, k]))
+            dropped = {x for x, _ in prep.dropped}
+            # recall where the excursion is of the size the cleaning is for in this DOF (5 %
+            # of its scale and up; v spreads each over the DOFs, some get almost none)
+            inj = {x for x, sz in sizes.items() if sz[k] >= 0.05}
+            found += len(inj & dropped)
+            injected += len(inj)
+            false += len(dropped - set(sizes))
+            clean += w.size - len(sizes)
+            for x, why in prep.dropped:
+                assert why, x
+    assert found >= 0.95 * injected, (found, injected)
+    assert false <= 0.01 * clean, (false, clean)
+
+
+IEA = "/work/shared/data/iea15_umainesemi/IEA-15-240-RWT-UMaineSemi.1"
+
+
+@pytest.fixture(scope="module")
+def iea_fit():
+    from pathlib import Path
+
+    if not Path(IEA).exists():
+        pytest.skip("the shared IEA 15 MW semi data are not on this machine")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        # README of the data: g = 9.80665, rho = 1025, ULEN = 1 (from the .out.wamit)
+        ds = cummins.read_hydro(IEA, rho=1025.0, g=9.80665, ulen=1.0)
+    return ds, fit_radiation(ds)
+
+
+@pytest.mark.slow
+def test_iea_semi_irregular_frequencies_dropped(iea_fit):
+    ds, fit = iea_fit
+    w = ds["omega"].values
+    step = float(np.median(np.diff(w)))
+    for key, c in fit.couplings.items():
+        dropped = {round(x, 2) for x, _ in c.dropped}
+        # B11, B66 (and A) jump at 4.35 rad/s, B44/B55 at 4.15: bad in both symmetry groups
+        assert {4.15, 4.35} <= dropped, (key, sorted(dropped))
+        reasons = dict((round(x, 2), r) for x, r in c.dropped)
+        assert "irregular frequency" in reasons[4.35]
+        assert c.stable and np.all(c.poles.real < 0), key
+        # no lightly damped pole at a frequency that was dropped
+        p = c.poles
+        zeta = -p.real / np.abs(p)
+        for x, _ in c.dropped:
+            near = np.abs(np.abs(p.imag) - x) < step / 2
+            assert not np.any(near & (zeta < 0.01)), (key, x, p[near])
+        assert c.info["metrics_all_band"]["points"] == w.size
+    # heave (4.65 rad/s) is its own symmetry group's: only surge-heave-pitch drops it
+    assert 4.65 in {round(x, 2) for x, _ in fit.couplings[("Heave", "Heave")].dropped}

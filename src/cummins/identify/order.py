@@ -117,6 +117,7 @@ def judge_order(
     passive: bool = False,
     refine: bool = False,
     budget: dict[str, int] | None = None,
+    avoid: Any = None,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
 
@@ -173,6 +174,10 @@ def judge_order(
         m_ = fit_metrics(omega, added_mass, damping, added_mass_inf,
                          evaluate(c["num"], c["den"], omega), K=K)
         pk_ = peak_ratio(c["num"], c["den"], K)
+        if avoid is not None and light_pole_at(c["den"], avoid[0], avoid[1]):
+            # a resonance where the data were dropped as bad is the model of the bad point
+            # (IEA semi heave at 4.65 rad/s): outside even the relaxed guard
+            pk_ = max(pk_, LIGHT_POLE_PENALTY)
         c["m"], c["pk"] = m_, pk_
         c["accepted"] = bool(
             c["stable"]
@@ -262,6 +267,25 @@ def judge_order(
     return rf, num, den, row
 
 
+#: A pole is lightly damped when −Re p / |p| is below this (the radiation poles of the bundled
+#: hulls have 0.04-0.2; the fits of the IEA semi's irregular frequencies 1e-5-1e-3).
+LIGHT_POLE_ZETA = 0.01
+#: The peak ratio a candidate with a lightly damped pole at a dropped frequency is judged at
+#: (beyond RELAXED_GUARD_FACTOR: such a model is chosen only when nothing else is stable).
+LIGHT_POLE_PENALTY = 1e3
+
+
+def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
+    """Whether Q = ``den`` has a lightly damped pole (:data:`LIGHT_POLE_ZETA`) whose
+    frequency |Im p| is within ``half_width`` [rad/s] of one of ``frequencies``."""
+    f = np.asarray(frequencies, dtype=float)
+    if f.size == 0:
+        return False
+    p = np.roots(np.asarray(den, dtype=float))
+    p = p[(p.imag > 0) & (-p.real < LIGHT_POLE_ZETA * np.abs(p))]
+    return bool(p.size and np.any(np.abs(p.imag[:, None] - f[None, :]) <= half_width))
+
+
 def _warm_start(poles: np.ndarray, n: int, omega: np.ndarray) -> np.ndarray:
     """n starting poles [rad/s]: the n − 1 given ones plus one.
 
@@ -300,6 +324,7 @@ def select_order(
     min_gain: float = 0.05,
     passive: bool = False,
     refine: bool = False,
+    avoid: Any = None,
 ) -> OrderChoice:
     """Choose the order of one coupling (see the module docstring for the rule).
 
@@ -325,13 +350,18 @@ def select_order(
     refine
         Re-fit the chosen order from both starts with the variable-projection refinement of
         :func:`fit_rational` and keep it when it is better (too slow for every order tried).
+    avoid
+        ``(frequencies, half_width)`` [rad/s]: the dropped frequencies; a model with a
+        lightly damped pole within ``half_width`` of one is judged outside the peak guard
+        (:func:`light_pole_at`).
 
     Returns
     -------
     OrderChoice
     """
     common = dict(
-        weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive
+        weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive,
+        avoid=avoid,
     )
     curve: dict[str, list[Any]] = {k: [] for k in _CURVE_KEYS}
     if not isinstance(order, str):
@@ -411,6 +441,8 @@ def select_order(
             for c in [d for d in cands_r if d["err"] > tolerance
                       and d["err"] - d["raw"] > REFINE_SHARE * d["err"]][:REFINE_PASSIVE]:
                 r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+                if r is not None and avoid is not None and light_pole_at(r["den"], *avoid):
+                    r = None  # its poles moved onto a dropped (bad) frequency
                 if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
                     relaxed.append(r)
                     if r["pk"] <= GUARD_FACTOR:
@@ -525,7 +557,8 @@ def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, co
     _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
     if c["err"] > tol and c["err"] - c["raw"] > REFINE_SHARE * c["err"]:
         r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
-        if r is not None:
+        if r is not None and not (common.get("avoid") is not None
+                                  and light_pole_at(r["den"], *common["avoid"])):
             c = r
     if not c["certified"]:
         _make_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])

@@ -33,6 +33,9 @@ __all__ = [
 #: BEM noise is ~1e-3 of the peak where B ~ 0 (Capytaine README), irregular-frequency spikes are
 #: 5–30 % of it (FPSO, MSS README), so 1 % separates the two.
 NEGATIVE_DAMPING_TOLERANCE = 1e-2
+#: Share of the frequencies from a negative diagonal damping up that must be flagged for the
+#: data above it to be distrusted as a whole (see :func:`irregular_frequencies`).
+CUT_DENSITY = 0.25
 #: A point is an outlier of the fitted model when its residual exceeds this many robust
 #: standard deviations (1.4826 × median |residual|) of the other points ...
 OUTLIER_SIGMAS = 8.0
@@ -79,6 +82,7 @@ def irregular_frequencies(
     tolerance: float = NEGATIVE_DAMPING_TOLERANCE,
     omega_mask: np.ndarray | None = None,
     coupling: tuple[str, str] | None = None,
+    trend: bool = True,
 ) -> tuple[float | None, list[tuple[float, str]]]:
     """Frequencies where the damping is not that of a passive body, beyond ``tolerance``.
 
@@ -107,11 +111,17 @@ def irregular_frequencies(
     coupling
         If given, the matrix test's flags are those of the group of DOFs of this coupling
         only (default: every group).
+    trend
+        Also flag single-frequency (and two-frequency) excursions from the local trend of
+        the group's couplings (:func:`excursions`): irregular frequencies that do not make
+        the damping negative (IEA 15 MW semi, WAMIT 7.3: B11, B33, B44 jump at single
+        frequencies between 4.1 and 4.7 rad/s and stay positive).
 
     Returns
     -------
     cut, flagged
-        ``cut`` is the lowest frequency flagged by a negative diagonal when two or more are —
+        ``cut`` is the lowest frequency flagged by a negative diagonal when two or more are
+        at and above it and the flagged frequencies make :data:`CUT_DENSITY` of those —
         irregular frequencies come in a sequence that grows denser with ω, and their spikes in
         the diagonal damping mark where it starts, so the data above the first one are not
         trusted — otherwise None; ``flagged`` lists (ω, reason). A frequency flagged by the
@@ -149,12 +159,160 @@ def irregular_frequencies(
                 f"damping matrix of {'–'.join(group)} not positive semidefinite (smallest "
                 f"eigenvalue {lam[m, 0]:.1%} of the damping scaled by each DOF's peak, mostly "
                 f"{' and '.join(top)}): irregular frequency")
+    trend_found: dict[int, str] = {}
+    if trend:
+        A = hydro["added_mass"].values
+        ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
+                else A[int(np.argmax(w))])
+        K = B + 1j * w[:, None, None] * (A - ainf[None])
+        sc = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
+        finite = np.all(np.isfinite(K), axis=(1, 2))
+        for group in _coupled_groups(hydro, names):
+            if coupling is not None and coupling[0] not in group:
+                continue
+            g = [names.index(d) for d in group if sc[names.index(d)] > 0]
+            pairs = [(a, b) for x, a in enumerate(g) for b in g[x:]
+                     if np.any(K[:, a, b] != 0)]
+            if not pairs:
+                continue
+            Kc = np.stack([K[:, a, b] for a, b in pairs], axis=1)
+            scale = np.array([np.sqrt(sc[a] * sc[b]) for a, b in pairs])
+            labels = [f"{names[a]}–{names[b]}" for a, b in pairs]
+            for run, why in excursions(w, np.where(finite[:, None], Kc, 0.0), scale, labels,
+                                       mask=mask & finite):
+                for m in run:
+                    if m not in found and m not in matrix:
+                        trend_found[m] = why
     flagged = sorted(
         [(float(w[m]), "negative diagonal damping (" + "; ".join(found[m]) + "): irregular frequency")
          for m in diag_idx] + [(float(w[m]), why) for m, why in matrix.items()]
+        + [(float(w[m]), why) for m, why in trend_found.items()]
     )
-    cut = float(w[diag_idx[0]]) if len(diag_idx) >= 2 else None
+    # The cut starts at the lowest negative diagonal above which two or more are and the
+    # flagged frequencies make at least CUT_DENSITY of the band: the sequence of irregular
+    # frequencies grows denser with ω (FPSO: 6 of the 11 frequencies from 3.16 rad/s up),
+    # while a few isolated bad points spread over the band (a single excursion here and
+    # there) are dropped by themselves.
+    cut = None
+    bad_idx = np.array(sorted(set(found) | set(matrix) | set(trend_found)), dtype=int)
+    for q, m in enumerate(diag_idx):
+        if len(diag_idx) - q < 2:
+            break
+        above = int(np.count_nonzero(mask & (w >= w[m])))
+        if np.count_nonzero(bad_idx >= m) >= CUT_DENSITY * above:
+            cut = float(w[m])
+            break
     return cut, flagged
+
+
+#: A point stands out of its neighbours' trend when |K − trend|, the trend being the cubic
+#: through the two nearest neighbours on each side, exceeds this fraction of the coupling's
+#: scale sqrt(max|K_ii| max|K_jj|) ... (IEA 15 MW semi, WAMIT without irregular-frequency
+#: removal: the single-frequency jumps at 4.15, 4.35 and 4.65 rad/s are 0.037, 0.17-0.23 and
+#: 0.16 of it; the wiggles of clean Capytaine data reach 0.02, the cylinder in finite depth)
+EXCURSION_TOLERANCE = 0.03
+#: ... and this many times what its neighbours miss their own trend by (the point left out):
+#: a smooth but coarsely sampled curve makes its neighbours miss as much (0.2-1.6 at the
+#: resonance peaks of the semisub, the FPSO and the IEA semi, up to 4 at FPSO roll sampled
+#: every 0.1 rad/s); 5-10 at the IEA semi's irregular frequencies ...
+EXCURSION_ISOLATION = 3.0
+#: ... and both its damping B (Re K) and its added mass ω(A − A∞) (Im K) stand out by this
+#: factor: an irregular frequency spoils the whole radiation solution at that frequency (IEA
+#: semi: 2.3-76 in B, 4.7-9.3 in ωA), while coarse sampling of a genuine curve shows in one
+#: of them (FPSO roll at 1.27 rad/s: 1.9 and 3.6; heave at 1.06 rad/s: 2.1 and 3.6).
+EXCURSION_COMPONENTS = 2.5
+#: Longest run of adjacent frequencies judged as one excursion.
+EXCURSION_RUN = 2
+
+
+def _trend_residuals(w: np.ndarray, X: np.ndarray, out: np.ndarray, m: int) -> np.ndarray | None:
+    """X[m] minus the cubic through the two nearest points not in ``out`` on each side
+    (four on one side at an edge is an extrapolation: None), for every column of X."""
+    left = [k for k in range(m - 1, -1, -1) if not out[k]][:2]
+    right = [k for k in range(m + 1, w.size) if not out[k]][:2]
+    if len(left) < 2 or len(right) < 2:
+        return None
+    nb = np.array(left[::-1] + right)
+    t = (w[nb] - w[m]) / (w[right[-1]] - w[left[-1]])
+    V = np.vander(t, 4)
+    coef = np.linalg.solve(V, X[nb])
+    return X[m] - coef[-1]
+
+
+def excursions(
+    w: np.ndarray,
+    K: np.ndarray,
+    scale: np.ndarray,
+    labels: Sequence[str],
+    *,
+    mask: np.ndarray | None = None,
+    tolerance: float = EXCURSION_TOLERANCE,
+    isolation: float = EXCURSION_ISOLATION,
+    components: float = EXCURSION_COMPONENTS,
+    max_run: int = EXCURSION_RUN,
+) -> list[tuple[list[int], str]]:
+    """Single-frequency (and short-run) excursions from the local trend, judged on a group.
+
+    ``K`` is (nω, c): the c couplings of a group of DOFs, ``scale`` (c,) their scales. A run
+    of up to ``max_run`` adjacent frequencies is an excursion when, with the run left out,
+    the cubic trend through the nearest two points on each side misses it (|K − trend|) by
+    more than ``tolerance`` × scale in some coupling, and by more than ``isolation`` times
+    what the run's two neighbours miss by on the same kind of trend with the run left out (a
+    curve that is merely sampled coarsely makes its neighbours miss as much), in its damping
+    (Re K) and its added mass (Im K) both by ``components`` times. Each frequency
+    is judged against the data as they are (no cascade: leaving one point out does not
+    widen the trend of the next). A run of two is judged only where neither of its points
+    is an excursion alone, and needs twice the isolation in at least two couplings (FPSO
+    heave sampled every 0.1 rad/s falls from 0.12 to 0.03 of its peak over two steps). Points at the ends of the data are not judged (their trend would
+    be an extrapolation); nor are frequencies where ``mask`` is False.
+
+    Returns ``[(indices, reason), ...]`` in frequency order.
+    """
+    w = np.asarray(w, dtype=float)
+    X = np.asarray(K, dtype=complex) / np.asarray(scale, dtype=float)[None, :]
+    ok = np.ones(w.size, bool) if mask is None else np.asarray(mask, bool)
+    none = np.zeros(w.size, bool)
+    found: list[tuple[list[int], str]] = []
+    taken = np.zeros(w.size, bool)
+    for L in range(1, max_run + 1):
+        for m in range(w.size - L + 1):
+            run = list(range(m, m + L))
+            if not ok[run].all() or taken[max(m - 1, 0):m + L + 1].any():
+                continue
+            o = none.copy()
+            o[run] = True
+            res = [_trend_residuals(w, X, o, k) for k in run]
+            if any(r is None for r in res):
+                continue
+            res = np.array(res)
+            dev = np.max(np.abs(res), axis=0)
+            dre, dim = np.max(np.abs(res.real), axis=0), np.max(np.abs(res.imag), axis=0)
+            ref = np.zeros(X.shape[1])
+            rre, rim = ref.copy(), ref.copy()
+            for k in (m - 1, m + L):
+                o2 = o.copy()
+                o2[k] = True
+                r2 = _trend_residuals(w, X, o2, k)
+                if r2 is None:
+                    r2 = np.full(X.shape[1], np.inf + 1j * np.inf)
+                ref = np.maximum(ref, np.abs(r2))
+                rre, rim = np.maximum(rre, np.abs(r2.real)), np.maximum(rim, np.abs(r2.imag))
+            # a run of two leaves a wider gap to bridge: twice the evidence is asked of it
+            f = 1.0 if L == 1 else 2.0
+            big = ((dev > tolerance) & (dev > f * isolation * ref) & (dre > f * components * rre)
+                   & (dim > f * components * rim))
+            if not big.any() or (L > 1 and np.count_nonzero(big) < 2):
+                continue
+            cols = sorted(np.flatnonzero(big), key=lambda q: -dev[q])
+            parts = [f"{labels[q]} by {dev[q]:.1%} of its scale ({dev[q] / ref[q]:.0f}× its "
+                     "neighbours' deviation)" if ref[q] > 0 else
+                     f"{labels[q]} by {dev[q]:.1%} of its scale" for q in cols[:4]]
+            more = f" and {len(cols) - 4} more" if len(cols) > 4 else ""
+            what = "a single frequency" if L == 1 else f"a run of {L} frequencies"
+            found.append((run, f"{what} out of the trend of its neighbours in {len(cols)} "
+                          f"coupling(s): {'; '.join(parts)}{more}: irregular frequency"))
+            taken[run] = True
+    return sorted(found)
 
 
 def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
@@ -258,6 +416,7 @@ def prepare_coupling(
     band: Any = None,
     wild_points: Any = "auto",
     negative_damping_tolerance: float = NEGATIVE_DAMPING_TOLERANCE,
+    keep_points: Any = None,
 ) -> PreparedCoupling:
     """Band, wild points and K(jω) of one coupling.
 
@@ -276,6 +435,9 @@ def prepare_coupling(
         (:func:`irregular_frequencies`; from the first one up when there are several);
         ``"none"``: keep every point of the band; a sequence of frequencies [rad/s] (or a
         dict of them per coupling): drop exactly those.
+    keep_points
+        Frequencies [rad/s] (a list, or a dict of them per coupling) that the automatic
+        rules of ``"auto"`` never drop (the user's judgement over the rules').
 
     Returns
     -------
@@ -307,7 +469,10 @@ def prepare_coupling(
                 hydro, tolerance=negative_damping_tolerance, omega_mask=in_band, coupling=key
             )
             reasons = dict(flagged)
+            kept = set(_explicit_points(w, keep_points, key)) if keep_points is not None else set()
             for m in np.where(in_band)[0]:
+                if m in kept:
+                    continue
                 wm = float(w[m])
                 if cut is not None and wm >= cut:
                     why = reasons.get(wm, f"above the first irregular frequency {cut:.4g} rad/s "
@@ -318,6 +483,17 @@ def prepare_coupling(
                     continue
                 keep[m] = False
                 dropped.append((wm, why))
+            if 2 * len(dropped) > int(in_band.sum()):
+                # the rules are for a few bad points: when they would take most of the band,
+                # the data are wrong in a way they do not describe, and saying "irregular
+                # frequency" for it would hide that
+                first = "; ".join(f"{a:.4g} rad/s: {b}" for a, b in sorted(dropped)[:3])
+                raise FitError(
+                    f"coupling {key}: the automatic data checks would drop {len(dropped)} of "
+                    f"the {int(in_band.sum())} frequencies of the band, a majority, so they "
+                    f"are not describing a few bad points (first: {first}); check the data "
+                    "(reciprocity, inter-body terms, units), or choose the points yourself: "
+                    "wild_points='none', a list of frequencies to drop, a band, or keep_points")
         elif wild_points != "none":
             raise FitError(f"wild_points must be 'auto', 'none' or a list of frequencies, got {wild_points!r}")
     else:

@@ -160,6 +160,7 @@ def fit_coupling(
     weights: Any = None,
     max_iter: int = 20,
     refine: bool = False,
+    keep_points: Any = None,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
 
@@ -190,7 +191,8 @@ def fit_coupling(
     ainf_ij = float(hydro["added_mass_inf"].values[i, j])
     wp, auto_wild = wild_point_option(wild_points, key)
     prep = prepare_coupling(
-        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band, wild_points=wp
+        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band, wild_points=wp,
+        keep_points=keep_points,
     )
     n_req = per_coupling(order, key, "auto")
     opts = dict(
@@ -198,6 +200,9 @@ def fit_coupling(
         passive=(key[0] == key[1] and passivity != "check"), refine=refine,
     )
     wts = coupling_weights(weights, key, prep.omega)
+    wb = hydro["omega"].values
+    half = 0.5 * float(np.median(np.diff(np.sort(wb)))) if wb.size > 1 else 0.0
+    opts["avoid"] = ([x for x, _ in prep.dropped], half) if prep.dropped else None
     choice = select_order(
         prep.omega, prep.K, prep.added_mass, prep.damping, ainf_ij, order=n_req, weights=wts, **opts
     )
@@ -211,6 +216,9 @@ def fit_coupling(
         num_o, den_o, _, n_o = choice.info.get("_raw_model") or (
             choice.num, choice.den, None, choice.fit.order)
         out = residual_outliers(K, evaluate(num_o, den_o, omega))
+        if keep_points is not None and out.size:
+            kept = {round(float(x), 9) for x in per_coupling(keep_points, key, [])}
+            out = np.array([m for m in out if round(float(omega[m]), 9) not in kept], dtype=int)
         if out.size and omega.size - out.size >= 2 * max(n_o, choice.fit.order):
             r = np.abs(K - evaluate(num_o, den_o, omega)) / np.abs(K).max()
             for m in out:
@@ -218,6 +226,7 @@ def fit_coupling(
                                 f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
             keep = np.ones(omega.size, bool)
             keep[out] = False
+            opts["avoid"] = ([x for x, _ in dropped], half)
             omega, K, A, B = omega[keep], K[keep], A[keep], B[keep]
             wts = coupling_weights(weights, key, omega)
             choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
@@ -242,12 +251,35 @@ def fit_coupling(
                 "with free poles order %d fits them to %.2f%% with unstable poles %s, against "
                 "%.2f%% for the stable model", key, ainf_ij, c["order"],
                 100 * c["cost_free_poles"], c["unstable_poles"], 100 * c["cost_stable"])
-    return with_requirements(make_coupling_fit(
+    fit = make_coupling_fit(
         key[0], key[1], omega, K, choice.num, choice.den,
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
         band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
         enforce_passivity=(passivity == "diagonal"), weights=wts,
-    ), tolerance=tolerance, r2_min=r2_min, passivity=passivity)
+    )
+    return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=tolerance,
+                             r2_min=r2_min, passivity=passivity)
+
+
+def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> CouplingFit:
+    """``fit`` with ``info["metrics_all_band"]``: its metrics on every frequency of its band,
+    the dropped ones included (what the model does where the data were judged bad)."""
+    from dataclasses import replace
+
+    from ..validate.metrics import fit_metrics
+    from .prepare import kernel_response
+
+    w = hydro["omega"].values
+    sel = (w >= fit.band[0]) & (w <= fit.band[1])
+    A = hydro["added_mass"].values[sel, i, j]
+    B = hydro["radiation_damping"].values[sel, i, j]
+    K = kernel_response(w[sel], A, B, fit.added_mass_inf)
+    m = fit_metrics(w[sel], A, B, fit.added_mass_inf, evaluate(fit.num, fit.den, w[sel]), K=K)
+    info = dict(fit.info)
+    info["metrics_all_band"] = {k: float(v) for k, v in m.items()
+                                if isinstance(v, (int, float, np.floating))}
+    info["metrics_all_band"]["points"] = int(sel.sum())
+    return replace(fit, info=info)
 
 
 def _chosen_relerr(choice: Any) -> float:
@@ -325,6 +357,7 @@ def fit_radiation(
     refine: bool = False,
     negligible: float = NEGLIGIBLE_COUPLING,
     workers: Any = "auto",
+    keep_points: Any = None,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
 
@@ -353,7 +386,12 @@ def fit_radiation(
     wild_points
         ``"auto"`` (irregular frequencies from negative diagonal damping, then points the
         fitted model misses far beyond all others), ``"none"``, or frequencies [rad/s] to drop
-        (a list, or a dict per coupling). Every dropped point is reported with its reason.
+        (a list, or a dict per coupling). Every dropped point is reported with its reason;
+        ``info["metrics_all_band"]`` of each coupling gives the metrics on every frequency of
+        its band, the dropped ones included.
+    keep_points
+        Frequencies [rad/s] (a list, or a dict per coupling) that ``wild_points="auto"`` must
+        not drop: the user overrules the automatic rules point by point.
     passivity
         ``"diagonal"``: decide passivity of each diagonal K̂_ii exactly and enforce it;
         ``"check"``: decide only; ``"mimo"``: as diagonal, then the MIMO enforcement of
@@ -393,7 +431,7 @@ def fit_radiation(
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     if symmetric is None:
         auto = isinstance(wild_points, str) and wild_points == "auto"
-        cut = irregular_frequencies(hydro)[0] if auto else None
+        cut = irregular_frequencies(hydro, trend=False)[0] if auto else None
         sym = is_reciprocal(hydro, omega_max=cut)
     else:
         sym = bool(symmetric)
@@ -430,7 +468,7 @@ def fit_radiation(
             hydro, p[0], p[1], order=order, band=band, ainf=mode, tolerance=tolerance,
             r2_min=r2_min, max_order=max_order, wild_points=wild_points,
             passivity="check" if passivity == "check" else "diagonal", weights=weights,
-            max_iter=max_iter, refine=refine,
+            max_iter=max_iter, refine=refine, keep_points=keep_points,
         )
 
     fits: dict[tuple[str, str], CouplingFit] = dict(zip(pairs, run_items(one, pairs, n_proc),
@@ -460,6 +498,7 @@ def fit_radiation(
         "refine": bool(refine),
         "negligible": float(negligible),
         "negligible_couplings": [list(p) for p in skipped],
+        "keep_points": _jsonable_option(keep_points),
     }
     result = RadiationFit(
         couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,
