@@ -152,3 +152,30 @@ def test_iea_semi_irregular_frequencies_dropped(iea_fit):
         assert c.info["metrics_all_band"]["points"] == w.size
     # heave (4.65 rad/s) is its own symmetry group's: only surge-heave-pitch drops it
     assert 4.65 in {round(x, 2) for x, _ in fit.couplings[("Heave", "Heave")].dropped}
+
+
+def test_non_reciprocal_inter_body_terms_are_called_that_and_fail_loudly(data_dir):
+    # issue 19 (two-body WAMIT case): non-reciprocal inter-body damping made the matrix test
+    # drop 218 of 260 frequencies as "irregular frequency". Here: the two cylinders with
+    # B(cyl1 heave, cyl2 heave) = 2.5 and B(cyl2 heave, cyl1 heave) = 0.5 sqrt(B_ii B_jj)
+    # above 0.3 rad/s: the symmetric part (1.5) is not positive semidefinite, as there.
+    from cummins.identify.prepare import irregular_frequencies, prepare_coupling
+
+    ds = _capytaine(data_dir / "capytaine" / "two_cylinders_deep.nc").copy(deep=True)
+    names = [str(d) for d in ds["influenced_dof"].values]
+    i, j = names.index("cyl1__Heave"), names.index("cyl2__Heave")
+    B = ds["radiation_damping"].values
+    w = ds["omega"].values
+    hi = w > 0.3
+    g = np.sqrt(np.abs(B[hi, i, i] * B[hi, j, j]))
+    B[hi, i, j] = 2.5 * g
+    B[hi, j, i] = 0.5 * g
+    ds["radiation_damping"].values[:] = B
+    _, flagged = irregular_frequencies(ds)
+    matrix = [r for _, r in flagged if r.startswith("damping matrix")]
+    assert matrix
+    assert all("not reciprocal" in r and "not an irregular frequency" in r for r in matrix)
+    with pytest.raises(cummins.FitError, match="a majority"):
+        k = names.index("cyl1__Heave")
+        prepare_coupling(ds, "cyl1__Heave", "cyl1__Heave",
+                         added_mass_inf=float(ds["added_mass_inf"].values[k, k]))

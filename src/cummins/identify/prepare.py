@@ -33,6 +33,13 @@ __all__ = [
 #: BEM noise is ~1e-3 of the peak where B ~ 0 (Capytaine README), irregular-frequency spikes are
 #: 5–30 % of it (FPSO, MSS README), so 1 % separates the two.
 NEGATIVE_DAMPING_TOLERANCE = 1e-2
+#: A damping matrix whose B_ij and B_ji differ by more than this fraction of
+#: sqrt(max B_ii max B_jj) (the tolerance of reciprocity in :mod:`cummins.identify.radiation`),
+#: or by more than twice the matrix test's violation (both between the two DOFs the violating
+#: eigenvector is mostly made of), is not reciprocal there, and its
+#: failing the matrix test is said to be that (FPSO at 1.27 rad/s: B15/B51 differ by 6.3 %,
+#: the eigenvalue is −3.3 %: an irregular frequency that spoils reciprocity too).
+RECIPROCITY_BREAK = 0.1
 #: Share of the frequencies from a negative diagonal damping up that must be flagged for the
 #: data above it to be distrusted as a whole (see :func:`irregular_frequencies`).
 CUT_DENSITY = 0.25
@@ -148,17 +155,33 @@ def irregular_frequencies(
         if len(group) < 2 or (coupling is not None and coupling[0] not in group):
             continue
         g = [names.index(d) for d in group]
-        lam, V, idx, finite, _ = scaled_damping_eig(B[:, g][:, :, g])
+        Bg = B[:, g][:, :, g]
+        lam, V, idx, finite, _ = scaled_damping_eig(Bg)
         if idx.size < 2:
             continue
+        # asymmetry of the damping, scaled like the eigenvalues: zero-speed data are
+        # reciprocal, and a matrix that is not says more about the file (inter-body terms,
+        # a sign or layout convention) than about an irregular frequency
+        pk = np.abs(np.diagonal(Bg, axis1=1, axis2=2)).max(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sq = np.sqrt(np.outer(pk, pk))
+            asym = np.nan_to_num(np.abs(Bg - np.swapaxes(Bg, 1, 2)) / np.where(sq > 0, sq, np.inf))
         for m in np.where(mask & finite & (lam[:, 0] < -tolerance))[0]:
             if int(m) in found:
                 continue
-            top = [group[idx[q]] for q in np.argsort(np.abs(V[m, :, 0]))[::-1][:2]]
-            matrix[int(m)] = (
-                f"damping matrix of {'–'.join(group)} not positive semidefinite (smallest "
-                f"eigenvalue {lam[m, 0]:.1%} of the damping scaled by each DOF's peak, mostly "
-                f"{' and '.join(top)}): irregular frequency")
+            tq = [int(idx[q]) for q in np.argsort(np.abs(V[m, :, 0]))[::-1][:2]]
+            top = [group[q] for q in tq]
+            asym_m = float(asym[m][np.ix_(tq, tq)].max())
+            head = (f"damping matrix of {'–'.join(group)} not positive semidefinite (smallest "
+                    f"eigenvalue {lam[m, 0]:.1%} of the damping scaled by each DOF's peak, mostly "
+                    f"{' and '.join(top)})")
+            if asym_m > min(RECIPROCITY_BREAK, 2.0 * abs(lam[m, 0])):
+                matrix[int(m)] = (
+                    f"{head} and not reciprocal there (B_ij and B_ji differ by {asym_m:.1%} of "
+                    "sqrt(max B_ii max B_jj)): inconsistent coupling or inter-body terms in the "
+                    "data, not an irregular frequency")
+            else:
+                matrix[int(m)] = f"{head}: irregular frequency"
     trend_found: dict[int, str] = {}
     if trend:
         A = hydro["added_mass"].values
