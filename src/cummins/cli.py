@@ -369,6 +369,13 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"(orders sum to {fit.total_order})")
     fit = _with_source(fit, source, hydro)
+    skipped = fit.options.get("negligible_couplings") or []
+    if skipped:
+        st = fit.options.get("negligible_strengths") or [None] * len(skipped)
+        con.progress(f"skipped {len(skipped)} coupling(s) below {fit.options.get('negligible')} "
+                     "of sqrt(max|K_ii| max|K_jj|) as numerical noise: " + ", ".join(
+                         f"{i}–{j}" + ("" if s is None else f" ({s:.2g})")
+                         for (i, j), s in zip(skipped, st)))
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
         con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")

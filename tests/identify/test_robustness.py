@@ -179,3 +179,40 @@ def test_non_reciprocal_inter_body_terms_are_called_that_and_fail_loudly(data_di
         k = names.index("cyl1__Heave")
         prepare_coupling(ds, "cyl1__Heave", "cyl1__Heave",
                          added_mass_inf=float(ds["added_mass_inf"].values[k, k]))
+
+
+@pytest.mark.slow
+def test_iea_semi_poles_bounded_and_kernel_in_time(iea_fit):
+    from cummins.identify.order import POLE_BOUND
+    from cummins.kernels import compare_kernels, tail_coefficient
+
+    ds, fit = iea_fit
+    for key, c in fit.couplings.items():
+        assert np.abs(c.poles).max() <= POLE_BOUND * c.band[1], key
+    # K̂(t) against K(t) of the data with the tail β/ω² of eq. (29), t = 0 included. The
+    # tolerance is what the frequency-domain misfit allows: |K(t) − K̂(t)| <= (2/π) ∫ |ΔB| dω,
+    # and by Cauchy–Schwarz over the band ∫ |ΔB| <= relerrK ‖K‖₂ sqrt(Ω), i.e. relative to
+    # K(0) ≈ (2/π) ∫ B dω a factor c = ‖K‖₂ sqrt(Ω) / ∫ B dω (RMS over mean, >= 1 for a
+    # peaked B) times relerrK on every frequency of the band; plus the tail's share of K(0),
+    # (2/π) β/ω_max over K(0), an estimate the model need not follow.
+    t = np.linspace(0.0, 60.0, 1201)
+    cmp = compare_kernels(fit, ds, t, tail=True)
+    w = ds["omega"].values
+    B = ds["radiation_damping"].values
+    beta = tail_coefficient(w, B)
+    for key, c in fit.couplings.items():
+        if not c.is_diagonal:
+            continue
+        sel = dict(influenced_dof=key[0], radiating_dof=key[1])
+        K = cmp["K"].sel(**sel).values
+        Kh = cmp["K_hat"].sel(**sel).values
+        k = list(fit.dofs).index(key[0])
+        tail_share = abs(2.0 / np.pi * beta[k, k] / w.max()) / abs(K[0])
+        Kw = B[:, k, k] + 1j * w * (ds["added_mass"].values[:, k, k]
+                                     - ds["added_mass_inf"].values[k, k])
+        spread = np.sqrt(np.trapezoid(np.abs(Kw) ** 2, w) * (w.max() - w.min())) / np.trapezoid(
+            B[:, k, k], w)
+        tol = spread * c.info["metrics_all_band"]["relerrK"] + tail_share
+        err = np.abs(K - Kh).max() / np.abs(K).max()
+        assert err <= tol, (key, err, tol)
+        assert abs(Kh[0] - K[0]) <= tol * abs(K[0]), (key, Kh[0] / K[0], tol)

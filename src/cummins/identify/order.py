@@ -174,9 +174,11 @@ def judge_order(
         m_ = fit_metrics(omega, added_mass, damping, added_mass_inf,
                          evaluate(c["num"], c["den"], omega), K=K)
         pk_ = peak_ratio(c["num"], c["den"], K)
-        if avoid is not None and light_pole_at(c["den"], avoid[0], avoid[1]):
+        if (avoid is not None and light_pole_at(c["den"], avoid[0], avoid[1])) or (
+                beyond_band(c["num"], c["den"], float(np.max(omega)))):
             # a resonance where the data were dropped as bad is the model of the bad point
-            # (IEA semi heave at 4.65 rad/s): outside even the relaxed guard
+            # (IEA semi heave at 4.65 rad/s), and poles far beyond the band are not
+            # determined by the data: outside even the relaxed guard
             pk_ = max(pk_, LIGHT_POLE_PENALTY)
         c["m"], c["pk"] = m_, pk_
         c["accepted"] = bool(
@@ -284,6 +286,39 @@ def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
     p = np.roots(np.asarray(den, dtype=float))
     p = p[(p.imag > 0) & (-p.real < LIGHT_POLE_ZETA * np.abs(p))]
     return bool(p.size and np.any(np.abs(p.imag[:, None] - f[None, :]) <= half_width))
+
+
+#: Every pole of a model is within this multiple of the band's ω_max. A pole at |p| = a ≫
+#: ω_max adds r/(jω − p) ≈ −r/p (1 + jω/p) on the band: a nearly constant term whose frequency
+#: dependence over the band is ω_max/a, so the data locate it only while that dependence
+#: stands well above the misfit the tolerance allows (1 %): at 20 ω_max it is 5 %. Beyond,
+#: the pole stands in for a feedthrough that relative degree one forbids (issue 19: roll of
+#: the IEA semi had a real pole at 1.5e5 ω_max, and its .ss made HydroDyn's explicit
+#: integration diverge). The radiation poles of the bundled hulls lie below 1.1 ω_max
+#: (semisub, IEA semi), FPSO roll's at 18 ω_max (band cut at 3.2 rad/s by its irregular
+#: frequencies).
+POLE_BOUND = 20.0
+#: Beyond ω_max, |K̂(jω)| should not rise again by more than this fraction of |K̂(jω_max)|
+#: after having fallen (a resonance past the band: the semisub surge has one just above
+#: 1.4 rad/s rising by 0.64 of it). Reported (``info["rise_past_band"]``), not yet enforced:
+#: on the semisub no order of surge, sway or yaw meets 1 % without it (surge: 22.7 %).
+RISE_PAST_BAND = 0.05
+_PAST_BAND = np.logspace(0.0, 2.0, 200)
+
+
+def beyond_band(num: Any, den: Any, omega_max: float) -> bool:
+    """Whether a model has a pole beyond :data:`POLE_BOUND` × ``omega_max``."""
+    p = np.roots(np.asarray(den, dtype=float))
+    return bool(p.size and float(np.abs(p).max()) > POLE_BOUND * omega_max)
+
+
+def rise_past_band(num: Any, den: Any, omega_max: float) -> float:
+    """How far |K̂(jω)| rises again beyond ω_max after having fallen, over ω_max … 100 ω_max,
+    as a fraction of |K̂(jω_max)| (0: it does not; see :data:`RISE_PAST_BAND`)."""
+    a = np.abs(evaluate(num, den, omega_max * _PAST_BAND))
+    if not a[0] > 0:
+        return 0.0
+    return float(np.max(a - np.minimum.accumulate(a)) / a[0])
 
 
 def _warm_start(poles: np.ndarray, n: int, omega: np.ndarray) -> np.ndarray:
@@ -441,8 +476,9 @@ def select_order(
             for c in [d for d in cands_r if d["err"] > tolerance
                       and d["err"] - d["raw"] > REFINE_SHARE * d["err"]][:REFINE_PASSIVE]:
                 r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
-                if r is not None and avoid is not None and light_pole_at(r["den"], *avoid):
-                    r = None  # its poles moved onto a dropped (bad) frequency
+                if r is not None and ((avoid is not None and light_pole_at(r["den"], *avoid))
+                                      or beyond_band(r["num"], r["den"], float(np.max(omega)))):
+                    r = None  # its poles moved onto a dropped (bad) frequency or off the band
                 if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
                     relaxed.append(r)
                     if r["pk"] <= GUARD_FACTOR:
@@ -557,8 +593,9 @@ def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, co
     _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
     if c["err"] > tol and c["err"] - c["raw"] > REFINE_SHARE * c["err"]:
         r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
-        if r is not None and not (common.get("avoid") is not None
-                                  and light_pole_at(r["den"], *common["avoid"])):
+        if r is not None and not ((common.get("avoid") is not None
+                                   and light_pole_at(r["den"], *common["avoid"]))
+                                  or beyond_band(r["num"], r["den"], float(np.max(omega)))):
             c = r
     if not c["certified"]:
         _make_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])

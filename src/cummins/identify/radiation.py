@@ -28,6 +28,7 @@ __all__ = [
     "symmetrised",
     "fitted_hydro",
     "negligible_couplings",
+    "coupling_strength",
     "requirements_shortfalls",
     "with_requirements",
 ]
@@ -41,29 +42,42 @@ _PASSIVITY = ("diagonal", "check", "mimo")
 #: 1.27 rad/s, Capytaine barge ~1 %). Up to this level the data are taken as reciprocal and
 #: their symmetric part is fitted; beyond it each triangle is fitted on its own.
 RECIPROCITY_TOLERANCE = 0.1
-#: A coupling whose A and B never exceed this fraction of sqrt(max|X_ii| max|X_jj|) is BEM
-#: noise around a coupling that symmetry makes zero (two Capytaine cylinders meshed without
-#: symmetry: sway-heave 2e-5, heave-roll 3e-6), not a fluid-memory effect to model; genuine
-#: weak couplings are 1e-2 and up (same data: surge-heave 0.12).
-NEGLIGIBLE_COUPLING = 1e-4
+#: A coupling whose kernel never exceeds this fraction of sqrt(max|K_ii| max|K_jj|) (K of
+#: eq. (10), each DOF's own scale) is numerical noise around a coupling that symmetry makes
+#: zero, not a fluid-memory effect to model: the three-fold symmetric IEA 15 MW semi has
+#: heave–pitch, roll–yaw, surge–heave and sway–yaw at 1.3e-3 to 4.4e-3 (fitted at 30-450 %
+#: error with out-of-band peaks when kept), two Capytaine cylinders meshed without symmetry
+#: 2e-6 to 2e-5; the weakest genuine couplings of the bundled data are 0.037 (two cylinders),
+#: 0.061 (FPSO surge–heave) and up. 1e-2 lies between the two by a factor of 2-4 each way.
+NEGLIGIBLE_COUPLING = 1e-2
+
+
+def coupling_strength(hydro: xr.Dataset) -> np.ndarray:
+    """max_ω |K_ij(jω)| / sqrt(max_ω |K_ii| max_ω |K_jj|) for every pair (n × n; 1 on the
+    diagonal of a DOF that has a kernel). K = B + jω(A − A∞), with A at the highest frequency
+    standing for A∞ when the data have none."""
+    w = hydro["omega"].values
+    A = hydro["added_mass"].values
+    B = hydro["radiation_damping"].values
+    ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
+            else A[int(np.argmax(w))])
+    K = np.abs(B + 1j * w[:, None, None] * (A - ainf[None]))
+    K = np.where(np.isfinite(K), K, 0.0).max(axis=0)
+    d = np.diag(K)
+    scale = np.sqrt(np.outer(d, d))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(scale > 0, K / scale, np.where(K > 0, np.inf, 0.0))
 
 
 def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COUPLING) -> list[tuple[str, str]]:
-    """Off-diagonal couplings whose A and B are below ``tolerance`` of their diagonals."""
+    """Off-diagonal couplings whose strength (:func:`coupling_strength`) is at most
+    ``tolerance``: the kernel never exceeds that fraction of sqrt(max|K_ii| max|K_jj|)."""
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    A = hydro["added_mass"].values
-    B = hydro["radiation_damping"].values
-    a = np.abs(np.diagonal(A, axis1=1, axis2=2)).max(axis=0)
-    b = np.abs(np.diagonal(B, axis1=1, axis2=2)).max(axis=0)
-    out = []
-    for i, p in enumerate(names):
-        for j, q in enumerate(names):
-            if i == j:
-                continue
-            sa, sb = np.sqrt(a[i] * a[j]), np.sqrt(b[i] * b[j])
-            if np.abs(A[:, i, j]).max() <= tolerance * sa and np.abs(B[:, i, j]).max() <= tolerance * sb:
-                out.append((p, q))
-    return out
+    st = coupling_strength(hydro)
+    return [(p, q) for i, p in enumerate(names) for j, q in enumerate(names)
+            if i != j and st[i, j] <= tolerance]
+
+
 _AINF = ("auto", "data", "estimate")
 
 
@@ -201,7 +215,9 @@ def fit_coupling(
     )
     wts = coupling_weights(weights, key, prep.omega)
     wb = hydro["omega"].values
-    half = 0.5 * float(np.median(np.diff(np.sort(wb)))) if wb.size > 1 else 0.0
+    # within one grid step of a dropped frequency: a pole with ζ < 0.01 there has a
+    # half-power width 2ζω of about one step (IEA semi: 0.05 rad/s at 4.65 rad/s)
+    half = float(np.median(np.diff(np.sort(wb)))) if wb.size > 1 else 0.0
     opts["avoid"] = ([x for x, _ in prep.dropped], half) if prep.dropped else None
     choice = select_order(
         prep.omega, prep.K, prep.added_mass, prep.damping, ainf_ij, order=n_req, weights=wts, **opts
@@ -257,6 +273,10 @@ def fit_coupling(
         band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
         enforce_passivity=(passivity == "diagonal"), weights=wts,
     )
+    from .order import rise_past_band
+
+    fit.info["rise_past_band"] = rise_past_band(fit.num, fit.den, prep.band[1])
+    fit.info["pole_max_over_omega_max"] = float(np.abs(fit.poles).max() / prep.band[1])
     return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=tolerance,
                              r2_min=r2_min, passivity=passivity)
 
@@ -406,9 +426,12 @@ def fit_radiation(
     max_iter
         Cap on the SK iterations per fit.
     negligible
-        Off-diagonal couplings below this fraction of their diagonals are skipped as BEM
-        noise (:data:`NEGLIGIBLE_COUPLING`; 0 fits every non-zero coupling); they are listed
-        in ``options["negligible_couplings"]``.
+        Off-diagonal couplings whose kernel stays below this fraction of
+        sqrt(max|K_ii| max|K_jj|) are skipped as numerical noise around a coupling that
+        symmetry makes zero (:data:`NEGLIGIBLE_COUPLING`, 1e-2; 0 fits every non-zero
+        coupling, and couplings named in ``couplings`` are always fitted); they are listed in
+        ``options["negligible_couplings"]`` with their strengths in
+        ``options["negligible_strengths"]``.
     refine
         (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the true cost (30) over the poles (variable
         projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
@@ -452,11 +475,13 @@ def fit_radiation(
                 log.info("coupling %s is identically zero: skipped", p)
                 continue
             pairs.append(p)
-    tiny = set(negligible_couplings(hydro, tolerance=negligible)) if negligible > 0 else set()
+    tiny = (set(negligible_couplings(hydro, tolerance=negligible))
+            if negligible > 0 and couplings is None else set())
     skipped = [p for p in pairs if p in tiny]
+    _strength = coupling_strength(hydro) if skipped else None
     if skipped:
-        log.info("%d coupling(s) below %g of their diagonals skipped as BEM noise: %s",
-                 len(skipped), negligible, skipped)
+        log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
+                 "noise (negligible=0 fits them): %s", len(skipped), negligible, skipped)
     pairs = [p for p in pairs if p not in tiny]
     try:
         n_proc = resolve_workers(workers, len(pairs))
@@ -498,6 +523,8 @@ def fit_radiation(
         "refine": bool(refine),
         "negligible": float(negligible),
         "negligible_couplings": [list(p) for p in skipped],
+        "negligible_strengths": [float(_strength[names.index(p[0]), names.index(p[1])])
+                                 for p in skipped],
         "keep_points": _jsonable_option(keep_points),
     }
     result = RadiationFit(

@@ -1,0 +1,83 @@
+"""The default model of the IEA 15 MW UMaine semi against the SS_Fitting file shipped with it.
+
+Run: ``.venv/bin/python benchmarks/bench_iea_semi.py [DATA_DIR]`` (default: the shared copy,
+``../shared/data/iea15_umainesemi`` beside the repository). The data folder holds WAMIT 7.3's
+``.1`` (100 frequencies, 0.05-5 rad/s, irregular frequencies not removed) and the HydroDyn
+``.ss`` made by OpenFAST's SS_Fitting from the same data (60 states). For every coupling the
+table gives relerrK (eq. 53-style, ‖K − K̂‖/‖K‖ over the frequencies given) of both models on
+every frequency of the data, and of the cummins model on the frequencies it kept, beside the
+states each uses; then the fit's wall time. rho/g/ULEN are those of the data's ``.out.wamit``
+(README there): 1025 kg/m³, 9.80665 m/s², 1 m.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import cummins
+from cummins.identify.prepare import kernel_response
+from cummins.io.hydrodyn import read_hydrodyn_ss
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT.parent / "shared" / "data" / "iea15_umainesemi"
+
+
+def _relerr(K: np.ndarray, Kh: np.ndarray) -> float:
+    return float(np.linalg.norm(K - Kh) / np.linalg.norm(K))
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    folder = Path(argv[0]) if argv else DEFAULT
+    if not folder.is_dir():
+        print(f"no data folder {folder}", file=sys.stderr)
+        return 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        ds = cummins.read_hydro(folder / "IEA-15-240-RWT-UMaineSemi.1", rho=1025.0,
+                                g=9.80665, ulen=1.0)
+    t0 = time.perf_counter()
+    fit = cummins.fit_radiation(ds)
+    dt = time.perf_counter() - t0
+    peer = read_hydrodyn_ss(folder / "IEA-15-240-RWT-UMaineSemi.ss")
+    w = ds["omega"].values
+    names = [str(d) for d in ds["influenced_dof"].values]
+    # the peer's transfer matrix C (jω − A)⁻¹ B on the data's frequencies (μ = C x, B on ξ̇)
+    A, B, C = peer.A, peer.B, peer.C
+    eye = np.eye(A.shape[0])
+    H = np.stack([C @ np.linalg.solve(1j * x * eye - A, B) for x in w])
+    per_dof = peer.info.get("states_per_dof")
+    print(f"IEA 15 MW UMaine semi, {w.size} frequencies {w.min():.3g}-{w.max():.3g} rad/s")
+    head = (f"{'coupling':<14} {'cummins n':>9} {'relerrK kept':>12} {'relerrK all':>11} "
+            f"{'peer relerrK all':>16} {'peer states':>11}  requirements")
+    print(head)
+    print("-" * len(head))
+    for (i, j), c in fit.couplings.items():
+        a, b = names.index(i), names.index(j)
+        K = kernel_response(w, ds["added_mass"].values[:, a, b],
+                            ds["radiation_damping"].values[:, a, b],
+                            float(ds["added_mass_inf"].values[a, b]))
+        kp = H[:, peer.dofs.index(i), peer.dofs.index(j)]
+        peer_err = _relerr(K, kp) if np.any(kp != 0) else float("nan")
+        pst = per_dof[a] if (a == b and per_dof is not None) else 0
+        ok = "met" if c.info.get("requirements_met") else "NOT met: " + "; ".join(
+            c.info.get("requirements_not_met") or [])
+        print(f"{i + '–' + j:<14} {c.order:>9d} {c.metrics['relerrK']:>12.2%} "
+              f"{c.info['metrics_all_band']['relerrK']:>11.2%} "
+              f"{'(not modelled)' if np.isnan(peer_err) else format(peer_err, '.2%'):>16} "
+              f"{pst:>11d}  {ok}")
+    sk = fit.options.get("negligible_couplings") or []
+    print(f"states: cummins {fit.total_order} ({len(fit.couplings)} couplings; "
+          f"{len(sk)} skipped as symmetry-zero noise: {', '.join('–'.join(p) for p in sk)}), "
+          f"peer {A.shape[0]}")
+    print(f"fit time {dt:.1f} s (workers='auto')")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
