@@ -216,3 +216,30 @@ def test_iea_semi_poles_bounded_and_kernel_in_time(iea_fit):
         err = np.abs(K - Kh).max() / np.abs(K).max()
         assert err <= tol, (key, err, tol)
         assert abs(Kh[0] - K[0]) <= tol * abs(K[0]), (key, Kh[0] / K[0], tol)
+
+
+def test_keep_points_overrule_the_automatic_rules(data_dir):
+    from cummins.identify.prepare import prepare_coupling
+
+    ds0 = _capytaine(data_dir / "capytaine" / "cylinder_finite_depth.nc")
+    ds, sizes = _inject(ds0, np.random.default_rng(7), 2)
+    k = [str(d) for d in ds["influenced_dof"].values].index("Surge")
+    ainf = float(ds["added_mass_inf"].values[k, k])
+    auto = {x for x, _ in prepare_coupling(ds, "Surge", "Surge", added_mass_inf=ainf).dropped}
+    hit = sorted(auto & set(sizes))
+    assert hit
+    kept = prepare_coupling(ds, "Surge", "Surge", added_mass_inf=ainf, keep_points=hit[:1])
+    assert hit[0] not in {x for x, _ in kept.dropped}
+    assert np.any(np.isclose(kept.omega, hit[0]))
+
+
+@pytest.mark.slow
+def test_iea_semi_symmetry_zero_couplings_skipped(iea_fit):
+    from cummins.identify.radiation import NEGLIGIBLE_COUPLING
+
+    _, fit = iea_fit
+    # three-fold symmetry: these four are 1.3e-3 to 4.4e-3 of sqrt(max|K_ii| max|K_jj|)
+    skipped = {tuple(p) for p in fit.options["negligible_couplings"]}
+    assert skipped == {("Surge", "Heave"), ("Sway", "Yaw"), ("Heave", "Pitch"), ("Roll", "Yaw")}
+    assert all(0 < s <= NEGLIGIBLE_COUPLING for s in fit.options["negligible_strengths"])
+    assert not skipped & set(fit.couplings)
