@@ -375,7 +375,7 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path) -> A
         con.progress(f"skipped {len(skipped)} coupling(s) below {fit.options.get('negligible')} "
                      "of sqrt(max|K_ii| max|K_jj|) as numerical noise: " + ", ".join(
                          f"{i}–{j}" + ("" if s is None else f" ({s:.2g})")
-                         for (i, j), s in zip(skipped, st)))
+                         for (i, j), s in zip(skipped, st, strict=False)))
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
         con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")

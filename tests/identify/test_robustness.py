@@ -100,7 +100,8 @@ def test_injected_excursions_are_found_and_little_else(data_dir, name):
         ds, sizes = _inject(ds0, rng, 4)
         w = ds["omega"].values
         for k, d in enumerate(names):
-            prep = prepare_coupling(ds, d, d, added_mass_inf=float(ds["added_mass_inf"].values[k, k]))
+            ainf = float(ds["added_mass_inf"].values[k, k])
+            prep = prepare_coupling(ds, d, d, added_mass_inf=ainf)
             dropped = {x for x, _ in prep.dropped}
             # recall where the excursion is of the size the cleaning is for in this DOF (5 %
             # of its scale and up; v spreads each over the DOFs, some get almost none)

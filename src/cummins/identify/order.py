@@ -289,8 +289,8 @@ def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
 
 
 #: Every pole of a model is within this multiple of the band's ω_max. A pole at |p| = a ≫
-#: ω_max adds r/(jω − p) ≈ −r/p (1 + jω/p) on the band: a nearly constant term whose frequency
-#: dependence over the band is ω_max/a, so the data locate it only while that dependence
+#: ω_max adds r/(jω − p) ≈ −r/p (1 + jω/p) on the band: a nearly constant term whose
+#: frequency dependence over the band is ω_max/a, so the data locate it only while that one
 #: stands well above the misfit the tolerance allows (1 %): at 20 ω_max it is 5 %. Beyond,
 #: the pole stands in for a feedthrough that relative degree one forbids (issue 19: roll of
 #: the IEA semi had a real pole at 1.5e5 ω_max, and its .ss made HydroDyn's explicit

@@ -286,8 +286,9 @@ def excursions(
     is judged against the data as they are (no cascade: leaving one point out does not
     widen the trend of the next). A run of two is judged only where neither of its points
     is an excursion alone, and needs twice the isolation in at least two couplings (FPSO
-    heave sampled every 0.1 rad/s falls from 0.12 to 0.03 of its peak over two steps). Points at the ends of the data are not judged (their trend would
-    be an extrapolation); nor are frequencies where ``mask`` is False.
+    heave sampled every 0.1 rad/s falls from 0.12 to 0.03 of its peak over two steps).
+    Points at the ends of the data are not judged (their trend would be an extrapolation);
+    nor are frequencies where ``mask`` is False.
 
     Returns ``[(indices, reason), ...]`` in frequency order.
     """
