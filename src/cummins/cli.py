@@ -400,6 +400,13 @@ def _do_fit(hydro: Any, kw: Mapping[str, Any], con: _Console, source: Path,
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"(orders sum to {fit.total_order})")
     fit = _with_source(fit, source, hydro, reader)
+    skipped = fit.options.get("negligible_couplings") or []
+    if skipped:
+        st = fit.options.get("negligible_strengths") or [None] * len(skipped)
+        con.progress(f"skipped {len(skipped)} coupling(s) below {fit.options.get('negligible')} "
+                     "of sqrt(max|K_ii| max|K_jj|) as numerical noise: " + ", ".join(
+                         f"{i}–{j}" + ("" if s is None else f" ({s:.2g})")
+                         for (i, j), s in zip(skipped, st, strict=False)))
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
         con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")
@@ -740,6 +747,16 @@ def cmd_fit(args: argparse.Namespace, con: _Console) -> int:
     elif not args.quiet:
         con.out(_fit_table(fit))
         con.out(f"MIMO passivity: {mimo['text']}")
+    short = {k: c.info.get("requirements_not_met") or [] for k, c in fit.couplings.items()
+             if c.info.get("requirements_met") is False}
+    if short:
+        # the model is written (every coupling has its best stable candidate); what fell
+        # short is said, and the exit status says it too
+        con.warn(f"{len(short)} coupling(s) do not meet the requirements (model written "
+                 f"anyway to {out}):")
+        for (i, j), why in short.items():
+            con.warn(f"  {i}–{j}: {'; '.join(why)}")
+        return EXIT_REQUIREMENT
     return EXIT_OK
 
 

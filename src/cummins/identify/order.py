@@ -117,6 +117,7 @@ def judge_order(
     passive: bool = False,
     refine: bool = False,
     budget: dict[str, int] | None = None,
+    avoid: Any = None,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
 
@@ -173,6 +174,12 @@ def judge_order(
         m_ = fit_metrics(omega, added_mass, damping, added_mass_inf,
                          evaluate(c["num"], c["den"], omega), K=K)
         pk_ = peak_ratio(c["num"], c["den"], K)
+        if (avoid is not None and light_pole_at(c["den"], avoid[0], avoid[1])) or (
+                beyond_band(c["num"], c["den"], float(np.max(omega)))):
+            # a resonance where the data were dropped as bad is the model of the bad point
+            # (IEA semi heave at 4.65 rad/s), and poles far beyond the band are not
+            # determined by the data: outside even the relaxed guard
+            pk_ = max(pk_, LIGHT_POLE_PENALTY)
         c["m"], c["pk"] = m_, pk_
         c["accepted"] = bool(
             c["stable"]
@@ -262,6 +269,58 @@ def judge_order(
     return rf, num, den, row
 
 
+#: A pole is lightly damped when −Re p / |p| is below this (the radiation poles of the bundled
+#: hulls have 0.04-0.2; the fits of the IEA semi's irregular frequencies 1e-5-1e-3).
+LIGHT_POLE_ZETA = 0.01
+#: The peak ratio a candidate with a lightly damped pole at a dropped frequency is judged at
+#: (beyond RELAXED_GUARD_FACTOR: such a model is chosen only when nothing else is stable).
+LIGHT_POLE_PENALTY = 1e3
+
+
+def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
+    """Whether Q = ``den`` has a lightly damped pole (:data:`LIGHT_POLE_ZETA`) whose
+    frequency |Im p| is within ``half_width`` [rad/s] of one of ``frequencies``."""
+    f = np.asarray(frequencies, dtype=float)
+    if f.size == 0:
+        return False
+    p = np.roots(np.asarray(den, dtype=float))
+    p = p[(p.imag > 0) & (-p.real < LIGHT_POLE_ZETA * np.abs(p))]
+    return bool(p.size and np.any(np.abs(p.imag[:, None] - f[None, :]) <= half_width))
+
+
+#: Every pole of a model is within this multiple of the band's ω_max. A pole at |p| = a ≫
+#: ω_max adds r/(jω − p) ≈ −r/p (1 + jω/p) on the band: a nearly constant term whose
+#: frequency dependence over the band is ω_max/a, so the data locate it only while that one
+#: stands well above the misfit the tolerance allows (1 %): at 20 ω_max it is 5 %. Beyond,
+#: the pole stands in for a feedthrough that relative degree one forbids (issue 19: roll of
+#: the IEA semi had a real pole at 1.5e5 ω_max, and its .ss made HydroDyn's explicit
+#: integration diverge). The radiation poles of the bundled hulls lie below 1.1 ω_max
+#: (semisub, IEA semi), FPSO roll's at 18 ω_max (band cut at 3.2 rad/s by its irregular
+#: frequencies).
+POLE_BOUND = 20.0
+#: Beyond ω_max, |K̂(jω)| should not rise again by more than this fraction of |K̂(jω_max)|
+#: after having fallen (a resonance past the band: the semisub surge has one just above
+#: 1.4 rad/s rising by 0.64 of it). Reported (``info["rise_past_band"]``), not yet enforced:
+#: on the semisub no order of surge, sway or yaw meets 1 % without it (surge: 22.7 %).
+RISE_PAST_BAND = 0.05
+_PAST_BAND = np.logspace(0.0, 2.0, 200)
+
+
+def beyond_band(num: Any, den: Any, omega_max: float) -> bool:
+    """Whether a model has a pole beyond :data:`POLE_BOUND` × ``omega_max``."""
+    p = np.roots(np.asarray(den, dtype=float))
+    return bool(p.size and float(np.abs(p).max()) > POLE_BOUND * omega_max)
+
+
+def rise_past_band(num: Any, den: Any, omega_max: float) -> float:
+    """How far |K̂(jω)| rises again beyond ω_max after having fallen, over ω_max … 100 ω_max,
+    as a fraction of |K̂(jω_max)| (0: it does not; see :data:`RISE_PAST_BAND`)."""
+    a = np.abs(evaluate(num, den, omega_max * _PAST_BAND))
+    if not a[0] > 0:
+        return 0.0
+    return float(np.max(a - np.minimum.accumulate(a)) / a[0])
+
+
 def _warm_start(poles: np.ndarray, n: int, omega: np.ndarray) -> np.ndarray:
     """n starting poles [rad/s]: the n − 1 given ones plus one.
 
@@ -300,6 +359,7 @@ def select_order(
     min_gain: float = 0.05,
     passive: bool = False,
     refine: bool = False,
+    avoid: Any = None,
 ) -> OrderChoice:
     """Choose the order of one coupling (see the module docstring for the rule).
 
@@ -325,13 +385,18 @@ def select_order(
     refine
         Re-fit the chosen order from both starts with the variable-projection refinement of
         :func:`fit_rational` and keep it when it is better (too slow for every order tried).
+    avoid
+        ``(frequencies, half_width)`` [rad/s]: the dropped frequencies; a model with a
+        lightly damped pole within ``half_width`` of one is judged outside the peak guard
+        (:func:`light_pole_at`).
 
     Returns
     -------
     OrderChoice
     """
     common = dict(
-        weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive
+        weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive,
+        avoid=avoid,
     )
     curve: dict[str, list[Any]] = {k: [] for k in _CURVE_KEYS}
     if not isinstance(order, str):
@@ -411,6 +476,9 @@ def select_order(
             for c in [d for d in cands_r if d["err"] > tolerance
                       and d["err"] - d["raw"] > REFINE_SHARE * d["err"]][:REFINE_PASSIVE]:
                 r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+                if r is not None and ((avoid is not None and light_pole_at(r["den"], *avoid))
+                                      or beyond_band(r["num"], r["den"], float(np.max(omega)))):
+                    r = None  # its poles moved onto a dropped (bad) frequency or off the band
                 if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
                     relaxed.append(r)
                     if r["pk"] <= GUARD_FACTOR:
@@ -418,8 +486,11 @@ def select_order(
             log.debug("passive candidates (order, relerrK, peak ratio, certified): %s",
                       [(c["n"], round(c["err"], 5), round(c["pk"], 3), c["certified"])
                        for c in sorted(relaxed, key=lambda c: c["err"])])
+        # the last resort: every stable candidate, whatever its peak (a model that says what
+        # it misses is more use than no model for the whole vessel)
+        usable = [c for c in cands if c["stable"]]
         while True:
-            chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min)
+            chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min, usable)
             if not passive or chosen["certified"]:
                 break
             est = chosen["err"]
@@ -427,6 +498,7 @@ def select_order(
             if not chosen["certified"]:
                 strict = [c for c in strict if c is not chosen]
                 relaxed = [c for c in relaxed if c is not chosen]
+                usable = [c for c in usable if c is not chosen]
             elif chosen["err"] <= CERTIFY_SLACK * est:
                 break
         if chosen["enforced"]:
@@ -521,7 +593,9 @@ def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, co
     _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
     if c["err"] > tol and c["err"] - c["raw"] > REFINE_SHARE * c["err"]:
         r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
-        if r is not None:
+        if r is not None and not ((common.get("avoid") is not None
+                                   and light_pole_at(r["den"], *common["avoid"]))
+                                  or beyond_band(r["num"], r["den"], float(np.max(omega)))):
             c = r
     if not c["certified"]:
         _make_passive(c, omega, K, added_mass, damping, added_mass_inf, common["weights"])
@@ -532,8 +606,12 @@ def _given_order(omega, K, added_mass, damping, added_mass_inf, n, min_order, co
     return rf, num, den, row
 
 
-def _pick(strict, relaxed, curve, tolerance, r2_min):
-    """The rule of the module docstring when no order is accepted: (candidate, rule text)."""
+def _pick(strict, relaxed, curve, tolerance, r2_min, usable=()):
+    """The rule of the module docstring when no order is accepted: (candidate, rule text).
+
+    When no candidate is within the relaxed guard, the most accurate of ``usable`` (stable;
+    for a diagonal coupling the caller certifies it passive) is returned, with a rule that
+    says the guard was not met; only when there is none at all is this a FitError."""
     bs = min(strict, key=lambda c: (c["err"], c["n"])) if strict else None
     br = min(relaxed, key=lambda c: (c["err"], c["n"])) if relaxed else None
     if bs is not None and (br is None or bs["err"] <= 2 * br["err"]):
@@ -547,6 +625,13 @@ def _pick(strict, relaxed, curve, tolerance, r2_min):
             f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
             f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K| (a sharp resonance sampled "
             "coarsely peaks between the data points)"
+        )
+    if usable:
+        bu = min(usable, key=lambda c: (c["pk"], c["err"], c["n"]))
+        return bu, (
+            f"best stable order, peak guard not met: no order up to {curve['order'][-1]} was "
+            f"within max|K̂| <= {RELAXED_GUARD_FACTOR} max|K| (this one peaks at "
+            f"{bu['pk']:.3g} max|K|)"
         )
     raise FitError(
         "no judged order was stable, within the peak guard "

@@ -28,6 +28,9 @@ __all__ = [
     "symmetrised",
     "fitted_hydro",
     "negligible_couplings",
+    "coupling_strength",
+    "requirements_shortfalls",
+    "with_requirements",
 ]
 
 log = logging.getLogger(__name__)
@@ -39,29 +42,42 @@ _PASSIVITY = ("diagonal", "check", "mimo")
 #: 1.27 rad/s, Capytaine barge ~1 %). Up to this level the data are taken as reciprocal and
 #: their symmetric part is fitted; beyond it each triangle is fitted on its own.
 RECIPROCITY_TOLERANCE = 0.1
-#: A coupling whose A and B never exceed this fraction of sqrt(max|X_ii| max|X_jj|) is BEM
-#: noise around a coupling that symmetry makes zero (two Capytaine cylinders meshed without
-#: symmetry: sway-heave 2e-5, heave-roll 3e-6), not a fluid-memory effect to model; genuine
-#: weak couplings are 1e-2 and up (same data: surge-heave 0.12).
-NEGLIGIBLE_COUPLING = 1e-4
+#: A coupling whose kernel never exceeds this fraction of sqrt(max|K_ii| max|K_jj|) (K of
+#: eq. (10), each DOF's own scale) is numerical noise around a coupling that symmetry makes
+#: zero, not a fluid-memory effect to model: the three-fold symmetric IEA 15 MW semi has
+#: heave–pitch, roll–yaw, surge–heave and sway–yaw at 1.3e-3 to 4.4e-3 (fitted at 30-450 %
+#: error with out-of-band peaks when kept), two Capytaine cylinders meshed without symmetry
+#: 2e-6 to 2e-5; the weakest genuine couplings of the bundled data are 0.037 (two cylinders),
+#: 0.061 (FPSO surge–heave) and up. 1e-2 lies between the two by a factor of 2-4 each way.
+NEGLIGIBLE_COUPLING = 1e-2
+
+
+def coupling_strength(hydro: xr.Dataset) -> np.ndarray:
+    """max_ω |K_ij(jω)| / sqrt(max_ω |K_ii| max_ω |K_jj|) for every pair (n × n; 1 on the
+    diagonal of a DOF that has a kernel). K = B + jω(A − A∞), with A at the highest frequency
+    standing for A∞ when the data have none."""
+    w = hydro["omega"].values
+    A = hydro["added_mass"].values
+    B = hydro["radiation_damping"].values
+    ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
+            else A[int(np.argmax(w))])
+    K = np.abs(B + 1j * w[:, None, None] * (A - ainf[None]))
+    K = np.where(np.isfinite(K), K, 0.0).max(axis=0)
+    d = np.diag(K)
+    scale = np.sqrt(np.outer(d, d))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(scale > 0, K / scale, np.where(K > 0, np.inf, 0.0))
 
 
 def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COUPLING) -> list[tuple[str, str]]:
-    """Off-diagonal couplings whose A and B are below ``tolerance`` of their diagonals."""
+    """Off-diagonal couplings whose strength (:func:`coupling_strength`) is at most
+    ``tolerance``: the kernel never exceeds that fraction of sqrt(max|K_ii| max|K_jj|)."""
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    A = hydro["added_mass"].values
-    B = hydro["radiation_damping"].values
-    a = np.abs(np.diagonal(A, axis1=1, axis2=2)).max(axis=0)
-    b = np.abs(np.diagonal(B, axis1=1, axis2=2)).max(axis=0)
-    out = []
-    for i, p in enumerate(names):
-        for j, q in enumerate(names):
-            if i == j:
-                continue
-            sa, sb = np.sqrt(a[i] * a[j]), np.sqrt(b[i] * b[j])
-            if np.abs(A[:, i, j]).max() <= tolerance * sa and np.abs(B[:, i, j]).max() <= tolerance * sb:
-                out.append((p, q))
-    return out
+    st = coupling_strength(hydro)
+    return [(p, q) for i, p in enumerate(names) for j, q in enumerate(names)
+            if i != j and st[i, j] <= tolerance]
+
+
 _AINF = ("auto", "data", "estimate")
 
 
@@ -158,6 +174,7 @@ def fit_coupling(
     weights: Any = None,
     max_iter: int = 20,
     refine: bool = False,
+    keep_points: Any = None,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
 
@@ -176,11 +193,11 @@ def fit_coupling(
     if mode == "estimate":
         from .joint import fit_coupling_joint
 
-        return fit_coupling_joint(
+        return with_requirements(fit_coupling_joint(
             hydro, influenced, radiating, order=order, band=band, tolerance=tolerance,
             r2_min=r2_min, max_order=max_order, wild_points=wild_points,
             passivity=passivity, weights=weights, max_iter=max_iter,
-        )
+        ), tolerance=tolerance, r2_min=r2_min, passivity=passivity)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     if key[0] not in names or key[1] not in names:
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
@@ -188,7 +205,8 @@ def fit_coupling(
     ainf_ij = float(hydro["added_mass_inf"].values[i, j])
     wp, auto_wild = wild_point_option(wild_points, key)
     prep = prepare_coupling(
-        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band, wild_points=wp
+        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band, wild_points=wp,
+        keep_points=keep_points,
     )
     n_req = per_coupling(order, key, "auto")
     opts = dict(
@@ -196,6 +214,11 @@ def fit_coupling(
         passive=(key[0] == key[1] and passivity != "check"), refine=refine,
     )
     wts = coupling_weights(weights, key, prep.omega)
+    wb = hydro["omega"].values
+    # within one grid step of a dropped frequency: a pole with ζ < 0.01 there has a
+    # half-power width 2ζω of about one step (IEA semi: 0.05 rad/s at 4.65 rad/s)
+    half = float(np.median(np.diff(np.sort(wb)))) if wb.size > 1 else 0.0
+    opts["avoid"] = ([x for x, _ in prep.dropped], half) if prep.dropped else None
     choice = select_order(
         prep.omega, prep.K, prep.added_mass, prep.damping, ainf_ij, order=n_req, weights=wts, **opts
     )
@@ -209,6 +232,9 @@ def fit_coupling(
         num_o, den_o, _, n_o = choice.info.get("_raw_model") or (
             choice.num, choice.den, None, choice.fit.order)
         out = residual_outliers(K, evaluate(num_o, den_o, omega))
+        if keep_points is not None and out.size:
+            kept = {round(float(x), 9) for x in per_coupling(keep_points, key, [])}
+            out = np.array([m for m in out if round(float(omega[m]), 9) not in kept], dtype=int)
         if out.size and omega.size - out.size >= 2 * max(n_o, choice.fit.order):
             r = np.abs(K - evaluate(num_o, den_o, omega)) / np.abs(K).max()
             for m in out:
@@ -216,14 +242,18 @@ def fit_coupling(
                                 f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
             keep = np.ones(omega.size, bool)
             keep[out] = False
+            opts["avoid"] = ([x for x, _ in dropped], half)
             omega, K, A, B = omega[keep], K[keep], A[keep], B[keep]
             wts = coupling_weights(weights, key, omega)
             choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
     info = dict(choice.info)
     info.pop("judged", None)
     info.pop("_raw_model", None)
-    if str(info.get("order_rule", "")).startswith("best judged order"):
-        # no order met the tolerance: say whether the data could have (causality_check)
+    if str(info.get("order_rule", "")).startswith("best") and choice.curve["relerrK"] and (
+            _chosen_relerr(choice) > tolerance):
+        # no order met the tolerance: say whether the data could have (causality_check); not
+        # asked when the chosen order met the tolerance and fell short on R² or the peak guard
+        # (the data are not at fault for those)
         # the stable model's cost in the fit's own measure (weighted like fit_rational's)
         wc = np.ones(omega.size) if wts is None else np.asarray(wts, dtype=float)
         r = np.abs(K - evaluate(choice.num, choice.den, omega)) ** 2
@@ -237,12 +267,96 @@ def fit_coupling(
                 "with free poles order %d fits them to %.2f%% with unstable poles %s, against "
                 "%.2f%% for the stable model", key, ainf_ij, c["order"],
                 100 * c["cost_free_poles"], c["unstable_poles"], 100 * c["cost_stable"])
-    return make_coupling_fit(
+    fit = make_coupling_fit(
         key[0], key[1], omega, K, choice.num, choice.den,
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
         band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
         enforce_passivity=(passivity == "diagonal"), weights=wts,
     )
+    from .order import rise_past_band
+
+    fit.info["rise_past_band"] = rise_past_band(fit.num, fit.den, prep.band[1])
+    fit.info["pole_max_over_omega_max"] = float(np.abs(fit.poles).max() / prep.band[1])
+    return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=tolerance,
+                             r2_min=r2_min, passivity=passivity)
+
+
+def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> CouplingFit:
+    """``fit`` with ``info["metrics_all_band"]``: its metrics on every frequency of its band,
+    the dropped ones included (what the model does where the data were judged bad)."""
+    from dataclasses import replace
+
+    from ..validate.metrics import fit_metrics
+    from .prepare import kernel_response
+
+    w = hydro["omega"].values
+    sel = (w >= fit.band[0]) & (w <= fit.band[1])
+    A = hydro["added_mass"].values[sel, i, j]
+    B = hydro["radiation_damping"].values[sel, i, j]
+    K = kernel_response(w[sel], A, B, fit.added_mass_inf)
+    m = fit_metrics(w[sel], A, B, fit.added_mass_inf, evaluate(fit.num, fit.den, w[sel]), K=K)
+    info = dict(fit.info)
+    info["metrics_all_band"] = {k: float(v) for k, v in m.items()
+                                if isinstance(v, (int, float, np.floating))}
+    info["metrics_all_band"]["points"] = int(sel.sum())
+    return replace(fit, info=info)
+
+
+def _chosen_relerr(choice: Any) -> float:
+    """relerrK of the model select_order picked, in its own measure (the curve's entry)."""
+    curve = choice.curve
+    n = choice.fit.order
+    if n in curve["order"]:
+        return float(curve["relerrK"][curve["order"].index(n)])
+    return float(min(curve["relerrK"]))
+
+
+def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min: float = 0.99,
+                            passivity: str = "diagonal") -> list[str]:
+    """What ``fit`` misses of the requirements of :func:`fit_radiation`, each with its number.
+
+    The requirements are those an order must meet to be accepted (:mod:`.order`): stable,
+    relerrK <= ``tolerance``, R²(A) and R²(B) >= ``r2_min``, max|K̂(jω)| <= GUARD_FACTOR ×
+    max|K(jω_data)|, and for a diagonal coupling (unless ``passivity="check"``) passive.
+    Empty when every one is met. The numbers are the fit's own metrics, so that what is
+    printed as "not met" always agrees with the number beside it. Where the user gave the
+    order (``info["order_rule"] == "given"``) the accuracy (relerrK, R²) is what that order
+    gives, not a requirement: the tolerance is the rule that picks the order.
+    """
+    from .core import GUARD_FACTOR
+
+    m = fit.metrics
+    out = []
+    if not fit.stable:
+        out.append("not stable")
+    given = fit.info.get("order_rule") == "given"
+    err = m.get("relerrK")
+    if given:
+        pass
+    elif err is not None and not err <= tolerance:
+        out.append(f"relerrK {err:.3%} > tolerance {tolerance:.3%}")
+    for k in ("R2A", "R2B"):
+        v = m.get(k)
+        if v is not None and not given and not v >= r2_min:
+            out.append(f"{k} {v:.5f} < {r2_min}")
+    pk = fit.info.get("peak_ratio")
+    if pk is not None and not pk <= GUARD_FACTOR:
+        out.append(f"max|K̂(jω)| = {pk:.3g} max|K(jω_data)| > {GUARD_FACTOR} (peak guard)")
+    if fit.is_diagonal and passivity != "check" and fit.passive is not True:
+        out.append("diagonal model not certified passive")
+    return out
+
+
+def with_requirements(fit: CouplingFit, **kw: Any) -> CouplingFit:
+    """``fit`` with ``info["requirements_met"]`` and ``info["requirements_not_met"]`` (the
+    reasons, :func:`requirements_shortfalls`) set."""
+    from dataclasses import replace
+
+    why = requirements_shortfalls(fit, **kw)
+    info = dict(fit.info)
+    info["requirements_met"] = not why
+    info["requirements_not_met"] = why
+    return replace(fit, info=info)
 
 
 def fit_radiation(
@@ -263,6 +377,7 @@ def fit_radiation(
     refine: bool = False,
     negligible: float = NEGLIGIBLE_COUPLING,
     workers: Any = "auto",
+    keep_points: Any = None,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
 
@@ -291,7 +406,12 @@ def fit_radiation(
     wild_points
         ``"auto"`` (irregular frequencies from negative diagonal damping, then points the
         fitted model misses far beyond all others), ``"none"``, or frequencies [rad/s] to drop
-        (a list, or a dict per coupling). Every dropped point is reported with its reason.
+        (a list, or a dict per coupling). Every dropped point is reported with its reason;
+        ``info["metrics_all_band"]`` of each coupling gives the metrics on every frequency of
+        its band, the dropped ones included.
+    keep_points
+        Frequencies [rad/s] (a list, or a dict per coupling) that ``wild_points="auto"`` must
+        not drop: the user overrules the automatic rules point by point.
     passivity
         ``"diagonal"``: decide passivity of each diagonal K̂_ii exactly and enforce it;
         ``"check"``: decide only; ``"mimo"``: as diagonal, then the MIMO enforcement of
@@ -306,9 +426,12 @@ def fit_radiation(
     max_iter
         Cap on the SK iterations per fit.
     negligible
-        Off-diagonal couplings below this fraction of their diagonals are skipped as BEM
-        noise (:data:`NEGLIGIBLE_COUPLING`; 0 fits every non-zero coupling); they are listed
-        in ``options["negligible_couplings"]``.
+        Off-diagonal couplings whose kernel stays below this fraction of
+        sqrt(max|K_ii| max|K_jj|) are skipped as numerical noise around a coupling that
+        symmetry makes zero (:data:`NEGLIGIBLE_COUPLING`, 1e-2; 0 fits every non-zero
+        coupling, and couplings named in ``couplings`` are always fitted); they are listed in
+        ``options["negligible_couplings"]`` with their strengths in
+        ``options["negligible_strengths"]``.
     refine
         (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the true cost (30) over the poles (variable
         projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
@@ -331,7 +454,7 @@ def fit_radiation(
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     if symmetric is None:
         auto = isinstance(wild_points, str) and wild_points == "auto"
-        cut = irregular_frequencies(hydro)[0] if auto else None
+        cut = irregular_frequencies(hydro, trend=False)[0] if auto else None
         sym = is_reciprocal(hydro, omega_max=cut)
     else:
         sym = bool(symmetric)
@@ -352,11 +475,13 @@ def fit_radiation(
                 log.info("coupling %s is identically zero: skipped", p)
                 continue
             pairs.append(p)
-    tiny = set(negligible_couplings(hydro, tolerance=negligible)) if negligible > 0 else set()
+    tiny = (set(negligible_couplings(hydro, tolerance=negligible))
+            if negligible > 0 and couplings is None else set())
     skipped = [p for p in pairs if p in tiny]
+    _strength = coupling_strength(hydro) if skipped else None
     if skipped:
-        log.info("%d coupling(s) below %g of their diagonals skipped as BEM noise: %s",
-                 len(skipped), negligible, skipped)
+        log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
+                 "noise (negligible=0 fits them): %s", len(skipped), negligible, skipped)
     pairs = [p for p in pairs if p not in tiny]
     try:
         n_proc = resolve_workers(workers, len(pairs))
@@ -368,7 +493,7 @@ def fit_radiation(
             hydro, p[0], p[1], order=order, band=band, ainf=mode, tolerance=tolerance,
             r2_min=r2_min, max_order=max_order, wild_points=wild_points,
             passivity="check" if passivity == "check" else "diagonal", weights=weights,
-            max_iter=max_iter, refine=refine,
+            max_iter=max_iter, refine=refine, keep_points=keep_points,
         )
 
     fits: dict[tuple[str, str], CouplingFit] = dict(zip(pairs, run_items(one, pairs, n_proc),
@@ -398,6 +523,9 @@ def fit_radiation(
         "refine": bool(refine),
         "negligible": float(negligible),
         "negligible_couplings": [list(p) for p in skipped],
+        "negligible_strengths": [float(_strength[names.index(p[0]), names.index(p[1])])
+                                 for p in skipped],
+        "keep_points": _jsonable_option(keep_points),
     }
     result = RadiationFit(
         couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,
@@ -405,6 +533,12 @@ def fit_radiation(
     )
     if passivity == "mimo":
         result = apply_mimo_passivity(result, hydro)
+        # the MIMO step moves residues, hence the metrics: judge the requirements again
+        from dataclasses import replace
+
+        result = replace(result, couplings={
+            k: with_requirements(c, tolerance=tolerance, r2_min=r2_min, passivity=passivity)
+            for k, c in result.couplings.items()})
     return result
 
 

@@ -1,0 +1,246 @@
+"""Issue 19: identification that holds on data nobody tuned it to."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import cummins
+from cummins import fit_radiation
+from cummins.identify import core, order
+
+
+def _capytaine(path):
+    with warnings.catch_warnings():
+        # Capytaine's coarse meshes show ~1e-3 negative damping / asymmetry (README there)
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        return cummins.read_hydro(path)
+
+
+def test_a_coupling_that_meets_nothing_still_gets_a_model(data_dir, monkeypatch):
+    # A peak guard no model can meet (max|K̂| <= 0.5 max|K|: every fit that goes near the data
+    # exceeds it) used to raise FitError for the whole vessel. Now each coupling gets its best
+    # stable (diagonal: certified passive) candidate, flagged with the reason.
+    monkeypatch.setattr(order, "GUARD_FACTOR", 0.5)
+    monkeypatch.setattr(order, "RELAXED_GUARD_FACTOR", 0.5)
+    monkeypatch.setattr(core, "GUARD_FACTOR", 0.5)
+    ds = _capytaine(data_dir / "capytaine" / "cylinder_heave_deep.nc")
+    fit = fit_radiation(ds, max_order=6)
+    assert fit.couplings
+    for key, c in fit.couplings.items():
+        assert c.stable and np.all(c.poles.real < 0), key
+        if c.is_diagonal:
+            assert c.passive is True, key
+        assert c.info["requirements_met"] is False, key
+        why = c.info["requirements_not_met"]
+        assert any("peak guard" in r for r in why), why
+        # the reason carries the model's own number, which does break the bound
+        assert c.info["peak_ratio"] > 0.5
+        assert "peak guard not met" in c.info["order_rule"]
+
+
+def test_requirements_met_agrees_with_the_metrics(data_dir):
+    ds = _capytaine(data_dir / "capytaine" / "cylinder_finite_depth.nc")
+    fit = fit_radiation(ds)
+    for key, c in fit.couplings.items():
+        err = c.metrics["relerrK"]
+        why = c.info["requirements_not_met"]
+        assert c.info["requirements_met"] is (not why), key
+        assert (err > 0.01) == any(r.startswith("relerrK") for r in why), (key, err, why)
+        # "not causal" is only said of a coupling that missed its tolerance (issue 17: heave
+        # of a held-out hull was called not causal although it met the tolerance)
+        if (c.info.get("causality") or {}).get("consistent") is False:
+            assert err > 0.01, key
+
+
+def _inject(ds, rng, count):
+    """Irregular-frequency-like excursions at ``count`` chosen interior frequencies: the
+    whole radiation solution at that frequency is off, ΔK = c v vᵀ (each DOF's share v,
+    scaled by sqrt(max|K_ii| max|K_jj|)), |c| 5-30 % (irregular spikes are 5-30 % of the peak
+    damping, MSS README; 4-23 % on the IEA semi) with both B and ωA moved (phase 30-60° off
+    the axes), as in WAMIT runs without irregular-frequency removal."""
+    ds = ds.copy(deep=True)
+    w = ds["omega"].values
+    n = ds.sizes["influenced_dof"]
+    A = ds["added_mass"].values
+    B = ds["radiation_damping"].values
+    K = B + 1j * w[:, None, None] * (A - ds["added_mass_inf"].values)
+    sc = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
+    inj = np.sort(rng.choice(np.arange(3, w.size - 3)[::4], size=count, replace=False))
+    sizes = {}
+    for m in inj:
+        v = rng.normal(size=n)
+        v /= np.abs(v).max()
+        c = rng.uniform(0.05, 0.3) * np.exp(1j * (rng.uniform(np.pi / 6, np.pi / 3)
+                                                   + np.pi / 2 * rng.integers(4)))
+        dK = c * np.outer(v, v) * np.sqrt(np.outer(sc, sc))
+        B[m] += dK.real
+        A[m] += dK.imag / w[m]
+        sizes[float(w[m])] = np.abs(np.diagonal(dK)) / sc
+    ds["added_mass"].values[:] = A
+    ds["radiation_damping"].values[:] = B
+    return ds, sizes
+
+
+@pytest.mark.parametrize("name", ["barge_6dof_deep.nc", "two_cylinders_deep.nc",
+                                  "cylinder_finite_depth.nc"])
+def test_injected_excursions_are_found_and_little_else(data_dir, name):
+    # known truth: clean Capytaine data, excursions injected at chosen frequencies; issue 19
+    # asks recall >= 95 % and <= 1 % of the clean points dropped, by the data preparation of
+    # every diagonal coupling (what the fit is given)
+    from cummins.identify.prepare import prepare_coupling
+
+    ds0 = _capytaine(data_dir / "capytaine" / name)
+    names = [str(d) for d in ds0["influenced_dof"].values]
+    rng = np.random.default_rng(19)
+    found = injected = false = clean = 0
+    for _ in range(6):
+        ds, sizes = _inject(ds0, rng, 4)
+        w = ds["omega"].values
+        for k, d in enumerate(names):
+            ainf = float(ds["added_mass_inf"].values[k, k])
+            prep = prepare_coupling(ds, d, d, added_mass_inf=ainf)
+            dropped = {x for x, _ in prep.dropped}
+            # recall where the excursion is of the size the cleaning is for in this DOF (5 %
+            # of its scale and up; v spreads each over the DOFs, some get almost none)
+            inj = {x for x, sz in sizes.items() if sz[k] >= 0.05}
+            found += len(inj & dropped)
+            injected += len(inj)
+            false += len(dropped - set(sizes))
+            clean += w.size - len(sizes)
+            for x, why in prep.dropped:
+                assert why, x
+    assert found >= 0.95 * injected, (found, injected)
+    assert false <= 0.01 * clean, (false, clean)
+
+
+IEA = "/work/shared/data/iea15_umainesemi/IEA-15-240-RWT-UMaineSemi.1"
+
+
+@pytest.fixture(scope="module")
+def iea_fit():
+    from pathlib import Path
+
+    if not Path(IEA).exists():
+        pytest.skip("the shared IEA 15 MW semi data are not on this machine")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        # README of the data: g = 9.80665, rho = 1025, ULEN = 1 (from the .out.wamit)
+        ds = cummins.read_hydro(IEA, rho=1025.0, g=9.80665, ulen=1.0)
+    return ds, fit_radiation(ds)
+
+
+@pytest.mark.slow
+def test_iea_semi_irregular_frequencies_dropped(iea_fit):
+    ds, fit = iea_fit
+    w = ds["omega"].values
+    step = float(np.median(np.diff(w)))
+    for key, c in fit.couplings.items():
+        dropped = {round(x, 2) for x, _ in c.dropped}
+        # B11, B66 (and A) jump at 4.35 rad/s, B44/B55 at 4.15: bad in both symmetry groups
+        assert {4.15, 4.35} <= dropped, (key, sorted(dropped))
+        reasons = dict((round(x, 2), r) for x, r in c.dropped)
+        assert "irregular frequency" in reasons[4.35]
+        assert c.stable and np.all(c.poles.real < 0), key
+        # no lightly damped pole at a frequency that was dropped
+        p = c.poles
+        zeta = -p.real / np.abs(p)
+        for x, _ in c.dropped:
+            near = np.abs(np.abs(p.imag) - x) < step / 2
+            assert not np.any(near & (zeta < 0.01)), (key, x, p[near])
+        assert c.info["metrics_all_band"]["points"] == w.size
+    # heave (4.65 rad/s) is its own symmetry group's: only surge-heave-pitch drops it
+    assert 4.65 in {round(x, 2) for x, _ in fit.couplings[("Heave", "Heave")].dropped}
+
+
+def test_non_reciprocal_inter_body_terms_are_called_that_and_fail_loudly(data_dir):
+    # issue 19 (two-body WAMIT case): non-reciprocal inter-body damping made the matrix test
+    # drop 218 of 260 frequencies as "irregular frequency". Here: the two cylinders with
+    # B(cyl1 heave, cyl2 heave) = 2.5 and B(cyl2 heave, cyl1 heave) = 0.5 sqrt(B_ii B_jj)
+    # above 0.3 rad/s: the symmetric part (1.5) is not positive semidefinite, as there.
+    from cummins.identify.prepare import irregular_frequencies, prepare_coupling
+
+    ds = _capytaine(data_dir / "capytaine" / "two_cylinders_deep.nc").copy(deep=True)
+    names = [str(d) for d in ds["influenced_dof"].values]
+    i, j = names.index("cyl1__Heave"), names.index("cyl2__Heave")
+    B = ds["radiation_damping"].values
+    w = ds["omega"].values
+    hi = w > 0.3
+    g = np.sqrt(np.abs(B[hi, i, i] * B[hi, j, j]))
+    B[hi, i, j] = 2.5 * g
+    B[hi, j, i] = 0.5 * g
+    ds["radiation_damping"].values[:] = B
+    _, flagged = irregular_frequencies(ds)
+    matrix = [r for _, r in flagged if r.startswith("damping matrix")]
+    assert matrix
+    assert all("not reciprocal" in r and "not an irregular frequency" in r for r in matrix)
+    with pytest.raises(cummins.FitError, match="a majority"):
+        k = names.index("cyl1__Heave")
+        prepare_coupling(ds, "cyl1__Heave", "cyl1__Heave",
+                         added_mass_inf=float(ds["added_mass_inf"].values[k, k]))
+
+
+@pytest.mark.slow
+def test_iea_semi_poles_bounded_and_kernel_in_time(iea_fit):
+    from cummins.identify.order import POLE_BOUND
+    from cummins.kernels import compare_kernels, tail_coefficient
+
+    ds, fit = iea_fit
+    for key, c in fit.couplings.items():
+        assert np.abs(c.poles).max() <= POLE_BOUND * c.band[1], key
+    # K̂(t) against K(t) of the data with the tail β/ω² of eq. (29), t = 0 included. The
+    # tolerance is what the frequency-domain misfit allows: |K(t) − K̂(t)| <= (2/π) ∫ |ΔB| dω,
+    # and by Cauchy–Schwarz over the band ∫ |ΔB| <= relerrK ‖K‖₂ sqrt(Ω), i.e. relative to
+    # K(0) ≈ (2/π) ∫ B dω a factor c = ‖K‖₂ sqrt(Ω) / ∫ B dω (RMS over mean, >= 1 for a
+    # peaked B) times relerrK on every frequency of the band; plus the tail's share of K(0),
+    # (2/π) β/ω_max over K(0), an estimate the model need not follow.
+    t = np.linspace(0.0, 60.0, 1201)
+    cmp = compare_kernels(fit, ds, t, tail=True)
+    w = ds["omega"].values
+    B = ds["radiation_damping"].values
+    beta = tail_coefficient(w, B)
+    for key, c in fit.couplings.items():
+        if not c.is_diagonal:
+            continue
+        sel = dict(influenced_dof=key[0], radiating_dof=key[1])
+        K = cmp["K"].sel(**sel).values
+        Kh = cmp["K_hat"].sel(**sel).values
+        k = list(fit.dofs).index(key[0])
+        tail_share = abs(2.0 / np.pi * beta[k, k] / w.max()) / abs(K[0])
+        Kw = B[:, k, k] + 1j * w * (ds["added_mass"].values[:, k, k]
+                                     - ds["added_mass_inf"].values[k, k])
+        spread = np.sqrt(np.trapezoid(np.abs(Kw) ** 2, w) * (w.max() - w.min())) / np.trapezoid(
+            B[:, k, k], w)
+        tol = spread * c.info["metrics_all_band"]["relerrK"] + tail_share
+        err = np.abs(K - Kh).max() / np.abs(K).max()
+        assert err <= tol, (key, err, tol)
+        assert abs(Kh[0] - K[0]) <= tol * abs(K[0]), (key, Kh[0] / K[0], tol)
+
+
+def test_keep_points_overrule_the_automatic_rules(data_dir):
+    from cummins.identify.prepare import prepare_coupling
+
+    ds0 = _capytaine(data_dir / "capytaine" / "cylinder_finite_depth.nc")
+    ds, sizes = _inject(ds0, np.random.default_rng(7), 2)
+    k = [str(d) for d in ds["influenced_dof"].values].index("Surge")
+    ainf = float(ds["added_mass_inf"].values[k, k])
+    auto = {x for x, _ in prepare_coupling(ds, "Surge", "Surge", added_mass_inf=ainf).dropped}
+    hit = sorted(auto & set(sizes))
+    assert hit
+    kept = prepare_coupling(ds, "Surge", "Surge", added_mass_inf=ainf, keep_points=hit[:1])
+    assert hit[0] not in {x for x, _ in kept.dropped}
+    assert np.any(np.isclose(kept.omega, hit[0]))
+
+
+@pytest.mark.slow
+def test_iea_semi_symmetry_zero_couplings_skipped(iea_fit):
+    from cummins.identify.radiation import NEGLIGIBLE_COUPLING
+
+    _, fit = iea_fit
+    # three-fold symmetry: these four are 1.3e-3 to 4.4e-3 of sqrt(max|K_ii| max|K_jj|)
+    skipped = {tuple(p) for p in fit.options["negligible_couplings"]}
+    assert skipped == {("Surge", "Heave"), ("Sway", "Yaw"), ("Heave", "Pitch"), ("Roll", "Yaw")}
+    assert all(0 < s <= NEGLIGIBLE_COUPLING for s in fit.options["negligible_strengths"])
+    assert not skipped & set(fit.couplings)
