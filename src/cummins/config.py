@@ -100,7 +100,7 @@ def _plain(value: Any) -> Any:
 
 
 def _key(k: str) -> str:
-    if _BARE_KEY.match(k):
+    if _BARE_KEY.fullmatch(k):  # not match: "$" also matches before a final newline
         return k
     return _string(k)
 
