@@ -157,65 +157,202 @@ def _balance_io(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray
     return (d[:, None] * A) / d[None, :], d[:, None] * B, C / d[None, :]
 
 
-def _axis_zero_candidates(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+#: Largest condition number of the eigenvector matrix for which the exact tests work on the
+#: modal (diagonal) form of a realisation; above it (nearly repeated poles with cancelling
+#: residues) they work on the balanced realisation itself.
+MODAL_COND = 1e8
+#: Ratio between the centres of consecutive shift-and-invert windows of the zero search (one
+#: decade): the zeros of Φ found in a window are trusted within a factor WINDOW_REACH of its
+#: centre, so consecutive windows overlap.
+WINDOW_RATIO = 10.0
+WINDOW_REACH = 10.0
+#: Pole spread max|p| / min|p| above which the zero search uses the windows; below it one
+#: eigenvalue problem of the frequency-normalised pencil resolves every zero to ~ε·spread
+#: relative, far inside the near-axis tolerance (1e-3), as the fits of BEM data need.
+WINDOW_SPREAD = 1e4
+
+
+@dataclass(frozen=True)
+class _Modal:
+    """Diagonal realisation K̂(s) = Cm diag(1/(s − λ_k)) Bm with per-mode scaling.
+
+    Each mode k is scaled so that row k of Bm and column k of Cm have equal norms (√|residue|
+    for one coupling): the transfer function is unchanged, and every pole enters the pencils
+    below with entries of its own size instead of those of the realisation it came from (a
+    companion form of poles spread over decades is useless for eigenvalues)."""
+
+    lam: np.ndarray  # (n,) complex
+    B: np.ndarray  # (n, m) complex
+    C: np.ndarray  # (p, n) complex
+
+    def response(self, omega: np.ndarray) -> np.ndarray:
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        inv = 1.0 / (1j * w[:, None] - self.lam[None, :])
+        return np.einsum("ok,wk,ki->woi", self.C, inv, self.B)
+
+
+def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> _Modal | None:
+    """The per-mode scaled diagonal form of (A, B, C), or None when A's eigenvectors are too
+    ill-conditioned for it (cond > :data:`MODAL_COND`)."""
+    if A.shape[0] == 0:
+        return None
+    lam, V = np.linalg.eig(A)
+    with np.errstate(all="ignore"):
+        cond = np.linalg.cond(V)
+    if not np.isfinite(cond) or cond > MODAL_COND:
+        return None
+    Bm = np.linalg.solve(V, B.astype(complex))
+    Cm = C.astype(complex) @ V
+    rb = np.linalg.norm(Bm, axis=1)
+    cc = np.linalg.norm(Cm, axis=0)
+    d = np.ones(lam.size)
+    ok = (rb > 0) & (cc > 0)
+    d[ok] = np.sqrt(cc[ok] / rb[ok])
+    return _Modal(lam, Bm * d[:, None], Cm / d[None, :])
+
+
+class _System:
+    """A stable realisation (D = 0) with what the exact tests need of it: its poles, their
+    range, and accurate responses (from the modal form when it exists)."""
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray) -> None:
+        self.A, self.B, self.C = A, B, C
+        self.modal = _modal(A, B, C)
+        self.poles = self.modal.lam if self.modal is not None else np.linalg.eigvals(A)
+        mag = np.abs(self.poles)
+        mag = mag[mag > 0]
+        self.wmin = float(mag.min()) if mag.size else 1.0
+        self.wmax = float(mag.max()) if mag.size else 1.0
+
+    def response(self, omega: np.ndarray) -> np.ndarray:
+        if self.modal is not None:
+            return self.modal.response(omega)
+        return self.C @ _resolvent(self.A, self.B, 1j * np.atleast_1d(np.asarray(omega, float)))
+
+    def min_eig(self, omega: np.ndarray) -> np.ndarray:
+        """Smallest eigenvalue of K̂(jω) + K̂(jω)^H at each ω (2 Re K̂ for one coupling)."""
+        H = self.response(omega)
+        P = H + np.conj(np.swapaxes(H, 1, 2))
+        if P.shape[1] == 1:
+            return P[:, 0, 0].real
+        return np.linalg.eigvalsh(P)[:, 0]
+
+    def resonances(self) -> np.ndarray:
+        """Frequencies [rad/s] where |K̂(jω)| can peak between grid points: |Im p| and |p| of
+        every pole, and ±1/2, ±1, ±2 half-widths (|Re p|) around each |Im p|."""
+        p = self.poles
+        im, re = np.abs(p.imag), np.abs(p.real)
+        off = np.array([-2.0, -1.0, -0.5, 0.5, 1.0, 2.0])
+        w = np.concatenate([im, np.abs(p), (im[:, None] + off[None, :] * re[:, None]).ravel()])
+        return w[w > 0]
+
+    def peak(self) -> float:
+        """max_ω ||K̂(jω)||₂: a log grid around the poles, every pole's resonance, then a
+        bounded search around the largest values."""
+        w = np.unique(np.concatenate([np.geomspace(self.wmin * 1e-2, self.wmax * 1e2, 200),
+                                      self.resonances()]))
+
+        def gain(x: np.ndarray) -> np.ndarray:
+            H = self.response(x)
+            if H.shape[1] == 1 and H.shape[2] == 1:
+                return np.abs(H[:, 0, 0])
+            return np.linalg.norm(H, ord=2, axis=(1, 2))
+
+        g = gain(w)
+        best = float(g.max())
+        for i in np.argsort(g)[::-1][:3]:
+            lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
+            if hi > lo:
+                res = scipy.optimize.minimize_scalar(
+                    lambda u: -float(gain(np.array([u]))[0]), bounds=(lo, hi), method="bounded",
+                    options={"xatol": 1e-12 * hi},
+                )
+                best = max(best, -float(res.fun))
+        return best
+
+
+def _axis_zero_candidates(sys_: _System, peak: float) -> np.ndarray:
     """Positive frequencies [rad/s] at which det(K̂(jω) + K̂(jω)^H) may vanish.
 
     Φ(s) = K̂(s) + K̂(−s)ᵀ = [C, Bᵀ] (sI − diag(A, −Aᵀ))^{-1} [B; −Cᵀ] has D = 0, so its zeros
-    are the finite eigenvalues of the pencil ([[Â, B̂], [Ĉ, 0]], diag(I, 0)) (the
-    Rosenbrock system matrix). Zeros on the imaginary axis are exactly the frequencies where an
-    eigenvalue of K̂(jω) + K̂(jω)^H crosses or touches zero. Because the usual Hamiltonian
-    matrix needs (D + Dᵀ)^{-1} and D = 0 here, the pencil form is used (see Notes of
-    :func:`check_passivity`).
+    are the finite eigenvalues of the pencil (M, E) = ([[Â, B̂], [Ĉ, 0]], diag(I, 0)) (the
+    Rosenbrock system matrix, an extended Hamiltonian pencil). Zeros on the imaginary axis are
+    exactly the frequencies where an eigenvalue of K̂(jω) + K̂(jω)^H crosses or touches zero.
+
+    The pencil is built on the per-mode scaled diagonal form (:class:`_Modal`) when it exists.
+    When the poles spread over more than :data:`WINDOW_SPREAD`, its eigenvalues are not
+    computed once: QZ is normwise backward stable, so a zero at ω is resolved only to
+    ~ε·max|p|, which is little at ω = 10⁻³ when poles reach 10⁶. Instead each window of one
+    decade, centred at ω₀ on a log scale spanning the poles (and a decade beyond), computes the eigenvalues μ of (M − jω₀E)⁻¹E (shift and invert, on the pencil
+    normalised by ω₀ and by the peak gain): zeros near jω₀ become the largest μ and are
+    accurate relative to ω₀, and E's infinite eigenvalues become μ = 0, where they are
+    harmless. A final unshifted solve adds whatever lies outside every window.
 
     Every eigenvalue close to the axis is returned (a loose tolerance): extra candidates only
     split the axis into more intervals, whose signs are then evaluated, so they cannot cause a
     wrong answer, while a missed one could.
     """
-    A, B, C = _balance_io(A, B, C)
+    if sys_.modal is not None:
+        A = np.diag(sys_.modal.lam)
+        B, C = sys_.modal.B, sys_.modal.C
+    else:
+        A, B, C = (x.astype(complex) for x in _balance_io(sys_.A, sys_.B, sys_.C))
     n, m = B.shape
-    wmin, wmax = _pole_scale(A)
-    ws = np.sqrt(wmin * wmax)
-    # frequency normalisation s = ws·σ: A/ws, and the transfer function scales by 1/ws.
-    An = A / ws
-    g = np.sqrt(max(np.linalg.norm(B), 1e-300) * max(np.linalg.norm(C), 1e-300))
-    Bn, Cn = B / g, C / g  # scalar output/input scaling leaves the zeros unchanged
-    Ah = scipy.linalg.block_diag(An, -An.T)
-    Bh = np.vstack([Bn, -Cn.T])
-    Ch = np.hstack([Cn, Bn.T])
-    M = np.block([[Ah, Bh], [Ch, np.zeros((m, m))]])
+    wmin, wmax = sys_.wmin, sys_.wmax
+    Ah = scipy.linalg.block_diag(A, -A.T)
+    Bh = np.vstack([B, -C.T])
+    Ch = np.hstack([C, B.T])
     E = scipy.linalg.block_diag(np.eye(2 * n), np.zeros((m, m)))
-    alpha, beta = scipy.linalg.eig(M, E, right=False, homogeneous_eigvals=True)
-    finite = np.abs(beta) > 1e-12 * np.abs(alpha)
-    lam = alpha[finite] / beta[finite]
+    found: list[np.ndarray] = []
+
+    def pencil(w0: float) -> np.ndarray:
+        # s = w0·σ, and B̂, Ĉ scaled so that the Schur complement of M − jE is Φ(jω0)/peak
+        beta = np.sqrt(max(w0 * peak, 1e-300))
+        return np.block([[Ah / w0, Bh / beta], [Ch / beta, np.zeros((m, m))]])
+
+    def near_axis(lam: np.ndarray) -> np.ndarray:
+        return (np.abs(lam.real) <= 1e-3 * np.abs(lam)) & (lam.imag > 0)
+
+    nwin = max(1, int(np.ceil(np.log(wmax / wmin * 100.0) / np.log(WINDOW_RATIO))) + 1)
+    windows = np.geomspace(wmin / 10.0, wmax * 10.0, nwin) if wmax > WINDOW_SPREAD * wmin else []
+    for w0 in windows:
+        M = pencil(w0)
+        try:
+            T = np.linalg.solve(M - 1j * E, E)
+        except np.linalg.LinAlgError:
+            T = np.linalg.lstsq(M - 1j * E, E, rcond=None)[0]
+        mu = np.linalg.eigvals(T)
+        keep = np.abs(mu) > 1.0 / WINDOW_REACH
+        sig = 1j + 1.0 / mu[keep]
+        sig = sig[near_axis(sig) & (np.abs(sig) < WINDOW_REACH) & (np.abs(sig) > 1.0 / WINDOW_REACH)]
+        found.append(sig.imag * w0)
+    # outside every window (zeros far beyond the poles): one unshifted eigenvalue problem
+    ws = np.sqrt(wmin * wmax)
+    alpha, beta_ = scipy.linalg.eig(pencil(ws), E, right=False, homogeneous_eigvals=True)
+    finite = np.abs(beta_) > 1e-12 * np.abs(alpha)
+    lam = alpha[finite] / beta_[finite]
     lam = lam[np.isfinite(lam)]
-    # |σ| > 1e8 relative to the pole scale: numerically infinite eigenvalues of the pencil
-    near_axis = (np.abs(lam.real) <= 1e-3 * np.abs(lam)) & (lam.imag > 0) & (np.abs(lam) < 1e8)
+    far = (np.abs(lam) * ws > wmax * 10.0 * WINDOW_REACH) | (np.abs(lam) * ws < wmin / 10.0 / WINDOW_REACH)
+    if not len(windows):
+        far[:] = True
+    # |σ| > 1e8 relative to the pole scale: numerically infinite eigenvalues of the pencil;
     # zeros within 1e-9 of the pole scale from s = 0 are the (double) zero of Φ at s = 0 that
-    # the constraint K̂(0) = 0 puts there; the interval (0, first crossing) decides the sign.
-    near_axis &= np.abs(lam) > 1e-9 * wmin / ws
-    w = np.sort(lam[near_axis].imag * ws)
-    return w
+    # the constraint K̂(0) = 0 puts there: the interval (0, first crossing) decides the sign.
+    lam = lam[far & near_axis(lam) & (np.abs(lam) < 1e8) & (np.abs(lam) > 1e-9 * wmin / ws)]
+    found.append(lam.imag * ws)
+    w = np.sort(np.concatenate(found))
+    return w[w > 0]
 
 
 def _min_eig_phi(A: np.ndarray, B: np.ndarray, C: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """Smallest eigenvalue of K̂(jω) + K̂(jω)^H at each ω (2 Re K̂ for one coupling)."""
-    H = _response(A, B, C, omega)
-    P = H + np.conj(np.swapaxes(H, 1, 2))
-    if P.shape[1] == 1:
-        return P[:, 0, 0].real
-    return np.linalg.eigvalsh(P)[:, 0]
+    return _System(A, B, C).min_eig(omega)
 
 
 def _peak(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> float:
-    """max_ω ||K̂(jω)||₂ estimated on a log grid around the poles and at the poles' frequencies."""
-    wmin, wmax = _pole_scale(A)
-    lam = np.linalg.eigvals(A)
-    w = np.concatenate([np.geomspace(wmin * 1e-2, wmax * 1e2, 200), np.abs(lam.imag), np.abs(lam)])
-    w = w[w > 0]
-    H = _response(A, B, C, w)
-    if H.shape[1] == 1 and H.shape[2] == 1:
-        return float(np.abs(H).max())
-    return float(np.linalg.norm(H, ord=2, axis=(1, 2)).max())
+    """max_ω ||K̂(jω)||₂ over a log grid around the poles, the poles' resonances and a bounded
+    search around the largest values (:meth:`_System.peak`)."""
+    return _System(A, B, C).peak()
 
 
 @dataclass(frozen=True)
@@ -240,10 +377,18 @@ def _asymptotic_matrices(
     L ⪰ 0 and H ⪰ 0 and — unless those are zero — vanishing antisymmetric parts (an
     antisymmetric term gives Φ eigenvalues ±, at first order, that the second cannot mend).
     """
-    x1 = np.linalg.solve(A, B)
-    x2 = np.linalg.solve(A, x1)
-    x3 = np.linalg.solve(A, x2)
-    G1, G2, G3, G4 = -C @ x2, C @ x3, C @ B, C @ A @ B
+    md = _modal(A, B, C)
+    if md is not None:
+        # from the poles and residues: Σ_k C_k B_k / λ_k^j, accurate however wide their spread
+        def moment(j: int) -> np.ndarray:
+            return ((md.C * md.lam[None, :] ** float(j)) @ md.B).real
+
+        G1, G2, G3, G4 = -moment(-2), moment(-3), moment(0), moment(1)
+    else:
+        x1 = np.linalg.solve(A, B)
+        x2 = np.linalg.solve(A, x1)
+        x3 = np.linalg.solve(A, x2)
+        G1, G2, G3, G4 = -C @ x2, C @ x3, C @ B, C @ A @ B
     return G1 - G1.T, G2 + G2.T, G3 - G3.T, -(G4 + G4.T)
 
 
@@ -256,17 +401,19 @@ def _find_bands(
     ω = 0 (ω = ∞) and the exact asymptotic term there is negative beyond roundoff: a violation
     that starts as c ω² with c < 0 is real however shallow it is on the computed interval.
     """
-    peak = _peak(A, B, C)
+    sys_ = _System(A, B, C)
+    peak = sys_.peak()
     if peak == 0.0:
         return [], 0.0, np.zeros(0)
-    wc = _axis_zero_candidates(A, B, C)
-    # merge candidates closer than 1e-12 relative (a double root computed as two)
+    wc = _axis_zero_candidates(sys_, peak)
+    # merge candidates closer than 1e-9 relative (one zero found in two windows, or a double
+    # root computed as two): the interval between them is too narrow to hold a violation
     if wc.size:
-        keep = np.concatenate([[True], np.diff(wc) > 1e-12 * wc[1:]])
+        keep = np.concatenate([[True], np.diff(wc) > 1e-9 * wc[1:]])
         wc = wc[keep]
     edges = np.concatenate([[0.0], wc, [np.inf]])
     # one test point inside each interval; the unbounded ends use a factor 2 off the last edge
-    wmin, wmax = _pole_scale(A)
+    wmin, wmax = sys_.wmin, sys_.wmax
     mids = np.empty(edges.size - 1)
     for k in range(edges.size - 1):
         lo, hi = edges[k], edges[k + 1]
@@ -278,7 +425,7 @@ def _find_bands(
             mids[k] = lo * 2.0
         else:
             mids[k] = np.sqrt(lo * hi)
-    vals = _min_eig_phi(A, B, C, mids)
+    vals = sys_.min_eig(mids)
     tol = rtol * peak
     S_low, L, S_high, H = _asymptotic_matrices(A, B, C)
     low_bad = (
@@ -298,7 +445,7 @@ def _find_bands(
         while j + 1 < neg.size and neg[j + 1]:
             j += 1
         lo, hi = float(edges[k]), float(edges[j + 1])
-        depth, wdepth = _band_minimum(A, B, C, lo, hi, mids[k : j + 1], vals[k : j + 1])
+        depth, wdepth = _band_minimum(sys_, lo, hi, mids[k : j + 1], vals[k : j + 1])
         if depth < -tol or (lo == 0.0 and low_bad) or (np.isinf(hi) and high_bad):
             bands.append(_Band(lo, hi, depth, wdepth))
         k = j + 1
@@ -306,20 +453,20 @@ def _find_bands(
 
 
 def _band_minimum(
-    A: np.ndarray,
-    B: np.ndarray,
-    C: np.ndarray,
+    sys_: _System,
     lo: float,
     hi: float,
     w0: np.ndarray,
     v0: np.ndarray,
 ) -> tuple[float, float]:
     """Minimum of λ_min(K̂ + K̂^H) over (lo, hi), by a bounded search in log ω."""
-    wmin, wmax = _pole_scale(A)
+    wmin, wmax = sys_.wmin, sys_.wmax
     a = lo if lo > 0 else min(hi, wmin) * 1e-4
     b = hi if np.isfinite(hi) else max(lo, wmax) * 1e4
     grid = np.geomspace(a * (1 + 1e-12), b * (1 - 1e-12), 64)
-    gv = _min_eig_phi(A, B, C, grid)
+    res_w = sys_.resonances()
+    grid = np.unique(np.concatenate([grid, res_w[(res_w > a) & (res_w < b)]]))
+    gv = sys_.min_eig(grid)
     allw = np.concatenate([grid, w0])
     allv = np.concatenate([gv, v0])
     i = int(np.argmin(allv))
@@ -330,7 +477,7 @@ def _band_minimum(
     lb = np.log(grid[min(j + 1, grid.size - 1)])
     if lb > la:
         res = scipy.optimize.minimize_scalar(
-            lambda u: float(_min_eig_phi(A, B, C, np.array([np.exp(u)]))[0]),
+            lambda u: float(sys_.min_eig(np.array([np.exp(u)]))[0]),
             bounds=(la, lb),
             method="bounded",
             options={"xatol": 1e-10},
@@ -834,10 +981,14 @@ def _components(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> list[tuple[np.nd
 
 
 def _dof_scale(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """S_i = p_i^{-1/2}, p_i = max_ω |K̂_ii(jω)| (or the row's largest entry if K̂_ii = 0)."""
-    wmin, wmax = _pole_scale(A)
-    w = np.geomspace(wmin * 1e-1, wmax * 1e1, 120)
-    H = np.abs(_response(A, B, C, w)).max(axis=0)
+    """S_i = p_i^{-1/2}, p_i = max_ω |K̂_ii(jω)| (or the row's largest entry if K̂_ii = 0).
+
+    The maximum is taken over a log grid and every pole's resonance (:meth:`_System.resonances`):
+    a lightly damped pole peaks far above what a grid between its samples reads."""
+    sys_ = _System(A, B, C)
+    w = np.unique(np.concatenate([np.geomspace(sys_.wmin * 1e-1, sys_.wmax * 1e1, 120),
+                                  sys_.resonances()]))
+    H = np.abs(sys_.response(w)).max(axis=0)
     p = np.diag(H).copy()
     bad = p <= 0
     p[bad] = H.max(axis=1)[bad]
