@@ -46,7 +46,8 @@ log = logging.getLogger(__name__)
 
 #: Dense grid [rad/s] on which a model's peak is judged and passivity is checked (DESIGN.md).
 GUARD_GRID = np.logspace(-4, 3, 4000)
-#: A fit is usable only if max|K̂(jω)| on GUARD_GRID <= GUARD_FACTOR * max|K(jω_data)| (DESIGN.md).
+#: A fit is usable only if max|K̂(jω)| on GUARD_GRID and at the model's resonances
+#: (:func:`guard_frequencies`) <= GUARD_FACTOR * max|K(jω_data)| (DESIGN.md).
 GUARD_FACTOR = 1.1
 
 
@@ -704,10 +705,48 @@ def stabilize(
 # the CouplingFit
 
 
+def resonance_frequencies(poles: Any) -> np.ndarray:
+    """Frequencies [rad/s] where a model with these poles can peak between grid points.
+
+    For each pole p = −σ + jν: ν and |p| (the peak of a lightly damped pair lies within O(σ)
+    of ν, where its term alone reaches |r|/σ), and ν ± σ/2, ν ± σ, ν ± 2σ (its half-power
+    neighbourhood, where a neighbouring term can move the maximum). A log grid cannot stand in
+    for these: a pole with ζ = 3·10⁻⁵ at 4 rad/s is 2.4·10⁻⁴ rad/s wide, a hundredth of the
+    spacing of :data:`GUARD_GRID` there.
+    """
+    p = np.atleast_1d(np.asarray(poles, dtype=complex))
+    nu, sig = np.abs(p.imag), np.abs(p.real)
+    off = np.array([-2.0, -1.0, -0.5, 0.5, 1.0, 2.0])
+    w = np.concatenate([nu, np.abs(p), (nu[:, None] + off[None, :] * sig[:, None]).ravel()])
+    return np.unique(w[np.isfinite(w) & (w > 0)])
+
+
+def guard_frequencies(den: Any) -> np.ndarray:
+    """:data:`GUARD_GRID` and the :func:`resonance_frequencies` of the poles of ``den``."""
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    if den.size < 2:
+        return GUARD_GRID
+    return np.unique(np.concatenate([GUARD_GRID, resonance_frequencies(np.roots(den))]))
+
+
 def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
-    """max|K̂(jω)| on :data:`GUARD_GRID` (and nothing else) over max|K(jω_data)|."""
-    kh = evaluate(num, den, GUARD_GRID)
-    return float(np.abs(kh).max() / np.abs(K).max())
+    """max|K̂(jω)| over max|K(jω_data)|, the maximum taken on :data:`GUARD_GRID` and at the
+    model's own resonances (:func:`guard_frequencies`), where a grid can miss a sharp peak,
+    then refined by a bounded search between the neighbours of the largest value."""
+    import scipy.optimize
+
+    w = guard_frequencies(den)
+    mag = np.abs(evaluate(num, den, w))
+    i = int(np.argmax(mag))
+    best = float(mag[i])
+    lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
+    if hi > lo:
+        res = scipy.optimize.minimize_scalar(
+            lambda x: -float(np.abs(evaluate(num, den, np.array([x])))[0]), bounds=(lo, hi),
+            method="bounded", options={"xatol": 1e-10 * hi},
+        )
+        best = max(best, -float(res.fun))
+    return float(best / np.abs(K).max())
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
@@ -918,7 +957,7 @@ def refine_passive(
         im = np.exp(x[nr + upper.size :])
         return -np.exp(x[:nr]), -(np.exp(x[nr : nr + upper.size]) + ZETA_MIN * im) + 1j * im
 
-    bad = np.concatenate([bad, np.zeros(g.size)])
+    bad = np.concatenate([bad, np.zeros(g.size + 3 * upper.size)])
     cap = GUARD_FACTOR * peak
 
     def resid(x):
@@ -932,8 +971,11 @@ def refine_passive(
             if out is None or not np.all(np.isfinite(out[1])):
                 return bad
             # the peak guard (DESIGN.md) as a penalty: free poles must not buy relerrK with a
-            # spike between or beyond the data
-            over = np.maximum(np.abs(Pg @ out[0]) - cap, 0.0)
+            # spike between or beyond the data, on the grid and at each pair's resonance
+            # (ν and ν ± σ: a fixed number of points, as the residual needs)
+            sres = 1j * np.concatenate([u.imag, u.imag - np.abs(u.real), u.imag + np.abs(u.real)])
+            kg = np.concatenate([Pg @ out[0], _basis(sres, r, u) @ out[0]])
+            over = np.maximum(np.abs(kg) - cap, 0.0)
         return np.concatenate([out[1], PEAK_PENALTY * over])
 
     def jac(x):
