@@ -157,10 +157,11 @@ def _balance_io(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray
     return (d[:, None] * A) / d[None, :], d[:, None] * B, C / d[None, :]
 
 
-#: Largest condition number of the eigenvector matrix for which the exact tests work on the
-#: modal (diagonal) form of a realisation; above it (nearly repeated poles with cancelling
-#: residues) they work on the balanced realisation itself.
-MODAL_COND = 1e8
+#: Largest condition number of the eigenvector matrix of a diagonal block of A for which the
+#: exact tests work on its modal (diagonal) form (the modal response then carries a relative
+#: error of ~ε·cond ≤ 2e-10, as for the LU solves of any realisation); above it (nearly
+#: repeated poles with cancelling residues) they work on the balanced block itself.
+MODAL_COND = 1e6
 #: Ratio between the centres of consecutive shift-and-invert windows of the zero search (one
 #: decade): the zeros of Φ found in a window are trusted within a factor WINDOW_REACH of its
 #: centre, so consecutive windows overlap.
@@ -174,41 +175,115 @@ WINDOW_SPREAD = 1e4
 
 @dataclass(frozen=True)
 class _Modal:
-    """Diagonal realisation K̂(s) = Cm diag(1/(s − λ_k)) Bm with per-mode scaling.
+    """K̂(s) = Cm diag(1/(s − λ_k)) Bm + Cr (sI − Ar)⁻¹ Br, per-mode scaled.
 
-    Each mode k is scaled so that row k of Bm and column k of Cm have equal norms (√|residue|
-    for one coupling): the transfer function is unchanged, and every pole enters the pencils
-    below with entries of its own size instead of those of the realisation it came from (a
-    companion form of poles spread over decades is useless for eigenvalues)."""
+    A realisation is split into its decoupled diagonal blocks (connected components of A); a
+    block whose eigenvectors are well conditioned (cond ≤ :data:`MODAL_COND`) is diagonalised,
+    any other (nearly repeated poles with cancelling residues) is kept as it is, balanced, in
+    the raw part (Ar, Br, Cr). Each mode k is scaled so that row k of Bm and column k of Cm
+    have equal norms (√|residue| for one coupling): the transfer function is unchanged, and
+    every pole enters the pencils below with entries of its own size instead of those of the
+    realisation it came from (a companion form of poles spread over decades is useless for
+    eigenvalues)."""
 
     lam: np.ndarray  # (n,) complex
     B: np.ndarray  # (n, m) complex
     C: np.ndarray  # (p, n) complex
+    Ar: np.ndarray  # (k, k) real, the blocks left undiagonalised
+    Br: np.ndarray  # (k, m)
+    Cr: np.ndarray  # (p, k)
+    raw_blocks: tuple[np.ndarray, ...] = ()  # index sets of Ar's diagonal blocks
 
     def response(self, omega: np.ndarray) -> np.ndarray:
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         inv = 1.0 / (1j * w[:, None] - self.lam[None, :])
-        return np.einsum("ok,wk,ki->woi", self.C, inv, self.B)
+        out = np.einsum("ok,wk,ki->woi", self.C, inv, self.B)
+        # the undiagonalised blocks one by one (Ar is block diagonal over them): batched LU
+        # solves of each block's size, not of their sum
+        for idx in self.raw_blocks:
+            out = out + self.Cr[:, idx] @ _resolvent(self.Ar[np.ix_(idx, idx)], self.Br[idx], 1j * w)
+        return out
+
+    def poles(self) -> np.ndarray:
+        if not self.Ar.shape[0]:
+            return self.lam
+        return np.concatenate([self.lam, np.linalg.eigvals(self.Ar)])
+
+    def pencil_parts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C), real: the scaled modes as 1×1 and 2×2 blocks, and Ar, on the diagonal.
+
+        A pair λ = σ + jν, λ̄ (with conjugate rows b, b̄ and columns c, c̄, as the eigenvectors
+        of a real matrix come) is x = (Re z, Im z) of its mode z: [[σ, −ν], [ν, σ]],
+        B = [Re b; Im b], C = [2 Re c, −2 Im c]. Real, so that the pencils cost a real QZ."""
+        blocks, Bs, Cs = [], [], []
+        for k in np.flatnonzero(self.lam.imag >= 0):
+            lam, b, c = self.lam[k], self.B[k], self.C[:, k]
+            if lam.imag == 0:
+                blocks.append(np.array([[lam.real]]))
+                Bs.append(b.real[None, :])
+                Cs.append(c.real[:, None])
+            else:
+                blocks.append(np.array([[lam.real, -lam.imag], [lam.imag, lam.real]]))
+                Bs.append(np.vstack([b.real, b.imag]))
+                Cs.append(np.column_stack([2.0 * c.real, -2.0 * c.imag]))
+        A = scipy.linalg.block_diag(*blocks, self.Ar)
+        B = np.vstack(Bs + [self.Br])
+        C = np.hstack(Cs + [self.Cr])
+        return A, B, C
+
+    def moment(self, j: int) -> np.ndarray:
+        """Σ_k C_k B_k λ_k^j (j = 1, 0, −2, −3): C A^j B, accurate however wide the spread."""
+        out = ((self.C * self.lam[None, :] ** float(j)) @ self.B).real
+        if self.Ar.shape[0]:
+            if j >= 0:
+                x = self.Br
+                for _ in range(j):
+                    x = self.Ar @ x
+            else:
+                x = self.Br
+                for _ in range(-j):
+                    x = np.linalg.solve(self.Ar, x)
+            out = out + self.Cr @ x
+        return out
 
 
-def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> _Modal | None:
-    """The per-mode scaled diagonal form of (A, B, C), or None when A's eigenvectors are too
-    ill-conditioned for it (cond > :data:`MODAL_COND`)."""
-    if A.shape[0] == 0:
-        return None
-    lam, V = np.linalg.eig(A)
-    with np.errstate(all="ignore"):
-        cond = np.linalg.cond(V)
-    if not np.isfinite(cond) or cond > MODAL_COND:
-        return None
-    Bm = np.linalg.solve(V, B.astype(complex))
-    Cm = C.astype(complex) @ V
+def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> _Modal:
+    """The split, per-mode scaled diagonal form of (A, B, C) (:class:`_Modal`)."""
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    ncomp, labels = scipy.sparse.csgraph.connected_components(
+        scipy.sparse.csr_matrix(A != 0), directed=False
+    )
+    lams, Bs, Cs, raw = [], [], [], []
+    for k in range(ncomp):
+        idx = np.flatnonzero(labels == k)
+        Ak = A[np.ix_(idx, idx)]
+        lam, V = np.linalg.eig(Ak)
+        with np.errstate(all="ignore"):
+            cond = np.linalg.cond(V)
+        if not np.isfinite(cond) or cond > MODAL_COND:
+            raw.append(idx)
+            continue
+        lams.append(lam)
+        Bs.append(np.linalg.solve(V, B[idx].astype(complex)))
+        Cs.append(C[:, idx].astype(complex) @ V)
+    m, p = B.shape[1], C.shape[0]
+    lam = np.concatenate(lams) if lams else np.zeros(0, complex)
+    Bm = np.vstack(Bs) if Bs else np.zeros((0, m), complex)
+    Cm = np.hstack(Cs) if Cs else np.zeros((p, 0), complex)
     rb = np.linalg.norm(Bm, axis=1)
     cc = np.linalg.norm(Cm, axis=0)
     d = np.ones(lam.size)
     ok = (rb > 0) & (cc > 0)
     d[ok] = np.sqrt(cc[ok] / rb[ok])
-    return _Modal(lam, Bm * d[:, None], Cm / d[None, :])
+    ridx = np.concatenate(raw) if raw else np.zeros(0, int)
+    Ar, Br, Cr = A[np.ix_(ridx, ridx)], B[ridx], C[:, ridx]
+    if ridx.size:
+        Ar, Br, Cr = _balance_io(Ar, Br, Cr)
+    sizes = np.cumsum([0] + [r.size for r in raw])
+    blocks = tuple(np.arange(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+    return _Modal(lam, Bm * d[:, None], Cm / d[None, :], Ar, Br, Cr, blocks)
 
 
 class _System:
@@ -217,8 +292,8 @@ class _System:
 
     def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray) -> None:
         self.A, self.B, self.C = A, B, C
-        self.modal = _modal(A, B, C)
-        self.poles = self.modal.lam if self.modal is not None else np.linalg.eigvals(A)
+        self.modal = _modal(A, B, C) if A.shape[0] else None
+        self.poles = self.modal.poles() if self.modal is not None else np.zeros(0, complex)
         mag = np.abs(self.poles)
         mag = mag[mag > 0]
         self.wmin = float(mag.min()) if mag.size else 1.0
@@ -293,10 +368,9 @@ def _axis_zero_candidates(sys_: _System, peak: float) -> np.ndarray:
     wrong answer, while a missed one could.
     """
     if sys_.modal is not None:
-        A = np.diag(sys_.modal.lam)
-        B, C = sys_.modal.B, sys_.modal.C
+        A, B, C = sys_.modal.pencil_parts()
     else:
-        A, B, C = (x.astype(complex) for x in _balance_io(sys_.A, sys_.B, sys_.C))
+        A, B, C = _balance_io(sys_.A, sys_.B, sys_.C)
     n, m = B.shape
     wmin, wmax = sys_.wmin, sys_.wmax
     Ah = scipy.linalg.block_diag(A, -A.T)
@@ -377,18 +451,10 @@ def _asymptotic_matrices(
     L ⪰ 0 and H ⪰ 0 and — unless those are zero — vanishing antisymmetric parts (an
     antisymmetric term gives Φ eigenvalues ±, at first order, that the second cannot mend).
     """
+    # from the poles and residues (Σ_k C_k B_k λ_k^j) where the modal form exists: accurate
+    # however wide their spread, unlike A⁻³B by solves with a dense A
     md = _modal(A, B, C)
-    if md is not None:
-        # from the poles and residues: Σ_k C_k B_k / λ_k^j, accurate however wide their spread
-        def moment(j: int) -> np.ndarray:
-            return ((md.C * md.lam[None, :] ** float(j)) @ md.B).real
-
-        G1, G2, G3, G4 = -moment(-2), moment(-3), moment(0), moment(1)
-    else:
-        x1 = np.linalg.solve(A, B)
-        x2 = np.linalg.solve(A, x1)
-        x3 = np.linalg.solve(A, x2)
-        G1, G2, G3, G4 = -C @ x2, C @ x3, C @ B, C @ A @ B
+    G1, G2, G3, G4 = -md.moment(-2), md.moment(-3), md.moment(0), md.moment(1)
     return G1 - G1.T, G2 + G2.T, G3 - G3.T, -(G4 + G4.T)
 
 
