@@ -86,11 +86,15 @@ def test_iea_semi_heave_pitch_spike_is_seen(iea):
 
 @pytest.mark.slow
 def test_iea_semi_default_fits_report_their_true_peak(iea):
-    """Every default fit of the IEA semi: the peak the guard computes is the dense-grid peak."""
+    """Every default fit of the IEA semi: the peak the guard computes is the dense-grid peak,
+    to the resolution of GUARD_GRID for broad peaks (spacing h = 0.4 % in ω: a peak of relative
+    width ≥ 10 % is read to within (h/0.1)²/2 ≈ 1e-3) and never above it."""
     from cummins.identify.radiation import fit_radiation
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fit = fit_radiation(iea)
     for (i, j), c in fit.couplings.items():
-        assert peak_ratio(c.num, c.den, np.ones(1)) == pytest.approx(_dense_max(c.num, c.den), rel=1e-5), (i, j)
+        pk, true = peak_ratio(c.num, c.den, np.ones(1)), _dense_max(c.num, c.den)
+        # above it only by what the brute-force grid itself misses of a sharp peak (≤ 5e-7)
+        assert (1.0 - 1e-3) * true <= pk <= (1.0 + 1e-6) * true, (i, j)

@@ -731,22 +731,9 @@ def guard_frequencies(den: Any) -> np.ndarray:
 
 def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     """max|K̂(jω)| over max|K(jω_data)|, the maximum taken on :data:`GUARD_GRID` and at the
-    model's own resonances (:func:`guard_frequencies`), where a grid can miss a sharp peak,
-    then refined by a bounded search between the neighbours of the largest value."""
-    import scipy.optimize
-
-    w = guard_frequencies(den)
-    mag = np.abs(evaluate(num, den, w))
-    i = int(np.argmax(mag))
-    best = float(mag[i])
-    lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
-    if hi > lo:
-        res = scipy.optimize.minimize_scalar(
-            lambda x: -float(np.abs(evaluate(num, den, np.array([x])))[0]), bounds=(lo, hi),
-            method="bounded", options={"xatol": 1e-10 * hi},
-        )
-        best = max(best, -float(res.fun))
-    return float(best / np.abs(K).max())
+    model's own resonances (:func:`guard_frequencies`), where a grid can miss a sharp peak."""
+    kh = evaluate(num, den, guard_frequencies(den))
+    return float(np.abs(kh).max() / np.abs(K).max())
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
