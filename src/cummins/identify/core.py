@@ -944,7 +944,7 @@ def refine_passive(
         im = np.exp(x[nr + upper.size :])
         return -np.exp(x[:nr]), -(np.exp(x[nr : nr + upper.size]) + ZETA_MIN * im) + 1j * im
 
-    bad = np.concatenate([bad, np.zeros(g.size + 3 * upper.size)])
+    bad = np.concatenate([bad, np.zeros(g.size)])
     cap = GUARD_FACTOR * peak
 
     def resid(x):
@@ -958,11 +958,8 @@ def refine_passive(
             if out is None or not np.all(np.isfinite(out[1])):
                 return bad
             # the peak guard (DESIGN.md) as a penalty: free poles must not buy relerrK with a
-            # spike between or beyond the data, on the grid and at each pair's resonance
-            # (ν and ν ± σ: a fixed number of points, as the residual needs)
-            sres = 1j * np.concatenate([u.imag, u.imag - np.abs(u.real), u.imag + np.abs(u.real)])
-            kg = np.concatenate([Pg @ out[0], _basis(sres, r, u) @ out[0]])
-            over = np.maximum(np.abs(kg) - cap, 0.0)
+            # spike between or beyond the data
+            over = np.maximum(np.abs(Pg @ out[0]) - cap, 0.0)
         return np.concatenate([out[1], PEAK_PENALTY * over])
 
     def jac(x):
