@@ -46,7 +46,8 @@ log = logging.getLogger(__name__)
 
 #: Dense grid [rad/s] on which a model's peak is judged and passivity is checked (DESIGN.md).
 GUARD_GRID = np.logspace(-4, 3, 4000)
-#: A fit is usable only if max|K̂(jω)| on GUARD_GRID <= GUARD_FACTOR * max|K(jω_data)| (DESIGN.md).
+#: A fit is usable only if max|K̂(jω)| on GUARD_GRID and at the model's resonances
+#: (:func:`guard_frequencies`) <= GUARD_FACTOR * max|K(jω_data)| (DESIGN.md).
 GUARD_FACTOR = 1.1
 
 
@@ -704,9 +705,34 @@ def stabilize(
 # the CouplingFit
 
 
+def resonance_frequencies(poles: Any) -> np.ndarray:
+    """Frequencies [rad/s] where a model with these poles can peak between grid points.
+
+    For each pole p = −σ + jν: ν and |p| (the peak of a lightly damped pair lies within O(σ)
+    of ν, where its term alone reaches |r|/σ), and ν ± σ/2, ν ± σ, ν ± 2σ (its half-power
+    neighbourhood, where a neighbouring term can move the maximum). A log grid cannot stand in
+    for these: a pole with ζ = 3·10⁻⁵ at 4 rad/s is 2.4·10⁻⁴ rad/s wide, a hundredth of the
+    spacing of :data:`GUARD_GRID` there.
+    """
+    p = np.atleast_1d(np.asarray(poles, dtype=complex))
+    nu, sig = np.abs(p.imag), np.abs(p.real)
+    off = np.array([-2.0, -1.0, -0.5, 0.5, 1.0, 2.0])
+    w = np.concatenate([nu, np.abs(p), (nu[:, None] + off[None, :] * sig[:, None]).ravel()])
+    return np.unique(w[np.isfinite(w) & (w > 0)])
+
+
+def guard_frequencies(den: Any) -> np.ndarray:
+    """:data:`GUARD_GRID` and the :func:`resonance_frequencies` of the poles of ``den``."""
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    if den.size < 2:
+        return GUARD_GRID
+    return np.unique(np.concatenate([GUARD_GRID, resonance_frequencies(np.roots(den))]))
+
+
 def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
-    """max|K̂(jω)| on :data:`GUARD_GRID` (and nothing else) over max|K(jω_data)|."""
-    kh = evaluate(num, den, GUARD_GRID)
+    """max|K̂(jω)| over max|K(jω_data)|, the maximum taken on :data:`GUARD_GRID` and at the
+    model's own resonances (:func:`guard_frequencies`), where a grid can miss a sharp peak."""
+    kh = evaluate(num, den, guard_frequencies(den))
     return float(np.abs(kh).max() / np.abs(K).max())
 
 
