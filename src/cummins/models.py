@@ -79,7 +79,7 @@ class CouplingFit:
         For diagonal couplings, Re K̂(jω) ≥ 0 for all ω (decided exactly); None for
         off-diagonal couplings, where passivity is not required.
     metrics
-        ``R2A``, ``R2B``, ``relerrK``, ``relerrA``, ``relerrB`` on the fitted band (DESIGN.md).
+        ``R2A``, ``R2B``, ``relerrK``, ``relerrA``, ``relerrB`` on the fitted band.
     band
         (ω_min, ω_max) [rad/s] of the data used.
     omega

@@ -33,7 +33,7 @@ __all__ = ["fit_compact"]
 
 log = logging.getLogger(__name__)
 
-#: Peak guard of DESIGN.md: max|K̂(jω)| on a dense grid ≤ 1.1 max|K(jω_data)| per coupling.
+#: Peak guard: max|K̂(jω)| on a dense grid ≤ 1.1 max|K(jω_data)| per coupling.
 PEAK_GUARD = 1.1
 GUARD_GRID = np.geomspace(1e-4, 1e3, 4000)
 

@@ -44,10 +44,10 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: Dense grid [rad/s] on which a model's peak is judged and passivity is checked (DESIGN.md).
+#: Dense grid [rad/s] on which a model's peak is judged and passivity is checked.
 GUARD_GRID = np.logspace(-4, 3, 4000)
 #: A fit is usable only if max|K̂(jω)| on GUARD_GRID and at the model's resonances
-#: (:func:`guard_frequencies`) <= GUARD_FACTOR * max|K(jω_data)| (DESIGN.md).
+#: (:func:`guard_frequencies`) <= GUARD_FACTOR * max|K(jω_data)|.
 GUARD_FACTOR = 1.1
 
 
@@ -466,7 +466,7 @@ def fit_rational(
     ω_ref = sqrt(ω_min ω_max) and K by α = 1/max|K| (49).
 
     The paper fits K/(jω) (46), which weights |K − K̂|² by 1/ω²; the default here weights K
-    uniformly (the measure relerrK of DESIGN.md); pass ``weights = 1/omega**2`` for (46).
+    uniformly (the measure relerrK = ‖K − K̂‖₂ / ‖K‖₂); pass ``weights = 1/omega**2`` for (46).
     """
     if isinstance(start, str) and start == "both":
         kw = dict(weights=weights, max_iter=max_iter, tol=tol, cost_rtol=cost_rtol,
@@ -635,7 +635,7 @@ def refit_numerator(
     Notes
     -----
     The paper only reflects unstable poles; keeping the old numerator with a reflected
-    denominator wrecks high orders (DESIGN.md: relerrK from < 1 % to 30–120 %). Re-fitting is
+    denominator wrecks high orders (measured: relerrK from < 1 % to 30–120 %). Re-fitting is
     linear (the denominator is fixed) and solved in the partial-fraction basis of the poles,
     with the monomial basis s^m/Q(s) as a fallback when poles repeat.
     """
@@ -942,7 +942,7 @@ def refine_passive(
 
     def poles_of(x):
         # damping ratio kept above ZETA_MIN: nearly undamped poles are the spurious "wins" of
-        # DESIGN.md, and on the imaginary axis the model is no longer stable
+        # of unconstrained refinement, and on the imaginary axis the model is no longer stable
         x = np.clip(x, -20.0, 20.0)
         im = np.exp(x[nr + upper.size :])
         return -np.exp(x[:nr]), -(np.exp(x[nr : nr + upper.size]) + ZETA_MIN * im) + 1j * im
@@ -960,7 +960,7 @@ def refine_passive(
                 return bad
             if out is None or not np.all(np.isfinite(out[1])):
                 return bad
-            # the peak guard (DESIGN.md) as a penalty: free poles must not buy relerrK with a
+            # the peak guard as a penalty: free poles must not buy relerrK with a
             # spike between or beyond the data
             over = np.maximum(np.abs(Pg @ out[0]) - cap, 0.0)
         return np.concatenate([out[1], PEAK_PENALTY * over])

@@ -16,7 +16,7 @@ Q monic of degree n: zero at s = 0 and relative degree exactly one *by construct
 so the residual of (58)-(60) in the Ã space is the residual of the constrained fit, and A∞ is the
 a∞ that minimises the fit cost J(a∞) = min_K̂ Σ w |K(jω; a∞) − K̂(jω)|².
 
-J(a∞) has a narrow valley next to a flat plateau (DESIGN.md): a wrong a∞ adds jω·δ to K, which
+J(a∞) has a narrow valley next to a flat plateau: a wrong a∞ adds jω·δ to K, which
 a pole far above the band can absorb, so a coarse scan misses the valley. The search therefore
 never scans. It uses the structure of the problem instead (variable projection): for a fixed
 denominator Q the model is *linear* in (a∞, P'), so the best a∞ for Q is one least-squares
@@ -40,7 +40,7 @@ order-to-order scatter. So they are an option, not the default.
 Every returned K̂ comes out of :func:`cummins.identify.core.make_coupling_fit` (stabilised,
 realised, diagonal passivity decided exactly and enforced), so nothing is truncated: the MATLAB
 toolbox drops the s^n coefficient of R − Â∞S instead of constraining it, which wrecks K̂ at
-higher orders (DESIGN.md).
+higher orders.
 
 How well A∞ is determined
 -------------------------
@@ -92,7 +92,7 @@ log = logging.getLogger(__name__)
 
 #: A∞ is called well determined when its estimates over the variants of
 #: :func:`ainf_sensitivity` lie within this fraction of |Â∞| of each other. 2 %: the FPSO heave
-#: and pitch estimates, which are known to be good (DESIGN.md: within ±0.25 % at every order
+#: and pitch estimates, which are known to be good (measured: within ±0.25 % at every order
 #: ≥ 4), move by < 0.5 %; its heave–pitch coupling, which is not (±10 % with order), moves by more.
 #: Measured on the shared data (FPSO, semisub, barge, two cylinders; A∞ hidden): the 30 couplings
 #: called well determined were within 3 % of the BEM's A∞ (20 of them within 1 %); the flagged

@@ -1,11 +1,11 @@
 """Order selection (8.3.3): from n = 2 upward, judging A, B and K, with the peak guard.
 
 The stopping rule of the MATLAB toolbox stops when *either* R²(A) or R²(B) passes and returns
-OrdMax + 1 when nothing passes (DESIGN.md). Here an order is accepted only when
+OrdMax + 1 when nothing passes. Here an order is accepted only when
 
 - R²(A) ≥ ``r2_min`` **and** R²(B) ≥ ``r2_min`` **and** relerrK ≤ ``tolerance``,
 - the model is stable after the stabilisation step (8.3.4), and
-- on the dense grid 1e-4…1e3 rad/s, max|K̂(jω)| ≤ 1.1 · max|K(jω_data)| (DESIGN.md: fits that
+- on the dense grid 1e-4…1e3 rad/s, max|K̂(jω)| ≤ 1.1 · max|K(jω_data)| (fits that
   "win" on the data points with poles far above the band or nearly undamped spike between or
   beyond the data).
 
@@ -57,7 +57,7 @@ __all__ = ["OrderChoice", "select_order", "judge_order", "causality_check", "REL
 
 #: When no order passes, the best order may peak up to this factor above max|K(jω_data)|
 #: (a coarsely sampled resonance, FPSO roll: 1.2-2.6) if it is at least twice as accurate as
-#: the best order within the strict guard; spurious poles peak at 10-10⁴ (DESIGN.md).
+#: the best order within the strict guard; spurious poles peak at 10-10⁴ (measured on the shared vessels).
 RELAXED_GUARD_FACTOR = 3.0
 #: An order whose dense-grid passivity estimate misses the tolerance by more than this factor is
 #: rejected without the exact enforcement (the two agree to 3-4 digits on FPSO and semisub fits;

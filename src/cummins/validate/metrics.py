@@ -1,4 +1,4 @@
-"""Fit quality of a fluid-memory model (section 6): Â(ω), B̂(ω) and the metrics of DESIGN.md."""
+"""Fit quality of a fluid-memory model (section 6): Â(ω), B̂(ω) and the fit metrics (relerrK, R²)."""
 
 from __future__ import annotations
 
@@ -74,8 +74,7 @@ def fit_metrics(
     -------
     dict
         ``R2A``, ``R2B`` (1 − Σ(x − x̂)²/Σ(x − x̄)²), ``relerrK`` = ‖K − K̂‖₂/‖K‖₂,
-        ``relerrA`` = ‖A − Â‖₂/‖A‖₂, ``relerrB`` = ‖B − B̂‖₂/‖B‖₂, with Â, B̂ by (52)-(53)
-        (DESIGN.md, "Figures to beat").
+        ``relerrA`` = ‖A − Â‖₂/‖A‖₂, ``relerrB`` = ‖B − B̂‖₂/‖B‖₂, with Â, B̂ by (52)-(53).
     """
     w = np.asarray(omega, dtype=float)
     A = np.asarray(added_mass, dtype=float)

@@ -58,7 +58,7 @@ log = logging.getLogger(__name__)
 #: carries a relative error of ~1e-14…1e-12 of the peak (more for high orders), so a model that
 #: touches zero exactly (K̂(0) = 0, tangency) must not be flagged by roundoff. 1e-10 keeps four
 #: decades of headroom above that and is far below any violation that matters physically (the
-#: violations found in BEM-based fits are 1e-4…1e-2 of the peak, DESIGN.md).
+#: violations found in BEM-based fits are 1e-4…1e-2 of the peak).
 RTOL = 1e-10
 
 
@@ -1157,7 +1157,7 @@ def check_passivity(model: Any, *, rtol: float = RTOL) -> PassivityReport:
 # --------------------------------------------------------------------------------------------
 
 #: Per-coupling weights use max(relerrK_before, floor) so that an exact coupling does not get an
-#: infinite weight (1e-3: below every relerrK reached on real data, DESIGN.md).
+#: infinite weight (1e-3: below every relerrK reached on real data).
 RELERR_FLOOR = 1e-3
 #: Cap on the cutting-plane rounds decided by the dense-grid screen alone (each is a
 #: least-distance solve and a batched eigvalsh; ``max_iter`` caps the rounds that end in the
