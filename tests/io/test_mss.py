@@ -196,6 +196,11 @@ def test_forward_speed_is_picked_and_recorded(tmp_path, data_dir):
     ds = cummins.read_hydro(p, speed=5.0)
     assert ds.attrs["forward_speed"] == 5.0
     assert ref.attrs["forward_speed"] == 0.0
+    # what a model file records of its data: the speed, and the option to read it again
+    from cummins.io.model import source_record
+
+    rec = source_record(ds, p, reader_options={"speed": 5.0})
+    assert rec["forward_speed"] == 5.0 and rec["reader_options"] == {"speed": 5.0}
 
 
 def test_forward_speed_file_without_velocities_is_refused(tmp_path, data_dir):

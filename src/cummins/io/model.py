@@ -245,7 +245,8 @@ def source_record(
     -------
     dict
         JSON-ready: ``file``, ``format``, ``sha256``, ``rho``, ``g``, ``water_depth``, ``ulen``,
-        ``reader_options`` and, if the data hold it, ``inertia_matrix`` and ``inertia_dofs``.
+        ``forward_speed`` [m/s] (the speed the data are at; a speed-dependent file is read at
+        the one the user chose), ``reader_options`` and, if the data hold it, ``inertia_matrix`` and ``inertia_dofs``.
     """
     from ._files import file_sha256
 
@@ -259,7 +260,7 @@ def source_record(
         if not out["sha256"] and p.is_file():
             out["sha256"] = file_sha256(p)
     for key, attr in (("rho", "rho"), ("g", "g"), ("water_depth", "water_depth"),
-                      ("ulen", "wamit_ulen")):
+                      ("ulen", "wamit_ulen"), ("forward_speed", "forward_speed")):
         v = attrs.get(attr)
         if v is not None:
             try:
