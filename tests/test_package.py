@@ -83,8 +83,14 @@ def test_parallel_workers_leave_ctrl_c_to_the_parent():
     from cummins._parallel import run_items
 
     done = []
-    got = run_items(lambda k: signal.getsignal(signal.SIGINT) == signal.SIG_IGN, range(4),
-                    workers=2, progress=lambda d, n, k: done.append((d, n)))
+    # the parent handles Ctrl-C as an interactive Python does (a test runner started in the
+    # background inherits SIGINT ignored, which would make the workers' check trivial)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        got = run_items(lambda k: signal.getsignal(signal.SIGINT) == signal.SIG_IGN, range(4),
+                        workers=2, progress=lambda d, n, k: done.append((d, n)))
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # parent untouched
+    finally:
+        signal.signal(signal.SIGINT, before)
     assert got == [True] * 4
     assert sorted(done) == [(1, 4), (2, 4), (3, 4), (4, 4)]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # parent untouched

@@ -210,26 +210,16 @@ def iea():
     return ds, _fit(ds), files
 
 
-def test_iea_default_export_is_refused_at_the_default_step(iea, tmp_path):
-    # HydroDyn gave NaN within 2 s for the default export (issue 14); the writer now refuses
-    # it at RdtnDT = 0.05 s, naming the coupling and the largest safe step.
+def test_iea_default_fit_is_integrable_at_the_default_step(iea):
+    # HydroDyn gave NaN within 2 s for the default export (issue 14): a pole at -7.6e5 rad/s,
+    # then poles with zeta ~ 7e-6 at the irregular frequencies 3.97 and 4.35 rad/s. The default
+    # fit now has every pole within ABM4's stability region at RdtnDT = 0.05 s, so the writer
+    # takes it without being told a step.
     _, fit, _ = iea
     poles = np.linalg.eigvals(cummins.radiation_model(fit).A)
-    if abm4_max_step(poles).min() >= RDTN_DT:
-        pytest.skip("the IEA default fit is integrable at 0.05 s on this branch (see the "
-                    "HydroDyn test below)")
-    with pytest.raises(ModelError, match=r"RdtnDT = 0\.05 s.*K_\w+,\w+: pole .*largest safe step"):
-        write_hydrodyn_ss(fit, tmp_path / "plat.ss")
-    assert not (tmp_path / "plat.ss").exists()
+    assert abm4_max_step(poles).min() >= RDTN_DT
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ModelError,
-    reason="the IEA 15 MW semi's default fit has poles HydroDyn's ABM4 cannot integrate at "
-    "RdtnDT = 0.05 s (write_hydrodyn_ss refuses it); identification is being fixed "
-    "separately. Remove this mark when the default fit passes the step check",
-)
 def test_iea_memory_force_in_hydrodyn(driver, iea, tmp_path):
     ds, fit, files = iea
     ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
