@@ -315,6 +315,9 @@ def test_two_cylinders_mimo_passive(data_dir):
 
 
 @pytest.mark.slow
+# surge, sway and yaw have no restoring: a random initial velocity carries the body away, which
+# the simulation rightly warns of; the energy bound is the point here
+@pytest.mark.filterwarnings("ignore::cummins.errors.DriftWarning")
 def test_free_decay_energy_never_exceeds_initial(semisub_mimo):
     """100 random initial states, radiation memory at rest: E(t) ≤ E(0) for a passive K̂.
 
