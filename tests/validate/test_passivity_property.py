@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from cummins.models import RadiationModel
@@ -172,14 +172,16 @@ def _siso_verdict(model) -> str:
     return f"false alarm: bands {res.bands}, truth at {res.min_omega:.6g} rad/s is {witness:.3g}"
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(siso_models())
 def test_siso_exact_test_agrees_with_dense_grid(model):
     assert _siso_verdict(model) == "agree"
 
 
 @pytest.mark.slow
-@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=1500, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(siso_models())
 def test_siso_exact_test_agrees_with_dense_grid_many(model):
     assert _siso_verdict(model) == "agree"
@@ -214,7 +216,12 @@ def mimo_models(draw):
         wref = np.abs(np.concatenate([p_real, p_up]))
         base = max(np.abs(_khat(*t[:4], wref)).max() for t in terms)
         pert = np.abs(_khat(p_real, p_up, r_real, r_up, wref)).max() or 1.0
-        terms.append((p_real, p_up, eps * base / pert * r_real, eps * base / pert * r_up, W))
+        with np.errstate(over="ignore"):
+            scale = eps * base / pert
+        # a perturbation whose residues nearly cancel at its own poles cannot be scaled to the
+        # model's size in floating point: not a model worth testing
+        assume(np.isfinite(scale) and scale < 1e150)
+        terms.append((p_real, p_up, scale * r_real, scale * r_up, W))
     return m, terms
 
 
@@ -281,14 +288,16 @@ def _mimo_verdict(model) -> str:
     return f"false alarm: bands {rep.bands}, truth at {rep.worst_omega:.6g} rad/s is {witness:.3g}"
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=10, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(mimo_models())
 def test_mimo_exact_test_agrees_with_dense_grid(model):
     assert _mimo_verdict(model) == "agree"
 
 
 @pytest.mark.slow
-@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=500, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(mimo_models())
 def test_mimo_exact_test_agrees_with_dense_grid_many(model):
     assert _mimo_verdict(model) == "agree"
