@@ -81,12 +81,9 @@ def _sniff_netcdf(p: Path) -> str:
     except FileFormatError:
         raise
     except Exception as exc:  # netCDF4/h5py raise many types for a corrupt file
-        from ._files import checksum_error, hdf5_checksum_failure
+        from ._files import unreadable_hdf5
 
-        where = hdf5_checksum_failure(p)
-        if where is not None:
-            raise checksum_error(p, where) from exc
-        raise FileFormatError(f"is not a readable NetCDF file ({exc})", path=p) from exc
+        raise unreadable_hdf5(p, f"is not a readable NetCDF file ({exc})") from exc
     return "capytaine"
 
 

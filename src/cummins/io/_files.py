@@ -34,6 +34,7 @@ __all__ = [
     "remove_stale_temporaries",
     "hdf5_checksum_failure",
     "checksum_error",
+    "unreadable_hdf5",
     "refuse_unphysical",
     "PHYSICAL_BOUND",
     "file_sha256",
@@ -289,6 +290,15 @@ def checksum_error(path: str | Path, where: str) -> FileFormatError:
         "re-create it",
         path=path,
     )
+
+
+def unreadable_hdf5(path: str | Path, message: str) -> FileFormatError:
+    """The error for an HDF5/NetCDF-4 file a library could not read: its failed checksum where
+    one failed (:func:`hdf5_checksum_failure`), else ``message``."""
+    where = hdf5_checksum_failure(path)
+    if where is not None:
+        return checksum_error(path, where)
+    return FileFormatError(message, path=path)
 
 
 #: Largest magnitude taken as a physical value, in SI units (kg, kg m^2, N s/m, N/m, N ...).

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import FileFormatError
 from ..models import CouplingFit, RadiationFit
-from ._files import atomic_output, checksum_error, hdf5_checksum_failure
+from ._files import atomic_output, unreadable_hdf5
 
 __all__ = ["write_model", "read_model", "source_record", "MODEL_FILE_VERSION"]
 
@@ -135,13 +135,9 @@ def read_model(path: str | Path) -> RadiationFit:
     except (OSError, RuntimeError) as exc:
         if isinstance(exc, FileFormatError):
             raise
-        where = hdf5_checksum_failure(p)
-        if where is not None:
-            raise checksum_error(p, where) from exc
-        raise FileFormatError(
-            f"is not a readable model file ({type(exc).__name__}: {exc}); re-create it with "
+        raise unreadable_hdf5(
+            p, f"is not a readable model file ({type(exc).__name__}: {exc}); re-create it with "
             "`cummins fit`",
-            path=p,
         ) from exc
 
 
@@ -151,10 +147,7 @@ def _read_model(p: Path) -> RadiationFit:
     try:
         nc = netCDF4.Dataset(p, "r")
     except OSError as exc:
-        where = hdf5_checksum_failure(p)
-        if where is not None:
-            raise checksum_error(p, where) from exc
-        raise FileFormatError(f"is not a readable NetCDF file ({exc})", path=p) from exc
+        raise unreadable_hdf5(p, f"is not a readable NetCDF file ({exc})") from exc
     with nc:
         nc.set_auto_mask(False)
         attrs = set(nc.ncattrs())

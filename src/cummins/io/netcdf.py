@@ -27,7 +27,7 @@ import xarray as xr
 
 from ..errors import FileFormatError, HydroDataError
 from ..hydro import validate_hydro
-from ._files import atomic_output, checksum_error, hdf5_checksum_failure
+from ._files import atomic_output, unreadable_hdf5
 
 __all__ = ["write_cummins_hydro", "read_cummins_hydro", "HYDRO_FILE_VERSION"]
 
@@ -198,13 +198,9 @@ def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
         ) as f:
             raw = f.load()
     except Exception as exc:  # netCDF4 raises OSError, RuntimeError, ... for corrupt files
-        where = hdf5_checksum_failure(p)
-        if where is not None:
-            raise checksum_error(p, where) from exc
-        raise FileFormatError(
-            f"is not a readable NetCDF-4 file ({type(exc).__name__}: {exc}); write it with "
+        raise unreadable_hdf5(
+            p, f"is not a readable NetCDF-4 file ({type(exc).__name__}: {exc}); write it with "
             "cummins.write_hydro",
-            path=p,
         ) from exc
     if _MARKER not in raw.attrs:
         raise FileFormatError(
