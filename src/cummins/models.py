@@ -349,8 +349,32 @@ class CumminsModel:
     def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, C, D): input τ_exc, outputs [ξ; ξ̇], states [ξ, ξ̇, x_rad].
 
-        See :func:`cummins.simulate.cummins_state_space`.
-        """
-        from .simulate import cummins_state_space
+        The Cummins equation (4) as one LTI system, D = 0::
 
-        return cummins_state_space(self)
+            ξ̇      = v
+            v̇      = (M + A∞)⁻¹ (τ − (G + G_e) ξ − (B_e + D_rad) v − C_rad x_rad)
+            ẋ_rad  = A_rad x_rad + B_rad v
+
+        Shapes (n_z, n_z), (n_z, n), (2n, n_z), (2n, n) with n_z = 2n + n_rad.
+        """
+        n = len(self.dofs)
+        rad = self.radiation
+        nr = rad.n_states
+        Mt = self.mass + self.added_mass_inf
+        Mi = np.linalg.inv(Mt)
+        G = self.stiffness + self.extra_stiffness
+        Bd = self.extra_damping + rad.D
+        nz = 2 * n + nr
+        A = np.zeros((nz, nz))
+        A[:n, n : 2 * n] = np.eye(n)
+        A[n : 2 * n, :n] = -Mi @ G
+        A[n : 2 * n, n : 2 * n] = -Mi @ Bd
+        A[n : 2 * n, 2 * n :] = -Mi @ rad.C
+        A[2 * n :, n : 2 * n] = rad.B
+        A[2 * n :, 2 * n :] = rad.A
+        B = np.zeros((nz, n))
+        B[n : 2 * n] = Mi
+        C = np.zeros((2 * n, nz))
+        C[:, : 2 * n] = np.eye(2 * n)
+        D = np.zeros((2 * n, n))
+        return A, B, C, D

@@ -200,13 +200,9 @@ def cummins_model(
 def cummins_state_space(
     model: CumminsModel,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The Cummins model (4) as one LTI system.
+    """The Cummins model (4) as one LTI system: :meth:`CumminsModel.state_space` of ``model``.
 
-    States z = [ξ, ξ̇, x_rad] (n + n + n_rad), input τ_exc (n), outputs [ξ; ξ̇] (2n)::
-
-        ξ̇      = v
-        v̇      = (M + A∞)⁻¹ (τ − (G + G_e) ξ − (B_e + D_rad) v − C_rad x_rad)
-        ẋ_rad  = A_rad x_rad + B_rad v
+    States z = [ξ, ξ̇, x_rad] (n + n + n_rad), input τ_exc (n), outputs [ξ; ξ̇] (2n).
 
     Returns
     -------
@@ -215,27 +211,7 @@ def cummins_state_space(
     """
     if not isinstance(model, CumminsModel):
         raise ModelError(f"expected a CumminsModel, got {type(model).__name__}")
-    n = len(model.dofs)
-    rad = model.radiation
-    nr = rad.n_states
-    Mt = model.mass + model.added_mass_inf
-    Mi = np.linalg.inv(Mt)
-    G = model.stiffness + model.extra_stiffness
-    Bd = model.extra_damping + rad.D
-    nz = 2 * n + nr
-    A = np.zeros((nz, nz))
-    A[:n, n : 2 * n] = np.eye(n)
-    A[n : 2 * n, :n] = -Mi @ G
-    A[n : 2 * n, n : 2 * n] = -Mi @ Bd
-    A[n : 2 * n, 2 * n :] = -Mi @ rad.C
-    A[2 * n :, n : 2 * n] = rad.B
-    A[2 * n :, 2 * n :] = rad.A
-    B = np.zeros((nz, n))
-    B[n : 2 * n] = Mi
-    C = np.zeros((2 * n, nz))
-    C[:, : 2 * n] = np.eye(2 * n)
-    D = np.zeros((2 * n, n))
-    return A, B, C, D
+    return model.state_space()
 
 
 # ----------------------------------------------------------------------------- time grid

@@ -1,0 +1,156 @@
+"""The import graph of the package: arrows run one way.
+
+The graph is read with :mod:`ast` from ``src/cummins`` (imports inside functions count: a
+function-level import is still an arrow, only a deferred one). ``if TYPE_CHECKING:`` blocks do
+not count, since they never run.
+
+One cycle is still known: passivity enforcement and the whole-body passive refit live in
+``validate.passivity`` and reach back into ``identify``, and ``validate.metrics`` takes
+``identify.core.evaluate``. The test is a ratchet: no other cycle may appear, and the known one
+may only shrink (when it does, shrink :data:`KNOWN_CYCLE` with it).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PACKAGE = SRC / "cummins"
+
+KNOWN_CYCLE = frozenset(
+    {
+        "cummins.identify.compact",
+        "cummins.identify.core",
+        "cummins.identify.joint",
+        "cummins.identify.order",
+        "cummins.identify.radiation",
+        "cummins.validate.metrics",
+        "cummins.validate.passivity",
+    }
+)
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(SRC).with_suffix("").parts
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _type_checking_nodes(tree: ast.AST) -> set[int]:
+    skip: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If):
+            test = node.test
+            name = test.id if isinstance(test, ast.Name) else getattr(test, "attr", None)
+            if name == "TYPE_CHECKING":
+                for inner in node.body:
+                    skip.update(id(n) for n in ast.walk(inner))
+    return skip
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module → the package modules it imports (at any level of the file)."""
+    files = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
+    graph: dict[str, set[str]] = {name: set() for name in files}
+    for name, path in files.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        skip = _type_checking_nodes(tree)
+        for node in ast.walk(tree):
+            if id(node) in skip:
+                continue
+            targets: list[str] = []
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    module = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    module = node.module or ""
+                if module.split(".")[0] != "cummins":
+                    continue
+                for alias in node.names:
+                    sub = f"{module}.{alias.name}"
+                    targets.append(sub if sub in files else module)
+            elif isinstance(node, ast.Import):
+                targets = [a.name for a in node.names if a.name.split(".")[0] == "cummins"]
+            for target in targets:
+                while target not in files and "." in target:
+                    target = target.rpartition(".")[0]
+                if target != name and target in files:
+                    graph[name].add(target)
+    return graph
+
+
+def strongly_connected(graph: dict[str, set[str]]) -> list[set[str]]:
+    """Tarjan's components of more than one module (iterative: no recursion limit)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[set[str]] = []
+    counter = 0
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, children = work[-1]
+            for w in children:
+                if w not in index:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    comp = set()
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        comp.add(w)
+                        if w == v:
+                            break
+                    if len(comp) > 1:
+                        found.append(comp)
+    return found
+
+
+def test_graph_reader_finds_a_planted_cycle():
+    # the checker itself: a → b → c → a is one component, d hangs off it
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert strongly_connected(graph) == [{"a", "b", "c"}]
+    assert strongly_connected({"a": {"b"}, "b": set()}) == []
+
+
+def test_graph_sees_the_package():
+    graph = import_graph()
+    # a few arrows that must be there if the reader works (top-level and relative imports)
+    assert "cummins.models" in graph["cummins.realize"]
+    assert "cummins.errors" in graph["cummins.kernels"]
+    assert len(graph) > 30
+
+
+def test_no_import_cycle_beyond_the_known_one():
+    cycles = strongly_connected(import_graph())
+    new = [sorted(c) for c in cycles if not c <= KNOWN_CYCLE]
+    assert not new, f"new import cycle(s): {new}"
+
+
+def test_models_sit_below_simulation():
+    # the data classes import nothing that builds, fits or simulates
+    graph = import_graph()
+    allowed = {"cummins.errors", "cummins.conventions"}
+    assert graph["cummins.models"] <= allowed, graph["cummins.models"] - allowed
