@@ -28,7 +28,7 @@ def single_blas_thread(func: F) -> F:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        if not ENABLED or getattr(_state, "depth", 0):
+        if not ENABLED or getattr(_state, "depth", False):
             return func(*args, **kwargs)
         from threadpoolctl import threadpool_limits
 

@@ -26,6 +26,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from types import FrameType
 from typing import Any
 
 import numpy as np
@@ -218,7 +219,7 @@ def build_hydro(
 def _stacklevel_outside_package() -> int:
     """``stacklevel`` that makes a warning point at the first caller outside cummins."""
     pkg = os.path.dirname(os.path.abspath(__file__))
-    frame = sys._getframe(1)
+    frame: FrameType | None = sys._getframe(1)
     level = 1
     while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(pkg):
         frame = frame.f_back

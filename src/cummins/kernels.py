@@ -386,8 +386,8 @@ def compare_kernels(
             f"compare_kernels: the data have no DOFs {missing} (they have {known})"
         )
     Kd = Kd.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
-    num = np.sqrt(((Kd - Kh) ** 2).sum("time"))
-    den = np.sqrt((Kd**2).sum("time"))
+    num = (((Kd - Kh) ** 2).sum("time")) ** 0.5
+    den = ((Kd**2).sum("time")) ** 0.5
     rel = xr.where(den > 0, num / den.where(den > 0), np.nan)
     return xr.Dataset(
         {"K": Kd, "K_hat": Kh, "relerr": rel},

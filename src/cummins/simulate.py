@@ -682,6 +682,7 @@ def _kernel_on_grid(
         m = int(np.floor(tmax / dt + 1e-9)) + 1
         tk = np.arange(m) * dt
         Kda = retardation_function(hydro_or_kernel, tk, tail=tail)
+        assert isinstance(Kda, xr.DataArray)  # a Dataset in gives a DataArray out
         K = np.asarray(Kda.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs}).values)
         how = "retardation_function (9)" + (" with the tail (29)" if tail else "")
     elif isinstance(hydro_or_kernel, xr.DataArray):
@@ -706,9 +707,8 @@ def _kernel_on_grid(
     # below tolerance x sqrt(peak_ii peak_jj) for good (scaled by the diagonals, so that a
     # coupling that is small everywhere does not keep the whole kernel alive).
     if isinstance(hydro_or_kernel, xr.Dataset) and "coupling_nonzero" in hydro_or_kernel:
-        nz = hydro_or_kernel["coupling_nonzero"]
-        nz = nz.sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs}).values
-        K = K * np.asarray(nz, dtype=bool)[None]
+        nz = hydro_or_kernel["coupling_nonzero"].sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
+        K = K * np.asarray(nz.values, dtype=bool)[None]
     dpk = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
     scale = np.sqrt(np.outer(dpk, dpk))
     live = np.abs(K) > tolerance * np.where(scale > 0, scale, np.inf)[None]
@@ -905,7 +905,7 @@ def wave_spectrum(
     # integrate the shape in x = ω/ω_p over (0, 20], the remainder ∝ ∫ x^-5 is added in closed form
     x = np.linspace(1e-3, 20.0, 40001)
     val = shape(x * wp)
-    m0 = np.trapezoid(val, x * wp) if hasattr(np, "trapezoid") else np.trapz(val, x * wp)
+    m0 = np.trapezoid(val, x * wp)
     m0 += (20.0 * wp) ** -4 / 4.0
     return (hs**2 / 16.0) / m0 * shape(np.asarray(omega, dtype=float))
 

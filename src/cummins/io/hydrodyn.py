@@ -251,10 +251,10 @@ def _check_integrable(rad: RadiationModel, dt: float, path: Path) -> None:
     failing = sorted(w for w in worst if w[0] < dt) or [min(worst)]
     h_safe = _round_down(h_all)
     lines = []
-    for h, label, lam in failing[:3]:
+    for h_max, label, lam in failing[:3]:
         lam_s = f"{lam.real:.4g}" + (f"{lam.imag:+.4g}j" if lam.imag else "")
-        why = ("is not in the left half-plane, so no step integrates it" if h == 0.0 else
-               f"needs RdtnDT <= {_round_down(h):.3g} s")
+        why = ("is not in the left half-plane, so no step integrates it" if h_max == 0.0 else
+               f"needs RdtnDT <= {_round_down(h_max):.3g} s")
         lines.append(f"{label}: pole {lam_s} rad/s {why}")
     extra = len(failing) - 3
     more = f" (and {extra} more coupling{'s' if extra > 1 else ''})" if extra > 0 else ""

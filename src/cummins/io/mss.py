@@ -187,21 +187,21 @@ def read_mss(
     B = _field(vessel, "B", p, "potential damping, 6x6xN")
     nf = freqs.size
     k_speed, forward_speed = _pick_speed(vessel, A, B, nf, speed, p)
-    for name, M in (("A", A), ("B", B)):
-        if M.ndim == 2 and nf == 1:
-            M = M[:, :, None]
-        if M.ndim == 4:
-            M = M[:, :, :, k_speed]
-        if M.shape != (6, 6, nf):
+    for name, X in (("A", A), ("B", B)):
+        if X.ndim == 2 and nf == 1:
+            X = X[:, :, None]
+        if X.ndim == 4:
+            X = X[:, :, :, k_speed]
+        if X.shape != (6, 6, nf):
             raise FileFormatError(
-                f"vessel.{name} has shape {M.shape}; expected (6, 6, {nf}) for the {nf} entries "
+                f"vessel.{name} has shape {X.shape}; expected (6, 6, {nf}) for the {nf} entries "
                 "of vessel.freqs",
                 path=p,
             )
         if name == "A":
-            A = M
+            A = X
         else:
-            B = M
+            B = X
     if nf < 2 or (freqs < 0).any() or (np.diff(freqs) <= 0).any():
         bad = np.nonzero(np.diff(freqs) <= 0)[0]
         where = f" (at MATLAB index {int(bad[0]) + 2})" if bad.size else ""
@@ -229,7 +229,8 @@ def read_mss(
         keep[-1] = False
     logger.debug("%s: A(0) %s, A∞ %s (last freq %g)", p, has_zero, has_inf, freqs[-1])
 
-    main = vessel.get("main") if isinstance(vessel.get("main"), dict) else {}
+    main_v = vessel.get("main")
+    main: dict[str, Any] = main_v if isinstance(main_v, dict) else {}
     rho_v = rho if rho is not None else _scalar(main, "rho")
     g_v = g if g is not None else _scalar(main, "g")
     missing = []

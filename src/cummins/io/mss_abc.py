@@ -101,6 +101,9 @@ def write_mss_abc(
             f"MSS vesselABC holds one body with the 6 DOFs {list(RIGID_DOFS)}; the model has "
             f"{dofs}"
         )
+    MRB: np.ndarray | None
+    MA: np.ndarray | None
+    G: np.ndarray | None
     if isinstance(model, CumminsModel):
         MRB, MA, G = model.mass, model.added_mass_inf, model.stiffness
     else:

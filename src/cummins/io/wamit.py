@@ -609,7 +609,7 @@ def read_wamit(
             path=p1, missing=tuple(names),
         )
     for name, val in (("rho", rho_v), ("g", g_v), ("ulen", ulen_v)):
-        if not (np.isfinite(val) and val > 0):  # type: ignore[arg-type]
+        if val is None or not (np.isfinite(val) and val > 0):
             raise FileFormatError(f"{name} must be a positive number, got {val!r}", path=p1)
     rho_f, g_f, L = float(rho_v), float(g_v), float(ulen_v)  # type: ignore[arg-type]
     iperout, cfg_bodies = _parse_cfg(pcfg) if pcfg is not None else (None, None)
