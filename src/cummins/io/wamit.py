@@ -547,7 +547,66 @@ def read_wamit(
     More than 6 modes are read as several rigid bodies (``body1__Surge`` ...); WAMIT's
     generalised modes cannot be told apart from a second body in the ``.1`` alone.
     """
-    given = Path(path)
+    files = _case_files(Path(path))
+    p1 = files.p1
+    logger.debug("WAMIT case %s: .3=%s .hst=%s .out=%s .gdf=%s .cfg=%s", p1, files.p3,
+                 files.phst, files.pout, files.pgdf, files.pcfg)
+    const = _constants(files, rho, g, ulen)
+    iperout, cfg_bodies = _parse_cfg(files.pcfg) if files.pcfg is not None else (None, None)
+    iperout = 1 if iperout is None else iperout
+    rad = _read_radiation(files, const, iperout, cfg_bodies)
+    n = len(rad.dofs)
+
+    # ---- .3: excitation
+    X = beta = None
+    if files.p3 is not None:
+        X, beta = _read_excitation(files.p3, rad.first_col, n, const.rho, const.g, const.L)
+
+    # ---- .hst: restoring
+    C = None
+    if files.phst is not None:
+        C = _read_hst(files.phst, n, const.rho, const.g, const.L)
+
+    mass = const.frc.get("mass") if n == 6 else None
+
+    return build_hydro(
+        rad.omega,
+        rad.A,
+        rad.B,
+        rad.dofs,
+        added_mass_inf=rad.a_inf,
+        added_mass_zero=rad.a_zero,
+        excitation_force=X,
+        wave_direction=beta,
+        hydrostatic_stiffness=C,
+        inertia_matrix=mass,  # type: ignore[arg-type]
+        rho=const.rho,
+        g=const.g,
+        water_depth=const.water_depth,
+        source_format="wamit",
+        source_file=str(p1),
+        attrs={
+            "wamit_ulen": const.L,
+            "wamit_iperout": iperout,
+            "wamit_excitation_file": "" if files.p3 is None else files.p3.name,
+        },
+    )
+
+
+@dataclass(frozen=True)
+class _CaseFiles:
+    """The files of one WAMIT case: the ``.1`` and whichever companions sit beside it."""
+
+    p1: Path
+    p3: Path | None
+    phst: Path | None
+    pout: Path | None
+    pgdf: Path | None
+    pcfg: Path | None
+    pfrc: Path | None
+
+
+def _case_files(given: Path) -> _CaseFiles:
     if not given.exists():
         raise FileFormatError("no such file; check the path", path=given)
     stem = _stem_path(given)
@@ -562,30 +621,46 @@ def read_wamit(
                 path=given,
             )
         p1 = found1
-    p3 = _sibling(stem, ".3") or _sibling(stem, ".2")
-    phst = _sibling(stem, ".hst")
-    pout = _find_out(stem)
-    pgdf = _sibling(stem, ".gdf")
-    pcfg = _sibling(stem, ".cfg")
-    pfrc = _sibling(stem, ".frc")
-    logger.debug("WAMIT case %s: .3=%s .hst=%s .out=%s .gdf=%s .cfg=%s", p1, p3, phst, pout,
-                 pgdf, pcfg)
+    return _CaseFiles(
+        p1=p1,
+        p3=_sibling(stem, ".3") or _sibling(stem, ".2"),
+        phst=_sibling(stem, ".hst"),
+        pout=_find_out(stem),
+        pgdf=_sibling(stem, ".gdf"),
+        pcfg=_sibling(stem, ".cfg"),
+        pfrc=_sibling(stem, ".frc"),
+    )
 
-    # Constants: explicit arguments, then .out, then .gdf / .frc (only read when needed).
+
+@dataclass(frozen=True)
+class _Constants:
+    """ρ, g, ULEN and the depth that re-dimensionalise a case, with what the .out/.frc said."""
+
+    rho: float
+    g: float
+    L: float
+    water_depth: float
+    out_bodies: float | None
+    frc: dict[str, object]
+
+
+def _constants(files: _CaseFiles, rho: float | None, g: float | None,
+               ulen: float | None) -> _Constants:
+    """Explicit arguments, then the .out, then the .gdf / .frc (only read when needed)."""
     params: dict[str, float] = {}
-    out_bodies = cfg_bodies = None
-    if pout is not None:
-        params = _parse_out(pout)
+    out_bodies = None
+    if files.pout is not None:
+        params = _parse_out(files.pout)
         out_bodies = params.pop("n_bodies", None)
     water_depth = float(params.get("water_depth", np.inf))
     rho_v = rho if rho is not None else params.get("rho")
     g_v = g if g is not None else params.get("g")
     ulen_v = ulen if ulen is not None else params.get("ulen")
-    if (g_v is None or ulen_v is None) and pgdf is not None:
-        gdf = _parse_gdf(pgdf)
+    if (g_v is None or ulen_v is None) and files.pgdf is not None:
+        gdf = _parse_gdf(files.pgdf)
         g_v = gdf["g"] if g_v is None else g_v
         ulen_v = gdf["ulen"] if ulen_v is None else ulen_v
-    frc = _parse_frc(pfrc) if pfrc is not None else {}
+    frc = _parse_frc(files.pfrc) if files.pfrc is not None else {}
     if rho_v is None and "rho" in frc:
         rho_v = float(frc["rho"])  # type: ignore[arg-type]
     missing = []
@@ -601,49 +676,41 @@ def read_wamit(
         names.append("ulen")
     if missing:
         looked = ", ".join(
-            p.name for p in (pout, pgdf, pfrc) if p is not None
+            p.name for p in (files.pout, files.pgdf, files.pfrc) if p is not None
         ) or "no .out/.gdf/.frc beside it"
         raise FileFormatError(
             "WAMIT data are non-dimensional and the values needed to re-dimensionalise them "
             f"were not found (looked in: {looked}); pass " + " and ".join(missing),
-            path=p1, missing=tuple(names),
+            path=files.p1, missing=tuple(names),
         )
     for name, val in (("rho", rho_v), ("g", g_v), ("ulen", ulen_v)):
         if val is None or not (np.isfinite(val) and val > 0):
-            raise FileFormatError(f"{name} must be a positive number, got {val!r}", path=p1)
-    rho_f, g_f, L = float(rho_v), float(g_v), float(ulen_v)  # type: ignore[arg-type]
-    iperout, cfg_bodies = _parse_cfg(pcfg) if pcfg is not None else (None, None)
-    iperout = 1 if iperout is None else iperout
+            raise FileFormatError(f"{name} must be a positive number, got {val!r}",
+                                  path=files.p1)
+    return _Constants(rho=float(rho_v), g=float(g_v), L=float(ulen_v),  # type: ignore[arg-type]
+                      water_depth=water_depth, out_bodies=out_bodies, frc=frc)
 
-    # ---- .1: added mass and damping
-    t1 = _parse_table(p1, _read_text(p1, f"added mass and damping ({_LAYOUT_1})"), (4, 5),
-                      _LAYOUT_1)
-    per = t1.values[:, 0]
-    short = (t1.counts == 4) & (per > 0)
-    if short.any():
-        k = int(np.argmax(short))
-        raise t1.error(
-            k,
-            f"4 values on a line with PER = {per[k]:g} > 0; expected 5 ('PER I J Abar Bbar'): "
-            "only the PER <= 0 lines (ω = 0 or ∞) have no damping. The line looks truncated; "
-            "re-export the file",
-        )
-    ii = _dof_index(t1, 1, "I")
-    jj = _dof_index(t1, 2, "J")
-    n = _mode_count(t1, ii, jj)
-    n_bodies = n // 6
-    for pcheck, nb_found in ((pout, out_bodies), (pcfg, cfg_bodies)):
-        if nb_found is not None and 6 * nb_found != n:
-            raise FileFormatError(
-                f"{pcheck.name} describes {nb_found} bod{'y' if nb_found == 1 else 'ies'} "  # type: ignore[union-attr]
-                f"({6 * nb_found} modes) but the mode indices of this file give {n}; the files "
-                "come from different runs: re-export them together",
-                path=p1,
-            )
-    dofs = dof_names(n_bodies)
-    exponent = 3 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
-    scale = rho_f * L**exponent
 
+@dataclass(frozen=True)
+class _Radiation:
+    """What the ``.1`` gives, in SI: A(ω), B(ω) on ascending ω, A(0) and A∞ when present."""
+
+    omega: np.ndarray
+    first_col: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    a_zero: np.ndarray | None
+    a_inf: np.ndarray | None
+    dofs: list[str]
+
+
+def _blocks(t1: _Table, per: np.ndarray, ii: np.ndarray, jj: np.ndarray,
+            n: int) -> tuple[np.ndarray, ...]:
+    """The rows of the ω = 0, ω = ∞ and finite blocks of a ``.1``, checked to be consistent.
+
+    Returns the three row sets, the distinct first-column values of the finite block and each
+    finite row's index into them.
+    """
     zero_rows = np.nonzero(per < 0)[0]
     inf_rows = np.nonzero(per == 0)[0]
     pos_rows = np.nonzero(per > 0)[0]
@@ -656,11 +723,11 @@ def read_wamit(
         )
     if pos_rows.size == 0:
         raise FileFormatError(
-            "has no finite-frequency lines (PER > 0); A(ω) and B(ω) cannot be built", path=p1
+            "has no finite-frequency lines (PER > 0); A(ω) and B(ω) cannot be built",
+            path=t1.path,
         )
     first_col, inverse = np.unique(per[pos_rows], return_inverse=True)
     nf = first_col.size
-    omega = _frequencies(first_col, iperout, g=g_f, ulen=L, depth=water_depth, path=p1)
     for rows, label in ((zero_rows, "the ω = 0 entry"), (inf_rows, "the ω = ∞ entry")):
         _check_duplicates(t1, ii[rows] * n + jj[rows], rows, f"{label} (I, J)")
     _check_duplicates(t1, (inverse * n + ii[pos_rows]) * n + jj[pos_rows], pos_rows,
@@ -681,6 +748,42 @@ def read_wamit(
         return f"the (I, J) = ({key // n + 1}, {key % n + 1}) entry"
 
     _check_same_sets(t1, group, ii * n + jj, np.arange(per.size), block_name, pair_name)
+    return zero_rows, inf_rows, pos_rows, first_col, inverse
+
+
+def _read_radiation(files: _CaseFiles, const: _Constants, iperout: int,
+                    cfg_bodies: int | None) -> _Radiation:
+    p1 = files.p1
+    t1 = _parse_table(p1, _read_text(p1, f"added mass and damping ({_LAYOUT_1})"), (4, 5),
+                      _LAYOUT_1)
+    per = t1.values[:, 0]
+    short = (t1.counts == 4) & (per > 0)
+    if short.any():
+        k = int(np.argmax(short))
+        raise t1.error(
+            k,
+            f"4 values on a line with PER = {per[k]:g} > 0; expected 5 ('PER I J Abar Bbar'): "
+            "only the PER <= 0 lines (ω = 0 or ∞) have no damping. The line looks truncated; "
+            "re-export the file",
+        )
+    ii = _dof_index(t1, 1, "I")
+    jj = _dof_index(t1, 2, "J")
+    n = _mode_count(t1, ii, jj)
+    for pcheck, nb_found in ((files.pout, const.out_bodies), (files.pcfg, cfg_bodies)):
+        if nb_found is not None and 6 * nb_found != n:
+            raise FileFormatError(
+                f"{pcheck.name} describes {nb_found} bod{'y' if nb_found == 1 else 'ies'} "  # type: ignore[union-attr]
+                f"({6 * nb_found} modes) but the mode indices of this file give {n}; the files "
+                "come from different runs: re-export them together",
+                path=p1,
+            )
+    exponent = 3 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
+    scale = const.rho * const.L**exponent
+
+    zero_rows, inf_rows, pos_rows, first_col, inverse = _blocks(t1, per, ii, jj, n)
+    nf = first_col.size
+    omega = _frequencies(first_col, iperout, g=const.g, ulen=const.L, depth=const.water_depth,
+                         path=p1)
     if nf * n * n > 50_000_000:
         raise FileFormatError(
             f"{nf} frequencies x {n} modes would need {3 * nf * n * n * 8 / 1e9:.1f} GB; "
@@ -704,41 +807,8 @@ def read_wamit(
     if inf_rows.size:
         a_inf = np.zeros((n, n))
         a_inf[ii[inf_rows], jj[inf_rows]] = a_si[inf_rows]
-
-    # ---- .3: excitation
-    X = beta = None
-    if p3 is not None:
-        X, beta = _read_excitation(p3, first_col, n, rho_f, g_f, L)
-
-    # ---- .hst: restoring
-    C = None
-    if phst is not None:
-        C = _read_hst(phst, n, rho_f, g_f, L)
-
-    mass = frc.get("mass") if n == 6 else None
-
-    return build_hydro(
-        omega,
-        A,
-        B,
-        dofs,
-        added_mass_inf=a_inf,
-        added_mass_zero=a_zero,
-        excitation_force=X,
-        wave_direction=beta,
-        hydrostatic_stiffness=C,
-        inertia_matrix=mass,  # type: ignore[arg-type]
-        rho=rho_f,
-        g=g_f,
-        water_depth=water_depth,
-        source_format="wamit",
-        source_file=str(p1),
-        attrs={
-            "wamit_ulen": L,
-            "wamit_iperout": iperout,
-            "wamit_excitation_file": "" if p3 is None else p3.name,
-        },
-    )
+    return _Radiation(omega=omega, first_col=first_col, A=A, B=B, a_zero=a_zero, a_inf=a_inf,
+                      dofs=dof_names(n // 6))
 
 
 def _read_excitation(
