@@ -269,7 +269,13 @@ def read_bemio(
             ) from exc
 
 
-def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.Dataset:
+def _constants(h: _H5, rho: float | None, g: float | None) -> tuple[Any, ...]:
+    """(code, python_writer, ω, ρ, g, scaled): what the file says, with ρ and g as given.
+
+    ρ and g may differ from the stored ones only for normalised WAMIT data (re-dimensionalised
+    freely); otherwise the data were computed with the stored values and an argument that
+    differs is refused.
+    """
     p = h.p
     if "simulation_parameters" not in h.f:
         groups = sorted(h.f.keys())
@@ -284,7 +290,6 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
     w = h.finite("simulation_parameters/w", "wave frequencies [rad/s]").ravel()
     if w.size == 0 or np.any(w <= 0):
         raise FileFormatError("dataset /simulation_parameters/w must hold frequencies > 0", path=p)
-    nw = w.size
     stored_const = {}
     for name, given, what in (("rho", rho, "water density [kg/m^3]"), ("g", g, "gravity [m/s^2]")):
         key = f"simulation_parameters/{name}"
@@ -314,6 +319,12 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
         else:
             g_v = float(given)
 
+    return code, python_writer, w, rho_v, g_v, scaled
+
+
+def _water_depth(h: _H5) -> float:
+    """/simulation_parameters/water_depth: a number, 'infinite', or 0 (Nemoh's infinite)."""
+    p = h.p
     depth_key = "simulation_parameters/water_depth"
     depth = np.inf
     if h.has(depth_key):
@@ -332,6 +343,44 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             elif depth < 0:
                 raise FileFormatError(f"dataset /{depth_key} = {depth} must be > 0", path=p)
 
+    return depth
+
+
+def _body_excitation(h: _H5, hc: str, m: int, nw: int) -> np.ndarray:
+    """One body's excitation /(ρ g) as [mode, heading, frequency], complex, as BEMIO stores it."""
+    p = h.p
+    k_re, k_im = f"{hc}/excitation/re", f"{hc}/excitation/im"
+    re_ = h.finite(k_re, "excitation real part / (rho g), [i, beta, f]")
+    im_ = h.finite(k_im, "excitation imaginary part / (rho g), [i, beta, f]")
+    if re_.ndim == 2:  # one heading squeezed
+        re_, im_ = re_[:, None, :], im_[:, None, :]
+    if re_.ndim != 3:
+        raise FileFormatError(
+            f"dataset /{k_re} has shape {re_.shape}, expected (m, n_beta, {nw})", path=p
+        )
+    if re_.shape[2] != nw and re_.shape[0] == nw and im_.shape == re_.shape:
+        if re_.shape[1] == re_.shape[2] and re_.shape[1] != 1:
+            # [f, beta, i] reversed or [f, i, beta]: both (nω, k, k)
+            raise FileFormatError(
+                f"dataset /{k_re} has shape {re_.shape}, frequency first, with as many "
+                "headings as modes: [f, beta, i] (MATLAB order read unreversed) and "
+                "[f, i, beta] cannot be told apart; re-write the file as [mode, "
+                "heading, frequency] (BEMIO's order)",
+                path=p,
+            )
+        re_, im_ = re_.transpose(2, 1, 0), im_.transpose(2, 1, 0)
+    if re_.shape[0] != m or re_.shape[2] != nw or im_.shape != re_.shape:
+        raise FileFormatError(
+            f"dataset /{k_re} has shape {re_.shape} (/{k_im}: {im_.shape}), expected "
+            f"({m}, n_beta, {nw})",
+            path=p,
+        )
+    return re_ + 1j * im_
+
+
+def _bodies(h: _H5, code: str, nw: int) -> tuple[Any, ...]:
+    """Each /bodyN's rows of A, B, A∞, X and its C block, in body order, with its DOF names."""
+    p = h.p
     bodies = sorted(
         ((int(m.group(1)), k) for k in h.f.keys() if (m := _BODY.match(k))), key=lambda t: t[0]
     )
@@ -393,32 +442,7 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             has_inf = False
         k_re, k_im = f"{hc}/excitation/re", f"{hc}/excitation/im"
         if has_x and h.has(k_re) and h.has(k_im):
-            re_ = h.finite(k_re, "excitation real part / (rho g), [i, beta, f]")
-            im_ = h.finite(k_im, "excitation imaginary part / (rho g), [i, beta, f]")
-            if re_.ndim == 2:  # one heading squeezed
-                re_, im_ = re_[:, None, :], im_[:, None, :]
-            if re_.ndim != 3:
-                raise FileFormatError(
-                    f"dataset /{k_re} has shape {re_.shape}, expected (m, n_beta, {nw})", path=p
-                )
-            if re_.shape[2] != nw and re_.shape[0] == nw and im_.shape == re_.shape:
-                if re_.shape[1] == re_.shape[2] and re_.shape[1] != 1:
-                    # [f, beta, i] reversed or [f, i, beta]: both (nω, k, k)
-                    raise FileFormatError(
-                        f"dataset /{k_re} has shape {re_.shape}, frequency first, with as many "
-                        "headings as modes: [f, beta, i] (MATLAB order read unreversed) and "
-                        "[f, i, beta] cannot be told apart; re-write the file as [mode, "
-                        "heading, frequency] (BEMIO's order)",
-                        path=p,
-                    )
-                re_, im_ = re_.transpose(2, 1, 0), im_.transpose(2, 1, 0)
-            if re_.shape[0] != m or re_.shape[2] != nw or im_.shape != re_.shape:
-                raise FileFormatError(
-                    f"dataset /{k_re} has shape {re_.shape} (/{k_im}: {im_.shape}), expected "
-                    f"({m}, n_beta, {nw})",
-                    path=p,
-                )
-            rows_X.append(re_ + 1j * im_)
+            rows_X.append(_body_excitation(h, hc, m, nw))
         else:
             has_x = False
         k_c = f"{hc}/linear_restoring_stiffness"
@@ -437,9 +461,51 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
             "is incomplete (a body group is missing?)",
             path=p,
         )
+    return (rows_A, rows_B, rows_inf if has_inf else None, rows_X if has_x else None,
+            blocks_C if has_c else None, dofs, names)
+
+
+def _excitation(h: _H5, rows_X: list[np.ndarray], rot: np.ndarray, rho_g: float | None,
+                L: float, conj: bool, *, degrees_always: bool) -> tuple[np.ndarray, np.ndarray]:
+    """X (nω, nβ, n) in SI and e^{-iωt}, and the headings [rad], from the bodies' rows.
+
+    ``rho_g`` re-dimensionalises normalised data (None: stored in SI); ``degrees_always`` is
+    for the old Python writer, which labels the BEM input's degrees 'rad'.
+    """
+    p = h.p
+    Xs = np.concatenate(rows_X, axis=0)  # (n, nbeta, nw)
+    X = Xs.transpose(2, 1, 0)  # (nw, nbeta, n)
+    if rho_g is not None:
+        X = rho_g * X * (L ** (2 + rot))[None, None, :]
+    if conj:
+        X = np.conj(X)
+    k_dir = "simulation_parameters/wave_dir"
+    beta_raw = h.finite(k_dir, "wave headings").ravel()
+    if beta_raw.size != X.shape[1]:
+        raise FileFormatError(
+            f"dataset /{k_dir} has {beta_raw.size} headings but the excitation has "
+            f"{X.shape[1]}",
+            path=p,
+        )
+    units = h.attr(k_dir, "units").lower()
+    degrees = units.startswith("deg") or not units
+    if degrees_always:
+        degrees = True
+    beta = np.deg2rad(beta_raw) if degrees else beta_raw
+    return X, beta
+
+
+def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.Dataset:
+    p = h.p
+    code, python_writer, w, rho_v, g_v, scaled = _constants(h, rho, g)
+    nw = w.size
+    depth = _water_depth(h)
+    rows_A, rows_B, rows_inf, rows_X, blocks_C, dofs, names = _bodies(h, code, nw)
+    n = len(dofs)
+    has_c = blocks_C is not None
     A = np.concatenate(rows_A, axis=0)  # (n, n, nw) [i, j, f]
     B = np.concatenate(rows_B, axis=0)
-    Ainf = np.concatenate(rows_inf, axis=0) if has_inf else None
+    Ainf = np.concatenate(rows_inf, axis=0) if rows_inf is not None else None
     transposed = code == "NEMOH"
     if transposed:
         # Nemoh-sourced: stored [motion, force]; make it [force, motion].
@@ -449,8 +515,8 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
     A = np.moveaxis(A, 2, 0)
     B = np.moveaxis(B, 2, 0)
     rot = np.array([is_rotation(d) for d in dofs], dtype=int)
+    L = 1.0 if (ulen is None or code != "WAMIT") else float(ulen)  # only for normalised data
     if not scaled:
-        L = 1.0 if (ulen is None or code != "WAMIT") else float(ulen)
         if not np.isfinite(L) or L <= 0:
             raise FileFormatError(f"ulen = {ulen} must be a positive length [m]", path=p)
         kA = _wamit_length_exponents(rot, 3)
@@ -462,33 +528,16 @@ def _read(h: _H5, rho: float | None, g: float | None, ulen: float | None) -> xr.
     if has_c:
         C = np.zeros((n, n))
         k = 0
-        for blk in blocks_C:
+        for blk in blocks_C or ():
             C[k : k + blk.shape[0], k : k + blk.shape[0]] = blk
             k += blk.shape[0]
         if not scaled:
             C = rho_v * g_v * C * L ** _wamit_length_exponents(rot, 2)
-    X = beta = None
     conj = not (python_writer and code == "NEMOH")
-    if has_x:
-        Xs = np.concatenate(rows_X, axis=0)  # (n, nbeta, nw)
-        X = Xs.transpose(2, 1, 0)  # (nw, nbeta, n)
-        if not scaled:
-            X = rho_v * g_v * X * (L ** (2 + rot))[None, None, :]
-        if conj:
-            X = np.conj(X)
-        k_dir = "simulation_parameters/wave_dir"
-        beta_raw = h.finite(k_dir, "wave headings").ravel()
-        if beta_raw.size != X.shape[1]:
-            raise FileFormatError(
-                f"dataset /{k_dir} has {beta_raw.size} headings but the excitation has "
-                f"{X.shape[1]}",
-                path=p,
-            )
-        units = h.attr(k_dir, "units").lower()
-        degrees = units.startswith("deg") or not units
-        if python_writer and code in ("NEMOH", "WAMIT"):
-            degrees = True  # the old Python writer labels the BEM input's degrees 'rad'
-        beta = np.deg2rad(beta_raw) if degrees else beta_raw
+    X = beta = None
+    if rows_X is not None:
+        X, beta = _excitation(h, rows_X, rot, rho_v * g_v if not scaled else None, L, conj,
+                              degrees_always=python_writer and code in ("NEMOH", "WAMIT"))
 
     attrs: dict[str, Any] = {
         "bem_code": code,
