@@ -578,7 +578,8 @@ def read_nemoh(
         ) from exc
 
 
-def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
+def _locate(p: Path) -> tuple[Path, Path]:
+    """(folder, Nemoh.cal) of a Nemoh result folder given as the folder or its Nemoh.cal."""
     if not p.exists():
         raise FileFormatError("no such file or folder; check the path", path=p)
     if p.is_file():
@@ -596,16 +597,11 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
                 "results/", path=p,
             )
         cal_path = found
-    cal = _read_cal(cal_path)
-    for name, val, given in (("rho", cal.rho, rho), ("g", cal.g, g)):
-        if given is not None and not np.isclose(given, val, rtol=1e-9, atol=0):
-            raise FileFormatError(
-                f"Nemoh.cal says {name} = {val:g} but {name}={given:g} was passed; the results "
-                f"were computed with {val:g}: drop the argument",
-                path=cal_path,
-            )
-    names = _dof_names(cal)
-    n = len(names)
+    return folder, cal_path
+
+
+def _radiation(folder: Path, n: int, cal: _Cal) -> tuple[np.ndarray, np.ndarray, np.ndarray, Path]:
+    """(ω, A, B, path) from results/RadiationCoefficients.tec, [ω, force, motion]."""
     results = _find(folder, "results")
     rad_path = _find_path(folder, "results/RadiationCoefficients.tec")
     if rad_path is None:
@@ -638,50 +634,55 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
         A[:, :, j] = z.rows[:, 1::2]
         B[:, :, j] = z.rows[:, 2::2]
 
-    X = beta = None
-    exc_path = _find_path(folder, "results/ExcitationForce.tec")
-    if exc_path is not None:
-        xlabel, xcols, xz = _read_tec(exc_path, "excitation |F| and phase [rad] per force")
-        if xcols != 1 + 2 * n:
-            raise FileFormatError(
-                f"has {xcols} columns but {1 + 2 * n} are needed for {n} forces", path=exc_path
-            )
-        xx = _check_frequencies(xz, exc_path)
-        wx = _omega_from_label(xlabel, xx, exc_path, xz[0].line)
-        if wx.size != nw or not np.allclose(wx, w, rtol=1e-6, atol=0):
-            raise FileFormatError(
-                "has other frequencies than RadiationCoefficients.tec; both must come from the "
-                "same run",
-                path=exc_path,
-            )
-        heads = []
-        for z in xz:
-            m = re.search(r"beta\s*=\s*([-+0-9.eE]+)", z.title)
-            if m is None:
-                raise FileFormatError(
-                    f"zone title {z.title.strip()!r} has no 'beta = <deg>'",
-                    path=exc_path, line=z.line,
-                )
-            heads.append(float(m.group(1)))
-        X = np.empty((nw, len(xz), n), dtype=complex)
-        for b, z in enumerate(xz):
-            mag, ph = z.rows[:, 1::2], z.rows[:, 2::2]
-            if np.abs(ph).max() > np.pi + 1e-5:
-                k = int(np.argmax(np.abs(ph).max(axis=1)))
-                raise FileFormatError(
-                    f"phase {np.abs(ph).max():.4g} exceeds pi: ExcitationForce.tec phases are in "
-                    "radians; this file looks like degrees (convert it, or remove it to read "
-                    "A, B only)",
-                    path=exc_path, line=z.row_lines[k],
-                )
-            # Nemoh's convention is e^{-iωt} like cummins': no conjugation.
-            X[:, b, :] = mag * np.exp(1j * ph)
-        beta = np.deg2rad(np.array(heads))
-    else:
-        log.info("%s: no ExcitationForce.tec; reading radiation data only", folder)
+    return w, A, B, rad_path
 
-    C, c_path = _stiffness(folder, cal, names)
-    if C is not None and "Heave" in names and len(cal.bodies) == 1:
+
+def _excitation(exc_path: Path, n: int, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(X [ω, heading, force], headings [rad]) from results/ExcitationForce.tec."""
+    nw = w.size
+    xlabel, xcols, xz = _read_tec(exc_path, "excitation |F| and phase [rad] per force")
+    if xcols != 1 + 2 * n:
+        raise FileFormatError(
+            f"has {xcols} columns but {1 + 2 * n} are needed for {n} forces", path=exc_path
+        )
+    xx = _check_frequencies(xz, exc_path)
+    wx = _omega_from_label(xlabel, xx, exc_path, xz[0].line)
+    if wx.size != nw or not np.allclose(wx, w, rtol=1e-6, atol=0):
+        raise FileFormatError(
+            "has other frequencies than RadiationCoefficients.tec; both must come from the "
+            "same run",
+            path=exc_path,
+        )
+    heads = []
+    for z in xz:
+        m = re.search(r"beta\s*=\s*([-+0-9.eE]+)", z.title)
+        if m is None:
+            raise FileFormatError(
+                f"zone title {z.title.strip()!r} has no 'beta = <deg>'",
+                path=exc_path, line=z.line,
+            )
+        heads.append(float(m.group(1)))
+    X = np.empty((nw, len(xz), n), dtype=complex)
+    for b, z in enumerate(xz):
+        mag, ph = z.rows[:, 1::2], z.rows[:, 2::2]
+        if np.abs(ph).max() > np.pi + 1e-5:
+            k = int(np.argmax(np.abs(ph).max(axis=1)))
+            raise FileFormatError(
+                f"phase {np.abs(ph).max():.4g} exceeds pi: ExcitationForce.tec phases are in "
+                "radians; this file looks like degrees (convert it, or remove it to read "
+                "A, B only)",
+                path=exc_path, line=z.row_lines[k],
+            )
+        # Nemoh's convention is e^{-iωt} like cummins': no conjugation.
+        X[:, b, :] = mag * np.exp(1j * ph)
+    beta = np.deg2rad(np.array(heads))
+    return X, beta
+
+
+def _check_heave_density(C: np.ndarray, c_path: Path | None, folder: Path, cal: _Cal,
+                         names: list[str]) -> None:
+    """Warn when C33 / (g A_wp) says another ρ than Nemoh.cal's (a one-body heave check)."""
+    if "Heave" in names and len(cal.bodies) == 1:
         awp = _waterplane_area(folder)
         k = names.index("Heave")
         if awp and awp > 0 and C[k, k] > 0:
@@ -694,8 +695,47 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
                     "computed with another density; the file's values are kept (scale them by "
                     f"{cal.rho / rho_kh:.6g} if Nemoh.cal's rho is right)",
                     HydroDataWarning,
-                    stacklevel=2,
+                    stacklevel=4,  # the caller of read_nemoh
                 )
+
+
+def _irf_added_mass(irf: Path, n: int) -> np.ndarray:
+    """Nemoh's A∞ estimate (first row of each zone of results/IRF.tec), [force, motion]."""
+    _, icols, iz = _read_tec(irf, "IRF: A-infinity estimate and K(t) per force")
+    if icols != 1 + 2 * n or len(iz) != n:
+        raise FileFormatError(
+            f"has {len(iz)} zones of {icols} columns; expected {n} zones of {1 + 2 * n}",
+            path=irf,
+        )
+    a_inf_est = np.empty((n, n))
+    for j, z in enumerate(iz):
+        a_inf_est[:, j] = z.rows[0, 1::2]  # zone j = motion, pair k = force
+    return a_inf_est
+
+
+def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
+    folder, cal_path = _locate(p)
+    cal = _read_cal(cal_path)
+    for name, val, given in (("rho", cal.rho, rho), ("g", cal.g, g)):
+        if given is not None and not np.isclose(given, val, rtol=1e-9, atol=0):
+            raise FileFormatError(
+                f"Nemoh.cal says {name} = {val:g} but {name}={given:g} was passed; the results "
+                f"were computed with {val:g}: drop the argument",
+                path=cal_path,
+            )
+    names = _dof_names(cal)
+    n = len(names)
+    w, A, B, rad_path = _radiation(folder, n, cal)
+    X = beta = None
+    exc_path = _find_path(folder, "results/ExcitationForce.tec")
+    if exc_path is not None:
+        X, beta = _excitation(exc_path, n, w)
+    else:
+        log.info("%s: no ExcitationForce.tec; reading radiation data only", folder)
+
+    C, c_path = _stiffness(folder, cal, names)
+    if C is not None:
+        _check_heave_density(C, c_path, folder, cal, names)
     M = None
     inertia = _find_path(folder, "Mechanics/Inertia.dat")
     if inertia is not None:
@@ -707,15 +747,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     a_inf_est = None
     irf = _find_path(folder, "results/IRF.tec")
     if irf is not None:
-        _, icols, iz = _read_tec(irf, "IRF: A-infinity estimate and K(t) per force")
-        if icols != 1 + 2 * n or len(iz) != n:
-            raise FileFormatError(
-                f"has {len(iz)} zones of {icols} columns; expected {n} zones of {1 + 2 * n}",
-                path=irf,
-            )
-        a_inf_est = np.empty((n, n))
-        for j, z in enumerate(iz):
-            a_inf_est[:, j] = z.rows[0, 1::2]  # zone j = motion, pair k = force
+        a_inf_est = _irf_added_mass(irf, n)
 
     attrs: dict[str, Any] = {
         "nemoh_version": cal.version,
