@@ -274,6 +274,75 @@ def read_capytaine(
         ) from exc
 
 
+def _constants(ds: xr.Dataset, rho: float | None, g: float | None,
+               p: Path) -> tuple[float, float, float]:
+    """(ρ, g, depth) from the file or the arguments; depth inf when the file has none."""
+    rho_v = _scalar(ds, "rho", rho, p)
+    g_v = _scalar(ds, "g", g, p)
+    depth = _scalar(ds, "water_depth", None, p)
+    if depth is None:
+        log.info("%s: no water_depth in the file; taking deep water", p)
+        depth = np.inf
+    if depth <= 0 or np.isnan(depth):
+        raise FileFormatError(f"water_depth = {depth} must be > 0 (inf = deep)", path=p)
+    for name, val in (("rho", rho_v), ("g", g_v)):
+        if val is None:
+            raise FileFormatError(
+                f"the file has no {name!r} (older layout); pass {name}= to read it", path=p
+            )
+    assert rho_v is not None and g_v is not None  # for the type checker; checked just above
+    return rho_v, g_v, depth
+
+
+def _excitation(ds: xr.Dataset, fdim: str, dofs: list[str], w: np.ndarray,
+                p: Path) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """X [ω, heading, DOF] and headings [rad]: excitation_force, else diffraction + FK."""
+    X = beta = None
+    xname = None
+    if "excitation_force" in ds.variables:
+        xname = "excitation_force"
+        Xda = _merge_complex(ds["excitation_force"], xname, p)
+    elif "diffraction_force" in ds.variables and "Froude_Krylov_force" in ds.variables:
+        xname = "diffraction_force + Froude_Krylov_force"
+        Xda = _merge_complex(ds["diffraction_force"], "diffraction_force", p) + _merge_complex(
+            ds["Froude_Krylov_force"], "Froude_Krylov_force", p
+        )
+    if xname is not None:
+        Xda = _prepare(Xda, xname, fdim, (fdim, DIM_DIRECTION, DIM_INFLUENCED), p)
+        xdofs = _as_str(Xda[DIM_INFLUENCED].values)
+        if sorted(xdofs) != sorted(dofs):
+            raise FileFormatError(
+                f"{xname} has DOFs {xdofs}, the radiation variables {dofs}", path=p
+            )
+        X = np.asarray(Xda.values).astype(complex)[:, :, [xdofs.index(d) for d in dofs]]
+        _check_finite(X, "excitation_force", w, dofs, p)
+        beta = np.atleast_1d(np.asarray(Xda[DIM_DIRECTION].values, dtype=float))
+        units = str(Xda[DIM_DIRECTION].attrs.get("units", "rad")).lower()
+        if units.startswith("deg"):
+            beta = np.deg2rad(beta)
+    return X, beta
+
+
+def _matrices(ds: xr.Dataset, fdim: str, dofs: list[str], p: Path) -> dict[str, np.ndarray]:
+    """hydrostatic_stiffness and inertia_matrix when the file has them, in ``dofs`` order."""
+    mats: dict[str, np.ndarray] = {}
+    for name in ("hydrostatic_stiffness", "inertia_matrix"):
+        if name not in ds.variables:
+            continue
+        da = _prepare(ds[name], name, fdim, (DIM_INFLUENCED, DIM_RADIATING), p)
+        infl = _as_str(da[DIM_INFLUENCED].values)
+        if sorted(infl) != sorted(dofs):
+            raise FileFormatError(f"{name} has DOFs other than {dofs}", path=p)
+        da = da.assign_coords(
+            {DIM_INFLUENCED: infl, DIM_RADIATING: _as_str(da[DIM_RADIATING].values)}
+        ).sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
+        m = np.asarray(da.values, dtype=float)
+        if not np.all(np.isfinite(m)):
+            raise FileFormatError(f"variable {name!r} has NaN/inf values", path=p)
+        mats[name] = m
+    return mats
+
+
 def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     ds = _open(p)
     if "cummins_hydro_version" in ds.attrs:
@@ -289,20 +358,7 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
                 path=p,
             )
     fdim = _frequency_dim(ds, p)
-    rho_v = _scalar(ds, "rho", rho, p)
-    g_v = _scalar(ds, "g", g, p)
-    depth = _scalar(ds, "water_depth", None, p)
-    if depth is None:
-        log.info("%s: no water_depth in the file; taking deep water", p)
-        depth = np.inf
-    if depth <= 0 or np.isnan(depth):
-        raise FileFormatError(f"water_depth = {depth} must be > 0 (inf = deep)", path=p)
-    for name, val in (("rho", rho_v), ("g", g_v)):
-        if val is None:
-            raise FileFormatError(
-                f"the file has no {name!r} (older layout); pass {name}= to read it", path=p
-            )
-    assert rho_v is not None and g_v is not None  # for the type checker; checked just above
+    rho_v, g_v, depth = _constants(ds, rho, g, p)
 
     core3 = (fdim, DIM_INFLUENCED, DIM_RADIATING)
     A_da = _prepare(_merge_complex(ds["added_mass"], "added_mass", p), "added_mass", fdim, core3, p)
@@ -340,45 +396,9 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     A = matrix_stack(A_da, "added_mass")
     B = matrix_stack(B_da, "radiation_damping")
 
-    X = beta = None
-    xname = None
-    if "excitation_force" in ds.variables:
-        xname = "excitation_force"
-        Xda = _merge_complex(ds["excitation_force"], xname, p)
-    elif "diffraction_force" in ds.variables and "Froude_Krylov_force" in ds.variables:
-        xname = "diffraction_force + Froude_Krylov_force"
-        Xda = _merge_complex(ds["diffraction_force"], "diffraction_force", p) + _merge_complex(
-            ds["Froude_Krylov_force"], "Froude_Krylov_force", p
-        )
-    if xname is not None:
-        Xda = _prepare(Xda, xname, fdim, (fdim, DIM_DIRECTION, DIM_INFLUENCED), p)
-        xdofs = _as_str(Xda[DIM_INFLUENCED].values)
-        if sorted(xdofs) != sorted(dofs):
-            raise FileFormatError(
-                f"{xname} has DOFs {xdofs}, the radiation variables {dofs}", path=p
-            )
-        X = np.asarray(Xda.values).astype(complex)[:, :, [xdofs.index(d) for d in dofs]]
-        _check_finite(X, "excitation_force", w, dofs, p)
-        beta = np.atleast_1d(np.asarray(Xda[DIM_DIRECTION].values, dtype=float))
-        units = str(Xda[DIM_DIRECTION].attrs.get("units", "rad")).lower()
-        if units.startswith("deg"):
-            beta = np.deg2rad(beta)
+    X, beta = _excitation(ds, fdim, dofs, w, p)
 
-    mats: dict[str, np.ndarray] = {}
-    for name in ("hydrostatic_stiffness", "inertia_matrix"):
-        if name not in ds.variables:
-            continue
-        da = _prepare(ds[name], name, fdim, (DIM_INFLUENCED, DIM_RADIATING), p)
-        infl = _as_str(da[DIM_INFLUENCED].values)
-        if sorted(infl) != sorted(dofs):
-            raise FileFormatError(f"{name} has DOFs other than {dofs}", path=p)
-        da = da.assign_coords(
-            {DIM_INFLUENCED: infl, DIM_RADIATING: _as_str(da[DIM_RADIATING].values)}
-        ).sel({DIM_INFLUENCED: dofs, DIM_RADIATING: dofs})
-        m = np.asarray(da.values, dtype=float)
-        if not np.all(np.isfinite(m)):
-            raise FileFormatError(f"variable {name!r} has NaN/inf values", path=p)
-        mats[name] = m
+    mats = _matrices(ds, fdim, dofs, p)
 
     attrs: dict[str, Any] = {}
     for k, v in ds.attrs.items():
