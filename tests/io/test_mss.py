@@ -157,7 +157,7 @@ def test_ulen_does_not_apply(data_dir: Path):
 # Forward speed (ShipX/VERES via veres2vessel: vessel.A, vessel.B are 6x6xNw xNspeed)
 
 
-def _speed_file(path, data_dir, speeds=(0.0, 2.5, 5.0), *, velocities=True):
+def _speed_file(path, data_dir, speeds=(0.0, 2.5, 5.0), *, velocities=True, c_per_speed=False):
     """A forward-speed vessel made from the semisub's zero-speed struct: the data at speed k
     are the zero-speed data times (1 + k), so each speed is recognisable."""
     import scipy.io
@@ -168,6 +168,8 @@ def _speed_file(path, data_dir, speeds=(0.0, 2.5, 5.0), *, velocities=True):
     out = {k: vessel[k] for k in ("freqs", "C", "MRB", "main") if k in vessel}
     out["A"] = np.stack([vessel["A"] * (1 + k) for k in range(n)], axis=3)
     out["B"] = np.stack([vessel["B"] * (1 + k) for k in range(n)], axis=3)
+    if c_per_speed:  # a restoring matrix per speed too: speed k has (1 + k) x C
+        out["C"] = np.stack([vessel["C"] * (1 + k) for k in range(n)], axis=3)
     if velocities:
         out["velocities"] = np.asarray(speeds, dtype=float)
     scipy.io.savemat(str(path), {"vessel": out})
@@ -201,6 +203,16 @@ def test_forward_speed_is_picked_and_recorded(tmp_path, data_dir):
 
     rec = source_record(ds, p, reader_options={"speed": 5.0})
     assert rec["forward_speed"] == 5.0 and rec["reader_options"] == {"speed": 5.0}
+
+
+def test_forward_speed_restoring_per_speed_is_picked(tmp_path, data_dir):
+    # vessel.C with a speed axis (6x6xNw xNspeed): the speed's own C is read
+    ref = cummins.read_mss(data_dir / "mss" / "semisub" / "semisub.mat")
+    p = _speed_file(tmp_path / "s.mat", data_dir, c_per_speed=True)
+    for k, u in enumerate((0.0, 2.5, 5.0)):
+        ds = cummins.read_mss(p, speed=u)
+        np.testing.assert_array_equal(ds["hydrostatic_stiffness"].values,
+                                      ref["hydrostatic_stiffness"].values * (1 + k))
 
 
 def test_forward_speed_file_without_velocities_is_refused(tmp_path, data_dir):

@@ -182,11 +182,66 @@ def read_mss(
             "length scale; leave ulen out",
             path=p,
         )
+    freqs, A, B, k_speed, forward_speed, n_speeds = _radiation_arrays(vessel, p, speed)
+    nf = freqs.size
+    A = np.moveaxis(A, 2, 0)  # (N, 6, 6), [ω, influenced, radiating]
+    B = np.moveaxis(B, 2, 0)
+
+    T = MSS_AXIS_SIGNS
+    TT = np.outer(T, T)
+    # "+ 0.0" turns the -0.0 that sign flips make of zero entries back into 0.0.
+    A = A * TT + 0.0
+    B = B * TT + 0.0
+
+    has_zero = freqs[0] == 0.0
+    has_inf = bool(freqs[-1] == MSS_INF_PLACEHOLDER and not B[-1].any() and A[-1].any())
+    a_zero = A[0] if has_zero else None
+    a_inf = A[-1] if has_inf else None
+    keep = np.ones(nf, dtype=bool)
+    keep[0] = not has_zero
+    if has_inf:
+        keep[-1] = False
+    logger.debug("%s: A(0) %s, A∞ %s (last freq %g)", p, has_zero, has_inf, freqs[-1])
+
+    rho_v, g_v = _constants(vessel, rho, g, p)
+
+    C = _restoring(vessel, p, k_speed, n_speeds, nf)
+    M = None
+    if "MRB" in vessel:
+        Mm = _field(vessel, "MRB", p, "rigid-body mass matrix")
+        if Mm.shape != (6, 6):
+            raise FileFormatError(f"vessel.MRB has shape {Mm.shape}; expected (6, 6)", path=p)
+        M = Mm * TT + 0.0
+
+    ds = build_hydro(
+        freqs[keep],
+        A[keep],
+        B[keep],
+        list(RIGID_DOFS),
+        added_mass_inf=a_inf,
+        added_mass_zero=a_zero,
+        hydrostatic_stiffness=C,
+        inertia_matrix=M,
+        rho=rho_v,
+        g=g_v,
+        water_depth=np.inf,
+        source_format="mss",
+        source_file=str(p),
+        attrs={"mss_axes_converted": "T M T, T = diag(1,-1,-1,1,-1,-1)",
+               "forward_speed": forward_speed},
+    )
+    return refuse_unphysical(ds, p)
+
+
+def _radiation_arrays(vessel: dict[str, Any], p: Path,
+                      speed: float | None) -> tuple[Any, ...]:
+    """(freqs, A, B, speed index, speed [m/s], number of speeds): A, B as 6x6xN at one speed."""
     freqs = _field(vessel, "freqs", p, "frequencies [rad/s]").ravel()
     A = _field(vessel, "A", p, "added mass, 6x6xN")
     B = _field(vessel, "B", p, "potential damping, 6x6xN")
     nf = freqs.size
     k_speed, forward_speed = _pick_speed(vessel, A, B, nf, speed, p)
+    n_speeds = _n_speeds(A)
     for name, X in (("A", A), ("B", B)):
         if X.ndim == 2 and nf == 1:
             X = X[:, :, None]
@@ -210,25 +265,12 @@ def read_mss(
             f"{freqs[:6]}{' ...' if nf > 6 else ''}; fix the vessel struct",
             path=p,
         )
-    A = np.moveaxis(A, 2, 0)  # (N, 6, 6), [ω, influenced, radiating]
-    B = np.moveaxis(B, 2, 0)
+    return freqs, A, B, k_speed, forward_speed, n_speeds
 
-    T = MSS_AXIS_SIGNS
-    TT = np.outer(T, T)
-    # "+ 0.0" turns the -0.0 that sign flips make of zero entries back into 0.0.
-    A = A * TT + 0.0
-    B = B * TT + 0.0
 
-    has_zero = freqs[0] == 0.0
-    has_inf = bool(freqs[-1] == MSS_INF_PLACEHOLDER and not B[-1].any() and A[-1].any())
-    a_zero = A[0] if has_zero else None
-    a_inf = A[-1] if has_inf else None
-    keep = np.ones(nf, dtype=bool)
-    keep[0] = not has_zero
-    if has_inf:
-        keep[-1] = False
-    logger.debug("%s: A(0) %s, A∞ %s (last freq %g)", p, has_zero, has_inf, freqs[-1])
-
+def _constants(vessel: dict[str, Any], rho: float | None, g: float | None,
+               p: Path) -> tuple[float, float]:
+    """ρ and g: the arguments, else vessel.main."""
     main_v = vessel.get("main")
     main: dict[str, Any] = main_v if isinstance(main_v, dict) else {}
     rho_v = rho if rho is not None else _scalar(main, "rho")
@@ -245,53 +287,39 @@ def read_mss(
             path=p,
         )
 
-    C = None
-    if "C" in vessel:
-        Cm = _field(vessel, "C", p, "hydrostatic stiffness")
-        if Cm.ndim == 4 and Cm.shape[3] == _n_speeds(A):
-            Cm = Cm[:, :, :, k_speed]
-        if Cm.ndim == 3 and Cm.shape[:2] == (6, 6):
-            ref = Cm[:, :, -1]
-            if np.abs(Cm - ref[:, :, None]).max() <= 1e-9 * max(np.abs(ref).max(), 1.0):
-                C = ref * TT + 0.0
-            else:
-                warnings.warn(
-                    f"{p}: vessel.C varies with frequency; hydrostatic_stiffness is left out "
-                    "(the data model holds one restoring matrix)",
-                    HydroDataWarning,
-                    stacklevel=2,
-                )
-        elif Cm.shape == (6, 6):
-            C = Cm * TT + 0.0
-        else:
-            raise FileFormatError(
-                f"vessel.C has shape {Cm.shape}; expected (6, 6) or (6, 6, {nf})", path=p
-            )
-    M = None
-    if "MRB" in vessel:
-        Mm = _field(vessel, "MRB", p, "rigid-body mass matrix")
-        if Mm.shape != (6, 6):
-            raise FileFormatError(f"vessel.MRB has shape {Mm.shape}; expected (6, 6)", path=p)
-        M = Mm * TT + 0.0
+    return float(rho_v), float(g_v)  # type: ignore[arg-type]
 
-    ds = build_hydro(
-        freqs[keep],
-        A[keep],
-        B[keep],
-        list(RIGID_DOFS),
-        added_mass_inf=a_inf,
-        added_mass_zero=a_zero,
-        hydrostatic_stiffness=C,
-        inertia_matrix=M,
-        rho=float(rho_v),  # type: ignore[arg-type]
-        g=float(g_v),  # type: ignore[arg-type]
-        water_depth=np.inf,
-        source_format="mss",
-        source_file=str(p),
-        attrs={"mss_axes_converted": "T M T, T = diag(1,-1,-1,1,-1,-1)",
-               "forward_speed": forward_speed},
-    )
-    return refuse_unphysical(ds, p)
+
+def _restoring(vessel: dict[str, Any], p: Path, k_speed: int, n_speeds: int,
+               nf: int) -> np.ndarray | None:
+    """vessel.C in cummins axes at the chosen speed, when it is one matrix for all ω."""
+    if "C" not in vessel:
+        return None
+    TT = np.outer(MSS_AXIS_SIGNS, MSS_AXIS_SIGNS)
+    C = None
+    Cm = _field(vessel, "C", p, "hydrostatic stiffness")
+    if Cm.ndim == 4 and Cm.shape[3] == n_speeds:
+        Cm = Cm[:, :, :, k_speed]
+    if Cm.ndim == 3 and Cm.shape[:2] == (6, 6):
+        ref = Cm[:, :, -1]
+        if np.abs(Cm - ref[:, :, None]).max() <= 1e-9 * max(np.abs(ref).max(), 1.0):
+            C = ref * TT + 0.0
+        else:
+            warnings.warn(
+                f"{p}: vessel.C varies with frequency; hydrostatic_stiffness is left out "
+                "(the data model holds one restoring matrix)",
+                HydroDataWarning,
+                stacklevel=4,  # the caller of read_mss
+            )
+    elif Cm.shape == (6, 6):
+        C = Cm * TT + 0.0
+    else:
+        raise FileFormatError(
+            f"vessel.C has shape {Cm.shape}; expected (6, 6), (6, 6, {nf})"
+            + (f" or (6, 6, {nf}, {n_speeds}) (one per speed)" if n_speeds > 1 else ""),
+            path=p,
+        )
+    return C
 
 
 def _n_speeds(M: np.ndarray) -> int:
