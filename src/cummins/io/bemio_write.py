@@ -34,6 +34,7 @@ impulse response of the same K̂ (so WEC-Sim's convolution and state-space optio
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -197,6 +198,62 @@ def write_bemio_h5(
         raise ModelError(f"the model has DOFs {extra} that the hydrodynamic data do not have")
     rho = float(hydro.attrs["rho"])
     g = float(hydro.attrs["g"])
+    d = _source(model, hydro, dofs, rho, g)
+    w = d.w
+
+    # Per-coupling realisations, scaled to K/ρ, and their quality against the data.
+    if irf_time is None:
+        t = _default_irf_time(couplings, w)
+    else:
+        t = np.asarray(irf_time, dtype=float)
+    if t.ndim != 1 or t.size < 2 or t[0] != 0.0 or not np.allclose(np.diff(t), t[1] - t[0]):
+        raise ModelError("irf_time must be a uniform 1-D grid starting at 0 s")
+    m = _blocks(couplings, dofs, len(bodies), d, rho, t)
+
+    if code is None:
+        code = "CUMMINS"
+    source = str(hydro.attrs.get("source_format", "unknown"))
+    depth = float(hydro.attrs.get("water_depth", np.inf))
+    target = Path(path)
+    with atomic_output(target, overwrite=overwrite, suffix=".h5") as tmp:
+        with h5py.File(tmp, "w") as f:
+            _put(f.require_group("bem_data"), "code", np.bytes_(code),
+                 f"Written by cummins from {source} data; [i, j] = force i due to motion j", "-")
+            sp = f.require_group("simulation_parameters")
+            _put(sp, "scaled", np.zeros((1, 1)),
+                 "0: values are normalised by rho, rho*w, rho*g", "-")
+            _put(sp, "g", np.full((1, 1), g), "Gravitational acceleration", "m/s^2")
+            _put(sp, "rho", np.full((1, 1), rho), "Water density", "kg/m^3")
+            _put(sp, "w", _col(w), "Wave frequencies", "rad/s")
+            _put(sp, "T", _col(2 * np.pi / w), "Wave periods", "s")
+            _put(sp, "wave_dir", _col(d.beta_deg), "Wave direction", "deg")
+            if np.isfinite(depth):
+                _put(sp, "water_depth", np.full((1, 1), depth), "Water depth", "m")
+            else:
+                # BEMIO writes the string 'infinite' for deep water (a relic kept by readers).
+                _put(sp, "water_depth", np.bytes_("infinite"), "Water depth", "m")
+            for b in range(len(bodies)):
+                _write_body(f, b, bodies, hydro, d, m, t, rho, g)
+    return target
+
+
+@dataclass(frozen=True)
+class _Source:
+    """The data written beside the models: ω, A, B, A∞, X (BEMIO's e^{+iωt}, /ρg), C."""
+
+    w: np.ndarray
+    Am: np.ndarray
+    Bm: np.ndarray
+    ainf: np.ndarray
+    Xb: np.ndarray
+    beta_deg: np.ndarray
+    x_note: str
+    Khs: np.ndarray
+    k_note: str
+
+
+def _source(model: Any, hydro: xr.Dataset, dofs: list[str], rho: float, g: float) -> _Source:
+    n = len(dofs)
     w = np.asarray(hydro[DIM_OMEGA].values, dtype=float)
     nw = w.size
     Am = np.asarray(hydro["added_mass"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values)
@@ -215,7 +272,7 @@ def write_bemio_h5(
             "the hydrodynamic data have no excitation force; BEMIO's excitation datasets "
             "(which WEC-Sim requires) are written as zeros for one heading of 0 deg",
             HydroDataWarning,
-            stacklevel=2,
+            stacklevel=3,  # the caller of write_bemio_h5
         )
         X = np.zeros((nw, 1, n), dtype=complex)
         beta_deg = np.zeros(1)
@@ -228,19 +285,34 @@ def write_bemio_h5(
             "the hydrodynamic data have no hydrostatic stiffness; linear_restoring_stiffness is "
             "written as zeros",
             HydroDataWarning,
-            stacklevel=2,
+            stacklevel=3,  # the caller of write_bemio_h5
         )
         Khs = np.zeros((n, n))
         k_note = " (zero: the source data have no hydrostatic stiffness)"
     Xb = np.conj(X) / (rho * g)  # BEMIO: e^{+iωt}, normalised by ρg
 
-    # Per-coupling realisations, scaled to K/ρ, and their quality against the data.
-    if irf_time is None:
-        t = _default_irf_time(couplings, w)
-    else:
-        t = np.asarray(irf_time, dtype=float)
-    if t.ndim != 1 or t.size < 2 or t[0] != 0.0 or not np.allclose(np.diff(t), t[1] - t[0]):
-        raise ModelError("irf_time must be a uniform 1-D grid starting at 0 s")
+    return _Source(w=w, Am=Am, Bm=Bm, ainf=ainf, Xb=Xb, beta_deg=beta_deg, x_note=x_note,
+                   Khs=Khs, k_note=k_note)
+
+
+@dataclass(frozen=True)
+class _Blocks:
+    """Per-coupling realisations (K/ρ) zero-padded into BEMIO's [i, j, :it, :it] arrays."""
+
+    order: np.ndarray
+    r2: np.ndarray
+    conv: np.ndarray
+    irf: np.ndarray
+    ssA: np.ndarray
+    ssB: np.ndarray
+    ssC: np.ndarray
+
+
+def _blocks(couplings: dict[Any, Any], dofs: list[str], n_bodies: int, d: _Source, rho: float,
+            t: np.ndarray) -> _Blocks:
+    """Each coupling's realisation and its R² against the data, with WEC-Sim's placeholders."""
+    n = len(dofs)
+    w, Am, Bm, ainf = d.w, d.Am, d.Bm, d.ainf
     order = np.zeros((n, n), dtype=int)
     r2 = np.zeros((n, n))
     conv = np.zeros((n, n))
@@ -257,7 +329,7 @@ def write_bemio_h5(
         r2[i, j] = 1.0 - np.sum(np.abs(Kd - Kh) ** 2) / ss_tot if ss_tot > 0 else 0.0
         irf[i, j] = _impulse_response(*sys[(i, j)], t)
     placeholder = (-np.ones((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
-    for b in range(len(bodies)):
+    for b in range(n_bodies):
         rows_b, last = slice(6 * b, 6 * b + 6), 6 * b + 5
         # WEC-Sim grows its C by rows and its B by columns as it meets states, so the last row
         # and the last column (own body, and all bodies for body-to-body runs) need a state.
@@ -276,76 +348,62 @@ def write_bemio_h5(
         ssB[i, j, :k, :] = B
         ssC[i, j, :, :k] = C
 
-    if code is None:
-        code = "CUMMINS"
-    source = str(hydro.attrs.get("source_format", "unknown"))
-    depth = float(hydro.attrs.get("water_depth", np.inf))
-    target = Path(path)
-    with atomic_output(target, overwrite=overwrite, suffix=".h5") as tmp:
-        with h5py.File(tmp, "w") as f:
-            _put(f.require_group("bem_data"), "code", np.bytes_(code),
-                 f"Written by cummins from {source} data; [i, j] = force i due to motion j", "-")
-            sp = f.require_group("simulation_parameters")
-            _put(sp, "scaled", np.zeros((1, 1)),
-                 "0: values are normalised by rho, rho*w, rho*g", "-")
-            _put(sp, "g", np.full((1, 1), g), "Gravitational acceleration", "m/s^2")
-            _put(sp, "rho", np.full((1, 1), rho), "Water density", "kg/m^3")
-            _put(sp, "w", _col(w), "Wave frequencies", "rad/s")
-            _put(sp, "T", _col(2 * np.pi / w), "Wave periods", "s")
-            _put(sp, "wave_dir", _col(beta_deg), "Wave direction", "deg")
-            if np.isfinite(depth):
-                _put(sp, "water_depth", np.full((1, 1), depth), "Water depth", "m")
-            else:
-                # BEMIO writes the string 'infinite' for deep water (a relic kept by readers).
-                _put(sp, "water_depth", np.bytes_("infinite"), "Water depth", "m")
-            for b, body in enumerate(bodies):
-                rows = slice(6 * b, 6 * b + 6)
-                hc = f.require_group(f"body{b + 1}/hydro_coeffs")
-                pr = f.require_group(f"body{b + 1}/properties")
-                _write_properties(pr, hydro, body, b, len(bodies), rho)
-                _put(hc, "linear_restoring_stiffness", Khs[rows, rows] / (rho * g),
-                     "Hydrostatic stiffness matrix (normalized by rho*g)" + k_note, _U_C)
-                am = hc.require_group("added_mass")
-                _put(am, "all", Am[:, rows, :].transpose(1, 2, 0) / rho,
-                     "Added mass (normalized by rho); [i, j, w]", _U_AM)
-                _put(am, "inf_freq", ainf[rows, :] / rho,
-                     "Infinite frequency added mass (normalized by rho), the A-infinity used by "
-                     "the state-space models", _U_AM)
-                rd = hc.require_group("radiation_damping")
-                _put(rd, "all", Bm[:, rows, :].transpose(1, 2, 0) / (rho * w[None, None, :]),
-                     "Radiation damping (normalized by rho*w); [i, j, w]", _U_AM)
-                ir = rd.require_group("impulse_response_fun")
-                _put(ir, "K", irf[rows], "Impulse response function of the state-space models "
-                     "(normalized by rho); [i, j, t]", _U_IRF)
-                _put(ir, "t", _col(t), "Time vector for the impulse response function", "s")
-                _put(ir, "w", _col(w), "Frequencies of the data the models were fitted to", "rad/s")
-                ss = rd.require_group("state_space")
-                _put(ss.require_group("A"), "all", ssA[rows],
-                     "State Space A Coefficient; [i, j, :it, :it] used, zero-padded", "1/s")
-                _put(ss.require_group("B"), "all", ssB[rows],
-                     "State Space B Coefficient; [i, j, :it, 0] used, input velocity of DOF j",
-                     "scaled with C")
-                _put(ss.require_group("C"), "all", ssC[rows],
-                     "State Space C Coefficient (normalized by rho): C (sI - A)^-1 B = K_ij(s)/rho",
-                     _U_K + " for C (sI - A)^-1 B")
-                _put(ss.require_group("D"), "all", np.zeros((6, n)),
-                     "State Space D Coefficient (zero: relative degree one)", _U_K)
-                _put(ss, "it", order[rows].astype(float), "Order of state space realization", "-")
-                _put(ss, "r2t", r2[rows],
-                     "R**2 of K-hat(jw) against the data K(jw) = B + jw(A - Ainf) at w", "-")
-                _put(ss, "conv", conv[rows],
-                     "1: coupling realised by cummins; 0: zero coupling", "-")
-                ex = hc.require_group("excitation")
-                Xr = Xb[:, :, rows].transpose(2, 1, 0)
-                _put(ex, "re", Xr.real, "Real component of excitation force (normalized by "
-                     "rho*g), exp(+i w t)" + x_note, _U_X)
-                _put(ex, "im", Xr.imag, "Imaginary component of excitation force (normalized "
-                     "by rho*g), exp(+i w t)" + x_note, _U_X)
-                _put(ex, "mag", np.abs(Xr), "Magnitude of excitation force (normalized by "
-                     "rho*g)" + x_note, _U_X)
-                _put(ex, "phase", np.angle(Xr), "Phase angle of excitation force, exp(+i w t)"
-                     + x_note, "rad")
-    return target
+    return _Blocks(order=order, r2=r2, conv=conv, irf=irf, ssA=ssA, ssB=ssB, ssC=ssC)
+
+
+def _write_body(f: h5py.File, b: int, bodies: list[Any], hydro: xr.Dataset, d: _Source,
+                m: _Blocks, t: np.ndarray, rho: float, g: float) -> None:
+    """Group /body{b+1}: its properties, hydro_coeffs and state-space models."""
+    n = d.Am.shape[1]
+    w, Am, Bm, ainf, Khs, Xb = d.w, d.Am, d.Bm, d.ainf, d.Khs, d.Xb
+    k_note, x_note = d.k_note, d.x_note
+    body = bodies[b]
+    rows = slice(6 * b, 6 * b + 6)
+    hc = f.require_group(f"body{b + 1}/hydro_coeffs")
+    pr = f.require_group(f"body{b + 1}/properties")
+    _write_properties(pr, hydro, body, b, len(bodies), rho)
+    _put(hc, "linear_restoring_stiffness", Khs[rows, rows] / (rho * g),
+         "Hydrostatic stiffness matrix (normalized by rho*g)" + k_note, _U_C)
+    am = hc.require_group("added_mass")
+    _put(am, "all", Am[:, rows, :].transpose(1, 2, 0) / rho,
+         "Added mass (normalized by rho); [i, j, w]", _U_AM)
+    _put(am, "inf_freq", ainf[rows, :] / rho,
+         "Infinite frequency added mass (normalized by rho), the A-infinity used by "
+         "the state-space models", _U_AM)
+    rd = hc.require_group("radiation_damping")
+    _put(rd, "all", Bm[:, rows, :].transpose(1, 2, 0) / (rho * w[None, None, :]),
+         "Radiation damping (normalized by rho*w); [i, j, w]", _U_AM)
+    ir = rd.require_group("impulse_response_fun")
+    _put(ir, "K", m.irf[rows], "Impulse response function of the state-space models "
+         "(normalized by rho); [i, j, t]", _U_IRF)
+    _put(ir, "t", _col(t), "Time vector for the impulse response function", "s")
+    _put(ir, "w", _col(w), "Frequencies of the data the models were fitted to", "rad/s")
+    ss = rd.require_group("state_space")
+    _put(ss.require_group("A"), "all", m.ssA[rows],
+         "State Space A Coefficient; [i, j, :it, :it] used, zero-padded", "1/s")
+    _put(ss.require_group("B"), "all", m.ssB[rows],
+         "State Space B Coefficient; [i, j, :it, 0] used, input velocity of DOF j",
+         "scaled with C")
+    _put(ss.require_group("C"), "all", m.ssC[rows],
+         "State Space C Coefficient (normalized by rho): C (sI - A)^-1 B = K_ij(s)/rho",
+         _U_K + " for C (sI - A)^-1 B")
+    _put(ss.require_group("D"), "all", np.zeros((6, n)),
+         "State Space D Coefficient (zero: relative degree one)", _U_K)
+    _put(ss, "it", m.order[rows].astype(float), "Order of state space realization", "-")
+    _put(ss, "r2t", m.r2[rows],
+         "R**2 of K-hat(jw) against the data K(jw) = B + jw(A - Ainf) at w", "-")
+    _put(ss, "conv", m.conv[rows],
+         "1: coupling realised by cummins; 0: zero coupling", "-")
+    ex = hc.require_group("excitation")
+    Xr = Xb[:, :, rows].transpose(2, 1, 0)
+    _put(ex, "re", Xr.real, "Real component of excitation force (normalized by "
+         "rho*g), exp(+i w t)" + x_note, _U_X)
+    _put(ex, "im", Xr.imag, "Imaginary component of excitation force (normalized "
+         "by rho*g), exp(+i w t)" + x_note, _U_X)
+    _put(ex, "mag", np.abs(Xr), "Magnitude of excitation force (normalized by "
+         "rho*g)" + x_note, _U_X)
+    _put(ex, "phase", np.angle(Xr), "Phase angle of excitation force, exp(+i w t)"
+         + x_note, "rad")
 
 
 def _siso_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, w: np.ndarray) -> np.ndarray:

@@ -309,7 +309,7 @@ def _restoring(vessel: dict[str, Any], p: Path, k_speed: int, n_speeds: int,
                 f"{p}: vessel.C varies with frequency; hydrostatic_stiffness is left out "
                 "(the data model holds one restoring matrix)",
                 HydroDataWarning,
-                stacklevel=4,  # the caller of read_mss
+                stacklevel=3,  # the caller of read_mss
             )
     elif Cm.shape == (6, 6):
         C = Cm * TT + 0.0
