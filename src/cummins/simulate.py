@@ -1018,66 +1018,15 @@ def wave_excitation(
         "time_convention": "exp(-i omega t)",
     }
     if regular is not None:
-        try:
-            amp, wr = (float(x) for x in regular)
-        except (TypeError, ValueError) as exc:
-            raise ModelError("regular: expected (amplitude [m], omega [rad/s])") from exc
-        if not (w[0] <= wr <= w[-1]):
-            raise HydroDataError(
-                f"regular wave omega = {wr} rad/s is outside the data band "
-                f"[{w[0]}, {w[-1]}] rad/s"
-            )
-        Xr = _interp_complex(w, X, np.array([wr]))[0]
-        ph = np.exp(-1j * wr * tt)
-        F = np.real(np.outer(ph, amp * Xr))
-        eta = amp * np.cos(wr * tt)
-        attrs.update(wave="regular", amplitude=amp, omega=wr)
+        F, eta = _regular_force(regular, w, X, tt, attrs)
     else:
         if hs is None or tp is None:
             raise ModelError(
                 "wave_excitation: give hs= and tp= for an irregular sea, "
                 "or regular=(amplitude, omega)"
             )
-        # N ≥ len(t), a fast FFT size: the record is (nearly) one period of the sea, so it
-        # does not repeat and its variance is (nearly) the spectrum's
-        N = int(scipy.fft.next_fast_len(tt.size))
-        dw = 2 * np.pi / (N * dt)
-        k = np.arange(N // 2)
-        wk = k * dw
-        inband = (wk >= w[0]) & (wk <= w[-1])
-        S = wave_spectrum(wk, hs=hs, tp=tp, spectrum=spectrum, gamma=gamma)
-        m0 = hs**2 / 16.0
-        frac = float(np.sum(S[inband]) * dw / m0)
-        if frac < 0.95:
-            warnings.warn(
-                f"only {frac:.1%} of the wave variance lies in the data band "
-                f"[{w[0]:.4g}, {w[-1]:.4g}] rad/s (and below the Nyquist frequency "
-                f"{np.pi / dt:.4g} rad/s); the excitation misses the rest",
-                HydroDataWarning,
-                stacklevel=2,
-            )
-        rng = np.random.default_rng(seed)
-        phi = rng.uniform(0.0, 2 * np.pi, size=k.size)  # drawn for every bin: same seed, same sea
-        a = np.sqrt(2.0 * S * dw)
-        ki = k[inband]
-        c_eta = np.zeros(N, dtype=complex)
-        c_eta[ki] = a[ki] * np.exp(1j * phi[ki]) * np.exp(-1j * wk[ki] * tt[0])
-        Xk = _interp_complex(w, X, wk[ki])
-        cF = np.zeros((N, len(dof_list)), dtype=complex)
-        cF[ki] = c_eta[ki, None] * Xk
-        F = np.real(np.fft.fft(cF, axis=0))[: tt.size]
-        eta = np.real(np.fft.fft(c_eta))[: tt.size]
-        attrs.update(
-            wave="irregular",
-            spectrum=spectrum,
-            hs=float(hs),
-            tp=float(tp),
-            gamma=float(gamma if spectrum == "jonswap" else 1.0),
-            seed=-1 if seed is None else int(seed),
-            n_components=int(ki.size),
-            domega=float(dw),
-            variance_fraction_in_band=frac,
-        )
+        F, eta = _irregular_force(w, X, tt, dt, len(dof_list), hs=hs, tp=tp, spectrum=spectrum,
+                                  gamma=gamma, seed=seed, attrs=attrs)
     if ramp > 0:
         fade = _ramp(tt, ramp)
         F = F * fade[:, None]
@@ -1094,6 +1043,73 @@ def wave_excitation(
         name="force",
         attrs=attrs,
     )
+
+
+def _regular_force(regular: Any, w: np.ndarray, X: np.ndarray, tt: np.ndarray,
+                   attrs: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(F, η) of a regular wave (amplitude [m], ω [rad/s]); records it in ``attrs``."""
+    try:
+        amp, wr = (float(x) for x in regular)
+    except (TypeError, ValueError) as exc:
+        raise ModelError("regular: expected (amplitude [m], omega [rad/s])") from exc
+    if not (w[0] <= wr <= w[-1]):
+        raise HydroDataError(
+            f"regular wave omega = {wr} rad/s is outside the data band "
+            f"[{w[0]}, {w[-1]}] rad/s"
+        )
+    Xr = _interp_complex(w, X, np.array([wr]))[0]
+    ph = np.exp(-1j * wr * tt)
+    F = np.real(np.outer(ph, amp * Xr))
+    eta = amp * np.cos(wr * tt)
+    attrs.update(wave="regular", amplitude=amp, omega=wr)
+    return F, eta
+
+
+def _irregular_force(w: np.ndarray, X: np.ndarray, tt: np.ndarray, dt: float, n_dof: int, *,
+                     hs: float, tp: float, spectrum: str, gamma: float, seed: int | None,
+                     attrs: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(F, η) of a random-phase sea of the spectrum, summed by one FFT; records it in ``attrs``."""
+    # N ≥ len(t), a fast FFT size: the record is (nearly) one period of the sea, so it
+    # does not repeat and its variance is (nearly) the spectrum's
+    N = int(scipy.fft.next_fast_len(tt.size))
+    dw = 2 * np.pi / (N * dt)
+    k = np.arange(N // 2)
+    wk = k * dw
+    inband = (wk >= w[0]) & (wk <= w[-1])
+    S = wave_spectrum(wk, hs=hs, tp=tp, spectrum=spectrum, gamma=gamma)
+    m0 = hs**2 / 16.0
+    frac = float(np.sum(S[inband]) * dw / m0)
+    if frac < 0.95:
+        warnings.warn(
+            f"only {frac:.1%} of the wave variance lies in the data band "
+            f"[{w[0]:.4g}, {w[-1]:.4g}] rad/s (and below the Nyquist frequency "
+            f"{np.pi / dt:.4g} rad/s); the excitation misses the rest",
+            HydroDataWarning,
+            stacklevel=3,  # the caller of wave_excitation
+        )
+    rng = np.random.default_rng(seed)
+    phi = rng.uniform(0.0, 2 * np.pi, size=k.size)  # drawn for every bin: same seed, same sea
+    a = np.sqrt(2.0 * S * dw)
+    ki = k[inband]
+    c_eta = np.zeros(N, dtype=complex)
+    c_eta[ki] = a[ki] * np.exp(1j * phi[ki]) * np.exp(-1j * wk[ki] * tt[0])
+    Xk = _interp_complex(w, X, wk[ki])
+    cF = np.zeros((N, n_dof), dtype=complex)
+    cF[ki] = c_eta[ki, None] * Xk
+    F = np.real(np.fft.fft(cF, axis=0))[: tt.size]
+    eta = np.real(np.fft.fft(c_eta))[: tt.size]
+    attrs.update(
+        wave="irregular",
+        spectrum=spectrum,
+        hs=float(hs),
+        tp=float(tp),
+        gamma=float(gamma if spectrum == "jonswap" else 1.0),
+        seed=-1 if seed is None else int(seed),
+        n_components=int(ki.size),
+        domega=float(dw),
+        variance_fraction_in_band=frac,
+    )
+    return F, eta
 
 
 # ----------------------------------------------------------------------------- output
