@@ -632,50 +632,10 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
             path=p,
         )
     if n_bodies is None:
-        head = lines[1].split("/")[0]
-        ints = 0
-        for t in [t for t in _FIELD.split(head.strip()) if t]:
-            m = _REPEAT.fullmatch(t)
-            if not _INT.fullmatch(m.group(2) if m else t):
-                break
-            ints += int(m.group(1)) if m else 1
-        if not ints or ints % 6:
-            raise FileFormatError(
-                f"line 2 must start with 6·NBody flags of the enabled DOFs; found {ints} "
-                "integers (pass n_bodies= if the flags wrap onto the next line)",
-                path=p,
-                line=2,
-            )
-        n_bodies = ints // 6
+        n_bodies = _bodies_from_flags(lines, p)
     n_full = 6 * int(n_bodies)
     rd = _ListInput(lines, p, start=1)
-    flags, at, _ = rd.read(n_full, "int", f"the {n_full} enabled-DOF flags")
-    if any(f != 1 for f in flags):
-        raise FileFormatError(
-            f"enabled-DOF flags must all be 1, got {[0 if f is None else f for f in flags]}: "
-            "OpenFAST's HydroDyn enables every DOF and aborts (writing past an array) on a "
-            "DOF flagged 0; model a DOF without radiation as a zero B column and C row with "
-            "no states",
-            path=p,
-            line=at + 1,
-        )
-    (n_states,), at, _ = rd.read(1, "int", "the number of states")
-    if n_states is None or n_states < 1:
-        raise FileFormatError("the number of states must be a positive integer", path=p,
-                              line=at + 1)
-    per_dof, at, _ = rd.read(n_full, "int", f"the {n_full} states per DOF")
-    per_dof = [0 if k is None else k for k in per_dof]
-    if any(k < 0 for k in per_dof):
-        raise FileFormatError(f"states per DOF must be non-negative, got {per_dof}", path=p,
-                              line=at + 1)
-    if sum(per_dof) != n_states:
-        raise FileFormatError(
-            f"states per DOF sum to {sum(per_dof)} but the file gives {n_states} states "
-            "(HydroDyn: 'the size of the matrices does not correspond to the number of "
-            "states', and it reads the matrices wrongly)",
-            path=p,
-            line=at + 1,
-        )
+    flags, n_states, per_dof = _read_header(rd, n_full, p)
     # HydroDyn's first pass counts the lines after line 4, plus one (SS_Rad_Init's Nlines).
     n_lines = 1 + len(lines) - 4
     line_count_ok = (n_lines - n_full) // 2 == n_states
@@ -716,3 +676,54 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
             "format": "hydrodyn_ss",
         },
     )
+
+
+def _bodies_from_flags(lines: list[str], p: Path) -> int:
+    """NBody from the count of integers that start line 2 (the enabled-DOF flags)."""
+    head = lines[1].split("/")[0]
+    ints = 0
+    for t in [t for t in _FIELD.split(head.strip()) if t]:
+        m = _REPEAT.fullmatch(t)
+        if not _INT.fullmatch(m.group(2) if m else t):
+            break
+        ints += int(m.group(1)) if m else 1
+    if not ints or ints % 6:
+        raise FileFormatError(
+            f"line 2 must start with 6·NBody flags of the enabled DOFs; found {ints} "
+            "integers (pass n_bodies= if the flags wrap onto the next line)",
+            path=p,
+            line=2,
+        )
+    return ints // 6
+
+
+def _read_header(rd: _ListInput, n_full: int, p: Path) -> tuple[list[Any], int, list[int]]:
+    """(flags, number of states, states per DOF) of lines 2-4, checked as HydroDyn needs them."""
+    flags, at, _ = rd.read(n_full, "int", f"the {n_full} enabled-DOF flags")
+    if any(f != 1 for f in flags):
+        raise FileFormatError(
+            f"enabled-DOF flags must all be 1, got {[0 if f is None else f for f in flags]}: "
+            "OpenFAST's HydroDyn enables every DOF and aborts (writing past an array) on a "
+            "DOF flagged 0; model a DOF without radiation as a zero B column and C row with "
+            "no states",
+            path=p,
+            line=at + 1,
+        )
+    (n_states,), at, _ = rd.read(1, "int", "the number of states")
+    if n_states is None or n_states < 1:
+        raise FileFormatError("the number of states must be a positive integer", path=p,
+                              line=at + 1)
+    per_dof, at, _ = rd.read(n_full, "int", f"the {n_full} states per DOF")
+    per_dof = [0 if k is None else k for k in per_dof]
+    if any(k < 0 for k in per_dof):
+        raise FileFormatError(f"states per DOF must be non-negative, got {per_dof}", path=p,
+                              line=at + 1)
+    if sum(per_dof) != n_states:
+        raise FileFormatError(
+            f"states per DOF sum to {sum(per_dof)} but the file gives {n_states} states "
+            "(HydroDyn: 'the size of the matrices does not correspond to the number of "
+            "states', and it reads the matrices wrongly)",
+            path=p,
+            line=at + 1,
+        )
+    return flags, n_states, per_dof
