@@ -45,6 +45,7 @@ _EXPORTS: dict[str, str] = {
     "read_hydrodyn_ss": "io.hydrodyn",
     "write_bemio_h5": "io.bemio_write",
     "write_mss_abc": "io.mss_abc",
+    "write_wamit": "io.wamit_write",
     # results
     "CouplingFit": "models",
     "RadiationFit": "models",

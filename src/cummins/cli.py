@@ -1204,6 +1204,34 @@ def _write_motions(res: Any, out: Path, meta: Mapping[str, str], force: bool) ->
 # ----------------------------------------------------------------------------- export
 
 
+def _hydrodyn_companions(fit: Any, out: Path, to_stdout: bool, args: argparse.Namespace,
+                         con: _Console) -> None:
+    """With --wamit, the .1/.3/.hst HydroDyn reads beside the .ss; without, say when needed."""
+    if getattr(args, "wamit", False):
+        if to_stdout:
+            raise UsageError("--wamit writes files beside the .ss: give -o PLATFORM.ss, not -")
+        hydro = _hydro_for_model(fit, args, con)
+        files = _api("write_wamit")(hydro, out.with_suffix(""), model=fit, overwrite=args.force)
+        for path in files.values():
+            con.progress(f"wrote {path}")
+        con.progress(_api("cummins.io.wamit_write:hydrodyn_note")(hydro, fit)
+                     + f"; PotFile = {out.with_suffix('').name}")
+        return
+    try:
+        hydro, _ = _model_data(fit, args, con)
+    except CumminsError:  # only a hint: the export itself is done
+        return
+    if hydro is None:
+        return
+    lacking = [name for var, name in (("added_mass_zero", "A(0)"), ("added_mass_inf", "A∞"))
+               if var not in hydro]
+    if lacking or hydro.attrs.get("source_format") != "wamit":
+        why = (f"the data lack {' and '.join(lacking)}, which HydroDyn requires in the .1"
+               if lacking else "the data are not WAMIT files")
+        con.progress(f"note: HydroDyn reads <PotFile>.1/.3/.hst beside the .ss and {why}; "
+                     "add --wamit to write them (limits from the model)")
+
+
 def cmd_export(args: argparse.Namespace, con: _Console) -> int:
     binary = {"bemio": "a BEMIO file is HDF5 (binary)", "mss": "an MSS file is MATLAB .mat "
               "(binary)"}.get(args.to, "")
@@ -1224,6 +1252,7 @@ def cmd_export(args: argparse.Namespace, con: _Console) -> int:
             if args.dofs:
                 dofs = [_parse_dof(d, fit.dofs) for d in args.dofs]
             _api("write_hydrodyn_ss")(fit, out, dofs=dofs, dt=args.dt, overwrite=args.force)
+            _hydrodyn_companions(fit, out, to_stdout, args, con)
         elif to == "bemio":
             writer = _api("write_bemio_h5")
             writer(_with_mass(_hydro_for_model(fit, args, con), args, con), fit, out,
@@ -1765,6 +1794,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="hydrodyn: the RdtnDT [s] HydroDyn will run the file at; the export "
                         "refuses a model its integrator cannot integrate at that step "
                         "(default 0.05)")
+    p.add_argument("--wamit", action="store_true",
+                   help="hydrodyn: also write the <PotFile>.1/.3/.hst HydroDyn reads beside the "
+                        ".ss (from the model's data), with A(0) and A∞ in the .1 (the model's "
+                        "where the data lack them)")
     _body_opts(p, moorings=False)
     p.add_argument("--force", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")

@@ -239,3 +239,29 @@ def to_scipy(obj: Any) -> Any:
 
     A, B, C, D, _ = _matrices(obj)
     return scipy.signal.StateSpace(A, B, C, D)
+
+
+def added_mass_inf_of(model: Any, hydro: Any, dofs: list[str], *, needed_by: str) -> np.ndarray:
+    """A∞ over the dataset's DOFs: the model's where it has one, the data's elsewhere.
+
+    A model fitted with A∞ identified jointly carries its own A∞, which is the one its
+    radiation states were fitted with; an exporter writes that one. ``needed_by`` names the
+    format in the error raised when neither gives A∞ for every DOF.
+    """
+    from .errors import HydroDataError
+
+    n = len(dofs)
+    if "added_mass_inf" in hydro:
+        ainf = np.array(hydro["added_mass_inf"].values, dtype=float)
+    else:
+        ainf = np.full((n, n), np.nan)
+    if isinstance(model, (RadiationFit, CumminsModel)):
+        idx = [dofs.index(d) for d in model.dofs]
+        ainf[np.ix_(idx, idx)] = model.added_mass_inf
+    if not np.all(np.isfinite(ainf)):
+        raise HydroDataError(
+            f"{needed_by} needs A∞: the data have none and the model gives none for every DOF; "
+            "pass a RadiationFit or CumminsModel, or data with added_mass_inf"
+        )
+    return ainf
+

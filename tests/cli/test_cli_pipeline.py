@@ -212,6 +212,45 @@ def test_check_input_errors(tmp_path, semisub):
 # ----------------------------------------------------------------------------- export
 
 
+def test_export_hydrodyn_with_its_wamit_files(fitted, tmp_path):
+    # the semisub's own WAMIT files have both limits: no hint; --wamit writes .1/.3/.hst
+    # beside the .ss, which cummins' WAMIT reader reads back as the data
+    code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "a.ss"])
+    assert code == 0, err
+    assert "--wamit" not in err
+    code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "p.ss",
+                        "--wamit"])
+    assert code == 0, err
+    assert "WAMITULEN = 1" in err and "PotFile = p" in err
+    assert {f.name for f in tmp_path.iterdir()} >= {"p.ss", "p.1", "p.3", "p.hst"}
+    model = cummins.read_model(fitted["model"])
+    data = cummins.read_hydro(model.source["file"])
+    back = cummins.read_wamit(tmp_path / "p.1", rho=data.attrs["rho"], g=data.attrs["g"],
+                              ulen=1)
+    # 13 significant digits written (tests/export/test_wamit_write.py)
+    np.testing.assert_allclose(back.added_mass.values, data.added_mass.values, rtol=1e-11,
+                               atol=1e-12 * abs(data.added_mass.values).max())
+    code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", "-", "--wamit"])
+    assert code == 2 and "--wamit writes files beside the .ss" in err
+
+
+def test_export_hydrodyn_hints_when_the_data_lack_the_limits(data_dir, tmp_path):
+    # Capytaine data in finite depth: no A(0) (HydroDyn refuses a .1 without it), the export
+    # says so; --wamit fills it from the model
+    data = data_dir / "capytaine" / "cylinder_finite_depth.nc"
+    code, _, err = run(["fit", data, "-o", tmp_path / "m.nc", "-q"])
+    assert code in (0, 1), err
+    code, _, err = run(["export", tmp_path / "m.nc", "--to", "hydrodyn", "-o", tmp_path / "c.ss"])
+    assert code == 0, err
+    assert "the data lack A(0), which HydroDyn requires" in err and "add --wamit" in err
+    code, _, err = run(["export", tmp_path / "m.nc", "--to", "hydrodyn", "-o", tmp_path / "c.ss",
+                        "--wamit", "--force"])
+    assert code == 0, err
+    assert "A(0) from the model" in err
+    back = cummins.read_wamit(tmp_path / "c.1", rho=1025.0, g=9.81, ulen=1)  # the data's ρ, g
+    assert "added_mass_zero" in back and "added_mass_inf" in back
+
+
 def test_export_every_target(fitted, tmp_path):
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", tmp_path / "s.ss"])
     assert code == 0, err

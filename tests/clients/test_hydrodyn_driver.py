@@ -35,7 +35,6 @@ from .hydrodyn_deck import (
     write_motion,
 )
 from .steady import data_kernel, in_band_sine, rigid_transfer, rms_error
-from .wamit_files import write_wamit
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 IEA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
@@ -141,6 +140,27 @@ def test_semisub_memory_force_in_hydrodyn(driver, semisub, tmp_path):
     _assert_good(problems, errors, fit.dofs)
 
 
+@pytest.mark.slow  # a joint-A∞ fit (~15 CPU-s) and three driver runs
+def test_data_without_added_mass_limits_run_in_hydrodyn(driver, semisub, tmp_path):
+    # BEM data with neither A(0) nor A∞ (Capytaine, HAMS, Nemoh give none): HydroDyn refuses
+    # a .1 without both limits, so the .1 written by cummins carries the fit's joint A∞ and the
+    # model's A(0) = A∞ + dK̂/ds(0). The memory force is then the model of
+    # K(jω) = B + jω(A − Â∞) with the identified Â∞, which is the reference here.
+    full, _, _ = semisub
+    ds = full.drop_vars(["added_mass_inf", "added_mass_zero"])
+    fit = _fit(ds)
+    (tmp_path / "wamit").mkdir()
+    files = cummins.write_wamit(ds, tmp_path / "wamit" / "plat", model=fit)
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    ref = ds.assign(added_mass_inf=(("influenced_dof", "radiating_dof"), fit.added_mass_inf))
+    problems, errors = run_case(tmp_path, ref, files, [50713.9], ss, band=(0.2, 1.3),
+                                mods=(0, 2))
+    for m, p in problems.items():
+        assert not p, f"RdtnMod = {m}: {p}"
+    report = ", ".join(f"{d} {100 * e:.2f}%" for d, e in zip(fit.dofs, errors[2], strict=True))
+    assert np.all(errors[2] <= TOL), report
+
+
 def test_barge_memory_force_in_hydrodyn(driver, tmp_path):
     ds = _read(DATA / "capytaine" / "barge_6dof_deep.nc")
     fit = _fit(ds)
@@ -241,7 +261,7 @@ def test_two_cylinders_as_two_hydrodyn_bodies(driver, tmp_path):
     ds = _read(DATA / "capytaine" / "two_cylinders_deep.nc")
     fit = _fit(ds)
     (tmp_path / "wamit").mkdir()
-    files = write_wamit(ds, tmp_path / "wamit" / "plat")
+    files = cummins.write_wamit(ds, tmp_path / "wamit" / "plat", model=fit)
     ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
     assert ss.read_text().splitlines()[1].split()[:12] == ["1"] * 12
     import xarray as xr
@@ -368,8 +388,9 @@ def test_two_cylinders_as_separate_hydrodyn_bodies(driver, tmp_path):
         sub = ds.sel(influenced_dof=names, radiating_dof=names).assign_coords(
             influenced_dof=six, radiating_dof=six)
         (tmp_path / f"body{b}").mkdir()
-        files.append(write_wamit(sub, tmp_path / f"body{b}" / "plat"))
-        ss.append(write_hydrodyn_ss(_fit(sub), tmp_path / f"body{b}" / "plat.ss"))
+        fit_b = _fit(sub)
+        files.append(cummins.write_wamit(sub, tmp_path / f"body{b}" / "plat", model=fit_b))
+        ss.append(write_hydrodyn_ss(fit_b, tmp_path / f"body{b}" / "plat.ss"))
         dofs += names
 
     def uncoupled(K):

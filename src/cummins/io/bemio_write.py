@@ -45,9 +45,10 @@ import xarray as xr
 
 from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from ..errors import HydroDataError, HydroDataWarning, ModelError
-from ..models import CumminsModel, RadiationFit, ss_frequency_response
+from ..interop import added_mass_inf_of
+from ..models import ss_frequency_response
 from ._files import atomic_output
-from .hydrodyn import _body_layout
+from .hydrodyn import body_layout
 
 __all__ = ["write_bemio_h5"]
 
@@ -103,24 +104,6 @@ def _default_irf_time(couplings: dict[Any, Any], omega: np.ndarray) -> np.ndarra
         t_end = min(t_end, np.log(1e4) / sigma)
     dt = 2 * np.pi / (20 * float(omega.max()))
     return np.linspace(0.0, t_end, max(1001, int(np.ceil(t_end / dt)) + 1))
-
-
-def _model_ainf(model: Any, hydro: xr.Dataset, dofs: list[str]) -> np.ndarray:
-    """A∞ over the dataset DOFs: the model's where it has one, the data's elsewhere."""
-    n = len(dofs)
-    if "added_mass_inf" in hydro:
-        ainf = np.array(hydro["added_mass_inf"].values, dtype=float)
-    else:
-        ainf = np.full((n, n), np.nan)
-    if isinstance(model, (RadiationFit, CumminsModel)):
-        idx = [dofs.index(d) for d in model.dofs]
-        ainf[np.ix_(idx, idx)] = model.added_mass_inf
-    if not np.all(np.isfinite(ainf)):
-        raise HydroDataError(
-            "BEMIO needs A∞ (added_mass/inf_freq): the data have none and the model gives none "
-            "for every DOF; pass a RadiationFit or CumminsModel, or data with added_mass_inf"
-        )
-    return ainf
 
 
 def _coord(hydro: xr.Dataset, name: str, body: int, n_bodies: int) -> np.ndarray | None:
@@ -185,7 +168,7 @@ def write_bemio_h5(
     from ..interop import siso_couplings
 
     dofs = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    bodies, slots = _body_layout(dofs)
+    bodies, slots = body_layout(dofs)
     n = len(dofs)
     if n != 6 * len(bodies) or not np.array_equal(slots, np.arange(n)):
         raise HydroDataError(
@@ -260,7 +243,7 @@ def _source(model: Any, hydro: xr.Dataset, dofs: list[str], rho: float, g: float
     Bm = np.asarray(
         hydro["radiation_damping"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
     )
-    ainf = _model_ainf(model, hydro, dofs)
+    ainf = added_mass_inf_of(model, hydro, dofs, needed_by="BEMIO (added_mass/inf_freq)")
     if "excitation_force" in hydro:
         X = np.asarray(
             hydro["excitation_force"].transpose(DIM_OMEGA, "wave_direction", DIM_INFLUENCED).values

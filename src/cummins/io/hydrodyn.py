@@ -276,7 +276,7 @@ def _round_down(h: float) -> float:
     return float(np.floor(h / 10**e) * 10**e)
 
 
-def _body_layout(dofs: Sequence[str]) -> tuple[list[str], np.ndarray]:
+def body_layout(dofs: Sequence[str]) -> tuple[list[str], np.ndarray]:
     """Body names in order of appearance and, for each model DOF, its index in 6·NBody."""
     bodies: list[str] = []
     slots = np.empty(len(dofs), dtype=int)
@@ -432,7 +432,7 @@ def write_hydrodyn_ss(
     if not (np.isfinite(dt) and dt > 0.0):
         raise ModelError(f"dt: HydroDyn's RdtnDT must be a positive number of seconds, got {dt}")
     rad = radiation_model_of(model)
-    bodies, slots = _body_layout(rad.dofs)
+    bodies, slots = body_layout(rad.dofs)
     n_full = 6 * len(bodies)
     enabled = _enabled_mask(dofs, rad.dofs, slots, n_full)
     if dofs is not None and not enabled.any():
