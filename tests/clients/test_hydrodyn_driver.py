@@ -161,6 +161,36 @@ def test_data_without_added_mass_limits_run_in_hydrodyn(driver, semisub, tmp_pat
     assert np.all(errors[2] <= TOL), report
 
 
+def test_hydrodyn_integration_error_is_the_predicted_one(driver, semisub, tmp_path):
+    # The export's accuracy figure (abm4_frequency_response, input held over each step) is
+    # what HydroDyn does: its memory force follows the predicted response of the same matrices
+    # far more closely than it follows the exact (continuous) model. Run at RdtnDT = 0.1 s so
+    # that the integration effect (a lag of ~3/8 dt, first order) stands well above the rest.
+    from cummins.interop import radiation_model_of
+    from cummins.io.hydrodyn import abm4_frequency_response
+
+    from .steady import in_band_sine
+
+    ds, fit, files = semisub
+    dt, band = 0.1, (0.2, 1.3)
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss", dt=dt)
+    rad = radiation_model_of(fit)
+    w = in_band_sine(ds, band, 8, 1.0, 0.01, ramp=RAMP).omega  # run_case's motion
+    held = abm4_frequency_response(rad.A, rad.B, rad.C, w, dt)
+    exact = rad.frequency_response(w)
+    _, to_pred = run_case(tmp_path / "p", ds, files, [50713.9], ss, band=band, dt=dt,
+                          mods=(0, 2), kernel=lambda K: held)
+    _, to_exact = run_case(tmp_path / "e", ds, files, [50713.9], ss, band=band, dt=dt,
+                           mods=(0, 2), kernel=lambda K: exact)
+    report = ", ".join(f"{d} {100 * a:.2f}% vs {100 * b:.2f}%"
+                       for d, a, b in zip(fit.dofs, to_pred[2], to_exact[2], strict=True))
+    print("HydroDyn memory force vs predicted (held input) vs exact model:", report)
+    # The prediction accounts for most of the difference from the exact model on every DOF
+    # (measured here: heave 0.00 % left of 3.64 %, surge 0.23 % of 3.45 %, yaw 1.15 % of
+    # 3.71 %; what remains is the driver's start-up and motion interpolation): at least 60 %.
+    assert np.all(to_pred[2] <= 0.4 * to_exact[2]), report
+
+
 def test_barge_memory_force_in_hydrodyn(driver, tmp_path):
     ds = _read(DATA / "capytaine" / "barge_6dof_deep.nc")
     fit = _fit(ds)

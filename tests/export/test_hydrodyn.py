@@ -330,3 +330,73 @@ def test_cli_export_checks_the_step(tmp_path):
                         "--dt", "1e-6"])
     assert code == 0, err
     assert read_hydrodyn_ss(out).n_states == 4
+
+
+# ----------------------------------------------------------------------------- ABM4 accuracy
+
+
+def _abm4_recurrence(A, B, C, w, dt, held):
+    """HydroDyn's ABM4 PECE stepped by hand on q̇ = e^{jωt} from the exact steady state: the
+    response C x_n / q̇_n at the end (an independent check of the closed form)."""
+    from cummins.io.hydrodyn import _AB4, _AM4
+
+    n = int(400.0 / dt)  # the start-up transient (slowest pole −0.1/s) decays by e^-40
+    t = np.arange(n) * dt
+    u = np.exp(1j * w * t)
+    X = np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B[:, 0])
+    x = [X * u[k] for k in range(4)]
+    f = [A @ x[k] + B[:, 0] * u[k] for k in range(4)]
+    for k in range(3, n - 1):
+        hist = [f[k - j] for j in range(4)]
+        xp = x[k] + dt * sum(_AB4[j] * hist[j] for j in range(4))
+        fp = A @ xp + B[:, 0] * (u[k] if held else u[k + 1])
+        x.append(x[k] + dt * (_AM4[0] * fp + _AM4[1] * hist[0] + _AM4[2] * hist[1]
+                              + _AM4[3] * hist[2]))
+        f.append(A @ x[k + 1] + B[:, 0] * u[k + 1])
+    return (C @ x[-1])[0] / u[-1]
+
+
+@pytest.mark.parametrize("input_", ["held", "exact"])
+def test_abm4_frequency_response_is_the_recurrence(input_):
+    from cummins.io.hydrodyn import abm4_frequency_response
+
+    A = np.array([[-0.1, 2.0, 0.0], [-2.0, -0.1, 0.0], [0.0, 0.0, -3.0]])
+    B = np.array([[1.0], [0.5], [1.0]])
+    C = np.array([[0.3, -1.0, 2.0]])
+    for w, dt in ((1.3, 0.2), (2.1, 0.05)):
+        got = abm4_frequency_response(A, B, C, [w], dt, input=input_)[0, 0, 0]
+        ref = _abm4_recurrence(A, B, C, w, dt, held=input_ == "held")
+        assert abs(got - ref) <= 1e-9 * abs(ref)  # a linear recurrence: exact to rounding
+
+
+def test_abm4_error_order_in_dt():
+    # held input: first order (halving dt halves the error); exact input: fourth order
+    from cummins.io.hydrodyn import abm4_frequency_response
+
+    A = np.array([[-0.2, 1.5], [-1.5, -0.2]])
+    B = np.array([[1.0], [0.0]])
+    C = np.array([[0.0, 1.0]])
+    w = np.array([1.4])
+    exact = (C @ np.linalg.solve(1j * w[0] * np.eye(2) - A, B))[0, 0]
+    for mode, order in (("held", 1), ("exact", 4)):
+        e1, e2 = (abs(abm4_frequency_response(A, B, C, w, h, input=mode)[0, 0, 0] - exact)
+                  for h in (0.02, 0.01))
+        assert e1 / e2 == pytest.approx(2**order, rel=0.1)
+
+
+def test_export_reports_the_integration_error_and_warns_past_five_percent(tmp_path):
+    # one heave coupling with a lightly damped pair at 2.8 rad/s, near the top of its fitted
+    # band (0.05-3 rad/s): at 0.05 s the held-input error is a lag of about 3/8 dt, i.e.
+    # ω·3/8·dt ≈ 5 % in phase, more near the resonance
+    base = known_fit(DOFS, [("Heave", "Heave")], np.ones(6), seed=1)
+    c = known_coupling("Heave", "Heave", [(1.0, 2.8, 0.05)])
+    fit = RadiationFit(couplings={("Heave", "Heave"): c}, dofs=base.dofs,
+                       added_mass_inf=base.added_mass_inf)
+    with pytest.warns(CumminsWarning, match=r"RdtnDT <= [0-9.]+ s keeps that under 5 %"):
+        p = write_hydrodyn_ss(fit, tmp_path / "fast.ss", dt=0.05)
+    assert "integration error there" in p.read_text().splitlines()[0]
+    import warnings as _w
+
+    with _w.catch_warnings():
+        _w.simplefilter("error", CumminsWarning)
+        write_hydrodyn_ss(fit, tmp_path / "fine.ss", dt=0.002)

@@ -66,7 +66,8 @@ from ..errors import CumminsWarning, FileFormatError, ModelError
 from ..models import RadiationModel
 from ._files import atomic_output
 
-__all__ = ["write_hydrodyn_ss", "read_hydrodyn_ss", "abm4_max_step", "DEFAULT_RDTN_DT"]
+__all__ = ["write_hydrodyn_ss", "read_hydrodyn_ss", "abm4_max_step", "abm4_frequency_response",
+           "abm4_error", "DEFAULT_RDTN_DT"]
 
 #: HydroDyn's radiation time step ``RdtnDT`` assumed when none is given [s] (the value of
 #: OpenFAST's example decks and the upper end of the range its input file recommends).
@@ -187,6 +188,99 @@ def abm4_max_step(poles: Any) -> np.ndarray:
         lo = np.where(bad, lo, mid)
     res[ok] = lo / mag
     return out
+
+
+def abm4_frequency_response(A: Any, B: Any, C: Any, omega: Any, dt: float, *,
+                            input: str = "held") -> np.ndarray:
+    """K̂ as HydroDyn's ABM4 integrator realises it at the step ``dt``: (n_ω, n_out, n_in).
+
+    The integrated states answer a sampled sinusoid q̇_n = U e^{jωn·dt} with x_n = X e^{jωn·dt}
+    (steady state). With z = e^{jω·dt}, F = A X + B U, the predictor
+    X* = X + dt P(z) F, P = Σ b_k z^−k, and the corrector
+    z X = X + dt (a₀ (A X* + B u* ) + Q(z) F), Q = a₁ + a₂ z^−1 + a₃ z^−2, give
+
+        [(z − 1) I − dt a₀ A − dt² a₀ P A² − dt Q A] X = [dt² a₀ P A B + dt a₀ ζ B + dt Q B] U,
+
+    and the force is C X. The input at the predicted state is u* = ζ U: ``input="held"``
+    (ζ = 1) keeps the velocity of the start of the step, as HydroDyn's driver runs a prescribed
+    motion (measured: its memory force follows this response to a fraction of a percent);
+    ``input="exact"`` (ζ = z) uses the velocity at the end of the step, for a caller that
+    supplies it. Either tends to C (jωI − A)⁻¹ B as dt → 0; the difference is the error the
+    integration adds to the model in HydroDyn, whatever the fit's own error. With the input
+    held the error is first order in dt (a lag of about a₀·dt = 3/8 dt), with the exact input
+    fourth order.
+    """
+    if input not in ("held", "exact"):
+        raise ModelError(f"input: 'held' or 'exact', got {input!r}")
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.atleast_2d(np.asarray(B, dtype=float))
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    n = A.shape[0]
+    z = np.exp(1j * w * dt)[:, None, None]
+    zi = 1.0 / z
+    P = _AB4[0] + _AB4[1] * zi + _AB4[2] * zi**2 + _AB4[3] * zi**3
+    Q = _AM4[1] + _AM4[2] * zi + _AM4[3] * zi**2
+    a0 = _AM4[0]
+    eye = np.eye(n)[None]
+    A2 = A @ A
+    M = (z - 1.0) * eye - dt * a0 * A[None] - dt**2 * a0 * P * A2[None] - dt * Q * A[None]
+    zeta = 1.0 if input == "held" else z
+    N = dt**2 * a0 * P * (A @ B)[None] + dt * a0 * zeta * B[None] + dt * Q * B[None]
+    return C[None] @ np.linalg.solve(M, N)
+
+
+#: Integration error [fraction of max |K̂| on the band] above which the export warns and names
+#: a smaller RdtnDT: HydroDyn's memory force then differs from the model's by more than this at
+#: some in-band frequency (the fit's own error comes on top). 5 % is the RMS tolerance the
+#: HydroDyn client tests hold exported models to.
+ABM4_ERROR_ADVICE = 0.05
+
+
+def abm4_error(rad: RadiationModel, omega: Any, dt: float) -> float:
+    """Largest |K̂_ABM4(jω) − K̂(jω)| over ``omega`` and the couplings, per coupling relative to
+    that coupling's max |K̂| there (couplings below 1e-6 of the largest are left out)."""
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    exact = rad.frequency_response(w)
+    disc = abm4_frequency_response(rad.A, rad.B, rad.C, w, dt) + rad.D[None]
+    peak = np.abs(exact).max(axis=0)
+    live = peak > 1e-6 * peak.max() if peak.max() > 0 else np.zeros(peak.shape, dtype=bool)
+    if not live.any():
+        return 0.0
+    err = np.abs(disc - exact).max(axis=0)
+    return float((err[live] / peak[live]).max())
+
+
+def _band_of(model: Any, rad: RadiationModel) -> np.ndarray:
+    """Frequencies to judge the integration on: the fitted band when the model records it,
+    else a decade around the model's poles."""
+    bands = []
+    for c in getattr(model, "couplings", {}).values() if hasattr(model, "couplings") else ():
+        band = getattr(c, "band", None)
+        if band is not None and np.all(np.isfinite(band)):
+            bands.append(band)
+    if bands:
+        lo = min(float(b[0]) for b in bands)
+        hi = max(float(b[1]) for b in bands)
+    else:
+        mag = np.abs(np.linalg.eigvals(rad.A)) if rad.n_states else np.array([1.0])
+        lo, hi = float(mag.min()) / 10, float(mag.max())
+    return np.geomspace(max(lo, 1e-6), max(hi, 2e-6), 400)
+
+
+def abm4_advice(model: Any, rad: RadiationModel, dt: float) -> tuple[float, float | None]:
+    """(integration error at dt, the largest dt/2^k that brings it under ABM4_ERROR_ADVICE or
+    None when dt already does)."""
+    w = _band_of(model, rad)
+    err = abm4_error(rad, w, dt)
+    if err <= ABM4_ERROR_ADVICE:
+        return err, None
+    h = dt
+    for _ in range(12):
+        h /= 2
+        if abm4_error(rad, w, h) <= ABM4_ERROR_ADVICE:
+            return err, h
+    return err, h
 
 
 def _abm4_stable_at(poles: np.ndarray, dt: float) -> np.ndarray:
@@ -400,7 +494,9 @@ def write_hydrodyn_ss(
         HydroDyn's ``RdtnDT`` [s] the file will be run at (default 0.05 s). Every pole of
         the written states must be integrable by HydroDyn's explicit ABM4 scheme at this
         step (:func:`abm4_max_step`); otherwise nothing is written and the error names the
-        coupling and the largest safe step.
+        coupling and the largest safe step. The error the integration adds at this step
+        (:func:`abm4_error`, on the fitted band) is written in the header, and a warning names
+        a smaller step when it exceeds 5 % of the peak.
     overwrite
         Replace an existing file.
 
@@ -450,6 +546,17 @@ def write_hydrodyn_ss(
         state_dof=sd, blocks=_kept_blocks(rad, keep),
     )
     _check_integrable(kept, dt, Path(path))
+    err, smaller = abm4_advice(model, kept, dt)
+    if smaller is not None:
+        warnings.warn(
+            f"{path}: HydroDyn integrating this model at RdtnDT = {dt:g} s changes its memory "
+            f"force by up to {100 * err:.1f} % of the peak at some in-band frequency (ABM4 with "
+            f"the velocity held over each step, as HydroDyn's driver runs it); RdtnDT <= "
+            f"{smaller:.3g} s keeps that under {100 * ABM4_ERROR_ADVICE:g} % (write the file "
+            "with dt=, CLI --dt, and set the same RdtnDT)",
+            CumminsWarning,
+            stacklevel=2,
+        )
     B_full = np.zeros((n_states, n_full))
     C_full = np.zeros((n_full, n_states))
     for k, slot in enumerate(slots):
@@ -465,7 +572,8 @@ def write_hydrodyn_ss(
     header = (
         f"cummins {__version__}: radiation state space (frequency-domain identification, "
         f"Perez & Fossen 2009), {names}; SI; dx/dt = A x + B qdot, F_rad = C x; "
-        f"checked for RdtnDT <= {dt:g} s"
+        f"ABM4-stable for RdtnDT <= {dt:g} s, integration error there {100 * err:.2g} % of "
+        "the peak in the band"
         + (f"; zero (no states): {' '.join(left_out)}" if left_out else "")
     )
     lines = [
