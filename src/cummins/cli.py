@@ -712,8 +712,10 @@ def _print_inspect(con: _Console, info: Mapping[str, Any]) -> None:
     con.out(f"  non-zero couplings:  {len(nz)} of {len(dofs) ** 2}: {shown}")
     neg = info.get("negligible_couplings") or []
     if neg:
-        con.out(f"  negligible:          {len(neg)} more, below 1e-4 of their diagonals (BEM "
-                "noise; the fit leaves them out): "
+        from .identify.radiation import NEGLIGIBLE_COUPLING
+
+        con.out(f"  negligible:          {len(neg)} more, below {NEGLIGIBLE_COUPLING:g} of "
+                "their diagonals (BEM noise; the fit leaves them out): "
                 + ", ".join((f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in neg))
     if info["findings"]:
         con.out("  data-quality findings:")
