@@ -824,6 +824,9 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
             passive, how = _passivity_of(c)
         r = {**row, "stable": stable, "passive": passive, "passivity_test": how, "failed": []}
         r["failed"] += _structure_failures(c)
+        if c.info.get("requirements_met") is False:  # what fit reported (and exited 1 for)
+            r["failed"] += [f"as fitted: {why}" for why in
+                            (c.info.get("requirements_not_met") or ["requirements not met"])]
         if not stable:
             r["failed"].append("unstable")
         stable_all = stable_all and stable

@@ -202,6 +202,24 @@ def test_check_unstable_and_not_passive_models_fail(tmp_path):
     assert code == 1 and json.loads(out)["failures"][0].startswith("Heave–Heave: K̂(0) != 0")
 
 
+def test_check_fails_what_fit_failed(data_dir, tmp_path):
+    # a fit held to an order cap it cannot meet the tolerance at exits 1; check of that model
+    # must not then say "all requirements met"
+    data = data_dir / "capytaine" / "cylinder_finite_depth.nc"
+    code, _, err = run(["fit", data, "-o", tmp_path / "m.nc", "--max-order", "2"])
+    assert code == 1, err
+    model = cummins.read_model(tmp_path / "m.nc")
+    short = [k for k, c in model.couplings.items() if c.info.get("requirements_met") is False]
+    assert short
+    code, out, _ = run(["check", tmp_path / "m.nc", "--json"])
+    failures = json.loads(out)["failures"]
+    assert code == 1
+    for i, j in short:
+        reasons = model.couplings[(i, j)].info["requirements_not_met"]
+        assert any(f.startswith(f"{i}–{j}:") and f"as fitted: {reasons[0]}" in f
+                   for f in failures), failures
+
+
 def test_check_input_errors(tmp_path, semisub):
     code, _, err = run(["check", tmp_path / "none.nc"])
     assert code == 3 and "no such file" in err
@@ -606,7 +624,9 @@ def test_fit_passivity_mimo_then_check_requires_it(data_dir, tmp_path):
     code, out, _ = run(["check", tmp_path / "m.nc", "--require-mimo", "--json"])
     res = json.loads(out)
     assert res["mimo"]["checked"] and res["mimo"]["passive"] is True
-    assert code == 0, res["failures"]
+    # the MIMO requirement holds; what fails is what fit already reported (heave's tolerance)
+    assert code == 1
+    assert [f for f in res["failures"] if "as fitted" not in f] == [], res["failures"]
 
 
 def test_simulate_ramps_the_wave_and_flags_a_drifting_free_dof(fitted, semisub, tmp_path):
