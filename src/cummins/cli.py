@@ -889,15 +889,14 @@ def cmd_check(args: argparse.Namespace, con: _Console) -> int:
     return EXIT_OK if ok else EXIT_REQUIREMENT
 
 
-#: Dense grid of the spike guard: 4000 log points in 1e-4…1e3 rad/s.
-_GUARD_GRID = (1e-4, 1e3, 4000)
-
-
 def _against_data(c: Any, hydro: Any) -> dict[str, float]:
-    """relerrK on the frequencies the fit used, and max|K̂(jω)| over the dense grid relative to
-    max|K| of the data (a fit whose K̂ peaks above 1.1 max|K| between or beyond the data points
-    has spikes the data do not show, and is not usable)."""
+    """relerrK on the frequencies the fit used, and max|K̂(jω)| relative to max|K| of the data,
+    the peak found on the dense grid, the data's frequencies and the model's own resonances
+    (cummins.identify.guard.peak_response: a fit whose K̂ peaks above 1.1 max|K| between or
+    beyond the data points has spikes the data do not show, and is not usable)."""
     import numpy as np
+
+    from .identify.guard import peak_response
 
     sel = {"influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof}
     w_all = np.asarray(hydro["omega"].values, dtype=float)
@@ -907,9 +906,7 @@ def _against_data(c: Any, hydro: Any) -> dict[str, float]:
     idx = np.abs(w_all[None, :] - np.asarray(c.omega)[:, None]).argmin(axis=1)
     Kd = K[idx]
     Kh = c.frequency_response(w_all[idx])
-    lo, hi, n = _GUARD_GRID
-    dense = np.union1d(np.logspace(np.log10(lo), np.log10(hi), n), w_all)
-    peak = float(np.abs(c.frequency_response(dense)).max())
+    peak, _ = peak_response(c.frequency_response, c.poles, extra=w_all)
     return {"relerrK": float(np.linalg.norm(Kd - Kh) / np.linalg.norm(Kd)),
             "peak_ratio": peak / float(np.abs(Kd).max())}
 

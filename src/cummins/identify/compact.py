@@ -28,14 +28,16 @@ from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from ..errors import FitError, HydroDataError
 from ..models import RadiationFit, RadiationModel
+from .core import GUARD_FACTOR
+from .guard import peak_response
 
 __all__ = ["fit_compact"]
 
 log = logging.getLogger(__name__)
 
-#: Peak guard: max|K̂(jω)| on a dense grid ≤ 1.1 max|K(jω_data)| per coupling.
-PEAK_GUARD = 1.1
-GUARD_GRID = np.geomspace(1e-4, 1e3, 4000)
+#: Peak guard: max|K̂(jω)| ≤ PEAK_GUARD max|K(jω_data)| per coupling, the peak found on the dense
+#: grid, at the group's resonances and by local maximisation (:func:`.guard.peak_response`).
+PEAK_GUARD = GUARD_FACTOR
 
 
 # --------------------------------------------------------------------------------------------
@@ -74,6 +76,12 @@ def _basis(s: np.ndarray, poles: np.ndarray) -> np.ndarray:
             u, v = 1.0 / (s - a), 1.0 / (s - np.conj(a))
             cols += [u + v, 1j * u - 1j * v]
     return np.stack(cols, axis=1)
+
+
+def _peak(poles: np.ndarray, c: np.ndarray, ws: float) -> float:
+    """max|K̂(jω)| [SI] of Σ c_k φ_k(jω/ws) over ω > 0 (:func:`.guard.peak_response`)."""
+    pk, _ = peak_response(lambda w: _basis(1j * w / ws, poles) @ c, _full(poles) * ws)
+    return pk
 
 
 def _realisation(poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -388,8 +396,7 @@ def fit_compact(
             for p, (li, K), c in zip(gp, data, res):
                 kh = _basis(s[li], poles) @ c
                 errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
-                kg = _basis(1j * GUARD_GRID / ws, poles) @ c
-                peak_ok &= bool(np.abs(kg).max() <= PEAK_GUARD * np.abs(K).max())
+                peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
             ok = all(errs[p] <= target[p] for p in gp) and peak_ok
             log.info("fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok)
             best = (n, poles, res, errs, ok, peak_ok)

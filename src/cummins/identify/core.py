@@ -29,6 +29,8 @@ import scipy.linalg.lapack
 from ..errors import FitError
 from ..models import CouplingFit
 from ..realize import realize
+from .guard import GUARD_GRID, peak_response
+from .guard import guard_frequencies, resonance_frequencies  # noqa: F401  (their old home)
 
 __all__ = [
     "RationalFit",
@@ -44,10 +46,8 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: Dense grid [rad/s] on which a model's peak is judged and passivity is checked.
-GUARD_GRID = np.logspace(-4, 3, 4000)
-#: A fit is usable only if max|K̂(jω)| on GUARD_GRID and at the model's resonances
-#: (:func:`guard_frequencies`) <= GUARD_FACTOR * max|K(jω_data)|.
+#: A fit is usable only if max|K̂(jω)| (:func:`cummins.identify.guard.peak_response`: on
+#: GUARD_GRID, at the model's resonances and maximised locally) <= GUARD_FACTOR * max|K(jω_data)|.
 GUARD_FACTOR = 1.1
 
 
@@ -705,35 +705,14 @@ def stabilize(
 # the CouplingFit
 
 
-def resonance_frequencies(poles: Any) -> np.ndarray:
-    """Frequencies [rad/s] where a model with these poles can peak between grid points.
-
-    For each pole p = −σ + jν: ν and |p| (the peak of a lightly damped pair lies within O(σ)
-    of ν, where its term alone reaches |r|/σ), and ν ± σ/2, ν ± σ, ν ± 2σ (its half-power
-    neighbourhood, where a neighbouring term can move the maximum). A log grid cannot stand in
-    for these: a pole with ζ = 3·10⁻⁵ at 4 rad/s is 2.4·10⁻⁴ rad/s wide, a hundredth of the
-    spacing of :data:`GUARD_GRID` there.
-    """
-    p = np.atleast_1d(np.asarray(poles, dtype=complex))
-    nu, sig = np.abs(p.imag), np.abs(p.real)
-    off = np.array([-2.0, -1.0, -0.5, 0.5, 1.0, 2.0])
-    w = np.concatenate([nu, np.abs(p), (nu[:, None] + off[None, :] * sig[:, None]).ravel()])
-    return np.unique(w[np.isfinite(w) & (w > 0)])
-
-
-def guard_frequencies(den: Any) -> np.ndarray:
-    """:data:`GUARD_GRID` and the :func:`resonance_frequencies` of the poles of ``den``."""
-    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
-    if den.size < 2:
-        return GUARD_GRID
-    return np.unique(np.concatenate([GUARD_GRID, resonance_frequencies(np.roots(den))]))
-
-
 def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
-    """max|K̂(jω)| over max|K(jω_data)|, the maximum taken on :data:`GUARD_GRID` and at the
-    model's own resonances (:func:`guard_frequencies`), where a grid can miss a sharp peak."""
-    kh = evaluate(num, den, guard_frequencies(den))
-    return float(np.abs(kh).max() / np.abs(K).max())
+    """max|K̂(jω)| over max|K(jω_data)|, the maximum found by
+    :func:`cummins.identify.guard.peak_response` (on :data:`GUARD_GRID`, at the model's own
+    resonances, where a grid can miss a sharp peak, and maximised locally)."""
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    poles = np.roots(den) if den.size > 1 else np.zeros(0, dtype=complex)
+    pk, _ = peak_response(lambda w: evaluate(num, den, w), poles)
+    return float(pk / np.abs(K).max())
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
