@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import ModelError
 
-__all__ = ["fit_metrics", "added_mass_damping", "r_squared", "relative_error"]
+__all__ = ["fit_metrics", "added_mass_damping", "r_squared", "relative_error", "kernel_agreement"]
 
 
 def r_squared(x: np.ndarray, xhat: np.ndarray) -> float:
@@ -102,4 +102,98 @@ def fit_metrics(
         "relerrK": relative_error(Kd, kh),
         "relerrA": relative_error(A, Ahat),
         "relerrB": relative_error(B, Bhat),
+    }
+
+
+#: Time samples of :func:`kernel_agreement` over 0 … 2π/ω_min (the longest period of the data).
+KERNEL_TIMES = 1001
+#: Points per data interval at which :func:`kernel_agreement` integrates |B − B̂| in the band.
+KERNEL_SUBDIVISIONS = 20
+
+
+def kernel_agreement(fit: Any, omega: Any, damping: Any, *, t: Any = None) -> dict[str, Any]:
+    """K̂(t) of a coupling model against K(t) of its data with the tail of eq. (29), t = 0 included.
+
+    Parameters
+    ----------
+    fit
+        A :class:`~cummins.models.CouplingFit`.
+    omega, damping
+        The data the model was fitted to [rad/s, SI] (B at those frequencies).
+    t
+        Times [s] (default :data:`KERNEL_TIMES` points over 0 … 2π/ω_min).
+
+    Returns
+    -------
+    dict
+        ``max_error`` = max_t |K(t) − K̂(t)| / max_t |K(t)|, ``error_t0`` (the same at t = 0),
+        ``K_hat0_over_K0`` = K̂(0)/K(0), ``tolerance`` and its three parts ``misfit_share``,
+        ``tail_share`` and ``tail_difference_share``, and ``agrees`` = max_error ≤ tolerance.
+
+    Notes
+    -----
+    K(t) = (2/π) ∫ B(ω) cos(ωt) dω (9) of the data is taken with B linear between the points,
+    from B(0) = 0, and beyond the last frequency Ω with the tail β/ω² of (29), β fitted to the
+    last points (:func:`cummins.kernels.retardation_function`). Then for every t
+
+        |K(t) − K̂(t)| ≤ (2/π) ∫_0^Ω |B − B̂| dω + (2/π) ∫_Ω^∞ |β/ω² − B̂| dω.
+
+    The tolerance is, relative to max_t |K(t)| (= K(0) for a diagonal coupling):
+
+    - ``misfit_share``: the first term, exactly (the piecewise-linear B of the data against
+      B̂ on :data:`KERNEL_SUBDIVISIONS` points per data interval, so that it holds the data's
+      own interpolation error on a coarse grid as well as the misfit at the points);
+    - ``tail_difference_share``: the second term for a model that decays past Ω as the
+      relative degree one of Table 2 lets it, B̂(ω) = B̂(Ω) Ω²/ω², i.e. (2/π) Ω |B̂(Ω) − β/Ω²|:
+      it depends on the model only through its value at Ω, so a resonance past the band or a
+      pole far beyond it buys no tolerance;
+    - ``tail_share``: (2/π) |β|/Ω, the tail's own share of K(0), since the tail is an
+      estimate (the model may miss it or double it).
+
+    A damping hump past the band (issue 19: semisub surge, whose K̂(0) was ≈ 1.9 K(0) of the
+    data without the tail) adds its area to K̂(0) and leaves the tolerance. Where the data
+    end while B is still large (the semisub, B(Ω) ≈ 0.36 max B), the tail share is large:
+    the data do not determine K(t) at small t better than that.
+    """
+    from ..kernels import impulse_response, retardation_function, tail_coefficient
+
+    w = np.asarray(omega, dtype=float)
+    B = np.asarray(damping, dtype=float)
+    o = np.argsort(w)
+    w, B = w[o], B[o]
+    if t is None:
+        t = np.linspace(0.0, 2.0 * np.pi / w[0], KERNEL_TIMES)
+    tt = np.asarray(t, dtype=float)
+    K = np.asarray(retardation_function((w, B), tt, tail=True))
+    Kh = np.asarray(impulse_response(fit, tt))
+    beta = float(tail_coefficient(w, B))
+    scale = float(np.abs(K).max())
+    # the in-band term on a fine grid: B linear between the data points (what K(t) of the
+    # data integrates) against the model's B̂ between them
+    wz = np.concatenate([[0.0], w]) if w[0] > 0 else w
+    Bz = np.concatenate([[0.0], B]) if w[0] > 0 else B
+    u = np.linspace(0.0, 1.0, KERNEL_SUBDIVISIONS + 1)[:-1]
+    wf = np.concatenate([(wz[:-1, None] + u[None, :] * np.diff(wz)[:, None]).ravel(), wz[-1:]])
+    dB = np.abs(np.interp(wf, wz, Bz) - fit.damping(wf))
+    misfit = 2.0 / np.pi * float(np.trapezoid(dB, wf))
+    tail = 2.0 / np.pi * abs(beta) / float(w[-1])
+    # the two tails continued as 1/ω² from Ω, the model's from its own value there
+    wm = float(w[-1])
+    tails = 2.0 / np.pi * wm * abs(float(fit.damping(np.array([wm]))[0]) - beta / wm**2)
+    if not scale > 0:
+        return {"max_error": 0.0, "error_t0": 0.0, "K_hat0_over_K0": float("nan"),
+                "tolerance": 0.0, "misfit_share": 0.0, "tail_share": 0.0,
+                "tail_difference_share": 0.0, "agrees": True}
+    err = np.abs(K - Kh) / scale
+    i0 = int(np.argmin(np.abs(tt)))
+    tol = (misfit + tail + tails) / scale
+    return {
+        "max_error": float(err.max()),
+        "error_t0": float(err[i0]),
+        "K_hat0_over_K0": float(Kh[i0] / K[i0]) if K[i0] != 0 else float("nan"),
+        "tolerance": float(tol),
+        "misfit_share": float(misfit / scale),
+        "tail_share": float(tail / scale),
+        "tail_difference_share": float(tails / scale),
+        "agrees": bool(err.max() <= tol),
     }
