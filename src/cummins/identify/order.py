@@ -184,6 +184,7 @@ def judge_order(
         c["accepted"] = bool(
             c["stable"]
             and pk_ <= GUARD_FACTOR
+            and rise_past_band(c["num"], c["den"], omega, K) <= RISE_PAST_BAND
             and m_["R2A"] >= r2_min
             and m_["R2B"] >= r2_min
             and m_["relerrK"] <= tolerance
@@ -298,12 +299,12 @@ def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
 #: (semisub, IEA semi), FPSO roll's at 18 ω_max (band cut at 3.2 rad/s by its irregular
 #: frequencies).
 POLE_BOUND = 20.0
-#: Beyond ω_max, |K̂(jω)| should not rise again by more than this fraction of |K̂(jω_max)|
-#: after having fallen (a resonance past the band: the semisub surge has one just above
-#: 1.4 rad/s rising by 0.64 of it). Reported (``info["rise_past_band"]``), not yet enforced:
-#: on the semisub no order of surge, sway or yaw meets 1 % without it (surge: 22.7 %).
+#: Beyond ω_max, |K̂(jω)| must not rise again by more than this fraction of max|K(jω_data)|
+#: (:func:`rise_past_band`): a resonance past the band that the data do not announce is not
+#: in the data, and its damping inflates K̂(t) at small t. 5 % is a rise of the size of the
+#: misfit a 1-5 % relerrK allows near the end of the band.
 RISE_PAST_BAND = 0.05
-_PAST_BAND = np.logspace(0.0, 2.0, 200)
+_PAST_BAND = np.logspace(0.0, 2.0, 400)
 
 
 def beyond_band(num: Any, den: Any, omega_max: float) -> bool:
@@ -312,13 +313,32 @@ def beyond_band(num: Any, den: Any, omega_max: float) -> bool:
     return bool(p.size and float(np.abs(p).max()) > POLE_BOUND * omega_max)
 
 
-def rise_past_band(num: Any, den: Any, omega_max: float) -> float:
-    """How far |K̂(jω)| rises again beyond ω_max after having fallen, over ω_max … 100 ω_max,
-    as a fraction of |K̂(jω_max)| (0: it does not; see :data:`RISE_PAST_BAND`)."""
-    a = np.abs(evaluate(num, den, omega_max * _PAST_BAND))
-    if not a[0] > 0:
+def rise_past_band(num: Any, den: Any, omega: Any, K: Any) -> float:
+    """How far |K̂(jω)| rises again beyond ω_max = max(``omega``), over ω_max … 100 ω_max, as
+    a fraction of max|K(jω_data)| (0: it does not; see :data:`RISE_PAST_BAND`).
+
+    The rise is measured above the running minimum of |K̂| from ω_max on. Where the data show
+    the onset of a resonance at ω_max, the model may go on rising to its first maximum, the
+    data's own trend, and what is measured is a rise after that maximum. Onset: over the last
+    step |K| rises, or B = Re K, signed as its last value, rises (sign-free for couplings;
+    semisub surge: |K| from 0.22 to 0.36 of max|K| and the model peaks at 0.59 at 1.2 ω_max;
+    sway–roll: B from −0.095 to +0.073 while |K| falls).
+    """
+    w = np.asarray(omega, dtype=float)
+    kc = np.asarray(K)
+    o = np.argsort(w)
+    w, kc = w[o], kc[o]
+    k = np.abs(kc)
+    if not k.size or not k.max() > 0:
         return 0.0
-    return float(np.max(a - np.minimum.accumulate(a)) / a[0])
+    a = np.abs(evaluate(num, den, w[-1] * _PAST_BAND))
+    start = 0
+    b = np.real(kc) * np.sign(np.real(kc[-1]))
+    if k.size > 1 and (k[-1] > k[-2] or b[-1] > b[-2]):
+        fall = np.flatnonzero(np.diff(a) < 0)
+        start = int(fall[0]) if fall.size else a.size - 1
+    a = a[start:]
+    return float(np.max(a - np.minimum.accumulate(a)) / k.max())
 
 
 def _warm_start(poles: np.ndarray, n: int, omega: np.ndarray) -> np.ndarray:

@@ -275,8 +275,11 @@ def fit_coupling(
     )
     from .order import rise_past_band
 
-    fit.info["rise_past_band"] = rise_past_band(fit.num, fit.den, prep.band[1])
+    fit.info["rise_past_band"] = rise_past_band(fit.num, fit.den, omega, K)
     fit.info["pole_max_over_omega_max"] = float(np.abs(fit.poles).max() / prep.band[1])
+    from ..validate.metrics import kernel_agreement
+
+    fit.info["kernel_time"] = kernel_agreement(fit, omega, B)
     return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=tolerance,
                              r2_min=r2_min, passivity=passivity)
 
@@ -317,13 +320,15 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min
 
     The requirements are those an order must meet to be accepted (:mod:`.order`): stable,
     relerrK <= ``tolerance``, R²(A) and R²(B) >= ``r2_min``, max|K̂(jω)| <= GUARD_FACTOR ×
-    max|K(jω_data)|, and for a diagonal coupling (unless ``passivity="check"``) passive.
-    Empty when every one is met. The numbers are the fit's own metrics, so that what is
+    max|K(jω_data)|, no rise of |K̂| past the band beyond RISE_PAST_BAND
+    (:func:`cummins.identify.order.rise_past_band`), and for a diagonal coupling (unless
+    ``passivity="check"``) passive. Empty when every one is met. The numbers are the fit's own metrics, so that what is
     printed as "not met" always agrees with the number beside it. Where the user gave the
     order (``info["order_rule"] == "given"``) the accuracy (relerrK, R²) is what that order
     gives, not a requirement: the tolerance is the rule that picks the order.
     """
     from .core import GUARD_FACTOR
+    from .order import RISE_PAST_BAND
 
     m = fit.metrics
     out = []
@@ -342,6 +347,10 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min
     pk = fit.info.get("peak_ratio")
     if pk is not None and not pk <= GUARD_FACTOR:
         out.append(f"max|K̂(jω)| = {pk:.3g} max|K(jω_data)| > {GUARD_FACTOR} (peak guard)")
+    rise = fit.info.get("rise_past_band")
+    if rise is not None and not rise <= RISE_PAST_BAND:
+        out.append(f"|K̂(jω)| rises again past the band by {rise:.3g} max|K(jω_data)| > "
+                   f"{RISE_PAST_BAND} (a resonance beyond the data)")
     if fit.is_diagonal and passivity != "check" and fit.passive is not True:
         out.append("diagonal model not certified passive")
     return out
