@@ -1,12 +1,16 @@
 """The default model of the IEA 15 MW UMaine semi against the SS_Fitting file shipped with it.
 
-Run: ``.venv/bin/python benchmarks/bench_iea_semi.py [DATA_DIR]`` (default: the shared copy,
-``../shared/data/iea15_umainesemi`` beside the repository). The data folder holds WAMIT 7.3's
+Run: ``.venv/bin/python benchmarks/bench_iea_semi.py [DATA_DIR] [--max-order N]`` (default: the
+shared copy, ``../shared/data/iea15_umainesemi`` beside the repository; the default order cap
+20). The data folder holds WAMIT 7.3's
 ``.1`` (100 frequencies, 0.05-5 rad/s, irregular frequencies not removed) and the HydroDyn
 ``.ss`` made by OpenFAST's SS_Fitting from the same data (60 states). For every coupling the
 table gives relerrK (eq. 53-style, ‖K − K̂‖/‖K‖ over the frequencies given) of both models on
 every frequency of the data, and of the cummins model on the frequencies it kept, beside the
-states each uses; then the fit's wall time. rho/g/ULEN are those of the data's ``.out.wamit``
+states each uses, and K̂(t) against K(t) of the data with its tail (eq. 29) for both models:
+max_t |K − K̂| / max_t |K| over 0 … 2π/ω_min on the frequencies cummins kept, beside the
+tolerance of :func:`cummins.validate.metrics.kernel_agreement` for the cummins model; then the
+fit's wall time. rho/g/ULEN are those of the data's ``.out.wamit``
 (README there): 1025 kg/m³, 9.80665 m/s², 1 m.
 """
 
@@ -22,6 +26,7 @@ import numpy as np
 import cummins
 from cummins.identify.prepare import kernel_response
 from cummins.io.hydrodyn import read_hydrodyn_ss
+from cummins.kernels import impulse_response, retardation_function
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT.parent / "shared" / "data" / "iea15_umainesemi"
@@ -32,7 +37,12 @@ def _relerr(K: np.ndarray, Kh: np.ndarray) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    argv = list(sys.argv[1:] if argv is None else argv)
+    max_order = 20
+    if "--max-order" in argv:
+        k = argv.index("--max-order")
+        max_order = int(argv[k + 1])
+        del argv[k:k + 2]
     folder = Path(argv[0]) if argv else DEFAULT
     if not folder.is_dir():
         print(f"no data folder {folder}", file=sys.stderr)
@@ -42,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         ds = cummins.read_hydro(folder / "IEA-15-240-RWT-UMaineSemi.1", rho=1025.0,
                                 g=9.80665, ulen=1.0)
     t0 = time.perf_counter()
-    fit = cummins.fit_radiation(ds)
+    fit = cummins.fit_radiation(ds, max_order=max_order)
     dt = time.perf_counter() - t0
     peer = read_hydrodyn_ss(folder / "IEA-15-240-RWT-UMaineSemi.ss")
     w = ds["omega"].values
@@ -54,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     per_dof = peer.info.get("states_per_dof")
     print(f"IEA 15 MW UMaine semi, {w.size} frequencies {w.min():.3g}-{w.max():.3g} rad/s")
     head = (f"{'coupling':<14} {'cummins n':>9} {'relerrK kept':>12} {'relerrK all':>11} "
-            f"{'peer relerrK all':>16} {'peer states':>11}  requirements")
+            f"{'peer relerrK all':>16} {'peer states':>11} {'K(t) err (tol)':>15} "
+            f"{'peer K(t) err':>13}  requirements")
     print(head)
     print("-" * len(head))
     for (i, j), c in fit.couplings.items():
@@ -67,15 +78,23 @@ def main(argv: list[str] | None = None) -> int:
         pst = per_dof[a] if (a == b and per_dof is not None) else 0
         ok = "met" if c.info.get("requirements_met") else "NOT met: " + "; ".join(
             c.info.get("requirements_not_met") or [])
+        kt = c.info["kernel_time"]
+        # the peer's K̂(t) = C e^{At} B on the same times and against the same K(t)
+        t = np.linspace(0.0, 2.0 * np.pi / c.omega.min(), 1001)
+        Bk = ds["radiation_damping"].sel(influenced_dof=i, radiating_dof=j)
+        Kt = retardation_function((c.omega, Bk.sel(omega=c.omega).values), t, tail=True)
+        Kp = impulse_response((A, B, C), t)[:, peer.dofs.index(i), peer.dofs.index(j)]
+        peer_kt = float(np.abs(Kt - Kp).max() / np.abs(Kt).max())
         print(f"{i + '–' + j:<14} {c.order:>9d} {c.metrics['relerrK']:>12.2%} "
               f"{c.info['metrics_all_band']['relerrK']:>11.2%} "
               f"{'(not modelled)' if np.isnan(peer_err) else format(peer_err, '.2%'):>16} "
-              f"{pst:>11d}  {ok}")
+              f"{pst:>11d} {kt['max_error']:>7.1%} ({kt['tolerance']:.1%})"
+              f"{'' if np.isnan(peer_err) else format(peer_kt, '.1%'):>13}  {ok}")
     sk = fit.options.get("negligible_couplings") or []
     print(f"states: cummins {fit.total_order} ({len(fit.couplings)} couplings; "
           f"{len(sk)} skipped as symmetry-zero noise: {', '.join('–'.join(p) for p in sk)}), "
           f"peer {A.shape[0]}")
-    print(f"fit time {dt:.1f} s (workers='auto')")
+    print(f"fit time {dt:.1f} s (workers='auto', max_order={max_order})")
     return 0
 
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -220,3 +223,39 @@ def test_two_cylinders(data_dir):
         if c.is_diagonal:
             assert c.passive, key
         assert c.metrics["relerrK"] <= 0.02, (key, c.metrics["relerrK"])
+
+
+IEA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
+
+
+@pytest.fixture(scope="module")
+def iea_fit():
+    path = IEA / "IEA-15-240-RWT-UMaineSemi.1"
+    if not path.exists():
+        pytest.skip("the shared IEA 15 MW semi data are not on this machine")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        # README of the data: g = 9.80665, rho = 1025, ULEN = 1 (from the .out.wamit)
+        ds = cummins.read_hydro(path, rho=1025.0, g=9.80665, ulen=1.0)
+    return ds, fit_radiation(ds)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured (benchmarks/bench_iea_semi.py): surge 3.30 %, sway 3.32 % and yaw 2.12 % at "
+    "the order cap 20, heave 2.45 % at 11 (roll 1.44 %, pitch 1.39 %). Surge/sway/yaw: the cap; "
+    "relerrK falls slowly with order (surge 4.3 % at 15, 3.5 % at 17, 2.18 % at 29 with "
+    "max_order=30, sway 2.14 % at 30, yaw 2.02 % at 23: 166 states), 68 % of surge's squared "
+    "misfit lies in 2-4 rad/s, not at the irregular frequencies, and vector fitting is no better "
+    "(surge 3.8 % at 20). Heave: the irregular frequency at 4.65 rad/s reaches past the dropped "
+    "point (70 % of the squared misfit in 4.5-5 rad/s, A dispersive at 4.6 and 4.7); every fit "
+    "of order >= 12 (1.36 % at 12) puts a pair with zeta 5e-4-8e-3 at 4.64-4.67 rad/s, which "
+    "the dropped-frequency rule rejects, also with 4.6 and 4.7 dropped (2.11 % at 11)",
+)
+def test_iea_semi_diagonal_accuracy(iea_fit):
+    _, fit = iea_fit
+    # issue 19: diagonal relerrK <= 2 % on the cleaned band
+    bad = {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
+           if c.is_diagonal and c.metrics["relerrK"] > 0.02}
+    assert not bad, bad
