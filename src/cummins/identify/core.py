@@ -29,7 +29,7 @@ import scipy.linalg.lapack
 from ..errors import FitError
 from ..models import CouplingFit
 from ..realize import realize
-from .guard import GUARD_GRID, peak_response
+from .guard import GUARD_GRID, peak_response, rational_response
 from .guard import guard_frequencies, resonance_frequencies  # noqa: F401  (their old home)
 
 __all__ = [
@@ -709,9 +709,7 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     """max|K̂(jω)| over max|K(jω_data)|, the maximum found by
     :func:`cummins.identify.guard.peak_response` (on :data:`GUARD_GRID`, at the model's own
     resonances, where a grid can miss a sharp peak, and maximised locally)."""
-    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
-    poles = np.roots(den) if den.size > 1 else np.zeros(0, dtype=complex)
-    pk, _ = peak_response(lambda w: evaluate(num, den, w), poles)
+    pk, _ = peak_response(*rational_response(num, den))
     return float(pk / np.abs(K).max())
 
 

@@ -13,19 +13,23 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["GUARD_GRID", "resonance_frequencies", "guard_frequencies", "peak_response"]
+__all__ = ["GUARD_GRID", "resonance_frequencies", "guard_frequencies", "peak_response",
+           "rational_response"]
 
 #: Dense grid [rad/s] on which a model's peak is judged and passivity is checked.
 GUARD_GRID = np.logspace(-4, 3, 4000)
 #: Local maximisation of :func:`peak_response`: the largest local maxima of the sampled
-#: |K̂| (at most this many) are each refined ...
+#: |K̂| (at most this many, and only those within REFINE_WITHIN of the largest sample: a
+#: maximum sampled lower cannot be the peak, since the samples read every lightly damped pair
+#: to within 3 % of its top and the grid a broad peak to within 1e-5) are each refined ...
 REFINE_PEAKS = 3
+REFINE_WITHIN = 0.9
 #: ... over this many rounds, each sampling the bracket between the neighbours of the best
-#: point at REFINE_SAMPLES points (the bracket shrinks ~16-fold a round: four rounds take the
-#: 0.4 % spacing of GUARD_GRID to ~1e-7 of ω, where |K̂| of a peak of relative width w is read
-#: to within (1e-7/w)²/2).
-REFINE_ROUNDS = 4
-REFINE_SAMPLES = 33
+#: point at REFINE_SAMPLES points (the bracket shrinks 10-fold a round: three rounds take the
+#: 0.4 % spacing of GUARD_GRID to ~4e-6 of ω, where |K̂| of a peak of relative width w is read
+#: to within (4e-6/w)²/2; a pair from resonance_frequencies starts from a bracket of σ).
+REFINE_ROUNDS = 3
+REFINE_SAMPLES = 21
 
 
 def resonance_frequencies(poles: Any) -> np.ndarray:
@@ -50,6 +54,20 @@ def guard_frequencies(den: Any) -> np.ndarray:
     if den.size < 2:
         return GUARD_GRID
     return np.unique(np.concatenate([GUARD_GRID, resonance_frequencies(np.roots(den))]))
+
+
+def rational_response(num: Any, den: Any) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
+    """(ω -> num(jω)/den(jω), poles of den), the poles and residues computed once (the
+    monomial form where poles repeat): for :func:`peak_response`, which evaluates a model
+    several times."""
+    num = np.asarray(num, dtype=float)
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    p = np.roots(den) if den.size > 1 else np.zeros(0, dtype=complex)
+    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
+    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
+        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+        return (lambda w: (r[None, :] / (1j * np.asarray(w)[:, None] - p[None, :])).sum(axis=1)), p
+    return (lambda w: np.polyval(num, 1j * np.asarray(w)) / np.polyval(den, 1j * np.asarray(w))), p
 
 
 def peak_response(
@@ -102,6 +120,7 @@ def peak_response(
     if w.size < 3 or not np.isfinite(best):
         return best, where
     inner = np.flatnonzero((a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:])) + 1
+    inner = inner[a[inner] >= REFINE_WITHIN * best]
     inner = inner[np.argsort(a[inner])[::-1][:REFINE_PEAKS]]
     lo, hi = w[inner - 1], w[inner + 1]
     t = np.linspace(0.0, 1.0, REFINE_SAMPLES)

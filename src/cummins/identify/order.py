@@ -4,10 +4,12 @@ The stopping rule of the MATLAB toolbox stops when *either* R²(A) or R²(B) pas
 OrdMax + 1 when nothing passes. Here an order is accepted only when
 
 - R²(A) ≥ ``r2_min`` **and** R²(B) ≥ ``r2_min`` **and** relerrK ≤ ``tolerance``,
-- the model is stable after the stabilisation step (8.3.4), and
+- the model is stable after the stabilisation step (8.3.4),
 - on the dense grid 1e-4…1e3 rad/s, max|K̂(jω)| ≤ 1.1 · max|K(jω_data)| (fits that
   "win" on the data points with poles far above the band or nearly undamped spike between or
-  beyond the data).
+  beyond the data), and
+- beyond ω_max, |K̂(jω)| does not rise again by more than :data:`RISE_PAST_BAND` of
+  max|K(jω_data)| (:func:`rise_past_band`: no resonance past the band).
 
 The first order is fitted from both SK starts (Levy, spread poles); each higher order from
 the poles of the order below plus one (a warm start, so successive fits are nested), with a
