@@ -1,10 +1,11 @@
 """Cost of the peak guard's local maximisation (identify.guard.peak_response).
 
-Run: ``.venv/bin/python benchmarks/bench_guard.py [REPEATS] [--baseline-src DIR]``. The guard samples GUARD_GRID and
-the model's resonances, then refines the largest local maxima (REFINE_ROUNDS rounds); with
-REFINE_ROUNDS = 0 it is the grid-and-resonances guard it replaced. Interleaved, on the same
-models (every default coupling model of the bundled semisub): the time per peak_ratio call with
-and without refinement, and a serial default fit of the semisub with and without it, as ratios.
+Run: ``.venv/bin/python benchmarks/bench_guard.py [REPEATS] [--baseline-src DIR]``. The guard
+samples GUARD_GRID and the model's resonances, then refines the largest local maxima
+(REFINE_ROUNDS rounds); with REFINE_ROUNDS = 0 it is the grid-and-resonances guard it
+replaced. Interleaved, on the same models (every default coupling model of the bundled
+semisub): the time per peak_ratio call with and without refinement, and a serial default fit
+of the semisub with and without it, as ratios.
 The peaks found are printed too (refined >= unrefined, by construction). With
 ``--baseline-src DIR`` (another checkout's ``src``), a serial default fit of the semisub and of
 the IEA semi (when its data are beside the repository) is also timed in a fresh interpreter on

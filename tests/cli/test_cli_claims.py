@@ -97,7 +97,8 @@ def _check_reason(reason, m, c):
         # printed to 3 significant figures; the dense grid reads a sharp peak to ~5e-7
         assert float(g[1]) == pytest.approx(m["peak"], rel=5e-3) and m["peak"] > GUARD
     elif g := re.fullmatch(r"\|K̂\(jω\)\| rises again past the band by ([\d.e+-]+) "
-                           r"max\|K\(jω_data\)\| > ([\d.]+) \(a resonance beyond the data\)", reason):
+                           r"max\|K\(jω_data\)\| > ([\d.]+) \(a resonance beyond the data\)",
+                           reason):
         assert float(g[1]) == pytest.approx(m["rise"], rel=5e-3, abs=1e-3)
         assert m["rise"] > RISE_PAST_BAND
     elif reason == "diagonal model not certified passive":

@@ -147,7 +147,8 @@ def test_compact_fit_guard_sees_the_pair(semisub, monkeypatch):
         res = [np.concatenate([x, [r.real, -r.imag] if k == 0 else [0.0, 0.0]])
                for k, x in enumerate(res)]
         poles = np.concatenate([poles, [a]])
-        seen["grid"] = float(np.abs(compact._basis(1j * GUARD_GRID / ws, poles) @ res[0]).max()) / kmax
+        kg = compact._basis(1j * GUARD_GRID / ws, poles) @ res[0]
+        seen["grid"] = float(np.abs(kg).max()) / kmax
         seen["peak"] = compact._peak(poles, res[0], ws) / kmax
         return poles, res
 

@@ -159,7 +159,8 @@ def test_capytaine_barge_no_resonance_past_the_band_and_kernel_in_time(data_dir)
     required.)"""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = cummins.fit_radiation(cummins.read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc"))
+        hydro = cummins.read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
+        fit = cummins.fit_radiation(hydro)
     _check_vessel(fit, diagonal_only=True)
 
 

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -204,9 +201,13 @@ def test_fpso_diagonal_accuracy(fpso_fit):
     _, fit = fpso_fit
     # issue 3: diagonal relerrK <= 2 % on the retained band. Roll-roll needs its poles refitted
     # under passivity (1.2-1.5 % unconstrained; 4.7-5.8 % with the poles kept, 1.9 % refitted)
-    bad = {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
-           if c.is_diagonal and c.metrics["relerrK"] > 0.02}
-    assert not bad, bad
+    assert not _diagonals_above(fit, 0.02)
+
+
+def _diagonals_above(fit, limit):
+    """{coupling: relerrK} of the diagonal couplings whose relerrK exceeds ``limit``."""
+    return {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
+            if c.is_diagonal and c.metrics["relerrK"] > limit}
 
 
 @pytest.mark.slow
@@ -225,20 +226,6 @@ def test_two_cylinders(data_dir):
         assert c.metrics["relerrK"] <= 0.02, (key, c.metrics["relerrK"])
 
 
-IEA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
-
-
-@pytest.fixture(scope="module")
-def iea_fit():
-    path = IEA / "IEA-15-240-RWT-UMaineSemi.1"
-    if not path.exists():
-        pytest.skip("the shared IEA 15 MW semi data are not on this machine")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", cummins.HydroDataWarning)
-        # README of the data: g = 9.80665, rho = 1025, ULEN = 1 (from the .out.wamit)
-        ds = cummins.read_hydro(path, rho=1025.0, g=9.80665, ulen=1.0)
-    return ds, fit_radiation(ds)
-
 
 @pytest.mark.slow
 @pytest.mark.xfail(
@@ -256,6 +243,4 @@ def iea_fit():
 def test_iea_semi_diagonal_accuracy(iea_fit):
     _, fit = iea_fit
     # issue 19: diagonal relerrK <= 2 % on the cleaned band
-    bad = {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
-           if c.is_diagonal and c.metrics["relerrK"] > 0.02}
-    assert not bad, bad
+    assert not _diagonals_above(fit, 0.02)

@@ -116,22 +116,6 @@ def test_injected_excursions_are_found_and_little_else(data_dir, name):
     assert false <= 0.01 * clean, (false, clean)
 
 
-IEA = "/work/shared/data/iea15_umainesemi/IEA-15-240-RWT-UMaineSemi.1"
-
-
-@pytest.fixture(scope="module")
-def iea_fit():
-    from pathlib import Path
-
-    if not Path(IEA).exists():
-        pytest.skip("the shared IEA 15 MW semi data are not on this machine")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", cummins.HydroDataWarning)
-        # README of the data: g = 9.80665, rho = 1025, ULEN = 1 (from the .out.wamit)
-        ds = cummins.read_hydro(IEA, rho=1025.0, g=9.80665, ulen=1.0)
-    return ds, fit_radiation(ds)
-
-
 @pytest.mark.slow
 def test_iea_semi_irregular_frequencies_dropped(iea_fit):
     ds, fit = iea_fit
