@@ -201,9 +201,13 @@ def test_fpso_diagonal_accuracy(fpso_fit):
     _, fit = fpso_fit
     # issue 3: diagonal relerrK <= 2 % on the retained band. Roll-roll needs its poles refitted
     # under passivity (1.2-1.5 % unconstrained; 4.7-5.8 % with the poles kept, 1.9 % refitted)
-    bad = {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
-           if c.is_diagonal and c.metrics["relerrK"] > 0.02}
-    assert not bad, bad
+    assert not _diagonals_above(fit, 0.02)
+
+
+def _diagonals_above(fit, limit):
+    """{coupling: relerrK} of the diagonal couplings whose relerrK exceeds ``limit``."""
+    return {k: c.metrics["relerrK"] for k, c in fit.couplings.items()
+            if c.is_diagonal and c.metrics["relerrK"] > limit}
 
 
 @pytest.mark.slow
@@ -220,3 +224,23 @@ def test_two_cylinders(data_dir):
         if c.is_diagonal:
             assert c.passive, key
         assert c.metrics["relerrK"] <= 0.02, (key, c.metrics["relerrK"])
+
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured (benchmarks/bench_iea_semi.py): surge 3.30 %, sway 3.32 % and yaw 2.12 % at "
+    "the order cap 20, heave 2.45 % at 11 (roll 1.44 %, pitch 1.39 %). Surge/sway/yaw: the cap; "
+    "relerrK falls slowly with order (surge 4.3 % at 15, 3.5 % at 17, 2.18 % at 29 with "
+    "max_order=30, sway 2.14 % at 30, yaw 2.02 % at 23: 166 states), 68 % of surge's squared "
+    "misfit lies in 2-4 rad/s, not at the irregular frequencies, and vector fitting is no better "
+    "(surge 3.8 % at 20). Heave: the irregular frequency at 4.65 rad/s reaches past the dropped "
+    "point (70 % of the squared misfit in 4.5-5 rad/s, A dispersive at 4.6 and 4.7); every fit "
+    "of order >= 12 (1.36 % at 12) puts a pair with zeta 5e-4-8e-3 at 4.64-4.67 rad/s, which "
+    "the dropped-frequency rule rejects, also with 4.6 and 4.7 dropped (2.11 % at 11)",
+)
+def test_iea_semi_diagonal_accuracy(iea_fit):
+    _, fit = iea_fit
+    # issue 19: diagonal relerrK <= 2 % on the cleaned band
+    assert not _diagonals_above(fit, 0.02)
