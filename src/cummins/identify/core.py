@@ -155,14 +155,17 @@ def check_order(order: Any, n_points: int) -> int:
 def _split(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Real poles and one of each complex-conjugate pair (Im > 0)."""
     p = np.asarray(p, dtype=complex)
-    scale = max(float(np.abs(p).max()), 1e-300) if p.size else 1.0
-    is_real = np.abs(p.imag) <= 1e-12 * scale
-    real = np.sort(p[is_real].real)
-    upper = p[~is_real & (p.imag > 0)]
-    lower = p[~is_real & (p.imag < 0)]
-    if upper.size != lower.size:
+    a = np.abs(p)
+    scale = max(float(a.max()), 1e-300) if p.size else 1.0
+    im = p.imag
+    is_real = np.abs(im) <= 1e-12 * scale
+    real = np.sort(p.real[is_real])
+    up = ~is_real & (im > 0)
+    if 2 * np.count_nonzero(up) != p.size - np.count_nonzero(is_real):
         raise FitError("poles are not in complex-conjugate pairs (internal error)")
-    upper = upper[np.argsort(np.abs(upper))]
+    upper = p[up]
+    # (argsort of |upper|: the same values as np.abs(upper), taken from the one abs above)
+    upper = upper[np.argsort(a[up])]
     return real, upper
 
 
@@ -184,8 +187,18 @@ def _basis(s: np.ndarray, real: np.ndarray, upper: np.ndarray) -> np.ndarray:
 
 
 def _basis_at_zero(real: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """φ_k(0) (real), the row of the constraint K̂(0) = 0."""
-    return _basis(np.zeros(1, dtype=complex), real, upper)[0].real
+    """φ_k(0) (real), the row of the constraint K̂(0) = 0 (the operations of :func:`_basis`
+    at s = 0, without its general layout)."""
+    r0 = (1.0 / (0j - real)).real
+    if not upper.size:
+        return r0
+    d1 = 1.0 / (0j - upper)
+    d2 = 1.0 / (0j - np.conj(upper))
+    out = np.empty(real.size + 2 * upper.size)
+    out[: real.size] = r0
+    out[real.size :: 2] = (d1 + d2).real
+    out[real.size + 1 :: 2] = (1j * (d1 - d2)).real
+    return out
 
 
 def _poles_and_residues(c: np.ndarray, real: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -206,8 +219,11 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
     if norm == 0.0:
         return np.eye(n)[:, 1:]
     v[0] += np.copysign(norm, v[0])
-    H = np.eye(n) - (2.0 / float(v @ v)) * np.outer(v, v)
-    return H[:, 1:]
+    # columns 1.. of I − (2 / v·v) v vᵀ (only those are needed)
+    # (the same operations as np.eye(n) - c * np.outer(v, v), bit for bit)
+    H = -((2.0 / float(v @ v)) * (v[:, None] * v[None, 1:]))
+    H[np.arange(1, n), np.arange(n - 1)] += 1.0
+    return H
 
 
 def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -217,10 +233,12 @@ def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     Pivoted QR also copes with rank deficiency (e.g. two nearly equal poles), 2-3× faster than
     the SVD for these small dense systems.
     """
-    norms = np.linalg.norm(M, axis=0)
-    norms[norms == 0] = 1.0
-    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(rhs))):
+    # (numpy.linalg.norm(M, axis=0) of a real M, without its dispatch)
+    norms = np.sqrt(np.add.reduce(M * M, axis=0))
+    if not (np.isfinite(norms).all() and np.isfinite(rhs).all()) and not (
+            np.isfinite(M).all() and np.isfinite(rhs).all()):
         raise np.linalg.LinAlgError("non-finite entries in the least-squares system")
+    norms[norms == 0] = 1.0
     m, n = M.shape
     if m < n or rhs.ndim != 1:
         x, *_ = scipy.linalg.lstsq(M / norms, rhs, lapack_driver="gelsy", check_finite=False)
@@ -531,9 +549,11 @@ def fit_rational(
         bv = np.zeros(n)
         Am[np.arange(nr), np.arange(nr)] = real
         bv[:nr] = 1.0
-        for m, a in enumerate(upper):
-            i = nr + 2 * m
-            Am[i : i + 2, i : i + 2] = [[a.real, a.imag], [-a.imag, a.real]]
+        if upper.size:
+            i = nr + 2 * np.arange(upper.size)
+            Am[i, i] = Am[i + 1, i + 1] = upper.real
+            Am[i, i + 1] = upper.imag
+            Am[i + 1, i] = -upper.imag
             bv[i] = 2.0
         sigma_dev = float(np.abs(Phi @ ct).max())
         with np.errstate(all="ignore"):
@@ -732,7 +752,22 @@ def guard_frequencies(den: Any) -> np.ndarray:
 def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     """max|K̂(jω)| over max|K(jω_data)|, the maximum taken on :data:`GUARD_GRID` and at the
     model's own resonances (:func:`guard_frequencies`), where a grid can miss a sharp peak."""
-    kh = evaluate(num, den, guard_frequencies(den))
+    num = np.asarray(num, dtype=float)
+    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
+    if den.size < 2:
+        return float(np.abs(evaluate(num, den, GUARD_GRID)).max() / np.abs(K).max())
+    # The maximum over GUARD_GRID ∪ resonances, without forming the sorted union (the maximum
+    # does not depend on the order of the points); the poles are found once, not per call of
+    # guard_frequencies and evaluate, and each point is evaluated as evaluate() does it.
+    p = np.roots(den)
+    w = np.concatenate([GUARD_GRID, resonance_frequencies(p)])
+    s = 1j * w
+    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
+    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
+        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+        kh = (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
+    else:
+        kh = np.polyval(num, s) / np.polyval(den, s)
     return float(np.abs(kh).max() / np.abs(K).max())
 
 
