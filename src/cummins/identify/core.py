@@ -1025,13 +1025,19 @@ def refine_passive(
 
 
 def enforce_passive_numerator(
-    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None
+    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None, prefer: Any = None
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Decide passivity of a diagonal K̂ = num/den exactly and enforce it if needed.
 
     Uses :func:`cummins.validate.passivity.siso_passivity` (exact over 0 < ω < ∞) and
     :func:`cummins.validate.passivity.enforce_siso_passivity` (minimal change of the residues,
     poles kept, zero at s = 0 kept).
+
+    ``prefer``: a numerator for the same ``den`` already made passive on a dense grid
+    (:func:`grid_passive_numerator`, the same programme with its constraints imposed at once).
+    It is put to the exact test first; when it passes, it is the result (one exact test instead
+    of one per round of the enforcement, and a relerrK within 3-4 digits of the exact
+    enforcement's: FPSO and semisub diagonals); when it does not, ``num`` is enforced as usual.
 
     Returns
     -------
@@ -1045,6 +1051,22 @@ def enforce_passive_numerator(
     den = np.asarray(den, dtype=float)
     from ..validate.passivity import enforce_siso_passivity
 
+    if prefer is not None:
+        num_g = np.asarray(prefer, dtype=float).copy()
+        num_g[-1] = 0.0
+        after = _passivity_info(num_g, den, "passivity_min_after")
+        if after["passive_after"]:
+            # (num itself is not put to the exact test: it was found below −1e-10 max|K̂| on
+            # the dense grid, the exact test's own threshold, so it fails that test too)
+            kg = evaluate(num, den, _screen_grid(w))
+            return num_g, {
+                "passivity_min_before": float(kg.real.min()),
+                "passivity_enforced": True,
+                "passivity_enforcement": {"method": "dense-grid programme "
+                                          "(grid_passive_numerator), certified by the exact test"},
+                "passive_after": True,
+                "passivity_min_after": after["passivity_min_after"],
+            }
     Ar, Br, Cr, _ = realize(num, den)
     n = den.size - 1
     # enforce_siso_passivity decides passivity exactly first and returns C unchanged when the

@@ -143,6 +143,7 @@ def judge_order(
         judge(c)
         c["raw"] = float(c["m"]["relerrK"])
         if passive and c["stable"] and c["accepted"]:
+            prefer = None
             if not passive_on_grid(num_, den_, omega):
                 # Screen first: the same programme on a dense grid costs a few ms where the
                 # exact enforcement (one exact test per round) costs 50-100 ms, and predicts its
@@ -158,7 +159,13 @@ def judge_order(
                                       "enforcement_cost_relerrK": float(c["m"]["relerrK"])
                                       - c["raw"], "passivity_screen": "dense grid (estimate)"}
                         return c
-            num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights)
+                    if trial["accepted"]:
+                        # cheap first: the screened numerator goes to the exact test as it is
+                        # (one that misses the tolerance by less than the slack goes through
+                        # the exact enforcement, whose fewer constraints may bring it within)
+                        prefer = num_g
+            num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights,
+                                                      prefer=prefer)
             c["certified"] = bool(extra_.get("passive_after", False))
             if extra_.get("passivity_enforced"):
                 c["enforced"] = True
@@ -645,7 +652,8 @@ def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> 
     if c["enforced"] and c["certified"]:
         return
     try:
-        num_p, extra = enforce_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
+        num_p, extra = enforce_passive_numerator(omega, K, c["num"], c["den"], weights=weights,
+                                                 prefer=c.get("num_grid"))
     except (FitError, np.linalg.LinAlgError):
         return
     c["certified"] = bool(extra.get("passive_after", False))
@@ -682,7 +690,7 @@ def _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights):
     extra["passivity_poles_refitted"] = True
     extra["relerrK_passive_poles_kept"] = c["err"]
     return dict(c, num=num_p, den=den_r, err=float(m["relerrK"]), extra=extra, enforced=True,
-                certified=True, pk=peak_ratio(num_p, den_r, K))
+                certified=True, pk=peak_ratio(num_p, den_r, K), num_grid=None)
 
 
 def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
@@ -697,6 +705,7 @@ def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -
         m = fit_metrics(omega, added_mass, damping, added_mass_inf,
                         evaluate(num_g, c["den"], omega), K=K)
         c["err"] = float(m["relerrK"])
+        c["num_grid"] = num_g  # the exact certification tries this one first
 
 
 def _refined(omega, K, added_mass, damping, added_mass_inf, n, common, current):
