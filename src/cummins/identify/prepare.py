@@ -339,6 +339,42 @@ def excursions(
     return sorted(found)
 
 
+#: Results of :func:`irregular_frequencies` per (data, tolerance, band, group of DOFs): every
+#: coupling of a group asks the same question of the same data (the semisub's eight couplings
+#: ask it of four groups), and the trend test costs 10-80 ms per group. Keyed by the content of
+#: the arrays, so a changed dataset is never served an old answer; a few entries suffice.
+_IRREGULAR_CACHE: dict[tuple[Any, ...], tuple[float | None, list[tuple[float, str]]]] = {}
+_IRREGULAR_CACHE_SIZE = 16
+
+
+def _digest(hydro: xr.Dataset) -> bytes:
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=16)
+    h.update(repr(_dofs(hydro)).encode())
+    for v in (DIM_OMEGA, "added_mass", "radiation_damping", "added_mass_inf"):
+        if v in hydro.variables:
+            a = np.ascontiguousarray(hydro[v].values)
+            h.update(f"{v}{a.dtype}{a.shape}".encode())
+            h.update(a.tobytes())
+    return h.digest()
+
+
+def _irregular_for_coupling(hydro: xr.Dataset, tolerance: float, mask: np.ndarray,
+                            key: tuple[str, str]) -> tuple[float | None, list[tuple[float, str]]]:
+    """:func:`irregular_frequencies` of the group of ``key`` (memoised, see _IRREGULAR_CACHE)."""
+    names = _dofs(hydro)
+    group = next((tuple(g) for g in _coupled_groups(hydro, names) if key[0] in g), (key[0],))
+    ck = (_digest(hydro), float(tolerance), np.asarray(mask, bool).tobytes(), group)
+    hit = _IRREGULAR_CACHE.get(ck)
+    if hit is None:
+        hit = irregular_frequencies(hydro, tolerance=tolerance, omega_mask=mask, coupling=key)
+        if len(_IRREGULAR_CACHE) >= _IRREGULAR_CACHE_SIZE:
+            _IRREGULAR_CACHE.pop(next(iter(_IRREGULAR_CACHE)))
+        _IRREGULAR_CACHE[ck] = hit
+    return hit[0], list(hit[1])
+
+
 def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
     """The DOFs that the non-zero couplings connect, as groups in DOF order."""
     parent = list(range(len(names)))
@@ -489,9 +525,7 @@ def prepare_coupling(
         if wild_points == "auto":
             # Irregular frequencies belong to the body (the interior eigen-frequencies of its
             # waterplane), not to one DOF: every diagonal damping is examined.
-            cut, flagged = irregular_frequencies(
-                hydro, tolerance=negative_damping_tolerance, omega_mask=in_band, coupling=key
-            )
+            cut, flagged = _irregular_for_coupling(hydro, negative_damping_tolerance, in_band, key)
             reasons = dict(flagged)
             kept = set(_explicit_points(w, keep_points, key)) if keep_points is not None else set()
             for m in np.where(in_band)[0]:
