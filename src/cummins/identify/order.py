@@ -469,8 +469,17 @@ def select_order(
             # estimates every usable order's passive relerrK (to 3-4 digits); the exact
             # enforcement then certifies the order the rule picks, and the pick is repeated
             # if certification fails or costs more than the estimate.
-            for c in relaxed:
-                _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+            screen = lambda c: _screen_passive(  # noqa: E731
+                c, omega, K, added_mass, damping, added_mass_inf, weights)
+            if weights is None:
+                # Cheap checks first: only the candidates that can rank among the best few are
+                # screened (the rest cannot be picked: their unconstrained relerrK, a lower
+                # bound of the passive one, is already worse)
+                _screen_lowest(strict, 2, screen)
+                _screen_lowest(relaxed, 2, screen)
+            else:
+                for c in relaxed:
+                    screen(c)
             # Enforcement with the poles kept can cost several times the fit's error (FPSO 44:
             # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
             # passive refit cannot do much better than the unconstrained fit: the candidates
@@ -497,6 +506,9 @@ def select_order(
         # it misses is more use than no model for the whole vessel)
         usable = [c for c in cands if c["stable"]]
         while True:
+            if passive and weights is None:
+                _screen_lowest(strict, 1, screen)
+                _screen_lowest(relaxed, 1, screen)
             chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min, usable)
             if not passive or chosen["certified"]:
                 break
@@ -693,10 +705,34 @@ def _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights):
                 certified=True, pk=peak_ratio(num_p, den_r, K), num_grid=None)
 
 
+def _estimated(c: dict[str, Any]) -> bool:
+    """Whether candidate ``c``'s ``err`` is its passive relerrK (certified or estimated)."""
+    return bool(c["certified"] or c["enforced"] or c.get("screened") or c.get("screen_done"))
+
+
+def _screen_lowest(group: list[dict[str, Any]], k: int, screen: Any) -> None:
+    """Screen candidates of ``group`` (in place) until its ``k`` lowest passive relerrK are
+    known: in the order of their unconstrained relerrK ``raw``, which bounds the passive one
+    from below (the passive residues minimise the same unweighted misfit under constraints),
+    stopping once k known values lie below every remaining bound. The k lowest are then the
+    same as if every candidate had been screened."""
+    while True:
+        todo = [c for c in group if not _estimated(c)]
+        if not todo:
+            return
+        nxt = min(todo, key=lambda c: (c["raw"], c["n"]))
+        known = sorted(c["err"] for c in group if _estimated(c))
+        if len(known) >= k and known[k - 1] < nxt["raw"] * (1.0 - 1e-9):
+            return
+        screen(nxt)
+        nxt["screen_done"] = True
+
+
 def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
     """Dense-grid estimate of candidate ``c`` once passive: ``err`` and ``pk`` (not certified)."""
     if c["certified"] or c["enforced"] or c.get("screened"):
         return
+    c["screen_done"] = True
     try:
         num_g, changed = grid_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
     except (FitError, np.linalg.LinAlgError):
