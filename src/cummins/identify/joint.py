@@ -297,24 +297,19 @@ def estimate_ainf(
         raise FitError("A∞ search: no finite starting value")
 
     steps = 0
-    chain: list[Any] = ["levy"]
 
     def step(a: float) -> tuple[float, RationalFit, float]:
         nonlocal steps
         steps += 1
         K = K0 - 1j * w * a
         with np.errstate(all="ignore"):
-            rf = fit_rational(w, K, n, weights=weights, max_iter=max_iter, start=chain[0])
-        if rf.stable and np.all(np.isfinite(rf.poles)):
-            # the next secant step fits K at a nearby a∞: start it from these poles
-            chain[0] = rf.poles
+            rf = fit_rational(w, K, n, weights=weights, max_iter=max_iter)
         a_star = _best_ainf_for_den(w, K0, rf.poles, sw)
         return a_star - a, rf, _abs_cost(rf, K, wt)
 
     best: AinfEstimate | None = None
     for a0 in uniq:
         steps_before = steps
-        chain[0] = "levy"  # each start from its own Levy fit
         f0, rf0, c0 = step(a0)
         cand = [(abs(f0), a0, rf0, c0)]
         x0, x1 = a0, a0 + f0
