@@ -313,6 +313,29 @@ def _poly_from_pr(poles: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.nd
     return num, den
 
 
+_ROOTS: dict[bytes, np.ndarray] = {}
+_ROOTS_SIZE = 64
+
+
+def den_roots(den: Any) -> np.ndarray:
+    """``np.roots(den)``, remembered for the last few denominators (read-only array).
+
+    One candidate of the order search asks for the poles of the same ``den`` some eight times
+    (stability, the metrics, the peak guard, the pole bounds, the passivity screen); np.roots
+    is deterministic, so the answer is the same array, bit for bit.
+    """
+    d = np.asarray(den, dtype=float)
+    key = d.tobytes()
+    p = _ROOTS.get(key)
+    if p is None:
+        p = np.roots(d)
+        p.setflags(write=False)
+        if len(_ROOTS) >= _ROOTS_SIZE:
+            _ROOTS.pop(next(iter(_ROOTS)))
+        _ROOTS[key] = p
+    return p
+
+
 def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """K̂(jω) = num(jω)/den(jω) from poles and residues (better conditioned than polyval).
 
@@ -326,7 +349,7 @@ def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
     w = np.asarray(omega, dtype=float)
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
-    p = np.roots(den)
+    p = den_roots(den)
     s = 1j * w
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
     if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
@@ -711,7 +734,7 @@ def stabilize(
         The stable model and whether anything was reflected.
     """
     den = np.asarray(den, dtype=float)
-    p = np.roots(den)
+    p = den_roots(den)
     if np.all(p.real < 0):
         return np.asarray(num, dtype=float), den, False
     p = np.where(p.real >= 0, -np.conj(p) - 1e-12 * max(np.abs(p).max(), 1.0), p)
@@ -759,7 +782,7 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     # The maximum over GUARD_GRID ∪ resonances, without forming the sorted union (the maximum
     # does not depend on the order of the points); the poles are found once, not per call of
     # guard_frequencies and evaluate, and each point is evaluated as evaluate() does it.
-    p = np.roots(den)
+    p = den_roots(den)
     w = np.concatenate([GUARD_GRID, resonance_frequencies(p)])
     s = 1j * w
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))

@@ -47,6 +47,7 @@ from .core import (
     grid_passive_numerator,
     passive_on_grid,
     peak_ratio,
+    den_roots,
     refine_passive,
     refit_numerator,
     stabilize,
@@ -138,7 +139,7 @@ def judge_order(
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
         c = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
-             "stable": bool(np.all(np.roots(den_).real < 0)), "enforced": False,
+             "stable": bool(np.all(den_roots(den_).real < 0)), "enforced": False,
              "certified": not passive, "extra": {}}
         judge(c)
         c["raw"] = float(c["m"]["relerrK"])
@@ -290,7 +291,7 @@ def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
     f = np.asarray(frequencies, dtype=float)
     if f.size == 0:
         return False
-    p = np.roots(np.asarray(den, dtype=float))
+    p = den_roots(den)
     p = p[(p.imag > 0) & (-p.real < LIGHT_POLE_ZETA * np.abs(p))]
     return bool(p.size and np.any(np.abs(p.imag[:, None] - f[None, :]) <= half_width))
 
@@ -315,7 +316,7 @@ _PAST_BAND = np.logspace(0.0, 2.0, 200)
 
 def beyond_band(num: Any, den: Any, omega_max: float) -> bool:
     """Whether a model has a pole beyond :data:`POLE_BOUND` × ``omega_max``."""
-    p = np.roots(np.asarray(den, dtype=float))
+    p = den_roots(den)
     return bool(p.size and float(np.abs(p).max()) > POLE_BOUND * omega_max)
 
 
