@@ -346,10 +346,13 @@ def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
     omega
         Frequencies [rad/s].
     """
-    w = np.asarray(omega, dtype=float)
-    num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
-    p = den_roots(den)
+    return _evaluate_poles(np.asarray(num, dtype=float), den, den_roots(den),
+                           np.asarray(omega, dtype=float))
+
+
+def _evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """:func:`evaluate` with the poles ``p`` of ``den`` given."""
     s = 1j * w
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
     if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
@@ -780,17 +783,9 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     if den.size < 2:
         return float(np.abs(evaluate(num, den, GUARD_GRID)).max() / np.abs(K).max())
     # The maximum over GUARD_GRID ∪ resonances, without forming the sorted union (the maximum
-    # does not depend on the order of the points); the poles are found once, not per call of
-    # guard_frequencies and evaluate, and each point is evaluated as evaluate() does it.
+    # does not depend on the order of the points); the poles are found once.
     p = den_roots(den)
-    w = np.concatenate([GUARD_GRID, resonance_frequencies(p)])
-    s = 1j * w
-    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
-    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
-        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
-        kh = (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
-    else:
-        kh = np.polyval(num, s) / np.polyval(den, s)
+    kh = _evaluate_poles(num, den, p, np.concatenate([GUARD_GRID, resonance_frequencies(p)]))
     return float(np.abs(kh).max() / np.abs(K).max())
 
 
