@@ -493,8 +493,13 @@ def _select_order_joint(
     passive: bool,
     patience: int = 6,
     min_gain: float = 0.05,
-) -> tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]], dict[str, Any]]:
+    accepted_only: bool = False,
+) -> tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]], dict[str, Any]] | None:
     """Order selection (8.3.3) with A∞ estimated at every order.
+
+    With ``accepted_only`` the caller wants the result only if an order is accepted: None is
+    returned as soon as the search has ended without one (the full-precision estimate of a
+    best judged order would be thrown away).
 
     Each order is judged by :func:`cummins.identify.order.judge_order` on K(jω; Â∞(n)) with the
     same rule as the A∞-known fit (R²A and R²B ≥ r2_min, relerrK ≤ tolerance, stable, peak
@@ -569,6 +574,8 @@ def _select_order_joint(
                 best_key, best_item = row["relerrK"], entry
         if since >= patience:
             break
+    if first_ok is None and accepted_only:
+        return None
     if first_ok is not None:
         est, rf, num, den, extra = first_ok
         rule = "lowest accepted order"
@@ -732,11 +739,12 @@ def fit_coupling_joint(
                 try:
                     trial = _select_order_joint(
                         omega[keep], A[keep], B[keep],
-                        weights=coupling_weights(weights, key, omega[keep]), **opts,
+                        weights=coupling_weights(weights, key, omega[keep]), accepted_only=True,
+                        **opts,
                     )
                 except FitError:
                     continue
-                if trial[5].get("order_rule") == "lowest accepted order":
+                if trial is not None and trial[5].get("order_rule") == "lowest accepted order":
                     dropped.append((float(omega[m]), (
                         f"wild point at the {side} frequency of the band: with it no order up to "
                         f"{max(curve.get('order', [rf.order]))} meets the acceptance criteria, "
