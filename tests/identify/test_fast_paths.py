@@ -1,0 +1,113 @@
+"""The shortcuts of the order search (issue 18) give what the long way gives.
+
+- the compact rule: the default order is the lowest judged order that meets every requirement,
+  every order below it was judged and missed one;
+- a diagonal made passive by the dense-grid programme is certified by the exact test and costs
+  no more relerrK than the exact enforcement from the same unconstrained fit;
+- screening only the candidates that can rank among the best (:func:`_screen_lowest`) picks
+  the same ones as screening all of them;
+- the memoised irregular-frequency search answers for the data it is given, not for older data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cummins
+from cummins import fit_radiation
+from cummins.identify.core import enforce_passive_numerator, evaluate, refit_numerator
+from cummins.identify.order import _screen_lowest
+from cummins.identify.prepare import prepare_coupling
+from cummins.validate.passivity import siso_passivity
+
+
+@pytest.fixture(scope="module")
+def semisub(data_dir):
+    return cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
+
+
+@pytest.fixture(scope="module")
+def semisub_fit(semisub):
+    return fit_radiation(semisub, workers=1)
+
+
+def test_default_order_is_the_lowest_that_meets_the_requirements(semisub_fit):
+    for key, c in semisub_fit.couplings.items():
+        assert c.info["order_rule"] == "lowest accepted order", key
+        curve = c.order_selection
+        # every order from 2 up to the chosen one was judged, in turn, and only the last passed
+        assert curve["order"] == list(range(2, c.order + 1)), key
+        assert curve["accepted"][-1] and not any(curve["accepted"][:-1]), key
+        assert c.metrics["relerrK"] <= 0.01 and c.info["requirements_met"], key
+
+
+def test_grid_passive_numerator_is_certified_and_as_good_as_exact_enforcement(semisub_fit, semisub):
+    names = [str(d) for d in semisub["influenced_dof"].values]
+    via_grid = [c for c in semisub_fit.couplings.values()
+                if (c.info.get("passivity_enforcement") or {}).get("method", "").startswith(
+                    "dense-grid")]
+    assert via_grid  # the semisub's surge, sway, roll, pitch and yaw go this way
+    for c in via_grid:
+        # an independent exact test of the model that was returned
+        assert c.passive and siso_passivity(c.num, c.den).passive, c.key
+        # the exact enforcement (poles kept) from the same unconstrained fit of the same order
+        k = names.index(c.influenced_dof)
+        prep = prepare_coupling(semisub, c.influenced_dof, c.radiating_dof,
+                                added_mass_inf=float(semisub["added_mass_inf"].values[k, k]))
+        np.testing.assert_array_equal(prep.omega, c.omega)
+        raw = refit_numerator(c.omega, prep.K, c.den)  # the residue least squares, poles kept
+        exact_num, info = enforce_passive_numerator(c.omega, prep.K, raw, c.den)
+        assert info["passive_after"]
+        exact = np.linalg.norm(prep.K - evaluate(exact_num, c.den, c.omega)) / np.linalg.norm(prep.K)
+        # both minimise the same misfit over the residues under Re K̂ >= 0, the grid version at
+        # 430 points at once, the exact one where the exact test finds violations: the models
+        # differ between the grid points only (measured: relerrK equal to 6-7 digits); 1e-3 is
+        # the "3-4 digits" the screen is trusted to when it ranks orders (order.SCREEN_SLACK)
+        assert abs(c.metrics["relerrK"] - exact) <= 1e-3 * exact, c.key
+
+
+def test_screen_lowest_picks_what_screening_all_picks():
+    rng = np.random.default_rng(18)
+    for trial in range(200):
+        m = int(rng.integers(1, 12))
+        raw = rng.uniform(0.005, 0.05, m)
+        passive_err = raw * (1 + rng.exponential(0.5, m) * (rng.uniform(size=m) < 0.7))
+        screened = []
+
+        def cands():
+            return [{"n": i + 2, "raw": raw[i], "err": raw[i], "certified": False,
+                     "enforced": False} for i in range(m)]
+
+        def screen(c):
+            screened.append(c["n"])
+            c["err"] = passive_err[c["n"] - 2]
+
+        lazy, full = cands(), cands()
+        for k in (2, 1):
+            _screen_lowest(lazy, k, screen)
+        for c in full:
+            screen(c)
+        best = lambda g: sorted(g, key=lambda c: (c["err"], c["n"]))[:2]  # noqa: E731
+        assert [c["n"] for c in best(lazy)] == [c["n"] for c in best(full)], trial
+        assert [c["err"] for c in best(lazy)] == [c["err"] for c in best(full)], trial
+
+
+def test_irregular_frequency_memo_follows_the_data(semisub):
+    a = prepare_coupling(semisub, "Heave", "Heave",
+                         added_mass_inf=float(semisub["added_mass_inf"].values[2, 2]))
+    # a spike injected into heave damping at one interior frequency, as an irregular frequency
+    # makes it (negative diagonal damping, 30 % of the peak): the same question on changed data
+    spoilt = semisub.copy(deep=True)
+    B = spoilt["radiation_damping"].values
+    m = 14
+    B[m, 2, 2] = -0.3 * np.abs(B[:, 2, 2]).max()
+    b = prepare_coupling(spoilt, "Heave", "Heave",
+                         added_mass_inf=float(semisub["added_mass_inf"].values[2, 2]))
+    w = float(semisub["omega"].values[m])
+    assert w not in [x for x, _ in a.dropped]
+    assert w in [x for x, _ in b.dropped]
+    # and the original data still get their own answer
+    c = prepare_coupling(semisub, "Heave", "Heave",
+                         added_mass_inf=float(semisub["added_mass_inf"].values[2, 2]))
+    assert c.dropped == a.dropped
