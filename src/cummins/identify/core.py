@@ -331,7 +331,7 @@ def den_roots(den: Any) -> np.ndarray:
         p = np.roots(d)
         p.setflags(write=False)
         if len(_ROOTS) >= _ROOTS_SIZE:
-            _ROOTS.pop(next(iter(_ROOTS)))
+            _ROOTS.pop(next(iter(_ROOTS), None), None)  # (tolerant of another thread's pop)
         _ROOTS[key] = p
     return p
 

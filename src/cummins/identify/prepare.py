@@ -370,7 +370,7 @@ def _irregular_for_coupling(hydro: xr.Dataset, tolerance: float, mask: np.ndarra
     if hit is None:
         hit = irregular_frequencies(hydro, tolerance=tolerance, omega_mask=mask, coupling=key)
         if len(_IRREGULAR_CACHE) >= _IRREGULAR_CACHE_SIZE:
-            _IRREGULAR_CACHE.pop(next(iter(_IRREGULAR_CACHE)))
+            _IRREGULAR_CACHE.pop(next(iter(_IRREGULAR_CACHE), None), None)
         _IRREGULAR_CACHE[ck] = hit
     return hit[0], list(hit[1])
 
