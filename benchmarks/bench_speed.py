@@ -5,7 +5,8 @@ where DIR is the ``src`` folder of the code to compare with (e.g. a ``git archiv
 previous commit: ``git archive COMMIT src | tar -x -C /tmp/base``, then ``/tmp/base/src``).
 
 Each measurement is one subprocess that imports cummins from the given source tree, fits one
-coupling of the case to warm up (imports, caches), then times ``fit_radiation(..., workers=1)`` in-process
+coupling of the case to warm up (imports, caches), then times ``fit_radiation(..., workers=1)``
+in-process
 (CPU time, ``time.process_time``: wall time on a shared machine measures the neighbours) and
 reports the per-coupling orders and relerrK (and, for the joint A∞ case, Â∞ against the data's
 A∞ and the well-determined flags). Baseline and current runs alternate, so both see the same
@@ -43,7 +44,8 @@ _CHILD = r"""
 import json, sys, time, warnings
 import numpy as np
 import cummins
-path, rho, g, ulen, mode, repeat = sys.argv[1], *map(float, sys.argv[2:5]), sys.argv[5], int(sys.argv[6])
+path, mode, repeat = sys.argv[1], sys.argv[5], int(sys.argv[6])
+rho, g, ulen = map(float, sys.argv[2:5])
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     ds = cummins.read_hydro(path, rho=rho, g=g, ulen=ulen)
@@ -118,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
         b, c = statistics.median(cpu["baseline"]), statistics.median(cpu["current"])
         print(f"\n{case}: CPU per whole-body fit, median of {len(cpu['current'])}: "
               f"baseline {b:.3f} s, current {c:.3f} s, speed-up {b / c:.2f}x")
-        head = f"  {'coupling':<14} {'n base':>6} {'n now':>6} {'relerrK base':>12} {'relerrK now':>12}"
+        head = (f"  {'coupling':<14} {'n base':>6} {'n now':>6} {'relerrK base':>12} "
+                f"{'relerrK now':>12}")
         joint = case.endswith("joint")
         if joint:
             head += f" {'Â∞ err base':>12} {'Â∞ err now':>12} {'wd base':>7} {'wd now':>7}"
@@ -145,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
                 walls[who].append(w)
                 cpus[who].append(c)
         for who in walls:
-            print(f"cummins fit semisub.1 -o m.nc ({who}): wall {statistics.median(walls[who]):.2f} s, "
+            print(f"cummins fit semisub.1 -o m.nc ({who}): wall "
+                  f"{statistics.median(walls[who]):.2f} s, "
                   f"CPU {statistics.median(cpus[who]):.2f} s (median of {len(walls[who])})")
         record["cli"] = {"wall": walls, "cpu": cpus}
     if args.json:

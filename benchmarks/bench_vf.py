@@ -17,7 +17,6 @@ import argparse
 import json
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 import warnings
@@ -90,8 +89,9 @@ def main(argv: list[str] | None = None) -> int:
             tc, tv = statistics.median(cpu), statistics.median(v["cpu"])
             tot_c += tc
             tot_v += tv
-            print(f"{i + '–' + j:<14} {cf.order:>3d} {tc * 1e3:>9.1f} ms {cf.metrics['relerrK']:>8.3%} "
-                  f"{tv * 1e3:>9.1f} ms {v['relerrK']:>8.3%} {tc / tv:>5.2f}x")
+            print(f"{i + '–' + j:<14} {cf.order:>3d} {tc * 1e3:>9.1f} ms "
+                  f"{cf.metrics['relerrK']:>8.3%} {tv * 1e3:>9.1f} ms {v['relerrK']:>8.3%} "
+                  f"{tc / tv:>5.2f}x")
     print(f"{'sum':<14} {'':>3} {tot_c * 1e3:>9.1f} ms {'':>8} {tot_v * 1e3:>9.1f} ms {'':>8} "
           f"{tot_c / tot_v:>5.2f}x  (cummins CPU / scikit-rf CPU)")
     return 0

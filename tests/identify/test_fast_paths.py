@@ -59,7 +59,8 @@ def test_grid_passive_numerator_is_certified_and_as_good_as_exact_enforcement(se
         raw = refit_numerator(c.omega, prep.K, c.den)  # the residue least squares, poles kept
         exact_num, info = enforce_passive_numerator(c.omega, prep.K, raw, c.den)
         assert info["passive_after"]
-        exact = np.linalg.norm(prep.K - evaluate(exact_num, c.den, c.omega)) / np.linalg.norm(prep.K)
+        exact = (np.linalg.norm(prep.K - evaluate(exact_num, c.den, c.omega))
+                 / np.linalg.norm(prep.K))
         # both minimise the same misfit over the residues under Re K̂ >= 0, the grid version at
         # 430 points at once, the exact one where the exact test finds violations: the models
         # differ between the grid points only (measured: relerrK equal to 6-7 digits); 1e-3 is
@@ -67,30 +68,32 @@ def test_grid_passive_numerator_is_certified_and_as_good_as_exact_enforcement(se
         assert abs(c.metrics["relerrK"] - exact) <= 1e-3 * exact, c.key
 
 
+def _candidates(raw):
+    return [{"n": i + 2, "raw": r, "err": r, "certified": False, "enforced": False}
+            for i, r in enumerate(raw)]
+
+
+def _best_two(group):
+    return [(c["n"], c["err"]) for c in sorted(group, key=lambda c: (c["err"], c["n"]))[:2]]
+
+
 def test_screen_lowest_picks_what_screening_all_picks():
     rng = np.random.default_rng(18)
     for trial in range(200):
         m = int(rng.integers(1, 12))
         raw = rng.uniform(0.005, 0.05, m)
+        # the passive relerrK of a candidate: its raw one, or (70 %) more
         passive_err = raw * (1 + rng.exponential(0.5, m) * (rng.uniform(size=m) < 0.7))
-        screened = []
 
-        def cands():
-            return [{"n": i + 2, "raw": raw[i], "err": raw[i], "certified": False,
-                     "enforced": False} for i in range(m)]
+        def screen(c, errs=passive_err):
+            c["err"] = errs[c["n"] - 2]
 
-        def screen(c):
-            screened.append(c["n"])
-            c["err"] = passive_err[c["n"] - 2]
-
-        lazy, full = cands(), cands()
+        lazy, full = _candidates(raw), _candidates(raw)
         for k in (2, 1):
             _screen_lowest(lazy, k, screen)
         for c in full:
             screen(c)
-        best = lambda g: sorted(g, key=lambda c: (c["err"], c["n"]))[:2]  # noqa: E731
-        assert [c["n"] for c in best(lazy)] == [c["n"] for c in best(full)], trial
-        assert [c["err"] for c in best(lazy)] == [c["err"] for c in best(full)], trial
+        assert _best_two(lazy) == _best_two(full), trial
 
 
 def test_irregular_frequency_memo_follows_the_data(semisub):

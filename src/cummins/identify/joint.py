@@ -494,7 +494,8 @@ def _select_order_joint(
     patience: int = 6,
     min_gain: float = 0.05,
     accepted_only: bool = False,
-) -> tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]], dict[str, Any]] | None:
+) -> tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]],
+           dict[str, Any]] | None:
     """Order selection (8.3.3) with A∞ estimated at every order.
 
     With ``accepted_only`` the caller wants the result only if an order is accepted: None is
