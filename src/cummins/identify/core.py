@@ -155,14 +155,17 @@ def check_order(order: Any, n_points: int) -> int:
 def _split(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Real poles and one of each complex-conjugate pair (Im > 0)."""
     p = np.asarray(p, dtype=complex)
-    scale = max(float(np.abs(p).max()), 1e-300) if p.size else 1.0
-    is_real = np.abs(p.imag) <= 1e-12 * scale
-    real = np.sort(p[is_real].real)
-    upper = p[~is_real & (p.imag > 0)]
-    lower = p[~is_real & (p.imag < 0)]
-    if upper.size != lower.size:
+    a = np.abs(p)
+    scale = max(float(a.max()), 1e-300) if p.size else 1.0
+    im = p.imag
+    is_real = np.abs(im) <= 1e-12 * scale
+    real = np.sort(p.real[is_real])
+    up = ~is_real & (im > 0)
+    if 2 * np.count_nonzero(up) != p.size - np.count_nonzero(is_real):
         raise FitError("poles are not in complex-conjugate pairs (internal error)")
-    upper = upper[np.argsort(np.abs(upper))]
+    upper = p[up]
+    # (argsort of |upper|: the same values as np.abs(upper), taken from the one abs above)
+    upper = upper[np.argsort(a[up])]
     return real, upper
 
 
@@ -184,8 +187,18 @@ def _basis(s: np.ndarray, real: np.ndarray, upper: np.ndarray) -> np.ndarray:
 
 
 def _basis_at_zero(real: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """φ_k(0) (real), the row of the constraint K̂(0) = 0."""
-    return _basis(np.zeros(1, dtype=complex), real, upper)[0].real
+    """φ_k(0) (real), the row of the constraint K̂(0) = 0 (the operations of :func:`_basis`
+    at s = 0, without its general layout)."""
+    r0 = (1.0 / (0j - real)).real
+    if not upper.size:
+        return r0
+    d1 = 1.0 / (0j - upper)
+    d2 = 1.0 / (0j - np.conj(upper))
+    out = np.empty(real.size + 2 * upper.size)
+    out[: real.size] = r0
+    out[real.size :: 2] = (d1 + d2).real
+    out[real.size + 1 :: 2] = (1j * (d1 - d2)).real
+    return out
 
 
 def _poles_and_residues(c: np.ndarray, real: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -206,8 +219,11 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
     if norm == 0.0:
         return np.eye(n)[:, 1:]
     v[0] += np.copysign(norm, v[0])
-    H = np.eye(n) - (2.0 / float(v @ v)) * np.outer(v, v)
-    return H[:, 1:]
+    # columns 1.. of I − (2 / v·v) v vᵀ (only those are needed)
+    # (the same operations as np.eye(n) - c * np.outer(v, v), bit for bit)
+    H = -((2.0 / float(v @ v)) * (v[:, None] * v[None, 1:]))
+    H[np.arange(1, n), np.arange(n - 1)] += 1.0
+    return H
 
 
 def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -217,10 +233,12 @@ def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     Pivoted QR also copes with rank deficiency (e.g. two nearly equal poles), 2-3× faster than
     the SVD for these small dense systems.
     """
-    norms = np.linalg.norm(M, axis=0)
-    norms[norms == 0] = 1.0
-    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(rhs))):
+    # (numpy.linalg.norm(M, axis=0) of a real M, without its dispatch)
+    norms = np.sqrt(np.add.reduce(M * M, axis=0))
+    if not (np.isfinite(norms).all() and np.isfinite(rhs).all()) and not (
+            np.isfinite(M).all() and np.isfinite(rhs).all()):
         raise np.linalg.LinAlgError("non-finite entries in the least-squares system")
+    norms[norms == 0] = 1.0
     m, n = M.shape
     if m < n or rhs.ndim != 1:
         x, *_ = scipy.linalg.lstsq(M / norms, rhs, lapack_driver="gelsy", check_finite=False)
@@ -295,6 +313,29 @@ def _poly_from_pr(poles: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.nd
     return num, den
 
 
+_ROOTS: dict[bytes, np.ndarray] = {}
+_ROOTS_SIZE = 64
+
+
+def den_roots(den: Any) -> np.ndarray:
+    """``np.roots(den)``, remembered for the last few denominators (read-only array).
+
+    One candidate of the order search asks for the poles of the same ``den`` some eight times
+    (stability, the metrics, the peak guard, the pole bounds, the passivity screen); np.roots
+    is deterministic, so the answer is the same array, bit for bit.
+    """
+    d = np.asarray(den, dtype=float)
+    key = d.tobytes()
+    p = _ROOTS.get(key)
+    if p is None:
+        p = np.roots(d)
+        p.setflags(write=False)
+        if len(_ROOTS) >= _ROOTS_SIZE:
+            _ROOTS.pop(next(iter(_ROOTS), None), None)  # (tolerant of another thread's pop)
+        _ROOTS[key] = p
+    return p
+
+
 def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """K̂(jω) = num(jω)/den(jω) from poles and residues (better conditioned than polyval).
 
@@ -305,10 +346,13 @@ def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
     omega
         Frequencies [rad/s].
     """
-    w = np.asarray(omega, dtype=float)
-    num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
-    p = np.roots(den)
+    return _evaluate_poles(np.asarray(num, dtype=float), den, den_roots(den),
+                           np.asarray(omega, dtype=float))
+
+
+def _evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """:func:`evaluate` with the poles ``p`` of ``den`` given."""
     s = 1j * w
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
     if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
@@ -531,9 +575,11 @@ def fit_rational(
         bv = np.zeros(n)
         Am[np.arange(nr), np.arange(nr)] = real
         bv[:nr] = 1.0
-        for m, a in enumerate(upper):
-            i = nr + 2 * m
-            Am[i : i + 2, i : i + 2] = [[a.real, a.imag], [-a.imag, a.real]]
+        if upper.size:
+            i = nr + 2 * np.arange(upper.size)
+            Am[i, i] = Am[i + 1, i + 1] = upper.real
+            Am[i, i + 1] = upper.imag
+            Am[i + 1, i] = -upper.imag
             bv[i] = 2.0
         sigma_dev = float(np.abs(Phi @ ct).max())
         with np.errstate(all="ignore"):
@@ -691,7 +737,7 @@ def stabilize(
         The stable model and whether anything was reflected.
     """
     den = np.asarray(den, dtype=float)
-    p = np.roots(den)
+    p = den_roots(den)
     if np.all(p.real < 0):
         return np.asarray(num, dtype=float), den, False
     p = np.where(p.real >= 0, -np.conj(p) - 1e-12 * max(np.abs(p).max(), 1.0), p)
@@ -967,13 +1013,19 @@ def refine_passive(
 
 
 def enforce_passive_numerator(
-    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None
+    omega: Any, K: Any, num: Any, den: Any, *, weights: Any = None, prefer: Any = None
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Decide passivity of a diagonal K̂ = num/den exactly and enforce it if needed.
 
     Uses :func:`cummins.validate.passivity.siso_passivity` (exact over 0 < ω < ∞) and
     :func:`cummins.validate.passivity.enforce_siso_passivity` (minimal change of the residues,
     poles kept, zero at s = 0 kept).
+
+    ``prefer``: a numerator for the same ``den`` already made passive on a dense grid
+    (:func:`grid_passive_numerator`, the same programme with its constraints imposed at once).
+    It is put to the exact test first; when it passes, it is the result (one exact test instead
+    of one per round of the enforcement, and a relerrK within 3-4 digits of the exact
+    enforcement's: FPSO and semisub diagonals); when it does not, ``num`` is enforced as usual.
 
     Returns
     -------
@@ -987,6 +1039,22 @@ def enforce_passive_numerator(
     den = np.asarray(den, dtype=float)
     from ..validate.passivity import enforce_siso_passivity
 
+    if prefer is not None:
+        num_g = np.asarray(prefer, dtype=float).copy()
+        num_g[-1] = 0.0
+        after = _passivity_info(num_g, den, "passivity_min_after")
+        if after["passive_after"]:
+            # (num itself is not put to the exact test: it was found below −1e-10 max|K̂| on
+            # the dense grid, the exact test's own threshold, so it fails that test too)
+            kg = evaluate(num, den, _screen_grid(w))
+            return num_g, {
+                "passivity_min_before": float(kg.real.min()),
+                "passivity_enforced": True,
+                "passivity_enforcement": {"method": "dense-grid programme "
+                                          "(grid_passive_numerator), certified by the exact test"},
+                "passive_after": True,
+                "passivity_min_after": after["passivity_min_after"],
+            }
     Ar, Br, Cr, _ = realize(num, den)
     n = den.size - 1
     # enforce_siso_passivity decides passivity exactly first and returns C unchanged when the

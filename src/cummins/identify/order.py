@@ -43,6 +43,7 @@ from .core import (
     GUARD_FACTOR,
     RationalFit,
     check_order,
+    den_roots,
     enforce_passive_numerator,
     evaluate,
     fit_rational,
@@ -140,11 +141,12 @@ def judge_order(
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
         c = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
-             "stable": bool(np.all(np.roots(den_).real < 0)), "enforced": False,
+             "stable": bool(np.all(den_roots(den_).real < 0)), "enforced": False,
              "certified": not passive, "extra": {}}
         judge(c)
         c["raw"] = float(c["m"]["relerrK"])
         if passive and c["stable"] and c["accepted"]:
+            prefer = None
             if not passive_on_grid(num_, den_, omega):
                 # Screen first: the same programme on a dense grid costs a few ms where the
                 # exact enforcement (one exact test per round) costs 50-100 ms, and predicts its
@@ -160,7 +162,13 @@ def judge_order(
                                       "enforcement_cost_relerrK": float(c["m"]["relerrK"])
                                       - c["raw"], "passivity_screen": "dense grid (estimate)"}
                         return c
-            num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights)
+                    if trial["accepted"]:
+                        # cheap first: the screened numerator goes to the exact test as it is
+                        # (one that misses the tolerance by less than the slack goes through
+                        # the exact enforcement, whose fewer constraints may bring it within)
+                        prefer = num_g
+            num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights,
+                                                      prefer=prefer)
             c["certified"] = bool(extra_.get("passive_after", False))
             if extra_.get("passivity_enforced"):
                 c["enforced"] = True
@@ -286,7 +294,7 @@ def light_pole_at(den: Any, frequencies: Any, half_width: float) -> bool:
     f = np.asarray(frequencies, dtype=float)
     if f.size == 0:
         return False
-    p = np.roots(np.asarray(den, dtype=float))
+    p = den_roots(den)
     p = p[(p.imag > 0) & (-p.real < LIGHT_POLE_ZETA * np.abs(p))]
     return bool(p.size and np.any(np.abs(p.imag[:, None] - f[None, :]) <= half_width))
 
@@ -311,7 +319,7 @@ _PAST_BAND = np.logspace(0.0, 2.0, 400)
 
 def beyond_band(num: Any, den: Any, omega_max: float) -> bool:
     """Whether a model has a pole beyond :data:`POLE_BOUND` × ``omega_max``."""
-    p = np.roots(np.asarray(den, dtype=float))
+    p = den_roots(den)
     return bool(p.size and float(np.abs(p).max()) > POLE_BOUND * omega_max)
 
 
@@ -484,8 +492,17 @@ def select_order(
             # estimates every usable order's passive relerrK (to 3-4 digits); the exact
             # enforcement then certifies the order the rule picks, and the pick is repeated
             # if certification fails or costs more than the estimate.
-            for c in relaxed:
-                _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+            screen = lambda c: _screen_passive(  # noqa: E731
+                c, omega, K, added_mass, damping, added_mass_inf, weights)
+            if weights is None:
+                # Cheap checks first: only the candidates that can rank among the best few are
+                # screened (the rest cannot be picked: their unconstrained relerrK, a lower
+                # bound of the passive one, is already worse)
+                _screen_lowest(strict, 2, screen)
+                _screen_lowest(relaxed, 2, screen)
+            else:
+                for c in relaxed:
+                    screen(c)
             # Enforcement with the poles kept can cost several times the fit's error (FPSO 44:
             # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
             # passive refit cannot do much better than the unconstrained fit: the candidates
@@ -512,6 +529,9 @@ def select_order(
         # it misses is more use than no model for the whole vessel)
         usable = [c for c in cands if c["stable"]]
         while True:
+            if passive and weights is None:
+                _screen_lowest(strict, 1, screen)
+                _screen_lowest(relaxed, 1, screen)
             chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min, usable)
             if not passive or chosen["certified"]:
                 break
@@ -667,7 +687,8 @@ def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> 
     if c["enforced"] and c["certified"]:
         return
     try:
-        num_p, extra = enforce_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
+        num_p, extra = enforce_passive_numerator(omega, K, c["num"], c["den"], weights=weights,
+                                                 prefer=c.get("num_grid"))
     except (FitError, np.linalg.LinAlgError):
         return
     c["certified"] = bool(extra.get("passive_after", False))
@@ -704,13 +725,37 @@ def _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights):
     extra["passivity_poles_refitted"] = True
     extra["relerrK_passive_poles_kept"] = c["err"]
     return dict(c, num=num_p, den=den_r, err=float(m["relerrK"]), extra=extra, enforced=True,
-                certified=True, pk=peak_ratio(num_p, den_r, K))
+                certified=True, pk=peak_ratio(num_p, den_r, K), num_grid=None)
+
+
+def _estimated(c: dict[str, Any]) -> bool:
+    """Whether candidate ``c``'s ``err`` is its passive relerrK (certified or estimated)."""
+    return bool(c["certified"] or c["enforced"] or c.get("screened") or c.get("screen_done"))
+
+
+def _screen_lowest(group: list[dict[str, Any]], k: int, screen: Any) -> None:
+    """Screen candidates of ``group`` (in place) until its ``k`` lowest passive relerrK are
+    known: in the order of their unconstrained relerrK ``raw``, which bounds the passive one
+    from below (the passive residues minimise the same unweighted misfit under constraints),
+    stopping once k known values lie below every remaining bound. The k lowest are then the
+    same as if every candidate had been screened."""
+    while True:
+        todo = [c for c in group if not _estimated(c)]
+        if not todo:
+            return
+        nxt = min(todo, key=lambda c: (c["raw"], c["n"]))
+        known = sorted(c["err"] for c in group if _estimated(c))
+        if len(known) >= k and known[k - 1] < nxt["raw"] * (1.0 - 1e-9):
+            return
+        screen(nxt)
+        nxt["screen_done"] = True
 
 
 def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> None:
     """Dense-grid estimate of candidate ``c`` once passive: ``err`` and ``pk`` (not certified)."""
     if c["certified"] or c["enforced"] or c.get("screened"):
         return
+    c["screen_done"] = True
     try:
         num_g, changed = grid_passive_numerator(omega, K, c["num"], c["den"], weights=weights)
     except (FitError, np.linalg.LinAlgError):
@@ -719,6 +764,7 @@ def _screen_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -
         m = fit_metrics(omega, added_mass, damping, added_mass_inf,
                         evaluate(num_g, c["den"], omega), K=K)
         c["err"] = float(m["relerrK"])
+        c["num_grid"] = num_g  # the exact certification tries this one first
 
 
 def _refined(omega, K, added_mass, damping, added_mass_inf, n, common, current):
