@@ -94,3 +94,30 @@ def test_parallel_workers_leave_ctrl_c_to_the_parent():
         signal.signal(signal.SIGINT, before)
     assert got == [True] * 4
     assert sorted(done) == [(1, 4), (2, 4), (3, 4), (4, 4)]
+
+
+@pytest.mark.parametrize("first", ["h5py", "netCDF4"])
+def test_model_file_round_trips_whichever_hdf5_binding_is_imported_first(tmp_path, first):
+    """h5py and netCDF4 each bundle an HDF5 library in their wheels; a pair whose bundled
+    libraries clash (h5py 3.11 with netCDF4 1.7.1-1.7.2: "NetCDF: Problem with HDF5
+    dimscales") writes no model file once h5py is loaded (any BEMIO read does that). A
+    fresh process pins the import order; the lower-bounds CI job runs this at the minimums."""
+    from pathlib import Path
+
+    tests = Path(__file__).resolve().parent
+    code = (
+        f"import sys; sys.path.insert(0, {str(tests)!r}); import {first}\n"
+        "import numpy as np, cummins\n"
+        "from export import known_fit\n"
+        "dofs = ['Surge', 'Heave']\n"
+        "fit = known_fit(dofs, [('Surge', 'Surge'), ('Heave', 'Heave')], np.array([1e6, 1e6]))\n"
+        f"p = cummins.write_model(fit, {str(tmp_path / 'm.nc')!r})\n"
+        "back = cummins.read_model(p)\n"
+        "assert back.dofs == fit.dofs and back.couplings.keys() == fit.couplings.keys()\n"
+        "for k, c in fit.couplings.items():\n"
+        "    np.testing.assert_array_equal(back.couplings[k].num, c.num)\n"
+        "print('ok', sys.modules['h5py'].__version__ if 'h5py' in sys.modules else '-')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.startswith("ok")

@@ -92,7 +92,8 @@ class _H5:
         try:
             a = np.asarray(d[()], dtype=float)
         except OSError as exc:
-            if d.fletcher32 and "filter" in str(exc).lower():
+            # HDF5 2.0 names the failed filter; 1.14 (h5py 3.12) says "... Fletcher32 checksum"
+            if d.fletcher32 and any(w in str(exc).lower() for w in ("filter", "checksum")):
                 raise checksum_error(self.p, f"dataset /{key}") from exc
             raise FileFormatError(
                 f"dataset /{key} cannot be read ({exc}); the file is damaged: copy it again "
