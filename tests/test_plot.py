@@ -210,3 +210,44 @@ def test_rounding_size_margins_are_zero_and_title_agrees():
 
     Dipped.frequency_response = staticmethod(deeper)
     assert plot.passivity_margin(Dipped, w).min() == pytest.approx(-1e-6, rel=1e-9)
+
+
+def _inside_limits(ax):
+    """(label, x, y) of every point of every data-coordinate line outside the axes' limits."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(ax.figure).draw()  # limits as drawn, after autoscaling
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    out = []
+    for ln in ax.get_lines():
+        x = np.asarray(ln.get_xdata(), float)
+        y = np.asarray(ln.get_ydata(), float)
+        if ln.get_transform() != ax.transData:  # axvline: x in data, y in axes coordinates
+            y = np.full_like(x, 0.5 * (y0 + y1))
+        ok = np.isfinite(x) & np.isfinite(y)
+        bad = ok & ((x < x0) | (x > x1) | (y < y0) | (y > y1))
+        out += [(ln.get_label(), a, b) for a, b in zip(x[bad], y[bad], strict=True)]
+    return out
+
+
+def test_cost_versus_order_points_all_lie_inside_the_axes(fit):
+    import dataclasses
+
+    # the synthetic fits' own curves, and one with every awkward value a search records: a
+    # perfect fit (1 − R² = 0, not drawable on a log axis), a failed order (inf), errors far
+    # above 1 and near 1e-15, and a chosen order beyond the searched ones (extra states of
+    # the MIMO passivity step)
+    for c in fit.couplings.values():
+        assert _inside_limits(plot.plot_order_selection(c)) == []
+    base = fit[("Heave", "Heave")]
+    sel = {"order": [base.order - k for k in (5, 4, 3, 2, 1)],
+           "relerrK": [40.0, np.inf, 0.3, 1e-3, 2e-15],
+           "R2A": [-3e3, 0.5, 0.99, 1.0, 1.0 - 1e-15], "R2B": [0.1, 0.9, 0.999, 1.0, 1.0],
+           "accepted": [False, False, False, True, True]}
+    odd = dataclasses.replace(base, order_selection=sel)
+    ax = plot.plot_order_selection(odd)
+    assert _inside_limits(ax) == []
+    drawn = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in ax.get_lines()
+                            if ln.get_transform() == ax.transData])
+    # every finite positive value is on the figure, including the extremes
+    assert np.nanmax(drawn) == 3001.0 and np.nanmin(drawn) == pytest.approx(1e-15, rel=0.2)

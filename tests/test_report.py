@@ -55,8 +55,8 @@ def test_self_contained_every_figure_decodes(report):
     assert all(not s.get("src") for s in page.scripts)
     assert len(page.imgs) == expected_figures(hydro, fit) == len(fit.couplings) + 1
     for src in page.imgs:
-        assert src.startswith("data:image/png;base64,")
-        w, h = png_size(base64.b64decode(src.split(",", 1)[1]))
+        assert src.startswith("data:image/svg+xml;base64,")
+        w, h = _svg_size(base64.b64decode(src.split(",", 1)[1]))
         assert w >= 300 and h >= 200
 
 
@@ -164,7 +164,7 @@ def test_report_renders_in_headless_chromium(report, tmp_path):
     assert dom.returncode == 0, dom.stderr[-2000:]
     page = parse_report(dom.stdout)
     assert len(page.imgs) == expected_figures(hydro, fit)
-    assert all(s.startswith("data:image/png;base64,") for s in page.imgs)
+    assert all(s.startswith("data:image/svg+xml;base64,") for s in page.imgs)
     assert len(page.rows) == len(fit.couplings)
 
 
@@ -255,19 +255,39 @@ def test_data_not_causal_only_where_relerr_missed_the_tolerance():
         assert row["data_causal"] is shown, err
 
 
-def test_figures_are_twice_their_layout_size_and_progress_is_told(tmp_path):
+def _svg_size(data: bytes) -> tuple[float, float]:
+    """Width and height [pt] of an SVG image; it must be one, with nothing outside it."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(data)
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    refs = [v for el in root.iter() for k, v in el.attrib.items() if k.endswith("href")]
+    assert all(r.startswith("#") for r in refs), refs  # no file or URL it would fetch
+    return float(root.get("width").removesuffix("pt")), float(root.get("height").removesuffix("pt"))
+
+
+def test_figures_are_vector_at_their_layout_size_and_progress_is_told(tmp_path):
     import re
+    import xml.etree.ElementTree as ET
 
     hydro, fit = S.hydro(), S.radiation_fit()
     lines = []
     path = write_report(hydro, fit, tmp_path / "r.html", progress=lines.append, workers=1)
     text = path.read_text(encoding="utf-8")
     tags = re.findall(r'<img alt="[^"]*" width="(\d+)" height="(\d+)" '
-                      r'src="data:image/png;base64,([^"]+)">', text)
+                      r'src="data:image/svg\+xml;base64,([^"]+)">', text)
     assert len(tags) == expected_figures(hydro, fit)
     for w, h, data in tags:
-        pw, ph = png_size(base64.b64decode(data))
-        assert (pw, ph) == (2 * int(w), 2 * int(h))  # sharp on a 2× (high-DPI) screen
+        svg = base64.b64decode(data)
+        pw, ph = _svg_size(svg)
+        # shown at the figure's own aspect (72 pt per inch in the SVG, LAYOUT_DPI px in the
+        # page; rounding of the px to whole numbers only)
+        assert abs(pw / ph - int(w) / int(h)) < 2e-3 * pw / ph
+        # vector only: no embedded raster that would blur on a high-DPI screen
+        root = ET.fromstring(svg)
+        assert not [el for el in root.iter() if el.tag.endswith("}image")]
+        assert [el for el in root.iter() if el.tag.endswith("}path")]
     n = expected_figures(hydro, fit)
-    assert lines[-1] == f"drawn {n}/{n}: force-to-displacement"
+    # the six-panel force-to-displacement page is drawn first (the slowest item)
+    assert lines[0] == f"drawn 1/{n}: force-to-displacement"
     assert [ln.split(":")[0] for ln in lines] == [f"drawn {k}/{n}" for k in range(1, n + 1)]

@@ -375,15 +375,26 @@ def plot_order_selection(fit: CouplingFit, *, ax: Axes | None = None) -> Axes:
         arr = np.asarray(val)
         if arr.shape == orders.shape and np.issubdtype(arr.dtype, np.number):
             curves.append((name, arr.astype(float)))
+    shown = []  # every value drawn, for the limits
     for name, y in curves:
-        ax.semilogy(orders, np.where(y > 0, y, np.nan), marker="o", ms=4, label=name)
+        y = np.where(np.isfinite(y) & (y > 0), y, np.nan)
+        ax.semilogy(orders, y, marker="o", ms=4, label=name)
+        shown.append(y)
     if "accepted" in sel:
         acc = np.asarray(sel["accepted"], dtype=bool)
         if acc.shape == orders.shape and acc.any() and curves:
-            ax.semilogy(orders[acc], np.where(curves[0][1] > 0, curves[0][1], np.nan)[acc],
-                        ls="none", marker="s", mfc="none", ms=9, color="tab:green",
-                        label="meets the requirement")
+            ax.semilogy(orders[acc], shown[0][acc], ls="none", marker="s", mfc="none", ms=9,
+                        color="tab:green", label="meets the requirement")
     ax.axvline(fit.order, color="tab:red", ls="--", lw=1.2, label=f"chosen n = {fit.order}")
+    # limits from the values drawn, half a decade and half an order beyond them: autoscaling
+    # leaves the end markers on the frame, and a non-positive or infinite value (a perfect or a
+    # failed fit) is not drawn at all rather than sent off the axis
+    ys = np.concatenate(shown) if shown else np.zeros(0)
+    ys = ys[np.isfinite(ys)]
+    if ys.size:
+        ax.set_ylim(ys.min() / 10**0.5, ys.max() * 10**0.5)
+    xs = np.append(orders[np.isfinite(orders)], float(fit.order))
+    ax.set_xlim(xs.min() - 0.5, xs.max() + 0.5)
     ax.set_xlabel("order n")
     ax.set_ylabel("error [-]")
     ax.set_title("cost versus order")
@@ -426,6 +437,11 @@ def plot_force_to_motion(
     ncol = min(3, max(n, 1))
     nrow = int(np.ceil(n / ncol))
     fig = Figure(figsize=(4.2 * ncol, 3.2 * nrow)) if fig is None else fig
+    # fixed margins in inches, not tight_layout: that draws the whole figure once more to
+    # measure it (half the drawing time of this six-panel page)
+    wi, hi = fig.get_size_inches()
+    fig.subplots_adjust(left=0.95 / wi, right=1 - 0.15 / wi, bottom=0.55 / hi, top=1 - 0.35 / hi,
+                        wspace=1.05 / (wi / ncol), hspace=1.1 / (hi / nrow))
     axs = np.atleast_1d(fig.subplots(nrow, ncol, squeeze=False)).ravel()
     out: list[Axes] = []
     for ax, d in zip(axs, dofs, strict=False):
@@ -441,7 +457,6 @@ def plot_force_to_motion(
         out.append(ax)
     for ax in axs[n:]:
         ax.set_visible(False)
-    fig.tight_layout()
     return out
 
 

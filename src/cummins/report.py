@@ -1,7 +1,7 @@
 """The HTML report of a fit: one self-contained page per dataset.
 
 :func:`write_report` writes a single HTML file with everything inline (CSS in a ``<style>``
-element, figures as base64 PNG ``data:`` URIs, the machine-readable summary as a JSON data
+element, figures as base64 SVG ``data:`` URIs, the machine-readable summary as a JSON data
 block), so it opens from disk or an e-mail attachment without network access and without
 JavaScript. Sections:
 
@@ -12,7 +12,7 @@ JavaScript. Sections:
    ``data-value`` attributes, so scripts can read it back exactly);
 3. the whole-body model: total states, MIMO passivity (when checked), force-to-displacement
    responses against the data (19) vs (21);
-4. every figure of every coupling (:func:`cummins.plot.plot_coupling`);
+4. every figure of every coupling (:func:`cummins.plot.plot_coupling`), as SVG;
 5. the options used (as a TOML run configuration that repeats the run), package version and
    the input file's hash.
 
@@ -123,19 +123,20 @@ def _fmt(x: Any, digits: int = 4) -> str:
 
 #: Pixels per inch of the page's figures as laid out (CSS px: a 13 in figure is 1040 px wide).
 LAYOUT_DPI = 80
-#: The PNGs carry this many pixels per layout pixel, so that they stay sharp on high-DPI
-#: screens (drawing them costs about the same as at 1×: the time goes into the artists).
-PIXEL_RATIO = 2
 
 
-def _png(fig: Any, *, dpi: int = LAYOUT_DPI) -> str:
+def _svg(fig: Any) -> str:
+    """The figure as SVG, base64: vector, so sharp at any screen's pixel density, and cheaper
+    to write than a 2x PNG of it (benchmarks/bench_report.py); text is drawn as paths, so the
+    page looks the same without matplotlib's fonts. No date in it: the same fit gives the
+    same bytes."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi * PIXEL_RATIO)
+    fig.savefig(buf, format="svg", metadata={"Date": None})
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _img(fig: Any, alt: str) -> str:
-    """An <img> of the figure: PNG at PIXEL_RATIO × the layout size it is shown at.
+    """An <img> of the figure: SVG, shown at its layout size (LAYOUT_DPI px per inch).
 
     Minor ticks of logarithmic axes are left out: matplotlib builds an object per tick, and
     they took about a quarter of the drawing time of a coupling's page for eight unlabelled
@@ -149,7 +150,7 @@ def _img(fig: Any, alt: str) -> str:
                 axis.set_minor_locator(NullLocator())
     w, h = fig.get_size_inches()
     return (f'<img alt="{_e(alt)}" width="{round(w * LAYOUT_DPI)}" '
-            f'height="{round(h * LAYOUT_DPI)}" src="data:image/png;base64,{_png(fig)}">')
+            f'height="{round(h * LAYOUT_DPI)}" src="data:image/svg+xml;base64,{_svg(fig)}">')
 
 
 def _bool_cell(v: bool | None, *, none: str = "n/a") -> str:
@@ -550,7 +551,9 @@ def report_html(
                                     symmetric=fit.symmetric,
                                     missed=_missed_tolerance(fit, fit.couplings[item]))
 
-    items: list[Any] = [*keys, None]
+    # the force-to-displacement page (six panels) first: the slowest item, started first, does
+    # not leave one core drawing it alone at the end
+    items: list[Any] = [None, *keys]
     tell = None
     if progress is not None:
         def tell(done: int, total: int, k: int) -> None:
@@ -562,8 +565,8 @@ def report_html(
     from ._parallel import run_items
 
     drawn = run_items(draw, items, workers, min_items=2, progress=tell)
-    figures = [d for d in drawn[:-1] if d is not None]
-    f2d = drawn[-1]
+    figures = [d for d in drawn[1:] if d is not None]
+    f2d = drawn[0]
     cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
                                  if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "
