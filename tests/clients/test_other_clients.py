@@ -170,7 +170,9 @@ def test_to_control_frequency_response(semisub):
     sysc = cummins.to_control(fit)
     assert isinstance(sysc, control.StateSpace)
     resp = sysc.frequency_response(W)
-    H = np.moveaxis(np.asarray(resp.complex).reshape(6, 6, W.size), -1, 0)
+    # eval at the response's own frequencies: the stored values, in every control 0.10.x
+    # (.complex is 0.10.2's name, .fresp deprecated there)
+    H = np.moveaxis(np.asarray(resp.eval(W)).reshape(6, 6, W.size), -1, 0)
     K = cummins.radiation_model(fit).frequency_response(W)
     assert _rel(H, K).max() <= TOL
     np.testing.assert_array_equal(np.asarray(resp.omega), W)
