@@ -280,6 +280,15 @@ def test_iea_memory_force_in_hydrodyn(driver, iea, tmp_path):
 # ----------------------------------------------------------------------------- two bodies
 
 
+def _ss_warned(fit, path):
+    """The cylinders' pitch pairs near the top of the band (2 rad/s) make the export predict up
+    to 6.6 % at one in-band frequency at RdtnDT = 0.05 s and say so; the RMS over the run's
+    eight frequencies, which the test holds to 5 %, is smaller (measured 2.3-3.4 %)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "HydroDyn integrating this model", CumminsWarning)
+        return write_hydrodyn_ss(fit, path)
+
+
 @pytest.mark.slow  # a 12-DOF fit (~30 s) for a run this driver cannot do (see the xfail)
 def test_two_cylinders_as_two_hydrodyn_bodies(driver, tmp_path):
     # HydroDyn models the pair as NBody = 2 with NBodyMod = 1 (one WAMIT data set of
@@ -292,7 +301,7 @@ def test_two_cylinders_as_two_hydrodyn_bodies(driver, tmp_path):
     fit = _fit(ds)
     (tmp_path / "wamit").mkdir()
     files = cummins.write_wamit(ds, tmp_path / "wamit" / "plat", model=fit)
-    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    ss = _ss_warned(fit, tmp_path / "plat.ss")
     assert ss.read_text().splitlines()[1].split()[:12] == ["1"] * 12
     import xarray as xr
 
@@ -420,7 +429,7 @@ def test_two_cylinders_as_separate_hydrodyn_bodies(driver, tmp_path):
         (tmp_path / f"body{b}").mkdir()
         fit_b = _fit(sub)
         files.append(cummins.write_wamit(sub, tmp_path / f"body{b}" / "plat", model=fit_b))
-        ss.append(write_hydrodyn_ss(fit_b, tmp_path / f"body{b}" / "plat.ss"))
+        ss.append(_ss_warned(fit_b, tmp_path / f"body{b}" / "plat.ss"))
         dofs += names
 
     def uncoupled(K):

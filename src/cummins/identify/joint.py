@@ -510,7 +510,12 @@ def _select_order_joint(
     noisier (semisub heave: 0.057 at n = 7, four orders without gain, then < 0.01).
     """
     npts = omega.size
-    common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive)
+    # No rise-past-the-band guard inside the A∞ search: K(jω; Â∞) = B + jω(A − Â∞) with an Â∞
+    # still off grows like ω(A∞ − Â∞) past the band, and a model that follows it is right to
+    # rise; rejecting those moved the search to worse estimates (MSS supply heave-pitch: order
+    # 10, relerrK 0.82 % -> order 8, 3.6 %). The final model's rise is still reported.
+    common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min,
+                  passive=passive, rise_guard=False)
     curve: dict[str, list[Any]] = {}
 
     def judged(n: int, start: list[float], tol: float = LOOP_TOL) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:

@@ -121,6 +121,7 @@ def judge_order(
     refine: bool = False,
     budget: dict[str, int] | None = None,
     avoid: Any = None,
+    rise_guard: bool = True,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
 
@@ -194,7 +195,8 @@ def judge_order(
         c["accepted"] = bool(
             c["stable"]
             and pk_ <= GUARD_FACTOR
-            and rise_past_band(c["num"], c["den"], omega, K) <= RISE_PAST_BAND
+            and (not rise_guard
+                 or rise_past_band(c["num"], c["den"], omega, K) <= RISE_PAST_BAND)
             and m_["R2A"] >= r2_min
             and m_["R2B"] >= r2_min
             and m_["relerrK"] <= tolerance
