@@ -15,9 +15,9 @@ matplotlib.use("Agg")
 
 import numpy as np
 import pytest
+from cli import synth_fits as S
 from matplotlib.axes import Axes
 
-from cli import synth_fits as S
 from cummins import plot
 from cummins.kernels import impulse_response, retardation_function
 from cummins.models import CouplingFit

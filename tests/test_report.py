@@ -12,9 +12,9 @@ import matplotlib
 matplotlib.use("Agg")
 
 import pytest
-
 from cli import synth_fits as S
 from cli.htmltable import parse_report, png_size
+
 from cummins.errors import ModelError
 from cummins.report import coupling_rows, expected_figures, write_report
 
@@ -222,7 +222,6 @@ def test_report_header_and_metadata_say_not_passive(tmp_path):
         a, b = fit.dofs.index(i), fit.dofs.index(j)
         Kw[:, a, b] = Kw[:, b, a] = c.frequency_response(w)
     import cummins
-
     from cummins.errors import HydroDataWarning
 
     with pytest.warns(HydroDataWarning, match="not positive semidefinite"):  # true: see above

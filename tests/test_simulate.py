@@ -36,7 +36,6 @@ from cummins.simulate import (
 )
 from cummins.validate.response import force_to_motion_data
 
-
 # ----------------------------------------------------------------------------- helpers
 
 

@@ -519,7 +519,7 @@ def report_html(
     src = dict(fit.source)
     name = Path(str(src.get("file") or hydro.attrs.get("source_file") or "dataset")).name
     title = title or f"cummins report – {name}"
-    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     passive_mimo, passive_text = mimo["passive"], mimo["text"]
     mimo_class = {True: "ok", False: "bad", None: "na"}[passive_mimo]
     n_states = model.radiation.n_states if model is not None else fit.total_order

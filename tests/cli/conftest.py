@@ -11,7 +11,6 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
-
 from clirun import run
 
 

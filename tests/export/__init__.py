@@ -87,7 +87,7 @@ def transfer(fit: RadiationFit, omega: np.ndarray) -> np.ndarray:
     return K
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def read_quietly(path: Path):
     """read_hydro, with the data-quality warnings of the shared data sets silenced (cached).
 
@@ -99,7 +99,7 @@ def read_quietly(path: Path):
         return read_hydro(path)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def real_fit(path: Path, order: Any = "auto") -> RadiationFit:
     """cummins.fit_radiation of the data in ``path`` (cached: several test modules share it)."""
     return fit_radiation(read_quietly(path), order=order)

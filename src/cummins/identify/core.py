@@ -29,8 +29,13 @@ import scipy.linalg.lapack
 from ..errors import FitError
 from ..models import CouplingFit
 from ..realize import realize
-from .guard import GUARD_GRID, peak_response, rational_response
-from .guard import guard_frequencies, resonance_frequencies  # noqa: F401  (their old home)
+from .guard import (  # noqa: F401  (their old home)
+    GUARD_GRID,
+    guard_frequencies,
+    peak_response,
+    rational_response,
+    resonance_frequencies,
+)
 
 __all__ = [
     "RationalFit",

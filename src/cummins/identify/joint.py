@@ -68,11 +68,29 @@ import xarray as xr
 from ..conventions import DIM_INFLUENCED
 from ..errors import CumminsWarning, FitError, ModelError
 from ..models import CouplingFit, RadiationFit
-from .core import GUARD_FACTOR, RationalFit, check_order, evaluate, fit_rational, make_coupling_fit
-from .core import _basis, _basis_at_zero, _lstsq, _nullspace_row, _split, _stack
+from .core import (
+    GUARD_FACTOR,
+    RationalFit,
+    _basis,
+    _basis_at_zero,
+    _lstsq,
+    _nullspace_row,
+    _split,
+    _stack,
+    check_order,
+    evaluate,
+    fit_rational,
+    make_coupling_fit,
+)
 from .order import RELAXED_GUARD_FACTOR, judge_order
-from .prepare import coupling_weights, kernel_response, per_coupling, prepare_coupling
-from .prepare import residual_outliers, wild_point_option
+from .prepare import (
+    coupling_weights,
+    kernel_response,
+    per_coupling,
+    prepare_coupling,
+    residual_outliers,
+    wild_point_option,
+)
 
 __all__ = [
     "AinfEstimate",
