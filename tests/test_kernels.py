@@ -67,11 +67,11 @@ def test_quadrature_exact_for_piecewise_linear_damping():
     vals = np.r_[0.0, B]
     t = np.array([0.0, 1e-6, 0.01, 1.0, 7.3, 50.0])
     K = retardation_function((w, B), t)
-    for tk, k in zip(t, K):
+    for tk, k in zip(t, K, strict=True):
         ref = sum(
-            scipy.integrate.quad(lambda x: np.interp(x, nodes, vals) * np.cos(x * tk), a, b,
+            scipy.integrate.quad(lambda x, tk=tk: np.interp(x, nodes, vals) * np.cos(x * tk), a, b,
                                  epsabs=1e-14, epsrel=1e-13)[0]
-            for a, b in zip(nodes[:-1], nodes[1:])
+            for a, b in zip(nodes[:-1], nodes[1:], strict=True)
         ) * 2 / np.pi
         assert k == pytest.approx(ref, abs=1e-13)  # quad's own accuracy
     # without the prepended B(0) = 0 the segment [0, 0.1] is left out
@@ -98,7 +98,7 @@ def test_tail_is_closed_form_of_beta_over_omega_squared():
     assert tail_coefficient(w, B) == pytest.approx(beta, rel=1e-12)
     t = np.array([0.0, 0.5, 3.0, 11.0])
     K = retardation_function((w, B), t, tail=True, zero_start=False)
-    for tk, k in zip(t, K):
+    for tk, k in zip(t, K, strict=True):
         if tk == 0:
             ref = beta / 1.0
         else:

@@ -52,10 +52,10 @@ def ss_frequency_response(
         inv = 1.0 / (1j * w[:, None] - lam[None, :])  # (nw, n)
         H = np.einsum("ok,wk,ki->woi", CV, inv, Vi_B)
     else:
-        I = np.eye(n)
+        eye = np.eye(n)
         H = np.empty((w.size, C.shape[0], B.shape[1]), dtype=complex)
         for k, wk in enumerate(w):
-            H[k] = C @ np.linalg.solve(1j * wk * I - A, B)
+            H[k] = C @ np.linalg.solve(1j * wk * eye - A, B)
     return H + D[None, :, :]
 
 

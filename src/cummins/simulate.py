@@ -381,26 +381,26 @@ def _propagate(
     PhiL = np.linalg.matrix_power(Phi, L)
     # block-end state: x_{(b+1)L} = Φ^L x_{bL} + R Ub[b]
     R = np.zeros((ns, L + 1, nu))
-    for l in range(L):
-        R[:, l] += P[L - 1 - l]
-    for l in range(1, L + 1):
-        R[:, l] += Q[L - l]
+    for lag in range(L):
+        R[:, lag] += P[L - 1 - lag]
+    for lag in range(1, L + 1):
+        R[:, lag] += Q[L - lag]
     r = Ub @ R.reshape(ns, (L + 1) * nu).T  # (nb, ns)
     Xb = np.empty((nb + 1, ns))
     Xb[0] = x0
     for b in range(nb):
         Xb[b + 1] = PhiL @ Xb[b] + r[b]
     # outputs inside blocks: y_{bL+m} = Cd Φ^m x_{bL} + Σ_l T[m, l] u_{bL+l}, m = 1..L
-    O = Op[1:].reshape(L * ny, ns)
+    Obs = Op[1:].reshape(L * ny, ns)
     CP = np.einsum("yx,pxu->pyu", Cd, P[:L])  # Cd Φ^p G0
     CQ = np.einsum("yx,pxu->pyu", Cd, Q[:L])  # Cd Φ^p G1
     T = np.zeros((L, ny, L + 1, nu))
     for m in range(1, L + 1):
-        for l in range(m):
-            T[m - 1, :, l] += CP[m - 1 - l]
-        for l in range(1, m + 1):
-            T[m - 1, :, l] += CQ[m - l]
-    Yb = Xb[:-1] @ O.T + Ub @ T.reshape(L * ny, (L + 1) * nu).T  # (nb, L ny)
+        for lag in range(m):
+            T[m - 1, :, lag] += CP[m - 1 - lag]
+        for lag in range(1, m + 1):
+            T[m - 1, :, lag] += CQ[m - lag]
+    Yb = Xb[:-1] @ Obs.T + Ub @ T.reshape(L * ny, (L + 1) * nu).T  # (nb, L ny)
     Y[1:] = Yb.reshape(nb * L, ny)[: N - 1]
     # state at the last sample: from the last block boundary, step by step
     last_b = (N - 1) // L

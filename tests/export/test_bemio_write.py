@@ -259,8 +259,8 @@ def test_two_bodies_body_to_body_and_empty_yaw(data_dir, tmp_path):
             for cols in (list(range(12)), list(range(6 * b, 6 * b + 6))):  # B2B on / off
                 Af, Bf, Cf = _wecsim_assembly(hc, rho, cols)
                 assert Bf.shape[1] == len(cols) and Cf.shape[0] == 6
-                I = np.eye(Af.shape[0])
-                H = np.stack([Cf @ np.linalg.solve(1j * w * I - Af, Bf) for w in w50])
+                eye = np.eye(Af.shape[0])
+                H = np.stack([Cf @ np.linalg.solve(1j * w * eye - Af, Bf) for w in w50])
                 ref = K[:, rows][:, :, cols]
                 assert np.abs(H - ref).max() <= 1e-10 * np.abs(ref).max()
             # the filler cells are one-state zero models, flagged conv = 0

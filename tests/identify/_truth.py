@@ -21,7 +21,7 @@ def truth(n: int) -> tuple[np.ndarray, np.ndarray]:
     gain = np.linspace(1.0, 0.6, max(npair, 1))[:npair] * 1e6
     num = np.zeros(1)
     den = np.ones(1)
-    terms = [(a * np.array([1.0, 0.0]), np.array([1.0, 2 * z * w, w * w])) for a, z, w in zip(gain, zeta, w0)]
+    terms = [(a * np.array([1.0, 0.0]), np.array([1.0, 2 * z * w, w * w])) for a, z, w in zip(gain, zeta, w0, strict=True)]
     if n % 2:
         terms.append((np.array([1.5e6, 1.5e6 * 0.3, 0.0]), np.real(np.poly([-0.1, -0.8, -3.0]))))
     for tn, td in terms:

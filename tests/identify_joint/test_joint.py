@@ -29,7 +29,7 @@ from cummins.identify.joint import (
 def _sections(wk, zeta, gain):
     """K(s) = Σ g s/(s² + 2ζω s + ω²): zero at 0, relative degree 1, stable, passive if g > 0."""
     num, den = np.zeros(1), np.ones(1)
-    for w0, z, g in zip(wk, zeta, gain):
+    for w0, z, g in zip(wk, zeta, gain, strict=True):
         n2, d2 = np.array([g, 0.0]), np.array([1.0, 2 * z * w0, w0**2])
         num = np.polyadd(np.polymul(num, d2), np.polymul(n2, den))
         den = np.polymul(den, d2)
@@ -341,7 +341,8 @@ def test_forced_estimate_ignores_the_data_ainf():
 def test_property_any_passive_section_model_is_recovered(freqs, zeta, ainf_scale):
     # well-separated modes inside the band, each Σ g s/(s² + 2ζω s + ω²) with g > 0
     freqs = sorted(freqs)
-    if any(b / a < 1.3 for a, b in zip(freqs, freqs[1:])):
+    # consecutive pairs: freqs[1:] is one shorter by design
+    if any(b / a < 1.3 for a, b in zip(freqs, freqs[1:], strict=False)):
         return
     num, den = _sections(freqs, [zeta] * len(freqs), [1.0e6] * len(freqs))
     ainf = ainf_scale * 1.0e6

@@ -210,7 +210,6 @@ def _fit_group(
 def _components(nz: np.ndarray) -> list[list[int]]:
     import scipy.sparse.csgraph
 
-    n = nz.shape[0]
     ncomp, lab = scipy.sparse.csgraph.connected_components(nz | nz.T)
     return [sorted(np.flatnonzero(lab == k).tolist()) for k in range(ncomp)]
 
@@ -393,7 +392,7 @@ def fit_compact(
             poles, res = _fit_group(s, data, n, w_lo / ws, w_hi / ws, iterations)
             errs = {}
             peak_ok = True
-            for p, (li, K), c in zip(gp, data, res):
+            for p, (li, K), c in zip(gp, data, res, strict=True):
                 kh = _basis(s[li], poles) @ c
                 errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
                 peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
@@ -437,12 +436,12 @@ def fit_compact(
     blocks: dict[tuple[str, str], tuple[int, int]] = {}
     per: dict[str, dict[str, Any]] = {}
     ginfo = []
-    for g, gname, gp, n, poles, res, data, gidx, errs, ok, peak_ok in group_results:
+    for _g, gname, gp, n, poles, res, _data, _gidx, _errs, ok, peak_ok in group_results:
         ginfo.append({
             "dofs": list(gname), "order": int(n), "targets_met": bool(ok), "peak_guard": bool(peak_ok),
             "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
         })
-        for (i, j), c in zip(gp, res):
+        for (i, j), c in zip(gp, res, strict=True):
             # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
             cphys = c * ws
             for a, b in ((i, j), (j, i)):

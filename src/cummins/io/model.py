@@ -85,7 +85,7 @@ def write_model(fit: RadiationFit, path: str | Path, *, overwrite: bool = False)
             v = nc.createVariable("added_mass_inf", "f8", ("dof", "dof"), fletcher32=True)
             v[:] = np.asarray(fit.added_mass_inf)
             v.setncattr("units", "kg | kg m | kg m^2")
-            for idx, (key, c) in enumerate(fit.couplings.items()):
+            for idx, c in enumerate(fit.couplings.values()):
                 g = nc.createGroup(f"c{idx:03d}")
                 nord = c.order
                 g.createDimension("order", nord)
@@ -178,8 +178,15 @@ def _read_model(p: Path) -> RadiationFit:
                 return np.array(g.variables[var][:], dtype=float)
 
             reasons = _loads(g.getncattr("dropped_reason"), p, f"{name}.dropped_reason")
+            dropped_omega = arr("dropped_omega").tolist()
+            if len(reasons) != len(dropped_omega):
+                raise FileFormatError(
+                    f"{name}: {len(dropped_omega)} dropped_omega values but "
+                    f"{len(reasons)} dropped_reason entries",
+                    path=p,
+                )
             dropped = tuple(
-                (float(w), str(r)) for w, r in zip(arr("dropped_omega").tolist(), reasons)
+                (float(w), str(r)) for w, r in zip(dropped_omega, reasons, strict=True)
             )
             band = _loads(g.getncattr("band"), p, f"{name}.band")
             fit = CouplingFit(

@@ -253,7 +253,7 @@ def _dof_names(cal: _Cal) -> list[str]:
     several = len(cal.bodies) > 1
     for b, body in enumerate(cal.bodies):
         if len(body.forces) != len(body.dofs) or any(
-            f[0] != d[0] or not np.allclose(f[1], d[1]) for f, d in zip(body.forces, body.dofs)
+            f[0] != d[0] or not np.allclose(f[1], d[1]) for f, d in zip(body.forces, body.dofs, strict=True)
         ):
             raise FileFormatError(
                 f"body {b + 1} has {len(body.dofs)} DOFs and {len(body.forces)} generalised "
@@ -411,7 +411,7 @@ _MOTION = re.compile(r"body\s*(\d+)\s+in\s+DoF\s*(\d+)", re.IGNORECASE)
 def _check_motion_zones(zones: list[_Zone], cal: _Cal, p: Path) -> None:
     """Zone j must be 'Motion of body b in DoF k' for the j-th DOF of Nemoh.cal."""
     expected = [(b + 1, k + 1) for b, body in enumerate(cal.bodies) for k in range(len(body.dofs))]
-    for z, (b, k) in zip(zones, expected):
+    for z, (b, k) in zip(zones, expected, strict=True):
         m = _MOTION.search(z.title)
         if m is None:
             raise FileFormatError(
