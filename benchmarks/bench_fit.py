@@ -27,7 +27,11 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = {
     "semisub": (ROOT / "tests/data/mss/semisub/semisub.1", 7.3, []),
     # the FPSO's WAMIT files carry no rho/g/ULEN: the values of the MSS README
-    "fpso": (ROOT / "tests/data/mss/fpso/fpso.1", 12.6, ["--rho", "1025", "--g", "9.81", "--ulen", "1"]),
+    "fpso": (
+        ROOT / "tests/data/mss/fpso/fpso.1",
+        12.6,
+        ["--rho", "1025", "--g", "9.81", "--ulen", "1"],
+    ),
 }
 
 

@@ -54,7 +54,9 @@ def main(argv=None) -> int:
             warnings.simplefilter("ignore")
             hydro = cummins.read_hydro(path, rho=1025.0, g=9.81, ulen=1.0)
             hidden = hydro.drop_vars("added_mass_inf")
-            known, tk, ck = _timed(lambda hydro=hydro: fit_radiation(hydro, ainf="data"), args.repeat)
+            known, tk, ck = _timed(
+                lambda hydro=hydro: fit_radiation(hydro, ainf="data"), args.repeat
+            )
             joint, tj, cj = _timed(
                 lambda hidden=hidden: fit_radiation(hidden, ainf="estimate"), args.repeat
             )

@@ -16,7 +16,10 @@ def test_every_public_name_resolves():
 
 
 def test_import_does_not_load_optional_dependencies():
-    code = "import sys, cummins; print(','.join(m for m in ('matplotlib', 'control') if m in sys.modules))"
+    code = (
+        "import sys, cummins; "
+        "print(','.join(m for m in ('matplotlib', 'control') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert out.stdout.strip() == ""
 

@@ -332,7 +332,9 @@ def _findings(
                 )
             )
     findings.extend(_damping_not_psd(w, B, dofs, negative_damping_tolerance))
-    zero_pairs = [(dofs[i], dofs[j]) for i in range(len(dofs)) for j in range(len(dofs)) if zero[i, j]]
+    zero_pairs = [
+        (dofs[i], dofs[j]) for i in range(len(dofs)) for j in range(len(dofs)) if zero[i, j]
+    ]
     if zero_pairs:
         findings.append(
             Finding(
@@ -430,11 +432,14 @@ def validate_hydro(
     if w.size == 0:
         raise HydroDataError(f"{src}: no finite frequencies")
     if not np.all(np.isfinite(w)) or not np.all(w > 0):
-        raise HydroDataError(f"{src}: omega must be finite and > 0 (got {w[~(np.isfinite(w) & (w > 0))][:3]})")
+        raise HydroDataError(
+            f"{src}: omega must be finite and > 0 (got {w[~(np.isfinite(w) & (w > 0))][:3]})"
+        )
     if w.size > 1 and not np.all(np.diff(w) > 0):
         dup = w[1:][np.diff(w) <= 0]
         raise HydroDataError(
-            f"{src}: omega must be strictly ascending and unique; repeated or unsorted at {dup[:3]} rad/s"
+            f"{src}: omega must be strictly ascending and unique; repeated or unsorted at "
+            f"{dup[:3]} rad/s"
         )
     infl = [str(d) for d in ds[DIM_INFLUENCED].values]
     rad = [str(d) for d in ds[DIM_RADIATING].values]
@@ -474,7 +479,9 @@ def validate_hydro(
         for f in _findings(ds, SYMMETRY_TOLERANCE, NEGATIVE_DAMPING_TOLERANCE, zero):
             if f.severity == "warning":
                 warnings.warn(
-                    f"{src}: {f.message}", HydroDataWarning, stacklevel=_stacklevel_outside_package()
+                    f"{src}: {f.message}",
+                    HydroDataWarning,
+                    stacklevel=_stacklevel_outside_package(),
                 )
     ds["coupling_nonzero"] = ((DIM_INFLUENCED, DIM_RADIATING), ~zero)
     return ds

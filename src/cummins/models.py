@@ -130,10 +130,13 @@ class CouplingFit:
         if self.den.size != n + 1 or self.den[0] != 1.0:
             raise ModelError(f"den must be monic of degree {n}, got {self.den}")
         if self.num.size > n:
-            raise ModelError(f"num must have degree < {n} (strictly proper), got {self.num.size - 1}")
+            raise ModelError(
+                f"num must have degree < {n} (strictly proper), got {self.num.size - 1}"
+            )
         if self.A.shape != (n, n) or self.B.shape != (n, 1) or self.C.shape != (1, n):
             raise ModelError(
-                f"realisation shapes {self.A.shape}, {self.B.shape}, {self.C.shape} do not match order {n}"
+                f"realisation shapes {self.A.shape}, {self.B.shape}, {self.C.shape} do not "
+                f"match order {n}"
             )
         if self.D.shape != (1, 1) or self.D[0, 0] != 0.0:
             raise ModelError("D must be the 1x1 zero matrix (relative degree one)")

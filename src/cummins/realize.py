@@ -78,7 +78,9 @@ def _modal(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...] | None:
     return A, B, C
 
 
-def realize(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def realize(
+    num: np.ndarray, den: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A state-space realisation (A, B, C, D) of the strictly proper num(s)/den(s).
 
     Parameters
@@ -112,7 +114,9 @@ def realize(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     return A, B, C, np.zeros((1, 1))
 
 
-def _realises(abc: tuple[np.ndarray, ...], num: np.ndarray, den: np.ndarray, rtol: float = 1e-9) -> bool:
+def _realises(
+    abc: tuple[np.ndarray, ...], num: np.ndarray, den: np.ndarray, rtol: float = 1e-9
+) -> bool:
     """True if the realisation reproduces num/den to ``rtol`` of its peak around its poles."""
     from .models import ss_frequency_response
 

@@ -53,7 +53,9 @@ def known_coupling(i: str, j: str, modes: list[tuple[float, float, float]]) -> C
     )
 
 
-def known_fit(dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, seed: int = 0) -> RadiationFit:
+def known_fit(
+    dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, seed: int = 0
+) -> RadiationFit:
     """RadiationFit of known K̂ for the upper-triangle ``pairs`` (symmetric), magnitudes ~ scale."""
     rng = np.random.default_rng(seed)
     couplings = {}
@@ -71,7 +73,10 @@ def known_fit(dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, 
 
 
 def assemble(fit: RadiationFit) -> RadiationModel:
-    """The MIMO model of ``fit``, states grouped by radiating DOF (cummins.realize.radiation_model)."""
+    """The MIMO model of ``fit``, states grouped by radiating DOF.
+
+    (cummins.realize.radiation_model)
+    """
     return radiation_model(fit)
 
 

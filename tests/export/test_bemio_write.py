@@ -109,18 +109,27 @@ def test_values_redimensionalise_to_the_source(h5, fit, barge):
         B = np.moveaxis(hc["radiation_damping/all"][()], 2, 0) * rho * w[:, None, None]
         np.testing.assert_allclose(A, barge["added_mass"].values, rtol=1e-14, atol=0)
         np.testing.assert_allclose(B, barge["radiation_damping"].values, rtol=1e-14, atol=0)
-        np.testing.assert_allclose(hc["added_mass/inf_freq"][()] * rho, fit.added_mass_inf, rtol=1e-14)
+        np.testing.assert_allclose(
+            hc["added_mass/inf_freq"][()] * rho, fit.added_mass_inf, rtol=1e-14
+        )
         np.testing.assert_allclose(hc["linear_restoring_stiffness"][()] * rho * g,
                                    barge["hydrostatic_stiffness"].values, rtol=1e-14, atol=0)
         x = hc["excitation/re"][()] + 1j * hc["excitation/im"][()]
         X = np.conj(x.transpose(2, 1, 0)) * rho * g  # e^{+iωt} -> cummins' e^{-iωt}
         np.testing.assert_allclose(X, barge["excitation_force"].values, rtol=1e-14, atol=0)
-        np.testing.assert_allclose(hc["excitation/mag"][()] * np.exp(1j * hc["excitation/phase"][()]),
-                                   x, rtol=1e-12, atol=1e-12 * np.abs(x).max())
+        np.testing.assert_allclose(
+            hc["excitation/mag"][()] * np.exp(1j * hc["excitation/phase"][()]),
+            x,
+            rtol=1e-12,
+            atol=1e-12 * np.abs(x).max(),
+        )
 
 
 def _wecsim_state_space(hc, rho):
-    """WEC-Sim's bodyClass.irfInfAddedMassAndDamping assembly (one body, no B2B), in 0-based form."""
+    """WEC-Sim's bodyClass.irfInfAddedMassAndDamping assembly (one body, no B2B).
+
+    In 0-based form.
+    """
     it = hc["state_space/it"][()].astype(int)
     sA, sB, sC = (hc[f"state_space/{k}/all"][()] for k in "ABC")
     Af = np.zeros((0, 0))
@@ -185,7 +194,9 @@ def test_read_back_with_cummins_reader(h5, fit, barge):
                                    atol=1e-13 * np.abs(barge[var].values).max(), err_msg=var)
     np.testing.assert_allclose(back["wave_direction"].values, barge["wave_direction"].values)
     # read_bemio keeps inf_freq of non-WAMIT files apart as an estimate; here it is the fit's A∞
-    np.testing.assert_allclose(back["added_mass_inf_estimate"].values, fit.added_mass_inf, rtol=1e-14)
+    np.testing.assert_allclose(
+        back["added_mass_inf_estimate"].values, fit.added_mass_inf, rtol=1e-14
+    )
 
 
 def test_refuses_bad_input_and_existing_files(h5, fit, barge, tmp_path):
@@ -253,7 +264,11 @@ def test_two_bodies_body_to_body_and_empty_yaw(data_dir, tmp_path):
     with h5py.File(path, "r") as f:
         for b in range(2):
             hc = f[f"body{b + 1}/hydro_coeffs/radiation_damping"]
-            assert f[f"body{b + 1}/hydro_coeffs/added_mass/all"].shape == (6, 12, hydro.sizes["omega"])
+            assert f[f"body{b + 1}/hydro_coeffs/added_mass/all"].shape == (
+                6,
+                12,
+                hydro.sizes["omega"],
+            )
             assert f[f"body{b + 1}/properties/dof_start"][0, 0] == 6 * b + 1
             rows = slice(6 * b, 6 * b + 6)
             for cols in (list(range(12)), list(range(6 * b, 6 * b + 6))):  # B2B on / off
@@ -264,7 +279,10 @@ def test_two_bodies_body_to_body_and_empty_yaw(data_dir, tmp_path):
                 ref = K[:, rows][:, :, cols]
                 assert np.abs(H - ref).max() <= 1e-10 * np.abs(ref).max()
             # the filler cells are one-state zero models, flagged conv = 0
-            assert hc["state_space/it"][5, 6 * b + 5] == 1 and hc["state_space/conv"][5, 6 * b + 5] == 0
+            assert (
+                hc["state_space/it"][5, 6 * b + 5] == 1
+                and hc["state_space/conv"][5, 6 * b + 5] == 0
+            )
     with pytest.warns(HydroDataWarning):  # the data's own small asymmetries
         back = read_bemio(path)
     np.testing.assert_allclose(back["added_mass"].values, hydro["added_mass"].values, rtol=1e-13)

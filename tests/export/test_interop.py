@@ -41,7 +41,9 @@ def test_single_coupling(fit):
     assert sysc.input_labels == ["v_Pitch"] and sysc.output_labels == ["mu_Surge"]
     assert _close(sysc(1j * W), K)
     s = to_scipy(cf)  # (scipy's freqresp goes through a polynomial form; evaluate the matrices)
-    H = np.array([(s.C @ np.linalg.solve(1j * w * np.eye(s.A.shape[0]) - s.A, s.B) + s.D)[0, 0] for w in W])
+    H = np.array(
+        [(s.C @ np.linalg.solve(1j * w * np.eye(s.A.shape[0]) - s.A, s.B) + s.D)[0, 0] for w in W]
+    )
     assert _close(H, K)
 
 
@@ -69,7 +71,9 @@ def test_whole_cummins_model(fit, barge):
     # displacement / force = [-w^2 (M + A_inf) + jw K̂(jw) + G]^-1, eq. (4) in the frequency domain
     K = transfer(fit, W)
     Mt = model.mass + model.added_mass_inf
-    ref = np.stack([np.linalg.inv(-w**2 * Mt + 1j * w * K[k] + model.stiffness) for k, w in enumerate(W)])
+    ref = np.stack(
+        [np.linalg.inv(-(w**2) * Mt + 1j * w * K[k] + model.stiffness) for k, w in enumerate(W)]
+    )
     H = np.moveaxis(sysc(1j * W), 2, 0)[:, :6, :]
     assert _close(H, ref, 1e-8)  # inversion of a matrix with 1e6..1e12 entries: cond ~1e2..1e4
     # time domain: python-control's forced_response (input linear between samples) equals

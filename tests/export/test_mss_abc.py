@@ -1,4 +1,7 @@
-"""MSS vesselABC export of the FPSO, checked against the struct MSS's vessel2ss saves and MSS axes."""
+"""MSS vesselABC export of the FPSO.
+
+Checked against the struct MSS's vessel2ss saves and MSS axes.
+"""
 
 from __future__ import annotations
 
@@ -90,7 +93,9 @@ def test_signs_agree_with_mss_own_data(abc, fit, fpso_path):
         assert np.allclose(freqs[k], used)
         Kd = v["B"][i, j, k] + 1j * used * (v["A"][i, j, k] - Ainf[i, j])
         An, Bn, Cn = abc["Ar"][i, j], abc["Br"][i, j], abc["Cr"][i, j]
-        H = np.array([(Cn @ np.linalg.solve(1j * x * np.eye(An.shape[0]) - An, Bn))[0, 0] for x in used])
+        H = np.array(
+            [(Cn @ np.linalg.solve(1j * x * np.eye(An.shape[0]) - An, Bn))[0, 0] for x in used]
+        )
         # same sign and shape: a fit with relative error e has a correlation of about
         # sqrt(1 - e^2) (e = 30 %: 0.95); a sign error in the axis change would give about -1
         corr = np.real(np.vdot(Kd, H)) / (np.linalg.norm(Kd) * np.linalg.norm(H))
@@ -101,7 +106,9 @@ def test_signs_agree_with_mss_own_data(abc, fit, fpso_path):
     np.testing.assert_array_equal(abc["MA"], T @ fit.added_mass_inf @ T)
     slack = np.abs(Ainf - Ainf.T) / 2 + 1e-12 * np.abs(Ainf).max()
     assert np.all(np.abs(abc["MA"] - Ainf) <= slack)
-    np.testing.assert_allclose(abc["MRB"], v["MRB"], rtol=1e-12, atol=1e-12 * np.abs(v["MRB"]).max())
+    np.testing.assert_allclose(
+        abc["MRB"], v["MRB"], rtol=1e-12, atol=1e-12 * np.abs(v["MRB"]).max()
+    )
     G = v["C"][:, :, -1]
     np.testing.assert_allclose(abc["G"], G, rtol=1e-12, atol=1e-12 * np.abs(G).max())
     np.testing.assert_allclose(abc["Minv"] @ (abc["MRB"] + abc["MA"]), np.eye(6), atol=1e-10)

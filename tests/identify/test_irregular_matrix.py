@@ -40,7 +40,9 @@ def _four_dof(bad_index: int | None, excess: float):
     A[:, 0, 2] = A[:, 2, 0] = c * k.imag / W
     ainf[0, 2] = ainf[2, 0] = 0.0
     if bad_index is not None:
-        B[bad_index, 0, 2] = B[bad_index, 2, 0] = excess * np.sqrt(B[bad_index, 0, 0] * B[bad_index, 2, 2])
+        B[bad_index, 0, 2] = B[bad_index, 2, 0] = excess * np.sqrt(
+            B[bad_index, 0, 0] * B[bad_index, 2, 2]
+        )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the data check reports the non-PSD point too
         return build_hydro(W, A, B, DOFS, added_mass_inf=ainf, validate=True)

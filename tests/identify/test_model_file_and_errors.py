@@ -52,7 +52,10 @@ def test_no_ainf_with_data_mode_asks_for_joint_identification():
     w = np.linspace(0.05, 4.0, 40)
     K = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
     ds = build_hydro(w, (2e5 + K.imag / w)[:, None, None], K.real[:, None, None], ["Heave"])
-    with pytest.raises(HydroDataError, match=r"no infinite-frequency added mass.*ainf='estimate'.*joint identification"):
+    with pytest.raises(
+        HydroDataError,
+        match=r"no infinite-frequency added mass.*ainf='estimate'.*joint identification",
+    ):
         fit_radiation(ds, ainf="data")
 
 

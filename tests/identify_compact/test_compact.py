@@ -47,7 +47,9 @@ def common_pole_truth() -> RadiationModel:
         Cm[i, k : k + m] = Cb[0]
         sd += [j] * m
         k += m
-    return RadiationModel(A=A, B=Bm, C=Cm, D=np.zeros((2, 2)), dofs=("Surge", "Pitch"), state_dof=sd)
+    return RadiationModel(
+        A=A, B=Bm, C=Cm, D=np.zeros((2, 2)), dofs=("Surge", "Pitch"), state_dof=sd
+    )
 
 
 def _hydro_from(model, w, ainf):

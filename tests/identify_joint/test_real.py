@@ -18,7 +18,11 @@ from cummins.identify import fit_radiation
 from cummins.identify.joint import added_mass_inf_matrix, check_added_mass_inf, fit_coupling_joint
 
 #: WAMIT values for the FPSO (DESIGN.md / issue 4)
-FPSO_AINF = {("Heave", "Heave"): 1.72828e8, ("Heave", "Pitch"): -3.56657e7, ("Pitch", "Pitch"): 3.91537e11}
+FPSO_AINF = {
+    ("Heave", "Heave"): 1.72828e8,
+    ("Heave", "Pitch"): -3.56657e7,
+    ("Pitch", "Pitch"): 3.91537e11,
+}
 
 
 def _read(path, **kw):
@@ -100,7 +104,9 @@ def test_fpso_constraints_exact(fpso_fits):
 
 @pytest.fixture(scope="module")
 def semisub(data_dir):
-    hydro, truth = _hide(_read(data_dir / "mss" / "semisub" / "semisub.1", rho=1025.0, g=9.81, ulen=1.0))
+    hydro, truth = _hide(
+        _read(data_dir / "mss" / "semisub" / "semisub.1", rho=1025.0, g=9.81, ulen=1.0)
+    )
     names = [str(d) for d in hydro["influenced_dof"].values]
     fit = fit_radiation(hydro, ainf="estimate", couplings=[(d, d) for d in names])
     return hydro, truth, names, fit
@@ -178,7 +184,12 @@ def test_semisub_matrix_is_positive_definite(semisub):
 @pytest.fixture(scope="module")
 def barge(data_dir):
     hydro, truth = _hide(_read(data_dir / "capytaine" / "barge_6dof_deep.nc"))
-    return hydro, truth, [str(d) for d in hydro["influenced_dof"].values], fit_radiation(hydro, ainf="estimate")
+    return (
+        hydro,
+        truth,
+        [str(d) for d in hydro["influenced_dof"].values],
+        fit_radiation(hydro, ainf="estimate"),
+    )
 
 
 @pytest.mark.slow
@@ -189,7 +200,9 @@ def test_barge_every_coupling(barge):
         i, j = names.index(a), names.index(b)
         if i != j:
             # issue 4: off-diagonal within 5 % or flagged as poorly determined
-            assert _rel(fit.added_mass_inf, truth[i, j]) < 0.05 or not fit.info["ainf_well_determined"], (a, b)
+            assert (
+                _rel(fit.added_mass_inf, truth[i, j]) < 0.05 or not fit.info["ainf_well_determined"]
+            ), (a, b)
     M = added_mass_inf_matrix(rfit)
     assert check_added_mass_inf(M, names)["positive_definite"]
 
@@ -287,9 +300,13 @@ def two_cylinders(data_dir):
     # the diagonals and the strongly coupled pairs (max|B_ij| / sqrt(max B_ii max B_jj) >= 0.3,
     # README: up to 0.75): all 100 non-zero couplings take minutes
     pairs = [
-        (a, b) for a, b in cummins.nonzero_couplings(hydro)
+        (a, b)
+        for a, b in cummins.nonzero_couplings(hydro)
         if names.index(a) <= names.index(b)
-        and (a == b or peak[names.index(a), names.index(b)] >= 0.3 * d[names.index(a), names.index(b)])
+        and (
+            a == b
+            or peak[names.index(a), names.index(b)] >= 0.3 * d[names.index(a), names.index(b)]
+        )
     ]
     return hydro, truth, names, fit_radiation(hydro, ainf="estimate", couplings=pairs)
 
@@ -303,7 +320,9 @@ def test_two_cylinders_offdiagonal_within_5_percent_or_flagged(two_cylinders):
         i, j = names.index(a), names.index(b)
         if i != j:
             n_off += 1
-            assert _rel(fit.added_mass_inf, truth[i, j]) < 0.05 or not fit.info["ainf_well_determined"], (a, b)
+            assert (
+                _rel(fit.added_mass_inf, truth[i, j]) < 0.05 or not fit.info["ainf_well_determined"]
+            ), (a, b)
     assert n_off >= 4
 
 

@@ -351,9 +351,23 @@ def _bad(case: str, tmp_path: Path):
     raise AssertionError(case)
 
 
-CASES = ["empty", "text", "binary", "truncated", "no_simulation_parameters", "no_bodies",
-         "no_added_mass", "capytaine_excitation_only", "nan_damping", "inf_excitation", "wrong_frequency_count",
-         "damping_shape", "depth_text", "rho_text", "heading_count"]
+CASES = [
+    "empty",
+    "text",
+    "binary",
+    "truncated",
+    "no_simulation_parameters",
+    "no_bodies",
+    "no_added_mass",
+    "capytaine_excitation_only",
+    "nan_damping",
+    "inf_excitation",
+    "wrong_frequency_count",
+    "damping_shape",
+    "depth_text",
+    "rho_text",
+    "heading_count",
+]
 
 
 @pytest.mark.parametrize("case", CASES)

@@ -355,11 +355,30 @@ def _case(name: str, folder: Path):
 
 
 CASES = [
-    "truncated_line", "text_in_number", "extra_column", "nan_value", "inf_in_excitation",
-    "truncated_file", "empty_file", "binary_file", "unrelated_text", "missing_radiation",
-    "missing_zone", "zones_swapped", "capytaine_imitation", "unknown_frequency_unit", "phase_in_degrees", "excitation_other_frequencies",
-    "cal_text_for_rho", "cal_nan_depth", "cal_truncated", "cal_missing", "cal_unrelated", "cal_bad_dof_type",
-    "kh_wrong_shape", "kh_text",
+    "truncated_line",
+    "text_in_number",
+    "extra_column",
+    "nan_value",
+    "inf_in_excitation",
+    "truncated_file",
+    "empty_file",
+    "binary_file",
+    "unrelated_text",
+    "missing_radiation",
+    "missing_zone",
+    "zones_swapped",
+    "capytaine_imitation",
+    "unknown_frequency_unit",
+    "phase_in_degrees",
+    "excitation_other_frequencies",
+    "cal_text_for_rho",
+    "cal_nan_depth",
+    "cal_truncated",
+    "cal_missing",
+    "cal_unrelated",
+    "cal_bad_dof_type",
+    "kh_wrong_shape",
+    "kh_text",
 ]
 
 

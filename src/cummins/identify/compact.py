@@ -383,7 +383,8 @@ def fit_compact(
             orders = list(range(max(2, int(min_order)), max_order + 1))
         elif isinstance(order, Mapping):
             if gname not in order:
-                raise FitError(f"order: no entry for the DOF group {gname}; groups are {[tuple(use[k] for k in gg) for gg in groups]}")
+                known = [tuple(use[k] for k in gg) for gg in groups]
+                raise FitError(f"order: no entry for the DOF group {gname}; groups are {known}")
             orders = [int(order[gname])]
         else:
             orders = [int(order)]
@@ -397,7 +398,9 @@ def fit_compact(
                 errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
                 peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
             ok = all(errs[p] <= target[p] for p in gp) and peak_ok
-            log.info("fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok)
+            log.info(
+                "fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok
+            )
             best = (n, poles, res, errs, ok, peak_ok)
             if ok:
                 break
@@ -437,10 +440,15 @@ def fit_compact(
     per: dict[str, dict[str, Any]] = {}
     ginfo = []
     for _g, gname, gp, n, poles, res, _data, _gidx, _errs, ok, peak_ok in group_results:
-        ginfo.append({
-            "dofs": list(gname), "order": int(n), "targets_met": bool(ok), "peak_guard": bool(peak_ok),
-            "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
-        })
+        ginfo.append(
+            {
+                "dofs": list(gname),
+                "order": int(n),
+                "targets_met": bool(ok),
+                "peak_guard": bool(peak_ok),
+                "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
+            }
+        )
         for (i, j), c in zip(gp, res, strict=True):
             # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
             cphys = c * ws
@@ -451,7 +459,9 @@ def fit_compact(
             idx = pairs[(i, j)]
             w = w_all[idx]
             Ar, br = col_real[j]
-            kh = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w])
+            kh = np.array(
+                [cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w]
+            )
             # measured against the raw data of each side (what a per-coupling fit is judged on)
             sides = [(i, j)] if i == j else [(i, j), (j, i)]
             for a, b in sides:
@@ -465,7 +475,12 @@ def fit_compact(
                     ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
                 else:
                     ia = idx
-                kha = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w_all[ia]])
+                kha = np.array(
+                    [
+                        cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br)
+                        for wk in w_all[ia]
+                    ]
+                )
                 Kraw = Bm[ia, a, b] + 1j * w_all[ia] * (Am[ia, a, b] - ainf[a, b])
                 met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha, K=Kraw)
                 entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
@@ -486,6 +501,13 @@ def fit_compact(
         "frequency_scale": ws,
     }
     return RadiationModel(
-        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use), state_dof=np.array(state_dof, dtype=int),
-        blocks=blocks, passive=None, info=info,
+        A=A,
+        B=B,
+        C=C,
+        D=np.zeros((nd, nd)),
+        dofs=tuple(use),
+        state_dof=np.array(state_dof, dtype=int),
+        blocks=blocks,
+        passive=None,
+        info=info,
     )

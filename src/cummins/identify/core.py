@@ -206,7 +206,9 @@ def _basis_at_zero(real: np.ndarray, upper: np.ndarray) -> np.ndarray:
     return out
 
 
-def _poles_and_residues(c: np.ndarray, real: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _poles_and_residues(
+    c: np.ndarray, real: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     nr = real.size
     cr = c[:nr]
     cp = c[nr:].reshape(-1, 2)
@@ -748,7 +750,10 @@ def stabilize(
     p = np.where(p.real >= 0, -np.conj(p) - 1e-12 * max(np.abs(p).max(), 1.0), p)
     new_den = np.real(np.poly(p))
     new_num = refit_numerator(omega, K, new_den, weights=weights)
-    log.info("reflected %d unstable pole(s) and re-fitted the numerator", int(np.sum(np.roots(den).real >= 0)))
+    log.info(
+        "reflected %d unstable pole(s) and re-fitted the numerator",
+        int(np.sum(np.roots(den).real >= 0)),
+    )
     return new_num, new_den, True
 
 
@@ -1064,7 +1069,9 @@ def enforce_passive_numerator(
     n = den.size - 1
     # enforce_siso_passivity decides passivity exactly first and returns C unchanged when the
     # model is passive, so no separate test is needed before it.
-    Cn, pinfo = enforce_siso_passivity(Ar, Br, Cr, w, k, weights=None if weights is None else np.sqrt(wt))
+    Cn, pinfo = enforce_siso_passivity(
+        Ar, Br, Cr, w, k, weights=None if weights is None else np.sqrt(wt)
+    )
     info: dict[str, Any] = {"passivity_min_before": float(pinfo.get("min_before", 0.0))}
     if not pinfo.get("changed", True):
         info["passive_after"] = bool(pinfo.get("passive", False))
@@ -1223,8 +1230,16 @@ def make_coupling_fit(
     )
 
 
-def rebuild_coupling_fit(fit: CouplingFit, num: Any, *, K: Any, added_mass: Any, damping: Any,
-                         passive: bool | None = None, info: Mapping[str, Any] | None = None) -> CouplingFit:
+def rebuild_coupling_fit(
+    fit: CouplingFit,
+    num: Any,
+    *,
+    K: Any,
+    added_mass: Any,
+    damping: Any,
+    passive: bool | None = None,
+    info: Mapping[str, Any] | None = None,
+) -> CouplingFit:
     """A copy of ``fit`` with a new numerator (same poles), re-realised and re-measured.
 
     The hook for MIMO passivity enforcement (:mod:`cummins.validate.passivity`), which changes

@@ -396,10 +396,10 @@ def ainf_sensitivity(
     Notes
     -----
     Above :data:`SEARCH_POINTS` frequencies the variants are searched on a regular subset of
-    them. Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`), keeping
-    the lowest-cost end point: J(a∞) can have several stationary points when the data do not
-    pin A∞ down, and starting only from Â∞ would report the local stability of one of them as
-    if it were the uncertainty of A∞.
+    them. Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`),
+    keeping the lowest-cost end point: J(a∞) can have several stationary points when the data
+    do not pin A∞ down, and starting only from Â∞ would report the local stability of one of
+    them as if it were the uncertainty of A∞.
     spread_tolerance
         Relative spread up to which A∞ is called well determined.
 
@@ -528,14 +528,25 @@ def _select_order_joint(
     noisier (semisub heave: 0.057 at n = 7, four orders without gain, then < 0.01).
     """
     npts = omega.size
-    common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive)
+    common = dict(
+        weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive
+    )
     curve: dict[str, list[Any]] = {}
 
-    def judged(n: int, start: list[float], tol: float = LOOP_TOL) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
+    def judged(
+        n: int, start: list[float], tol: float = LOOP_TOL
+    ) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
         sub = _search_subset(omega, n) if tol == LOOP_TOL else np.arange(npts)
         est = estimate_ainf(
-            omega[sub], A[sub], B[sub], n, weights=None if weights is None else weights[sub],
-            starts=start, max_iter=max_iter, tol=tol, max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
+            omega[sub],
+            A[sub],
+            B[sub],
+            n,
+            weights=None if weights is None else weights[sub],
+            starts=start,
+            max_iter=max_iter,
+            tol=tol,
+            max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
         )
         K = kernel_response(omega, A, B, est.ainf)
         rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
@@ -548,16 +559,22 @@ def _select_order_joint(
     if not isinstance(order, str):
         n = check_order(order, npts)
         if 2 * n >= 2 * npts:
-            raise FitError(f"order {n} is too high for joint A∞ identification with {npts} frequencies")
+            raise FitError(
+                f"order {n} is too high for joint A∞ identification with {npts} frequencies"
+            )
         est, (rf, num, den), row = judged(n, starts, FINAL_TOL)
         info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
         info.update(row.get("_extra", {}))
         return est, rf, num, den, {}, info
     if order != "auto":
-        raise FitError(f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}")
+        raise FitError(
+            f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}"
+        )
     top = min(int(max_order), npts - 1)  # 2n < 2N with A∞ as an extra unknown
     if top < 2:
-        raise FitError(f"only {npts} frequencies: not enough for joint A∞ identification at order 2")
+        raise FitError(
+            f"only {npts} frequencies: not enough for joint A∞ identification at order 2"
+        )
     best_key: float | None = None
     best_item = None
     relaxed_key: float | None = None
@@ -620,7 +637,14 @@ def _select_order_joint(
     # starts: keep whichever end point costs less.
     n = rf.order
     alt = estimate_ainf(
-        omega, A, B, n, weights=weights, starts=[est.ainf, *starts], max_iter=max_iter, tol=FINAL_TOL
+        omega,
+        A,
+        B,
+        n,
+        weights=weights,
+        starts=[est.ainf, *starts],
+        max_iter=max_iter,
+        tol=FINAL_TOL,
     )
     # (costs compare only on the same points: with a subset search the full-grid estimate wins)
     subset_search = _search_subset(omega, n).size < npts
@@ -789,7 +813,9 @@ def fit_coupling_joint(
         ainf_cost=float(est.cost),
         A_at_omega_max=float(A[np.argmax(omega)]),
         # how far the estimate lies beyond the data: (Â∞ − A(ω_max)) / |Â∞|
-        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf)) if ainf else float("inf"),
+        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf))
+        if ainf
+        else float("inf"),
         max_abs_added_mass=float(np.abs(A).max()),
     )
     if not sens["ainf_well_determined"]:

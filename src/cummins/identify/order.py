@@ -60,7 +60,8 @@ __all__ = ["OrderChoice", "select_order", "judge_order", "causality_check", "REL
 
 #: When no order passes, the best order may peak up to this factor above max|K(jω_data)|
 #: (a coarsely sampled resonance, FPSO roll: 1.2-2.6) if it is at least twice as accurate as
-#: the best order within the strict guard; spurious poles peak at 10-10⁴ (measured on the shared vessels).
+#: the best order within the strict guard; spurious poles peak at 10-10⁴ (measured on the shared
+#: vessels).
 RELAXED_GUARD_FACTOR = 3.0
 #: An order whose dense-grid passivity estimate misses the tolerance by more than this factor is
 #: rejected without the exact enforcement (the two agree to 3-4 digits on FPSO and semisub fits;
@@ -443,7 +444,9 @@ def select_order(
         info.update(row.pop("_extra"))
         return OrderChoice(rf, num, den, {}, info)
     if order != "auto":
-        raise FitError(f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}")
+        raise FitError(
+            f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}"
+        )
     npts = np.asarray(omega).size
     top = min(int(max_order), npts)  # 2n − 1 < 2N
     if top < min_order:
@@ -695,7 +698,9 @@ def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> 
     if not extra.get("passivity_enforced"):
         c["extra"] = extra
         return
-    m = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_p, c["den"], omega), K=K)
+    m = fit_metrics(
+        omega, added_mass, damping, added_mass_inf, evaluate(num_p, c["den"], omega), K=K
+    )
     extra["relerrK_before_enforcement"] = c["raw"]
     extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - c["raw"]
     c.update(num=num_p, err=float(m["relerrK"]), extra=extra, enforced=True,

@@ -53,7 +53,9 @@ OUTLIER_FLOOR = 0.02
 def kernel_response(omega: Any, added_mass: Any, damping: Any, added_mass_inf: float) -> np.ndarray:
     """K(jω) = B(ω) + jω (A(ω) − A∞), eq. (10)/(48) [SI]."""
     w = np.asarray(omega, dtype=float)
-    return np.asarray(damping, float) + 1j * w * (np.asarray(added_mass, float) - float(added_mass_inf))
+    return np.asarray(damping, float) + 1j * w * (
+        np.asarray(added_mass, float) - float(added_mass_inf)
+    )
 
 
 @dataclass(frozen=True)
@@ -207,8 +209,14 @@ def irregular_frequencies(
                     if m not in found and m not in matrix:
                         trend_found[m] = why
     flagged = sorted(
-        [(float(w[m]), "negative diagonal damping (" + "; ".join(found[m]) + "): irregular frequency")
-         for m in diag_idx] + [(float(w[m]), why) for m, why in matrix.items()]
+        [
+            (
+                float(w[m]),
+                "negative diagonal damping (" + "; ".join(found[m]) + "): irregular frequency",
+            )
+            for m in diag_idx
+        ]
+        + [(float(w[m]), why) for m, why in matrix.items()]
         + [(float(w[m]), why) for m, why in trend_found.items()]
     )
     # The cut starts at the lowest negative diagonal above which two or more are and the
@@ -402,7 +410,9 @@ def _band_of(band: Any, key: tuple[str, str]) -> tuple[float, float] | None:
     try:
         lo, hi = (float(x) for x in band)
     except (TypeError, ValueError) as exc:
-        raise FitError(f"band must be (omega_min, omega_max) in rad/s or a dict of them, got {band!r}") from exc
+        raise FitError(
+            f"band must be (omega_min, omega_max) in rad/s or a dict of them, got {band!r}"
+        ) from exc
     if not lo < hi:
         raise FitError(f"band {band!r}: omega_min must be below omega_max")
     return lo, hi
@@ -553,7 +563,9 @@ def prepare_coupling(
                     "(reciprocity, inter-body terms, units), or choose the points yourself: "
                     "wild_points='none', a list of frequencies to drop, a band, or keep_points")
         elif wild_points != "none":
-            raise FitError(f"wild_points must be 'auto', 'none' or a list of frequencies, got {wild_points!r}")
+            raise FitError(
+                f"wild_points must be 'auto', 'none' or a list of frequencies, got {wild_points!r}"
+            )
     else:
         for m in _explicit_points(w, wild_points, key):
             if keep[m]:

@@ -120,7 +120,9 @@ def read_hydro(
     """
     fmt = sniff_format(path) if format is None else str(format).lower()
     if fmt not in FORMATS:
-        raise FileFormatError(f"unknown format {format!r}; choose one of {sorted(FORMATS)}", path=path)
+        raise FileFormatError(
+            f"unknown format {format!r}; choose one of {sorted(FORMATS)}", path=path
+        )
     mod, func = FORMATS[fmt]
     reader: Any = getattr(importlib.import_module(f".{mod}", __name__), func)
     kwargs: dict[str, Any] = {}

@@ -205,8 +205,12 @@ def _read_model(p: Path) -> RadiationFit:
                 band=(float(band[0]), float(band[1])),
                 omega=arr("omega"),
                 dropped=dropped,
-                order_selection=_loads(g.getncattr("order_selection"), p, f"{name}.order_selection"),
-                added_mass_inf=float(_loads(g.getncattr("added_mass_inf"), p, f"{name}.added_mass_inf")),
+                order_selection=_loads(
+                    g.getncattr("order_selection"), p, f"{name}.order_selection"
+                ),
+                added_mass_inf=float(
+                    _loads(g.getncattr("added_mass_inf"), p, f"{name}.added_mass_inf")
+                ),
                 ainf_estimated=bool(int(g.getncattr("ainf_estimated"))),
                 info=_loads(g.getncattr("info"), p, f"{name}.info"),
             )
@@ -246,7 +250,8 @@ def source_record(
     dict
         JSON-ready: ``file``, ``format``, ``sha256``, ``rho``, ``g``, ``water_depth``, ``ulen``,
         ``forward_speed`` [m/s] (the speed the data are at; a speed-dependent file is read at
-        the one the user chose), ``reader_options`` and, if the data hold it, ``inertia_matrix`` and ``inertia_dofs``.
+        the one the user chose), ``reader_options`` and, if the data hold it,
+        ``inertia_matrix`` and ``inertia_dofs``.
     """
     from ._files import file_sha256
 

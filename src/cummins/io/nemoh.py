@@ -253,7 +253,8 @@ def _dof_names(cal: _Cal) -> list[str]:
     several = len(cal.bodies) > 1
     for b, body in enumerate(cal.bodies):
         if len(body.forces) != len(body.dofs) or any(
-            f[0] != d[0] or not np.allclose(f[1], d[1]) for f, d in zip(body.forces, body.dofs, strict=True)
+            f[0] != d[0] or not np.allclose(f[1], d[1])
+            for f, d in zip(body.forces, body.dofs, strict=True)
         ):
             raise FileFormatError(
                 f"body {b + 1} has {len(body.dofs)} DOFs and {len(body.forces)} generalised "

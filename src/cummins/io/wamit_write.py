@@ -21,8 +21,9 @@ non-dimensional with ULEN = 1 m, so that every power of the length scale is 1:
 - ``.hst``: ``I J C̄`` with C̄ = C/(ρg).
 
 Every file holds all 6·NBody modes of the bodies (mode index = rigid-body slot, zero where the
-data have no DOF). HydroDyn must then run with ``WAMITULEN = 1`` and ``WtrDens``/``Gravity`` equal to the data's
-ρ and g (the values are printed in the returned note and written to the model file).
+data have no DOF). HydroDyn must then run with ``WAMITULEN = 1`` and ``WtrDens``/``Gravity``
+equal to the data's ρ and g (the values are printed in the returned note and written to the
+model file).
 """
 
 from __future__ import annotations
