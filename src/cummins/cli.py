@@ -19,7 +19,7 @@ import traceback
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from . import __version__
 from . import errors as _errors
@@ -1048,7 +1048,8 @@ def _with_mass(hydro: Any, args: argparse.Namespace, con: _Console) -> Any:
         if lacking:
             raise UsageError(f"--inertia: give a positive moment of inertia [kg m^2] for "
                              f"{lacking} (e.g. --inertia {lacking[0]}=1e9)")
-        M = _diag({**{d: float(mass) for d in trans}, **moments}, dofs)
+        # (mass is not None when trans is non-empty: checked above; mypy cannot follow that)
+        M = _diag({**{d: float(cast(float, mass)) for d in trans}, **moments}, dofs)
         how = "diagonal, from --mass/--inertia (no centre-of-gravity offset terms)"
     if "inertia_matrix" in hydro:
         con.warn("the data hold a mass matrix; the one given on the command line replaces it")

@@ -460,7 +460,9 @@ def plot_force_to_motion(
     return out
 
 
-def plot_coupling(hydro: Any, fit: CouplingFit, *, fig: Figure | None = None) -> dict[str, Axes]:
+def plot_coupling(
+    hydro: Any, fit: CouplingFit, *, fig: Figure | None = None
+) -> dict[str, Axes | None]:
     """Every figure of one coupling on one page: the paper's Figure 4 layout and more.
 
     Top two rows: |K| and phase (left), B and A with A∞ (right), as in Figures 4–12.

@@ -351,7 +351,9 @@ def mimo_passivity(fit: RadiationFit, model: CumminsModel | None = None) -> dict
     by_group: dict[tuple[str, ...], list[tuple[float, float]]] = {}
     for band, dofs in zip(res.bands, res.band_dofs, strict=True):
         by_group.setdefault(tuple(dofs), []).append(band)
-    groups = [{"dofs": list(g), "bands": _merge(b)} for g, b in by_group.items()]
+    groups: list[dict[str, Any]] = [
+        {"dofs": list(g), "bands": _merge(b)} for g, b in by_group.items()
+    ]
     margin = 0.0 if res.passive else float(res.margin)
     if res.passive:
         text = f"passive ({test}; {res.n_states} states)"
@@ -394,7 +396,9 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
     from .plot import plot_coupling
 
     axes = plot_coupling(hydro, c)
-    fig = axes["magnitude"].figure
+    magnitude = axes["magnitude"]
+    assert magnitude is not None  # only "passivity" can be None (off-diagonal couplings)
+    fig = magnitude.figure
     img = _img(fig, f"coupling {label}")
     extra = []
     if c.dropped:

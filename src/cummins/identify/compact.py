@@ -147,7 +147,7 @@ def _relocate(
     PhiN = Phi @ N
     rows, rhs = [], []
     for idx, K in data:
-        w = 1.0 / max(np.linalg.norm(K), 1e-300)
+        w = 1.0 / max(float(np.linalg.norm(K)), 1e-300)
         Kc = K * w
         # unknowns: y (n−1, numerator in the null space), r̃ (n), d̃ (1)
         M = np.hstack([PhiN[idx], -Kc[:, None] * Phi[idx], -Kc[:, None]])
@@ -363,8 +363,13 @@ def fit_compact(
         target = {}
         for i, j in gp:
             if reference is not None:
-                cfs = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
-                cfs = [c for c in cfs if c is not None] or [reference.get(use[i], use[j])]
+                sided = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
+                cfs = [c for c in sided if c is not None]
+                if not cfs:
+                    fallback = reference.get(use[i], use[j])
+                    # pairs holds only the couplings the reference fitted (built above)
+                    assert fallback is not None
+                    cfs = [fallback]
                 # the symmetric model must beat the reference on both sides of the diagonal;
                 # against the symmetrised data the asymmetry of the data is not counted, so
                 # the target is tightened by it below when the data are checked
@@ -470,7 +475,12 @@ def fit_compact(
                     if cf is None and (a, b) != (i, j):
                         continue  # a symmetric reference reports the upper triangle only
                     if cf is None:
-                        cf = reference.get(use[a], use[b])
+                        # (a, b) == (i, j) here; a non-symmetric reference may hold only the
+                        # (j, i) side, which is the one pairs[(i, j)] was built from
+                        cf = reference.get(use[a], use[b]) or reference.couplings.get(
+                            (use[b], use[a])
+                        )
+                    assert cf is not None  # pairs holds only couplings the reference fitted
                     wa = cf.omega
                     ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
                 else:
@@ -487,6 +497,7 @@ def fit_compact(
                 entry["order"] = int(n)
                 entry["CB"] = float(cphys @ br)
                 if reference is not None:
+                    assert cf is not None  # set for this side in the branch above
                     entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
                     entry["reference_order"] = int(cf.order)
                 per[f"{use[a]},{use[b]}"] = entry

@@ -290,7 +290,13 @@ def _stack(Mc: np.ndarray) -> np.ndarray:
 # residues for fixed poles (the numerator least squares), normalised variables
 
 
-def _residues(s: np.ndarray, k: np.ndarray, sw: np.ndarray, real: np.ndarray, upper: np.ndarray):
+def _residues(
+    s: np.ndarray,
+    k: np.ndarray,
+    sw: tuple[np.ndarray, np.ndarray],
+    real: np.ndarray,
+    upper: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Real basis coefficients c minimising Σ w |K − Σ c φ(s)|² subject to Σ c φ(0) = 0."""
     Phi = _basis(s, real, upper)
     Z = _nullspace_row(_basis_at_zero(real, upper))
@@ -338,7 +344,9 @@ def den_roots(den: Any) -> np.ndarray:
         p = np.roots(d)
         p.setflags(write=False)
         if len(_ROOTS) >= _ROOTS_SIZE:
-            _ROOTS.pop(next(iter(_ROOTS), None), None)  # (tolerant of another thread's pop)
+            oldest = next(iter(_ROOTS), None)
+            if oldest is not None:
+                _ROOTS.pop(oldest, None)  # (tolerant of another thread's pop)
         _ROOTS[key] = p
     return p
 
@@ -368,7 +376,9 @@ def _evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarr
     return np.polyval(num, s) / np.polyval(den, s)
 
 
-def _monomial_refit(s: np.ndarray, k: np.ndarray, sw: np.ndarray, den: np.ndarray) -> np.ndarray:
+def _monomial_refit(
+    s: np.ndarray, k: np.ndarray, sw: tuple[np.ndarray, np.ndarray], den: np.ndarray
+) -> np.ndarray:
     """Numerator s·P'(s) for a fixed den when poles repeat: basis s^m / Q(s), m = 1..n−1."""
     n = den.size - 1
     q = np.polyval(den, s)
@@ -400,7 +410,7 @@ def _normalise(w: np.ndarray, k: np.ndarray) -> tuple[float, float]:
     return w_ref, alpha
 
 
-def _levy(s: np.ndarray, k: np.ndarray, sw: np.ndarray, n: int) -> np.ndarray:
+def _levy(s: np.ndarray, k: np.ndarray, sw: tuple[np.ndarray, np.ndarray], n: int) -> np.ndarray:
     """Levy's linearised fit (33)-(37) with W = I: roots of Q (normalised variable)."""
     # unknowns: b_1..b_{n-1} of s·P'(s) = Σ b_m s^m, and q_0..q_{n-1} of Q = s^n + Σ q_m s^m
     num_cols = np.stack([s**m for m in range(1, n)], axis=1)
@@ -446,7 +456,7 @@ def fit_rational(
     tol: float = 1e-10,
     cost_rtol: float = 1e-3,
     stable: bool = True,
-    start: str = "levy",
+    start: str | np.ndarray = "levy",
     refine: bool = False,
     re_weights: Any = None,
 ) -> RationalFit:

@@ -615,7 +615,11 @@ def _select_order_joint(
     if first_ok is not None:
         est, rf, num, den, extra = first_ok
         rule = "lowest accepted order"
-    elif best_item is not None and (relaxed_key is None or best_key <= 2 * relaxed_key):
+    elif (
+        best_item is not None
+        and best_key is not None  # (set together with best_item)
+        and (relaxed_key is None or best_key <= 2 * relaxed_key)
+    ):
         est, rf, num, den, extra = best_item
         rule = (
             f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
@@ -741,7 +745,9 @@ def fit_coupling_joint(
         max_iter=max_iter, passive=diag and passivity != "check",
     )
     wts = coupling_weights(weights, key, omega)
-    est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+    chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
+    assert chosen is not None  # None only with accepted_only=True
+    est, rf, num, den, curve, info = chosen
     if auto_wild:
         # Model-based wild points, as in the A∞-known fit: points the fitted model misses far
         # beyond every other point; drop them and choose again (once).
@@ -764,7 +770,9 @@ def fit_coupling_joint(
             keep[out] = False
             omega, A, B = omega[keep], A[keep], B[keep]
             wts = coupling_weights(weights, key, omega)
-            est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+            chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
+            assert chosen is not None  # None only with accepted_only=True
+            est, rf, num, den, curve, info = chosen
         if info.get("order_rule") != "lowest accepted order" and omega.size > 2 * rf.order + 2:
             # An edge point: a single wild point at the end of the band can be absorbed by a
             # spurious pole just outside it, which then spikes (peak guard) instead of showing

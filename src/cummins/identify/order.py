@@ -120,7 +120,7 @@ def judge_order(
     r2_min: float = 0.99,
     passive: bool = False,
     refine: bool = False,
-    budget: dict[str, int] | None = None,
+    budget: dict[str, Any] | None = None,
     avoid: Any = None,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
@@ -131,7 +131,7 @@ def judge_order(
     enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
     orders may try the alternative pole weightings (each costs two more enforcements).
     """
-    def candidate(pole_weights: Any, start: str) -> dict[str, Any]:
+    def candidate(pole_weights: Any, start: str | np.ndarray) -> dict[str, Any]:
         if refine:
             rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
                                refine=True)
@@ -141,7 +141,7 @@ def judge_order(
         if pole_weights is not weights:
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
-        c = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
+        c: dict[str, Any] = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
              "stable": bool(np.all(den_roots(den_).real < 0)), "enforced": False,
              "certified": not passive, "extra": {}}
         judge(c)
@@ -510,9 +510,9 @@ def select_order(
             # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
             # passive refit cannot do much better than the unconstrained fit: the candidates
             # are the best two of each guard by estimate, taken by unconstrained relerrK.
-            top = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
+            best_few = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
                 relaxed, key=lambda c: c["err"])[:2]
-            cands_r = sorted({id(d): d for d in top}.values(), key=lambda d: d["raw"])
+            cands_r = sorted({id(d): d for d in best_few}.values(), key=lambda d: d["raw"])
             # (only where enforcement is a real part of the error: barge heave loses 0.05 % of
             # 2.3 % to it, and moving its poles cannot help)
             for c in [d for d in cands_r if d["err"] > tolerance

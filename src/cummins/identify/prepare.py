@@ -313,10 +313,10 @@ def excursions(
                 continue
             o = none.copy()
             o[run] = True
-            res = [_trend_residuals(w, X, o, k) for k in run]
-            if any(r is None for r in res):
+            per_run = [_trend_residuals(w, X, o, k) for k in run]
+            if any(r is None for r in per_run):
                 continue
-            res = np.array(res)
+            res = np.array(per_run)
             dev = np.max(np.abs(res), axis=0)
             dre, dim = np.max(np.abs(res.real), axis=0), np.max(np.abs(res.imag), axis=0)
             ref = np.zeros(X.shape[1])
@@ -335,7 +335,7 @@ def excursions(
                    & (dim > f * components * rim))
             if not big.any() or (L > 1 and np.count_nonzero(big) < 2):
                 continue
-            cols = sorted(np.flatnonzero(big), key=lambda q: -dev[q])
+            cols = sorted(np.flatnonzero(big).tolist(), key=lambda q: -dev[q])
             parts = [f"{labels[q]} by {dev[q]:.1%} of its scale ({dev[q] / ref[q]:.0f}× its "
                      "neighbours' deviation)" if ref[q] > 0 else
                      f"{labels[q]} by {dev[q]:.1%} of its scale" for q in cols[:4]]
@@ -378,7 +378,9 @@ def _irregular_for_coupling(hydro: xr.Dataset, tolerance: float, mask: np.ndarra
     if hit is None:
         hit = irregular_frequencies(hydro, tolerance=tolerance, omega_mask=mask, coupling=key)
         if len(_IRREGULAR_CACHE) >= _IRREGULAR_CACHE_SIZE:
-            _IRREGULAR_CACHE.pop(next(iter(_IRREGULAR_CACHE), None), None)
+            oldest = next(iter(_IRREGULAR_CACHE), None)
+            if oldest is not None:
+                _IRREGULAR_CACHE.pop(oldest, None)
         _IRREGULAR_CACHE[ck] = hit
     return hit[0], list(hit[1])
 

@@ -136,8 +136,8 @@ def write_cummins_hydro(ds: xr.Dataset, path: str | Path, *, overwrite: bool = F
     out = xr.Dataset(coords={})
     complex_vars: list[str] = []
     encoding: dict[str, dict[str, Any]] = {}
-    for name, var in ds.variables.items():
-        name = str(name)
+    for raw_name, var in ds.variables.items():
+        name = str(raw_name)
         attrs = _encode_attrs(dict(var.attrs), f"variable {name!r}")
         data = var.values
         dims = var.dims
@@ -237,8 +237,8 @@ def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
 
     data_vars: dict[str, xr.Variable] = {}
     coords: dict[str, xr.Variable] = {}
-    for name, var in raw.variables.items():
-        name = str(name)
+    for raw_name, var in raw.variables.items():
+        name = str(raw_name)
         if name == _COMPLEX_DIM:
             continue
         attrs = _decode_attrs(dict(var.attrs), p, f"variable {name!r}")
