@@ -115,3 +115,28 @@ def test_barge_fewer_states_equal_or_better(data_dir):
         warnings.simplefilter("ignore")
         hydro = read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
     _compare(hydro, "barge")
+
+
+def test_reference_with_only_the_lower_triangle_fitted():
+    """A non-symmetric reference that fitted (Pitch, Surge) but not (Surge, Pitch).
+
+    fit_compact used to fail with AttributeError on the missing (Surge, Pitch) side; it now
+    measures that side against the reference coupling it took the frequencies from.
+    """
+    from cummins.identify import fit_radiation
+
+    truth = common_pole_truth()
+    w = np.geomspace(0.05, 5.0, 80)
+    hydro = _hydro_from(truth, w, np.diag([2e5, 3e9]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # data-quality warnings are not what is tested here
+        ref = fit_radiation(hydro, symmetric=False,
+                            couplings=[("Surge", "Surge"), ("Pitch", "Pitch"), ("Pitch", "Surge")])
+    assert not ref.symmetric and ("Surge", "Pitch") not in ref.couplings
+    m = fit_compact(hydro, reference=ref)
+    per = m.info["per_coupling"]
+    lower = ref.couplings[("Pitch", "Surge")]
+    assert per["Surge,Pitch"]["reference_order"] == lower.order
+    assert per["Surge,Pitch"]["reference_relerrK"] == lower.metrics["relerrK"]
+    for e in per.values():
+        assert e["relerrK"] < 1e-8  # noise-free data of a model in the class (as above)
