@@ -512,13 +512,6 @@ def fit_compact(
         "frequency_scale": ws,
     }
     return RadiationModel(
-        A=A,
-        B=B,
-        C=C,
-        D=np.zeros((nd, nd)),
-        dofs=tuple(use),
-        state_dof=np.array(state_dof, dtype=int),
-        blocks=blocks,
-        passive=None,
-        info=info,
+        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use),
+        state_dof=np.array(state_dof, dtype=int), blocks=blocks, passive=None, info=info,
     )
