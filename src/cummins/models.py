@@ -52,10 +52,10 @@ def ss_frequency_response(
         inv = 1.0 / (1j * w[:, None] - lam[None, :])  # (nw, n)
         H = np.einsum("ok,wk,ki->woi", CV, inv, Vi_B)
     else:
-        I = np.eye(n)
+        eye = np.eye(n)
         H = np.empty((w.size, C.shape[0], B.shape[1]), dtype=complex)
         for k, wk in enumerate(w):
-            H[k] = C @ np.linalg.solve(1j * wk * I - A, B)
+            H[k] = C @ np.linalg.solve(1j * wk * eye - A, B)
     return H + D[None, :, :]
 
 
@@ -130,10 +130,13 @@ class CouplingFit:
         if self.den.size != n + 1 or self.den[0] != 1.0:
             raise ModelError(f"den must be monic of degree {n}, got {self.den}")
         if self.num.size > n:
-            raise ModelError(f"num must have degree < {n} (strictly proper), got {self.num.size - 1}")
+            raise ModelError(
+                f"num must have degree < {n} (strictly proper), got {self.num.size - 1}"
+            )
         if self.A.shape != (n, n) or self.B.shape != (n, 1) or self.C.shape != (1, n):
             raise ModelError(
-                f"realisation shapes {self.A.shape}, {self.B.shape}, {self.C.shape} do not match order {n}"
+                f"realisation shapes {self.A.shape}, {self.B.shape}, {self.C.shape} do not "
+                f"match order {n}"
             )
         if self.D.shape != (1, 1) or self.D[0, 0] != 0.0:
             raise ModelError("D must be the 1x1 zero matrix (relative degree one)")

@@ -53,7 +53,9 @@ def known_coupling(i: str, j: str, modes: list[tuple[float, float, float]]) -> C
     )
 
 
-def known_fit(dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, seed: int = 0) -> RadiationFit:
+def known_fit(
+    dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, seed: int = 0
+) -> RadiationFit:
     """RadiationFit of known K̂ for the upper-triangle ``pairs`` (symmetric), magnitudes ~ scale."""
     rng = np.random.default_rng(seed)
     couplings = {}
@@ -71,7 +73,10 @@ def known_fit(dofs: list[str], pairs: list[tuple[str, str]], scale: np.ndarray, 
 
 
 def assemble(fit: RadiationFit) -> RadiationModel:
-    """The MIMO model of ``fit``, states grouped by radiating DOF (cummins.realize.radiation_model)."""
+    """The MIMO model of ``fit``, states grouped by radiating DOF.
+
+    (cummins.realize.radiation_model)
+    """
     return radiation_model(fit)
 
 
@@ -87,7 +92,7 @@ def transfer(fit: RadiationFit, omega: np.ndarray) -> np.ndarray:
     return K
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def read_quietly(path: Path):
     """read_hydro, with the data-quality warnings of the shared data sets silenced (cached).
 
@@ -99,7 +104,7 @@ def read_quietly(path: Path):
         return read_hydro(path)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def real_fit(path: Path, order: Any = "auto") -> RadiationFit:
     """cummins.fit_radiation of the data in ``path`` (cached: several test modules share it)."""
     return fit_radiation(read_quietly(path), order=order)

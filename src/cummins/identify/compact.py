@@ -147,7 +147,7 @@ def _relocate(
     PhiN = Phi @ N
     rows, rhs = [], []
     for idx, K in data:
-        w = 1.0 / max(np.linalg.norm(K), 1e-300)
+        w = 1.0 / max(float(np.linalg.norm(K)), 1e-300)
         Kc = K * w
         # unknowns: y (n−1, numerator in the null space), r̃ (n), d̃ (1)
         M = np.hstack([PhiN[idx], -Kc[:, None] * Phi[idx], -Kc[:, None]])
@@ -210,7 +210,6 @@ def _fit_group(
 def _components(nz: np.ndarray) -> list[list[int]]:
     import scipy.sparse.csgraph
 
-    n = nz.shape[0]
     ncomp, lab = scipy.sparse.csgraph.connected_components(nz | nz.T)
     return [sorted(np.flatnonzero(lab == k).tolist()) for k in range(ncomp)]
 
@@ -364,8 +363,13 @@ def fit_compact(
         target = {}
         for i, j in gp:
             if reference is not None:
-                cfs = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
-                cfs = [c for c in cfs if c is not None] or [reference.get(use[i], use[j])]
+                sided = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
+                cfs = [c for c in sided if c is not None]
+                if not cfs:
+                    fallback = reference.get(use[i], use[j])
+                    # pairs holds only the couplings the reference fitted (built above)
+                    assert fallback is not None
+                    cfs = [fallback]
                 # the symmetric model must beat the reference on both sides of the diagonal;
                 # against the symmetrised data the asymmetry of the data is not counted, so
                 # the target is tightened by it below when the data are checked
@@ -384,7 +388,8 @@ def fit_compact(
             orders = list(range(max(2, int(min_order)), max_order + 1))
         elif isinstance(order, Mapping):
             if gname not in order:
-                raise FitError(f"order: no entry for the DOF group {gname}; groups are {[tuple(use[k] for k in gg) for gg in groups]}")
+                known = [tuple(use[k] for k in gg) for gg in groups]
+                raise FitError(f"order: no entry for the DOF group {gname}; groups are {known}")
             orders = [int(order[gname])]
         else:
             orders = [int(order)]
@@ -393,12 +398,14 @@ def fit_compact(
             poles, res = _fit_group(s, data, n, w_lo / ws, w_hi / ws, iterations)
             errs = {}
             peak_ok = True
-            for p, (li, K), c in zip(gp, data, res):
+            for p, (li, K), c in zip(gp, data, res, strict=True):
                 kh = _basis(s[li], poles) @ c
                 errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
                 peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
             ok = all(errs[p] <= target[p] for p in gp) and peak_ok
-            log.info("fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok)
+            log.info(
+                "fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok
+            )
             best = (n, poles, res, errs, ok, peak_ok)
             if ok:
                 break
@@ -437,12 +444,17 @@ def fit_compact(
     blocks: dict[tuple[str, str], tuple[int, int]] = {}
     per: dict[str, dict[str, Any]] = {}
     ginfo = []
-    for g, gname, gp, n, poles, res, data, gidx, errs, ok, peak_ok in group_results:
-        ginfo.append({
-            "dofs": list(gname), "order": int(n), "targets_met": bool(ok), "peak_guard": bool(peak_ok),
-            "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
-        })
-        for (i, j), c in zip(gp, res):
+    for _g, gname, gp, n, poles, res, _data, _gidx, _errs, ok, peak_ok in group_results:
+        ginfo.append(
+            {
+                "dofs": list(gname),
+                "order": int(n),
+                "targets_met": bool(ok),
+                "peak_guard": bool(peak_ok),
+                "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
+            }
+        )
+        for (i, j), c in zip(gp, res, strict=True):
             # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
             cphys = c * ws
             for a, b in ((i, j), (j, i)):
@@ -452,7 +464,9 @@ def fit_compact(
             idx = pairs[(i, j)]
             w = w_all[idx]
             Ar, br = col_real[j]
-            kh = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w])
+            kh = np.array(
+                [cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w]
+            )
             # measured against the raw data of each side (what a per-coupling fit is judged on)
             sides = [(i, j)] if i == j else [(i, j), (j, i)]
             for a, b in sides:
@@ -461,18 +475,29 @@ def fit_compact(
                     if cf is None and (a, b) != (i, j):
                         continue  # a symmetric reference reports the upper triangle only
                     if cf is None:
-                        cf = reference.get(use[a], use[b])
+                        # (a, b) == (i, j) here; a non-symmetric reference may hold only the
+                        # (j, i) side, which is the one pairs[(i, j)] was built from
+                        cf = reference.get(use[a], use[b]) or reference.couplings.get(
+                            (use[b], use[a])
+                        )
+                    assert cf is not None  # pairs holds only couplings the reference fitted
                     wa = cf.omega
                     ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
                 else:
                     ia = idx
-                kha = np.array([cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w_all[ia]])
+                kha = np.array(
+                    [
+                        cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br)
+                        for wk in w_all[ia]
+                    ]
+                )
                 Kraw = Bm[ia, a, b] + 1j * w_all[ia] * (Am[ia, a, b] - ainf[a, b])
                 met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha, K=Kraw)
                 entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
                 entry["order"] = int(n)
                 entry["CB"] = float(cphys @ br)
                 if reference is not None:
+                    assert cf is not None  # set for this side in the branch above
                     entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
                     entry["reference_order"] = int(cf.order)
                 per[f"{use[a]},{use[b]}"] = entry
@@ -487,6 +512,6 @@ def fit_compact(
         "frequency_scale": ws,
     }
     return RadiationModel(
-        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use), state_dof=np.array(state_dof, dtype=int),
-        blocks=blocks, passive=None, info=info,
+        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use),
+        state_dof=np.array(state_dof, dtype=int), blocks=blocks, passive=None, info=info,
     )

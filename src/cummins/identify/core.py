@@ -29,8 +29,13 @@ import scipy.linalg.lapack
 from ..errors import FitError
 from ..models import CouplingFit
 from ..realize import realize
-from .guard import GUARD_GRID, peak_response, rational_response
-from .guard import guard_frequencies, resonance_frequencies  # noqa: F401  (their old home)
+from .guard import (  # noqa: F401  (their old home)
+    GUARD_GRID,
+    guard_frequencies,
+    peak_response,
+    rational_response,
+    resonance_frequencies,
+)
 
 __all__ = [
     "RationalFit",
@@ -201,7 +206,9 @@ def _basis_at_zero(real: np.ndarray, upper: np.ndarray) -> np.ndarray:
     return out
 
 
-def _poles_and_residues(c: np.ndarray, real: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _poles_and_residues(
+    c: np.ndarray, real: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     nr = real.size
     cr = c[:nr]
     cp = c[nr:].reshape(-1, 2)
@@ -283,7 +290,13 @@ def _stack(Mc: np.ndarray) -> np.ndarray:
 # residues for fixed poles (the numerator least squares), normalised variables
 
 
-def _residues(s: np.ndarray, k: np.ndarray, sw: np.ndarray, real: np.ndarray, upper: np.ndarray):
+def _residues(
+    s: np.ndarray,
+    k: np.ndarray,
+    sw: tuple[np.ndarray, np.ndarray],
+    real: np.ndarray,
+    upper: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Real basis coefficients c minimising Σ w |K − Σ c φ(s)|² subject to Σ c φ(0) = 0."""
     Phi = _basis(s, real, upper)
     Z = _nullspace_row(_basis_at_zero(real, upper))
@@ -331,7 +344,9 @@ def den_roots(den: Any) -> np.ndarray:
         p = np.roots(d)
         p.setflags(write=False)
         if len(_ROOTS) >= _ROOTS_SIZE:
-            _ROOTS.pop(next(iter(_ROOTS), None), None)  # (tolerant of another thread's pop)
+            oldest = next(iter(_ROOTS), None)
+            if oldest is not None:
+                _ROOTS.pop(oldest, None)  # (tolerant of another thread's pop)
         _ROOTS[key] = p
     return p
 
@@ -361,7 +376,9 @@ def _evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarr
     return np.polyval(num, s) / np.polyval(den, s)
 
 
-def _monomial_refit(s: np.ndarray, k: np.ndarray, sw: np.ndarray, den: np.ndarray) -> np.ndarray:
+def _monomial_refit(
+    s: np.ndarray, k: np.ndarray, sw: tuple[np.ndarray, np.ndarray], den: np.ndarray
+) -> np.ndarray:
     """Numerator s·P'(s) for a fixed den when poles repeat: basis s^m / Q(s), m = 1..n−1."""
     n = den.size - 1
     q = np.polyval(den, s)
@@ -393,7 +410,7 @@ def _normalise(w: np.ndarray, k: np.ndarray) -> tuple[float, float]:
     return w_ref, alpha
 
 
-def _levy(s: np.ndarray, k: np.ndarray, sw: np.ndarray, n: int) -> np.ndarray:
+def _levy(s: np.ndarray, k: np.ndarray, sw: tuple[np.ndarray, np.ndarray], n: int) -> np.ndarray:
     """Levy's linearised fit (33)-(37) with W = I: roots of Q (normalised variable)."""
     # unknowns: b_1..b_{n-1} of s·P'(s) = Σ b_m s^m, and q_0..q_{n-1} of Q = s^n + Σ q_m s^m
     num_cols = np.stack([s**m for m in range(1, n)], axis=1)
@@ -439,7 +456,7 @@ def fit_rational(
     tol: float = 1e-10,
     cost_rtol: float = 1e-3,
     stable: bool = True,
-    start: str = "levy",
+    start: str | np.ndarray = "levy",
     refine: bool = False,
     re_weights: Any = None,
 ) -> RationalFit:
@@ -743,7 +760,10 @@ def stabilize(
     p = np.where(p.real >= 0, -np.conj(p) - 1e-12 * max(np.abs(p).max(), 1.0), p)
     new_den = np.real(np.poly(p))
     new_num = refit_numerator(omega, K, new_den, weights=weights)
-    log.info("reflected %d unstable pole(s) and re-fitted the numerator", int(np.sum(np.roots(den).real >= 0)))
+    log.info(
+        "reflected %d unstable pole(s) and re-fitted the numerator",
+        int(np.sum(np.roots(den).real >= 0)),
+    )
     return new_num, new_den, True
 
 
@@ -1059,7 +1079,9 @@ def enforce_passive_numerator(
     n = den.size - 1
     # enforce_siso_passivity decides passivity exactly first and returns C unchanged when the
     # model is passive, so no separate test is needed before it.
-    Cn, pinfo = enforce_siso_passivity(Ar, Br, Cr, w, k, weights=None if weights is None else np.sqrt(wt))
+    Cn, pinfo = enforce_siso_passivity(
+        Ar, Br, Cr, w, k, weights=None if weights is None else np.sqrt(wt)
+    )
     info: dict[str, Any] = {"passivity_min_before": float(pinfo.get("min_before", 0.0))}
     if not pinfo.get("changed", True):
         info["passive_after"] = bool(pinfo.get("passive", False))
@@ -1218,8 +1240,16 @@ def make_coupling_fit(
     )
 
 
-def rebuild_coupling_fit(fit: CouplingFit, num: Any, *, K: Any, added_mass: Any, damping: Any,
-                         passive: bool | None = None, info: Mapping[str, Any] | None = None) -> CouplingFit:
+def rebuild_coupling_fit(
+    fit: CouplingFit,
+    num: Any,
+    *,
+    K: Any,
+    added_mass: Any,
+    damping: Any,
+    passive: bool | None = None,
+    info: Mapping[str, Any] | None = None,
+) -> CouplingFit:
     """A copy of ``fit`` with a new numerator (same poles), re-realised and re-measured.
 
     The hook for MIMO passivity enforcement (:mod:`cummins.validate.passivity`), which changes

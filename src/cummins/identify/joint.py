@@ -68,11 +68,29 @@ import xarray as xr
 from ..conventions import DIM_INFLUENCED
 from ..errors import CumminsWarning, FitError, ModelError
 from ..models import CouplingFit, RadiationFit
-from .core import GUARD_FACTOR, RationalFit, check_order, evaluate, fit_rational, make_coupling_fit
-from .core import _basis, _basis_at_zero, _lstsq, _nullspace_row, _split, _stack
+from .core import (
+    GUARD_FACTOR,
+    RationalFit,
+    _basis,
+    _basis_at_zero,
+    _lstsq,
+    _nullspace_row,
+    _split,
+    _stack,
+    check_order,
+    evaluate,
+    fit_rational,
+    make_coupling_fit,
+)
 from .order import RELAXED_GUARD_FACTOR, judge_order
-from .prepare import coupling_weights, kernel_response, per_coupling, prepare_coupling
-from .prepare import residual_outliers, wild_point_option
+from .prepare import (
+    coupling_weights,
+    kernel_response,
+    per_coupling,
+    prepare_coupling,
+    residual_outliers,
+    wild_point_option,
+)
 
 __all__ = [
     "AinfEstimate",
@@ -378,10 +396,10 @@ def ainf_sensitivity(
     Notes
     -----
     Above :data:`SEARCH_POINTS` frequencies the variants are searched on a regular subset of
-    them. Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`), keeping
-    the lowest-cost end point: J(a∞) can have several stationary points when the data do not
-    pin A∞ down, and starting only from Â∞ would report the local stability of one of them as
-    if it were the uncertainty of A∞.
+    them. Every variant is searched from Â∞ *and* from the data starts (:func:`data_starts`),
+    keeping the lowest-cost end point: J(a∞) can have several stationary points when the data
+    do not pin A∞ down, and starting only from Â∞ would report the local stability of one of
+    them as if it were the uncertainty of A∞.
     spread_tolerance
         Relative spread up to which A∞ is called well determined.
 
@@ -518,11 +536,20 @@ def _select_order_joint(
                   passive=passive, rise_guard=False)
     curve: dict[str, list[Any]] = {}
 
-    def judged(n: int, start: list[float], tol: float = LOOP_TOL) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
+    def judged(
+        n: int, start: list[float], tol: float = LOOP_TOL
+    ) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
         sub = _search_subset(omega, n) if tol == LOOP_TOL else np.arange(npts)
         est = estimate_ainf(
-            omega[sub], A[sub], B[sub], n, weights=None if weights is None else weights[sub],
-            starts=start, max_iter=max_iter, tol=tol, max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
+            omega[sub],
+            A[sub],
+            B[sub],
+            n,
+            weights=None if weights is None else weights[sub],
+            starts=start,
+            max_iter=max_iter,
+            tol=tol,
+            max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
         )
         K = kernel_response(omega, A, B, est.ainf)
         rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
@@ -535,16 +562,22 @@ def _select_order_joint(
     if not isinstance(order, str):
         n = check_order(order, npts)
         if 2 * n >= 2 * npts:
-            raise FitError(f"order {n} is too high for joint A∞ identification with {npts} frequencies")
+            raise FitError(
+                f"order {n} is too high for joint A∞ identification with {npts} frequencies"
+            )
         est, (rf, num, den), row = judged(n, starts, FINAL_TOL)
         info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
         info.update(row.get("_extra", {}))
         return est, rf, num, den, {}, info
     if order != "auto":
-        raise FitError(f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}")
+        raise FitError(
+            f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}"
+        )
     top = min(int(max_order), npts - 1)  # 2n < 2N with A∞ as an extra unknown
     if top < 2:
-        raise FitError(f"only {npts} frequencies: not enough for joint A∞ identification at order 2")
+        raise FitError(
+            f"only {npts} frequencies: not enough for joint A∞ identification at order 2"
+        )
     best_key: float | None = None
     best_item = None
     relaxed_key: float | None = None
@@ -585,7 +618,11 @@ def _select_order_joint(
     if first_ok is not None:
         est, rf, num, den, extra = first_ok
         rule = "lowest accepted order"
-    elif best_item is not None and (relaxed_key is None or best_key <= 2 * relaxed_key):
+    elif (
+        best_item is not None
+        and best_key is not None  # (set together with best_item)
+        and (relaxed_key is None or best_key <= 2 * relaxed_key)
+    ):
         est, rf, num, den, extra = best_item
         rule = (
             f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
@@ -607,7 +644,14 @@ def _select_order_joint(
     # starts: keep whichever end point costs less.
     n = rf.order
     alt = estimate_ainf(
-        omega, A, B, n, weights=weights, starts=[est.ainf, *starts], max_iter=max_iter, tol=FINAL_TOL
+        omega,
+        A,
+        B,
+        n,
+        weights=weights,
+        starts=[est.ainf, *starts],
+        max_iter=max_iter,
+        tol=FINAL_TOL,
     )
     # (costs compare only on the same points: with a subset search the full-grid estimate wins)
     subset_search = _search_subset(omega, n).size < npts
@@ -704,7 +748,9 @@ def fit_coupling_joint(
         max_iter=max_iter, passive=diag and passivity != "check",
     )
     wts = coupling_weights(weights, key, omega)
-    est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+    chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
+    assert chosen is not None  # None only with accepted_only=True
+    est, rf, num, den, curve, info = chosen
     if auto_wild:
         # Model-based wild points, as in the A∞-known fit: points the fitted model misses far
         # beyond every other point; drop them and choose again (once).
@@ -727,7 +773,9 @@ def fit_coupling_joint(
             keep[out] = False
             omega, A, B = omega[keep], A[keep], B[keep]
             wts = coupling_weights(weights, key, omega)
-            est, rf, num, den, curve, info = _select_order_joint(omega, A, B, weights=wts, **opts)
+            chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
+            assert chosen is not None  # None only with accepted_only=True
+            est, rf, num, den, curve, info = chosen
         if info.get("order_rule") != "lowest accepted order" and omega.size > 2 * rf.order + 2:
             # An edge point: a single wild point at the end of the band can be absorbed by a
             # spurious pole just outside it, which then spikes (peak guard) instead of showing
@@ -776,7 +824,9 @@ def fit_coupling_joint(
         ainf_cost=float(est.cost),
         A_at_omega_max=float(A[np.argmax(omega)]),
         # how far the estimate lies beyond the data: (Â∞ − A(ω_max)) / |Â∞|
-        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf)) if ainf else float("inf"),
+        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf))
+        if ainf
+        else float("inf"),
         max_abs_added_mass=float(np.abs(A).max()),
     )
     if not sens["ainf_well_determined"]:

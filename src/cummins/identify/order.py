@@ -60,7 +60,8 @@ __all__ = ["OrderChoice", "select_order", "judge_order", "causality_check", "REL
 
 #: When no order passes, the best order may peak up to this factor above max|K(jω_data)|
 #: (a coarsely sampled resonance, FPSO roll: 1.2-2.6) if it is at least twice as accurate as
-#: the best order within the strict guard; spurious poles peak at 10-10⁴ (measured on the shared vessels).
+#: the best order within the strict guard; spurious poles peak at 10-10⁴ (measured on the shared
+#: vessels).
 RELAXED_GUARD_FACTOR = 3.0
 #: An order whose dense-grid passivity estimate misses the tolerance by more than this factor is
 #: rejected without the exact enforcement (the two agree to 3-4 digits on FPSO and semisub fits;
@@ -119,7 +120,7 @@ def judge_order(
     r2_min: float = 0.99,
     passive: bool = False,
     refine: bool = False,
-    budget: dict[str, int] | None = None,
+    budget: dict[str, Any] | None = None,
     avoid: Any = None,
     rise_guard: bool = True,
 ) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -131,7 +132,7 @@ def judge_order(
     enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
     orders may try the alternative pole weightings (each costs two more enforcements).
     """
-    def candidate(pole_weights: Any, start: str) -> dict[str, Any]:
+    def candidate(pole_weights: Any, start: str | np.ndarray) -> dict[str, Any]:
         if refine:
             rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
                                refine=True)
@@ -141,7 +142,7 @@ def judge_order(
         if pole_weights is not weights:
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
-        c = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
+        c: dict[str, Any] = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
              "stable": bool(np.all(den_roots(den_).real < 0)), "enforced": False,
              "certified": not passive, "extra": {}}
         judge(c)
@@ -445,7 +446,9 @@ def select_order(
         info.update(row.pop("_extra"))
         return OrderChoice(rf, num, den, {}, info)
     if order != "auto":
-        raise FitError(f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}")
+        raise FitError(
+            f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}"
+        )
     npts = np.asarray(omega).size
     top = min(int(max_order), npts)  # 2n − 1 < 2N
     if top < min_order:
@@ -509,9 +512,9 @@ def select_order(
             # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
             # passive refit cannot do much better than the unconstrained fit: the candidates
             # are the best two of each guard by estimate, taken by unconstrained relerrK.
-            top = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
+            best_few = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
                 relaxed, key=lambda c: c["err"])[:2]
-            cands_r = sorted({id(d): d for d in top}.values(), key=lambda d: d["raw"])
+            cands_r = sorted({id(d): d for d in best_few}.values(), key=lambda d: d["raw"])
             # (only where enforcement is a real part of the error: barge heave loses 0.05 % of
             # 2.3 % to it, and moving its poles cannot help)
             for c in [d for d in cands_r if d["err"] > tolerance
@@ -697,7 +700,9 @@ def _make_passive(c, omega, K, added_mass, damping, added_mass_inf, weights) -> 
     if not extra.get("passivity_enforced"):
         c["extra"] = extra
         return
-    m = fit_metrics(omega, added_mass, damping, added_mass_inf, evaluate(num_p, c["den"], omega), K=K)
+    m = fit_metrics(
+        omega, added_mass, damping, added_mass_inf, evaluate(num_p, c["den"], omega), K=K
+    )
     extra["relerrK_before_enforcement"] = c["raw"]
     extra["enforcement_cost_relerrK"] = float(m["relerrK"]) - c["raw"]
     c.update(num=num_p, err=float(m["relerrK"]), extra=extra, enforced=True,
