@@ -17,8 +17,14 @@ from ..hydro import nonzero_couplings
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
 from .order import causality_check, select_order
-from .prepare import coupling_weights, irregular_frequencies, per_coupling, prepare_coupling
-from .prepare import residual_outliers, wild_point_option
+from .prepare import (
+    coupling_weights,
+    irregular_frequencies,
+    per_coupling,
+    prepare_coupling,
+    residual_outliers,
+    wild_point_option,
+)
 
 __all__ = [
     "fit_radiation",
