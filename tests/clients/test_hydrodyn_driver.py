@@ -158,6 +158,7 @@ def test_data_without_added_mass_limits_run_in_hydrodyn(driver, semisub, tmp_pat
     for m, p in problems.items():
         assert not p, f"RdtnMod = {m}: {p}"
     report = ", ".join(f"{d} {100 * e:.2f}%" for d, e in zip(fit.dofs, errors[2], strict=True))
+    print("no limits in the data, .1 from write_wamit: memory-force RMS error", report)
     assert np.all(errors[2] <= TOL), report
 
 
