@@ -286,7 +286,7 @@ def _ss_warned(fit, path):
     to 6.6 % at one in-band frequency at RdtnDT = 0.05 s and say so; the RMS over the run's
     eight frequencies, which the test holds to 5 %, is smaller (measured 2.3-3.4 %)."""
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "HydroDyn integrating this model", CumminsWarning)
+        warnings.filterwarnings("ignore", ".*HydroDyn integrating this model", CumminsWarning)
         return write_hydrodyn_ss(fit, path)
 
 
