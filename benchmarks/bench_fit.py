@@ -1,4 +1,4 @@
-"""Time to fit every coupling of a whole vessel, against the MATLAB MSS toolbox (DESIGN.md).
+"""Time to fit every coupling of a whole vessel, against the MATLAB MSS toolbox.
 
 Run: ``.venv/bin/python benchmarks/bench_fit.py [--repeat 5]``. Prints the median wall time of
 ``cummins.fit_radiation`` in-process (after a warm-up run that pays the imports), serial

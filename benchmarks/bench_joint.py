@@ -74,8 +74,8 @@ def main(argv=None) -> int:
         wd = sum(bool(f.info.get("ainf_well_determined")) for f in joint.couplings.values())
         print(f"{'':8s} well-determined A∞: {wd} of {len(joint.couplings)} couplings; "
               f"known-A∞ fit {len(known.couplings)} couplings")
-    print("MATLAB toolbox (DESIGN.md, Octave, A∞ known): semisub 7.3 s, FPSO 12.6 s for the whole "
-          "vessel; its joint mode fails on 7 of 8 semisub couplings")
+    print("MATLAB toolbox (MSS FDI under Octave, A∞ known): semisub 7.3 s, FPSO 12.6 s for the "
+          "whole vessel; its joint mode fails on 7 of 8 semisub couplings")
     return 0
 
 

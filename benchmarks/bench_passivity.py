@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_passivity.py``. Prints wall times on the semisub (MSS data) of
 
 - check_passivity (exact over 0 < ω < ∞) of the per-coupling MIMO model;
-- the DESIGN.md grid test: λ_min(K̂ + K̂^H) on 4000 log-spaced points in 1e-4…1e3 rad/s
+- the grid test it replaces: λ_min(K̂ + K̂^H) on 4000 log-spaced points in 1e-4…1e3 rad/s
   (a sample: it can miss narrow bands between points and says nothing beyond the grid);
 - enforce_radiation_passivity (residues, then common poles where residues cost > 10 %, then
   out-of-band states with a shared cost for groups still above it).
