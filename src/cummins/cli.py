@@ -204,7 +204,7 @@ def _collect_warnings(con: _Console, *, drop: tuple[type[Warning], ...] = ()) ->
 
 
 #: Reader options: recorded in a run config's [input] table, since they change the data.
-READER_OPTIONS = ("format", "rho", "g", "ulen", "speed")
+READER_OPTIONS = ("format", "rho", "g", "ulen", "speed", "iperout")
 
 
 def _reader_kwargs(args: argparse.Namespace, cfg: Mapping[str, Any] | None = None
@@ -1638,6 +1638,9 @@ def _reader_opts(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ulen", type=float, help="WAMIT length scale ULEN [m] if the file lacks it")
     g.add_argument("--speed", type=float, metavar="U",
                    help="forward speed [m/s] to read from an MSS file with several speeds")
+    g.add_argument("--iperout", type=int, choices=[1, 2, 3, 4],
+                   help="WAMIT .1: what the first column holds, as WAMIT's IPEROUT (1 period, "
+                        "2 frequency, 3/4 wavenumber; default the .cfg's, else 1)")
 
 
 def _body_opts(p: argparse.ArgumentParser, *, moorings: bool = True) -> None:

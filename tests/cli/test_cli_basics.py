@@ -150,3 +150,15 @@ def test_general_options_before_the_command(tmp_path, semisub):
     assert code == 3 and "Traceback" in err
     code, _, err = run(["-q", "inspect", semisub])
     assert code == 0 and err == ""
+
+
+def test_iperout_option_reaches_the_wamit_reader(data_dir):
+    # --iperout is a reader option: WAMIT only, 1-4 (argparse), refused for other formats
+    code, _, err = run(["inspect", data_dir / "capytaine" / "cylinder_heave_deep.nc",
+                        "--iperout", "2"])
+    assert code == 3 and "iperout=2 says what the first column of a WAMIT .1 holds" in err
+    code, _, err = run(["inspect", data_dir / "mss" / "semisub" / "semisub.1", "--iperout", "7"])
+    assert code == 2 and "invalid choice" in err
+    code, out, err = run(["inspect", data_dir / "mss" / "semisub" / "semisub.1", "--iperout",
+                          "1", "--json"])
+    assert code == 0, err

@@ -287,6 +287,38 @@ def test_iperout_frequency_column(tmp_path: Path):
     np.testing.assert_allclose(got3["omega"].values, ref["omega"].values, rtol=1e-14)
 
 
+def test_iperout_argument_without_a_cfg(tmp_path: Path):
+    # a file in WAMIT's layout whose first column is ω and no .cfg says so (other codes write
+    # such files): iperout=2 reads it as WAMIT would with IPEROUT = 2; the argument wins
+    # over a .cfg; anything but 1-4 is refused
+    _write_case(tmp_path, ulen=1.0, rho=1025.0, g=9.81, n=6)
+    ref = cummins.read_wamit(tmp_path / "multi.1", rho=1025.0, g=9.81, ulen=1.0)
+    as_w = tmp_path / "freq"
+    as_w.mkdir()
+    for suffix in (".1", ".3"):
+        out = []
+        for ln in (tmp_path / f"multi{suffix}").read_text().splitlines():
+            tok = ln.split()
+            per = float(tok[0])
+            tok[0] = f"{2 * np.pi / per:.17g}" if per > 0 else tok[0]
+            out.append(" ".join(tok))
+        (as_w / f"multi{suffix}").write_text("\n".join(out) + "\n")
+    got = cummins.read_hydro(as_w / "multi.1", rho=1025.0, g=9.81, ulen=1.0, iperout=2)
+    np.testing.assert_allclose(got["omega"].values, ref["omega"].values, rtol=1e-15)
+    np.testing.assert_allclose(got["excitation_force"].values, ref["excitation_force"].values,
+                               rtol=1e-14)
+    (as_w / "multi.cfg").write_text("IPEROUT=1\n")
+    again = cummins.read_wamit(as_w / "multi.1", rho=1025.0, g=9.81, ulen=1.0, iperout=2)
+    assert again.attrs["wamit_iperout"] == 2
+    with pytest.raises(FileFormatError, match="iperout=5: give 1 \\(period\\), 2"):
+        cummins.read_wamit(as_w / "multi.1", rho=1025.0, g=9.81, ulen=1.0, iperout=5)
+
+
+def test_iperout_is_refused_for_other_formats(data_dir):
+    with pytest.raises(FileFormatError, match="iperout=2 says what the first column of a WAMIT"):
+        cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc", iperout=2)
+
+
 # ---------------------------------------------------------------------------------------------
 # Bad input: each message names the file, the line and what was expected
 

@@ -95,6 +95,7 @@ def read_hydro(
     g: float | None = None,
     ulen: float | None = None,
     speed: float | None = None,
+    iperout: int | None = None,
 ) -> xr.Dataset:
     """Read hydrodynamic data from any supported format into the cummins data model.
 
@@ -112,6 +113,8 @@ def read_hydro(
     speed
         Forward speed [m/s] to read from an MSS file with forward-speed data
         (:func:`cummins.read_mss`); other formats hold zero-speed data only.
+    iperout
+        What the first column of a WAMIT ``.1`` holds (:func:`cummins.read_wamit`).
 
     Returns
     -------
@@ -140,6 +143,14 @@ def read_hydro(
                 path=path,
             )
         kwargs["speed"] = speed
+    if iperout is not None:
+        if fmt != "wamit":
+            raise FileFormatError(
+                f"iperout={iperout!r} says what the first column of a WAMIT .1 holds; this is "
+                f"a {fmt} file: leave iperout out",
+                path=path,
+            )
+        kwargs["iperout"] = iperout
     return reader(path, **kwargs)
 
 

@@ -494,6 +494,7 @@ def read_wamit(
     rho: float | None = None,
     g: float | None = None,
     ulen: float | None = None,
+    iperout: int | None = None,
 ) -> xr.Dataset:
     """Read WAMIT ``.1`` (+ ``.3``, ``.hst`` beside it) into the cummins data model.
 
@@ -510,6 +511,11 @@ def read_wamit(
     ulen
         WAMIT length scale ULEN [m]. Default: "Length scale:" of the ``.out``, else ULEN of
         the ``.gdf``.
+    iperout
+        What the first column holds, as WAMIT's IPEROUT: 1 period [s], 2 frequency ω
+        [rad/s], 3 infinite-depth and 4 finite-depth wavenumber KL/νL. Default: IPEROUT of
+        the ``.cfg`` beside the file, else 1. Files in WAMIT's layout written by other codes
+        may hold ω without a ``.cfg`` (HAMS writes its output-frequency type there): pass 2.
 
     Returns
     -------
@@ -552,8 +558,16 @@ def read_wamit(
     logger.debug("WAMIT case %s: .3=%s .hst=%s .out=%s .gdf=%s .cfg=%s", p1, files.p3,
                  files.phst, files.pout, files.pgdf, files.pcfg)
     const = _constants(files, rho, g, ulen)
-    iperout, cfg_bodies = _parse_cfg(files.pcfg) if files.pcfg is not None else (None, None)
-    iperout = 1 if iperout is None else iperout
+    cfg_iperout, cfg_bodies = (_parse_cfg(files.pcfg) if files.pcfg is not None
+                               else (None, None))
+    if iperout is not None:
+        if isinstance(iperout, bool) or iperout not in _IPEROUT_MEANING:
+            raise FileFormatError(
+                f"iperout={iperout!r}: give 1 (period), 2 (frequency), 3 or 4 (wavenumber), "
+                "as WAMIT's IPEROUT", path=files.p1)
+        iperout = int(iperout)
+    else:
+        iperout = 1 if cfg_iperout is None else cfg_iperout
     rad = _read_radiation(files, const, iperout, cfg_bodies)
     n = len(rad.dofs)
 
