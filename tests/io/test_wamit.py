@@ -251,9 +251,9 @@ def test_fpso_out_has_no_density(data_dir: Path):
         cummins.read_wamit(data_dir / "mss" / "fpso" / "fpso.1")
 
 
-def test_iperout_frequency_column(tmp_path: Path):
-    periods, *_ = _write_case(tmp_path, ulen=1.0, rho=1025.0, g=9.81, n=6)
-    ref = cummins.read_wamit(tmp_path / "multi.1", rho=1025.0, g=9.81, ulen=1.0)
+def _with_frequency_column(tmp_path: Path) -> Path:
+    """The case of tmp_path rewritten in tmp_path/freq with ω instead of the period in the
+    first column of its .1 and .3 (the ω = 0 and ∞ flags kept)."""
     as_w = tmp_path / "freq"
     as_w.mkdir()
     for suffix in (".1", ".3"):
@@ -264,6 +264,13 @@ def test_iperout_frequency_column(tmp_path: Path):
             tok[0] = f"{2 * np.pi / per:.17g}" if per > 0 else tok[0]
             out.append(" ".join(tok))
         (as_w / f"multi{suffix}").write_text("\n".join(out) + "\n")
+    return as_w
+
+
+def test_iperout_frequency_column(tmp_path: Path):
+    periods, *_ = _write_case(tmp_path, ulen=1.0, rho=1025.0, g=9.81, n=6)
+    ref = cummins.read_wamit(tmp_path / "multi.1", rho=1025.0, g=9.81, ulen=1.0)
+    as_w = _with_frequency_column(tmp_path)
     (as_w / "multi.cfg").write_text("ILOWHI=0\nIPEROUT=2\n")
     got = cummins.read_wamit(as_w / "multi.1", rho=1025.0, g=9.81, ulen=1.0)
     np.testing.assert_allclose(got["omega"].values, ref["omega"].values, rtol=1e-15)
@@ -293,16 +300,7 @@ def test_iperout_argument_without_a_cfg(tmp_path: Path):
     # over a .cfg; anything but 1-4 is refused
     _write_case(tmp_path, ulen=1.0, rho=1025.0, g=9.81, n=6)
     ref = cummins.read_wamit(tmp_path / "multi.1", rho=1025.0, g=9.81, ulen=1.0)
-    as_w = tmp_path / "freq"
-    as_w.mkdir()
-    for suffix in (".1", ".3"):
-        out = []
-        for ln in (tmp_path / f"multi{suffix}").read_text().splitlines():
-            tok = ln.split()
-            per = float(tok[0])
-            tok[0] = f"{2 * np.pi / per:.17g}" if per > 0 else tok[0]
-            out.append(" ".join(tok))
-        (as_w / f"multi{suffix}").write_text("\n".join(out) + "\n")
+    as_w = _with_frequency_column(tmp_path)
     got = cummins.read_hydro(as_w / "multi.1", rho=1025.0, g=9.81, ulen=1.0, iperout=2)
     np.testing.assert_allclose(got["omega"].values, ref["omega"].values, rtol=1e-15)
     np.testing.assert_allclose(got["excitation_force"].values, ref["excitation_force"].values,

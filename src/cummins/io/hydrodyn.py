@@ -254,11 +254,9 @@ def abm4_error(rad: RadiationModel, omega: Any, dt: float) -> float:
 def _band_of(model: Any, rad: RadiationModel) -> np.ndarray:
     """Frequencies to judge the integration on: the fitted band when the model records it,
     else a decade around the model's poles."""
-    bands = []
-    for c in getattr(model, "couplings", {}).values() if hasattr(model, "couplings") else ():
-        band = getattr(c, "band", None)
-        if band is not None and np.all(np.isfinite(band)):
-            bands.append(band)
+    couplings = getattr(model, "couplings", None) or {}
+    bands = [c.band for c in couplings.values()
+             if getattr(c, "band", None) is not None and np.all(np.isfinite(c.band))]
     if bands:
         lo = min(float(b[0]) for b in bands)
         hi = max(float(b[1]) for b in bands)
@@ -275,11 +273,15 @@ def abm4_advice(model: Any, rad: RadiationModel, dt: float) -> tuple[float, floa
     err = abm4_error(rad, w, dt)
     if err <= ABM4_ERROR_ADVICE:
         return err, None
-    h = dt
+    # With the input held the error is first order in the step: start from the halving that
+    # the linear estimate says is enough (one fewer, as the error is not exactly linear) and
+    # halve until the step passes, instead of evaluating every halving from dt down.
+    k = max(int(np.ceil(np.log2(err / ABM4_ERROR_ADVICE))) - 1, 1)
+    h = dt / 2**k
     for _ in range(12):
-        h /= 2
         if abm4_error(rad, w, h) <= ABM4_ERROR_ADVICE:
             return err, h
+        h /= 2
     return err, h
 
 
