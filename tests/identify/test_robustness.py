@@ -41,6 +41,28 @@ def test_a_coupling_that_meets_nothing_still_gets_a_model(data_dir, monkeypatch)
         assert "peak guard not met" in c.info["order_rule"]
 
 
+def test_joint_ainf_coupling_that_meets_nothing_still_gets_a_model(data_dir, monkeypatch):
+    # The same with A∞ identified jointly (the data's A∞ hidden): the joint search used to
+    # raise FitError for the whole body when no order was within the guard (a HAMS file with
+    # three frequencies); now each coupling gets its least-peaking stable candidate.
+    from cummins.identify import joint
+
+    monkeypatch.setattr(joint, "GUARD_FACTOR", 0.5)
+    monkeypatch.setattr(joint, "RELAXED_GUARD_FACTOR", 0.5)
+    monkeypatch.setattr(core, "GUARD_FACTOR", 0.5)
+    ds = _capytaine(data_dir / "capytaine" / "cylinder_heave_deep.nc")
+    fit = fit_radiation(ds.drop_vars("added_mass_inf"), max_order=4)
+    assert fit.couplings and fit.ainf_mode != "data"
+    for key, c in fit.couplings.items():
+        assert c.ainf_estimated and np.isfinite(c.added_mass_inf), key
+        assert c.stable and np.all(c.poles.real < 0), key
+        if c.is_diagonal:
+            assert c.passive is True, key
+        assert c.info["requirements_met"] is False, key
+        assert "peak guard not met" in c.info["order_rule"]
+        assert c.info["peak_ratio"] > 0.5
+
+
 def test_requirements_met_agrees_with_the_metrics(data_dir):
     ds = _capytaine(data_dir / "capytaine" / "cylinder_finite_depth.nc")
     fit = fit_radiation(ds)

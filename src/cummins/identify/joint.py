@@ -582,6 +582,8 @@ def _select_order_joint(
     best_item = None
     relaxed_key: float | None = None
     relaxed_item = None
+    stable_key: tuple[float, float] | None = None
+    stable_item = None
     first_ok = None
     since = 0
     prev: float | None = None
@@ -601,6 +603,9 @@ def _select_order_joint(
             and (relaxed_key is None or row["relerrK"] < relaxed_key)
         ):
             relaxed_key, relaxed_item = row["relerrK"], entry
+        if row["stable"] and (stable_key is None
+                              or (row["peak_ratio"], row["relerrK"]) < stable_key):
+            stable_key, stable_item = (row["peak_ratio"], row["relerrK"]), entry
         if row["accepted"]:
             first_ok = entry
             break
@@ -635,10 +640,20 @@ def _select_order_joint(
             f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
             f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K|"
         )
+    elif stable_item is not None and stable_key is not None:
+        # as in the A∞-known fit: the coupling gets its least-peaking stable candidate and the
+        # rule says the guard was not met (the requirements then fail), rather than the whole
+        # body getting no model
+        est, rf, num, den, extra = stable_item
+        rule = (
+            f"best stable order, peak guard not met: no order up to {curve['order'][-1]} was "
+            f"within max|K̂| <= {RELAXED_GUARD_FACTOR} max|K| (this one peaks at "
+            f"{stable_key[0]:.3g} max|K|)"
+        )
     else:
         raise FitError(
-            "joint A∞ identification: no judged order was stable and within the peak guard "
-            f"(max|K̂| <= {GUARD_FACTOR} max|K|); orders tried {curve.get('order')}"
+            "joint A∞ identification: no judged order was stable; orders tried "
+            f"{curve.get('order')}"
         )
     # The chosen order again, to full precision from its own estimate and from the data
     # starts: keep whichever end point costs less.
