@@ -78,6 +78,12 @@ CASES = [
     Case("bemio/rm3nemoh.h5", "bemio", {}, RM3_NEG, ("negative", "asymmetry", NOT_PSD)),
     # WAMIT at model scale, 420 ω up to 84 rad/s: small negative B far above the band
     Case("bemio/wavestar.h5", "bemio", {}, (), ("negative", "asymmetry", NOT_PSD)),
+    # WAMIT 7.3 hemisphere without irregular-frequency removal (wec_sim_sphere/README.md):
+    # negative diagonal damping at its irregular frequencies, B and A not reciprocal there
+    Case("wec_sim_sphere/sphere.1", "wamit", {"rho": 1000.0, "g": 9.80665, "ulen": 1.0},
+         (("Heave", 7.4), ("Surge", 8.35)), ("negative", "asymmetry", NOT_PSD)),
+    # HAMS moonpool cylinder (hams_moonpool/README.md): no warning
+    Case("hams_moonpool/Buoy.1", "wamit", {"rho": 1025.0, "g": 9.81, "ulen": 1.0}),
 ]
 
 #: Files that are documentation, licences, or companions read with their case.

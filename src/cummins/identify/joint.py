@@ -832,6 +832,8 @@ def fit_coupling_joint(
     info = dict(info)
     info.pop("judged", None)
     info.update(sens)
+    if prep.corrections:
+        info["spurious_resonances"] = [dict(c) for c in prep.corrections]
     info.update(
         ainf_estimate=float(ainf),
         ainf_search_fits=int(est.steps),

@@ -70,6 +70,11 @@ class PreparedCoupling:
         (ω_min, ω_max) [rad/s] of the band asked for (clipped to the data).
     dropped
         ((ω, reason), ...) of the points of the band that were removed.
+    corrections
+        One record per spurious resonance taken out of the data
+        (:mod:`cummins.identify.spurious`): its ω and ζ, its depth, the largest correction
+        of this coupling's K at a retained point (fraction of the coupling's scale) and how
+        many retained points it moved by more than 0.1 % of the scale.
     """
 
     omega: np.ndarray
@@ -78,6 +83,7 @@ class PreparedCoupling:
     K: np.ndarray
     band: tuple[float, float]
     dropped: tuple[tuple[float, str], ...]
+    corrections: tuple[dict[str, Any], ...] = ()
 
 
 def _dofs(hydro: xr.Dataset) -> list[str]:
@@ -186,25 +192,14 @@ def irregular_frequencies(
                 matrix[int(m)] = f"{head}: irregular frequency"
     trend_found: dict[int, str] = {}
     if trend:
-        A = hydro["added_mass"].values
-        ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
-                else A[int(np.argmax(w))])
-        K = B + 1j * w[:, None, None] * (A - ainf[None])
-        sc = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
-        finite = np.all(np.isfinite(K), axis=(1, 2))
         for group in _coupled_groups(hydro, names):
             if coupling is not None and coupling[0] not in group:
                 continue
-            g = [names.index(d) for d in group if sc[names.index(d)] > 0]
-            pairs = [(a, b) for x, a in enumerate(g) for b in g[x:]
-                     if np.any(K[:, a, b] != 0)]
+            Kc, scale, pairs, finite = _group_kernel(hydro, names, group)
             if not pairs:
                 continue
-            Kc = np.stack([K[:, a, b] for a, b in pairs], axis=1)
-            scale = np.array([np.sqrt(sc[a] * sc[b]) for a, b in pairs])
-            labels = [f"{names[a]}–{names[b]}" for a, b in pairs]
-            for run, why in excursions(w, np.where(finite[:, None], Kc, 0.0), scale, labels,
-                                       mask=mask & finite):
+            labels = [f"{a}–{b}" for a, b in pairs]
+            for run, why in excursions(w, Kc, scale, labels, mask=mask & finite):
                 for m in run:
                     if m not in found and m not in matrix:
                         trend_found[m] = why
@@ -385,6 +380,53 @@ def _irregular_for_coupling(hydro: xr.Dataset, tolerance: float, mask: np.ndarra
     return hit[0], list(hit[1])
 
 
+def _group_kernel(hydro: xr.Dataset, names: list[str], group: Sequence[str]
+                  ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, str]], np.ndarray]:
+    """K(jω) of the non-zero couplings (upper triangle) of one group of DOFs, (nω, c), their
+    scales sqrt(max|K_ii| max|K_jj|), the couplings and the frequencies where K is finite.
+    A∞ is the data's, or A(ω_max) where they have none (it only shifts K by jω·const, which
+    the local trends of the rules absorb)."""
+    w = hydro[DIM_OMEGA].values
+    A = hydro["added_mass"].values
+    B = hydro["radiation_damping"].values
+    ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
+            else A[int(np.argmax(w))])
+    K = B + 1j * w[:, None, None] * (A - ainf[None])
+    sc = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
+    finite = np.all(np.isfinite(K), axis=(1, 2))
+    g = [names.index(d) for d in group if sc[names.index(d)] > 0]
+    idx = [(a, b) for x, a in enumerate(g) for b in g[x:] if np.any(K[:, a, b] != 0)]
+    Kc = (np.stack([K[:, a, b] for a, b in idx], axis=1) if idx
+          else np.zeros((w.size, 0), complex))
+    scale = np.array([np.sqrt(sc[a] * sc[b]) for a, b in idx])
+    return (np.where(finite[:, None], Kc, 0.0), scale,
+            [(names[a], names[b]) for a, b in idx], finite)
+
+
+_SPURIOUS_CACHE: dict[tuple[Any, ...], list[Any]] = {}
+
+
+def spurious_for_coupling(hydro: xr.Dataset, mask: np.ndarray, key: tuple[str, str]) -> list[Any]:
+    """The spurious resonances (:func:`cummins.identify.spurious.find_spurious_resonances`)
+    of the group of DOFs of ``key`` within ``mask`` (memoised like the irregular-frequency
+    rules: every coupling of a group asks the same question)."""
+    from .spurious import find_spurious_resonances
+
+    names = _dofs(hydro)
+    group = next((tuple(g) for g in _coupled_groups(hydro, names) if key[0] in g), (key[0],))
+    ck = (_digest(hydro), np.asarray(mask, bool).tobytes(), group)
+    hit = _SPURIOUS_CACHE.get(ck)
+    if hit is None:
+        Kc, scale, pairs, finite = _group_kernel(hydro, names, group)
+        hit = (find_spurious_resonances(hydro[DIM_OMEGA].values, Kc, scale, pairs,
+                                        mask=np.asarray(mask, bool) & finite,
+                                        tolerance=EXCURSION_TOLERANCE) if pairs else [])
+        if len(_SPURIOUS_CACHE) >= _IRREGULAR_CACHE_SIZE:
+            _SPURIOUS_CACHE.pop(next(iter(_SPURIOUS_CACHE)), None)
+        _SPURIOUS_CACHE[ck] = hit
+    return list(hit)
+
+
 def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
     """The DOFs that the non-zero couplings connect, as groups in DOF order."""
     parent = list(range(len(names)))
@@ -533,6 +575,7 @@ def prepare_coupling(
         )
     keep = in_band.copy()
     dropped: list[tuple[float, str]] = []
+    corrections: list[dict[str, Any]] = []
     if isinstance(wild_points, str):
         if wild_points == "auto":
             # Irregular frequencies belong to the body (the interior eigen-frequencies of its
@@ -553,6 +596,8 @@ def prepare_coupling(
                     continue
                 keep[m] = False
                 dropped.append((wm, why))
+            A, B, corrections = _take_out_spurious(hydro, w, A, B, in_band, keep, kept, key,
+                                                   dropped)
             if 2 * len(dropped) > int(in_band.sum()):
                 # the rules are for a few bad points: when they would take most of the band,
                 # the data are wrong in a way they do not describe, and saying "irregular
@@ -583,7 +628,53 @@ def prepare_coupling(
         K=kernel_response(w[keep], A[keep], B[keep], added_mass_inf),
         band=(float(bw.min()), float(bw.max())),
         dropped=tuple(sorted(dropped)),
+        corrections=tuple(corrections),
     )
+
+
+def _take_out_spurious(hydro: xr.Dataset, w: np.ndarray, A: np.ndarray, B: np.ndarray,
+                       in_band: np.ndarray, keep: np.ndarray, kept: set[int],
+                       key: tuple[str, str], dropped: list[tuple[float, str]]
+                       ) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
+    """A and B of one coupling with its group's spurious resonances subtracted from K; the
+    points where a correction exceeds SPURIOUS_DROP of the scale are dropped (``keep`` and
+    ``dropped`` are updated in place, except for the user's ``kept`` points)."""
+    from .spurious import SPURIOUS_DROP
+
+    found = spurious_for_coupling(hydro, in_band, key)
+    if not found:
+        return A, B, []
+    names = _dofs(hydro)
+    Kc, scale, pairs, _ = _group_kernel(hydro, names, next(
+        g for g in _coupled_groups(hydro, names) if key[0] in g))
+    pk = key if key in pairs else (key[1], key[0])
+    if pk not in pairs:
+        return A, B, []
+    sc = float(scale[pairs.index(pk)])
+    reasons = dict(dropped)
+    total = np.zeros(w.size, complex)
+    records = []
+    for r in found:
+        t = r.term(key, w)
+        total += t
+        big = in_band & (np.abs(t) > SPURIOUS_DROP * sc)
+        for m in np.flatnonzero(big):
+            if m in kept:
+                continue
+            why = (f"{r.describe()}; the correction here is {abs(t[m]) / sc:.0%} of the "
+                   "coupling's scale, more than the data can be trusted with")
+            if keep[m] or float(w[m]) in reasons:
+                reasons[float(w[m])] = why
+            keep[m] = False
+        rest = keep & (np.abs(t) > 1e-3 * sc)
+        records.append({"omega": r.omega, "zeta": r.zeta, "depth": r.depth,
+                        "strongest": r.strongest,
+                        "max_correction": float(np.abs(t[keep]).max() / sc) if keep.any() else 0.0,
+                        "points_corrected": int(rest.sum())})
+    dropped[:] = sorted(reasons.items())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dA = np.where(w > 0, total.imag / np.where(w > 0, w, 1.0), 0.0)
+    return A - dA, B - total.real, records
 
 
 def residual_outliers(

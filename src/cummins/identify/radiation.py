@@ -255,6 +255,8 @@ def fit_coupling(
     info = dict(choice.info)
     info.pop("judged", None)
     info.pop("_raw_model", None)
+    if prep.corrections:
+        info["spurious_resonances"] = [dict(c) for c in prep.corrections]
     if str(info.get("order_rule", "")).startswith("best") and choice.curve["relerrK"] and (
             _chosen_relerr(choice) > tolerance):
         # no order met the tolerance: say whether the data could have (causality_check); not
@@ -419,9 +421,12 @@ def fit_radiation(
     max_order
         Highest order tried.
     wild_points
-        ``"auto"`` (irregular frequencies from negative diagonal damping, then points the
-        fitted model misses far beyond all others), ``"none"``, or frequencies [rad/s] to drop
-        (a list, or a dict per coupling). Every dropped point is reported with its reason;
+        ``"auto"`` (irregular frequencies from negative diagonal damping, an indefinite
+        damping matrix and single-frequency excursions; spurious resonances several samples
+        wide subtracted from the data, :mod:`cummins.identify.spurious`, recorded in
+        ``info["spurious_resonances"]``; then points the fitted model misses far beyond all
+        others), ``"none"`` (the data as they are), or frequencies [rad/s] to drop (a list, or
+        a dict per coupling). Every dropped point is reported with its reason;
         ``info["metrics_all_band"]`` of each coupling gives the metrics on every frequency of
         its band, the dropped ones included.
     keep_points

@@ -1,0 +1,186 @@
+"""Spurious resonances (irregular frequencies several samples wide): found, taken out, reported."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import cummins
+from cummins.identify import fit_coupling
+from cummins.identify.prepare import _coupled_groups, _dofs, prepare_coupling, spurious_for_coupling
+from cummins.identify.spurious import SPURIOUS_DROP
+
+
+def _read(path, **kw):
+    with warnings.catch_warnings():
+        # the files' own warnings (asymmetry, negative damping) are not what is tested here
+        warnings.simplefilter("ignore", cummins.HydroDataWarning)
+        return cummins.read_hydro(path, **kw)
+
+
+def _all_found(ds):
+    names = _dofs(ds)
+    mask = np.ones(ds.sizes["omega"], bool)
+    out = []
+    for g in _coupled_groups(ds, names):
+        out += spurious_for_coupling(ds, mask, (g[0], g[0]))
+    return out
+
+
+def _scales(ds):
+    w = ds["omega"].values
+    K = ds["radiation_damping"].values + 1j * w[:, None, None] * (
+        ds["added_mass"].values - ds["added_mass_inf"].values)
+    return np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
+
+
+#: (ν between two samples [rad/s], ζ, depth at resonance as a fraction of the scale, DOFs it
+#: mixes with their shares, phase of the contribution at resonance off the negative real axis)
+#: (the cylinder's groups of coupled DOFs: Surge–Pitch and Heave; σ = ζν is 0.2-0.3 of the grid
+#: step, as the hemisphere's are 0.13-1.2 of its: narrower ones touch one or two samples and
+#: are the excursion rule's)
+INJECTED = [
+    (1.2125, 0.012, 0.40, {"Surge": 1.0, "Pitch": 0.8}, 20.0),
+    (2.0375, 0.006, 0.25, {"Heave": 1.0}, -35.0),
+    (2.6125, 0.004, 0.30, {"Surge": 0.7, "Pitch": 1.0}, 10.0),
+]
+CASE = "cylinder_finite_depth.nc"  # 0.15:0.05:3 rad/s, 15 m of water
+
+
+def _inject(ds, items, sign=-1.0):
+    """Pole pairs p = −ζν + jν(1−ζ²)^½ added to K of every coupling of a group:
+    c_kl = sign·depth·σ·e^{jφ}·v_k v_l·sqrt(sc_k sc_l), so that a diagonal's contribution at
+    resonance, c/σ, is depth·v_k² of its scale, pointing at φ off the negative real axis (sign
+    −1: a dip, as an irregular frequency makes) or off the positive one (sign +1: a peak)."""
+    ds = ds.copy(deep=True)
+    names = _dofs(ds)
+    w = ds["omega"].values
+    sc = _scales(ds)
+    A = ds["added_mass"].values
+    B = ds["radiation_damping"].values
+    clean = B + 1j * w[:, None, None] * (A - ds["added_mass_inf"].values)
+    for nu, zeta, depth, share, phi in items:
+        sg = zeta * nu
+        p = -sg + 1j * nu * np.sqrt(1 - zeta**2)
+        for a, va in share.items():
+            for b, vb in share.items():
+                i, j = names.index(a), names.index(b)
+                c = (sign * depth * sg * np.exp(1j * np.radians(phi)) * va * vb
+                     * np.sqrt(sc[i] * sc[j]))
+                t = c / (1j * w - p) + np.conj(c) / (1j * w - np.conj(p))
+                B[:, i, j] += t.real
+                A[:, i, j] += t.imag / w
+    ds["added_mass"].values[:] = A
+    ds["radiation_damping"].values[:] = B
+    return ds, clean
+
+
+def test_injected_spurious_resonances_found_and_taken_out(data_dir):
+    # known truth: a clean Capytaine cylinder with three dips injected
+    ds0 = _read(data_dir / "capytaine" / CASE)
+    assert _all_found(ds0) == []  # the clean data have none
+    ds, clean = _inject(ds0, INJECTED)
+    found = _all_found(ds)
+    assert len(found) == len(INJECTED), [(r.omega, r.zeta) for r in found]
+    step = 0.05
+    for nu, zeta, depth, _, _ in INJECTED:
+        r = min(found, key=lambda r: abs(r.omega - nu))
+        # recovered from samples 0.05 rad/s apart: ν to 1 % of a step, ζ to 10 %, the depth
+        # to 10 % (the clean curves are not exactly polynomial over the window)
+        assert abs(r.omega - nu) < 0.01 * step, (r.omega, nu)
+        assert r.zeta == pytest.approx(zeta, rel=0.1)
+        assert r.depth == pytest.approx(depth, rel=0.1)
+    names = _dofs(ds)
+    w = ds["omega"].values
+    sc = _scales(ds0)
+    for key in [("Surge", "Surge"), ("Surge", "Pitch"), ("Heave", "Heave"), ("Pitch", "Pitch")]:
+        i, j = names.index(key[0]), names.index(key[1])
+        prep = prepare_coupling(ds, *key, added_mass_inf=float(ds["added_mass_inf"].values[i, j]))
+        keep = np.isin(w, prep.omega)
+        # what is dropped is the core of a dip only: the points where the injected term
+        # exceeds the drop threshold (a few per resonance), reported as a spurious resonance
+        assert 0 < len(prep.dropped) <= 4 * len(INJECTED), prep.dropped
+        assert all("spurious resonance" in why for _, why in prep.dropped)
+        # everything else is corrected back to the clean data: within 1 % of the coupling's
+        # scale (the local trend's own misfit of the clean curve)
+        err = np.abs(prep.K - clean[keep, i, j]) / np.sqrt(sc[i] * sc[j])
+        assert err.max() < 0.01, (key, err.max())
+        assert prep.corrections and all(c["max_correction"] <= SPURIOUS_DROP
+                                        for c in prep.corrections)
+
+
+def test_a_narrow_peak_is_physics_and_kept(data_dir):
+    # the same resonances as peaks (a moonpool or gap mode radiates more at resonance): none is
+    # taken for a spurious one
+    ds0 = _read(data_dir / "capytaine" / CASE)
+    ds, _ = _inject(ds0, INJECTED, sign=+1.0)
+    assert _all_found(ds) == []
+
+
+def test_real_moonpool_piston_mode_is_kept(data_dir):
+    ds = _read(data_dir / "hams_moonpool" / "Buoy.1", rho=1025, g=9.81, ulen=1)
+    assert "added_mass_inf" not in ds
+    ds = ds.assign(added_mass_inf=ds["added_mass"].isel(omega=-1))
+    assert _all_found(ds) == []
+
+
+@pytest.mark.parametrize("path", [
+    "mss/semisub/semisub.1", "mss/fpso/fpso.1", "capytaine/two_cylinders_deep.nc",
+    "capytaine/barge_6dof_deep.nc", "bemio/rm3nemoh.h5",
+])
+def test_none_in_the_shared_data(data_dir, path):
+    kw = {"rho": 1025, "g": 9.81, "ulen": 1} if "fpso" in path else {}
+    ds = _read(data_dir / path, **kw)
+    assert _all_found(ds) == []
+
+
+def _sphere(data_dir):
+    return _read(data_dir / "wec_sim_sphere" / "sphere.1", rho=1000, g=9.80665, ulen=1)
+
+
+def test_wamit_hemisphere_without_irregular_frequency_removal(data_dir):
+    ds = _sphere(data_dir)
+    found = _all_found(ds)
+    heave = sorted(round(r.omega, 2) for r in found if r.strongest == "Heave–Heave")
+    surge = sorted(round(r.omega, 2) for r in found if r.strongest == "Surge–Surge")
+    assert heave == [5.02, 7.41, 9.25]  # README: interior eigenfrequencies of the hemisphere
+    assert surge == [6.22, 8.34]
+    # measured: ζ 0.0013-0.0090, 4-32° off the negative real axis
+    assert all(r.zeta < 0.01 and 180 - abs(r.angle) < 40 for r in found)
+    # heave: before, the fit spent a ζ ≈ 0.003 pole pair on the dip at 5.02 rad/s and missed
+    # the tolerance (4.1 %); with the resonances taken out it meets it without any lightly
+    # damped pole
+    fit = fit_coupling(ds, "Heave", "Heave")
+    assert fit.metrics["relerrK"] <= 0.01
+    p = fit.poles
+    assert not np.any((-p.real / np.abs(p)) < 0.02), p
+    rec = fit.info["spurious_resonances"]
+    assert [round(r["omega"], 2) for r in rec] == heave
+    reasons = [why for _, why in fit.dropped if "spurious resonance" in why]
+    assert reasons and all("irregular frequency" in r for r in reasons)
+
+
+def test_wild_points_none_and_keep_points(data_dir):
+    ds = _sphere(data_dir)
+    w = ds["omega"].values
+    a33 = float(ds["added_mass_inf"].values[2, 2])
+    raw = prepare_coupling(ds, "Heave", "Heave", added_mass_inf=a33, wild_points="none")
+    assert raw.corrections == () and raw.dropped == ()
+    auto = prepare_coupling(ds, "Heave", "Heave", added_mass_inf=a33)
+    core = [x for x, why in auto.dropped if "spurious resonance" in why]
+    kept = prepare_coupling(ds, "Heave", "Heave", added_mass_inf=a33, keep_points=core[:1])
+    assert core[0] in kept.omega and core[0] not in auto.omega
+    assert np.isin(w, kept.omega).sum() == np.isin(w, auto.omega).sum() + 1
+
+
+def test_report_says_what_was_taken_out(data_dir):
+    from cummins.report import _coupling_figure
+
+    ds = _sphere(data_dir)
+    fit = fit_coupling(ds, "Heave", "Heave")
+    html = _coupling_figure(ds, fit, "Heave–Heave")
+    for r in fit.info["spurious_resonances"]:
+        assert f"A spurious resonance at {r['omega']:.4g} rad/s" in html
+    assert "irregular frequency" in html
