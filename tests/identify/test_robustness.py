@@ -112,16 +112,21 @@ def test_injected_excursions_are_found_and_little_else(data_dir, name):
     # known truth: clean Capytaine data, excursions injected at chosen frequencies; issue 19
     # asks recall >= 95 % and <= 1 % of the clean points dropped, by the data preparation of
     # every diagonal coupling (what the fit is given)
-    from cummins.identify.prepare import prepare_coupling
+    from cummins.identify.prepare import noise_dofs, prepare_coupling
 
     ds0 = _capytaine(data_dir / "capytaine" / name)
     names = [str(d) for d in ds0["influenced_dof"].values]
+    # DOFs that radiate nothing (the two cylinders' yaw, 1e-32 of their bodies' scale) are
+    # not fitted, so no cleaning is asked of them
+    noise = set(noise_dofs(ds0))
     rng = np.random.default_rng(19)
     found = injected = false = clean = 0
     for _ in range(6):
         ds, sizes = _inject(ds0, rng, 4)
         w = ds["omega"].values
         for k, d in enumerate(names):
+            if d in noise:
+                continue
             ainf = float(ds["added_mass_inf"].values[k, k])
             prep = prepare_coupling(ds, d, d, added_mass_inf=ainf)
             dropped = {x for x, _ in prep.dropped}

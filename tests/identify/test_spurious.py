@@ -184,3 +184,74 @@ def test_report_says_what_was_taken_out(data_dir):
     for r in fit.info["spurious_resonances"]:
         assert f"A spurious resonance at {r['omega']:.4g} rad/s" in html
     assert "irregular frequency" in html
+
+
+# --------------------------------------------------------------------------------------------
+# DOFs that radiate nothing, and negative damping that clusters
+
+
+@pytest.mark.parametrize(("path", "kw", "noise"), [
+    ("wec_sim_sphere/sphere.1", {"rho": 1000, "g": 9.80665, "ulen": 1}, {"Roll", "Pitch", "Yaw"}),
+    ("bemio/rm3nemoh.h5", {}, {"Yaw"}),
+    ("nemoh/sphere_v3.0.2", {}, {"Yaw"}),
+    ("mss/fpso/fpso.1", {"rho": 1025, "g": 9.81, "ulen": 1}, set()),
+    ("mss/semisub/semisub.1", {}, set()),
+    ("capytaine/barge_6dof_deep.nc", {}, set()),
+    ("hams_moonpool/Buoy.1", {"rho": 1025, "g": 9.81, "ulen": 1}, set()),
+])
+def test_dofs_that_radiate_nothing(data_dir, path, kw, noise):
+    from cummins.identify.prepare import NEGLIGIBLE_DOF, noise_dofs
+    from cummins.identify.radiation import negligible_couplings
+
+    ds = _read(data_dir / path, **kw)
+    found = noise_dofs(ds)
+    # a hemisphere rotating about its centre and an axisymmetric float yawing move no water:
+    # their radiation is BEM noise, 1e-11 to 1.4e-5 of the body's scale; the weakest physical
+    # DOF here (FPSO roll) is 6.8e-3
+    assert set(found) == noise
+    assert all(v <= NEGLIGIBLE_DOF for v in found.values())
+    neg = set(negligible_couplings(ds))
+    for d in noise:
+        assert (d, d) in neg and all((d, x) in neg for x in _dofs(ds))
+    assert not any((d, d) in neg for d in _dofs(ds) if d not in noise)
+    # negligible=0 fits everything there is: no DOF is skipped
+    assert not any(a == b for a, b in negligible_couplings(ds, tolerance=0.0))
+
+
+def test_rm3_float_is_not_sunk_by_its_noise_yaw(data_dir):
+    # Nemoh RM3 float (Nemoh v2, no irregular-frequency removal): its yaw (1.4e-5 of the body's
+    # scale) dipped to -9 % of its own peak, which the negative-damping rule took for
+    # irregular frequencies in every coupling and then refused the whole body for dropping a
+    # majority (FitError, exit 4, for every coupling)
+    from cummins.identify.prepare import irregular_frequencies
+
+    ds = _read(data_dir / "bemio" / "rm3nemoh.h5")
+    cut, flagged = irregular_frequencies(ds)
+    assert not any("Yaw" in why for _, why in flagged)
+    assert cut is None and len(flagged) == 2  # B44 -82 % at 2.31, B11 -9 % at 2.54 rad/s
+    fit = fit_coupling(ds, "Roll", "Sway")
+    assert fit.stable and len(fit.dropped) <= 3
+
+
+def test_metrics_of_corrected_data_recomputed_from_the_file_and_the_records(data_dir):
+    # the relerrK printed for a coupling whose data were corrected is measured against the
+    # corrected data; rebuilt here from the raw file and the recorded poles and residues only
+    ds = _sphere(data_dir)
+    fit = fit_coupling(ds, "Heave", "Heave")
+    w = fit.omega
+    raw = ds.sel(influenced_dof="Heave", radiating_dof="Heave")
+    keep = np.isin(ds["omega"].values, w)
+    K = (raw["radiation_damping"].values[keep]
+         + 1j * w * (raw["added_mass"].values[keep] - fit.added_mass_inf))
+    for r in fit.info["spurious_resonances"]:
+        p = -r["sigma"] + 1j * r["omega"]
+        c = complex(*r["residue"])
+        K = K - (c / (1j * w - p) + np.conj(c) / (1j * w - np.conj(p)))
+    kh = fit.frequency_response(w)
+    assert float(np.linalg.norm(K - kh) / np.linalg.norm(K)) == pytest.approx(
+        fit.metrics["relerrK"], rel=1e-9)
+    # and against the raw data the same model misses by more: the spurious resonances
+    # are not in it
+    K_raw = (raw["radiation_damping"].values[keep]
+             + 1j * w * (raw["added_mass"].values[keep] - fit.added_mass_inf))
+    assert np.linalg.norm(K_raw - kh) / np.linalg.norm(K_raw) > 2 * fit.metrics["relerrK"]

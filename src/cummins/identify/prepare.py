@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..conventions import DIM_INFLUENCED, DIM_OMEGA
+from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_OMEGA, is_rotation, rigid_dof_index
 from ..errors import FitError
 from ..hydro import nonzero_couplings, scaled_damping_eig
 
@@ -22,6 +22,7 @@ __all__ = [
     "kernel_response",
     "PreparedCoupling",
     "irregular_frequencies",
+    "noise_dofs",
     "prepare_coupling",
     "residual_outliers",
     "NEGATIVE_DAMPING_TOLERANCE",
@@ -72,7 +73,9 @@ class PreparedCoupling:
         ((ω, reason), ...) of the points of the band that were removed.
     corrections
         One record per spurious resonance taken out of the data
-        (:mod:`cummins.identify.spurious`): its ω and ζ, its depth, the largest correction
+        (:mod:`cummins.identify.spurious`): its ω, σ and ζ (pole −σ + jω), this coupling's
+        residue c as [Re, Im] (the correction subtracted from K is c/(jω − p) + c̄/(jω − p̄)),
+        its depth, the largest correction
         of this coupling's K at a retained point (fraction of the coupling's scale) and how
         many retained points it moved by more than 0.1 % of the scale.
     """
@@ -84,6 +87,44 @@ class PreparedCoupling:
     band: tuple[float, float]
     dropped: tuple[tuple[float, str], ...]
     corrections: tuple[dict[str, Any], ...] = ()
+
+
+#: A rigid-body DOF radiates nothing (numerical noise of a symmetry, e.g. yaw of an
+#: axisymmetric body, roll and pitch of a sphere about its centre) when neither its damping nor
+#: its added mass reaches this fraction of its body's strongest translation at the body's own
+#: length scale L, L³ = max A_translation / ρ (rotations: that translation × L²). Measured:
+#: noise 1e-33 (Capytaine two cylinders' yaw), 2e-12 (Nemoh sphere yaw), 1.4e-5 (Nemoh RM3
+#: float yaw), 2e-6 (WAMIT hemisphere roll and pitch); the weakest physical DOF of the data
+#: here 6.8e-3 (FPSO roll, its added mass; 6.4e-4 its damping), then 1.2e-2 and up.
+NEGLIGIBLE_DOF = 1e-4
+
+
+def noise_dofs(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_DOF) -> dict[str, float]:
+    """Rigid-body DOFs whose radiation is numerical noise (:data:`NEGLIGIBLE_DOF`): {DOF:
+    strength}, the strength being the larger of the damping and added-mass ratios."""
+    names = _dofs(hydro)
+    A = np.abs(np.diagonal(hydro["added_mass"].values, axis1=1, axis2=2))
+    B = np.abs(np.diagonal(hydro["radiation_damping"].values, axis1=1, axis2=2))
+    A = np.where(np.isfinite(A), A, 0.0).max(axis=0)
+    B = np.where(np.isfinite(B), B, 0.0).max(axis=0)
+    rho = float(hydro.attrs.get("rho", 1025.0))
+    bodies: dict[str, list[int]] = {}
+    for k, d in enumerate(names):
+        if rigid_dof_index(d) is not None:
+            bodies.setdefault(d.rsplit(BODY_SEPARATOR, 1)[0] if BODY_SEPARATOR in d else "",
+                              []).append(k)
+    out: dict[str, float] = {}
+    for idx in bodies.values():
+        tr = [k for k in idx if not is_rotation(names[k])]
+        if not tr or A[tr].max() <= 0 or B[tr].max() <= 0 or not rho > 0:
+            continue
+        L2 = (A[tr].max() / rho) ** (2.0 / 3.0)
+        for k in idx:
+            f = L2 if is_rotation(names[k]) else 1.0
+            st = max(A[k] / (A[tr].max() * f), B[k] / (B[tr].max() * f))
+            if st <= tolerance:
+                out[names[k]] = float(st)
+    return out
 
 
 def _dofs(hydro: xr.Dataset) -> list[str]:
@@ -147,8 +188,15 @@ def irregular_frequencies(
     w = hydro[DIM_OMEGA].values
     B = hydro["radiation_damping"].values
     mask = np.ones(w.size, bool) if omega_mask is None else np.asarray(omega_mask, bool)
+    # a DOF that radiates nothing is all noise, relative to its own peak too: it says
+    # nothing about irregular frequencies (Nemoh RM3 float: yaw at 1.4e-5 of the body's
+    # scale dips to -9 % of its own peak and sank every coupling of the body)
+    noise = set(noise_dofs(hydro))
+    groups = [[d for d in g if d not in noise] for g in _coupled_groups(hydro, names)]
     found: dict[int, list[str]] = {}
     for d in dofs if dofs is not None else names:
+        if d in noise:
+            continue
         k = names.index(d)
         bkk = B[:, k, k]
         peak = np.abs(bkk).max()
@@ -159,7 +207,7 @@ def irregular_frequencies(
             found.setdefault(int(m), []).append(f"B[{d},{d}] = {bkk[m] / peak:.1%} of its peak")
     diag_idx = sorted(found)
     matrix: dict[int, str] = {}
-    for group in _coupled_groups(hydro, names):
+    for group in groups:
         if len(group) < 2 or (coupling is not None and coupling[0] not in group):
             continue
         g = [names.index(d) for d in group]
@@ -192,8 +240,8 @@ def irregular_frequencies(
                 matrix[int(m)] = f"{head}: irregular frequency"
     trend_found: dict[int, str] = {}
     if trend:
-        for group in _coupled_groups(hydro, names):
-            if coupling is not None and coupling[0] not in group:
+        for group in groups:
+            if not group or (coupling is not None and coupling[0] not in group):
                 continue
             Kc, scale, pairs, finite = _group_kernel(hydro, names, group)
             if not pairs:
@@ -667,7 +715,9 @@ def _take_out_spurious(hydro: xr.Dataset, w: np.ndarray, A: np.ndarray, B: np.nd
                 reasons[float(w[m])] = why
             keep[m] = False
         rest = keep & (np.abs(t) > 1e-3 * sc)
-        records.append({"omega": r.omega, "zeta": r.zeta, "depth": r.depth,
+        c = r.residues.get(key, r.residues.get((key[1], key[0]), 0j))
+        records.append({"omega": r.omega, "sigma": r.sigma, "zeta": r.zeta,
+                        "residue": [float(c.real), float(c.imag)], "depth": r.depth,
                         "strongest": r.strongest,
                         "max_correction": float(np.abs(t[keep]).max() / sc) if keep.any() else 0.0,
                         "points_corrected": int(rest.sum())})

@@ -20,6 +20,7 @@ from .order import causality_check, select_order
 from .prepare import (
     coupling_weights,
     irregular_frequencies,
+    noise_dofs,
     per_coupling,
     prepare_coupling,
     residual_outliers,
@@ -77,11 +78,25 @@ def coupling_strength(hydro: xr.Dataset) -> np.ndarray:
 
 def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COUPLING) -> list[tuple[str, str]]:
     """Off-diagonal couplings whose strength (:func:`coupling_strength`) is at most
-    ``tolerance``: the kernel never exceeds that fraction of sqrt(max|K_ii| max|K_jj|)."""
+    ``tolerance``: the kernel never exceeds that fraction of sqrt(max|K_ii| max|K_jj|); and
+    (for a positive ``tolerance``) every coupling of a DOF that radiates nothing
+    (:func:`cummins.identify.prepare.noise_dofs`), its diagonal included."""
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     st = coupling_strength(hydro)
+    noise = set(noise_dofs(hydro)) if tolerance > 0 else set()
     return [(p, q) for i, p in enumerate(names) for j, q in enumerate(names)
-            if i != j and st[i, j] <= tolerance]
+            if (i != j and st[i, j] <= tolerance) or p in noise or q in noise]
+
+
+def negligible_strength(hydro: xr.Dataset, pair: tuple[str, str]) -> float:
+    """What made ``pair`` negligible: the strength of the noise DOF it involves (relative
+    to its body's scale, :func:`cummins.identify.prepare.noise_dofs`), else the coupling's
+    strength (:func:`coupling_strength`)."""
+    noise = noise_dofs(hydro)
+    if pair[0] in noise or pair[1] in noise:
+        return max(noise.get(pair[0], 0.0), noise.get(pair[1], 0.0))
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    return float(coupling_strength(hydro)[names.index(pair[0]), names.index(pair[1])])
 
 
 _AINF = ("auto", "data", "estimate")
@@ -451,7 +466,11 @@ def fit_radiation(
         symmetry makes zero (:data:`NEGLIGIBLE_COUPLING`, 1e-2; 0 fits every non-zero
         coupling, and couplings named in ``couplings`` are always fitted); they are listed in
         ``options["negligible_couplings"]`` with their strengths in
-        ``options["negligible_strengths"]``.
+        ``options["negligible_strengths"]``. With a positive value, a rigid-body DOF that
+        radiates nothing (yaw of an axisymmetric body; roll and pitch of a sphere about its
+        centre: below :data:`cummins.identify.prepare.NEGLIGIBLE_DOF` of its body's scale) is
+        skipped with every coupling it has, and listed in ``options["negligible_dofs"]`` with
+        its strength.
     refine
         (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the true cost (30) over the poles (variable
         projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
@@ -498,7 +517,6 @@ def fit_radiation(
     tiny = (set(negligible_couplings(hydro, tolerance=negligible))
             if negligible > 0 and couplings is None else set())
     skipped = [p for p in pairs if p in tiny]
-    _strength = coupling_strength(hydro) if skipped else None
     if skipped:
         log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
                  "noise (negligible=0 fits them): %s", len(skipped), negligible, skipped)
@@ -543,8 +561,8 @@ def fit_radiation(
         "refine": bool(refine),
         "negligible": float(negligible),
         "negligible_couplings": [list(p) for p in skipped],
-        "negligible_strengths": [float(_strength[names.index(p[0]), names.index(p[1])])
-                                 for p in skipped],
+        "negligible_strengths": [negligible_strength(hydro, p) for p in skipped],
+        "negligible_dofs": dict(noise_dofs(hydro)) if negligible > 0 and couplings is None else {},
         "keep_points": _jsonable_option(keep_points),
     }
     result = RadiationFit(
