@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
-    have_cli = (ROOT / "src/cummins/cli.py").exists()
+    have_cli = (ROOT / "src/cummins/cli").is_dir() or (ROOT / "src/cummins/cli.py").exists()
     from cummins._parallel import resolve_workers
 
     print(f"{'vessel':8s} {'couplings':>9s} {'serial':>9s} {'(CPU)':>9s} {'default':>9s} "

@@ -5,7 +5,7 @@ one warm-up run, and the median wall time is printed with its ratio to the basel
 in the same run (``python -c pass``: the interpreter's own start-up, which no package can
 avoid). Byte-code is cached in a temporary folder (``PYTHONPYCACHEPREFIX``) as in a normal
 installation, where pip compiles the sources once; without a cache every run compiles
-``cli.py`` again.
+the CLI modules again.
 
 Targets (issue 17): ``import cummins`` ≤ 0.3 s and ``cummins --help`` ≤ 0.5 s. Also listed:
 which heavy libraries each command loads (none should be).

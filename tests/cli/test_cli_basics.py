@@ -84,12 +84,12 @@ def test_unknown_format_is_an_input_error(tmp_path):
 
 
 def test_internal_error_says_so(tmp_path, monkeypatch, semisub):
-    import cummins.cli
+    import cummins.cli.inspect
 
     def boom(*a, **k):
         raise ZeroDivisionError("boom")
 
-    monkeypatch.setattr(cummins.cli, "_inspect_data", boom)
+    monkeypatch.setattr(cummins.cli.inspect, "_inspect_data", boom)
     code, _, err = run(["inspect", semisub])
     assert code == 70
     assert "internal error (ZeroDivisionError: boom); rerun with --debug" in err

@@ -512,14 +512,15 @@ def test_demo_simulation_step(cylinder_model, data_dir, tmp_path):
     # the step the demo runs when its data hold the rigid-body inertia (the cylinder does)
     import xarray as xr
 
-    from cummins.cli import _Console, _demo_simulation
+    from cummins.cli._common import Console
+    from cummins.cli.demo import _demo_simulation
 
     fit = cummins.read_model(cylinder_model)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hydro = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
     model = cummins.cummins_model(fit, hydro)
-    res = _demo_simulation(fit, hydro, model, tmp_path / "motions.nc", _Console(quiet=True))
+    res = _demo_simulation(fit, hydro, model, tmp_path / "motions.nc", Console(quiet=True))
     with xr.open_dataset(tmp_path / "motions.nc") as ds:
         x = ds["displacement"].values[:, 0]
         assert ds.attrs["source_sha256"] == fit.source["sha256"]

@@ -1,0 +1,7 @@
+"""``python -m cummins.cli``: the ``cummins`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
