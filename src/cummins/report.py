@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from ._json import jsonable as _jsonable
 from .identify.radiation import fitted_hydro
+from .io.json_write import jsonable as _jsonable
 from .models import CouplingFit, CumminsModel, RadiationFit
 
 __all__ = ["write_report", "report_html", "coupling_rows", "mimo_passivity",

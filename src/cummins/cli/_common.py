@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import logging
 import os
 import sys
@@ -103,10 +102,10 @@ class Console:
 
 
 def print_json(con: Console, obj: Any) -> None:
-    # numpy is imported with the JSON helper, so only by commands that print or write JSON
-    from .._json import jsonable
+    # numpy comes with the JSON converter, so only commands that print JSON import it
+    from ..io.json_write import dumps
 
-    con.out(json.dumps(jsonable(obj), indent=2, allow_nan=False))
+    con.out(dumps(obj, indent=2))
 
 
 def check_output(path: str | Path, force: bool) -> Path:

@@ -111,12 +111,11 @@ def cmd_demo(args: argparse.Namespace, con: Console) -> int:
                                  "wall_time_s": time.perf_counter() - t_all,
                                  "example": "semi-submersible, Perez & Fossen (2009) 10.1"},
                            mimo)
-    from .._json import jsonable
     from ..io._files import atomic_output
+    from ..io.json_write import dumps
 
     with atomic_output(outdir / names["summary"], overwrite=True) as tmp:
-        tmp.write_text(json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n",
-                       encoding="utf-8")
+        tmp.write_text(dumps(summary, indent=2) + "\n", encoding="utf-8")
     written.append(names["summary"])
     if args.json:
         print_json(con, summary)

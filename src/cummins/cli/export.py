@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
@@ -68,13 +67,7 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
     fit = read_model_file(args.model)
     to = args.to
     if to == "json":
-        from .._json import jsonable
-        from ..io._files import atomic_output
-
-        data = _model_json(fit)
-        with atomic_output(out, overwrite=args.force) as tmp:
-            tmp.write_text(json.dumps(jsonable(data), indent=1, allow_nan=False) + "\n",
-                           encoding="utf-8")
+        api("cummins.io.json_write:write_model_json")(fit, out, overwrite=args.force)
     else:
         if to == "hydrodyn":
             dofs = None
@@ -98,32 +91,6 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
         print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
                           "source": dict(fit.source)})
     return EXIT_OK
-
-
-def _model_json(fit: Any) -> dict[str, Any]:
-    """A plain JSON form of a fit: every coupling's K̂ as num/den and (A, B, C, D)."""
-    return {
-        "cummins_model_json": 1,
-        "cummins_version": __version__,
-        "fit_version": fit.version,
-        "source": dict(fit.source),
-        "options": dict(fit.options),
-        "dofs": list(fit.dofs),
-        "ainf_mode": fit.ainf_mode,
-        "symmetric": fit.symmetric,
-        "added_mass_inf": fit.added_mass_inf,
-        "couplings": [
-            {
-                "influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof,
-                "order": c.order, "num": c.num, "den": c.den, "A": c.A, "B": c.B, "C": c.C,
-                "D": c.D, "stable": c.stable, "passive": c.passive, "metrics": dict(c.metrics),
-                "band": list(c.band), "added_mass_inf": c.added_mass_inf,
-                "ainf_estimated": c.ainf_estimated,
-                "dropped": [list(d) for d in c.dropped],
-            }
-            for c in fit.couplings.values()
-        ],
-    }
 
 
 def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:

@@ -59,7 +59,7 @@ RAMP_PERIODS = 3.0
 def cmd_simulate(args: argparse.Namespace, con: Console) -> int:
     import numpy as np
 
-    from .._json import jsonable
+    from ..io.json_write import jsonable
 
     out, to_stdout = output_path(args, "motions.csv")  # -o -: CSV on stdout
     if out.suffix.lower() not in (".nc", ".csv"):
