@@ -194,7 +194,8 @@ def _two_group_fit():
 
 
 def test_summaries_state_mimo_passivity_labelled_by_group():
-    from cummins.report import _merge, mimo_passivity, passivity_summary
+    from cummins.report import mimo_passivity, passivity_summary
+    from cummins.validate.check import _merge
 
     fit = _two_group_fit()
     assert fit.all_passive  # every diagonal coupling is passive ...

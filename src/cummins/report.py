@@ -27,7 +27,7 @@ import html
 import io
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +36,7 @@ import numpy as np
 from .identify.radiation import fitted_hydro
 from .io.json_write import jsonable as _jsonable
 from .models import CouplingFit, CumminsModel, RadiationFit
+from .validate.check import mimo_passivity
 
 __all__ = ["write_report", "report_html", "coupling_rows", "mimo_passivity",
            "passivity_summary", "TABLE_COLUMNS"]
@@ -304,69 +305,6 @@ def _findings(hydro: Any) -> str:
         for f in items
     )
     return f'<ul class="findings">{lis}</ul>'
-
-
-def _merge(bands: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
-    """Overlapping or touching frequency intervals joined, sorted."""
-    out: list[list[float]] = []
-    for lo, hi in sorted((float(a), float(b)) for a, b in bands):
-        if out and lo <= out[-1][1]:
-            out[-1][1] = max(out[-1][1], hi)
-        else:
-            out.append([lo, hi])
-    return [(a, b) for a, b in out]
-
-
-def _band_text(lo: float, hi: float) -> str:
-    return f"{lo:.3g}–{'∞' if math.isinf(hi) else format(hi, '.3g')}"
-
-
-def mimo_passivity(fit: RadiationFit, model: CumminsModel | None = None) -> dict[str, Any]:
-    """The exact passivity test of the whole radiation model, as summaries state it.
-
-    Parameters
-    ----------
-    fit
-        The fits; assembled with :func:`cummins.realize.radiation_model` unless ``model``
-        (a Cummins model, whose radiation model is tested) is given.
-
-    Returns
-    -------
-    dict
-        ``checked`` (bool; ``reason`` when not), ``passive``, ``test`` (what was tested),
-        ``n_states``, ``margin`` (worst violation relative to the DOF-scaled model, ≤ 0; 0 when
-        passive), ``groups``: one entry per coupled group of DOFs with a violation, ``dofs``
-        and its violation ``bands`` [rad/s] merged where they overlap, and ``text``: one line
-        for people.
-    """
-    from .validate.passivity import check_passivity
-
-    target: Any = model.radiation if model is not None else fit
-    test = "exact test of K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω > 0 on the assembled MIMO model"
-    try:
-        res = check_passivity(target)
-    except Exception as exc:  # a summary must not fail because one check could not run
-        return {"checked": False, "passive": None, "test": test, "reason": str(exc),
-                "text": f"not checked ({exc})"}
-    by_group: dict[tuple[str, ...], list[tuple[float, float]]] = {}
-    for band, dofs in zip(res.bands, res.band_dofs, strict=True):
-        by_group.setdefault(tuple(dofs), []).append(band)
-    groups: list[dict[str, Any]] = [
-        {"dofs": list(g), "bands": _merge(b)} for g, b in by_group.items()
-    ]
-    margin = 0.0 if res.passive else float(res.margin)
-    if res.passive:
-        text = f"passive ({test}; {res.n_states} states)"
-    else:
-        where = "; ".join(
-            "–".join(g["dofs"]) + ": " + ", ".join(_band_text(lo, hi) for lo, hi in g["bands"])
-            for g in groups
-        )
-        text = (f"NOT passive ({test}; {res.n_states} states): K̂ + K̂ᴴ has a negative "
-                f"eigenvalue in {where} rad/s; worst margin {margin:.2e}")
-    return {"checked": True, "passive": bool(res.passive), "test": test,
-            "n_states": int(res.n_states), "margin": margin, "groups": groups,
-            "worst_omega": float(res.worst_omega), "text": text}
 
 
 def _mimo_passivity(fit: RadiationFit, model: CumminsModel | None) -> tuple[Any, str]:

@@ -238,16 +238,13 @@ def fit_summary(fit: Any, extra: Mapping[str, Any] | None = None,
 
 def mimo_check(fit: Any) -> dict[str, Any]:
     """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test):
-    cummins.report.mimo_passivity, or why it could not run."""
-    if not fit.all_stable:
-        return {"checked": False, "passive": None, "reason": "a coupling is unstable",
-                "text": "not checked (a coupling is unstable)"}
+    cummins.validate.check.mimo_check, or why it could not run."""
     try:
-        from ..report import mimo_passivity
+        from ..validate.check import mimo_check as check
     except ImportError as exc:
         return {"checked": False, "passive": None, "reason": str(exc),
                 "text": f"not checked ({exc})"}
-    return mimo_passivity(fit)
+    return check(fit)
 
 
 def negligible_of(hydro: Any, kw: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:

@@ -1,7 +1,8 @@
 """Judging models: stability, passivity (per coupling and MIMO), fit metrics, force-to-motion.
 
 Submodules: :mod:`.metrics` (section 6 metrics), :mod:`.passivity` (exact passivity tests and
-enforcement), :mod:`.response` (force-to-motion responses (19)-(23)).
+enforcement), :mod:`.response` (force-to-motion responses (19)-(23)), :mod:`.check` (a fitted
+model against the requirements of Table 2 and the data).
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ _EXPORTS = {
     "siso_passivity": "passivity",
     "enforce_siso_passivity": "passivity",
     "force_to_motion": "response",
+    "check_model": "check",
+    "ModelCheck": "check",
 }
 
 __all__ = sorted(_EXPORTS)
