@@ -209,6 +209,26 @@ def retardation_function(
     The quadrature is exact for B linear between the data points, so the only errors are the
     data's own (their spacing and the cut-off Ω, section 7); rectangle or trapezoid rules on
     the product B(ω) cos(ωt) instead lose accuracy for t ≳ 1/Δω.
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    K(t) of the bundled semi-submersible from its damping; K_ii(0) = 2/π ∫ B_ii dω > 0, since
+    the damping of a DOF on itself takes energy out:
+
+    >>> import numpy as np
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> K = cummins.retardation_function(hydro, np.linspace(0.0, 30.0, 301))
+    >>> K.dims, K.shape
+    (('time', 'influenced_dof', 'radiating_dof'), (301, 6, 6))
+    >>> bool(K.sel(influenced_dof="Heave", radiating_dof="Heave")[0] > 0)
+    True
     """
     if isinstance(hydro_or_omega_B, xr.Dataset):
         hydro = hydro_or_omega_B

@@ -359,6 +359,22 @@ class CumminsModel:
             ẋ_rad  = A_rad x_rad + B_rad v
 
         Shapes (n_z, n_z), (n_z, n), (2n, n_z), (2n, n) with n_z = 2n + n_rad.
+
+        References
+        ----------
+        T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+        radiation-force models of ships and offshore structures", Modeling, Identification and
+        Control 30(1):1-15.
+
+        Examples
+        --------
+        >>> import cummins
+        >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))  # holds M and G
+        >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave"), ("Pitch", "Pitch")],
+        ...                             order=6, workers=1)
+        >>> A, B, C, D = cummins.cummins_model(fit, hydro).state_space()
+        >>> A.shape, B.shape, C.shape, D.shape  # n = 6 DOFs, 12 radiation states
+        ((24, 24), (24, 6), (12, 24), (12, 6))
         """
         n = len(self.dofs)
         rad = self.radiation

@@ -167,6 +167,27 @@ def radiation_model(
     the block-diagonal union of the SISO realisations; the sharing costs nothing when it
     does not apply. A minimal MIMO realisation across columns (Gilbert/Ho–Kalman) would need
     common poles, which independent per-coupling fits do not have.
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave"), ("Pitch", "Pitch")],
+    ...                             order=6, workers=1)
+    >>> rad = cummins.radiation_model(fit)
+    >>> rad.n_states, [m.shape for m in (rad.A, rad.B, rad.C, rad.D)]
+    (12, [(12, 12), (12, 6), (6, 12), (6, 6)])
+    >>> w = np.array([0.2, 0.5, 1.0])
+    >>> K = rad.frequency_response(w)  # (ω, influenced DOF, radiating DOF)
+    >>> bool(np.allclose(K[:, 2, 2], fit.couplings["Heave", "Heave"].frequency_response(w)))
+    True
     """
     if not isinstance(fit, RadiationFit):
         raise ModelError(f"radiation_model: expected a RadiationFit, got {type(fit).__name__}")

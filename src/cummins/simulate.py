@@ -509,6 +509,31 @@ def simulate(
     -----
     The discretisation is exact for the chosen hold (:func:`discretize`): the only error is
     the hold assumption on the force. The propagation is batched (:func:`_propagate`).
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    A free decay in heave from 1 m: without excitation the mechanical energy never exceeds its
+    initial value, since a passive fluid memory only takes energy out (section 5):
+
+    >>> import numpy as np
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave"), ("Pitch", "Pitch")],
+    ...                             order=6, workers=1)
+    >>> model = cummins.cummins_model(fit, hydro)
+    >>> t = np.arange(0.0, 200.0, 0.1)
+    >>> res = cummins.simulate(model, t, x0=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    >>> res["displacement"].dims, res["displacement"].shape
+    (('time', 'dof'), (2000, 6))
+    >>> E = cummins.mechanical_energy(model, res).values
+    >>> bool(np.all(E <= E[0] * (1 + 1e-9)))  # (1e-9: roundoff)
+    True
     """
     if not isinstance(model, CumminsModel):
         raise ModelError(

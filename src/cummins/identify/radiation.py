@@ -191,6 +191,24 @@ def fit_coupling(
     -------
     CouplingFit
         Stable; passive for a diagonal coupling unless ``passivity="check"`` found it not.
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    Heave of the bundled semi-submersible at a fixed order:
+
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> c = cummins.fit_coupling(hydro, "Heave", "Heave", order=6)
+    >>> c.order, c.stable, c.passive
+    (6, True, True)
+    >>> c.metrics["R2A"] > 0.98 and c.metrics["R2B"] > 0.99
+    True
     """
     mode = _ainf_value(hydro, ainf)
     if passivity not in _PASSIVITY:
@@ -460,6 +478,26 @@ def fit_radiation(
     Returns
     -------
     RadiationFit
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    Two couplings of the bundled semi-submersible at a fixed order (``order="auto"``, the
+    default, chooses it per coupling; without ``couplings`` every non-zero one is fitted):
+
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave"), ("Pitch", "Pitch")],
+    ...                             order=6, workers=1)
+    >>> sorted(fit.couplings)
+    [('Heave', 'Heave'), ('Pitch', 'Pitch')]
+    >>> fit.all_stable, fit.all_passive, fit.total_order
+    (True, True, 12)
     """
     from .. import __version__
 

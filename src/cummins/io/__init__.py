@@ -120,6 +120,26 @@ def read_hydro(
     -------
     xarray.Dataset
         The validated data model (see :mod:`cummins.hydro`).
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    The semi-submersible bundled with cummins (WAMIT ``.1`` with the ``.3``, ``.hst`` and ``.frc``
+    beside it; Perez & Fossen 2009, section 10.1):
+
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> hydro.attrs["source_format"], hydro.sizes["omega"]
+    ('wamit', 29)
+    >>> [str(d) for d in hydro["influenced_dof"].values]
+    ['Surge', 'Sway', 'Heave', 'Roll', 'Pitch', 'Yaw']
+    >>> hydro["added_mass"].dims, "added_mass_inf" in hydro
+    (('omega', 'influenced_dof', 'radiating_dof'), True)
     """
     fmt = sniff_format(path) if format is None else str(format).lower()
     if fmt not in FORMATS:

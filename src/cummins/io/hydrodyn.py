@@ -520,6 +520,31 @@ def write_hydrodyn_ss(
     DOF form one contiguous block, one row per line, so the file has exactly 4 + 2N + 6·NBody
     lines and HydroDyn's line count agrees. Values carry 17 significant digits, so
     :func:`read_hydrodyn_ss` returns the same matrices.
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave"), ("Pitch", "Pitch")],
+    ...                             order=6, workers=1)
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = cummins.write_hydrodyn_ss(fit, pathlib.Path(tmp.name) / "platform.ss")
+    >>> ss = cummins.read_hydrodyn_ss(path)
+    >>> ss.n_states
+    12
+    >>> w = np.array([0.2, 0.5, 1.0])
+    >>> K = cummins.radiation_model(fit).frequency_response(w)
+    >>> bool(np.allclose(ss.frequency_response(w), K, rtol=1e-6, atol=1e-6 * abs(K).max()))
+    True
+    >>> tmp.cleanup()
     """
     from ..interop import radiation_model_of
 

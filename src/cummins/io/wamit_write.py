@@ -128,6 +128,27 @@ def write_wamit(
     dict
         ``{"1": path, "3": path, "hst": path}`` for the files written (see
         :func:`hydrodyn_note` for the HydroDyn settings they need).
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave")], order=6, workers=1)
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> files = cummins.write_wamit(hydro, pathlib.Path(tmp.name) / "platform", model=fit)
+    >>> sorted(files), files["1"].name
+    (['1', '3', 'hst'], 'platform.1')
+    >>> back = cummins.read_hydro(files["1"], rho=hydro.attrs["rho"], g=hydro.attrs["g"], ulen=1.0)
+    >>> "added_mass_zero" in back and "added_mass_inf" in back  # both limits HydroDyn needs
+    True
+    >>> tmp.cleanup()
     """
     base = Path(root)
     if base.suffix.lower() in (".1", ".3", ".hst", ".ss"):

@@ -187,6 +187,12 @@ def check_model(
     ValueError
         A threshold out of range (``min_r2`` outside [0, 1], a ratio or error ≤ 0).
 
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15 (Table 2; section 8.3.5 for the passivity test).
+
     Examples
     --------
     The heave coupling of the bundled semi-submersible (Perez & Fossen 2009, section 10.1):
@@ -202,12 +208,6 @@ def check_model(
     [(('Heave', 'Heave'), True, True, 'exact test')]
     >>> res.couplings[0].peak_ratio <= 1.1, res.mimo_passive
     (True, True)
-
-    References
-    ----------
-    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
-    radiation-force models of ships and offshore structures", Modeling, Identification and
-    Control 30(1):1-15 (Table 2; section 8.3.5 for the passivity test).
     """
     req = Requirements(passive=passive, mimo_passive=require_mimo, min_r2=min_r2,
                        max_relerr=max_relerr, max_peak_ratio=max_peak_ratio)

@@ -1095,6 +1095,22 @@ def check_passivity(model: Any, *, rtol: float = RTOL) -> PassivityReport:
     scale. The model is first split into decoupled sub-models (K̂ is block diagonal over them, e.g.
     surge–heave–pitch and sway–roll–yaw of a symmetric hull). The tests compare the verdict
     with a dense eigenvalue scan.
+
+    References
+    ----------
+    T. Perez and T. I. Fossen (2009), "A Matlab toolbox for parametric identification of
+    radiation-force models of ships and offshore structures", Modeling, Identification and
+    Control 30(1):1-15.
+
+    Examples
+    --------
+    >>> import cummins
+    >>> hydro = cummins.read_hydro(cummins.examples.path("semisub"))
+    >>> fit = cummins.fit_radiation(hydro, couplings=[("Heave", "Heave"), ("Pitch", "Pitch")],
+    ...                             order=6, workers=1)
+    >>> report = cummins.check_passivity(fit)
+    >>> report.passive, report.n_states
+    (True, 12)
     """
     m = _as_model(model)
     A, B, C = _as_ss(m.A, m.B, m.C)
