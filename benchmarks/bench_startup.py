@@ -10,7 +10,10 @@ the CLI modules again.
 Targets (issue 17): ``import cummins`` ≤ 0.3 s and ``cummins --help`` ≤ 0.5 s. Also listed:
 which heavy libraries each command loads (none should be).
 
-Run: ``.venv/bin/python benchmarks/bench_startup.py [--repeat N]``.
+Run: ``.venv/bin/python benchmarks/bench_startup.py [--repeat N] [--against OTHER/src]``.
+With ``--against``, every command also runs with ``OTHER/src`` first on ``PYTHONPATH`` (another
+checkout, e.g. main's), interleaved run by run with this checkout's ``src``, and the ratio of
+the two medians is printed: before/after figures of one run under the same load.
 """
 
 from __future__ import annotations
@@ -34,6 +37,32 @@ COMMANDS = {
                                "raise SystemExit(main(['simulate', '--help']))",
 }
 TARGETS = {"import cummins": 0.3, "cummins --help": 0.5}
+
+
+def _interleaved(code: str, envs: list[dict[str, str]], repeat: int) -> list[float]:
+    """Median wall time of ``code`` under each environment, the runs alternating."""
+    cmd = [sys.executable, "-c", code]
+    for env in envs:  # warm-up: fills each cache
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+    runs: list[list[float]] = [[] for _ in envs]
+    for _ in range(repeat):
+        for k, env in enumerate(envs):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, env=env, check=True, capture_output=True)
+            runs[k].append(time.perf_counter() - t0)
+    return [statistics.median(r) for r in runs]
+
+
+def _compare(other: str, repeat: int) -> None:
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    with tempfile.TemporaryDirectory() as c1, tempfile.TemporaryDirectory() as c2:
+        base = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        envs = [{**base, "PYTHONPATH": p, "PYTHONPYCACHEPREFIX": c}
+                for p, c in ((other, c1), (here, c2))]
+        print(f"{'command':<26} {'other [s]':>10} {'this [s]':>10} {'this/other':>10}")
+        for name, code in COMMANDS.items():
+            t_other, t_here = _interleaved(code, envs, repeat)
+            print(f"{name:<26} {t_other:>10.3f} {t_here:>10.3f} {t_here / t_other:>10.2f}")
 
 
 def _time(code: str, env: dict[str, str], repeat: int) -> float:
@@ -60,7 +89,12 @@ def _loaded(code: str, env: dict[str, str]) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--against", metavar="SRC",
+                    help="another checkout's src folder to time interleaved with this one's")
     args = ap.parse_args()
+    if args.against:
+        _compare(args.against, args.repeat)
+        return
     with tempfile.TemporaryDirectory() as cache:
         env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         env["PYTHONPYCACHEPREFIX"] = cache

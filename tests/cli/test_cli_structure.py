@@ -50,3 +50,24 @@ def test_no_function_in_cli_is_too_long():
     long = {f"{p.name}:{name}": n for p in files
             for name, n in code_lines(p.read_text(encoding="utf-8")).items() if n > LIMIT}
     assert not long, f"functions over {LIMIT} lines of code (split, or say why): {long}"
+
+
+def test_help_imports_only_the_command_it_shows():
+    # `cummins --help` lists the commands from cummins.cli.COMMANDS without importing their
+    # modules; `cummins fit --help` imports fit's alone
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, io, contextlib\n"
+        "from cummins.cli import COMMANDS, main\n"
+        "argv = sys.argv[1:]\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(argv) == 0\n"
+        "print(','.join(c for c in COMMANDS if f'cummins.cli.{c}' in sys.modules))\n"
+    )
+    for argv, want in ((["--help"], ""), (["fit", "--help"], "fit"),
+                       (["-q", "simulate", "--help"], "simulate")):
+        out = subprocess.run([sys.executable, "-c", code, *argv], check=True,
+                             capture_output=True, text=True)
+        assert out.stdout.strip() == want, (argv, out.stdout)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import logging
 import os
 import sys
@@ -22,7 +23,6 @@ from collections.abc import Callable, Iterator, Sequence
 
 from .. import __version__
 from ..errors import CumminsError, FileFormatError, FitError, HydroDataError, ModelError
-from . import check, demo, export, fit, inspect, report, simulate
 from ._common import (
     EXIT_CODES,
     EXIT_FIT,
@@ -45,8 +45,18 @@ from ._options import common_options
 
 __all__ = ["main", "EXIT_CODES"]
 
-#: The subcommands in the order ``cummins --help`` lists them.
-COMMANDS = (inspect, fit, check, simulate, export, report, demo)
+#: The subcommands in the order ``cummins --help`` lists them, with the line it gives each. A
+#: command's module (``cummins.cli.<name>``) is imported only when that command is parsed, so
+#: ``cummins --help`` loads none of them.
+COMMANDS: dict[str, str] = {
+    "inspect": "show what a hydrodynamic data file holds",
+    "fit": "fit every non-zero coupling and save the model",
+    "check": "check stability, passivity and metrics of a saved model",
+    "simulate": "simulate the Cummins equation in waves",
+    "export": "export a model to HydroDyn, WEC-Sim BEMIO, MSS or JSON",
+    "report": "write the self-contained HTML report of a fit",
+    "demo": "run the whole pipeline on the bundled semi-submersible",
+}
 
 _MAIN_EPILOG = """\
 commands work together:
@@ -66,7 +76,15 @@ Progress goes to stderr (silence it with --quiet), results to stdout (--json for
 """
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_named(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` runs: its first token that is not an option (the top level has
+    flags only, so no option takes that token as its value)."""
+    return next((str(tok) for tok in argv if not str(tok).startswith("-")), None)
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``cummins`` parser. Only the command ``argv`` names gets its options (all of them
+    when ``argv`` is None); the others are listed with their help line."""
     common = common_options()
     fmt = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(
@@ -78,8 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"cummins {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for command in COMMANDS:
-        command.add_parser(sub, common)
+    wanted = None if argv is None else _command_named(argv)
+    for name, summary in COMMANDS.items():
+        if argv is None or name == wanted:
+            importlib.import_module(f".{name}", __name__).add_parser(sub, common, summary)
+        else:
+            sub.add_parser(name, help=summary)
     return parser
 
 
@@ -123,7 +145,8 @@ def _logging(level: int) -> Iterator[None]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``cummins`` command line; returns the exit code (see :data:`EXIT_CODES`)."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) and usage errors (2)

@@ -101,11 +101,11 @@ def _print_check(con: Console, args: argparse.Namespace, fit: Any, res: Any,
             con.out(f"  {f}")
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``check`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``check`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("check", parents=[common], formatter_class=fmt,
-                       help="check stability, passivity and metrics of a saved model",
+                       help=summary,
                        description="Check a saved model against the requirements; exit 1 if "
                                    "one fails.", epilog=_CHECK_EPILOG)
     p.add_argument("model", help="model file written by 'cummins fit'")

@@ -155,11 +155,11 @@ def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: Console
                      "to `cummins simulate`" if drifting else "")}
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``demo`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``demo`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("demo", parents=[common], formatter_class=fmt,
-                       help="run the whole pipeline on the bundled semi-submersible",
+                       help=summary,
                        description="Fit, model and report the bundled semi-submersible.",
                        epilog=_DEMO_EPILOG)
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write into")

@@ -93,11 +93,11 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
     return EXIT_OK
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``export`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``export`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("export", parents=[common], formatter_class=fmt,
-                       help="export a model to HydroDyn, WEC-Sim BEMIO, MSS or JSON",
+                       help=summary,
                        description="Export a saved model to the tools engineers run.",
                        epilog=_EXPORT_EPILOG)
     p.add_argument("model", help="model file written by 'cummins fit'")

@@ -78,11 +78,11 @@ def cmd_fit(args: argparse.Namespace, con: Console) -> int:
     return EXIT_OK
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``fit`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``fit`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("fit", parents=[common], formatter_class=fmt,
-                       help="fit every non-zero coupling and save the model",
+                       help=summary,
                        description="Fit K̂_ij(s) for every non-zero coupling (zero at s = 0, "
                                    "relative degree 1, stable, diagonal passive) and write the "
                                    "model file (coefficients, metrics, options, input hash).",

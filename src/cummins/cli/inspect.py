@@ -137,11 +137,11 @@ def _print_inspect(con: Console, info: Mapping[str, Any]) -> None:
         con.out("  data-quality findings: none")
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``inspect`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``inspect`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("inspect", parents=[common], formatter_class=fmt,
-                       help="show what a hydrodynamic data file holds",
+                       help=summary,
                        description="Show the DOFs, frequencies, what the file holds (A∞, A(0), "
                                    "excitation, hydrostatics, inertia), the non-zero couplings "
                                    "and the data-quality findings.",

@@ -117,11 +117,11 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
     return EXIT_OK
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``report`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``report`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("report", parents=[common], formatter_class=fmt,
-                       help="write the self-contained HTML report of a fit",
+                       help=summary,
                        description="Fit (or read a saved model) and write one self-contained "
                                    "HTML page: data summary and warnings, couplings table, "
                                    "every figure, options, version and input hash.",

@@ -203,11 +203,11 @@ def write_motions_file(res: Any, out: Path, meta: Mapping[str, str], force: bool
         tmp.write_text(head + body, encoding="utf-8")
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``simulate`` subcommand and its options."""
+def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
+    """The ``simulate`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
     fmt = argparse.RawDescriptionHelpFormatter
     p = sub.add_parser("simulate", parents=[common], formatter_class=fmt,
-                       help="simulate the Cummins equation in waves",
+                       help=summary,
                        description="Simulate the whole-body Cummins model (4) in irregular "
                                    "(JONSWAP/Pierson-Moskowitz) or regular waves.",
                        epilog=_SIM_EPILOG)
