@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 
 def common_options() -> argparse.ArgumentParser:
@@ -72,3 +73,13 @@ def fit_options(p: argparse.ArgumentParser) -> None:
                         "N (1: serial); the model does not depend on it")
     g.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="any other fit_radiation option (VALUE in TOML syntax); repeatable")
+
+
+def command_parser(sub: Any, common: argparse.ArgumentParser, name: str, summary: str, *,
+                   description: str, epilog: str) -> argparse.ArgumentParser:
+    """The subparser of command ``name``: the general options, its help line ``summary``, and
+    the epilog printed as written (examples keep their line breaks)."""
+    parser: argparse.ArgumentParser = sub.add_parser(
+        name, parents=[common], formatter_class=argparse.RawDescriptionHelpFormatter,
+        help=summary, description=description, epilog=epilog)
+    return parser

@@ -10,7 +10,7 @@ from .. import __version__
 from ._common import EXIT_OK, EXIT_REQUIREMENT, Console, UsageError, print_json
 from ._data import model_data, read_model_file
 from ._fitting import fit_rows, fit_table
-from ._options import reader_options
+from ._options import command_parser, reader_options
 
 _CHECK_EPILOG = """\
 requirements: every coupling has a zero at s = 0 and relative degree one, is stable, and every
@@ -103,9 +103,7 @@ def _print_check(con: Console, args: argparse.Namespace, fit: Any, res: Any,
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``check`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("check", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "check", summary,
                        description="Check a saved model against the requirements; exit 1 if "
                                    "one fails.", epilog=_CHECK_EPILOG)
     p.add_argument("model", help="model file written by 'cummins fit'")

@@ -32,6 +32,7 @@ from ._fitting import (
     mimo_check,
     save_config,
 )
+from ._options import command_parser
 from .simulate import RAMP_PERIODS, motion_summary, simulate_waves, write_motions_file
 
 _DEMO_EPILOG = """\
@@ -157,9 +158,7 @@ def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: Console
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``demo`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("demo", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "demo", summary,
                        description="Fit, model and report the bundled semi-submersible.",
                        epilog=_DEMO_EPILOG)
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write into")

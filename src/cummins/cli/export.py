@@ -19,7 +19,7 @@ from ._common import (
     send_to_stdout,
 )
 from ._data import hydro_for_model, model_data, read_model_file, with_mass
-from ._options import body_options, reader_options
+from ._options import body_options, command_parser, reader_options
 
 _EXPORT_EPILOG = """\
 examples:
@@ -95,9 +95,7 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``export`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("export", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "export", summary,
                        description="Export a saved model to the tools engineers run.",
                        epilog=_EXPORT_EPILOG)
     p.add_argument("model", help="model file written by 'cummins fit'")

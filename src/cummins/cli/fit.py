@@ -26,7 +26,7 @@ from ._fitting import (
     mimo_check,
     save_config,
 )
-from ._options import fit_options, reader_options
+from ._options import command_parser, fit_options, reader_options
 
 _FIT_EPILOG = """\
 examples:
@@ -80,9 +80,7 @@ def cmd_fit(args: argparse.Namespace, con: Console) -> int:
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``fit`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("fit", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "fit", summary,
                        description="Fit K̂_ij(s) for every non-zero coupling (zero at s = 0, "
                                    "relative degree 1, stable, diagonal passive) and write the "
                                    "model file (coefficients, metrics, options, input hash).",

@@ -20,7 +20,7 @@ from ._common import (
     sha256,
 )
 from ._fitting import fitted_couplings, negligible_of
-from ._options import reader_options
+from ._options import command_parser, reader_options
 
 
 def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
@@ -139,9 +139,7 @@ def _print_inspect(con: Console, info: Mapping[str, Any]) -> None:
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``inspect`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("inspect", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "inspect", summary,
                        description="Show the DOFs, frequencies, what the file holds (A∞, A(0), "
                                    "excitation, hydrostatics, inertia), the non-zero couplings "
                                    "and the data-quality findings.",

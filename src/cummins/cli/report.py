@@ -28,7 +28,7 @@ from ._common import (
 )
 from ._data import hydro_for_model, read_model_file, try_body_model
 from ._fitting import do_fit, fit_kwargs, fit_summary, input_from_config, load_config, save_config
-from ._options import fit_options, reader_options
+from ._options import command_parser, fit_options, reader_options
 
 _REPORT_EPILOG = """\
 examples:
@@ -119,9 +119,7 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``report`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("report", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "report", summary,
                        description="Fit (or read a saved model) and write one self-contained "
                                    "HTML page: data summary and warnings, couplings table, "
                                    "every figure, options, version and input hash.",

@@ -33,7 +33,7 @@ from ._data import (
     stiffness_unit,
     with_mass,
 )
-from ._options import body_options, reader_options
+from ._options import body_options, command_parser, reader_options
 
 _SIM_EPILOG = """\
 examples:
@@ -205,9 +205,7 @@ def write_motions_file(res: Any, out: Path, meta: Mapping[str, str], force: bool
 
 def add_parser(sub: Any, common: argparse.ArgumentParser, summary: str) -> None:
     """The ``simulate`` subcommand and its options (``summary``: its line in ``cummins --help``)."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    p = sub.add_parser("simulate", parents=[common], formatter_class=fmt,
-                       help=summary,
+    p = command_parser(sub, common, "simulate", summary,
                        description="Simulate the whole-body Cummins model (4) in irregular "
                                    "(JONSWAP/Pierson-Moskowitz) or regular waves.",
                        epilog=_SIM_EPILOG)
