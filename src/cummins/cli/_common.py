@@ -17,32 +17,14 @@ from .. import errors as _errors
 from ..errors import CumminsError, FileFormatError
 
 EXIT_OK = 0
-
-
 EXIT_REQUIREMENT = 1
-
-
 EXIT_USAGE = 2
-
-
 EXIT_INPUT = 3
-
-
 EXIT_FIT = 4
-
-
 EXIT_MODEL = 5
-
-
 EXIT_OUTPUT = 6
-
-
 EXIT_MISSING = 7
-
-
 EXIT_INTERNAL = 70
-
-
 EXIT_INTERRUPT = 130
 
 
