@@ -11,10 +11,13 @@ import sys
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import errors as _errors
 from ..errors import CumminsError, FileFormatError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 EXIT_OK = 0
 EXIT_REQUIREMENT = 1
@@ -203,7 +206,8 @@ def reader_kwargs(args: argparse.Namespace, cfg: Mapping[str, Any] | None = None
 
 
 def read_data(path: str | Path, args: argparse.Namespace, con: Console, *,
-                drop_data_warnings: bool = False, cfg: Mapping[str, Any] | None = None) -> Any:
+              drop_data_warnings: bool = False, cfg: Mapping[str, Any] | None = None
+              ) -> xr.Dataset:
     from ..errors import HydroDataWarning
 
     read_hydro = api("read_hydro")
@@ -223,7 +227,7 @@ def read_data(path: str | Path, args: argparse.Namespace, con: Console, *,
             raise FileFormatError(f"{exc} (command line: {opts})") from None
 
 
-def dofs_of(hydro: Any) -> list[str]:
+def dofs_of(hydro: xr.Dataset) -> list[str]:
     return [str(d) for d in hydro["influenced_dof"].values]
 
 

@@ -8,7 +8,7 @@ import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 from ..errors import CumminsError, FileFormatError, HydroDataError
 from ._common import (
@@ -24,8 +24,13 @@ from ._common import (
     sha256,
 )
 
+if TYPE_CHECKING:
+    import xarray as xr
 
-def read_model_file(path: str | Path) -> Any:
+    from ..models import CumminsModel, RadiationFit
+
+
+def read_model_file(path: str | Path) -> RadiationFit:
     p = check_input(path)
     try:
         return api("read_model")(p)
@@ -48,7 +53,7 @@ def _is_hydro(p: Path) -> bool:
     return True
 
 
-def model_data(fit: Any, args: argparse.Namespace, con: Console) -> tuple[Any, str]:
+def model_data(fit: RadiationFit, args: argparse.Namespace, con: Console) -> tuple[Any, str]:
     """The data a model was fitted on (--data, else the file recorded in the model) and a note
     on where they came from, or (None, why not)."""
     data = getattr(args, "data", None)
@@ -59,7 +64,7 @@ def model_data(fit: Any, args: argparse.Namespace, con: Console) -> tuple[Any, s
             return None, f"not checked (the recorded data {data!r} are not found; pass --data)"
     same = bool(src.get("file")) and Path(str(data)).resolve() == Path(str(src["file"])).resolve()
     hydro = read_data(data, _with_recorded_reader(args, src) if same else args, con,
-                        drop_data_warnings=True)
+                      drop_data_warnings=True)
     want = src.get("sha256")
     if want and sha256(data) != want:
         con.warn(f"{data}: SHA-256 differs from the one recorded in the model: is this the data "
@@ -82,7 +87,7 @@ def _with_recorded_reader(args: argparse.Namespace, src: Mapping[str, Any]
     return merged
 
 
-def _recorded_mass(hydro: Any, fit: Any, con: Console) -> Any:
+def _recorded_mass(hydro: xr.Dataset, fit: RadiationFit, con: Console) -> xr.Dataset:
     """The data with the mass matrix recorded in the model, when the data lack one."""
     import numpy as np
 
@@ -104,7 +109,8 @@ def _recorded_mass(hydro: Any, fit: Any, con: Console) -> Any:
     return hydro
 
 
-def hydro_for_model(fit: Any, args: argparse.Namespace, con: Console) -> Any:
+def hydro_for_model(fit: RadiationFit, args: argparse.Namespace, con: Console
+                    ) -> xr.Dataset:
     """The data a model was fitted on, or HydroDataError if they are not found."""
     hydro, _ = model_data(fit, args, con)
     if hydro is None:
@@ -116,7 +122,8 @@ def hydro_for_model(fit: Any, args: argparse.Namespace, con: Console) -> Any:
     return _recorded_mass(hydro, fit, con)
 
 
-def body_model(fit: Any, hydro: Any, extra: Mapping[str, Any] | None = None) -> Any:
+def body_model(fit: RadiationFit, hydro: xr.Dataset, extra: Mapping[str, Any] | None = None
+               ) -> CumminsModel:
     missing = [n for n in ("inertia_matrix", "hydrostatic_stiffness") if n not in hydro]
     if missing:
         src = hydro.attrs.get("source_file") or "the data"
@@ -131,7 +138,8 @@ def body_model(fit: Any, hydro: Any, extra: Mapping[str, Any] | None = None) -> 
     return api("cummins.simulate:cummins_model")(fit, hydro, **dict(extra or {}))
 
 
-def try_body_model(fit: Any, hydro: Any, con: Console) -> Any:
+def try_body_model(fit: RadiationFit, hydro: xr.Dataset, con: Console
+                   ) -> CumminsModel | None:
     if not all(n in hydro for n in ("inertia_matrix", "hydrostatic_stiffness")):
         return None
     try:
@@ -144,7 +152,7 @@ def try_body_model(fit: Any, hydro: Any, con: Console) -> Any:
 
 
 def per_dof(option: str, tokens: Sequence[str] | None, dofs: Sequence[str],
-             unit: Callable[[str], str]) -> dict[str, float]:
+            unit: Callable[[str], str]) -> dict[str, float]:
     """``DOF=VALUE`` tokens (DOF by name or 1-based index) -> {dof: value}."""
     out: dict[str, float] = {}
     for tok in tokens or ():
@@ -197,7 +205,7 @@ def mooring_options(args: argparse.Namespace, dofs: Sequence[str]) -> dict[str, 
     return out
 
 
-def with_mass(hydro: Any, args: argparse.Namespace, con: Console) -> Any:
+def with_mass(hydro: xr.Dataset, args: argparse.Namespace, con: Console) -> xr.Dataset:
     """The data with the rigid-body inertia M of --mass/--inertia or --mass-from, if given."""
     import numpy as np
 

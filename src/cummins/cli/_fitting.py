@@ -7,7 +7,7 @@ import argparse
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ._common import (
@@ -23,6 +23,11 @@ from ._common import (
     sha256,
 )
 
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..models import RadiationFit
+
 
 def _fit_signature() -> set[str] | None:
     from ..config import _fit_parameters
@@ -31,7 +36,8 @@ def _fit_signature() -> set[str] | None:
     return _fit_parameters()
 
 
-def fit_kwargs(args: argparse.Namespace, hydro: Any, cfg: Mapping[str, Any]) -> dict[str, Any]:
+def fit_kwargs(args: argparse.Namespace, hydro: xr.Dataset, cfg: Mapping[str, Any]
+               ) -> dict[str, Any]:
     """fit_radiation keywords: the config's [fit] table, overridden by the command line."""
     from ..config import fit_options_from_config
 
@@ -122,8 +128,8 @@ def input_from_config(args: argparse.Namespace, cfg: Mapping[str, Any], con: Con
     return p
 
 
-def do_fit(hydro: Any, kw: Mapping[str, Any], con: Console, source: Path,
-            reader: Mapping[str, Any] | None = None) -> Any:
+def do_fit(hydro: xr.Dataset, kw: Mapping[str, Any], con: Console, source: Path,
+           reader: Mapping[str, Any] | None = None) -> RadiationFit:
 
     fit_radiation = api("fit_radiation")
 
@@ -154,8 +160,8 @@ def do_fit(hydro: Any, kw: Mapping[str, Any], con: Console, source: Path,
     return fit
 
 
-def _with_source(fit: Any, source: Path, hydro: Any,
-                 reader: Mapping[str, Any] | None = None) -> Any:
+def _with_source(fit: RadiationFit, source: Path, hydro: xr.Dataset,
+                 reader: Mapping[str, Any] | None = None) -> RadiationFit:
     """Record in the fit what later commands need of its data (cummins.io.model.source_record:
     absolute path, hash, ρ, g, ULEN, the reader options, M when the data hold it)."""
     import dataclasses
@@ -173,9 +179,9 @@ def _with_source(fit: Any, source: Path, hydro: Any,
     return dataclasses.replace(fit, source=src)
 
 
-def save_config(path: str | Path, fit: Any, force: bool, args: argparse.Namespace,
-                 cfg: Mapping[str, Any] | None = None,
-                 extra: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
+def save_config(path: str | Path, fit: RadiationFit, force: bool, args: argparse.Namespace,
+                cfg: Mapping[str, Any] | None = None,
+                extra: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
     from ..config import fit_config, write_config
 
     run = fit_config(fit, extra=extra)
@@ -185,13 +191,13 @@ def save_config(path: str | Path, fit: Any, force: bool, args: argparse.Namespac
     return write_config(run, path, overwrite=force)
 
 
-def fit_rows(fit: Any) -> list[dict[str, Any]]:
+def fit_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     from ..report import coupling_rows
 
     return coupling_rows(fit)
 
 
-def fit_table(fit: Any) -> str:
+def fit_table(fit: RadiationFit) -> str:
     rows = fit_rows(fit)
     head = f"{'coupling':<24} {'n':>3} {'R2A':>8} {'R2B':>8} {'relerrK':>9} {'stable':>6} " \
            f"{'passive':>7} {'A_inf':>12} {'est':>4}"
@@ -216,8 +222,8 @@ def fit_table(fit: Any) -> str:
     return "\n".join(lines)
 
 
-def fit_summary(fit: Any, extra: Mapping[str, Any] | None = None,
-                 mimo: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def fit_summary(fit: RadiationFit, extra: Mapping[str, Any] | None = None,
+                mimo: Mapping[str, Any] | None = None) -> dict[str, Any]:
     from ..report import passivity_summary
 
     out = {
@@ -236,7 +242,7 @@ def fit_summary(fit: Any, extra: Mapping[str, Any] | None = None,
     return out
 
 
-def mimo_check(fit: Any) -> dict[str, Any]:
+def mimo_check(fit: RadiationFit) -> dict[str, Any]:
     """Exact passivity test of the assembled MIMO model (beyond the paper's per-coupling test):
     cummins.validate.check.mimo_check, or why it could not run."""
     try:
@@ -247,7 +253,7 @@ def mimo_check(fit: Any) -> dict[str, Any]:
     return check(fit)
 
 
-def negligible_of(hydro: Any, kw: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:
+def negligible_of(hydro: xr.Dataset, kw: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:
     """The off-diagonal couplings the fit leaves out as BEM noise (the fit's own test)."""
     from ..identify.radiation import negligible_couplings
 
@@ -256,7 +262,7 @@ def negligible_of(hydro: Any, kw: Mapping[str, Any] | None = None) -> list[tuple
         negligible_couplings(hydro, tolerance=float(tol)) if float(tol) > 0 else [])
 
 
-def fitted_couplings(hydro: Any, kw: Mapping[str, Any] | None = None
+def fitted_couplings(hydro: xr.Dataset, kw: Mapping[str, Any] | None = None
                       ) -> list[tuple[str, str]]:
     """The non-zero couplings that the fit fits: nonzero_couplings without the negligible."""
     from ..hydro import nonzero_couplings

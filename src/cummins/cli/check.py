@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ._common import EXIT_OK, EXIT_REQUIREMENT, Console, UsageError, print_json
 from ._data import model_data, read_model_file
 from ._fitting import fit_rows, fit_table
 from ._options import command_parser, reader_options
+
+if TYPE_CHECKING:
+    from ..models import RadiationFit
+    from ..validate.check import ModelCheck
 
 _CHECK_EPILOG = """\
 requirements: every coupling has a zero at s = 0 and relative degree one, is stable, and every
@@ -62,7 +66,7 @@ def cmd_check(args: argparse.Namespace, con: Console) -> int:
     return EXIT_OK if res.ok else EXIT_REQUIREMENT
 
 
-def _rows(fit: Any, res: Any) -> list[dict[str, Any]]:
+def _rows(fit: RadiationFit, res: ModelCheck) -> list[dict[str, Any]]:
     """The couplings table's rows with what check_model decided again (JSON and text)."""
     out = []
     for row, c in zip(fit_rows(fit), res.couplings, strict=True):
@@ -74,7 +78,7 @@ def _rows(fit: Any, res: Any) -> list[dict[str, Any]]:
     return out
 
 
-def _print_check(con: Console, args: argparse.Namespace, fit: Any, res: Any,
+def _print_check(con: Console, args: argparse.Namespace, fit: RadiationFit, res: ModelCheck,
                  results: list[dict[str, Any]], mimo: dict[str, Any], data_note: str) -> None:
     con.out(f"{args.model}: {len(results)} couplings, fitted by cummins {fit.version} on "
             f"{dict(fit.source).get('file', '?')}")

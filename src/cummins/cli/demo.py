@@ -6,7 +6,7 @@ import argparse
 import json
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ._common import (
@@ -34,6 +34,11 @@ from ._fitting import (
 )
 from ._options import command_parser
 from .simulate import RAMP_PERIODS, motion_summary, simulate_waves, write_motions_file
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..models import CumminsModel, RadiationFit
 
 _DEMO_EPILOG = """\
 example:
@@ -109,9 +114,9 @@ def cmd_demo(args: argparse.Namespace, con: Console) -> int:
     steps["files"] = [str(outdir / n) for n in written]
     mimo = mimo_check(fit)
     summary = fit_summary(fit, {"outputs": steps,
-                                 "wall_time_s": time.perf_counter() - t_all,
-                                 "example": "semi-submersible, Perez & Fossen (2009) 10.1"},
-                           mimo)
+                                "wall_time_s": time.perf_counter() - t_all,
+                                "example": "semi-submersible, Perez & Fossen (2009) 10.1"},
+                          mimo)
     from ..io._files import atomic_output
     from ..io.json_write import dumps
 
@@ -131,8 +136,8 @@ def cmd_demo(args: argparse.Namespace, con: Console) -> int:
     return EXIT_OK
 
 
-def _demo_simulation(fit: Any, hydro: Any, model: Any, out: Path, con: Console
-                     ) -> dict[str, Any]:
+def _demo_simulation(fit: RadiationFit, hydro: xr.Dataset, model: CumminsModel, out: Path,
+                     con: Console) -> dict[str, Any]:
     """An irregular-sea run of the demo's Cummins model, written like `cummins simulate`."""
     import numpy as np
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..errors import CumminsError
@@ -21,6 +21,9 @@ from ._common import (
 from ._data import hydro_for_model, model_data, read_model_file, with_mass
 from ._options import body_options, command_parser, reader_options
 
+if TYPE_CHECKING:
+    from ..models import RadiationFit
+
 _EXPORT_EPILOG = """\
 examples:
   cummins export model.nc --to hydrodyn -o semisub.ss       OpenFAST HydroDyn state space
@@ -31,7 +34,7 @@ Outputs are written atomically and never over an existing file without --force.
 """
 
 
-def _hydrodyn_companions(fit: Any, out: Path, to_stdout: bool, args: argparse.Namespace,
+def _hydrodyn_companions(fit: RadiationFit, out: Path, to_stdout: bool, args: argparse.Namespace,
                          con: Console) -> None:
     """With --wamit, the .1/.3/.hst HydroDyn reads beside the .ss; without, say when needed."""
     if getattr(args, "wamit", False):
@@ -63,7 +66,7 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
     binary = {"bemio": "a BEMIO file is HDF5 (binary)", "mss": "an MSS file is MATLAB .mat "
               "(binary)"}.get(args.to, "")
     out, to_stdout = output_path(args, "model.ss" if args.to == "hydrodyn" else "model.json",
-                                  binary=binary)
+                                 binary=binary)
     fit = read_model_file(args.model)
     to = args.to
     if to == "json":
@@ -89,7 +92,7 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
     con.progress(f"wrote {out}")
     if args.json:
         print_json(con, {"cummins_version": __version__, "output": str(out), "to": to,
-                          "source": dict(fit.source)})
+                         "source": dict(fit.source)})
     return EXIT_OK
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..errors import FileFormatError, HydroDataError
@@ -22,8 +22,11 @@ from ._common import (
 from ._fitting import fitted_couplings, negligible_of
 from ._options import command_parser, reader_options
 
+if TYPE_CHECKING:
+    import xarray as xr
 
-def _inspect_data(hydro: Any, path: Path) -> dict[str, Any]:
+
+def _inspect_data(hydro: xr.Dataset, path: Path) -> dict[str, Any]:
     import numpy as np
 
     from ..hydro import check_hydro, nonzero_couplings

@@ -6,7 +6,7 @@ import argparse
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ._common import (
@@ -29,6 +29,11 @@ from ._common import (
 from ._data import hydro_for_model, read_model_file, try_body_model
 from ._fitting import do_fit, fit_kwargs, fit_summary, input_from_config, load_config, save_config
 from ._options import command_parser, fit_options, reader_options
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..models import RadiationFit
 
 _REPORT_EPILOG = """\
 examples:
@@ -71,7 +76,7 @@ def cmd_report(args: argparse.Namespace, con: Console) -> int:
     return EXIT_OK
 
 
-def _write_one_report(hydro: Any, fit: Any, out: Path, args: argparse.Namespace,
+def _write_one_report(hydro: xr.Dataset, fit: RadiationFit, out: Path, args: argparse.Namespace,
                       con: Console, shown: str | None = None) -> None:
     from ..report import write_report
 
@@ -109,7 +114,7 @@ def _report_many(files: list[str], args: argparse.Namespace, cfg: Mapping[str, A
         con.progress(f"[{k}/{len(files)}] {f}")
         hydro = read_data(f, args, con, cfg=cfg)
         fit = do_fit(hydro, fit_kwargs(args, hydro, cfg), con, Path(f),
-                      reader_kwargs(args, cfg))
+                     reader_kwargs(args, cfg))
         _write_one_report(hydro, fit, out, args, con)
         summaries.append(fit_summary(fit, {"report": str(out)}))
     if args.json:

@@ -8,7 +8,7 @@ import math
 import time
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..errors import HydroDataError
@@ -34,6 +34,11 @@ from ._data import (
     with_mass,
 )
 from ._options import body_options, command_parser, reader_options
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..models import CumminsModel
 
 _SIM_EPILOG = """\
 examples:
@@ -108,7 +113,7 @@ def cmd_simulate(args: argparse.Namespace, con: Console) -> int:
     options = {"wave": {**wave_out, "heading_deg": args.heading}, "duration": args.duration,
                "dt": args.dt, "ramp_s": ramp,
                "extra_stiffness": per_dof("--stiffness", args.stiffness, model.dofs,
-                                           stiffness_unit),
+                                          stiffness_unit),
                "extra_damping": per_dof("--damping", args.damping, model.dofs, damping_unit),
                "mass": hydro["inertia_matrix"].attrs.get("source", "from the data")}
     meta = {
@@ -127,7 +132,7 @@ def cmd_simulate(args: argparse.Namespace, con: Console) -> int:
     con.progress(f"wrote {out}")
     if args.json:
         print_json(con, {**meta, "ramp_s": ramp, "options": options, "output": str(out),
-                          "wall_time_s": dt, "statistics": summary})
+                         "wall_time_s": dt, "statistics": summary})
     elif not args.quiet:
         con.out(f"{'DOF':<20} {'mean':>12} {'std':>12} {'max |x|':>12}")
         for d, st in summary.items():
@@ -136,7 +141,7 @@ def cmd_simulate(args: argparse.Namespace, con: Console) -> int:
     return EXIT_OK
 
 
-def _check_heading(hydro: Any, heading_deg: float) -> None:
+def _check_heading(hydro: xr.Dataset, heading_deg: float) -> None:
     """--heading [deg] must be one of the data's wave directions (said in degrees, as given)."""
     import numpy as np
 
@@ -154,8 +159,8 @@ def _check_heading(hydro: Any, heading_deg: float) -> None:
                          f"headings {have} deg only")
 
 
-def simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con: Console
-                    ) -> tuple[Any, float]:
+def simulate_waves(hydro: xr.Dataset, model: CumminsModel, t: Any, wave: Mapping[str, Any],
+                   con: Console) -> tuple[xr.Dataset, float]:
     """The motions of ``model`` in the wave (wave_excitation keywords) on the times ``t`` [s],
     and the wall time [s] it took."""
     wave_excitation = api("cummins.simulate:wave_excitation")
@@ -167,7 +172,8 @@ def simulate_waves(hydro: Any, model: Any, t: Any, wave: Mapping[str, Any], con:
     return res, time.perf_counter() - t0
 
 
-def motion_summary(res: Any, model: Any = None) -> dict[str, dict[str, Any]]:
+def motion_summary(res: xr.Dataset, model: CumminsModel | None = None
+                   ) -> dict[str, dict[str, Any]]:
     """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad] and, for a
     DOF without restoring, its trend and whether it drifts (cummins.simulate.drift)."""
     import numpy as np
@@ -186,7 +192,8 @@ def motion_summary(res: Any, model: Any = None) -> dict[str, dict[str, Any]]:
     return out
 
 
-def write_motions_file(res: Any, out: Path, meta: Mapping[str, str], force: bool) -> None:
+def write_motions_file(res: xr.Dataset, out: Path, meta: Mapping[str, str], force: bool
+                       ) -> None:
     """NetCDF with the run's provenance as attributes, or CSV with it as '#' comment lines."""
     from ..io._files import atomic_output
 
