@@ -155,3 +155,26 @@ def test_fit_prints_only_true_claims(data_dir, tmp_path, name):
             assert m["R2A"] >= R2_MIN and m["R2B"] >= R2_MIN and m["rise"] <= RISE_PAST_BAND + 1e-3
             if c.is_diagonal:
                 assert m["min_re"] >= -1e-9
+
+
+def test_skipped_dofs_and_couplings_are_said_with_their_own_rule(data_dir, tmp_path):
+    # a WAMIT hemisphere: roll, pitch and yaw about its centre move no water. The fit says so
+    # with the numbers of that rule, recomputed here from the file; the weak-coupling rule
+    # (a fraction of sqrt(max|K_ii| max|K_jj|)) is not claimed for them
+    from cummins.identify.prepare import noise_dofs
+
+    data = data_dir / "wec_sim_sphere" / "sphere.1"
+    consts = ["--rho", "1000", "--g", "9.80665", "--ulen", "1"]
+    code, out, err = run(["fit", data, *consts, "-o", tmp_path / "m.nc"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = cummins.read_hydro(data, rho=1000, g=9.80665, ulen=1)
+    noise = noise_dofs(hydro)
+    line = next(x for x in err.splitlines() if "radiate nothing" in x)
+    said = dict(re.findall(r"(\w+) \(([-\d.e+]+)\)", line.split("couplings:")[1]))
+    assert set(said) == set(noise) == {"Roll", "Pitch", "Yaw"}
+    for d, v in said.items():
+        assert float(v) == pytest.approx(noise[d], rel=0.05)  # printed to 2 digits
+    assert not any("as numerical noise" in x for x in err.splitlines())
+    fit = cummins.read_model(tmp_path / "m.nc")
+    assert set(fit.couplings) == {("Surge", "Surge"), ("Sway", "Sway"), ("Heave", "Heave")}

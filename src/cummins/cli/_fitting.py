@@ -143,13 +143,7 @@ def do_fit(hydro: xr.Dataset, kw: Mapping[str, Any], con: Console, source: Path,
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"(orders sum to {fit.total_order})")
     fit = _with_source(fit, source, hydro, reader)
-    skipped = fit.options.get("negligible_couplings") or []
-    if skipped:
-        st = fit.options.get("negligible_strengths") or [None] * len(skipped)
-        con.progress(f"skipped {len(skipped)} coupling(s) below {fit.options.get('negligible')} "
-                     "of sqrt(max|K_ii| max|K_jj|) as numerical noise: " + ", ".join(
-                         f"{i}–{j}" + ("" if s is None else f" ({s:.2g})")
-                         for (i, j), s in zip(skipped, st, strict=False)))
+    _say_skipped(con, fit)
     bad = [f"{i}–{j}" for (i, j), c in fit.couplings.items() if not c.stable]
     if bad:
         con.warn(f"{len(bad)} coupling(s) not stable: {', '.join(bad)}")
@@ -251,6 +245,27 @@ def mimo_check(fit: RadiationFit) -> dict[str, Any]:
         return {"checked": False, "passive": None, "reason": str(exc),
                 "text": f"not checked ({exc})"}
     return check(fit)
+
+
+def _say_skipped(con: Console, fit: RadiationFit) -> None:
+    """The couplings the fit skipped as noise, each with the rule and the number that made it
+    negligible: DOFs that radiate nothing first, then weak couplings."""
+    skipped = [tuple(p) for p in fit.options.get("negligible_couplings") or []]
+    st = fit.options.get("negligible_strengths") or [None] * len(skipped)
+    dofs = fit.options.get("negligible_dofs") or {}
+    if dofs:
+        from ..identify.prepare import NEGLIGIBLE_DOF
+
+        con.progress(
+            f"skipped {len(dofs)} DOF(s) that radiate nothing (damping and added mass below "
+            f"{NEGLIGIBLE_DOF:g} of their body's translation at its length scale), with their "
+            "couplings: " + ", ".join(f"{d} ({v:.2g})" for d, v in dofs.items()))
+    weak = [(p, s) for p, s in zip(skipped, st, strict=False)
+            if p[0] not in dofs and p[1] not in dofs]
+    if weak:
+        con.progress(f"skipped {len(weak)} coupling(s) below {fit.options.get('negligible')} "
+                     "of sqrt(max|K_ii| max|K_jj|) as numerical noise: " + ", ".join(
+                         f"{i}–{j}" + ("" if s is None else f" ({s:.2g})") for (i, j), s in weak))
 
 
 def negligible_of(hydro: xr.Dataset, kw: Mapping[str, Any] | None = None) -> list[tuple[str, str]]:

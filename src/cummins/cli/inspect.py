@@ -26,6 +26,12 @@ if TYPE_CHECKING:
     import xarray as xr
 
 
+def _noise_dofs(hydro: xr.Dataset) -> dict[str, float]:
+    from ..identify.prepare import noise_dofs
+
+    return noise_dofs(hydro)
+
+
 def _inspect_data(hydro: xr.Dataset, path: Path) -> dict[str, Any]:
     import numpy as np
 
@@ -55,6 +61,7 @@ def _inspect_data(hydro: xr.Dataset, path: Path) -> dict[str, Any]:
         "nonzero_couplings": [list(p) for p in fitted_couplings(hydro)],
         "negligible_couplings": [list(p) for p in nonzero_couplings(hydro)
                                  if tuple(p) in set(negligible_of(hydro))],
+        "negligible_dofs": _noise_dofs(hydro),
         "findings": [
             {"kind": f.kind, "severity": f.severity, "message": f.message, "details": f.details}
             for f in check_hydro(hydro)
@@ -125,7 +132,15 @@ def _print_inspect(con: Console, info: Mapping[str, Any]) -> None:
         (f"{idx[i]}{idx[j]}" if short else f"{i}–{j}") for i, j in nz
     )
     con.out(f"  non-zero couplings:  {len(nz)} of {len(dofs) ** 2}: {shown}")
-    neg = info.get("negligible_couplings") or []
+    quiet = info.get("negligible_dofs") or {}
+    if quiet:
+        from ..identify.prepare import NEGLIGIBLE_DOF
+
+        con.out(f"  radiate nothing:     {', '.join(quiet)} (below {NEGLIGIBLE_DOF:g} of their "
+                "body's translation at its length scale: BEM noise; the fit leaves them and "
+                "their couplings out)")
+    neg = [(i, j) for i, j in info.get("negligible_couplings") or []
+           if i not in quiet and j not in quiet]
     if neg:
         from ..identify.radiation import NEGLIGIBLE_COUPLING
 
