@@ -12,7 +12,7 @@ import numpy as np
 import scipy.linalg
 
 from .errors import ModelError
-from .models import RadiationFit, RadiationModel
+from .models import CouplingFit, RadiationFit, RadiationModel
 
 __all__ = ["realize", "radiation_model"]
 
@@ -130,6 +130,29 @@ def _realises(
     return bool(np.abs(got - ref).max() <= rtol * np.abs(ref).max())
 
 
+def _pieces(cf: CouplingFit | None) -> list[tuple[int, int]]:
+    """State ranges of a coupling's realisation that may be realised on their own: the whole
+    realisation, or, for a coupling listing ``info["mimo_shared_states"]`` (terms added by
+    :func:`cummins.validate.passivity.perturb_residues` on the states of other couplings of
+    its column), its own part and each listed range, when A is block diagonal over them."""
+    if cf is None:
+        return []
+    n = cf.A.shape[0]
+    spec = cf.info.get("mimo_shared_states")
+    if not spec:
+        return [(0, n)]
+    cuts = [(int(s[0]), int(s[1])) for s in spec]
+    ranges = [(0, cuts[0][0]), *cuts]
+    if ranges[-1][1] != n or any(a[1] != b[0] for a, b in zip(ranges[:-1], ranges[1:])):
+        return [(0, n)]
+    mask = np.zeros((n, n), dtype=bool)
+    for a0, a1 in ranges:
+        mask[a0:a1, a0:a1] = True
+    if np.any(cf.A[~mask] != 0):
+        return [(0, n)]
+    return ranges
+
+
 def radiation_model(
     fit: RadiationFit,
     *,
@@ -193,7 +216,9 @@ def radiation_model(
             wanted.append((i, j))
         wanted = list(dict.fromkeys(wanted))
     # group by radiating DOF (column), DOF order, influenced DOF order inside the column
-    wanted.sort(key=lambda p: (index[p[1]], index[p[0]]))
+    # group by radiating DOF (column), DOF order, influenced DOF order inside the column; a
+    # coupling that reuses other couplings' states of its column comes after them
+    wanted.sort(key=lambda p: (index[p[1]], bool(_pieces(fit.get(*p))[1:]), index[p[0]]))
     nd = len(dofs)
     A_blocks: list[np.ndarray] = []
     B_rows: list[np.ndarray] = []
@@ -201,6 +226,7 @@ def radiation_model(
     state_dof: list[int] = []
     blocks: dict[tuple[str, str], tuple[int, int]] = {}
     shared: list[list[str]] = []
+    composite: dict[str, list[list[int]]] = {}
     n = 0
     column_parts: list[tuple[np.ndarray, np.ndarray, int, int]] = []
     current_col = None
@@ -210,36 +236,42 @@ def radiation_model(
         if j != current_col:
             column_parts = []
             current_col = j
-        Ab, Bb, Cb = cf.A, cf.B, cf.C
         if cf.D.size and np.any(cf.D != 0):
             raise ModelError(
                 f"coupling ({i}, {j}) has D != 0; fluid-memory models have relative degree 1"
             )
-        reuse = next(
-            (
-                (s0, s1)
-                for (Ap, Bp, s0, s1) in column_parts
-                if Ap.shape == Ab.shape and np.array_equal(Ap, Ab) and np.array_equal(Bp, Bb)
-            ),
-            None,
-        )
-        if reuse is not None:
-            s0, s1 = reuse
+        ranges = []
+        for a0, a1 in _pieces(cf):
+            Ab, Bb, Cb = cf.A[a0:a1, a0:a1], cf.B[a0:a1], cf.C[:, a0:a1]
+            reuse = next(
+                (
+                    (s0, s1)
+                    for (Ap, Bp, s0, s1) in column_parts
+                    if Ap.shape == Ab.shape and np.array_equal(Ap, Ab) and np.array_equal(Bp, Bb)
+                ),
+                None,
+            )
+            if reuse is not None:
+                s0, s1 = reuse
+                outputs.append((i, s0, s1, Cb))
+                ranges.append([s0, s1])
+                if a0 == 0:
+                    shared.append([i, j])
+                continue
+            k = Ab.shape[0]
+            s0, s1 = n, n + k
+            A_blocks.append(Ab)
+            Bfull = np.zeros((k, nd))
+            Bfull[:, index[j]] = Bb[:, 0]
+            B_rows.append(Bfull)
             outputs.append((i, s0, s1, Cb))
-            blocks[(i, j)] = (s0, s1)
-            shared.append([i, j])
-            continue
-        k = Ab.shape[0]
-        s0, s1 = n, n + k
-        A_blocks.append(Ab)
-        Bfull = np.zeros((k, nd))
-        Bfull[:, index[j]] = Bb[:, 0]
-        B_rows.append(Bfull)
-        outputs.append((i, s0, s1, Cb))
-        state_dof.extend([index[j]] * k)
-        blocks[(i, j)] = (s0, s1)
-        column_parts.append((Ab, Bb, s0, s1))
-        n = s1
+            state_dof.extend([index[j]] * k)
+            column_parts.append((Ab, Bb, s0, s1))
+            ranges.append([s0, s1])
+            n = s1
+        blocks[(i, j)] = (ranges[0][0], ranges[0][1])
+        if len(ranges) > 1:
+            composite[f"{i},{j}"] = ranges
     A = scipy.linalg.block_diag(*A_blocks) if A_blocks else np.zeros((0, 0))
     B = np.vstack(B_rows) if B_rows else np.zeros((0, nd))
     C = np.zeros((nd, n))
@@ -251,6 +283,7 @@ def radiation_model(
         "states_per_dof": [int(x) for x in per_dof],
         "n_couplings": len(wanted),
         "shared": shared,
+        "composite": composite,
         "symmetric_fit": bool(fit.symmetric),
     }
     return RadiationModel(

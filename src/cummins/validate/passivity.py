@@ -2196,3 +2196,509 @@ def enforce_radiation_passivity(
     if not rep.passive:  # cannot happen: passivity is decided per decoupled group
         raise FitError(f"enforce_radiation_passivity: the combined model is not passive ({rep.bands})")
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# fast MIMO enforcement: residue perturbation driven by the exact test (issue 16)
+# --------------------------------------------------------------------------------------------
+
+#: Rounds of linearised constraints + exact test before the fast enforcement gives up.
+PERTURB_ROUNDS = 40
+#: Weight of the model's change just outside each coupling's data band (two decades on each
+#: side), relative to the change on it: the data do not measure it, but an unpenalised change
+#: there is free to grow far beyond the data (the spikes the fit's guard rejects).
+OUT_OF_BAND_WEIGHT = 0.1
+
+
+def _perturbation_parts(fit: Any, keys: Sequence[tuple[str, str]],
+                        index: Mapping[str, int]) -> list[_Group]:
+    """The free residues of one coupled group, realised on the per-coupling states.
+
+    Each coupling (i, j) is realised with its own poles in column j (driven by ξ̇_j) and, by
+    reciprocity, in column i. Its output residues are free (K̂_ij, and K̂_ji when the fit is
+    symmetric), and so are two new output rows that reuse the same states: from its copy in
+    column j into μ_j (a term of K̂_jj) and from its copy in column i into μ_i (a term of
+    K̂_ii). The residue matrix of each such pole then spans the whole symmetric 2×2 block
+    {i, j} instead of its off-diagonal entries only, at no cost in states: the diagonal
+    couplings can follow the near-singular structure of B(ω) that per-coupling fits miss.
+    """
+    parts: list[_Group] = []
+    for key in keys:
+        cf = fit.couplings[key]
+        i, j = index[key[0]], index[key[1]]
+        terms = [(i, j)] + ([(j, i)] if fit.symmetric and i != j else [])
+        b = cf.B[:, 0]
+        parts.append(_Group(key, cf.A, b, cf.C[0].copy(), terms, cf.omega, np.zeros(0)))
+        if i != j:
+            cols = [j, i] if fit.symmetric else [j]
+            for col in cols:
+                parts.append(_Group(key, cf.A, b, np.zeros(b.size), [(col, col)], cf.omega,
+                                    np.zeros(0)))
+    return parts
+
+
+def _entry_parts(parts: Sequence[_Group], entry: tuple[int, int]) -> list[int]:
+    return [k for k, g in enumerate(parts) if entry in g.terms]
+
+
+def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Group],
+                 index: Mapping[str, int], data: Any,
+                 factors: Mapping[tuple[str, str], float] | None = None) -> tuple[Any, ...]:
+    """(M, t, measure) with ||M x − t||² = Σ_ij w_ij² ||K̂_ij(x) − K_ij||² on the coupling's fitted
+    frequencies (K the data, their nearest passive version where they are not passive; the
+    current model without data), plus :data:`OUT_OF_BAND_WEIGHT` times the change of K̂_ij
+    over two decades beyond them.
+
+    w_ij = 1 / (||K_ij|| max(relerrK_ij, RELERR_FLOOR)): the change of each coupling counts
+    in units of its own misfit, the measure of the 10 % criterion, times ``factors[ij]``.
+    ||K_ij|| is the data's norm (the model's without data). ``measure[ij]`` = (G, K, ||K||)
+    with relerrK_ij(x) = ||G x − K|| / ||K|| against the data as given (the change of the
+    model without data).
+    """
+    off = _offsets(list(parts))
+    nvar = sum(g.n for g in parts)
+    rows, tgt = [], []
+    measure = {}
+    for key in keys:
+        cf = fit.couplings[key]
+        entry = (index[key[0]], index[key[1]])
+        w = cf.omega
+        kh = cf.frequency_response(w)
+        target = raw = kh
+        if data is not None:
+            wd, Kd, Kt = data
+            sel = _match_omega(wd, w, key)
+            raw = Kd[sel, entry[0], entry[1]]
+            target = Kt[sel, entry[0], entry[1]]
+        nK = float(np.linalg.norm(raw))
+        rel = float(cf.metrics.get("relerrK", np.nan))
+        rel = rel if np.isfinite(rel) else 1.0
+        wt = 1.0 / ((nK or 1.0) * max(rel, RELERR_FLOOR))
+        if factors is not None:
+            wt *= float(factors.get(key, 1.0))
+        lo, hi = float(w.min()), float(w.max())
+        wo = np.concatenate([np.geomspace(lo / 100.0, lo, 12, endpoint=False),
+                             np.geomspace(hi * 100.0, hi, 12, endpoint=False)])
+        wo_wt = OUT_OF_BAND_WEIGHT * np.sqrt(w.size / wo.size)
+        for pts, scale, t in ((w, wt, target), (wo, wt * wo_wt, cf.frequency_response(wo))):
+            G = np.zeros((pts.size, nvar), dtype=complex)
+            for k in _entry_parts(parts, entry):
+                G[:, off[k]: off[k] + parts[k].n] = parts[k].basis(pts)
+            rows += [scale * G.real, scale * G.imag]
+            tgt += [scale * t.real, scale * t.imag]
+            if pts is w:
+                measure[key] = (G, raw, nK or 1.0)
+    return np.vstack(rows), np.concatenate(tgt), measure
+
+
+def _equalities(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Group],
+                index: Mapping[str, int]) -> np.ndarray:
+    """Rows E with E x = 0 for the residues x: K̂_ij(0) = 0 for every entry (Table 2
+    property 1), and, for couplings fitted separately on both sides of the diagonal, equal
+    first-order terms of K̂_ij and K̂_ji at both ends of the axis (C A⁻²B and C B), without
+    which Φ has a ± pair of eigenvalues there."""
+    off = _offsets(list(parts))
+    nvar = sum(g.n for g in parts)
+    entries = sorted({t for g in parts for t in g.terms})
+    out = []
+
+    def row_of(entry: tuple[int, int], vec: Any) -> np.ndarray:
+        r = np.zeros(nvar)
+        for k in _entry_parts(parts, entry):
+            r[off[k]: off[k] + parts[k].n] = vec(parts[k])
+        return r
+
+    for e in entries:
+        out.append(row_of(e, lambda g: np.linalg.solve(g.A, g.B)))
+    if not fit.symmetric:
+        for i, j in entries:
+            if i < j and (j, i) in entries:
+                for vec in (lambda g: np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)),
+                            lambda g: g.B):
+                    out.append(row_of((i, j), vec) - row_of((j, i), vec))
+    E = np.array(out)
+    return E / np.linalg.norm(E, axis=1, keepdims=True)
+
+
+class _MinChange:
+    """min ||M x − t|| subject to E_eq x = 0 and rows · x ≥ rhs, x = x0 + Δ (least-distance
+    programming after null-space elimination and a QR of the reduced cost)."""
+
+    def __init__(self, M: np.ndarray, t: np.ndarray, Eeq: np.ndarray, x0: np.ndarray) -> None:
+        self.x0 = x0
+        d = np.linalg.norm(M, axis=0)
+        d[d == 0] = 1.0
+        self.d = 1.0 / d  # Δ = d ⊙ δ: unit columns
+        Ms = M * self.d[None, :]
+        # a ridge far below the cost's own scale: residues no frequency sees stay put
+        Ms = np.vstack([Ms, 1e-6 * np.eye(Ms.shape[1])])
+        r = np.concatenate([t - M @ x0, np.zeros(Ms.shape[1])])
+        Q, R = np.linalg.qr(Ms)
+        Es = Eeq * self.d[None, :]
+        self.dp = np.linalg.lstsq(Es, -Eeq @ x0, rcond=None)[0]
+        self.N = scipy.linalg.null_space(Es)
+        Q2, self.R2 = np.linalg.qr(R @ self.N)
+        self.h = Q2.T @ (R @ self.dp - Q.T @ r)
+
+    def solve(self, rows: Sequence[np.ndarray], rhs: Sequence[float]) -> np.ndarray | None:
+        if not rows:
+            return self.x0 + self.d * (self.dp + self.N @ scipy.linalg.solve_triangular(
+                self.R2, -self.h))
+        G = np.array(rows) * self.d[None, :]
+        f = np.asarray(rhs) - np.array(rows) @ self.x0 - G @ self.dp
+        GN = G @ self.N
+        E = scipy.linalg.solve_triangular(self.R2, GN.T, trans="T").T
+        z = least_distance(E, f + E @ self.h)
+        if z is None:
+            return None
+        y = scipy.linalg.solve_triangular(self.R2, z - self.h)
+        return self.x0 + self.d * (self.dp + self.N @ y)
+
+
+def _cut_rows(parts: Sequence[_Group], x: np.ndarray, nd: int, w: np.ndarray,
+              scale: np.ndarray, act: np.ndarray, ref: np.ndarray) -> tuple[list, list]:
+    """Linearised constraints at the frequencies w: for each eigenvalue λ < ref of the
+    DOF-scaled Φ(jω) with eigenvector v, vᴴ Φ(jω; x) v ≥ ref — linear in x and exact for
+    that v (∂λ/∂x = vᴴ (∂Φ/∂x) v, first-order eigenvalue perturbation; the eigenvalue itself
+    can only be larger than vᴴ Φ v after the change, so the cut never loses a violation)."""
+    off = _offsets(list(parts))
+    bases = [g.basis(w) for g in parts]
+    K = np.zeros((w.size, nd, nd), dtype=complex)
+    for g, b, c in zip(parts, bases, _split_x(list(parts), x), strict=True):
+        val = b @ c
+        for i, j in g.terms:
+            K[:, i, j] += val
+    Ks = (scale[None, :, None] * K * scale[None, None, :])[:, act][:, :, act]
+    lam, V = np.linalg.eigh(Ks + np.conj(np.swapaxes(Ks, 1, 2)))
+    rows, rhs = [], []
+    nvar = x.size
+    for p in range(w.size):
+        for k in np.flatnonzero(lam[p] < ref[p])[:3]:
+            u = np.zeros(nd, dtype=complex)
+            u[act] = scale[act] * V[p][:, k]
+            row = np.zeros(nvar)
+            for g, o, b in zip(parts, off, bases, strict=True):
+                coef = sum(np.conj(u[i]) * u[j] for i, j in g.terms)
+                row[o: o + g.n] += 2.0 * np.real(coef * b[p])
+            rows.append(row)
+            rhs.append(float(ref[p]))
+    return rows, rhs
+
+
+def _asymptotic_rows(parts: Sequence[_Group], x: np.ndarray, nd: int, scale: np.ndarray,
+                     act: np.ndarray, refs: tuple[float, float]) -> tuple[list, list]:
+    """The same cuts on the exact end terms: Φ ≈ ω² L (ω → 0), Φ ≈ H/ω² (ω → ∞)
+    (:func:`_asymptotic_matrices`); L = Σ (C A⁻³B + transpose), H = −Σ (C A B + transpose)."""
+    off = _offsets(list(parts))
+    rows, rhs = [], []
+    for which, ref in zip(("low", "high"), refs, strict=True):
+        vecs = [np.linalg.solve(g.A, np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)))
+                if which == "low" else -(g.A @ g.B) for g in parts]
+        L = np.zeros((nd, nd))
+        for g, v, c in zip(parts, vecs, _split_x(list(parts), x), strict=True):
+            for i, j in g.terms:
+                L[i, j] += v @ c
+                L[j, i] += v @ c
+        lam, V = np.linalg.eigh((scale[:, None] * L * scale[None, :])[np.ix_(act, act)])
+        for k in np.flatnonzero(lam < ref):
+            u = np.zeros(nd)
+            u[act] = scale[act] * V[:, k]
+            row = np.zeros(x.size)
+            for g, o, v in zip(parts, off, vecs, strict=True):
+                row[o: o + g.n] += 2.0 * sum(u[i] * u[j] for i, j in g.terms) * v
+            rows.append(row)
+            rhs.append(ref)
+    return rows, rhs
+
+
+def _band_points(bands: Sequence[_Band], wlo: float, whi: float) -> np.ndarray:
+    """Where to linearise: the worst frequency of each band the exact test found, and five
+    points spread over it (log), so one round covers the band and not only its bottom."""
+    pts = []
+    for b in bands:
+        lo = b.lo if b.lo > 0 else min(b.hi, wlo) * 1e-3
+        hi = b.hi if np.isfinite(b.hi) else max(b.lo, whi) * 1e3
+        pts.append(np.geomspace(lo, hi, 7)[1:-1])
+        if np.isfinite(b.omega) and b.omega > 0:
+            pts.append(np.array([b.omega]))
+    return np.concatenate(pts) if pts else np.zeros(0)
+
+
+def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, int],
+                   data: Any, *, margin: float, rtol: float, max_iter: int,
+                   max_cost: float) -> tuple[list[_Group], np.ndarray | None, int]:
+    """Residue perturbation of one coupled group until the exact test finds no band.
+
+    Once it finds none, and while some coupling's relerrK grew by more than ``max_cost``, the
+    worst-treated couplings are weighed more (× ratio³, :data:`MINIMAX_ROUNDS` times at most)
+    and the programme is solved again with every constraint found so far (each stays valid),
+    so that the cost is shared rather than dumped on one coupling; the passive candidate
+    whose worst ratio is smallest is kept. Returns the parts, their residues (None if no
+    passive model was found) and the rounds."""
+    nd = len(fit.dofs)
+    parts = _perturbation_parts(fit, keys, index)
+    x0 = np.concatenate([g.c0 for g in parts])
+    eq = _equalities(fit, keys, parts, index)
+    M, t, measure = _change_cost(fit, keys, parts, index, data)
+    solver = _MinChange(M, t, eq, x0)
+
+    def relerr(x: np.ndarray) -> dict:
+        return {k: float(np.linalg.norm(G @ x - K)) / nK for k, (G, K, nK) in measure.items()}
+
+    rel0 = relerr(x0)
+    act = np.array(sorted({k for g in parts for t in g.terms for k in t}), dtype=int)
+    A0, B0, C0 = _assemble(parts, x0, nd)
+    scale = _dof_scale(A0, B0, C0)
+    wlo = min(float(fit.couplings[k].omega.min()) for k in keys)
+    whi = max(float(fit.couplings[k].omega.max()) for k in keys)
+    # the end terms kept as positive as the margin's shape asks at the band's edges
+    # (Φ ≈ ω² L below ω_lo, H/ω² above ω_hi), well above the exact test's roundoff floor
+    refs = (margin / wlo**2, margin * whi**2)
+    Bs = B0 * scale[None, :]
+    Cs = scale[:, None] * C0
+    bands = _find_bands(A0, Bs[:, act], Cs[act], rtol=rtol)[0]
+    rows: list[np.ndarray] = []
+    rhs: list[float] = []
+    x = x0
+    factors = dict.fromkeys(keys, 1.0)
+    best: tuple[float, np.ndarray] | None = None
+    reweighted = 0
+    for it in range(1, max_iter + 1):
+        w = _band_points(bands, wlo, whi)
+        shape = np.minimum(1.0, np.minimum((w / wlo) ** 2, (whi / w) ** 2))
+        r1, f1 = _cut_rows(parts, x, nd, w, scale, act, margin * shape)
+        r2, f2 = _asymptotic_rows(parts, x, nd, scale, act, refs)
+        rows += r1 + r2
+        rhs += f1 + f2
+        if bands and not (r1 or r2):
+            # the bands lie where Φ's smallest eigenvalue is above the margin at every point
+            # tried (a narrow band between them): the worst point with no margin at all
+            r1, f1 = _cut_rows(parts, x, nd, np.array([b.omega for b in bands]), scale, act,
+                               np.full(len(bands), np.inf))
+            rows += r1
+            rhs += [margin] * len(r1)
+        xn = solver.solve(rows, rhs)
+        if xn is None:
+            break
+        x = xn
+        A1, B1, C1 = _assemble(parts, x, nd)
+        bands = _find_bands(A1, (B1 * scale[None, :])[:, act], (scale[:, None] * C1)[act],
+                            rtol=rtol)[0]
+        ends = _asymptotic_rows(parts, x, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
+        log.debug("perturb_residues: group %s, round %d, %d cuts, %d bands, %d end terms "
+                  "below half their margin", keys, it, len(rows), len(bands), len(ends))
+        if bands or ends:
+            continue
+        ratio = {k: r / rel0[k] if rel0[k] > 0 else 1.0 for k, r in relerr(x).items()}
+        worst = max(ratio.values())
+        log.debug("perturb_residues: group %s passive, worst relerrK ratio %.3f", keys, worst)
+        if best is None or worst < best[0]:
+            best = (worst, x)
+        if worst <= max_cost or reweighted >= MINIMAX_ROUNDS:
+            break
+        reweighted += 1
+        factors = {k: factors[k] * max(ratio[k], 1.0) ** 3 for k in keys}
+        M, t, _ = _change_cost(fit, keys, parts, index, data, factors)
+        solver = _MinChange(M, t, eq, x0)
+    return parts, (None if best is None else best[1]), it
+
+
+def _composed_couplings(fit: Any, parts: Sequence[_Group], x: np.ndarray,
+                        index: Mapping[str, int], data: Any) -> dict:
+    """New CouplingFits from perturbed residues: off-diagonal couplings keep their states
+    with new residues; a diagonal coupling K̂_dd becomes its own realisation followed by the
+    states of every coupling of column d that now feeds μ_d, recorded in
+    ``info["mimo_shared_states"]`` as ``[start, stop, influenced, radiating]`` so that
+    :func:`cummins.realize.radiation_model` realises them once."""
+    from dataclasses import replace
+
+    from .metrics import fit_metrics
+
+    dofs = fit.dofs
+    cs = _split_x(list(parts), x)
+    own: dict[tuple[str, str], np.ndarray] = {}
+    extra: dict[int, list[tuple[_Group, np.ndarray]]] = {}
+    for g, c in zip(parts, cs, strict=True):
+        if (index[g.key[0]], index[g.key[1]]) in g.terms:
+            own[g.key] = c
+        elif np.any(c != 0):
+            extra.setdefault(g.terms[0][0], []).append((g, c))
+    out = {}
+    for key, c in own.items():
+        cf = fit.couplings[key]
+        A, b, cc, den = cf.A, cf.B[:, 0], c, np.asarray(cf.den, dtype=float)
+        info = dict(cf.info)
+        shared = []
+        if cf.is_diagonal and index[key[0]] in extra:
+            d = index[key[0]]
+            blocks, bs, ccs, n = [A], [b], [c], A.shape[0]
+            for g, cx in extra[d]:
+                other = g.key[1] if g.key[0] == dofs[d] else g.key[0]
+                shared.append([n, n + g.n, other, dofs[d]])
+                blocks.append(g.A)
+                bs.append(g.B)
+                ccs.append(cx)
+                den = np.polymul(den, fit.couplings[g.key].den)
+                n += g.n
+            A, b, cc = scipy.linalg.block_diag(*blocks), np.concatenate(bs), np.concatenate(ccs)
+        if shared:
+            info["mimo_shared_states"] = shared
+        else:
+            info.pop("mimo_shared_states", None)
+        num = _num_of(A, b, cc, den)
+        num[-1] = 0.0
+        Cn = cc[None, :]
+        kh = _response(A, b[:, None], Cn, cf.omega)[:, 0, 0]
+        metrics = dict(cf.metrics)
+        if data is not None:
+            wd, Kd, Ad, Bd, _ = data
+            sel = _match_omega(wd, cf.omega, key)
+            i, j = index[key[0]], index[key[1]]
+            metrics = fit_metrics(cf.omega, Ad[sel, i, j], Bd[sel, i, j], cf.added_mass_inf, kh,
+                                  K=Kd[sel, i, j])
+        passive = siso_passivity_ss(A, b[:, None], Cn).passive if cf.is_diagonal else None
+        r0 = float(cf.metrics.get("relerrK", np.nan))
+        r1 = float(metrics.get("relerrK", np.nan))
+        nk = float(np.linalg.norm(cf.frequency_response(cf.omega))) or 1.0
+        info["mimo_passivity"] = {
+            "method": "residue perturbation",
+            "relerrK_before": r0, "relerrK_after": r1,
+            "ratio": r1 / r0 if r0 > 0 else 1.0,
+            "relative_change": float(np.linalg.norm(kh - cf.frequency_response(cf.omega))) / nk,
+            "extra_poles": int(A.shape[0] - cf.order),
+        }
+        out[key] = replace(cf, order=int(A.shape[0]), num=num, den=den, A=A, B=b[:, None], C=Cn,
+                           metrics=metrics, passive=passive, info=info)
+    return out
+
+
+@single_blas_thread
+def perturb_residues(
+    fit: Any,
+    hydro: Any = None,
+    *,
+    margin: float = 1e-6,
+    rtol: float = RTOL,
+    max_iter: int = PERTURB_ROUNDS,
+    max_cost: float = 1.05,
+    on_failure: str = "raise",
+) -> PassivityEnforcement:
+    """The MIMO-passive version of a RadiationFit by residue perturbation (the fast method).
+
+    Per coupled group of DOFs the poles stay where the per-coupling fits put them, and so do
+    the states: only output residues move (:func:`_perturbation_parts`: the residue matrix of
+    each off-diagonal coupling's poles may fill the symmetric 2×2 block of its two DOFs). Each
+    round the exact test (the pencil of :func:`check_passivity`) locates the violation bands
+    and their worst frequencies; there the smallest eigenvalues of Φ(jω) = K̂ + K̂^H are
+    linearised in the residues, λ + vᴴ ΔΦ v ≥ margin, and with the end terms at ω → 0 and
+    ω → ∞ (:func:`_asymptotic_matrices`) and K̂(0) = 0 kept exactly, the change of K̂ on each
+    coupling's data band (weighted by its relerrK) is minimised; rounds repeat until the exact
+    test finds no band.
+
+    Parameters
+    ----------
+    fit
+        A :class:`~cummins.models.RadiationFit`.
+    hydro
+        The dataset fitted (optional): relerrK is then re-measured, the change is weighted by
+        the data's norms, and data that are not passive (B(ω) with a negative eigenvalue) are
+        reported.
+    margin
+        Smallest eigenvalue kept at the linearisation points, relative to the DOF-scaled model.
+    rtol
+        Tolerance of the exact test.
+    max_iter
+        Rounds per group before giving up.
+    max_cost
+        Relative growth of a coupling's relerrK above which the cost is re-shared among the
+        group's couplings (:func:`_perturb_group`).
+    on_failure
+        ``"raise"`` (FitError) or ``"warn"`` (PassivityWarning, the input back unchanged).
+
+    Returns
+    -------
+    PassivityEnforcement
+        ``fit`` holds the new couplings; a diagonal coupling that gained terms carries them in
+        its realisation and lists the states it shares in ``info["mimo_shared_states"]``.
+
+    Notes
+    -----
+    The linearisation is the first-order eigenvalue perturbation of the Hamiltonian-driven
+    methods (Grivet-Talocia 2004; Gustavsen's fast residue perturbation): ∂λ/∂x = vᴴ(∂Φ/∂x)v.
+    As Φ is linear in the residues, each such constraint is also a valid cut for every later
+    round (vᴴΦv ≥ 0 is necessary for Φ ⪰ 0), so the constraints accumulate and the rounds
+    cannot cycle. Because the test is exact on 0 < ω < ∞ no grid is sampled: a band found
+    between the points of one round brings its own points to the next.
+    """
+    from dataclasses import replace
+
+    from ..models import RadiationFit
+
+    if not isinstance(fit, RadiationFit):
+        raise ModelError(f"perturb_residues: expected a RadiationFit, got {type(fit).__name__}")
+    if on_failure not in ("warn", "raise"):
+        raise ModelError(f"on_failure must be 'warn' or 'raise', got {on_failure!r}")
+    hydro = _fitted_data(fit, hydro)
+    dofs = tuple(fit.dofs)
+    index = {d: k for k, d in enumerate(dofs)}
+    before = check_passivity(fit, rtol=rtol)
+    data = None
+    data_passive: bool | None = None
+    data_min: float | None = None
+    if hydro is not None:
+        ainf = np.asarray(fit.added_mass_inf, dtype=float)
+        wd, Kd, Ad, Bd = _data_kernel(hydro, dofs, ainf)
+        Bp, data_min, negw = _psd_projection(Bd)
+        Kt = Bp + 1j * wd[:, None, None] * (Ad - ainf[None])
+        data_passive = bool(data_min >= -1e-6)
+        if not data_passive and data_min < -1e-3:
+            where = wd[negw]
+            warnings.warn(
+                f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
+                f"the DOF-scaled damping) at {where.size} frequencies in [{where.min():.3g}, "
+                f"{where.max():.3g}] rad/s; the model is made passive, closest to its fit",
+                PassivityWarning, stacklevel=2)
+        data = (wd, Kd, Ad, Bd, Kt)
+    unchanged = {f"{k[0]},{k[1]}": {"relerrK_before": float(cf.metrics.get("relerrK", np.nan)),
+                                   "relerrK_after": float(cf.metrics.get("relerrK", np.nan)),
+                                   "ratio": 1.0} for k, cf in fit.couplings.items()}
+    if before.passive:
+        return PassivityEnforcement(_with_passive(_as_model(fit), before), fit, before, before,
+                                    unchanged, data_passive, data_min, 0, False)
+    bad = {tuple(b) for b in before.band_dofs}
+    new = dict(fit.couplings)
+    rounds = 0
+    for comp in before.components:
+        if tuple(comp) not in bad:
+            continue
+        keys = [k for k in fit.couplings if k[0] in comp and k[1] in comp]
+        parts, x, it = _perturb_group(fit, keys, index, None if data is None else (data[0], data[1], data[4]),
+                                      margin=margin, rtol=rtol, max_iter=max_iter,
+                                      max_cost=max_cost)
+        rounds = max(rounds, it)
+        if x is None:
+            msg = (f"perturb_residues: no passive model found for {tuple(comp)} with the "
+                   f"per-coupling poles after {it} rounds")
+            if on_failure == "raise":
+                raise FitError(msg)
+            warnings.warn(msg + "; the input is returned unchanged", PassivityWarning,
+                          stacklevel=2)
+            return PassivityEnforcement(_with_passive(_as_model(fit), before), fit, before,
+                                        before, unchanged, data_passive, data_min, it, False)
+        new.update(_composed_couplings(fit, parts, x, index, data))
+    out = replace(fit, couplings=new)
+    model = _as_model(out)
+    after = check_passivity(model, rtol=rtol)
+    if not after.passive:
+        raise FitError("perturb_residues: the certified residues lost passivity when the "
+                       f"couplings were re-assembled (bands {after.bands})")
+    cost = dict(unchanged)
+    for k, cf in new.items():
+        if "mimo_passivity" in cf.info and cf is not fit.couplings[k]:
+            cost[f"{k[0]},{k[1]}"] = {q: cf.info["mimo_passivity"][q]
+                                      for q in ("relerrK_before", "relerrK_after", "ratio")}
+    model = _with_passive(model, after, extra={"mimo_enforcement": {
+        "method": "residue perturbation", "bands_before": before.to_dict()["bands"],
+        "cost": cost}})
+    return PassivityEnforcement(model, out, before, after, cost, data_passive, data_min, rounds,
+                                True)
