@@ -557,12 +557,41 @@ def fit_radiation(
     return result
 
 
-def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
-    """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit,
-    by :func:`cummins.validate.passivity.enforce_radiation_passivity`."""
-    from ..validate.passivity import enforce_radiation_passivity
+#: Largest growth of any coupling's relerrK that the fast MIMO step may cost (issue 8's
+#: criterion); beyond it the thorough enforcement is run instead.
+MIMO_MAX_COST = 1.10
 
-    return enforce_radiation_passivity(fit, hydro)
+
+def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
+    """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
+
+    First the fast residue perturbation (:func:`cummins.validate.passivity.perturb_residues`:
+    the per-coupling poles and states kept, only residues moved). If it finds no passive model,
+    or one that costs some coupling more than :data:`MIMO_MAX_COST` × its relerrK, the
+    thorough :func:`cummins.validate.passivity.enforce_radiation_passivity` (common-pole
+    refits and extra states where residues alone cost too much) is run instead; the fit's
+    ``options["mimo_method"]`` says which one produced the result.
+    """
+    import warnings
+    from dataclasses import replace
+
+    from ..errors import PassivityWarning
+    from ..validate.passivity import enforce_radiation_passivity, perturb_residues
+
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always", PassivityWarning)
+        res = perturb_residues(fit, hydro, on_failure="warn")
+    worst = max((float(c.get("ratio", 1.0)) for c in res.cost.values()), default=1.0)
+    if res.passive and worst <= MIMO_MAX_COST:
+        for w in said:
+            if "no passive model found" not in str(w.message):
+                warnings.warn(w.message, w.category, stacklevel=2)
+        options = {**fit.options, "mimo_method": "residue perturbation"}
+        return replace(res.fit, options=options)
+    log.info("MIMO passivity: residue perturbation %s; using the thorough enforcement",
+             f"costs relerrK x{worst:.3f}" if res.passive else "found no passive model")
+    out = enforce_radiation_passivity(fit, hydro)
+    return replace(out, options={**out.options, "mimo_method": "common poles / extra states"})
 
 
 def _jsonable_option(value: Any) -> Any:

@@ -249,24 +249,13 @@ class _Modal:
 
 def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> _Modal:
     """The split, per-mode scaled diagonal form of (A, B, C) (:class:`_Modal`)."""
-    import scipy.sparse
-    import scipy.sparse.csgraph
-
-    ncomp, labels = scipy.sparse.csgraph.connected_components(
-        scipy.sparse.csr_matrix(A != 0), directed=False
-    )
-    lams, Bs, Cs, raw = [], [], [], []
-    for k in range(ncomp):
-        idx = np.flatnonzero(labels == k)
-        Ak = A[np.ix_(idx, idx)]
-        lam, V = np.linalg.eig(Ak)
-        with np.errstate(all="ignore"):
-            cond = np.linalg.cond(V)
-        if not np.isfinite(cond) or cond > MODAL_COND:
-            raw.append(idx)
-            continue
+    A = np.ascontiguousarray(A, dtype=float)
+    B = np.ascontiguousarray(B, dtype=float)
+    comps, raw = _modal_ab(A.tobytes(), B.tobytes(), A.shape[0], B.shape[1])
+    lams, Bs, Cs = [], [], []
+    for idx, lam, V, VB in comps:
         lams.append(lam)
-        Bs.append(np.linalg.solve(V, B[idx].astype(complex)))
+        Bs.append(VB)
         Cs.append(C[:, idx].astype(complex) @ V)
     m, p = B.shape[1], C.shape[0]
     lam = np.concatenate(lams) if lams else np.zeros(0, complex)
@@ -284,6 +273,33 @@ def _modal(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> _Modal:
     sizes = np.cumsum([0] + [r.size for r in raw])
     blocks = tuple(np.arange(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
     return _Modal(lam, Bm * d[:, None], Cm / d[None, :], Ar, Br, Cr, blocks)
+
+
+@functools.lru_cache(maxsize=32)
+def _modal_ab(abytes: bytes, bbytes: bytes, n: int, m: int) -> tuple[list, list]:
+    """The part of :func:`_modal` that depends on (A, B) only: per connected block of A its
+    state indices, eigenvalues, eigenvectors V and V⁻¹B (or the block's indices when V is
+    too ill-conditioned). Cached: the enforcement tests one (A, B) with many C."""
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    A = np.frombuffer(abytes, dtype=float).reshape(n, n)
+    B = np.frombuffer(bbytes, dtype=float).reshape(n, m)
+    ncomp, labels = scipy.sparse.csgraph.connected_components(
+        scipy.sparse.csr_matrix(A != 0), directed=False
+    )
+    comps, raw = [], []
+    for k in range(ncomp):
+        idx = np.flatnonzero(labels == k)
+        Ak = A[np.ix_(idx, idx)]
+        lam, V = np.linalg.eig(Ak)
+        with np.errstate(all="ignore"):
+            cond = np.linalg.cond(V)
+        if not np.isfinite(cond) or cond > MODAL_COND:
+            raw.append(idx)
+            continue
+        comps.append((idx, lam, V, np.linalg.solve(V, B[idx].astype(complex))))
+    return comps, raw
 
 
 class _System:
@@ -2204,10 +2220,22 @@ def enforce_radiation_passivity(
 
 #: Rounds of linearised constraints + exact test before the fast enforcement gives up.
 PERTURB_ROUNDS = 40
+#: Screening rounds between two exact tests, and the most violations each adds (its worst
+#: local minima): every cut enlarges the least-distance programme, so the screen only
+#: spares exact tests where a few points suffice.
+SCREEN_ROUNDS = 5
+SCREEN_CUTS = 20
 #: Weight of the model's change just outside each coupling's data band (two decades on each
 #: side), relative to the change on it: the data do not measure it, but an unpenalised change
 #: there is free to grow far beyond the data (the spikes the fit's guard rejects).
 OUT_OF_BAND_WEIGHT = 0.1
+#: Weight of each part's own change on the band (:func:`_change_cost`), relative to the
+#: change of the coupling it feeds.
+PART_WEIGHT = 1e-3
+#: Largest order of a diagonal coupling that takes terms on its neighbours' states
+#: (:func:`_perturbation_parts`): its num/den reproduce the realisation to ~1e-8 up to it
+#: on the shared data, to 1e-5…1 at orders 33–49 (FPSO).
+MAX_COMPOSITE_ORDER = 30
 
 
 def _perturbation_parts(fit: Any, keys: Sequence[tuple[str, str]],
@@ -2216,12 +2244,33 @@ def _perturbation_parts(fit: Any, keys: Sequence[tuple[str, str]],
 
     Each coupling (i, j) is realised with its own poles in column j (driven by ξ̇_j) and, by
     reciprocity, in column i. Its output residues are free (K̂_ij, and K̂_ji when the fit is
-    symmetric), and so are two new output rows that reuse the same states: from its copy in
+    symmetric), and so are new output rows that reuse the same states: from its copy in
     column j into μ_j (a term of K̂_jj) and from its copy in column i into μ_i (a term of
     K̂_ii). The residue matrix of each such pole then spans the whole symmetric 2×2 block
     {i, j} instead of its off-diagonal entries only, at no cost in states: the diagonal
     couplings can follow the near-singular structure of B(ω) that per-coupling fits miss.
+
+    A diagonal coupling takes such terms from its strongest couplings first (peak |K̂_ij|
+    relative to √(peak |K̂_ii| peak |K̂_jj|)) while its order stays within
+    :data:`MAX_COMPOSITE_ORDER`: its num/den, which the per-coupling tools read, lose
+    accuracy beyond it.
     """
+    peak = {k: float(np.abs(fit.couplings[k].frequency_response(fit.couplings[k].omega)).max())
+            for k in keys}
+    diag = {k[0]: k for k in keys if k[0] == k[1]}
+    room = {d: MAX_COMPOSITE_ORDER - fit.couplings[k].order for d, k in diag.items()}
+    cands = []
+    for k in keys:
+        if k[0] != k[1]:
+            ref = np.sqrt(peak.get(diag.get(k[0], k), 0.0) * peak.get(diag.get(k[1], k), 0.0))
+            cands.append((peak[k] / ref if ref > 0 else 0.0, k))
+    feeds: dict[tuple[str, str], list[str]] = {}
+    for _, k in sorted(cands, key=lambda t: -t[0]):
+        n = fit.couplings[k].order
+        for d in (k[1], k[0]) if fit.symmetric else (k[1],):
+            if d in room and room[d] >= n:
+                room[d] -= n
+                feeds.setdefault(k, []).append(d)
     parts: list[_Group] = []
     for key in keys:
         cf = fit.couplings[key]
@@ -2229,11 +2278,9 @@ def _perturbation_parts(fit: Any, keys: Sequence[tuple[str, str]],
         terms = [(i, j)] + ([(j, i)] if fit.symmetric and i != j else [])
         b = cf.B[:, 0]
         parts.append(_Group(key, cf.A, b, cf.C[0].copy(), terms, cf.omega, np.zeros(0)))
-        if i != j:
-            cols = [j, i] if fit.symmetric else [j]
-            for col in cols:
-                parts.append(_Group(key, cf.A, b, np.zeros(b.size), [(col, col)], cf.omega,
-                                    np.zeros(0)))
+        for d in feeds.get(key, []):
+            parts.append(_Group(key, cf.A, b, np.zeros(b.size), [(index[d], index[d])],
+                                cf.omega, np.zeros(0)))
     return parts
 
 
@@ -2288,6 +2335,15 @@ def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Gro
             tgt += [scale * t.real, scale * t.imag]
             if pts is w:
                 measure[key] = (G, raw, nK or 1.0)
+                # each part's own change, lightly: the poles of a coupling and of its
+                # neighbours can represent nearly the same functions, and without this the
+                # optimum may be two large changes that cancel on the band
+                for k in _entry_parts(parts, entry):
+                    Gk = np.zeros((pts.size, nvar), dtype=complex)
+                    Gk[:, off[k]: off[k] + parts[k].n] = G[:, off[k]: off[k] + parts[k].n]
+                    tk = Gk @ np.concatenate([g.c0 for g in parts])
+                    rows += [PART_WEIGHT * scale * Gk.real, PART_WEIGHT * scale * Gk.imag]
+                    tgt += [PART_WEIGHT * scale * tk.real, PART_WEIGHT * scale * tk.imag]
     return np.vstack(rows), np.concatenate(tgt), measure
 
 
@@ -2424,6 +2480,44 @@ def _band_points(bands: Sequence[_Band], wlo: float, whi: float) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros(0)
 
 
+class _Screen:
+    """λ_min of the DOF-scaled Φ(jω) on fixed frequencies, for residues x: a log grid over
+    the data and the poles and two decades beyond, and every pole's resonance ±1 half-width
+    (the bases are computed once; a round costs a product and a batched eigvalsh)."""
+
+    def __init__(self, parts: Sequence[_Group], nd: int, scale: np.ndarray, act: np.ndarray,
+                 wlo: float, whi: float, margin: float) -> None:
+        p = np.concatenate([np.linalg.eigvals(g.A) for g in parts])
+        mag = np.abs(p)
+        p = p[p.imag > 0]
+        w = np.concatenate([np.geomspace(min(wlo, mag.min()) / 100, max(whi, mag.max()) * 100,
+                                         400),
+                            p.imag, p.imag - np.abs(p.real), p.imag + np.abs(p.real)])
+        self.w = np.unique(w[w > 0])
+        self.parts, self.nd, self.scale, self.act = parts, nd, scale, act
+        self.bases = [g.basis(self.w) for g in parts]
+        self.ref = 0.5 * margin * np.minimum(1.0, np.minimum((self.w / wlo) ** 2,
+                                                              (whi / self.w) ** 2))
+
+    def violations(self, x: np.ndarray) -> np.ndarray:
+        """Frequencies of the local minima of λ_min that lie below half the margin."""
+        K = np.zeros((self.w.size, self.nd, self.nd), dtype=complex)
+        for g, b, c in zip(self.parts, self.bases, _split_x(list(self.parts), x), strict=True):
+            val = b @ c
+            for i, j in g.terms:
+                K[:, i, j] += val
+        sc, act = self.scale, self.act
+        Ks = (sc[None, :, None] * K * sc[None, None, :])[:, act][:, :, act]
+        lam = np.linalg.eigvalsh(Ks + np.conj(np.swapaxes(Ks, 1, 2)))[:, 0]
+        bad = lam < self.ref
+        if not bad.any():
+            return np.zeros(0)
+        left = np.concatenate([[np.inf], lam[:-1]])
+        right = np.concatenate([lam[1:], [np.inf]])
+        k = np.flatnonzero(bad & (lam <= left) & (lam <= right))
+        return self.w[k[np.argsort(lam[k])][:SCREEN_CUTS]]
+
+
 def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, int],
                    data: Any, *, margin: float, rtol: float, max_iter: int,
                    max_cost: float) -> tuple[list[_Group], np.ndarray | None, int]:
@@ -2432,10 +2526,11 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     Once it finds none, and while some coupling's relerrK grew by more than ``max_cost``, the
     worst-treated couplings are weighed more (× ratio³, :data:`MINIMAX_ROUNDS` times at most)
     and the programme is solved again with every constraint found so far (each stays valid),
-    so that the cost is shared rather than dumped on one coupling; the passive candidate
-    whose worst ratio is smallest is kept. Returns the parts, their residues (None if no
+    so that the cost is shared rather than dumped on one coupling, until a round gains less
+    than 0.5 %; the passive candidate whose worst ratio is smallest is kept. Returns the parts, their residues (None if no
     passive model was found) and the rounds."""
     nd = len(fit.dofs)
+    dofs_of = sorted({d for k in keys for d in k}, key=index.__getitem__)
     parts = _perturbation_parts(fit, keys, index)
     x0 = np.concatenate([g.c0 for g in parts])
     eq = _equalities(fit, keys, parts, index)
@@ -2460,6 +2555,7 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     rows: list[np.ndarray] = []
     rhs: list[float] = []
     x = x0
+    screen = _Screen(parts, nd, scale, act, wlo, whi, margin)
     factors = dict.fromkeys(keys, 1.0)
     best: tuple[float, np.ndarray] | None = None
     reweighted = 0
@@ -2478,6 +2574,19 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
             rows += r1
             rhs += [margin] * len(r1)
         xn = solver.solve(rows, rhs)
+        # between exact tests, a screen on fixed frequencies (a matrix product and a batched
+        # eigvalsh per solve) adds the cuts it finds; the exact test runs once it finds none
+        for _ in range(SCREEN_ROUNDS):
+            if xn is None:
+                break
+            wbad = screen.violations(xn)
+            if not wbad.size:
+                break
+            shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
+            r1, f1 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
+            rows += r1
+            rhs += f1
+            xn = solver.solve(rows, rhs)
         if xn is None:
             break
         x = xn
@@ -2486,15 +2595,17 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
                             rtol=rtol)[0]
         ends = _asymptotic_rows(parts, x, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
         log.debug("perturb_residues: group %s, round %d, %d cuts, %d bands, %d end terms "
-                  "below half their margin", keys, it, len(rows), len(bands), len(ends))
+                  "below half their margin", dofs_of, it, len(rows), len(bands), len(ends))
         if bands or ends:
             continue
         ratio = {k: r / rel0[k] if rel0[k] > 0 else 1.0 for k, r in relerr(x).items()}
         worst = max(ratio.values())
-        log.debug("perturb_residues: group %s passive, worst relerrK ratio %.3f", keys, worst)
+        log.debug("perturb_residues: group %s passive, worst relerrK ratio %.3f", dofs_of,
+                  worst)
+        stalled = best is not None and worst > 0.995 * best[0]
         if best is None or worst < best[0]:
             best = (worst, x)
-        if worst <= max_cost or reweighted >= MINIMAX_ROUNDS:
+        if worst <= max_cost or reweighted >= MINIMAX_ROUNDS or stalled:
             break
         reweighted += 1
         factors = {k: factors[k] * max(ratio[k], 1.0) ** 3 for k in keys}
@@ -2580,7 +2691,7 @@ def perturb_residues(
     margin: float = 1e-6,
     rtol: float = RTOL,
     max_iter: int = PERTURB_ROUNDS,
-    max_cost: float = 1.05,
+    max_cost: float = 1.08,
     on_failure: str = "raise",
 ) -> PassivityEnforcement:
     """The MIMO-passive version of a RadiationFit by residue perturbation (the fast method).

@@ -1,0 +1,206 @@
+"""Fast MIMO passivity enforcement by residue perturbation (issue 16).
+
+Known truth first (the 2-DOF constructions of test_mimo_passivity, whose violation band is
+known from polynomial roots), then the shared vessels through ``passivity="mimo"``'s step.
+Every verdict of the exact test is checked against a dense eigenvalue scan of K̂ + K̂^H.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cummins.errors import ModelError
+from cummins.models import RadiationFit
+from cummins.realize import radiation_model
+from cummins.validate.passivity import check_passivity, perturb_residues, siso_passivity
+
+from .test_mimo_passivity import DOFS, GAIN, P1, Q, coupling, two_dof_fit
+from .test_passivity import POLES, model_with
+
+IEA = (Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
+       / "IEA-15-240-RWT-UMaineSemi.1")
+
+#: Dense scans: the exact test calls a negative eigenvalue shallower than 1e-10 of the
+#: DOF-scaled peak roundoff (RTOL), and evaluating a realisation carries ~1e-14…1e-12 of it;
+#: a scan that agrees with "passive" stays above -1e-9 of the scaled peak.
+SCAN_FLOOR = 1e-9
+
+
+def scaled_min_eig(model, w):
+    """Smallest eigenvalue of S (K̂ + K̂^H) S on w, S = diag(max_w |K̂_ii|)^(-1/2)."""
+    H = model.frequency_response(w)
+    p = np.abs(np.diagonal(H, axis1=1, axis2=2)).max(axis=0)
+    s = 1.0 / np.sqrt(p)
+    Hs = s[None, :, None] * H * s[None, None, :]
+    return np.linalg.eigvalsh(Hs + np.conj(np.swapaxes(Hs, 1, 2)))[:, 0]
+
+
+def per_coupling_response(fit, w):
+    """K̂(jω) assembled from each coupling's num/den (not from any realisation)."""
+    nd = len(fit.dofs)
+    H = np.zeros((w.size, nd, nd), dtype=complex)
+    for a, i in enumerate(fit.dofs):
+        for b, j in enumerate(fit.dofs):
+            cf = fit.get(i, j)
+            if cf is not None:
+                H[:, a, b] = np.polyval(cf.num, 1j * w) / np.polyval(cf.den, 1j * w)
+    return H
+
+
+def distinct_pole_fit() -> RadiationFit:
+    """Surge-pitch with the cross coupling on other poles than the diagonals (as independent
+    per-coupling fits have them) and strong enough to make the whole model non-passive
+    (band 0.58-1.03 rad/s, 33 % of the DOF-scaled peak deep)."""
+    den = np.real(np.poly(POLES))
+    den2 = np.real(np.poly(POLES * np.array([1.15, 1.15, 0.9, 0.9])))
+    g1, g2 = GAIN["Surge"], GAIN["Pitch"]
+    cf = {
+        ("Surge", "Surge"): coupling("Surge", "Surge", model_with(g1 * P1, den), den),
+        ("Pitch", "Pitch"): coupling("Pitch", "Pitch", model_with(g2 * P1, den), den),
+        ("Surge", "Pitch"): coupling("Surge", "Pitch", model_with(np.sqrt(g1 * g2) * 0.5 * Q, den2),
+                                       den2),
+    }
+    return RadiationFit(couplings=cf, dofs=DOFS, added_mass_inf=np.zeros((2, 2)), symmetric=True)
+
+
+def _check_structure(new, old):
+    for cf in new.couplings.values():
+        assert cf.stable and np.all(cf.poles.real < 0)
+        assert cf.num[-1] == 0.0  # zero at s = 0 (Table 2, property 1)
+        scale = np.abs(cf.C).sum() * np.abs(cf.B).sum() / np.abs(cf.poles).min()
+        assert abs((cf.C @ np.linalg.solve(cf.A, cf.B))[0, 0]) < 1e-9 * scale
+        if cf.is_diagonal:
+            assert cf.passive and (cf.C @ cf.B)[0, 0] > 0  # relative degree one
+        else:
+            # an off-diagonal coupling keeps its poles and its states
+            np.testing.assert_array_equal(cf.A, old[cf.key].A)
+            np.testing.assert_array_equal(cf.B, old[cf.key].B)
+
+
+@pytest.mark.parametrize("make", [lambda: two_dof_fit(P1, P1, Q), distinct_pole_fit],
+                         ids=["common-poles", "distinct-poles"])
+def test_known_band_made_passive_with_the_same_states(make):
+    fit = make()
+    before = check_passivity(fit)
+    assert not before.passive  # the construction violates (test_mimo_passivity)
+    res = perturb_residues(fit)
+    assert res.changed and res.passive
+    after = check_passivity(res.fit)
+    assert after.passive
+    m0, m1 = radiation_model(fit), radiation_model(res.fit)
+    assert m1.n_states == m0.n_states  # residues move, states do not
+    w = np.geomspace(1e-3, 1e2, 20001)
+    assert scaled_min_eig(m1, w).min() > -SCAN_FLOOR
+    # the same model from the per-coupling num/den (independent of the realisations)
+    H = m1.frequency_response(w)
+    np.testing.assert_allclose(per_coupling_response(res.fit, w), H, rtol=0,
+                               atol=1e-8 * np.abs(H).max())
+    np.testing.assert_allclose(H[:, 0, 1], H[:, 1, 0], rtol=1e-12, atol=0)  # reciprocity
+    _check_structure(res.fit, fit)
+    # a violation of depth d (relative to the DOF-scaled peak: 11 % and 33 % here) is
+    # repaired by changes of that order, not by rewriting the model (measured 0.03-0.06 and
+    # 0-0.24)
+    for key, cf in res.fit.couplings.items():
+        assert cf.info["mimo_passivity"]["relative_change"] < 1.5 * abs(before.margin), key
+
+
+def test_diagonal_takes_terms_on_the_cross_coupling_states():
+    fit = distinct_pole_fit()
+    res = perturb_residues(fit)
+    m = radiation_model(res.fit)
+    shared = {k: cf.info.get("mimo_shared_states") for k, cf in res.fit.couplings.items()}
+    assert shared[("Surge", "Surge")] and shared[("Pitch", "Pitch")]
+    # the terms of K̂_ii on the cross coupling's poles are realised on that coupling's states
+    assert set(m.info["composite"]) == {"Surge,Surge", "Pitch,Pitch"}
+    n_cross = fit[("Surge", "Pitch")].order
+    for key in (("Surge", "Surge"), ("Pitch", "Pitch")):
+        assert res.fit[key].order == fit[key].order + n_cross
+        assert siso_passivity(res.fit[key].num, res.fit[key].den).passive
+
+
+def test_passive_input_comes_back_unchanged():
+    fit = two_dof_fit(P1, P1, 0.9 * P1)
+    assert check_passivity(fit).passive
+    res = perturb_residues(fit)
+    assert not res.changed and res.fit is fit and res.passive
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ModelError, match="expected a RadiationFit"):
+        perturb_residues(radiation_model(two_dof_fit(P1, P1, Q)))
+    with pytest.raises(ModelError, match="on_failure"):
+        perturb_residues(two_dof_fit(P1, P1, Q), on_failure="ignore")
+
+
+# --------------------------------------------------------------------------------------------
+# the shared vessels: the "mimo" step of fit_radiation (issue 16's targets)
+# --------------------------------------------------------------------------------------------
+
+
+def _read_quiet(path, **kw):
+    import warnings
+
+    from cummins import read_hydro
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # reciprocity / negative-damping warnings of the readers
+        return read_hydro(path, **kw)
+
+
+VESSELS = {
+    "semisub": ("mss/semisub/semisub.1", {}),
+    "barge": ("capytaine/barge_6dof_deep.nc", {}),
+    # fpso.out carries no rho/g/ULEN (MSS README: 1025 kg/m^3, 9.81 m/s^2, ULEN = 1 m)
+    "fpso": ("mss/fpso/fpso.1", {"rho": 1025.0, "g": 9.81, "ulen": 1.0}),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["semisub", "barge", "fpso", "iea"])
+def test_vessel_mimo_step(name, data_dir):
+    import warnings
+
+    from cummins.identify import fit_radiation
+    from cummins.identify.radiation import apply_mimo_passivity
+
+    if name == "iea":
+        if not IEA.exists():
+            pytest.skip(f"{IEA} not available")
+        hydro = _read_quiet(IEA)
+    else:
+        rel, kw = VESSELS[name]
+        hydro = _read_quiet(data_dir / rel, **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = fit_radiation(hydro)
+        new = apply_mimo_passivity(fit, hydro)
+    m0, m1 = radiation_model(fit), radiation_model(new)
+    rep = check_passivity(m1)
+    ratios = {k: cf.metrics["relerrK"] / fit[k].metrics["relerrK"] for k, cf in new.couplings.items()}
+    print(f"\n{name}: {new.options['mimo_method']}, states {m0.n_states} -> {m1.n_states}, "
+          f"worst relerrK x{max(ratios.values()):.3f}")
+    assert rep.passive
+    # issue 16: states grow by at most 10 %, no coupling's relerrK by more than 10 %
+    assert m1.n_states <= 1.10 * m0.n_states
+    over = {f"{k[0]},{k[1]}": round(r, 4) for k, r in ratios.items() if r > 1.10}
+    assert not over, over
+    # the dense scan agrees with the exact verdict: data frequencies, every pole's resonance
+    # and a log grid far beyond the data
+    w = [np.geomspace(1e-4, 1e3, 4000)]
+    for cf in new.couplings.values():
+        p = cf.poles
+        w += [cf.omega, np.abs(p.imag[p.imag > 0])]
+    w = np.unique(np.concatenate(w))
+    assert scaled_min_eig(m1, w[w > 0]).min() > -SCAN_FLOOR
+    _check_structure(new, fit)
+    # the num/den the per-coupling tools read describe the same couplings
+    for cf in new.couplings.values():
+        if cf.info.get("mimo_shared_states"):
+            wd = np.geomspace(cf.band[0] / 10, cf.band[1] * 10, 400)
+            h = cf.frequency_response(wd)
+            tf = np.polyval(cf.num, 1j * wd) / np.polyval(cf.den, 1j * wd)
+            assert np.abs(tf - h).max() < 1e-4 * np.abs(h).max(), cf.key
+            assert siso_passivity(cf.num, cf.den).passive, cf.key
