@@ -1,7 +1,7 @@
 """The exact MIMO passivity test, and the cost of the MIMO passivity step on every shared vessel.
 
-Run: ``python benchmarks/bench_passivity.py [vessel ...] [--no-baseline]`` (vessels: semisub,
-barge, fpso, twocyl, iea; default all). Prints
+Run: ``python benchmarks/bench_passivity.py [vessel ...] [--no-baseline]`` (vessels:
+semisub, barge, fpso, twocyl, iea; default all). Prints
 
 - on the semisub: check_passivity (exact over 0 < ω < ∞) of the per-coupling model against the
   grid test it replaces, λ_min(K̂ + K̂^H) on 4000 log-spaced points in 1e-4…1e3 rad/s (a
@@ -9,12 +9,12 @@ barge, fpso, twocyl, iea; default all). Prints
 - per vessel, in one run and in this order: the per-coupling fit (``fit_radiation``, default
   options), the baseline MIMO step (``enforce_radiation_passivity``: residues, common-pole
   refits, out-of-band states), the fast residue perturbation (``perturb_residues``) and what
-  ``passivity="mimo"`` runs (``apply_mimo_passivity``: the fast method, the baseline where the
-  fast one costs more than 10 % relerrK). For each: wall time and its ratio to the fit's,
-  states of the MIMO model, the worst relerrK ratio over the couplings, the exact verdict, and
-  the smallest eigenvalue of the DOF-scaled K̂ + K̂^H on a dense grid (4000 log points in
-  1e-4…1e3 rad/s, every data frequency and every pole's resonance), which must not be
-  negative beyond roundoff when the exact test says passive.
+  ``passivity="mimo"`` runs (``apply_mimo_passivity``: the fast method, and the baseline for
+  the groups where the fast one costs more than 10 % relerrK). For each: wall time and its
+  ratio to the fit's, states of the MIMO model, the worst relerrK ratio over the couplings,
+  the exact verdict, and the smallest eigenvalue of the DOF-scaled K̂ + K̂^H on a dense grid
+  (4000 log points in 1e-4…1e3 rad/s, every data frequency and every pole's resonance),
+  which must not be negative beyond roundoff when the exact test says passive.
 
 Times are wall-clock on whatever else the machine runs; compare the ratios, which come from
 the same run.
@@ -61,11 +61,11 @@ def best_of(f, k=3):
     return min(ts), out
 
 
-def timed(f):
+def timed(f, *args, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         t = time.perf_counter()
-        out = f()
+        out = f(*args, **kw)
         return time.perf_counter() - t, out
 
 
@@ -130,17 +130,18 @@ def main(argv: list[str]) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             hydro = cummins.read_hydro(path, **kw)
-        t_fit, fit = timed(lambda: fit_radiation(hydro))
+        t_fit, fit = timed(fit_radiation, hydro)
         m0 = radiation_model(fit)
         print(f"{name}: per-coupling fit {t_fit:.2f} s, {m0.n_states} states, "
               f"passive={check_passivity(m0).passive}")
         if baseline:
-            t, new = timed(lambda: enforce_radiation_passivity(fit, hydro))
+            t, new = timed(enforce_radiation_passivity, fit, hydro)
             row("baseline (main)", t, t_fit, fit, new)
-        t, res = timed(lambda: perturb_residues(fit, hydro, on_failure="warn"))
+        t, res = timed(perturb_residues, fit, hydro, on_failure="warn")
         row("residue perturbation", t, t_fit, fit, res.fit)
-        t, new = timed(lambda: apply_mimo_passivity(fit, hydro))
-        row(f"mimo ({new.options.get('mimo_method')})", t, t_fit, fit, new)
+        t, new = timed(apply_mimo_passivity, fit, hydro)
+        row("passivity='mimo' step", t, t_fit, fit, new)
+        print(f"    method per group: {new.options.get('mimo_method')}")
         sys.stdout.flush()
 
 

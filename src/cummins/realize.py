@@ -143,7 +143,8 @@ def _pieces(cf: CouplingFit | None) -> list[tuple[int, int]]:
         return [(0, n)]
     cuts = [(int(s[0]), int(s[1])) for s in spec]
     ranges = [(0, cuts[0][0]), *cuts]
-    if ranges[-1][1] != n or any(a[1] != b[0] for a, b in zip(ranges[:-1], ranges[1:])):
+    gaps = any(a[1] != b[0] for a, b in zip(ranges[:-1], ranges[1:], strict=True))
+    if ranges[-1][1] != n or gaps:
         return [(0, n)]
     mask = np.zeros((n, n), dtype=bool)
     for a0, a1 in ranges:

@@ -566,32 +566,53 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
 
     First the fast residue perturbation (:func:`cummins.validate.passivity.perturb_residues`:
-    the per-coupling poles and states kept, only residues moved). If it finds no passive model,
-    or one that costs some coupling more than :data:`MIMO_MAX_COST` × its relerrK, the
-    thorough :func:`cummins.validate.passivity.enforce_radiation_passivity` (common-pole
-    refits and extra states where residues alone cost too much) is run instead; the fit's
-    ``options["mimo_method"]`` says which one produced the result.
+    the per-coupling poles and states kept, only residues moved). Each decoupled group of DOFs
+    for which it finds no passive model, or one that costs some coupling more than
+    :data:`MIMO_MAX_COST` × its relerrK, is made passive by the thorough
+    :func:`cummins.validate.passivity.enforce_radiation_passivity` instead (common-pole refits
+    and extra states where residues alone cost too much). ``options["mimo_method"]`` names
+    the method used for each group (``{"Surge,Pitch": "residue perturbation", ...}``).
     """
     import warnings
     from dataclasses import replace
 
     from ..errors import PassivityWarning
-    from ..validate.passivity import enforce_radiation_passivity, perturb_residues
+    from ..validate.passivity import (
+        check_passivity,
+        enforce_radiation_passivity,
+        perturb_residues,
+    )
 
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always", PassivityWarning)
         res = perturb_residues(fit, hydro, on_failure="warn")
-    worst = max((float(c.get("ratio", 1.0)) for c in res.cost.values()), default=1.0)
-    if res.passive and worst <= MIMO_MAX_COST:
+    groups = [g for g in res.report_before.components
+              if any(set(b) == set(g) for b in res.report_before.band_dofs)]
+
+    def worst(g: tuple[str, ...]) -> float:
+        return max((float(c.get("ratio", 1.0)) for k, c in res.cost.items()
+                    if set(k.split(",")) <= set(g)), default=1.0)
+
+    fast = [g for g in groups if res.passive and worst(g) <= MIMO_MAX_COST]
+    slow = [g for g in groups if g not in fast]
+    if res.passive:
         for w in said:
-            if "no passive model found" not in str(w.message):
-                warnings.warn(w.message, w.category, stacklevel=2)
-        options = {**fit.options, "mimo_method": "residue perturbation"}
-        return replace(res.fit, options=options)
-    log.info("MIMO passivity: residue perturbation %s; using the thorough enforcement",
-             f"costs relerrK x{worst:.3f}" if res.passive else "found no passive model")
-    out = enforce_radiation_passivity(fit, hydro)
-    return replace(out, options={**out.options, "mimo_method": "common poles / extra states"})
+            warnings.warn(w.message, w.category, stacklevel=2)
+    couplings = dict(res.fit.couplings if res.passive else fit.couplings)
+    if slow:
+        for g in slow:
+            log.info("MIMO passivity of %s: residue perturbation %s; using the thorough "
+                     "enforcement", g, f"costs relerrK x{worst(g):.3f}" if res.passive
+                     else "found no passive model")
+        dofs = set().union(*(set(g) for g in slow))
+        sub = {k: cf for k, cf in fit.couplings.items() if k[0] in dofs and k[1] in dofs}
+        couplings.update(enforce_radiation_passivity(replace(fit, couplings=sub),
+                                                     hydro).couplings)
+    method = {",".join(g): ("residue perturbation" if g in fast else "thorough") for g in groups}
+    out = replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
+    if slow and not check_passivity(out).passive:  # cannot happen: the groups are decoupled
+        raise FitError("apply_mimo_passivity: the combined model is not passive")
+    return out
 
 
 def _jsonable_option(value: Any) -> Any:

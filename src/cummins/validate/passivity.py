@@ -20,6 +20,8 @@ check_passivity(model)
     Exact test of the whole MIMO model (issue 8).
 enforce_passivity(model_or_fit, ...)
     MIMO enforcement on the output matrix C.
+perturb_residues(fit, ...)
+    Fast MIMO enforcement: residue perturbation driven by the exact test (issue 16).
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ __all__ = [
     "PassivityEnforcement",
     "enforce_passivity",
     "enforce_radiation_passivity",
+    "perturb_residues",
 ]
 
 log = logging.getLogger(__name__)
@@ -2527,8 +2530,8 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     worst-treated couplings are weighed more (× ratio³, :data:`MINIMAX_ROUNDS` times at most)
     and the programme is solved again with every constraint found so far (each stays valid),
     so that the cost is shared rather than dumped on one coupling, until a round gains less
-    than 0.5 %; the passive candidate whose worst ratio is smallest is kept. Returns the parts, their residues (None if no
-    passive model was found) and the rounds."""
+    than 0.5 %; the passive candidate whose worst ratio is smallest is kept. Returns the
+    parts, their residues (None if no passive model was found) and the rounds."""
     nd = len(fit.dofs)
     dofs_of = sorted({d for k in keys for d in k}, key=index.__getitem__)
     parts = _perturbation_parts(fit, keys, index)
@@ -2603,9 +2606,12 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         log.debug("perturb_residues: group %s passive, worst relerrK ratio %.3f", dofs_of,
                   worst)
         stalled = best is not None and worst > 0.995 * best[0]
+        # re-weighting has gained 8-10 % on the shared vessels (semisub, FPSO x1.18 -> 1.09,
+        # 1.08): far above max_cost it cannot get there, and the caller has better options
+        hopeless = best is None and worst > 1.5 * max_cost
         if best is None or worst < best[0]:
             best = (worst, x)
-        if worst <= max_cost or reweighted >= MINIMAX_ROUNDS or stalled:
+        if worst <= max_cost or reweighted >= MINIMAX_ROUNDS or stalled or hopeless:
             break
         reweighted += 1
         factors = {k: factors[k] * max(ratio[k], 1.0) ** 3 for k in keys}
@@ -2783,7 +2789,8 @@ def perturb_residues(
         if tuple(comp) not in bad:
             continue
         keys = [k for k in fit.couplings if k[0] in comp and k[1] in comp]
-        parts, x, it = _perturb_group(fit, keys, index, None if data is None else (data[0], data[1], data[4]),
+        kern = None if data is None else (data[0], data[1], data[4])
+        parts, x, it = _perturb_group(fit, keys, index, kern,
                                       margin=margin, rtol=rtol, max_iter=max_iter,
                                       max_cost=max_cost)
         rounds = max(rounds, it)
