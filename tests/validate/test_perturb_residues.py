@@ -74,8 +74,9 @@ def _check_structure(new, old):
         assert abs((cf.C @ np.linalg.solve(cf.A, cf.B))[0, 0]) < 1e-9 * scale
         if cf.is_diagonal:
             assert cf.passive and (cf.C @ cf.B)[0, 0] > 0  # relative degree one
-        else:
-            # an off-diagonal coupling keeps its poles and its states
+        elif "compact" not in cf.info:
+            # an off-diagonal coupling keeps its poles and its states (unless its group was
+            # re-fitted with common poles)
             np.testing.assert_array_equal(cf.A, old[cf.key].A)
             np.testing.assert_array_equal(cf.B, old[cf.key].B)
 
@@ -155,11 +156,12 @@ VESSELS = {
     "barge": ("capytaine/barge_6dof_deep.nc", {}),
     # fpso.out carries no rho/g/ULEN (MSS README: 1025 kg/m^3, 9.81 m/s^2, ULEN = 1 m)
     "fpso": ("mss/fpso/fpso.1", {"rho": 1025.0, "g": 9.81, "ulen": 1.0}),
+    "twocyl": ("capytaine/two_cylinders_deep.nc", {}),
 }
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["semisub", "barge", "fpso", "iea"])
+@pytest.mark.parametrize("name", ["semisub", "barge", "fpso", "twocyl", "iea"])
 def test_vessel_mimo_step(name, data_dir):
     import warnings
 

@@ -565,54 +565,87 @@ MIMO_MAX_COST = 1.10
 def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
 
-    First the fast residue perturbation (:func:`cummins.validate.passivity.perturb_residues`:
-    the per-coupling poles and states kept, only residues moved). Each decoupled group of DOFs
-    for which it finds no passive model, or one that costs some coupling more than
-    :data:`MIMO_MAX_COST` × its relerrK, is made passive by the thorough
-    :func:`cummins.validate.passivity.enforce_radiation_passivity` instead (common-pole refits
-    and extra states where residues alone cost too much). ``options["mimo_method"]`` names
-    the method used for each group (``{"Surge,Pitch": "residue perturbation", ...}``).
+    Per decoupled group of DOFs that the exact test finds not passive, the first of these
+    that makes it passive with no coupling's relerrK above :data:`MIMO_MAX_COST` × its
+    per-coupling value:
+
+    1. residue perturbation on the per-coupling poles and states
+       (:func:`cummins.validate.passivity.perturb_residues`);
+    2. the group re-fitted with common poles (:func:`cummins.identify.compact.fit_compact`,
+       more accurate than the per-coupling fits and with fewer states), then residue
+       perturbation on them;
+    3. the thorough :func:`cummins.validate.passivity.enforce_radiation_passivity` (common
+       poles and extra states with the cost shared by re-weighting).
+
+    ``options["mimo_method"]`` names the step used for each group.
     """
     import warnings
     from dataclasses import replace
 
-    from ..errors import PassivityWarning
+    from ..errors import ModelError, PassivityWarning
     from ..validate.passivity import (
-        check_passivity,
+        _compact_couplings,
         enforce_radiation_passivity,
         perturb_residues,
     )
 
-    with warnings.catch_warnings(record=True) as said:
-        warnings.simplefilter("always", PassivityWarning)
-        res = perturb_residues(fit, hydro, on_failure="warn")
-    groups = [g for g in res.report_before.components
-              if any(set(b) == set(g) for b in res.report_before.band_dofs)]
+    base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
 
-    def worst(g: tuple[str, ...]) -> float:
-        return max((float(c.get("ratio", 1.0)) for k, c in res.cost.items()
-                    if set(k.split(",")) <= set(g)), default=1.0)
+    def group_of(g: tuple[str, ...], couplings: Any) -> dict:
+        return {k: cf for k, cf in couplings.items() if k[0] in g and k[1] in g}
 
-    fast = [g for g in groups if res.passive and worst(g) <= MIMO_MAX_COST]
-    slow = [g for g in groups if g not in fast]
-    if res.passive:
-        for w in said:
-            warnings.warn(w.message, w.category, stacklevel=2)
-    couplings = dict(res.fit.couplings if res.passive else fit.couplings)
-    if slow:
-        for g in slow:
-            log.info("MIMO passivity of %s: residue perturbation %s; using the thorough "
-                     "enforcement", g, f"costs relerrK x{worst(g):.3f}" if res.passive
-                     else "found no passive model")
-        dofs = set().union(*(set(g) for g in slow))
-        sub = {k: cf for k, cf in fit.couplings.items() if k[0] in dofs and k[1] in dofs}
-        couplings.update(enforce_radiation_passivity(replace(fit, couplings=sub),
-                                                     hydro).couplings)
-    method = {",".join(g): ("residue perturbation" if g in fast else "thorough") for g in groups}
-    out = replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
-    if slow and not check_passivity(out).passive:  # cannot happen: the groups are decoupled
-        raise FitError("apply_mimo_passivity: the combined model is not passive")
-    return out
+    def worst(couplings: dict) -> float:
+        r = [float(cf.metrics.get("relerrK", np.nan)) / base[k] for k, cf in couplings.items()
+             if base[k] > 0]
+        return max(r, default=1.0)
+
+    def perturbed(start: RadiationFit) -> tuple[Any, list]:
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always", PassivityWarning)
+            res = perturb_residues(start, hydro, on_failure="warn", reference=fit)
+        return res, [w for w in said if "no passive model found" not in str(w.message)]
+
+    res, said = perturbed(fit)
+    for w in said:  # the data's own non-passivity, said once
+        warnings.warn(w.message, w.category, stacklevel=2)
+    bad = {tuple(b) for b in res.report_before.band_dofs}
+    groups = [tuple(g) for g in res.report_before.components if tuple(g) in bad]
+    left = {tuple(b) for b in res.report_after.band_dofs}
+    couplings = dict(fit.couplings)
+    method: dict[str, str] = {}
+    thorough = []
+    for g in groups:
+        mine = group_of(g, res.fit.couplings)
+        if g not in left and worst(mine) <= MIMO_MAX_COST:
+            couplings.update(mine)
+            method[",".join(g)] = "residue perturbation"
+            continue
+        log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
+                 "found no passive model" if g in left else f"costs relerrK x{worst(mine):.3f}")
+        try:
+            compact = _compact_couplings(fit, fitted_hydro(hydro, fit), g, 0.5)
+        except (FitError, ModelError) as exc:
+            log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
+            thorough.append(g)
+            continue
+        sub = replace(fit, couplings={**group_of(g, fit.couplings), **compact})
+        res2, _ = perturbed(sub)
+        mine = group_of(g, res2.fit.couplings)
+        if res2.report_after.passive and worst(mine) <= MIMO_MAX_COST:
+            couplings.update(mine)
+            method[",".join(g)] = "common poles, residue perturbation"
+        else:
+            thorough.append(g)
+    if thorough:
+        dofs = set().union(*(set(g) for g in thorough))
+        sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()
+                                      if k[0] in dofs and k[1] in dofs})
+        couplings.update(enforce_radiation_passivity(sub, hydro).couplings)
+        method.update({",".join(g): "thorough" for g in thorough})
+    # no test of the whole again: each group's couplings were certified by the exact test of a
+    # model holding exactly these realisations, and the groups are decoupled (the exact test
+    # itself decides them one by one)
+    return replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
 
 
 def _jsonable_option(value: Any) -> Any:

@@ -987,6 +987,8 @@ class PassivityReport:
         both must be ≥ 0 [SI·s², SI/s²].
     n_states
         States of the model tested.
+    band_omegas
+        Where the smallest eigenvalue of each band is reached [rad/s].
     """
 
     passive: bool
@@ -1001,6 +1003,7 @@ class PassivityReport:
     low_min_eig: float
     high_min_eig: float
     n_states: int
+    band_omegas: tuple[float, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (inf as the string "inf")."""
@@ -1168,6 +1171,7 @@ def check_passivity(model: Any, *, rtol: float = RTOL) -> PassivityReport:
         low_min_eig=float(low_min) if np.isfinite(low_min) else 0.0,
         high_min_eig=float(high_min) if np.isfinite(high_min) else 0.0,
         n_states=int(A.shape[0]),
+        band_omegas=tuple(float(b.omega) for b, _ in bands),
     )
 
 
@@ -2227,6 +2231,10 @@ PERTURB_ROUNDS = 40
 #: local minima): every cut enlarges the least-distance programme, so the screen only
 #: spares exact tests where a few points suffice.
 SCREEN_ROUNDS = 5
+#: A group whose optimum so far costs a coupling more than HOPELESS × max_cost is given up
+#: (re-weighting gained 8-10 % where it was needed; two cylinders' surge-heave-pitch groups
+#: cost x2-3 with the per-coupling poles, where common poles cost nothing).
+HOPELESS = 1.5
 SCREEN_CUTS = 20
 #: Weight of the model's change just outside each coupling's data band (two decades on each
 #: side), relative to the change on it: the data do not measure it, but an unpenalised change
@@ -2269,8 +2277,12 @@ def _perturbation_parts(fit: Any, keys: Sequence[tuple[str, str]],
             cands.append((peak[k] / ref if ref > 0 else 0.0, k))
     feeds: dict[tuple[str, str], list[str]] = {}
     for _, k in sorted(cands, key=lambda t: -t[0]):
-        n = fit.couplings[k].order
+        cf = fit.couplings[k]
+        n = cf.order
         for d in (k[1], k[0]) if fit.symmetric else (k[1],):
+            own = fit.couplings[diag[d]] if d in diag else None
+            if own is not None and np.array_equal(own.A, cf.A) and np.array_equal(own.B, cf.B):
+                continue  # common poles (a compact fit): the diagonal has these states already
             if d in room and room[d] >= n:
                 room[d] -= n
                 feeds.setdefault(k, []).append(d)
@@ -2293,14 +2305,16 @@ def _entry_parts(parts: Sequence[_Group], entry: tuple[int, int]) -> list[int]:
 
 def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Group],
                  index: Mapping[str, int], data: Any,
-                 factors: Mapping[tuple[str, str], float] | None = None) -> tuple[Any, ...]:
+                 factors: Mapping[tuple[str, str], float] | None = None,
+                 base_rel: Mapping[tuple[str, str], float] | None = None) -> tuple[Any, ...]:
     """(M, t, measure) with ||M x − t||² = Σ_ij w_ij² ||K̂_ij(x) − K_ij||² on the coupling's fitted
     frequencies (K the data, their nearest passive version where they are not passive; the
     current model without data), plus :data:`OUT_OF_BAND_WEIGHT` times the change of K̂_ij
     over two decades beyond them.
 
     w_ij = 1 / (||K_ij|| max(relerrK_ij, RELERR_FLOOR)): the change of each coupling counts
-    in units of its own misfit, the measure of the 10 % criterion, times ``factors[ij]``.
+    in units of its own misfit (``base_rel[ij]`` when given), the measure of the 10 %
+    criterion, times ``factors[ij]``.
     ||K_ij|| is the data's norm (the model's without data). ``measure[ij]`` = (G, K, ||K||)
     with relerrK_ij(x) = ||G x − K|| / ||K|| against the data as given (the change of the
     model without data).
@@ -2321,7 +2335,7 @@ def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Gro
             raw = Kd[sel, entry[0], entry[1]]
             target = Kt[sel, entry[0], entry[1]]
         nK = float(np.linalg.norm(raw))
-        rel = float(cf.metrics.get("relerrK", np.nan))
+        rel = float(cf.metrics.get("relerrK", np.nan)) if base_rel is None else base_rel[key]
         rel = rel if np.isfinite(rel) else 1.0
         wt = 1.0 / ((nK or 1.0) * max(rel, RELERR_FLOOR))
         if factors is not None:
@@ -2523,7 +2537,9 @@ class _Screen:
 
 def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, int],
                    data: Any, *, margin: float, rtol: float, max_iter: int,
-                   max_cost: float) -> tuple[list[_Group], np.ndarray | None, int]:
+                   max_cost: float, base_rel: Mapping[tuple[str, str], float] | None = None,
+                   bands0: list[_Band] | None = None,
+                   ) -> tuple[list[_Group], np.ndarray | None, int]:
     """Residue perturbation of one coupled group until the exact test finds no band.
 
     Once it finds none, and while some coupling's relerrK grew by more than ``max_cost``, the
@@ -2537,13 +2553,13 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     parts = _perturbation_parts(fit, keys, index)
     x0 = np.concatenate([g.c0 for g in parts])
     eq = _equalities(fit, keys, parts, index)
-    M, t, measure = _change_cost(fit, keys, parts, index, data)
+    M, t, measure = _change_cost(fit, keys, parts, index, data, base_rel=base_rel)
     solver = _MinChange(M, t, eq, x0)
 
     def relerr(x: np.ndarray) -> dict:
         return {k: float(np.linalg.norm(G @ x - K)) / nK for k, (G, K, nK) in measure.items()}
 
-    rel0 = relerr(x0)
+    rel0 = relerr(x0) if base_rel is None else dict(base_rel)
     act = np.array(sorted({k for g in parts for t in g.terms for k in t}), dtype=int)
     A0, B0, C0 = _assemble(parts, x0, nd)
     scale = _dof_scale(A0, B0, C0)
@@ -2554,7 +2570,8 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     refs = (margin / wlo**2, margin * whi**2)
     Bs = B0 * scale[None, :]
     Cs = scale[:, None] * C0
-    bands = _find_bands(A0, Bs[:, act], Cs[act], rtol=rtol)[0]
+    # the bands of the input, from the caller's exact test when it has them
+    bands = _find_bands(A0, Bs[:, act], Cs[act], rtol=rtol)[0] if bands0 is None else bands0
     rows: list[np.ndarray] = []
     rhs: list[float] = []
     x = x0
@@ -2599,23 +2616,30 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         ends = _asymptotic_rows(parts, x, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
         log.debug("perturb_residues: group %s, round %d, %d cuts, %d bands, %d end terms "
                   "below half their margin", dofs_of, it, len(rows), len(bands), len(ends))
-        if bands or ends:
-            continue
         ratio = {k: r / rel0[k] if rel0[k] > 0 else 1.0 for k, r in relerr(x).items()}
         worst = max(ratio.values())
+        if bands or ends:
+            # the optimum under the constraints found so far: later rounds only add some (its
+            # cost only grows), so one far above max_cost already is not expected to end
+            # under it
+            if worst > HOPELESS * max_cost:
+                log.debug("perturb_residues: group %s, round %d, relaxed optimum costs x%.3f: "
+                          "giving up", dofs_of, it, worst)
+                break
+            continue
         log.debug("perturb_residues: group %s passive, worst relerrK ratio %.3f", dofs_of,
                   worst)
         stalled = best is not None and worst > 0.995 * best[0]
         # re-weighting has gained 8-10 % on the shared vessels (semisub, FPSO x1.18 -> 1.09,
         # 1.08): far above max_cost it cannot get there, and the caller has better options
-        hopeless = best is None and worst > 1.5 * max_cost
+        hopeless = best is None and worst > HOPELESS * max_cost
         if best is None or worst < best[0]:
             best = (worst, x)
         if worst <= max_cost or reweighted >= MINIMAX_ROUNDS or stalled or hopeless:
             break
         reweighted += 1
         factors = {k: factors[k] * max(ratio[k], 1.0) ** 3 for k in keys}
-        M, t, _ = _change_cost(fit, keys, parts, index, data, factors)
+        M, t, _ = _change_cost(fit, keys, parts, index, data, factors, base_rel)
         solver = _MinChange(M, t, eq, x0)
     return parts, (None if best is None else best[1]), it
 
@@ -2699,6 +2723,7 @@ def perturb_residues(
     max_iter: int = PERTURB_ROUNDS,
     max_cost: float = 1.08,
     on_failure: str = "raise",
+    reference: Any = None,
 ) -> PassivityEnforcement:
     """The MIMO-passive version of a RadiationFit by residue perturbation (the fast method).
 
@@ -2730,7 +2755,12 @@ def perturb_residues(
         Relative growth of a coupling's relerrK above which the cost is re-shared among the
         group's couplings (:func:`_perturb_group`).
     on_failure
-        ``"raise"`` (FitError) or ``"warn"`` (PassivityWarning, the input back unchanged).
+        ``"raise"`` (FitError) or ``"warn"`` (PassivityWarning; a group for which no passive
+        model was found comes back unchanged, and the result's ``passive`` is False).
+    reference
+        A RadiationFit with the same couplings whose relerrK is the yardstick of the changes
+        and of ``max_cost`` (default ``fit`` itself): the per-coupling fit when ``fit`` is a
+        common-pole refit of it.
 
     Returns
     -------
@@ -2790,24 +2820,31 @@ def perturb_residues(
             continue
         keys = [k for k in fit.couplings if k[0] in comp and k[1] in comp]
         kern = None if data is None else (data[0], data[1], data[4])
+        base_rel = None if reference is None else {
+            k: float(reference.couplings[k].metrics.get("relerrK", np.nan)) for k in keys}
+        bands0 = [_Band(lo, hi, d, w) for (lo, hi), d, w, g in
+                  zip(before.bands, before.depths, before.band_omegas, before.band_dofs,
+                      strict=True) if tuple(g) == tuple(comp)]
         parts, x, it = _perturb_group(fit, keys, index, kern,
                                       margin=margin, rtol=rtol, max_iter=max_iter,
-                                      max_cost=max_cost)
+                                      max_cost=max_cost, base_rel=base_rel, bands0=bands0)
         rounds = max(rounds, it)
         if x is None:
             msg = (f"perturb_residues: no passive model found for {tuple(comp)} with the "
-                   f"per-coupling poles after {it} rounds")
+                   f"per-coupling poles within {max_iter} rounds and {HOPELESS} x max_cost")
             if on_failure == "raise":
                 raise FitError(msg)
-            warnings.warn(msg + "; the input is returned unchanged", PassivityWarning,
+            warnings.warn(msg + "; that group is returned unchanged", PassivityWarning,
                           stacklevel=2)
-            return PassivityEnforcement(_with_passive(_as_model(fit), before), fit, before,
-                                        before, unchanged, data_passive, data_min, it, False)
+            continue
         new.update(_composed_couplings(fit, parts, x, index, data))
     out = replace(fit, couplings=new)
     model = _as_model(out)
     after = check_passivity(model, rtol=rtol)
-    if not after.passive:
+    failed = {tuple(c) for c in before.components if tuple(c) in bad
+              and all(new[k] is fit.couplings[k] for k in fit.couplings
+                      if k[0] in c and k[1] in c)}
+    if any(tuple(d) not in failed for d in after.band_dofs):
         raise FitError("perturb_residues: the certified residues lost passivity when the "
                        f"couplings were re-assembled (bands {after.bands})")
     cost = dict(unchanged)
@@ -2819,4 +2856,4 @@ def perturb_residues(
         "method": "residue perturbation", "bands_before": before.to_dict()["bands"],
         "cost": cost}})
     return PassivityEnforcement(model, out, before, after, cost, data_passive, data_min, rounds,
-                                True)
+                                len(failed) < len(bad))
