@@ -181,7 +181,8 @@ def test_vessel_mimo_step(name, data_dir):
         new = apply_mimo_passivity(fit, hydro)
     m0, m1 = radiation_model(fit), radiation_model(new)
     rep = check_passivity(m1)
-    ratios = {k: cf.metrics["relerrK"] / fit[k].metrics["relerrK"] for k, cf in new.couplings.items()}
+    ratios = {k: cf.metrics["relerrK"] / fit[k].metrics["relerrK"]
+              for k, cf in new.couplings.items()}
     print(f"\n{name}: {new.options['mimo_method']}, states {m0.n_states} -> {m1.n_states}, "
           f"worst relerrK x{max(ratios.values()):.3f}")
     assert rep.passive
