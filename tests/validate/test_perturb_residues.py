@@ -33,6 +33,7 @@ def scaled_min_eig(model, w):
     """Smallest eigenvalue of S (K̂ + K̂^H) S on w, S = diag(max_w |K̂_ii|)^(-1/2)."""
     H = model.frequency_response(w)
     p = np.abs(np.diagonal(H, axis1=1, axis2=2)).max(axis=0)
+    p[p <= 0] = 1.0  # a DOF without couplings (the two cylinders' yaw): K̂ = 0 there
     s = 1.0 / np.sqrt(p)
     Hs = s[None, :, None] * H * s[None, None, :]
     return np.linalg.eigvalsh(Hs + np.conj(np.swapaxes(Hs, 1, 2)))[:, 0]
