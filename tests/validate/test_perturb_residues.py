@@ -179,7 +179,13 @@ def test_vessel_mimo_step(name, data_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fit = fit_radiation(hydro)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
         new = apply_mimo_passivity(fit, hydro)
+    if name == "fpso":
+        # B(ω) of the FPSO is not positive semidefinite (irregular frequencies, 6.8 %
+        # reciprocity error): said, and the nearest passive data are the target
+        assert any("data are not passive" in str(w.message) for w in said)
     m0, m1 = radiation_model(fit), radiation_model(new)
     rep = check_passivity(m1)
     ratios = {k: cf.metrics["relerrK"] / fit[k].metrics["relerrK"]
@@ -200,7 +206,9 @@ def test_vessel_mimo_step(name, data_dir):
     w = np.unique(np.concatenate(w))
     assert scaled_min_eig(m1, w[w > 0]).min() > -SCAN_FLOOR
     _check_structure(new, fit)
-    # the num/den the per-coupling tools read describe the same couplings
+    # the num/den the per-coupling tools read describe the same couplings: measured up to
+    # 3.4e-6 of the peak (FPSO heave, order 29); 1e-4 keeps headroom and is far below any
+    # relerrK (>= 1e-3 on these data)
     for cf in new.couplings.values():
         if cf.info.get("mimo_shared_states"):
             wd = np.geomspace(cf.band[0] / 10, cf.band[1] * 10, 400)

@@ -2244,8 +2244,8 @@ OUT_OF_BAND_WEIGHT = 0.1
 #: change of the coupling it feeds.
 PART_WEIGHT = 1e-3
 #: Largest order of a diagonal coupling that takes terms on its neighbours' states
-#: (:func:`_perturbation_parts`): its num/den reproduce the realisation to ~1e-8 up to it
-#: on the shared data, to 1e-5…1 at orders 33–49 (FPSO).
+#: (:func:`_perturbation_parts`): its num/den reproduce the realisation to ≤ 3.4e-6 of the
+#: peak up to it on the shared vessels (FPSO heave, order 29), to 1e-5…1 at orders 33–49.
 MAX_COMPOSITE_ORDER = 30
 
 
@@ -2560,6 +2560,7 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         return {k: float(np.linalg.norm(G @ x - K)) / nK for k, (G, K, nK) in measure.items()}
 
     rel0 = relerr(x0) if base_rel is None else dict(base_rel)
+    judged = data is not None or base_rel is not None
     act = np.array(sorted({k for g in parts for t in g.terms for k in t}), dtype=int)
     A0, B0, C0 = _assemble(parts, x0, nd)
     scale = _dof_scale(A0, B0, C0)
@@ -2616,7 +2617,10 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         ends = _asymptotic_rows(parts, x, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
         log.debug("perturb_residues: group %s, round %d, %d cuts, %d bands, %d end terms "
                   "below half their margin", dofs_of, it, len(rows), len(bands), len(ends))
-        ratio = {k: r / rel0[k] if rel0[k] > 0 else 1.0 for k, r in relerr(x).items()}
+        # without data (nor a reference) there is no relerrK to protect: the smallest change
+        # is all the programme asks for, and the first passive candidate is the answer
+        ratio = ({k: r / rel0[k] if rel0[k] > 0 else 1.0 for k, r in relerr(x).items()}
+                 if judged else dict.fromkeys(keys, 1.0))
         worst = max(ratio.values())
         if bands or ends:
             # the optimum under the constraints found so far: later rounds only add some (its
@@ -2774,8 +2778,13 @@ def perturb_residues(
     methods (Grivet-Talocia 2004; Gustavsen's fast residue perturbation): ∂λ/∂x = vᴴ(∂Φ/∂x)v.
     As Φ is linear in the residues, each such constraint is also a valid cut for every later
     round (vᴴΦv ≥ 0 is necessary for Φ ⪰ 0), so the constraints accumulate and the rounds
-    cannot cycle. Because the test is exact on 0 < ω < ∞ no grid is sampled: a band found
-    between the points of one round brings its own points to the next.
+    cannot cycle. The bands, their worst frequencies and the final verdict come from the
+    exact test on 0 < ω < ∞, not from a grid: a band found between the points of one round
+    brings its own points to the next. Between two exact tests a screen on fixed frequencies
+    (:class:`_Screen`) adds cuts where it sees violations, which only spares exact tests.
+    Groups the per-coupling poles cannot serve within ``max_cost`` (two cylinders'
+    surge-heave-pitch: relerrK x2-3) are given up early (:data:`HOPELESS`); the ``"mimo"``
+    step of :func:`cummins.identify.fit_radiation` then re-fits them with common poles.
     """
     from dataclasses import replace
 
