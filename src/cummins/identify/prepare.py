@@ -411,20 +411,28 @@ def _digest(hydro: xr.Dataset) -> bytes:
     return h.digest()
 
 
+def _group_memo(cache: dict[tuple[Any, ...], Any], hydro: xr.Dataset, mask: np.ndarray,
+                key: tuple[str, str], extra: tuple[Any, ...], compute: Any) -> Any:
+    """``compute(group)`` for the group of DOFs of ``key``, memoised in ``cache`` by the
+    content of the data, the band mask, ``extra`` and the group (oldest entry evicted first,
+    at most _IRREGULAR_CACHE_SIZE)."""
+    names = _dofs(hydro)
+    group = next((tuple(g) for g in _coupled_groups(hydro, names) if key[0] in g), (key[0],))
+    ck = (_digest(hydro), *extra, np.asarray(mask, bool).tobytes(), group)
+    hit = cache.get(ck)
+    if hit is None:
+        hit = compute(group)
+        if len(cache) >= _IRREGULAR_CACHE_SIZE:
+            cache.pop(next(iter(cache)), None)
+        cache[ck] = hit
+    return hit
+
+
 def _irregular_for_coupling(hydro: xr.Dataset, tolerance: float, mask: np.ndarray,
                             key: tuple[str, str]) -> tuple[float | None, list[tuple[float, str]]]:
     """:func:`irregular_frequencies` of the group of ``key`` (memoised, see _IRREGULAR_CACHE)."""
-    names = _dofs(hydro)
-    group = next((tuple(g) for g in _coupled_groups(hydro, names) if key[0] in g), (key[0],))
-    ck = (_digest(hydro), float(tolerance), np.asarray(mask, bool).tobytes(), group)
-    hit = _IRREGULAR_CACHE.get(ck)
-    if hit is None:
-        hit = irregular_frequencies(hydro, tolerance=tolerance, omega_mask=mask, coupling=key)
-        if len(_IRREGULAR_CACHE) >= _IRREGULAR_CACHE_SIZE:
-            oldest = next(iter(_IRREGULAR_CACHE), None)
-            if oldest is not None:
-                _IRREGULAR_CACHE.pop(oldest, None)
-        _IRREGULAR_CACHE[ck] = hit
+    hit = _group_memo(_IRREGULAR_CACHE, hydro, mask, key, (float(tolerance),), lambda _: (
+        irregular_frequencies(hydro, tolerance=tolerance, omega_mask=mask, coupling=key)))
     return hit[0], list(hit[1])
 
 
@@ -460,19 +468,13 @@ def spurious_for_coupling(hydro: xr.Dataset, mask: np.ndarray, key: tuple[str, s
     rules: every coupling of a group asks the same question)."""
     from .spurious import find_spurious_resonances
 
-    names = _dofs(hydro)
-    group = next((tuple(g) for g in _coupled_groups(hydro, names) if key[0] in g), (key[0],))
-    ck = (_digest(hydro), np.asarray(mask, bool).tobytes(), group)
-    hit = _SPURIOUS_CACHE.get(ck)
-    if hit is None:
-        Kc, scale, pairs, finite = _group_kernel(hydro, names, group)
-        hit = (find_spurious_resonances(hydro[DIM_OMEGA].values, Kc, scale, pairs,
-                                        mask=np.asarray(mask, bool) & finite,
-                                        tolerance=EXCURSION_TOLERANCE) if pairs else [])
-        if len(_SPURIOUS_CACHE) >= _IRREGULAR_CACHE_SIZE:
-            _SPURIOUS_CACHE.pop(next(iter(_SPURIOUS_CACHE)), None)
-        _SPURIOUS_CACHE[ck] = hit
-    return list(hit)
+    def search(group: tuple[str, ...]) -> list[Any]:
+        Kc, scale, pairs, finite = _group_kernel(hydro, _dofs(hydro), group)
+        return (find_spurious_resonances(hydro[DIM_OMEGA].values, Kc, scale, pairs,
+                                         mask=np.asarray(mask, bool) & finite,
+                                         tolerance=EXCURSION_TOLERANCE) if pairs else [])
+
+    return list(_group_memo(_SPURIOUS_CACHE, hydro, mask, key, (), search))
 
 
 def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
@@ -690,15 +692,10 @@ def _take_out_spurious(hydro: xr.Dataset, w: np.ndarray, A: np.ndarray, B: np.nd
     from .spurious import SPURIOUS_DROP
 
     found = spurious_for_coupling(hydro, in_band, key)
-    if not found:
+    pk = key if found and key in found[0].scales else (key[1], key[0])
+    if not found or pk not in found[0].scales:
         return A, B, []
-    names = _dofs(hydro)
-    Kc, scale, pairs, _ = _group_kernel(hydro, names, next(
-        g for g in _coupled_groups(hydro, names) if key[0] in g))
-    pk = key if key in pairs else (key[1], key[0])
-    if pk not in pairs:
-        return A, B, []
-    sc = float(scale[pairs.index(pk)])
+    sc = found[0].scales[pk]
     reasons = dict(dropped)
     total = np.zeros(w.size, complex)
     records = []
@@ -709,13 +706,12 @@ def _take_out_spurious(hydro: xr.Dataset, w: np.ndarray, A: np.ndarray, B: np.nd
         for m in np.flatnonzero(big):
             if m in kept:
                 continue
-            why = (f"{r.describe()}; the correction here is {abs(t[m]) / sc:.0%} of the "
-                   "coupling's scale, more than the data can be trusted with")
-            if keep[m] or float(w[m]) in reasons:
-                reasons[float(w[m])] = why
+            reasons[float(w[m])] = (f"{r.describe()}; the correction here is "
+                                    f"{abs(t[m]) / sc:.0%} of the coupling's scale, more than "
+                                    "the data can be trusted with")
             keep[m] = False
         rest = keep & (np.abs(t) > 1e-3 * sc)
-        c = r.residues.get(key, r.residues.get((key[1], key[0]), 0j))
+        c = r.residues[pk]
         records.append({"omega": r.omega, "sigma": r.sigma, "zeta": r.zeta,
                         "residue": [float(c.real), float(c.imag)], "depth": r.depth,
                         "strongest": r.strongest,

@@ -88,15 +88,15 @@ def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COU
             if (i != j and st[i, j] <= tolerance) or p in noise or q in noise]
 
 
-def negligible_strength(hydro: xr.Dataset, pair: tuple[str, str]) -> float:
-    """What made ``pair`` negligible: the strength of the noise DOF it involves (relative
-    to its body's scale, :func:`cummins.identify.prepare.noise_dofs`), else the coupling's
+def negligible_strengths(hydro: xr.Dataset, pairs: list[tuple[str, str]],
+                         noise: Mapping[str, float]) -> list[float]:
+    """What made each of ``pairs`` negligible: the strength of the noise DOF it involves
+    (``noise``, from :func:`cummins.identify.prepare.noise_dofs`), else the coupling's
     strength (:func:`coupling_strength`)."""
-    noise = noise_dofs(hydro)
-    if pair[0] in noise or pair[1] in noise:
-        return max(noise.get(pair[0], 0.0), noise.get(pair[1], 0.0))
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    return float(coupling_strength(hydro)[names.index(pair[0]), names.index(pair[1])])
+    st = coupling_strength(hydro) if pairs else None
+    return [max(noise.get(p, 0.0), noise.get(q, 0.0)) if p in noise or q in noise
+            else float(st[names.index(p), names.index(q)]) for p, q in pairs]
 
 
 _AINF = ("auto", "data", "estimate")
@@ -555,6 +555,7 @@ def fit_radiation(
     tiny = (set(negligible_couplings(hydro, tolerance=negligible))
             if negligible > 0 and couplings is None else set())
     skipped = [p for p in pairs if p in tiny]
+    quiet = dict(noise_dofs(hydro)) if negligible > 0 and couplings is None else {}
     if skipped:
         log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
                  "noise (negligible=0 fits them): %s", len(skipped), negligible, skipped)
@@ -599,8 +600,8 @@ def fit_radiation(
         "refine": bool(refine),
         "negligible": float(negligible),
         "negligible_couplings": [list(p) for p in skipped],
-        "negligible_strengths": [negligible_strength(hydro, p) for p in skipped],
-        "negligible_dofs": dict(noise_dofs(hydro)) if negligible > 0 and couplings is None else {},
+        "negligible_strengths": negligible_strengths(hydro, skipped, quiet),
+        "negligible_dofs": quiet,
         "keep_points": _jsonable_option(keep_points),
     }
     result = RadiationFit(

@@ -69,14 +69,15 @@ class SpuriousResonance:
     """One spurious pole pair p = −σ + jν, p̄ of a group of couplings.
 
     ``residues`` maps each coupling (influenced, radiating) of the group to its residue c [SI,
-    units of K]; ``depth`` is |c|/σ over the scale on the diagonal where it is strongest
-    (``strongest``), ``angle`` [degrees] the phase of c/σ there; ``fit_ratio`` the residual
-    ratio of the window fit.
+    units of K], ``scales`` to its scale sqrt(max|K_ii| max|K_jj|); ``depth`` is |c|/σ over
+    the scale on the diagonal where it is strongest (``strongest``), ``angle`` [degrees] the
+    phase of c/σ there; ``fit_ratio`` the residual ratio of the window fit.
     """
 
     omega: float
     sigma: float
     residues: dict[tuple[str, str], complex] = field(repr=False)
+    scales: dict[tuple[str, str], float] = field(repr=False)
     strongest: str
     depth: float
     angle: float
@@ -227,6 +228,7 @@ def find_spurious_resonances(
             found.append(SpuriousResonance(
                 omega=nu_k, sigma=sg_k,
                 residues={pr: complex(c[x] * scale[x]) for x, pr in enumerate(pairs)},
+                scales={pr: float(scale[x]) for x, pr in enumerate(pairs)},
                 strongest=f"{pairs[q][0]}–{pairs[q][1]}", depth=float(abs(at[q])), angle=angle,
                 fit_ratio=ratio))
     return sorted(found, key=lambda r: r.omega)
