@@ -111,6 +111,64 @@ def test_injected_spurious_resonances_found_and_taken_out(data_dir):
                                         for c in prep.corrections)
 
 
+#: (ν [grid steps past the last sample], ζ, depth, DOFs, phase): a dip whose centre lies past
+#: the data (or too near their end for a window around it), seen only by its tail. Near the end
+#: the trend takes up part of a dip's flank and the clean curve's own misfit counts for more:
+#: the one-pole fit of the heave dip 2.5 steps before the end leaves 0.093 of the trend's
+#: misfit at depth 0.3 and 0.047 at 0.6 (the limit is SPURIOUS_FIT, 0.05), so it is 0.8 here
+BEYOND = [(0.6, 0.01, 0.3, {"Surge": 1.0, "Pitch": 0.8}, 20.0),
+          (-2.5, 0.008, 0.8, {"Heave": 1.0}, -25.0)]
+
+
+def _beyond(ds):
+    w = ds["omega"].values
+    step = float(w[1] - w[0])
+    return [(w[-1] + k * step, *rest) for k, *rest in BEYOND], step
+
+
+def test_spurious_resonance_past_the_last_sample_found_by_its_tail(data_dir):
+    # known truth: the clean cylinder with a dip centred 0.6 of a step past its last
+    # frequency (Surge–Pitch) and one 2.5 steps before it (Heave: too close to the end for a
+    # window of ±6 samples around it)
+    ds0 = _read(data_dir / "capytaine" / CASE)
+    items, step = _beyond(ds0)
+    ds, clean = _inject(ds0, items)
+    found = _all_found(ds)
+    assert len(found) == len(items), [(r.omega, r.zeta) for r in found]
+    for nu, zeta, depth, _, _ in items:
+        r = min(found, key=lambda r: abs(r.omega - nu))
+        # from one flank only the centre and width are extrapolated: ν to 5 % of a step,
+        # ζ and the depth to 20 % (measured: 0.1 %, 1-6 %)
+        assert abs(r.omega - nu) < 0.05 * step, (r.omega, nu)
+        assert r.zeta == pytest.approx(zeta, rel=0.2)
+        assert r.depth == pytest.approx(depth, rel=0.2)
+        assert r.beyond == (nu > ds0["omega"].values[-1])
+    names = _dofs(ds)
+    w = ds["omega"].values
+    sc = _scales(ds0)
+    for key in [("Surge", "Surge"), ("Surge", "Pitch"), ("Heave", "Heave")]:
+        i, j = names.index(key[0]), names.index(key[1])
+        prep = prepare_coupling(ds, *key, added_mass_inf=float(ds["added_mass_inf"].values[i, j]))
+        keep = np.isin(w, prep.omega)
+        err = np.abs(prep.K - clean[keep, i, j]) / np.sqrt(sc[i] * sc[j])
+        assert err.max() < 0.01, (key, err.max())
+        # what is dropped is what the reasons say: the core of a dip, or where the dip makes a
+        # diagonal damping of the injected data negative (the heave dip does, at 2.4-3 rad/s)
+        B = ds["radiation_damping"].values
+        neg = w[np.any(np.diagonal(B, axis1=1, axis2=2) < 0, axis=1)]
+        for x, why in prep.dropped:
+            assert ("spurious resonance" in why or (
+                "negative diagonal damping" in why and x in neg)), (x, why)
+
+
+def test_a_peak_past_the_last_sample_is_kept(data_dir):
+    # the same as peaks: a physical resonance just past the data is not taken out
+    ds0 = _read(data_dir / "capytaine" / CASE)
+    items, _ = _beyond(ds0)
+    ds, _ = _inject(ds0, items, sign=+1.0)
+    assert _all_found(ds) == []
+
+
 def test_a_narrow_peak_is_physics_and_kept(data_dir):
     # the same resonances as peaks (a moonpool or gap mode radiates more at resonance): none is
     # taken for a spurious one
@@ -146,9 +204,12 @@ def test_wamit_hemisphere_without_irregular_frequency_removal(data_dir):
     heave = sorted(round(r.omega, 2) for r in found if r.strongest == "Heave–Heave")
     surge = sorted(round(r.omega, 2) for r in found if r.strongest == "Surge–Surge")
     assert heave == [5.02, 7.41, 9.25]  # README: interior eigenfrequencies of the hemisphere
-    assert surge == [6.22, 8.34]
-    # measured: ζ 0.0013-0.0090, 4-32° off the negative real axis
-    assert all(r.zeta < 0.01 and 180 - abs(r.angle) < 40 for r in found)
+    # README: 6.22 and 8.34 rad/s, and negative damping from 9.9 rad/s up, where the tail of
+    # the next one (centre 10.03 rad/s, half a step past the last sample) reaches into the data
+    assert surge == [6.22, 8.34, 10.03]
+    assert [r.beyond for r in found if r.strongest == "Surge–Surge"] == [False, False, True]
+    # measured: ζ 0.0013-0.0106, 4-32° off the negative real axis
+    assert all(r.zeta < 0.011 and 180 - abs(r.angle) < 40 for r in found)
     # heave: before, the fit spent a ζ ≈ 0.003 pole pair on the dip at 5.02 rad/s and missed
     # the tolerance (4.1 %); with the resonances taken out it meets it without any lightly
     # damped pole

@@ -477,6 +477,47 @@ def spurious_for_coupling(hydro: xr.Dataset, mask: np.ndarray, key: tuple[str, s
     return list(_group_memo(_SPURIOUS_CACHE, hydro, mask, key, (), search))
 
 
+_CLEANED_CACHE: dict[tuple[Any, ...], xr.Dataset] = {}
+#: A spurious resonance narrower than this fraction of the grid step (σ) touches one sample:
+#: the single-frequency rule judges that sample on the data as they are.
+RESOLVED_WIDTH = 0.1
+
+
+def _without_spurious(hydro: xr.Dataset, mask: np.ndarray) -> xr.Dataset:
+    """The data with the resolved spurious resonances of every group of DOFs (searched within
+    ``mask``) subtracted from A and B of each coupling of the group; ``hydro`` itself where
+    there is none. The irregular-frequency rules judge these data: a resonance that is taken
+    out must not also have its flanks dropped as negative damping or cut the band there."""
+    ck = (_digest(hydro), np.asarray(mask, bool).tobytes())
+    hit = _CLEANED_CACHE.get(ck)
+    if hit is not None:
+        return hit
+    names = _dofs(hydro)
+    w = hydro[DIM_OMEGA].values
+    step = float(np.median(np.diff(w))) if w.size > 1 else 0.0
+    found = [r for g in _coupled_groups(hydro, names)
+             for r in spurious_for_coupling(hydro, mask, (g[0], g[0]))
+             if r.sigma >= RESOLVED_WIDTH * step]
+    out = hydro
+    if found:
+        A = hydro["added_mass"].values.copy()
+        B = hydro["radiation_damping"].values.copy()
+        wpos = np.where(w > 0, w, 1.0)
+        for r in found:
+            for a, b in r.residues:
+                t = r.term((a, b), w)
+                for i, j in {(names.index(a), names.index(b)), (names.index(b), names.index(a))}:
+                    B[:, i, j] -= t.real
+                    A[:, i, j] -= np.where(w > 0, t.imag / wpos, 0.0)
+        out = hydro.copy()
+        out["added_mass"] = hydro["added_mass"].copy(data=A)
+        out["radiation_damping"] = hydro["radiation_damping"].copy(data=B)
+    if len(_CLEANED_CACHE) >= _IRREGULAR_CACHE_SIZE:
+        _CLEANED_CACHE.pop(next(iter(_CLEANED_CACHE)), None)
+    _CLEANED_CACHE[ck] = out
+    return out
+
+
 def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
     """The DOFs that the non-zero couplings connect, as groups in DOF order."""
     parent = list(range(len(names)))
@@ -630,7 +671,8 @@ def prepare_coupling(
         if wild_points == "auto":
             # Irregular frequencies belong to the body (the interior eigen-frequencies of its
             # waterplane), not to one DOF: every diagonal damping is examined.
-            cut, flagged = _irregular_for_coupling(hydro, negative_damping_tolerance, in_band, key)
+            cut, flagged = _irregular_for_coupling(_without_spurious(hydro, in_band),
+                                                   negative_damping_tolerance, in_band, key)
             reasons = dict(flagged)
             kept = set(_explicit_points(w, keep_points, key)) if keep_points is not None else set()
             for m in np.where(in_band)[0]:
@@ -714,7 +756,7 @@ def _take_out_spurious(hydro: xr.Dataset, w: np.ndarray, A: np.ndarray, B: np.nd
         c = r.residues[pk]
         records.append({"omega": r.omega, "sigma": r.sigma, "zeta": r.zeta,
                         "residue": [float(c.real), float(c.imag)], "depth": r.depth,
-                        "strongest": r.strongest,
+                        "strongest": r.strongest, "beyond_data": r.beyond,
                         "max_correction": float(np.abs(t[keep]).max() / sc) if keep.any() else 0.0,
                         "points_corrected": int(rest.sum())})
     dropped[:] = sorted(reasons.items())

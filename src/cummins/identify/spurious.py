@@ -45,6 +45,7 @@ __all__ = [
     "SPURIOUS_DAMPING",
     "SPURIOUS_DIP",
     "SPURIOUS_DROP",
+    "SPURIOUS_BEYOND",
 ]
 
 #: Residual of trend + one pole over that of the trend alone, on the window, below which one
@@ -82,6 +83,8 @@ class SpuriousResonance:
     depth: float
     angle: float
     fit_ratio: float
+    #: The centre lies past the last frequency searched: only the tail was seen.
+    beyond: bool = False
 
     @property
     def zeta(self) -> float:
@@ -95,7 +98,8 @@ class SpuriousResonance:
         return c / (s - p) + np.conj(c) / (s - np.conj(p))
 
     def describe(self) -> str:
-        return (f"a spurious resonance at {self.omega:.4g} rad/s (ζ = {self.zeta:.2g}; one pole "
+        where = " (past the last frequency: its tail)" if self.beyond else ""
+        return (f"a spurious resonance at {self.omega:.4g} rad/s{where} (ζ = {self.zeta:.2g}; one pole "
                 f"fits it to {self.fit_ratio:.1%} of the local trend's misfit; it takes "
                 f"{self.depth:.1%} of the scale of {self.strongest} away at resonance, a dip "
                 "no radiating body has): irregular frequency")
@@ -159,6 +163,46 @@ def _one_pole(w: np.ndarray, X: np.ndarray, m: int, half: int, cols: np.ndarray
     return ratio, nu_k, sg_k, c, q
 
 
+#: How far past the last frequency [grid steps] the centre of a resonance seen only by its
+#: tail may lie: a pole further out bends the last window no more than the trend does.
+SPURIOUS_BEYOND = 3.0
+
+
+def _edge_pole(w: np.ndarray, X: np.ndarray, half: int, cols: np.ndarray
+               ) -> tuple[float, float, float, np.ndarray, int] | None:
+    """Trend + one pole on the last 2·``half`` + 1 samples, the pole's centre between the
+    point where the interior windows of :func:`_one_pole` end and :data:`SPURIOUS_BEYOND`
+    steps past the last frequency (the same return as :func:`_one_pole`). There the data show
+    one flank of a resonance; its centre, and its width when it lies past the data, are
+    extrapolated, so the same three properties are asked of it as of any other."""
+    n = 2 * half + 1
+    if w.size < n:
+        return None
+    ww, Xw = w[-n:], X[-n:]
+    d = float(np.median(np.diff(ww)))
+    lo, hi = float(w[-SPURIOUS_WINDOWS[0] - 1]), float(ww[-1] + SPURIOUS_BEYOND * d)
+    P = _project(np.vander((ww - ww[-1]) / (ww[-1] - ww[0]), SPURIOUS_TREND + 1).astype(complex))
+    r0 = np.sum(np.abs(P @ Xw) ** 2, axis=0)
+    nu, sg = np.meshgrid(np.linspace(lo, hi, 4 * int(round((hi - lo) / d)) + 1),
+                         d * np.geomspace(0.02, 3, 14))
+    cost = _window_fit(ww, Xw, P, nu, sg)[0][..., cols].sum(axis=-1)
+    k = np.unravel_index(np.argmin(cost), cost.shape)
+    if cost[k] > 0.3**2 * np.sum(r0[cols]) or sg[k] > 2 * SPURIOUS_DAMPING * nu[k]:
+        return None
+    res = scipy.optimize.minimize(
+        lambda x: float(_window_fit(ww, Xw, P, np.array(x[0]), np.array(abs(x[1])))[0][cols].sum()),
+        [nu[k], sg[k]], method="Nelder-Mead",
+        options={"xatol": 1e-6 * d, "fatol": 1e-15 * float(np.sum(r0[cols]))},
+    )
+    nu_k, sg_k = float(res.x[0]), abs(float(res.x[1]))
+    if not (lo < nu_k <= hi) or sg_k == 0:
+        return None
+    r2, c = _window_fit(ww, Xw, P, np.array(nu_k), np.array(sg_k))
+    q = int(cols[np.argmax(np.abs(c[cols]))])
+    ratio = float(np.sqrt(r2[q] / r0[q])) if r0[q] > 0 else 1.0
+    return ratio, nu_k, sg_k, c, q
+
+
 def _candidates(w: np.ndarray, X: np.ndarray, diag: np.ndarray, tol: float,
                 mask: np.ndarray) -> list[int]:
     """Where a narrow feature's core may lie: points that miss the cubic through two
@@ -208,17 +252,28 @@ def find_spurious_resonances(
     cols = np.flatnonzero(diag)
     step = float(np.median(np.diff(w)))
     tried: list[float] = []  # poles already refined: the next candidates near one are its
-    for m in _candidates(w, X, diag, tolerance, ok):
-        if any(abs(w[m] - r.omega) < 4 * max(r.sigma, step) for r in found) or any(
-                abs(w[m] - nu) < 2 * step for nu in tried):
-            continue
+
+    def windows(m: int | None) -> list[tuple[float, float, float, np.ndarray, int]]:
         # the narrowest window first: what does not look like one pole there is not one
-        first = _one_pole(w, X, m, SPURIOUS_WINDOWS[0], cols)
+        fit = (lambda half: _one_pole(w, X, m, half, cols)) if m is not None else (
+            lambda half: _edge_pole(w[ok], X[ok], half, cols))
+        first = fit(SPURIOUS_WINDOWS[0])
         if first is None:
+            return []
+        return [first] + [f for f in map(fit, SPURIOUS_WINDOWS[1:]) if f is not None]
+
+    # the interior candidates, then the top end of the data (a resonance whose centre is too
+    # close to the last frequency, or past it, for a window around it)
+    for m in [*_candidates(w, X, diag, tolerance, ok), None]:
+        if m is not None and (any(abs(w[m] - r.omega) < 4 * max(r.sigma, step) for r in found)
+                              or any(abs(w[m] - nu) < 2 * step for nu in tried)):
             continue
-        fits = [first] + [f for f in (_one_pole(w, X, m, half, cols)
-                                      for half in SPURIOUS_WINDOWS[1:]) if f is not None]
+        fits = windows(m)
+        if not fits:
+            continue
         ratio, nu_k, sg_k, c, q = min(fits, key=lambda f: f[0])
+        if m is None and any(abs(nu_k - r.omega) < 4 * max(r.sigma, step) for r in found):
+            continue
         tried.append(nu_k)
         at = c / sg_k  # contribution at resonance, per coupling (fraction of the scale)
         angle = float(np.degrees(np.angle(at[q])))
@@ -230,5 +285,5 @@ def find_spurious_resonances(
                 residues={pr: complex(c[x] * scale[x]) for x, pr in enumerate(pairs)},
                 scales={pr: float(scale[x]) for x, pr in enumerate(pairs)},
                 strongest=f"{pairs[q][0]}–{pairs[q][1]}", depth=float(abs(at[q])), angle=angle,
-                fit_ratio=ratio))
+                fit_ratio=ratio, beyond=bool(nu_k > w[ok][-1])))
     return sorted(found, key=lambda r: r.omega)
