@@ -316,3 +316,19 @@ def test_metrics_of_corrected_data_recomputed_from_the_file_and_the_records(data
     K_raw = (raw["radiation_damping"].values[keep]
              + 1j * w * (raw["added_mass"].values[keep] - fit.added_mass_inf))
     assert np.linalg.norm(K_raw - kh) / np.linalg.norm(K_raw) > 2 * fit.metrics["relerrK"]
+
+
+def test_hemisphere_surge_with_the_resonance_past_its_data(data_dir):
+    # the tail of an irregular frequency half a step past the last sample (10.03 rad/s) made
+    # surge's model rise past the band by 8 % of max|K| (order 9); taken out, the fit meets
+    # every requirement. Checked here on the model's own response, not the fit's figure:
+    # past ω_max, |K̂(jω)| never climbs above where it leaves the data by more than the 5 % of
+    # max|K| that the order rule allows (a resonance past the band)
+    ds = _sphere(data_dir)
+    fit = fit_coupling(ds, "Surge", "Surge")
+    assert fit.info["requirements_met"], fit.info["requirements_not_met"]
+    assert any(r["beyond_data"] for r in fit.info["spurious_resonances"])
+    w = ds["omega"].values
+    kmax = float(_scales(ds)[0])  # max|K_11(jω)| of the data
+    past = np.abs(fit.frequency_response(np.geomspace(w[-1], 100 * w[-1], 4000)))
+    assert np.max(past - past[0]) <= 0.05 * kmax
