@@ -1,6 +1,7 @@
 """The default model of the IEA 15 MW UMaine semi against the SS_Fitting file shipped with it.
 
-Run: ``.venv/bin/python benchmarks/bench_iea_semi.py [DATA_DIR] [--max-order N]`` (default: the
+Run: ``.venv/bin/python benchmarks/bench_iea_semi.py [DATA_DIR] [--max-order N]
+[--orders 20,30,40]`` (default: the
 shared copy, ``../shared/data/iea15_umainesemi`` beside the repository; the default order cap
 20). The data folder holds WAMIT 7.3's
 ``.1`` (100 frequencies, 0.05-5 rad/s, irregular frequencies not removed) and the HydroDyn
@@ -10,7 +11,8 @@ every frequency of the data, and of the cummins model on the frequencies it kept
 states each uses, and K̂(t) against K(t) of the data with its tail (eq. 29) for both models:
 max_t |K − K̂| / max_t |K| over 0 … 2π/ω_min on the frequencies cummins kept, beside the
 tolerance of :func:`cummins.validate.metrics.kernel_agreement` for the cummins model; then the
-fit's wall time. rho/g/ULEN are those of the data's ``.out.wamit``
+fit's wall time; with ``--orders``, the relerrK of every coupling that missed its tolerance when
+fitted at each of those orders (what its data would take). rho/g/ULEN are those of the data's ``.out.wamit``
 (README there): 1025 kg/m³, 9.80665 m/s², 1 m.
 """
 
@@ -42,6 +44,11 @@ def main(argv: list[str] | None = None) -> int:
     if "--max-order" in argv:
         k = argv.index("--max-order")
         max_order = int(argv[k + 1])
+        del argv[k:k + 2]
+    orders: list[int] = []
+    if "--orders" in argv:
+        k = argv.index("--orders")
+        orders = [int(x) for x in argv[k + 1].split(",")]
         del argv[k:k + 2]
     folder = Path(argv[0]) if argv else DEFAULT
     if not folder.is_dir():
@@ -95,7 +102,23 @@ def main(argv: list[str] | None = None) -> int:
           f"{len(sk)} skipped as symmetry-zero noise: {', '.join('–'.join(p) for p in sk)}), "
           f"peer {A.shape[0]}")
     print(f"fit time {dt:.1f} s (workers='auto', max_order={max_order})")
+    if orders:
+        _capacity(ds, fit, orders)
     return 0
+
+
+def _capacity(ds: object, fit: object, orders: list[int]) -> None:
+    """relerrK of each coupling that missed its tolerance, fitted at the given orders (the
+    per-coupling passivity still enforced): how many states its data would need."""
+    print(f"\nrelerrK at fixed order (couplings that missed the tolerance): {orders}")
+    for key, c in fit.couplings.items():  # type: ignore[attr-defined]
+        if c.info.get("requirements_met"):
+            continue
+        errs = []
+        for n in orders:
+            f = cummins.fit_coupling(ds, *key, order=n)  # type: ignore[arg-type]
+            errs.append(f"{n}: {f.metrics['relerrK']:.2%}")
+        print(f"{key[0] + '–' + key[1]:<14} " + ", ".join(errs))
 
 
 if __name__ == "__main__":
