@@ -12,8 +12,8 @@ states each uses, and K̂(t) against K(t) of the data with its tail (eq. 29) for
 max_t |K − K̂| / max_t |K| over 0 … 2π/ω_min on the frequencies cummins kept, beside the
 tolerance of :func:`cummins.validate.metrics.kernel_agreement` for the cummins model; then the
 fit's wall time; with ``--orders``, the relerrK of every coupling that missed its tolerance when
-fitted at each of those orders (what its data would take). rho/g/ULEN are those of the data's ``.out.wamit``
-(README there): 1025 kg/m³, 9.80665 m/s², 1 m.
+fitted at each of those orders (what its data would take). rho/g/ULEN are those of the
+data's ``.out.wamit`` (README there): 1025 kg/m³, 9.80665 m/s², 1 m.
 """
 
 from __future__ import annotations
