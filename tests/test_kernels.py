@@ -173,3 +173,22 @@ def test_compare_kernels_on_a_fit_of_the_cylinder(data_dir):
     assert rel < 0.02
     plain = compare_kernels(fit, h, t, tail=False)
     assert float(plain.relerr.sel(influenced_dof="Heave", radiating_dof="Heave")) > 0
+
+
+def test_tail_fit_of_data_with_fewer_frequencies_than_tail_points():
+    # a HAMS run with two wave frequencies: the default tail fit takes the points there are
+    # (before, every fit of such data stopped on "tail points must be between 1 and 2, got 3");
+    # an explicit count beyond the data is still an error
+    from cummins.errors import HydroDataError
+    from cummins.kernels import TAIL_POINTS, retardation_function, tail_coefficient
+
+    w = np.array([0.75, 1.5])
+    B = np.array([0.158, 0.214])
+    assert TAIL_POINTS > w.size
+    beta = tail_coefficient(w, B)
+    x = w**-2.0
+    assert beta == pytest.approx((x @ B) / (x @ x), rel=1e-12)  # least squares over both
+    K = retardation_function((w, B), np.linspace(0.0, 5.0, 11), tail=True)
+    assert np.all(np.isfinite(K))
+    with pytest.raises(HydroDataError, match="tail points"):
+        tail_coefficient(w, B, points=3)

@@ -135,7 +135,8 @@ def retardation_weights(omega: np.ndarray, t: np.ndarray) -> np.ndarray:
     return (2.0 / np.pi) * W
 
 
-def tail_coefficient(omega: np.ndarray, B: np.ndarray, *, points: int = TAIL_POINTS) -> np.ndarray:
+def tail_coefficient(omega: np.ndarray, B: np.ndarray, *, points: int | None = None
+                     ) -> np.ndarray:
     """β of the asymptotic tail B(ω) ≈ β/ω², eq. (29), least squares over the last points.
 
     Parameters
@@ -145,7 +146,8 @@ def tail_coefficient(omega: np.ndarray, B: np.ndarray, *, points: int = TAIL_POI
     B
         Damping, shape (n_ω, ...) [SI].
     points
-        How many of the highest frequencies to fit.
+        How many of the highest frequencies to fit; by default :data:`TAIL_POINTS`, or all
+        of them when the data have fewer.
 
     Returns
     -------
@@ -154,7 +156,7 @@ def tail_coefficient(omega: np.ndarray, B: np.ndarray, *, points: int = TAIL_POI
     """
     w = np.asarray(omega, dtype=float)
     Bv = np.asarray(B, dtype=float)
-    k = int(points)
+    k = min(TAIL_POINTS, w.size) if points is None else int(points)
     if k < 1 or k > w.size:
         raise HydroDataError(f"tail points must be between 1 and {w.size}, got {points}")
     x = w[-k:] ** -2.0
@@ -175,7 +177,7 @@ def retardation_function(
     t: Any,
     *,
     tail: bool = False,
-    tail_points: int = TAIL_POINTS,
+    tail_points: int | None = None,
     zero_start: bool = True,
 ) -> xr.DataArray | np.ndarray:
     """Retardation functions K(t) = 2/π ∫_0^∞ B(ω) cos(ωt) dω, eq. (9).
@@ -192,7 +194,7 @@ def retardation_function(
         ``tail_points`` values, and integrate the tail exactly (sine integral). Without it
         the integral stops at Ω, eq. (24), which distorts K(t) for all t, eq. (27).
     tail_points
-        Points used to fit β.
+        Points used to fit β (default: :func:`tail_coefficient`'s).
     zero_start
         Prepend B(0) = 0 when the data start above ω = 0 (true for zero speed: Table 2,
         property 1), so the segment [0, ω_1] is included, linear from 0.
