@@ -5,9 +5,10 @@ function-level import is still an arrow, only a deferred one). ``if TYPE_CHECKIN
 not count, since they never run.
 
 One cycle is still known: passivity enforcement and the whole-body passive refit live in
-``validate.passivity`` and reach back into ``identify``, and ``validate.metrics`` takes
-``identify.core.evaluate``. The test is a ratchet: no other cycle may appear, and the known one
-may only shrink (when it does, shrink :data:`KNOWN_CYCLE` with it).
+``validate.passivity`` and reach back into ``identify``. (``validate.metrics`` left it when the
+rational response K̂(jω) moved to :mod:`cummins.lti`, below both.) The test is a ratchet: no
+other cycle may appear, and the known one may only shrink (when it does, shrink
+:data:`KNOWN_CYCLE` with it).
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ KNOWN_CYCLE = frozenset(
         "cummins.identify.joint",
         "cummins.identify.order",
         "cummins.identify.radiation",
-        "cummins.validate.metrics",
         "cummins.validate.passivity",
     }
 )
@@ -147,6 +147,13 @@ def test_no_import_cycle_beyond_the_known_one():
     cycles = strongly_connected(import_graph())
     new = [sorted(c) for c in cycles if not c <= KNOWN_CYCLE]
     assert not new, f"new import cycle(s): {new}"
+
+
+def test_metrics_and_lti_sit_below_identify():
+    # the fit metrics judge a model without importing the fitting; lti imports nothing
+    graph = import_graph()
+    assert not any(m.startswith("cummins.identify") for m in graph["cummins.validate.metrics"])
+    assert graph["cummins.lti"] == set()
 
 
 def test_models_sit_below_simulation():

@@ -16,9 +16,10 @@ import pytest
 
 import cummins
 from cummins import fit_radiation
-from cummins.identify.core import enforce_passive_numerator, evaluate, refit_numerator
+from cummins.identify.core import enforce_passive_numerator, refit_numerator
 from cummins.identify.order import _screen_lowest
 from cummins.identify.prepare import prepare_coupling
+from cummins.lti import evaluate
 from cummins.validate.passivity import siso_passivity
 
 

@@ -20,8 +20,9 @@ import pytest
 
 import cummins
 from cummins.identify import compact
-from cummins.identify.core import GUARD_FACTOR, evaluate, peak_ratio
+from cummins.identify.core import GUARD_FACTOR, peak_ratio
 from cummins.identify.guard import GUARD_GRID, peak_response
+from cummins.lti import evaluate
 from cummins.realize import realize
 
 #: The IEA heave–pitch pair of issue 19.

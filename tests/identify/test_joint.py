@@ -15,7 +15,6 @@ from hypothesis import strategies as st
 
 from cummins.errors import CumminsWarning, FitError, ModelError
 from cummins.hydro import build_hydro
-from cummins.identify.core import evaluate
 from cummins.identify.joint import (
     added_mass_inf_matrix,
     ainf_sensitivity,
@@ -24,6 +23,7 @@ from cummins.identify.joint import (
     fit_coupling_joint,
     trend_start,
 )
+from cummins.lti import evaluate
 
 
 def _sections(wk, zeta, gain):

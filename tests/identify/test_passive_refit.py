@@ -8,7 +8,6 @@ import pytest
 import cummins
 from cummins.identify.core import (
     enforce_passive_numerator,
-    evaluate,
     fit_rational,
     grid_passive_numerator,
     passive_on_grid,
@@ -16,6 +15,7 @@ from cummins.identify.core import (
     stabilize,
 )
 from cummins.identify.prepare import prepare_coupling
+from cummins.lti import evaluate
 from cummins.validate.passivity import siso_passivity
 
 

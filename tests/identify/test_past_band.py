@@ -16,10 +16,11 @@ import pytest
 
 import cummins
 from cummins.identify import order as order_mod
-from cummins.identify.core import RationalFit, evaluate
+from cummins.identify.core import RationalFit
 from cummins.identify.order import RISE_PAST_BAND, judge_order, rise_past_band
 from cummins.identify.radiation import requirements_shortfalls
 from cummins.kernels import impulse_response, retardation_function
+from cummins.lti import evaluate
 from cummins.realize import realize
 from cummins.validate.metrics import kernel_agreement
 

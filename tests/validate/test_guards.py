@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cummins.identify.core import GUARD_FACTOR, GUARD_GRID, evaluate, guard_frequencies, peak_ratio
+from cummins.identify.core import GUARD_FACTOR, GUARD_GRID, guard_frequencies, peak_ratio
+from cummins.lti import evaluate
 
 IEA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
 IEA_FILE = IEA / "IEA-15-240-RWT-UMaineSemi.1"

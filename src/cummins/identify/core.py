@@ -27,6 +27,7 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from ..errors import FitError
+from ..lti import den_roots, evaluate
 from ..models import CouplingFit
 from ..realize import realize
 from .guard import (  # noqa: F401  (their old home)
@@ -42,7 +43,6 @@ __all__ = [
     "fit_rational",
     "refit_numerator",
     "stabilize",
-    "evaluate",
     "make_coupling_fit",
     "rebuild_coupling_fit",
     "GUARD_GRID",
@@ -324,56 +324,6 @@ def _poly_from_pr(poles: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.nd
     # The zero at s = 0 holds to rounding by construction (Σ r/p = 0); make it exact (43).
     num[-1] = 0.0
     return num, den
-
-
-_ROOTS: dict[bytes, np.ndarray] = {}
-_ROOTS_SIZE = 64
-
-
-def den_roots(den: Any) -> np.ndarray:
-    """``np.roots(den)``, remembered for the last few denominators (read-only array).
-
-    One candidate of the order search asks for the poles of the same ``den`` some eight times
-    (stability, the metrics, the peak guard, the pole bounds, the passivity screen); np.roots
-    is deterministic, so the answer is the same array, bit for bit.
-    """
-    d = np.asarray(den, dtype=float)
-    key = d.tobytes()
-    p = _ROOTS.get(key)
-    if p is None:
-        p = np.roots(d)
-        p.setflags(write=False)
-        if len(_ROOTS) >= _ROOTS_SIZE:
-            oldest = next(iter(_ROOTS), None)
-            if oldest is not None:
-                _ROOTS.pop(oldest, None)  # (tolerant of another thread's pop)
-        _ROOTS[key] = p
-    return p
-
-
-def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """K̂(jω) = num(jω)/den(jω) from poles and residues (better conditioned than polyval).
-
-    Parameters
-    ----------
-    num, den
-        Descending coefficients [SI]; deg num < deg den.
-    omega
-        Frequencies [rad/s].
-    """
-    den = np.asarray(den, dtype=float)
-    return _evaluate_poles(np.asarray(num, dtype=float), den, den_roots(den),
-                           np.asarray(omega, dtype=float))
-
-
-def _evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """:func:`evaluate` with the poles ``p`` of ``den`` given."""
-    s = 1j * w
-    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
-    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
-        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
-        return (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
-    return np.polyval(num, s) / np.polyval(den, s)
 
 
 def _monomial_refit(

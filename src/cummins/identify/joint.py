@@ -67,6 +67,7 @@ import xarray as xr
 
 from ..conventions import DIM_INFLUENCED
 from ..errors import CumminsWarning, FitError, ModelError
+from ..lti import evaluate
 from ..models import CouplingFit, RadiationFit
 from .core import (
     GUARD_FACTOR,
@@ -78,7 +79,6 @@ from .core import (
     _split,
     _stack,
     check_order,
-    evaluate,
     fit_rational,
     make_coupling_fit,
 )

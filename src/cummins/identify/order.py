@@ -38,14 +38,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import FitError, ModelError
+from ..lti import den_roots, evaluate
 from ..validate.metrics import fit_metrics
 from .core import (
     GUARD_FACTOR,
     RationalFit,
     check_order,
-    den_roots,
     enforce_passive_numerator,
-    evaluate,
     fit_rational,
     grid_passive_numerator,
     passive_on_grid,

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
+from ..lti import evaluate
 
 __all__ = ["fit_metrics", "added_mass_damping", "r_squared", "relative_error", "kernel_agreement"]
 
@@ -87,8 +88,6 @@ def fit_metrics(
     if hasattr(model, "frequency_response"):
         kh = np.asarray(model.frequency_response(w), dtype=complex)
     elif isinstance(model, tuple) and len(model) == 2:
-        from ..identify.core import evaluate
-
         kh = evaluate(np.asarray(model[0], float), np.asarray(model[1], float), w)
     else:
         kh = np.asarray(model, dtype=complex)

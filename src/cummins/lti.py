@@ -1,0 +1,65 @@
+"""Frequency responses of rational transfer functions K̂(s) = num(s)/den(s).
+
+The one place where a model given as coefficients (descending powers of s) is evaluated at
+s = jω: by its poles and residues where the poles are distinct (better conditioned than
+``polyval`` at high order), by the polynomials where they repeat. It imports nothing of the
+package, so that fitting (:mod:`cummins.identify`) and judging (:mod:`cummins.validate`) can
+both use it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["den_roots", "evaluate", "evaluate_poles"]
+
+_ROOTS: dict[bytes, np.ndarray] = {}
+_ROOTS_SIZE = 64
+
+
+def den_roots(den: Any) -> np.ndarray:
+    """``np.roots(den)``, remembered for the last few denominators (read-only array).
+
+    One candidate of the order search asks for the poles of the same ``den`` some eight times
+    (stability, the metrics, the peak guard, the pole bounds, the passivity screen); np.roots
+    is deterministic, so the answer is the same array, bit for bit.
+    """
+    d = np.asarray(den, dtype=float)
+    key = d.tobytes()
+    p = _ROOTS.get(key)
+    if p is None:
+        p = np.roots(d)
+        p.setflags(write=False)
+        if len(_ROOTS) >= _ROOTS_SIZE:
+            oldest = next(iter(_ROOTS), None)
+            if oldest is not None:
+                _ROOTS.pop(oldest, None)  # (tolerant of another thread's pop)
+        _ROOTS[key] = p
+    return p
+
+
+def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """K̂(jω) = num(jω)/den(jω) from poles and residues (better conditioned than polyval).
+
+    Parameters
+    ----------
+    num, den
+        Descending coefficients [SI]; deg num < deg den.
+    omega
+        Frequencies [rad/s].
+    """
+    den = np.asarray(den, dtype=float)
+    return evaluate_poles(np.asarray(num, dtype=float), den, den_roots(den),
+                          np.asarray(omega, dtype=float))
+
+
+def evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """K̂(jω) of :func:`evaluate` with the poles ``p`` of ``den`` given."""
+    s = 1j * w
+    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
+    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
+        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
+        return (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
+    return np.polyval(num, s) / np.polyval(den, s)
