@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from ..lti import evaluate_poles
+
 __all__ = ["GUARD_GRID", "resonance_frequencies", "guard_frequencies", "peak_response",
            "rational_response"]
 
@@ -57,17 +59,13 @@ def guard_frequencies(den: Any) -> np.ndarray:
 
 
 def rational_response(num: Any, den: Any) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
-    """(ω -> num(jω)/den(jω), poles of den), the poles and residues computed once (the
-    monomial form where poles repeat): for :func:`peak_response`, which evaluates a model
+    """(ω -> num(jω)/den(jω), poles of den), the poles computed once
+    (:func:`cummins.lti.evaluate_poles`): for :func:`peak_response`, which evaluates a model
     several times."""
     num = np.asarray(num, dtype=float)
     den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
     p = np.roots(den) if den.size > 1 else np.zeros(0, dtype=complex)
-    sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
-    if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
-        r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
-        return (lambda w: (r[None, :] / (1j * np.asarray(w)[:, None] - p[None, :])).sum(axis=1)), p
-    return (lambda w: np.polyval(num, 1j * np.asarray(w)) / np.polyval(den, 1j * np.asarray(w))), p
+    return (lambda w: evaluate_poles(num, den, p, np.asarray(w, dtype=float))), p
 
 
 def peak_response(
