@@ -24,9 +24,8 @@ from pathlib import Path
 import numpy as np
 
 import cummins
-from cummins.identify.prepare import kernel_response
 from cummins.io.hydrodyn import read_hydrodyn_ss
-from cummins.kernels import impulse_response, retardation_function
+from cummins.kernels import impulse_response, kernel_response, retardation_function
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT.parent / "shared" / "data" / "iea15_umainesemi"

@@ -26,7 +26,7 @@ import numpy as np
 
 import cummins
 from cummins.identify import fit_coupling
-from cummins.identify.prepare import kernel_response
+from cummins.kernels import kernel_response
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,12 +12,28 @@ from cummins.errors import HydroDataError, ModelError
 from cummins.kernels import (
     impulse_response,
     kernel_frequency_response,
+    kernel_response,
     retardation_function,
     retardation_weights,
     tail_coefficient,
 )
 from cummins.models import CouplingFit
 from cummins.realize import realize
+
+
+def test_kernel_response_of_one_coupling_and_of_the_matrix():
+    # K(jω) = B + jω(A − A∞) (10) by hand: ω = 1, 2; A − A∞ = 1, 0.5 -> jω(A − A∞) = j, j
+    K = kernel_response(np.array([1.0, 2.0]), np.array([3.0, 2.5]), np.array([0.5, 0.25]), 2.0)
+    assert K.real.tolist() == [0.5, 0.25] and K.imag.tolist() == [1.0, 1.0]
+    # the matrix form is the coupling form entry by entry (ω along the first axis, A∞ per entry)
+    rng = np.random.default_rng(0)
+    w, A, B, ainf = rng.random(7), rng.random((7, 2, 3)), rng.random((7, 2, 3)), rng.random((2, 3))
+    Km = kernel_response(w, A, B, ainf)
+    assert Km.shape == (7, 2, 3)
+    for i in range(2):
+        for j in range(3):
+            one = kernel_response(w, A[:, i, j], B[:, i, j], ainf[i, j])
+            assert np.array_equal(Km[:, i, j], one)
 
 
 def coupling(num, den, i="Heave", j="Heave"):

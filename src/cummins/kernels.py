@@ -1,6 +1,7 @@
 """Fluid-memory kernels from the frequency-domain data: K(jω) (10), K(t) (9), K̂(t).
 
-- :func:`kernel_frequency_response`: K(jω) = B(ω) + jω[A(ω) − A∞], eq. (10).
+- :func:`kernel_response`: K(jω) = B(ω) + jω[A(ω) − A∞], eq. (10), of arrays: the one place
+  the package forms K(jω) from the data (:func:`kernel_frequency_response` for a dataset).
 - :func:`retardation_function`: K(t) = 2/π ∫ B(ω) cos(ωt) dω, eq. (9), by a quadrature that
   is exact for piecewise-linear B(ω), optionally extended beyond the last frequency by the
   asymptotic tail β/ω² of eq. (29), integrated in closed form.
@@ -22,6 +23,7 @@ from .conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from .errors import HydroDataError, ModelError
 
 __all__ = [
+    "kernel_response",
     "kernel_frequency_response",
     "retardation_function",
     "retardation_weights",
@@ -52,6 +54,24 @@ def _ainf(hydro: xr.Dataset, added_mass_inf: Any) -> np.ndarray:
     return a
 
 
+def kernel_response(omega: Any, added_mass: Any, damping: Any, added_mass_inf: Any) -> np.ndarray:
+    """K(jω) = B(ω) + jω (A(ω) − A∞), eq. (10)/(48) [SI].
+
+    Parameters
+    ----------
+    omega
+        Frequencies [rad/s], 1-D: the first axis of ``added_mass`` and ``damping``.
+    added_mass, damping
+        A(ω), B(ω) [SI], of shape (len(omega), ...) (one coupling, or a matrix per frequency).
+    added_mass_inf
+        A∞ [SI]: a number, or an array of the trailing shape of ``added_mass``.
+    """
+    A = np.asarray(added_mass, dtype=float)
+    w = np.asarray(omega, dtype=float)
+    w = w.reshape(w.shape + (1,) * (A.ndim - w.ndim))
+    return np.asarray(damping, float) + 1j * w * (A - np.asarray(added_mass_inf, dtype=float))
+
+
 def kernel_frequency_response(hydro: xr.Dataset, *, added_mass_inf: Any = None) -> xr.DataArray:
     """K(jω) = B(ω) + jω[A(ω) − A∞] at the data frequencies, eq. (10).
 
@@ -71,7 +91,7 @@ def kernel_frequency_response(hydro: xr.Dataset, *, added_mass_inf: Any = None) 
     w = hydro[DIM_OMEGA].values
     A = hydro["added_mass"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
     B = hydro["radiation_damping"].transpose(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING).values
-    K = B + 1j * w[:, None, None] * (A - ainf[None])
+    K = kernel_response(w, A, B, ainf)
     return xr.DataArray(
         K,
         dims=(DIM_OMEGA, DIM_INFLUENCED, DIM_RADIATING),

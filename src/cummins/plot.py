@@ -26,7 +26,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING, is_rotation
-from .kernels import impulse_response, retardation_function
+from .kernels import impulse_response, kernel_response, retardation_function
 from .models import CouplingFit, CumminsModel, RadiationFit
 
 __all__ = [
@@ -75,7 +75,7 @@ def _coupling_data(hydro: Any, fit: CouplingFit) -> tuple[np.ndarray, ...]:
     w = np.asarray(hydro[DIM_OMEGA].values, dtype=float)
     A = np.asarray(hydro["added_mass"].sel(sel).values, dtype=float)
     B = np.asarray(hydro["radiation_damping"].sel(sel).values, dtype=float)
-    K = B + 1j * w * (A - fit.added_mass_inf)
+    K = kernel_response(w, A, B, fit.added_mass_inf)
     return w, A, B, K
 
 

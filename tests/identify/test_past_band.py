@@ -174,7 +174,7 @@ def test_capytaine_cylinder_hump_past_the_band_is_caught(data_dir):
         h = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
         fit = cummins.fit_radiation(h)
     c = fit.couplings[("Heave", "Heave")]
-    from cummins.identify.prepare import kernel_response
+    from cummins.kernels import kernel_response
 
     sel = dict(influenced_dof="Heave", radiating_dof="Heave")
     A = h["added_mass"].sel(**sel).sel(omega=c.omega).values

@@ -27,6 +27,7 @@ import xarray as xr
 from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from ..errors import FitError, HydroDataError
+from ..kernels import kernel_response
 from ..models import RadiationFit, RadiationModel
 from .core import GUARD_FACTOR
 from .guard import peak_response
@@ -313,7 +314,7 @@ def fit_compact(
         Bs = 0.5 * (Bm + np.swapaxes(Bm, 1, 2))
     else:
         As, Bs = Am, Bm
-    Ks = Bs + 1j * w_all[:, None, None] * (As - ainf[None])
+    Ks = kernel_response(w_all, As, Bs, ainf)
     nd = len(use)
 
     # which couplings, on which frequencies
@@ -491,8 +492,7 @@ def fit_compact(
                         for wk in w_all[ia]
                     ]
                 )
-                Kraw = Bm[ia, a, b] + 1j * w_all[ia] * (Am[ia, a, b] - ainf[a, b])
-                met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha, K=Kraw)
+                met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha)
                 entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
                 entry["order"] = int(n)
                 entry["CB"] = float(cphys @ br)

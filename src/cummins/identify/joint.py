@@ -67,6 +67,7 @@ import xarray as xr
 
 from ..conventions import DIM_INFLUENCED
 from ..errors import CumminsWarning, FitError, ModelError
+from ..kernels import kernel_response
 from ..lti import evaluate
 from ..models import CouplingFit, RadiationFit
 from .core import (
@@ -85,7 +86,6 @@ from .core import (
 from .order import RELAXED_GUARD_FACTOR, judge_order
 from .prepare import (
     coupling_weights,
-    kernel_response,
     per_coupling,
     prepare_coupling,
     residual_outliers,

@@ -17,6 +17,7 @@ import xarray as xr
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_OMEGA, is_rotation, rigid_dof_index
 from ..errors import FitError
 from ..hydro import nonzero_couplings, scaled_damping_eig
+from ..kernels import kernel_response  # noqa: F401  (re-exported: its old home)
 
 __all__ = [
     "kernel_response",
@@ -49,14 +50,6 @@ CUT_DENSITY = 0.25
 OUTLIER_SIGMAS = 8.0
 #: ... and this fraction of max|K| (so that near-exact fits do not flag rounding).
 OUTLIER_FLOOR = 0.02
-
-
-def kernel_response(omega: Any, added_mass: Any, damping: Any, added_mass_inf: float) -> np.ndarray:
-    """K(jω) = B(ω) + jω (A(ω) − A∞), eq. (10)/(48) [SI]."""
-    w = np.asarray(omega, dtype=float)
-    return np.asarray(damping, float) + 1j * w * (
-        np.asarray(added_mass, float) - float(added_mass_inf)
-    )
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,7 @@ import xarray as xr
 from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from ..errors import HydroDataError, HydroDataWarning, ModelError
 from ..interop import added_mass_inf_of
+from ..kernels import kernel_response
 from ..models import ss_frequency_response
 from ._files import atomic_output
 from .hydrodyn import body_layout
@@ -306,7 +307,7 @@ def _blocks(couplings: dict[Any, Any], dofs: list[str], n_bodies: int, d: _Sourc
         sys[(i, j)] = (np.asarray(A, float), np.asarray(B, float), np.asarray(C, float) / rho)
         order[i, j] = A.shape[0]
         conv[i, j] = 1.0
-        Kd = Bm[:, i, j] + 1j * w * (Am[:, i, j] - ainf[i, j])
+        Kd = kernel_response(w, Am[:, i, j], Bm[:, i, j], ainf[i, j])
         Kh = _siso_response(A, B, C, w)
         ss_tot = np.sum(np.abs(Kd - Kd.mean()) ** 2)
         r2[i, j] = 1.0 - np.sum(np.abs(Kd - Kh) ** 2) / ss_tot if ss_tot > 0 else 0.0

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ..kernels import kernel_response
 from ..models import CouplingFit, CumminsModel, RadiationFit
 
 __all__ = ["check_model", "ModelCheck", "CouplingCheck", "Requirements", "mimo_passivity",
@@ -317,7 +318,7 @@ def against_data(c: CouplingFit, hydro: xr.Dataset) -> tuple[float, float]:
     w_all = np.asarray(hydro["omega"].values, dtype=float)
     A = np.asarray(hydro["added_mass"].sel(sel).values, dtype=float)
     B = np.asarray(hydro["radiation_damping"].sel(sel).values, dtype=float)
-    K = B + 1j * w_all * (A - c.added_mass_inf)
+    K = kernel_response(w_all, A, B, c.added_mass_inf)
     idx = np.abs(w_all[None, :] - np.asarray(c.omega)[:, None]).argmin(axis=1)
     Kd = K[idx]
     Kh = c.frequency_response(w_all[idx])

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
+from ..kernels import impulse_response, kernel_response, retardation_function, tail_coefficient
 from ..lti import evaluate
 
 __all__ = ["fit_metrics", "added_mass_damping", "r_squared", "relative_error", "kernel_agreement"]
@@ -93,7 +94,7 @@ def fit_metrics(
         kh = np.asarray(model, dtype=complex)
     if kh.shape != w.shape:
         raise ModelError(f"model response has shape {kh.shape}, expected {w.shape}")
-    Kd = B + 1j * w * (A - float(added_mass_inf)) if K is None else np.asarray(K, dtype=complex)
+    Kd = kernel_response(w, A, B, added_mass_inf) if K is None else np.asarray(K, dtype=complex)
     Ahat, Bhat = added_mass_damping(w, kh, added_mass_inf)
     return {
         "R2A": r_squared(A, Ahat),
@@ -154,8 +155,6 @@ def kernel_agreement(fit: Any, omega: Any, damping: Any, *, t: Any = None) -> di
     end while B is still large (the semisub, B(Ω) ≈ 0.36 max B), the tail share is large:
     the data do not determine K(t) at small t better than that.
     """
-    from ..kernels import impulse_response, retardation_function, tail_coefficient
-
     w = np.asarray(omega, dtype=float)
     B = np.asarray(damping, dtype=float)
     o = np.argsort(w)
