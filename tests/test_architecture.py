@@ -161,3 +161,20 @@ def test_models_sit_below_simulation():
     graph = import_graph()
     allowed = {"cummins.errors", "cummins.conventions"}
     assert graph["cummins.models"] <= allowed, graph["cummins.models"] - allowed
+
+
+#: Test folders that mirror no package of src/cummins, with the reason.
+TEST_FOLDERS_OF_THEIR_OWN = {
+    "data": "the bundled data files the tests read (README gives each file's provenance)",
+    "clients": "the exported files loaded by other programs (HydroDyn driver, GNU Octave)",
+}
+
+
+def test_test_folders_mirror_src():
+    # tests/<pkg>/ holds the tests of src/cummins/<pkg>/ (e.g. the writers of cummins.io in
+    # tests/io), so a module's tests are found where the module is
+    tests = Path(__file__).resolve().parent
+    folders = {p.name for p in tests.iterdir() if p.is_dir() and not p.name.startswith((".", "_"))}
+    packages = {p.parent.name for p in PACKAGE.glob("*/__init__.py")}
+    stray = folders - packages - set(TEST_FOLDERS_OF_THEIR_OWN)
+    assert not stray, f"test folders with no package of that name in src/cummins: {sorted(stray)}"

@@ -111,7 +111,7 @@ def test_model_file_round_trips_whichever_hdf5_binding_is_imported_first(tmp_pat
     code = (
         f"import sys; sys.path.insert(0, {str(tests)!r}); import {first}\n"
         "import numpy as np, cummins\n"
-        "from export import known_fit\n"
+        "from known_fits import known_fit\n"
         "dofs = ['Surge', 'Heave']\n"
         "fit = known_fit(dofs, [('Surge', 'Surge'), ('Heave', 'Heave')], np.array([1e6, 1e6]))\n"
         f"p = cummins.write_model(fit, {str(tmp_path / 'm.nc')!r})\n"

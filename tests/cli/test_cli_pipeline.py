@@ -245,7 +245,7 @@ def test_export_hydrodyn_with_its_wamit_files(fitted, tmp_path):
     data = cummins.read_hydro(model.source["file"])
     back = cummins.read_wamit(tmp_path / "p.1", rho=data.attrs["rho"], g=data.attrs["g"],
                               ulen=1)
-    # 13 significant digits written (tests/export/test_wamit_write.py)
+    # 13 significant digits written (tests/io/test_wamit_write.py)
     np.testing.assert_allclose(back.added_mass.values, data.added_mass.values, rtol=1e-11,
                                atol=1e-12 * abs(data.added_mass.values).max())
     code, _, err = run(["export", fitted["model"], "--to", "hydrodyn", "-o", "-", "--wamit"])

@@ -66,7 +66,7 @@ _WRITERS = textwrap.dedent(
     warnings.simplefilter("ignore")
     import numpy as np
     sys.path.insert(0, {tests!r})
-    from export import known_fit
+    from known_fits import known_fit
     import cummins
     from cummins.io.bemio_write import write_bemio_h5
     from cummins.io.hydrodyn import write_hydrodyn_ss
@@ -132,7 +132,7 @@ def test_read_only_folder_gives_output_error(read_only: Path):
 
 
 def test_missing_folder_gives_output_error(tmp_path: Path):
-    from export import known_fit
+    from known_fits import known_fit
 
     from cummins.io.hydrodyn import write_hydrodyn_ss
 
@@ -144,7 +144,7 @@ def test_missing_folder_gives_output_error(tmp_path: Path):
 
 
 def test_cli_full_disk_exits_6_naming_the_file(full_disk: Path, tmp_path: Path):
-    from export import known_fit
+    from known_fits import known_fit
 
     from cummins.io.model import write_model
 
@@ -217,7 +217,7 @@ def _flip_in(path: Path, values: np.ndarray) -> None:
 
 
 def test_model_file_checksum_failure_is_reported(tmp_path: Path):
-    from export import known_fit
+    from known_fits import known_fit
 
     from cummins.io.model import read_model, write_model
 
@@ -241,7 +241,7 @@ def test_hydro_file_checksum_failure_is_reported(tmp_path: Path):
 
 
 def test_bemio_file_checksum_failure_is_reported(tmp_path: Path):
-    from export import known_fit
+    from known_fits import known_fit
 
     from cummins.io.bemio_write import write_bemio_h5
 

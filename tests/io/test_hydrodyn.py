@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from known_fits import assemble, known_coupling, known_fit, real_fit, transfer
 
 from cummins.errors import CumminsWarning, FileFormatError, ModelError
 from cummins.io.hydrodyn import abm4_max_step, read_hydrodyn_ss, write_hydrodyn_ss
 from cummins.models import RadiationFit
-
-from . import assemble, known_coupling, known_fit, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 W = np.logspace(-2, 2, 200)

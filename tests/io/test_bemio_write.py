@@ -5,14 +5,13 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
+from known_fits import known_fit, read_quietly, real_fit, transfer
 
 from cummins import read_bemio
 from cummins.errors import HydroDataError, HydroDataWarning
 from cummins.hydro import nonzero_couplings
 from cummins.io.bemio_write import write_bemio_h5
 from cummins.kernels import impulse_response
-
-from . import known_fit, read_quietly, real_fit, transfer
 
 DOFS = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]
 W = np.logspace(-2, 2, 200)

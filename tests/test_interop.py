@@ -7,11 +7,10 @@ import sys
 import numpy as np
 import pytest
 import scipy.signal
+from known_fits import assemble, read_quietly, real_fit, transfer
 
 from cummins.interop import siso_couplings, to_control, to_scipy
 from cummins.simulate import cummins_model, simulate
-
-from . import assemble, read_quietly, real_fit, transfer
 
 control = pytest.importorskip("control")
 

@@ -8,12 +8,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.io
+from known_fits import known_fit, read_quietly, real_fit, transfer
 
 from cummins.errors import HydroDataError, ModelError
 from cummins.io.mss_abc import write_mss_abc
 from cummins.simulate import cummins_model
-
-from . import known_fit, read_quietly, real_fit, transfer
 
 SIGNS = np.array([1, -1, -1, 1, -1, -1])  # T = diag(1,-1,-1,1,-1,-1): z-up/y-port -> MSS
 W = np.logspace(-2, 2, 200)

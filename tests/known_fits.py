@@ -1,4 +1,5 @@
-"""Tests of the exporters (HydroDyn, BEMIO, MSS, python-control, scipy) and shared helpers.
+"""Fits shared by the tests of the writers (``tests/io/test_hydrodyn.py``, ``test_bemio_write``,
+``test_mss_abc``, ``test_outputs``) and of :mod:`cummins.interop` (``tests/test_interop.py``).
 
 The exporters are tested on real fits (``cummins.fit_radiation`` on the semisub, the FPSO and
 the Capytaine barge) and, where a layout needs a case the data do not have (several bodies,
