@@ -494,7 +494,29 @@ def fit_rational(
     kn = alpha * k
     sw = _row_weights(wt, re_weights, w.size)
     norm_k = float(np.linalg.norm(_wstack(kn, sw)))
+    p = _clean_poles(_first_poles(start, s, kn, sw, n, w, w_ref), stable)
+    sk = _SK(s, kn, sw, _wstack(kn, sw), norm_k, n)
+    best, it, converged = sk.iterate(p, max_iter=max_iter, tol=tol, cost_rtol=cost_rtol,
+                                     stable=stable)
+    cost, real, upper, c = best[:4]
+    if refine:
+        ref = _varpro_refine(s, kn, sw, wt, norm_k, real, upper)
+        if ref is not None and ref[0] < cost:
+            cost, real, upper, c = ref
+    poles_n, res_n = _poles_and_residues(c, real, upper)
+    poles = poles_n * w_ref
+    res = res_n * w_ref / alpha
+    num, den = _poly_from_pr(poles, res)
+    return RationalFit(
+        num=num, den=den, iterations=it, converged=converged, cost=cost, poles=poles, residues=res
+    )
 
+
+def _first_poles(
+    start: str | np.ndarray, s: np.ndarray, kn: np.ndarray, sw: tuple[np.ndarray, np.ndarray],
+    n: int, w: np.ndarray, w_ref: float,
+) -> np.ndarray:
+    """The n starting poles of :func:`fit_rational` (normalised by ω_ref), before cleaning."""
     if not isinstance(start, str):
         # starting poles given [rad/s] (e.g. those of the order below, plus one): n of them
         p = np.asarray(start, dtype=complex).ravel() / w_ref
@@ -509,34 +531,47 @@ def fit_rational(
         p = _start_poles(n, w.min() / w_ref, w.max() / w_ref)
     else:
         raise FitError(f"start must be 'levy' or 'poles', got {start!r}")
-    p = _clean_poles(p, stable)
+    return p
 
-    swk = _wstack(kn, sw)
 
-    def residue_fit(poles: np.ndarray):
-        # the basis of these poles serves both the residue fit and the next relocation
+@dataclass(frozen=True)
+class _SK:
+    """The Sanathanan–Koerner iteration of :func:`fit_rational` on normalised data (40).
+
+    ``s`` = jω/ω_ref, ``kn`` = αK, ``sw`` the row weights, ``swk`` the weighted, real-stacked
+    ``kn``, ``norm_k`` its norm, ``n`` the order.
+    """
+
+    s: np.ndarray
+    kn: np.ndarray
+    sw: tuple[np.ndarray, np.ndarray]
+    swk: np.ndarray
+    norm_k: float
+    n: int
+
+    def residue_fit(self, poles: np.ndarray) -> tuple[Any, ...]:
+        """(cost, real, upper, c, Phi, PZ): the residues for these poles under the zero at s = 0.
+
+        The basis of the poles serves both the residue fit and the next relocation.
+        """
         real, upper = _split(poles)
-        Phi = _basis(s, real, upper)
+        Phi = _basis(self.s, real, upper)
         Z = _nullspace_row(_basis_at_zero(real, upper))
         PZ = Phi @ Z
-        y = _lstsq(_wstack(PZ, sw), swk)
+        y = _lstsq(_wstack(PZ, self.sw), self.swk)
         c = Z @ y
-        cost = float(np.linalg.norm(_wstack(kn - PZ @ y, sw))) / norm_k
+        cost = float(np.linalg.norm(_wstack(self.kn - PZ @ y, self.sw))) / self.norm_k
         return cost, real, upper, c, Phi, PZ
 
-    cur = residue_fit(p)
-    best = cur
-    prev_cost = best[0]
-    small_before = False
-    converged = False
-    it = 0
-    for it in range(1, max_iter + 1):
+    def relocate(self, cur: tuple[Any, ...]) -> tuple[np.ndarray, float]:
+        """The zeros of σ(s) = 1 + Σ c̃ φ(s) (the next poles) and max|σ − 1| on the data."""
+        n = self.n
         _, real, upper, _, Phi, PZ = cur
         # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n)
-        M = np.concatenate([PZ, -kn[:, None] * Phi], axis=1)
-        x = _lstsq(_wstack(M, sw), swk)
+        M = np.concatenate([PZ, -self.kn[:, None] * Phi], axis=1)
+        x = _lstsq(_wstack(M, self.sw), self.swk)
         ct = x[n - 1 :]
-        # zeros of σ(s) = 1 + Σ c̃ φ(s): eigenvalues of A − b c̃ᵀ in the real realisation
+        # zeros of σ: eigenvalues of A − b c̃ᵀ in the real realisation
         nr = real.size
         Am = np.zeros((n, n))
         bv = np.zeros(n)
@@ -551,33 +586,37 @@ def fit_rational(
         sigma_dev = float(np.abs(Phi @ ct).max())
         with np.errstate(all="ignore"):
             p_new = np.linalg.eigvals(Am - np.outer(bv, ct))
-        if not np.all(np.isfinite(p_new)):
-            log.debug("order %d: relocation gave non-finite poles at iteration %d", n, it)
-            break
-        p = _clean_poles(p_new, stable)
-        cur = residue_fit(p)
-        log.debug("order %d iteration %d: cost %.3e, max|σ−1| %.2e", n, it, cur[0], sigma_dev)
-        if cur[0] <= best[0]:
-            best = cur
-        small = abs(cur[0] - prev_cost) <= cost_rtol * max(cur[0], 1e-300)
-        if sigma_dev <= tol or (small and small_before):
-            converged = True
-            break
-        small_before = small
-        prev_cost = cur[0]
+        return p_new, sigma_dev
 
-    cost, real, upper, c = best[:4]
-    if refine:
-        ref = _varpro_refine(s, kn, sw, wt, norm_k, real, upper)
-        if ref is not None and ref[0] < cost:
-            cost, real, upper, c = ref
-    poles_n, res_n = _poles_and_residues(c, real, upper)
-    poles = poles_n * w_ref
-    res = res_n * w_ref / alpha
-    num, den = _poly_from_pr(poles, res)
-    return RationalFit(
-        num=num, den=den, iterations=it, converged=converged, cost=cost, poles=poles, residues=res
-    )
+    def iterate(
+        self, p: np.ndarray, *, max_iter: int, tol: float, cost_rtol: float, stable: bool
+    ) -> tuple[tuple[Any, ...], int, bool]:
+        """(best residue fit, iterations, converged) of the relocations from the poles ``p``."""
+        n = self.n
+        cur = self.residue_fit(p)
+        best = cur
+        prev_cost = best[0]
+        small_before = False
+        converged = False
+        it = 0
+        for it in range(1, max_iter + 1):
+            p_new, sigma_dev = self.relocate(cur)
+            if not np.all(np.isfinite(p_new)):
+                log.debug("order %d: relocation gave non-finite poles at iteration %d", n, it)
+                break
+            p = _clean_poles(p_new, stable)
+            cur = self.residue_fit(p)
+            log.debug("order %d iteration %d: cost %.3e, max|σ−1| %.2e", n, it, cur[0],
+                      sigma_dev)
+            if cur[0] <= best[0]:
+                best = cur
+            small = abs(cur[0] - prev_cost) <= cost_rtol * max(cur[0], 1e-300)
+            if sigma_dev <= tol or (small and small_before):
+                converged = True
+                break
+            small_before = small
+            prev_cost = cur[0]
+        return best, it, converged
 
 
 def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
@@ -1145,22 +1184,11 @@ def make_coupling_fit(
         passive = True
         extra.setdefault("enforcement_cost_relerrK", 0.0)
     elif influenced == radiating:
-        if enforce_passivity:
-            num_p, pinfo = enforce_passive_numerator(w, k, num, den, weights=wt)
-        else:
-            num_p, pinfo = num, _passivity_info(num, den, "passivity_min_before")
-        passive = bool(pinfo.pop("passive_after"))
-        if pinfo.get("passivity_enforced"):
-            before = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num, den, w), K=k)
-            after = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num_p, den, w), K=k)
-            pinfo["relerrK_before_enforcement"] = float(before["relerrK"])
-            pinfo["enforcement_cost_relerrK"] = float(after["relerrK"] - before["relerrK"])
+        num_p, passive = _diagonal_passivity(w, k, wt, num, den, A_data, B_data, added_mass_inf,
+                                             extra, enforce_passivity)
+        if num_p is not num:
             num = num_p
             Ar, Br, Cr, Dr = realize(num, den)
-        # information from an earlier enforcement (order selection) is kept
-        for key_, val_ in pinfo.items():
-            extra.setdefault(key_, val_)
-        extra.setdefault("enforcement_cost_relerrK", 0.0)
 
     kh = evaluate(num, den, w)
     metrics = fit_metrics(w, A_data, B_data, added_mass_inf, kh, K=k)
@@ -1188,6 +1216,38 @@ def make_coupling_fit(
         ainf_estimated=bool(ainf_estimated),
         info=extra,
     )
+
+
+def _diagonal_passivity(
+    w: np.ndarray, k: np.ndarray, wt: np.ndarray, num: np.ndarray, den: np.ndarray,
+    A_data: np.ndarray, B_data: np.ndarray, added_mass_inf: float, extra: dict[str, Any],
+    enforce: bool,
+) -> tuple[np.ndarray, bool]:
+    """(numerator, passive) of a diagonal coupling for :func:`make_coupling_fit`.
+
+    Decides passivity exactly and, with ``enforce``, makes the model passive; the numerator is
+    ``num`` itself unless enforcement changed it. The record of the enforcement goes into
+    ``extra`` (what an earlier enforcement, in order selection, put there is kept).
+    """
+    from ..validate.metrics import fit_metrics
+
+    if enforce:
+        num_p, pinfo = enforce_passive_numerator(w, k, num, den, weights=wt)
+    else:
+        num_p, pinfo = num, _passivity_info(num, den, "passivity_min_before")
+    passive = bool(pinfo.pop("passive_after"))
+    out = num
+    if pinfo.get("passivity_enforced"):
+        before = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num, den, w), K=k)
+        after = fit_metrics(w, A_data, B_data, added_mass_inf, evaluate(num_p, den, w), K=k)
+        pinfo["relerrK_before_enforcement"] = float(before["relerrK"])
+        pinfo["enforcement_cost_relerrK"] = float(after["relerrK"] - before["relerrK"])
+        out = num_p
+    # information from an earlier enforcement (order selection) is kept
+    for key_, val_ in pinfo.items():
+        extra.setdefault(key_, val_)
+    extra.setdefault("enforcement_cost_relerrK", 0.0)
+    return out, passive
 
 
 def rebuild_coupling_fit(
