@@ -131,58 +131,127 @@ def judge_order(
     enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
     orders may try the alternative pole weightings (each costs two more enforcements).
     """
-    def candidate(pole_weights: Any, start: str | np.ndarray) -> dict[str, Any]:
-        if refine:
-            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start="both",
-                               refine=True)
+    J = _Judge(omega, K, added_mass, damping, added_mass_inf, n, weights=weights,
+               max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive,
+               refine=refine, avoid=avoid, rise_guard=rise_guard)
+    prev = None if budget is None else budget.get("prev")
+    if not refine and prev is not None and prev[0].size == n - 1:
+        # Warm start from the poles of the order below plus one (the SK fits of successive
+        # orders are then nested: FPSO 26 at n = 20 3.8 % against 5.2-7.0 % from the cold
+        # starts); a cold start is added where the warm one did not improve on the order below
+        # or lands near the tolerance, so a poor chain cannot persist.
+        best = J.candidate(weights, _warm_start(prev[0], n, omega))
+        cold = ["levy"] if (best["raw"] >= prev[1] or best["raw"] <= SECOND_START_GATE * tolerance
+                            or not best["stable"] or best["pk"] > RELAXED_GUARD_FACTOR) else []
+    else:
+        best = J.candidate(weights, "levy")
+        # SK's fixed point depends on its start (semisub 44 at n = 6: Levy 8.2 %, spread
+        # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order)
+        cold = [] if refine else ["poles"]
+    for st in cold:
+        if best["accepted"]:
+            break
+        c2 = J.candidate(weights, st)
+        if _better(c2, best):
+            best = c2
+    if budget is not None and best["stable"]:
+        _record(budget, best, n, K)
+    if (
+        passive
+        and best["enforced"]
+        and not best["accepted"]
+        and best["m"]["relerrK"] <= 3 * tolerance
+        and (budget is None or budget.get("alternatives", 0) > 0)
+    ):
+        if budget is not None:
+            budget["alternatives"] -= 1
+        best = _alternative_weights(J, best)
+    return _judged_row(best, n)
+
+
+@dataclass(frozen=True)
+class _Judge:
+    """One order of one coupling as :func:`judge_order` fits and judges it (its arguments)."""
+
+    omega: np.ndarray
+    K: np.ndarray
+    added_mass: np.ndarray
+    damping: np.ndarray
+    added_mass_inf: float
+    n: int
+    weights: Any
+    max_iter: int
+    tolerance: float
+    r2_min: float
+    passive: bool
+    refine: bool
+    avoid: Any
+    rise_guard: bool
+
+    def candidate(self, pole_weights: Any, start: str | np.ndarray) -> dict[str, Any]:
+        """The stable fit with poles located under ``pole_weights``, judged (and, with
+        ``passive``, made passive and judged again)."""
+        omega, K, n, weights = self.omega, self.K, self.n, self.weights
+        if self.refine:
+            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=self.max_iter,
+                               start="both", refine=True)
         else:
-            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=max_iter, start=start)
+            rf_ = fit_rational(omega, K, n, weights=pole_weights, max_iter=self.max_iter,
+                               start=start)
         num_, den_, _ = stabilize(omega, K, rf_.num, rf_.den, weights=pole_weights)
         if pole_weights is not weights:
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
         c: dict[str, Any] = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
              "stable": bool(np.all(den_roots(den_).real < 0)), "enforced": False,
-             "certified": not passive, "extra": {}}
-        judge(c)
+             "certified": not self.passive, "extra": {}}
+        self.judge(c)
         c["raw"] = float(c["m"]["relerrK"])
-        if passive and c["stable"] and c["accepted"]:
-            prefer = None
-            if not passive_on_grid(num_, den_, omega):
-                # Screen first: the same programme on a dense grid costs a few ms where the
-                # exact enforcement (one exact test per round) costs 50-100 ms, and predicts its
-                # relerrK to 3-4 digits (FPSO 44, 55). Only an order it can accept goes on.
-                num_g, changed = grid_passive_numerator(omega, K, num_, den_, weights=weights)
-                if changed:
-                    trial = dict(c, num=num_g)
-                    judge(trial)
-                    if not trial["accepted"] and trial["m"]["relerrK"] > SCREEN_SLACK * tolerance:
-                        c.update(num=num_g, m=trial["m"], pk=trial["pk"], accepted=False,
-                                 enforced=True)
-                        c["extra"] = {"relerrK_before_enforcement": c["raw"],
-                                      "enforcement_cost_relerrK": float(c["m"]["relerrK"])
-                                      - c["raw"], "passivity_screen": "dense grid (estimate)"}
-                        return c
-                    if trial["accepted"]:
-                        # cheap first: the screened numerator goes to the exact test as it is
-                        # (one that misses the tolerance by less than the slack goes through
-                        # the exact enforcement, whose fewer constraints may bring it within)
-                        prefer = num_g
-            num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights,
-                                                      prefer=prefer)
-            c["certified"] = bool(extra_.get("passive_after", False))
-            if extra_.get("passivity_enforced"):
-                c["enforced"] = True
-                c["num"] = num_p
-                judge(c)
-                c["accepted"] = c["accepted"] and c["certified"]
-                extra_["relerrK_before_enforcement"] = c["raw"]
-                extra_["enforcement_cost_relerrK"] = float(c["m"]["relerrK"]) - c["raw"]
-            c["extra"] = extra_
+        if self.passive and c["stable"] and c["accepted"]:
+            self._make_passive(c)
         return c
 
-    def judge(c: dict[str, Any]) -> None:
-        m_ = fit_metrics(omega, added_mass, damping, added_mass_inf,
+    def _make_passive(self, c: dict[str, Any]) -> None:
+        """The passive model of an accepted candidate ``c``, judged (``c`` updated)."""
+        omega, K, weights, num_, den_ = self.omega, self.K, self.weights, c["num"], c["den"]
+        prefer = None
+        if not passive_on_grid(num_, den_, omega):
+            # Screen first: the same programme on a dense grid costs a few ms where the
+            # exact enforcement (one exact test per round) costs 50-100 ms, and predicts its
+            # relerrK to 3-4 digits (FPSO 44, 55). Only an order it can accept goes on.
+            num_g, changed = grid_passive_numerator(omega, K, num_, den_, weights=weights)
+            if changed:
+                trial = dict(c, num=num_g)
+                self.judge(trial)
+                if (not trial["accepted"]
+                        and trial["m"]["relerrK"] > SCREEN_SLACK * self.tolerance):
+                    c.update(num=num_g, m=trial["m"], pk=trial["pk"], accepted=False,
+                             enforced=True)
+                    c["extra"] = {"relerrK_before_enforcement": c["raw"],
+                                  "enforcement_cost_relerrK": float(c["m"]["relerrK"])
+                                  - c["raw"], "passivity_screen": "dense grid (estimate)"}
+                    return
+                if trial["accepted"]:
+                    # cheap first: the screened numerator goes to the exact test as it is
+                    # (one that misses the tolerance by less than the slack goes through
+                    # the exact enforcement, whose fewer constraints may bring it within)
+                    prefer = num_g
+        num_p, extra_ = enforce_passive_numerator(omega, K, num_, den_, weights=weights,
+                                                  prefer=prefer)
+        c["certified"] = bool(extra_.get("passive_after", False))
+        if extra_.get("passivity_enforced"):
+            c["enforced"] = True
+            c["num"] = num_p
+            self.judge(c)
+            c["accepted"] = c["accepted"] and c["certified"]
+            extra_["relerrK_before_enforcement"] = c["raw"]
+            extra_["enforcement_cost_relerrK"] = float(c["m"]["relerrK"]) - c["raw"]
+        c["extra"] = extra_
+
+    def judge(self, c: dict[str, Any]) -> None:
+        """Metrics, peak ratio and acceptance of the model ``c["num"] / c["den"]`` (into ``c``)."""
+        omega, K, avoid = self.omega, self.K, self.avoid
+        m_ = fit_metrics(omega, self.added_mass, self.damping, self.added_mass_inf,
                          evaluate(c["num"], c["den"], omega), K=K)
         pk_ = peak_ratio(c["num"], c["den"], K)
         if (avoid is not None and light_pole_at(c["den"], avoid[0], avoid[1])) or (
@@ -195,70 +264,55 @@ def judge_order(
         c["accepted"] = bool(
             c["stable"]
             and pk_ <= GUARD_FACTOR
-            and (not rise_guard
+            and (not self.rise_guard
                  or rise_past_band(c["num"], c["den"], omega, K) <= RISE_PAST_BAND)
-            and m_["R2A"] >= r2_min
-            and m_["R2B"] >= r2_min
-            and m_["relerrK"] <= tolerance
+            and m_["R2A"] >= self.r2_min
+            and m_["R2B"] >= self.r2_min
+            and m_["relerrK"] <= self.tolerance
         )
 
-    def better(a: dict[str, Any], b: dict[str, Any]) -> bool:
-        return (a["accepted"], -a["m"]["relerrK"]) > (b["accepted"], -b["m"]["relerrK"])
 
-    prev = None if budget is None else budget.get("prev")
-    if not refine and prev is not None and prev[0].size == n - 1:
-        # Warm start from the poles of the order below plus one (the SK fits of successive
-        # orders are then nested: FPSO 26 at n = 20 3.8 % against 5.2-7.0 % from the cold
-        # starts); a cold start is added where the warm one did not improve on the order below
-        # or lands near the tolerance, so a poor chain cannot persist.
-        best = candidate(weights, _warm_start(prev[0], n, omega))
-        cold = ["levy"] if (best["raw"] >= prev[1] or best["raw"] <= SECOND_START_GATE * tolerance
-                            or not best["stable"] or best["pk"] > RELAXED_GUARD_FACTOR) else []
-    else:
-        best = candidate(weights, "levy")
-        # SK's fixed point depends on its start (semisub 44 at n = 6: Levy 8.2 %, spread
-        # poles 7.0 %; FPSO 26: 8.7 % vs 4.7 % at the chosen order)
-        cold = [] if refine else ["poles"]
-    for st in cold:
+def _better(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    return (a["accepted"], -a["m"]["relerrK"]) > (b["accepted"], -b["m"]["relerrK"])
+
+
+def _record(budget: dict[str, Any], best: dict[str, Any], n: int, K: np.ndarray) -> None:
+    """What the next orders of the search take from a stable judged order: its poles (warm
+    start), the best relerrK within the relaxed guard, and the best raw model."""
+    budget["prev"] = (np.asarray(best["rf"].poles), float(best["raw"]))
+    if best["pk"] <= RELAXED_GUARD_FACTOR:
+        budget["best_err"] = min(budget.get("best_err", np.inf), float(best["m"]["relerrK"]))
+    # the unconstrained stable fit, for the model-based wild-point test (not passivity's
+    # business: a point is wild when no good fit of the data goes near it)
+    prev = budget.get("raw_model")
+    pk_raw = best["pk"] if not best["enforced"] else peak_ratio(best["num_raw"], best["den"], K)
+    if pk_raw <= GUARD_FACTOR and (prev is None or best["raw"] < prev[2]):
+        budget["raw_model"] = (best["num_raw"], best["den"], best["raw"], n)
+
+
+def _alternative_weights(J: _Judge, best: dict[str, Any]) -> dict[str, Any]:
+    """The better of ``best`` and the candidates with poles located under 1/ω² and 1/ω."""
+    # Enforcement with the poles kept can cost more than the tolerance; poles located with
+    # the weighting of (46) (1/ω², more weight where B is small and violations start) or
+    # 1/ω often admit a passive numerator that fits (semisub 44 at n = 12: 1.7 % -> 0.7 %).
+    w = np.asarray(J.omega, dtype=float)
+    base = np.ones(w.size) if J.weights is None else np.asarray(J.weights, dtype=float)
+    for alt in (base / w**2, base / w):
+        try:
+            c = J.candidate(alt, "levy")
+        except FitError:
+            continue
+        if _better(c, best):
+            best = c
         if best["accepted"]:
             break
-        c2 = candidate(weights, st)
-        if better(c2, best):
-            best = c2
-    if budget is not None and best["stable"]:
-        budget["prev"] = (np.asarray(best["rf"].poles), float(best["raw"]))
-    if budget is not None and best["stable"] and best["pk"] <= RELAXED_GUARD_FACTOR:
-        budget["best_err"] = min(budget.get("best_err", np.inf), float(best["m"]["relerrK"]))
-    if budget is not None and best["stable"]:
-        # the unconstrained stable fit, for the model-based wild-point test (not passivity's
-        # business: a point is wild when no good fit of the data goes near it)
-        prev = budget.get("raw_model")
-        pk_raw = best["pk"] if not best["enforced"] else peak_ratio(best["num_raw"], best["den"], K)
-        if pk_raw <= GUARD_FACTOR and (prev is None or best["raw"] < prev[2]):
-            budget["raw_model"] = (best["num_raw"], best["den"], best["raw"], n)
-    if (
-        passive
-        and best["enforced"]
-        and not best["accepted"]
-        and best["m"]["relerrK"] <= 3 * tolerance
-        and (budget is None or budget.get("alternatives", 0) > 0)
-    ):
-        if budget is not None:
-            budget["alternatives"] -= 1
-        # Enforcement with the poles kept can cost more than the tolerance; poles located with
-        # the weighting of (46) (1/ω², more weight where B is small and violations start) or
-        # 1/ω often admit a passive numerator that fits (semisub 44 at n = 12: 1.7 % -> 0.7 %).
-        w = np.asarray(omega, dtype=float)
-        base = np.ones(w.size) if weights is None else np.asarray(weights, dtype=float)
-        for alt in (base / w**2, base / w):
-            try:
-                c = candidate(alt, "levy")
-            except FitError:
-                continue
-            if better(c, best):
-                best = c
-            if best["accepted"]:
-                break
+    return best
+
+
+def _judged_row(
+    best: dict[str, Any], n: int
+) -> tuple[RationalFit, np.ndarray, np.ndarray, dict[str, Any]]:
+    """(fit, num, den, row of the curve) of :func:`judge_order` from its best candidate."""
     rf, num, den, stable = best["rf"], best["num"], best["den"], best["stable"]
     if not best["certified"]:
         # a screened estimate is not a model that may leave fit_radiation: hand back the raw
@@ -430,20 +484,10 @@ def select_order(
         weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min, passive=passive,
         avoid=avoid,
     )
+    data = (omega, K, added_mass, damping, added_mass_inf)
     curve: dict[str, list[Any]] = {k: [] for k in _CURVE_KEYS}
     if not isinstance(order, str):
-        n = check_order(order, np.asarray(omega).size)
-        if refine:
-            rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n,
-                                            **common)
-            rf, num, den, row = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
-                                         (rf, num, den, row))
-        else:
-            rf, num, den, row = _given_order(omega, K, added_mass, damping, added_mass_inf, n,
-                                             int(min_order), common)
-        info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
-        info.update(row.pop("_extra"))
-        return OrderChoice(rf, num, den, {}, info)
+        return _given_choice(data, order, min_order, refine, common)
     if order != "auto":
         raise FitError(
             f"order must be 'auto', an int or a dict of ints per coupling, got {order!r}"
@@ -455,12 +499,67 @@ def select_order(
             f"only {npts} frequencies: not enough to determine even order {min_order}; "
             "supply more data"
         )
-    cands: list[dict[str, Any]] = []
     common["budget"] = {"alternatives": 3}
+    cands, first_ok = _search(data, int(min_order), top, patience, min_gain, common, curve)
+    if first_ok is not None:
+        chosen = first_ok
+        rule = "lowest accepted order"
+    else:
+        chosen, rule = _best_judged(data, cands, curve, common)
+    rf, num, den, extra = chosen["rf"], chosen["num"], chosen["den"], chosen["extra"]
+    if refine:
+        n = rf.order
+        i = curve["order"].index(n)
+        row = {k: curve[k][i] for k in curve}
+        row["_extra"] = extra
+        rf2, num2, den2, row2 = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
+                                         (rf, num, den, row))
+        if rf2 is not rf:
+            rf, num, den, extra = rf2, num2, den2, row2["_extra"]
+            rule += "; refined (variable projection)"
+            curve.setdefault("refined_relerrK", [None] * len(curve["order"]))
+            curve["refined_relerrK"][i] = row2["relerrK"]
+    info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
+    info.update(extra)
+    raw_model = common["budget"].get("raw_model")
+    if raw_model is not None:
+        info["_raw_model"] = raw_model
+    return OrderChoice(rf, num, den, curve, info)
+
+
+def _given_choice(data: tuple[Any, ...], order: Any, min_order: int, refine: bool,
+                  common: dict[str, Any]) -> OrderChoice:
+    """:func:`select_order` for a given order."""
+    omega, K, added_mass, damping, added_mass_inf = data
+    n = check_order(order, np.asarray(omega).size)
+    if refine:
+        rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n,
+                                        **common)
+        rf, num, den, row = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
+                                     (rf, num, den, row))
+    else:
+        rf, num, den, row = _given_order(omega, K, added_mass, damping, added_mass_inf, n,
+                                         int(min_order), common)
+    info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
+    info.update(row.pop("_extra"))
+    return OrderChoice(rf, num, den, {}, info)
+
+
+def _search(
+    data: tuple[Any, ...], min_order: int, top: int, patience: int, min_gain: float,
+    common: dict[str, Any], curve: dict[str, list[Any]],
+) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
+    """Judge the orders from ``min_order`` up (into ``curve``): (candidates, first accepted).
+
+    The search stops at the first accepted order, at ``top``, or after ``patience`` orders
+    that lower the best relerrK (within the relaxed guard) by less than ``min_gain``.
+    """
+    omega, K, added_mass, damping, added_mass_inf = data
+    cands: list[dict[str, Any]] = []
     first_ok = None
     best_err: float | None = None
     since = 0
-    for n in range(int(min_order), top + 1):
+    for n in range(min_order, top + 1):
         rf, num, den, row = judge_order(omega, K, added_mass, damping, added_mass_inf, n, **common)
         for k in curve:
             curve[k].append(row[k])
@@ -484,92 +583,89 @@ def select_order(
         if since >= patience:
             log.debug("order search stopped at %d: no gain over %d orders", n, patience)
             break
-    if first_ok is not None:
-        chosen = first_ok
-        rule = "lowest accepted order"
+    return cands, first_ok
+
+
+def _best_judged(data: tuple[Any, ...], cands: list[dict[str, Any]], curve: dict[str, list[Any]],
+                 common: dict[str, Any]) -> tuple[dict[str, Any], str]:
+    """(candidate, rule) when no order was accepted: the rule of :func:`_pick`, on the passive
+    models for a diagonal coupling (each pick certified exactly, repeated if that fails)."""
+    omega, K, added_mass, damping, added_mass_inf = data
+    passive, weights = common["passive"], common["weights"]
+    strict = [c for c in cands if c["stable"] and c["pk"] <= GUARD_FACTOR]
+    relaxed = [c for c in cands if c["stable"] and c["pk"] <= RELAXED_GUARD_FACTOR]
+    screen = lambda c: _screen_passive(  # noqa: E731
+        c, omega, K, added_mass, damping, added_mass_inf, weights)
+    if passive:
+        _passive_pool(data, strict, relaxed, screen, common)
+    # the last resort: every stable candidate, whatever its peak (a model that says what
+    # it misses is more use than no model for the whole vessel)
+    usable = [c for c in cands if c["stable"]]
+    while True:
+        if passive and weights is None:
+            _screen_lowest(strict, 1, screen)
+            _screen_lowest(relaxed, 1, screen)
+        chosen, rule = _pick(strict, relaxed, curve, common["tolerance"], common["r2_min"],
+                             usable)
+        if not passive or chosen["certified"]:
+            break
+        est = chosen["err"]
+        _make_passive(chosen, omega, K, added_mass, damping, added_mass_inf, weights)
+        if not chosen["certified"]:
+            strict = [c for c in strict if c is not chosen]
+            relaxed = [c for c in relaxed if c is not chosen]
+            usable = [c for c in usable if c is not chosen]
+        elif chosen["err"] <= CERTIFY_SLACK * est:
+            break
+    if chosen["enforced"]:
+        i = curve["order"].index(chosen["n"])
+        curve["relerrK"][i] = chosen["err"]
+        curve["enforced"][i] = True
+    return chosen, rule
+
+
+def _passive_pool(data: tuple[Any, ...], strict: list[dict[str, Any]],
+                  relaxed: list[dict[str, Any]], screen: Any, common: dict[str, Any]) -> None:
+    """Estimate the passive relerrK of the candidates that can be picked, and add the passive
+    refits with free poles of the best few (``strict`` and ``relaxed`` extended in place)."""
+    omega, K, added_mass, damping, added_mass_inf = data
+    weights, tolerance, avoid = common["weights"], common["tolerance"], common["avoid"]
+    # What leaves fit_radiation is the passive model: judge after enforcement, not
+    # before (FPSO 44: 1.3 % raw became 3.5 % once passive). The dense-grid screen
+    # estimates every usable order's passive relerrK (to 3-4 digits); the exact
+    # enforcement then certifies the order the rule picks, and the pick is repeated
+    # if certification fails or costs more than the estimate.
+    if weights is None:
+        # Cheap checks first: only the candidates that can rank among the best few are
+        # screened (the rest cannot be picked: their unconstrained relerrK, a lower
+        # bound of the passive one, is already worse)
+        _screen_lowest(strict, 2, screen)
+        _screen_lowest(relaxed, 2, screen)
     else:
-        strict = [c for c in cands if c["stable"] and c["pk"] <= GUARD_FACTOR]
-        relaxed = [c for c in cands if c["stable"] and c["pk"] <= RELAXED_GUARD_FACTOR]
-        if passive:
-            # What leaves fit_radiation is the passive model: judge after enforcement, not
-            # before (FPSO 44: 1.3 % raw became 3.5 % once passive). The dense-grid screen
-            # estimates every usable order's passive relerrK (to 3-4 digits); the exact
-            # enforcement then certifies the order the rule picks, and the pick is repeated
-            # if certification fails or costs more than the estimate.
-            screen = lambda c: _screen_passive(  # noqa: E731
-                c, omega, K, added_mass, damping, added_mass_inf, weights)
-            if weights is None:
-                # Cheap checks first: only the candidates that can rank among the best few are
-                # screened (the rest cannot be picked: their unconstrained relerrK, a lower
-                # bound of the passive one, is already worse)
-                _screen_lowest(strict, 2, screen)
-                _screen_lowest(relaxed, 2, screen)
-            else:
-                for c in relaxed:
-                    screen(c)
-            # Enforcement with the poles kept can cost several times the fit's error (FPSO 44:
-            # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
-            # passive refit cannot do much better than the unconstrained fit: the candidates
-            # are the best two of each guard by estimate, taken by unconstrained relerrK.
-            best_few = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
-                relaxed, key=lambda c: c["err"])[:2]
-            cands_r = sorted({id(d): d for d in best_few}.values(), key=lambda d: d["raw"])
-            # (only where enforcement is a real part of the error: barge heave loses 0.05 % of
-            # 2.3 % to it, and moving its poles cannot help)
-            for c in [d for d in cands_r if d["err"] > tolerance
-                      and d["err"] - d["raw"] > REFINE_SHARE * d["err"]][:REFINE_PASSIVE]:
-                r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
-                if r is not None and ((avoid is not None and light_pole_at(r["den"], *avoid))
-                                      or beyond_band(r["num"], r["den"], float(np.max(omega)))):
-                    r = None  # its poles moved onto a dropped (bad) frequency or off the band
-                if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
-                    relaxed.append(r)
-                    if r["pk"] <= GUARD_FACTOR:
-                        strict.append(r)
-            log.debug("passive candidates (order, relerrK, peak ratio, certified): %s",
-                      [(c["n"], round(c["err"], 5), round(c["pk"], 3), c["certified"])
-                       for c in sorted(relaxed, key=lambda c: c["err"])])
-        # the last resort: every stable candidate, whatever its peak (a model that says what
-        # it misses is more use than no model for the whole vessel)
-        usable = [c for c in cands if c["stable"]]
-        while True:
-            if passive and weights is None:
-                _screen_lowest(strict, 1, screen)
-                _screen_lowest(relaxed, 1, screen)
-            chosen, rule = _pick(strict, relaxed, curve, tolerance, r2_min, usable)
-            if not passive or chosen["certified"]:
-                break
-            est = chosen["err"]
-            _make_passive(chosen, omega, K, added_mass, damping, added_mass_inf, weights)
-            if not chosen["certified"]:
-                strict = [c for c in strict if c is not chosen]
-                relaxed = [c for c in relaxed if c is not chosen]
-                usable = [c for c in usable if c is not chosen]
-            elif chosen["err"] <= CERTIFY_SLACK * est:
-                break
-        if chosen["enforced"]:
-            i = curve["order"].index(chosen["n"])
-            curve["relerrK"][i] = chosen["err"]
-            curve["enforced"][i] = True
-    rf, num, den, extra = chosen["rf"], chosen["num"], chosen["den"], chosen["extra"]
-    if refine:
-        n = rf.order
-        i = curve["order"].index(n)
-        row = {k: curve[k][i] for k in curve}
-        row["_extra"] = extra
-        rf2, num2, den2, row2 = _refined(omega, K, added_mass, damping, added_mass_inf, n, common,
-                                         (rf, num, den, row))
-        if rf2 is not rf:
-            rf, num, den, extra = rf2, num2, den2, row2["_extra"]
-            rule += "; refined (variable projection)"
-            curve.setdefault("refined_relerrK", [None] * len(curve["order"]))
-            curve["refined_relerrK"][i] = row2["relerrK"]
-    info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
-    info.update(extra)
-    raw_model = common["budget"].get("raw_model")
-    if raw_model is not None:
-        info["_raw_model"] = raw_model
-    return OrderChoice(rf, num, den, curve, info)
+        for c in relaxed:
+            screen(c)
+    # Enforcement with the poles kept can cost several times the fit's error (FPSO 44:
+    # 1.2 % -> 4.7 %); for the best few, let the poles move too (refine_passive). The
+    # passive refit cannot do much better than the unconstrained fit: the candidates
+    # are the best two of each guard by estimate, taken by unconstrained relerrK.
+    best_few = sorted(strict, key=lambda c: c["err"])[:2] + sorted(
+        relaxed, key=lambda c: c["err"])[:2]
+    cands_r = sorted({id(d): d for d in best_few}.values(), key=lambda d: d["raw"])
+    # (only where enforcement is a real part of the error: barge heave loses 0.05 % of
+    # 2.3 % to it, and moving its poles cannot help)
+    for c in [d for d in cands_r if d["err"] > tolerance
+              and d["err"] - d["raw"] > REFINE_SHARE * d["err"]][:REFINE_PASSIVE]:
+        r = _refined_passive(c, omega, K, added_mass, damping, added_mass_inf, weights)
+        if r is not None and ((avoid is not None and light_pole_at(r["den"], *avoid))
+                              or beyond_band(r["num"], r["den"], float(np.max(omega)))):
+            r = None  # its poles moved onto a dropped (bad) frequency or off the band
+        if r is not None and r["pk"] <= RELAXED_GUARD_FACTOR:
+            relaxed.append(r)
+            if r["pk"] <= GUARD_FACTOR:
+                strict.append(r)
+    log.debug("passive candidates (order, relerrK, peak ratio, certified): %s",
+              [(c["n"], round(c["err"], 5), round(c["pk"], 3), c["certified"])
+               for c in sorted(relaxed, key=lambda c: c["err"])])
 
 
 #: The data are called not causal when right-half-plane poles let the free-pole fit remove
