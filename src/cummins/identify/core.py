@@ -1150,13 +1150,7 @@ def make_coupling_fit(
     from ..validate.metrics import fit_metrics
 
     w, k, wt = _check_data(omega, K, weights)
-    A_data = np.asarray(added_mass, dtype=float)
-    B_data = np.asarray(damping, dtype=float)
-    if A_data.shape != w.shape or B_data.shape != w.shape:
-        raise FitError(
-            f"added_mass and damping must have one value per frequency ({w.size}), got "
-            f"{A_data.shape} and {B_data.shape}"
-        )
+    A_data, B_data = _per_frequency(w, added_mass, damping)
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
     den_lead = den[0]
@@ -1216,6 +1210,18 @@ def make_coupling_fit(
         ainf_estimated=bool(ainf_estimated),
         info=extra,
     )
+
+
+def _per_frequency(w: np.ndarray, added_mass: Any, damping: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A(ω), B(ω) as float arrays of one value per frequency of ``w`` (else FitError)."""
+    A_data = np.asarray(added_mass, dtype=float)
+    B_data = np.asarray(damping, dtype=float)
+    if A_data.shape != w.shape or B_data.shape != w.shape:
+        raise FitError(
+            f"added_mass and damping must have one value per frequency ({w.size}), got "
+            f"{A_data.shape} and {B_data.shape}"
+        )
+    return A_data, B_data
 
 
 def _diagonal_passivity(

@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import logging
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -305,14 +305,7 @@ def estimate_ainf(
     K0 = kernel_response(w, A, B, 0.0)
     if starts is None:
         starts = data_starts(w, A)
-    starts = [float(s) for s in np.atleast_1d(np.asarray(starts, dtype=float))]
-    # starts closer than 1e-6 max|A| lead to the same end point
-    uniq: list[float] = []
-    for s in starts:
-        if np.isfinite(s) and all(abs(s - u) > 1e-6 * scale for u in uniq):
-            uniq.append(s)
-    if not uniq:
-        raise FitError("A∞ search: no finite starting value")
+    uniq = _distinct_starts(starts, scale)
 
     steps = 0
 
@@ -328,30 +321,7 @@ def estimate_ainf(
     best: AinfEstimate | None = None
     for a0 in uniq:
         steps_before = steps
-        f0, rf0, c0 = step(a0)
-        cand = [(abs(f0), a0, rf0, c0)]
-        x0, x1 = a0, a0 + f0
-        converged = abs(f0) <= tol * scale
-        for _ in range(max_steps):
-            if converged:
-                break
-            f1, rf1, c1 = step(x1)
-            cand.append((abs(f1), x1, rf1, c1))
-            if abs(f1) <= tol * scale:
-                converged = True
-                break
-            d = f1 - f0
-            x2 = x1 - f1 * (x1 - x0) / d if d != 0.0 else x1 + f1
-            # The fit jumps when a pole moves: keep the secant step within a few plain
-            # fixed-point steps, so one jump cannot throw the search off the valley.
-            if not np.isfinite(x2) or abs(x2 - x1) > 4.0 * abs(f1):
-                x2 = x1 + f1
-            x0, f0, x1 = x1, f1, x2
-        if converged:
-            _, a_end, rf_end, c_end = cand[-1]
-        else:
-            # no fixed point to tol: the point closest to one (smallest |a*(Q(a)) − a|)
-            _, a_end, rf_end, c_end = min(cand, key=lambda t: t[0])
+        a_end, rf_end, c_end, converged = _secant(step, a0, tol * scale, max_steps)
         log.debug(
             "order %d: A∞ search from %.6g ended at %.9g after %d fits (converged %s, cost %.3e)",
             n, a0, a_end, steps - steps_before, converged, c_end,
@@ -361,6 +331,55 @@ def estimate_ainf(
             best = est
     assert best is not None
     return AinfEstimate(best.ainf, best.fit, best.cost, steps, best.converged, best.start)
+
+
+def _distinct_starts(starts: Any, scale: float) -> list[float]:
+    """The finite starting values of A∞, one of each group closer than 1e-6 ``scale``."""
+    starts = [float(s) for s in np.atleast_1d(np.asarray(starts, dtype=float))]
+    # starts closer than 1e-6 max|A| lead to the same end point
+    uniq: list[float] = []
+    for s in starts:
+        if np.isfinite(s) and all(abs(s - u) > 1e-6 * scale for u in uniq):
+            uniq.append(s)
+    if not uniq:
+        raise FitError("A∞ search: no finite starting value")
+    return uniq
+
+
+def _secant(
+    step: Callable[[float], tuple[float, RationalFit, float]], a0: float, tol: float,
+    max_steps: int,
+) -> tuple[float, RationalFit, float, bool]:
+    """(A∞, fit, cost, converged): the secant search for a*(Q(a)) − a = 0 from ``a0``.
+
+    ``step(a)`` gives (a*(Q(a)) − a, the fit at a, its cost); converged when
+    |a*(Q(a)) − a| ≤ ``tol``, otherwise the point closest to a fixed point.
+    """
+    f0, rf0, c0 = step(a0)
+    cand = [(abs(f0), a0, rf0, c0)]
+    x0, x1 = a0, a0 + f0
+    converged = abs(f0) <= tol
+    for _ in range(max_steps):
+        if converged:
+            break
+        f1, rf1, c1 = step(x1)
+        cand.append((abs(f1), x1, rf1, c1))
+        if abs(f1) <= tol:
+            converged = True
+            break
+        d = f1 - f0
+        x2 = x1 - f1 * (x1 - x0) / d if d != 0.0 else x1 + f1
+        # The fit jumps when a pole moves: keep the secant step within a few plain
+        # fixed-point steps, so one jump cannot throw the search off the valley.
+        if not np.isfinite(x2) or abs(x2 - x1) > 4.0 * abs(f1):
+            x2 = x1 + f1
+        x0, f0, x1 = x1, f1, x2
+    if converged:
+        _, a_end, rf_end, c_end = cand[-1]
+    else:
+        # no fixed point to tol: the point closest to one (smallest |a*(Q(a)) − a|)
+        _, a_end, rf_end, c_end = min(cand, key=lambda t: t[0])
+    return a_end, rf_end, c_end, converged
 
 
 def ainf_sensitivity(
@@ -535,29 +554,7 @@ def _select_order_joint(
     common = dict(weights=weights, max_iter=max_iter, tolerance=tolerance, r2_min=r2_min,
                   passive=passive, rise_guard=False)
     curve: dict[str, list[Any]] = {}
-
-    def judged(
-        n: int, start: list[float], tol: float = LOOP_TOL
-    ) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
-        sub = _search_subset(omega, n) if tol == LOOP_TOL else np.arange(npts)
-        est = estimate_ainf(
-            omega[sub],
-            A[sub],
-            B[sub],
-            n,
-            weights=None if weights is None else weights[sub],
-            starts=start,
-            max_iter=max_iter,
-            tol=tol,
-            max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
-        )
-        K = kernel_response(omega, A, B, est.ainf)
-        rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **common)
-        row = dict(row)
-        row["ainf"] = est.ainf
-        row["ainf_converged"] = est.converged
-        return est, (rf, num, den), row
-
+    J = _JointJudge(omega, A, B, weights, max_iter, common)
     starts = data_starts(omega, A)
     if not isinstance(order, str):
         n = check_order(order, npts)
@@ -565,7 +562,7 @@ def _select_order_joint(
             raise FitError(
                 f"order {n} is too high for joint A∞ identification with {npts} frequencies"
             )
-        est, (rf, num, den), row = judged(n, starts, FINAL_TOL)
+        est, (rf, num, den), row = J.judged(n, starts, FINAL_TOL)
         info = {"order_rule": "given", "iterations": rf.iterations, "converged": rf.converged}
         info.update(row.get("_extra", {}))
         return est, rf, num, den, {}, info
@@ -578,83 +575,10 @@ def _select_order_joint(
         raise FitError(
             f"only {npts} frequencies: not enough for joint A∞ identification at order 2"
         )
-    best_key: float | None = None
-    best_item = None
-    relaxed_key: float | None = None
-    relaxed_item = None
-    stable_key: tuple[float, float] | None = None
-    stable_item = None
-    first_ok = None
-    since = 0
-    prev: float | None = None
-    for n in range(2, top + 1):
-        # after the first order, start from the previous order's estimate only (the data
-        # starts are tried again at the chosen order)
-        est, item, row = judged(n, starts if prev is None else [prev])
-        prev = est.ainf
-        for k, v in _row_without_extra(row).items():
-            curve.setdefault(k, []).append(v)
-        log.debug("joint order %d: A∞ %.6g, %s", n, est.ainf, _row_without_extra(row))
-        entry = (est, *item, row.get("_extra", {}))
-        usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
-        if (
-            row["stable"]
-            and row["peak_ratio"] <= RELAXED_GUARD_FACTOR
-            and (relaxed_key is None or row["relerrK"] < relaxed_key)
-        ):
-            relaxed_key, relaxed_item = row["relerrK"], entry
-        if row["stable"] and (stable_key is None
-                              or (row["peak_ratio"], row["relerrK"]) < stable_key):
-            stable_key, stable_item = (row["peak_ratio"], row["relerrK"]), entry
-        if row["accepted"]:
-            first_ok = entry
-            break
-        if usable:
-            if best_key is None or row["relerrK"] < best_key * (1 - min_gain):
-                since = 0
-            else:
-                since += 1
-            if best_key is None or row["relerrK"] < best_key:
-                best_key, best_item = row["relerrK"], entry
-        if since >= patience:
-            break
-    if first_ok is None and accepted_only:
+    pools = _joint_search(J, starts, top, patience, min_gain, curve)
+    if pools.first_ok is None and accepted_only:
         return None
-    if first_ok is not None:
-        est, rf, num, den, extra = first_ok
-        rule = "lowest accepted order"
-    elif (
-        best_item is not None
-        and best_key is not None  # (set together with best_item)
-        and (relaxed_key is None or best_key <= 2 * relaxed_key)
-    ):
-        est, rf, num, den, extra = best_item
-        rule = (
-            f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
-            f"R2A and R2B >= {r2_min} and the peak guard"
-        )
-    elif relaxed_item is not None:
-        est, rf, num, den, extra = relaxed_item
-        rule = (
-            f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
-            f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
-            f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K|"
-        )
-    elif stable_item is not None and stable_key is not None:
-        # as in the A∞-known fit: the coupling gets its least-peaking stable candidate and the
-        # rule says the guard was not met (the requirements then fail), rather than the whole
-        # body getting no model
-        est, rf, num, den, extra = stable_item
-        rule = (
-            f"best stable order, peak guard not met: no order up to {curve['order'][-1]} was "
-            f"within max|K̂| <= {RELAXED_GUARD_FACTOR} max|K| (this one peaks at "
-            f"{stable_key[0]:.3g} max|K|)"
-        )
-    else:
-        raise FitError(
-            "joint A∞ identification: no judged order was stable; orders tried "
-            f"{curve.get('order')}"
-        )
+    (est, rf, num, den, extra), rule = _joint_pick(pools, curve, tolerance, r2_min)
     # The chosen order again, to full precision from its own estimate and from the data
     # starts: keep whichever end point costs less.
     n = rf.order
@@ -679,6 +603,137 @@ def _select_order_joint(
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
     return est, rf, num, den, curve, info
+
+
+@dataclass(frozen=True)
+class _JointJudge:
+    """One coupling's data and options in :func:`_select_order_joint`."""
+
+    omega: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    weights: Any
+    max_iter: int
+    common: dict[str, Any]
+
+    def judged(
+        self, n: int, start: list[float], tol: float = LOOP_TOL
+    ) -> tuple[AinfEstimate, tuple[Any, ...], dict[str, Any]]:
+        """Â∞ at order n (on the search subset inside the loop), then the order judged on
+        K(jω; Â∞) by :func:`cummins.identify.order.judge_order`: (estimate, (fit, num, den),
+        row with ``ainf`` and ``ainf_converged``)."""
+        omega, A, B, weights = self.omega, self.A, self.B, self.weights
+        sub = _search_subset(omega, n) if tol == LOOP_TOL else np.arange(omega.size)
+        est = estimate_ainf(
+            omega[sub],
+            A[sub],
+            B[sub],
+            n,
+            weights=None if weights is None else weights[sub],
+            starts=start,
+            max_iter=self.max_iter,
+            tol=tol,
+            max_steps=LOOP_STEPS if tol == LOOP_TOL else 8,
+        )
+        K = kernel_response(omega, A, B, est.ainf)
+        rf, num, den, row = judge_order(omega, K, A, B, est.ainf, n, **self.common)
+        row = dict(row)
+        row["ainf"] = est.ainf
+        row["ainf_converged"] = est.converged
+        return est, (rf, num, den), row
+
+
+@dataclass
+class _JointPools:
+    """The candidates of the joint order search: the first accepted order, and the best
+    within the peak guard, within the relaxed guard and of all stable orders, with their keys.
+    An entry is (estimate, fit, num, den, extra)."""
+
+    first_ok: Any = None
+    best_key: float | None = None
+    best_item: Any = None
+    relaxed_key: float | None = None
+    relaxed_item: Any = None
+    stable_key: tuple[float, float] | None = None
+    stable_item: Any = None
+
+
+def _joint_search(J: _JointJudge, starts: list[float], top: int, patience: int,
+                  min_gain: float, curve: dict[str, list[Any]]) -> _JointPools:
+    """Judge the orders 2 … ``top`` (into ``curve``) until one is accepted or the plateau stop."""
+    pools = _JointPools()
+    since = 0
+    prev: float | None = None
+    for n in range(2, top + 1):
+        # after the first order, start from the previous order's estimate only (the data
+        # starts are tried again at the chosen order)
+        est, item, row = J.judged(n, starts if prev is None else [prev])
+        prev = est.ainf
+        for k, v in _row_without_extra(row).items():
+            curve.setdefault(k, []).append(v)
+        log.debug("joint order %d: A∞ %.6g, %s", n, est.ainf, _row_without_extra(row))
+        entry = (est, *item, row.get("_extra", {}))
+        usable = row["stable"] and row["peak_ratio"] <= GUARD_FACTOR
+        if (
+            row["stable"]
+            and row["peak_ratio"] <= RELAXED_GUARD_FACTOR
+            and (pools.relaxed_key is None or row["relerrK"] < pools.relaxed_key)
+        ):
+            pools.relaxed_key, pools.relaxed_item = row["relerrK"], entry
+        if row["stable"] and (pools.stable_key is None
+                              or (row["peak_ratio"], row["relerrK"]) < pools.stable_key):
+            pools.stable_key, pools.stable_item = (row["peak_ratio"], row["relerrK"]), entry
+        if row["accepted"]:
+            pools.first_ok = entry
+            break
+        if usable:
+            best_key = pools.best_key
+            if best_key is None or row["relerrK"] < best_key * (1 - min_gain):
+                since = 0
+            else:
+                since += 1
+            if best_key is None or row["relerrK"] < best_key:
+                pools.best_key, pools.best_item = row["relerrK"], entry
+        if since >= patience:
+            break
+    return pools
+
+
+def _joint_pick(pools: _JointPools, curve: dict[str, list[Any]], tolerance: float,
+                r2_min: float) -> tuple[Any, str]:
+    """(entry, rule) of the joint order search: the lowest accepted order, else the best judged
+    one (within the guard, the relaxed guard, or the least-peaking stable order)."""
+    if pools.first_ok is not None:
+        return pools.first_ok, "lowest accepted order"
+    best_key, relaxed_key = pools.best_key, pools.relaxed_key
+    if (
+        pools.best_item is not None
+        and best_key is not None  # (set together with best_item)
+        and (relaxed_key is None or best_key <= 2 * relaxed_key)
+    ):
+        return pools.best_item, (
+            f"best judged order: no order up to {curve['order'][-1]} met relerrK <= {tolerance}, "
+            f"R2A and R2B >= {r2_min} and the peak guard"
+        )
+    if pools.relaxed_item is not None:
+        return pools.relaxed_item, (
+            f"best judged order with the peak guard relaxed to {RELAXED_GUARD_FACTOR} max|K|: "
+            f"no order up to {curve['order'][-1]} met relerrK <= {tolerance}, R2A and R2B >= "
+            f"{r2_min} and max|K̂| <= {GUARD_FACTOR} max|K|"
+        )
+    if pools.stable_item is not None and pools.stable_key is not None:
+        # as in the A∞-known fit: the coupling gets its least-peaking stable candidate and the
+        # rule says the guard was not met (the requirements then fail), rather than the whole
+        # body getting no model
+        return pools.stable_item, (
+            f"best stable order, peak guard not met: no order up to {curve['order'][-1]} was "
+            f"within max|K̂| <= {RELAXED_GUARD_FACTOR} max|K| (this one peaks at "
+            f"{pools.stable_key[0]:.3g} max|K|)"
+        )
+    raise FitError(
+        "joint A∞ identification: no judged order was stable; orders tried "
+        f"{curve.get('order')}"
+    )
 
 
 def fit_coupling_joint(
@@ -765,87 +820,19 @@ def fit_coupling_joint(
     wts = coupling_weights(weights, key, omega)
     chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
     assert chosen is not None  # None only with accepted_only=True
-    est, rf, num, den, curve, info = chosen
     if auto_wild:
-        # Model-based wild points, as in the A∞-known fit: points the fitted model misses far
-        # beyond every other point; drop them and choose again (once).
-        K = kernel_response(omega, A, B, est.ainf)
-        Kh = evaluate(num, den, omega)
-        # In K the residual of A is multiplied by ω, so a wild A at the lowest frequencies
-        # (ShipX: the first point of every diagonal) hides there; look in Ã = K/(jω) + Â∞ too.
-        out_k = set(residual_outliers(K, Kh).tolist())
-        out_a = set(residual_outliers(K / omega, Kh / omega).tolist())
-        out = np.array(sorted(out_k | out_a), dtype=int)
-        if out.size and omega.size - out.size >= 2 * rf.order + 1:
-            rk = np.abs(K - Kh) / np.abs(K).max()
-            ra = np.abs(K - Kh) / omega / np.abs(K / omega).max()
-            for m in out:
-                where = (f"{rk[m]:.1%} of max|K|" if m in out_k
-                         else f"{ra[m]:.1%} of max|Ã − Â∞| (eq. (55))")
-                dropped.append((float(omega[m]), f"wild point: the order-{rf.order} joint fit "
-                                f"misses it by {where}, far beyond the other points"))
-            keep = np.ones(omega.size, bool)
-            keep[out] = False
-            omega, A, B = omega[keep], A[keep], B[keep]
-            wts = coupling_weights(weights, key, omega)
-            chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
-            assert chosen is not None  # None only with accepted_only=True
-            est, rf, num, den, curve, info = chosen
-        if info.get("order_rule") != "lowest accepted order" and omega.size > 2 * rf.order + 2:
-            # An edge point: a single wild point at the end of the band can be absorbed by a
-            # spurious pole just outside it, which then spikes (peak guard) instead of showing
-            # as a residual. When no order is accepted, try without the lowest and without the
-            # highest frequency, and keep the removal if an order is then accepted. Only an
-            # edge point among the three worst-fitted points (in K or in Ã) is suspected.
-            K = kernel_response(omega, A, B, est.ainf)
-            r = np.abs(K - evaluate(num, den, omega))
-            worst = set(np.argsort(r)[-3:].tolist()) | set(np.argsort(r / omega)[-3:].tolist())
-            for m, side in ((0, "lowest"), (omega.size - 1, "highest")):
-                if m not in worst:
-                    continue
-                keep = np.ones(omega.size, bool)
-                keep[m] = False
-                try:
-                    trial = _select_order_joint(
-                        omega[keep], A[keep], B[keep],
-                        weights=coupling_weights(weights, key, omega[keep]), accepted_only=True,
-                        **opts,
-                    )
-                except FitError:
-                    continue
-                if trial is not None and trial[5].get("order_rule") == "lowest accepted order":
-                    dropped.append((float(omega[m]), (
-                        f"wild point at the {side} frequency of the band: with it no order up to "
-                        f"{max(curve.get('order', [rf.order]))} meets the acceptance criteria, "
-                        f"without it order {trial[1].order} does"
-                    )))
-                    omega, A, B = omega[keep], A[keep], B[keep]
-                    wts = coupling_weights(weights, key, omega)
-                    est, rf, num, den, curve, info = trial
-                    break
+        data: _Data = (omega, A, B, wts)
+        data, chosen = _residual_wild_points(key, data, chosen, dropped, weights, opts)
+        data, chosen = _edge_wild_point(key, data, chosen, dropped, weights, opts)
+        omega, A, B, wts = data
+    est, rf, num, den, curve, info = chosen
     ainf = est.ainf
     K = kernel_response(omega, A, B, ainf)
     sens = ainf_sensitivity(
         omega, A, B, rf.order, ainf, weights=wts, band_cuts=band_cuts,
         spread_tolerance=spread_tolerance, max_iter=max_iter,
     )
-    info = dict(info)
-    info.pop("judged", None)
-    info.update(sens)
-    if prep.corrections:
-        info["spurious_resonances"] = [dict(c) for c in prep.corrections]
-    info.update(
-        ainf_estimate=float(ainf),
-        ainf_search_fits=int(est.steps),
-        ainf_search_converged=bool(est.converged),
-        ainf_cost=float(est.cost),
-        A_at_omega_max=float(A[np.argmax(omega)]),
-        # how far the estimate lies beyond the data: (Â∞ − A(ω_max)) / |Â∞|
-        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf))
-        if ainf
-        else float("inf"),
-        max_abs_added_mass=float(np.abs(A).max()),
-    )
+    info = _ainf_info(info, sens, prep.corrections, est, omega, A)
     if not sens["ainf_well_determined"]:
         log.info(
             "coupling %s: A∞ = %.6g is poorly determined by the data (estimates spread over "
@@ -859,6 +846,113 @@ def fit_coupling_joint(
         band=prep.band, dropped=sorted(dropped), order_selection=curve, info=info,
         enforce_passivity=(passivity != "check"), weights=wts,
     )
+
+
+#: (ω, A, B, weights) of one coupling, and a choice of :func:`_select_order_joint`
+_Data = tuple[np.ndarray, np.ndarray, np.ndarray, "np.ndarray | None"]
+_Choice = tuple[AinfEstimate, RationalFit, np.ndarray, np.ndarray, dict[str, list[Any]],
+                dict[str, Any]]
+
+
+def _ainf_info(info: Mapping[str, Any], sens: Mapping[str, Any], corrections: Any,
+               est: AinfEstimate, omega: np.ndarray, A: np.ndarray) -> dict[str, Any]:
+    """The ``info`` of a joint fit: the order choice's, the A∞ sensitivity, the spurious
+    resonances taken out of the data, and the estimate with where it lies against the data."""
+    ainf = est.ainf
+    info = dict(info)
+    info.pop("judged", None)
+    info.update(sens)
+    if corrections:
+        info["spurious_resonances"] = [dict(c) for c in corrections]
+    info.update(
+        ainf_estimate=float(ainf),
+        ainf_search_fits=int(est.steps),
+        ainf_search_converged=bool(est.converged),
+        ainf_cost=float(est.cost),
+        A_at_omega_max=float(A[np.argmax(omega)]),
+        # how far the estimate lies beyond the data: (Â∞ − A(ω_max)) / |Â∞|
+        ainf_extrapolation=float((ainf - A[np.argmax(omega)]) / abs(ainf))
+        if ainf
+        else float("inf"),
+        max_abs_added_mass=float(np.abs(A).max()),
+    )
+    return info
+
+
+def _residual_wild_points(
+    key: tuple[str, str], data: _Data, chosen: _Choice, dropped: list[tuple[float, str]],
+    weights: Any, opts: dict[str, Any],
+) -> tuple[_Data, _Choice]:
+    """Model-based wild points, as in the A∞-known fit: points the fitted model misses far
+    beyond every other point are dropped (into ``dropped``) and the order chosen again (once).
+    ``data`` = (ω, A, B, weights of the coupling); returns it and the choice, updated."""
+    omega, A, B, wts = data
+    est, rf, num, den, curve, info = chosen
+    K = kernel_response(omega, A, B, est.ainf)
+    Kh = evaluate(num, den, omega)
+    # In K the residual of A is multiplied by ω, so a wild A at the lowest frequencies
+    # (ShipX: the first point of every diagonal) hides there; look in Ã = K/(jω) + Â∞ too.
+    out_k = set(residual_outliers(K, Kh).tolist())
+    out_a = set(residual_outliers(K / omega, Kh / omega).tolist())
+    out = np.array(sorted(out_k | out_a), dtype=int)
+    if out.size and omega.size - out.size >= 2 * rf.order + 1:
+        rk = np.abs(K - Kh) / np.abs(K).max()
+        ra = np.abs(K - Kh) / omega / np.abs(K / omega).max()
+        for m in out:
+            where = (f"{rk[m]:.1%} of max|K|" if m in out_k
+                     else f"{ra[m]:.1%} of max|Ã − Â∞| (eq. (55))")
+            dropped.append((float(omega[m]), f"wild point: the order-{rf.order} joint fit "
+                            f"misses it by {where}, far beyond the other points"))
+        keep = np.ones(omega.size, bool)
+        keep[out] = False
+        omega, A, B = omega[keep], A[keep], B[keep]
+        wts = coupling_weights(weights, key, omega)
+        again = _select_order_joint(omega, A, B, weights=wts, **opts)
+        assert again is not None  # None only with accepted_only=True
+        chosen = again
+    return (omega, A, B, wts), chosen
+
+
+def _edge_wild_point(
+    key: tuple[str, str], data: _Data, chosen: _Choice, dropped: list[tuple[float, str]],
+    weights: Any, opts: dict[str, Any],
+) -> tuple[_Data, _Choice]:
+    """An edge point: a single wild point at the end of the band can be absorbed by a
+    spurious pole just outside it, which then spikes (peak guard) instead of showing as a
+    residual. When no order is accepted, try without the lowest and without the highest
+    frequency, and keep the removal if an order is then accepted. Only an edge point among the
+    three worst-fitted points (in K or in Ã) is suspected. Arguments as
+    :func:`_residual_wild_points`."""
+    omega, A, B, wts = data
+    est, rf, num, den, curve, info = chosen
+    if info.get("order_rule") == "lowest accepted order" or omega.size <= 2 * rf.order + 2:
+        return data, chosen
+    K = kernel_response(omega, A, B, est.ainf)
+    r = np.abs(K - evaluate(num, den, omega))
+    worst = set(np.argsort(r)[-3:].tolist()) | set(np.argsort(r / omega)[-3:].tolist())
+    for m, side in ((0, "lowest"), (omega.size - 1, "highest")):
+        if m not in worst:
+            continue
+        keep = np.ones(omega.size, bool)
+        keep[m] = False
+        try:
+            trial = _select_order_joint(
+                omega[keep], A[keep], B[keep],
+                weights=coupling_weights(weights, key, omega[keep]), accepted_only=True,
+                **opts,
+            )
+        except FitError:
+            continue
+        if trial is not None and trial[5].get("order_rule") == "lowest accepted order":
+            dropped.append((float(omega[m]), (
+                f"wild point at the {side} frequency of the band: with it no order up to "
+                f"{max(curve.get('order', [rf.order]))} meets the acceptance criteria, "
+                f"without it order {trial[1].order} does"
+            )))
+            omega, A, B = omega[keep], A[keep], B[keep]
+            wts = coupling_weights(weights, key, omega)
+            return (omega, A, B, wts), trial
+    return data, chosen
 
 
 # --------------------------------------------------------------------------------------------
