@@ -283,8 +283,83 @@ def fit_compact(
     pole pairs make even orders the natural steps.
     """
     from ..realize import radiation_model
-    from ..validate.metrics import fit_metrics
 
+    sub, use, w_all, Am, Bm, ainf, Ks = _compact_data(hydro, reference, dofs)
+    nd = len(use)
+    pairs = _compact_pairs(sub, use, w_all, reference, band)
+    nz = np.zeros((nd, nd), dtype=bool)
+    for i, j in pairs:
+        nz[i, j] = True
+    groups = [g for g in _components(nz) if any((i, j) in pairs for i in g for j in g)]
+
+    wl = [w_all[idx] for idx in pairs.values()]
+    w_lo = min(float(x.min()) for x in wl)
+    w_hi = max(float(x.max()) for x in wl)
+    ws = float(np.sqrt(w_lo * w_hi))  # frequency normalisation: s̃ = s / ws
+
+    group_results = []
+    for g in groups:
+        gp = [(i, j) for (i, j) in pairs if i in g and j in g]
+        gname = tuple(use[k] for k in g)
+        target = _targets(gp, use, reference, reference_factor, tolerance)
+        # union of the frequencies of the group, each coupling with its own subset
+        gidx = np.unique(np.concatenate([pairs[p] for p in gp]))
+        s = 1j * w_all[gidx] / ws
+        data = [(np.searchsorted(gidx, pairs[p]), Ks[pairs[p], p[0], p[1]]) for p in gp]
+        orders = _group_orders(order, gname, [tuple(use[k] for k in gg) for gg in groups],
+                               min_order, max_order)
+        n, poles, res, errs, ok, peak_ok = _fit_group_order(
+            s, data, gp, gname, target, orders, (w_lo / ws, w_hi / ws, ws), iterations)
+        if not ok:
+            (log.warning if warn_targets else log.debug)(
+                "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
+                gname, n, errs,
+            )
+        group_results.append((g, gname, gp, n, poles, res, data, gidx, errs, ok, peak_ok))
+
+    A, B, col_range, col_real, state_dof = _assemble_columns(group_results, nd, ws)
+    C = np.zeros((nd, A.shape[0]))
+    blocks: dict[tuple[str, str], tuple[int, int]] = {}
+    per: dict[str, dict[str, Any]] = {}
+    ginfo = []
+    for _g, gname, gp, n, poles, res, _data, _gidx, _errs, ok, peak_ok in group_results:
+        ginfo.append(
+            {
+                "dofs": list(gname),
+                "order": int(n),
+                "targets_met": bool(ok),
+                "peak_guard": bool(peak_ok),
+                "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
+            }
+        )
+        for (i, j), c in zip(gp, res, strict=True):
+            # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
+            cphys = c * ws
+            for a, b in ((i, j), (j, i)):
+                s0, s1 = col_range[b]
+                C[a, s0:s1] = cphys
+                blocks[(use[a], use[b])] = (s0, s1)
+            per.update(_coupling_metrics((i, j), n, cphys, col_real[j], pairs[(i, j)], use,
+                                         w_all, Am, Bm, ainf, reference))
+    ref_states = int(radiation_model(reference).n_states) if reference is not None else None
+    info = {
+        "method": "compact (common poles per DOF group, vector fitting)",
+        "groups": ginfo,
+        "per_coupling": per,
+        "n_states": int(A.shape[0]),
+        "reference_states": ref_states,
+        "frequency_scale": ws,
+    }
+    return RadiationModel(
+        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use),
+        state_dof=np.array(state_dof, dtype=int), blocks=blocks, passive=None, info=info,
+    )
+
+
+def _compact_data(
+    hydro: xr.Dataset, reference: RadiationFit | None, dofs: Sequence[str] | None
+) -> tuple[Any, ...]:
+    """(the data of the DOFs used, their names, ω, A, B, A∞, K with K reciprocal)."""
     if "added_mass_inf" not in hydro:
         raise HydroDataError(
             "fit_compact needs A∞ in the data (added_mass_inf); identify it first "
@@ -315,9 +390,15 @@ def fit_compact(
     else:
         As, Bs = Am, Bm
     Ks = kernel_response(w_all, As, Bs, ainf)
-    nd = len(use)
+    return sub, use, w_all, Am, Bm, ainf, Ks
 
-    # which couplings, on which frequencies
+
+def _compact_pairs(
+    sub: xr.Dataset, use: list[str], w_all: np.ndarray, reference: RadiationFit | None,
+    band: tuple[float, float] | None,
+) -> dict[tuple[int, int], np.ndarray]:
+    """Which couplings (i <= j) are fitted, on which frequencies (indices into ``w_all``)."""
+    nd = len(use)
     if reference is not None:
         pairs = {}
         for i in range(nd):
@@ -347,79 +428,80 @@ def fit_compact(
         }
     if not pairs:
         raise FitError("fit_compact: no non-zero coupling to fit")
-    nz = np.zeros((nd, nd), dtype=bool)
-    for i, j in pairs:
-        nz[i, j] = True
-    groups = [g for g in _components(nz) if any((i, j) in pairs for i in g for j in g)]
+    return pairs
 
-    wl = [w_all[idx] for idx in pairs.values()]
-    w_lo = min(float(x.min()) for x in wl)
-    w_hi = max(float(x.max()) for x in wl)
-    ws = float(np.sqrt(w_lo * w_hi))  # frequency normalisation: s̃ = s / ws
 
-    group_results = []
-    for g in groups:
-        gp = [(i, j) for (i, j) in pairs if i in g and j in g]
-        gname = tuple(use[k] for k in g)
-        target = {}
-        for i, j in gp:
-            if reference is not None:
-                sided = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
-                cfs = [c for c in sided if c is not None]
-                if not cfs:
-                    fallback = reference.get(use[i], use[j])
-                    # pairs holds only the couplings the reference fitted (built above)
-                    assert fallback is not None
-                    cfs = [fallback]
-                # the symmetric model must beat the reference on both sides of the diagonal;
-                # against the symmetrised data the asymmetry of the data is not counted, so
-                # the target is tightened by it below when the data are checked
-                target[(i, j)] = reference_factor * float(
-                    min(c.metrics.get("relerrK", tolerance) for c in cfs)
-                )
-            else:
-                target[(i, j)] = tolerance
-        # union of the frequencies of the group, each coupling with its own subset
-        gidx = np.unique(np.concatenate([pairs[p] for p in gp]))
-        s = 1j * w_all[gidx] / ws
-        data = [(np.searchsorted(gidx, pairs[p]), Ks[pairs[p], p[0], p[1]]) for p in gp]
-        if isinstance(order, str):
-            if order != "auto":
-                raise FitError(f"order must be 'auto', an int or a dict, got {order!r}")
-            orders = list(range(max(2, int(min_order)), max_order + 1))
-        elif isinstance(order, Mapping):
-            if gname not in order:
-                known = [tuple(use[k] for k in gg) for gg in groups]
-                raise FitError(f"order: no entry for the DOF group {gname}; groups are {known}")
-            orders = [int(order[gname])]
+def _targets(gp: list[tuple[int, int]], use: list[str], reference: RadiationFit | None,
+             reference_factor: float, tolerance: float) -> dict[tuple[int, int], float]:
+    """The relerrK each coupling of a group must reach: the reference's (both sides), or
+    ``tolerance``."""
+    target = {}
+    for i, j in gp:
+        if reference is not None:
+            sided = [reference.couplings.get((use[a], use[b])) for a, b in ((i, j), (j, i))]
+            cfs = [c for c in sided if c is not None]
+            if not cfs:
+                fallback = reference.get(use[i], use[j])
+                # pairs holds only the couplings the reference fitted (built above)
+                assert fallback is not None
+                cfs = [fallback]
+            # the symmetric model must beat the reference on both sides of the diagonal;
+            # against the symmetrised data the asymmetry of the data is not counted, so
+            # the target is tightened by it below when the data are checked
+            target[(i, j)] = reference_factor * float(
+                min(c.metrics.get("relerrK", tolerance) for c in cfs)
+            )
         else:
-            orders = [int(order)]
-        best = None
-        for n in orders:
-            poles, res = _fit_group(s, data, n, w_lo / ws, w_hi / ws, iterations)
-            errs = {}
-            peak_ok = True
-            for p, (li, K), c in zip(gp, data, res, strict=True):
-                kh = _basis(s[li], poles) @ c
-                errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
-                peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
-            ok = all(errs[p] <= target[p] for p in gp) and peak_ok
-            log.info(
-                "fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok
-            )
-            best = (n, poles, res, errs, ok, peak_ok)
-            if ok:
-                break
-        assert best is not None
-        n, poles, res, errs, ok, peak_ok = best
-        if not ok:
-            (log.warning if warn_targets else log.debug)(
-                "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
-                gname, n, errs,
-            )
-        group_results.append((g, gname, gp, n, poles, res, data, gidx, errs, ok, peak_ok))
+            target[(i, j)] = tolerance
+    return target
 
-    # ---- assembly: per radiating DOF j (DOF order), the n states of its group's poles
+
+def _group_orders(order: Any, gname: tuple[str, ...], known: list[tuple[str, ...]],
+                  min_order: int, max_order: int) -> list[int]:
+    """The orders to try for the group ``gname`` (``known``: the names of every group)."""
+    if isinstance(order, str):
+        if order != "auto":
+            raise FitError(f"order must be 'auto', an int or a dict, got {order!r}")
+        return list(range(max(2, int(min_order)), max_order + 1))
+    if isinstance(order, Mapping):
+        if gname not in order:
+            raise FitError(f"order: no entry for the DOF group {gname}; groups are {known}")
+        return [int(order[gname])]
+    return [int(order)]
+
+
+def _fit_group_order(
+    s: np.ndarray, data: list[tuple[np.ndarray, np.ndarray]], gp: list[tuple[int, int]],
+    gname: tuple[str, ...], target: dict[tuple[int, int], float], orders: list[int],
+    scales: tuple[float, float, float], iterations: int,
+) -> tuple[Any, ...]:
+    """(n, poles, residues, relerrK per coupling, targets met, peak guard met) of the lowest
+    of ``orders`` that meets every target and the peak guard, else of the last one tried.
+    ``scales`` = (ω_lo/ws, ω_hi/ws, ws)."""
+    lo, hi, ws = scales
+    best = None
+    for n in orders:
+        poles, res = _fit_group(s, data, n, lo, hi, iterations)
+        errs = {}
+        peak_ok = True
+        for p, (li, K), c in zip(gp, data, res, strict=True):
+            kh = _basis(s[li], poles) @ c
+            errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
+            peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
+        ok = all(errs[p] <= target[p] for p in gp) and peak_ok
+        log.info(
+            "fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok
+        )
+        best = (n, poles, res, errs, ok, peak_ok)
+        if ok:
+            break
+    assert best is not None
+    return best
+
+
+def _assemble_columns(group_results: list[tuple[Any, ...]], nd: int, ws: float) -> tuple[Any, ...]:
+    """(A, B, state range per radiating DOF, (A_j, b_j) per radiating DOF, DOF of each state):
+    per radiating DOF j (DOF order), the n states of its group's poles."""
     A_blocks, B_cols, state_dof = [], [], []
     col_range: dict[int, tuple[int, int]] = {}
     col_real: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -441,77 +523,52 @@ def fit_compact(
     for j, br in B_cols:
         s0, s1 = col_range[j]
         B[s0:s1, j] = br
-    C = np.zeros((nd, n_tot))
-    blocks: dict[tuple[str, str], tuple[int, int]] = {}
+    return A, B, col_range, col_real, state_dof
+
+
+def _coupling_metrics(
+    ij: tuple[int, int], n: int, cphys: np.ndarray, real: tuple[np.ndarray, np.ndarray],
+    idx: np.ndarray, use: list[str], w_all: np.ndarray, Am: np.ndarray, Bm: np.ndarray,
+    ainf: np.ndarray, reference: RadiationFit | None,
+) -> dict[str, dict[str, Any]]:
+    """The metrics of the model of coupling ``ij`` (residues ``cphys`` on the column
+    realisation ``real``), measured against the raw data of each side (what a per-coupling
+    fit is judged on): ``{"influenced,radiating": entry}``."""
+    from ..validate.metrics import fit_metrics
+
+    i, j = ij
+    Ar, br = real
     per: dict[str, dict[str, Any]] = {}
-    ginfo = []
-    for _g, gname, gp, n, poles, res, _data, _gidx, _errs, ok, peak_ok in group_results:
-        ginfo.append(
-            {
-                "dofs": list(gname),
-                "order": int(n),
-                "targets_met": bool(ok),
-                "peak_guard": bool(peak_ok),
-                "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
-            }
-        )
-        for (i, j), c in zip(gp, res, strict=True):
-            # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
-            cphys = c * ws
-            for a, b in ((i, j), (j, i)):
-                s0, s1 = col_range[b]
-                C[a, s0:s1] = cphys
-                blocks[(use[a], use[b])] = (s0, s1)
-            idx = pairs[(i, j)]
-            w = w_all[idx]
-            Ar, br = col_real[j]
-            kh = np.array(
-                [cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br) for wk in w]
-            )
-            # measured against the raw data of each side (what a per-coupling fit is judged on)
-            sides = [(i, j)] if i == j else [(i, j), (j, i)]
-            for a, b in sides:
-                if reference is not None:
-                    cf = reference.couplings.get((use[a], use[b]))
-                    if cf is None and (a, b) != (i, j):
-                        continue  # a symmetric reference reports the upper triangle only
-                    if cf is None:
-                        # (a, b) == (i, j) here; a non-symmetric reference may hold only the
-                        # (j, i) side, which is the one pairs[(i, j)] was built from
-                        cf = reference.get(use[a], use[b]) or reference.couplings.get(
-                            (use[b], use[a])
-                        )
-                    assert cf is not None  # pairs holds only couplings the reference fitted
-                    wa = cf.omega
-                    ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
-                else:
-                    ia = idx
-                kha = np.array(
-                    [
-                        cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br)
-                        for wk in w_all[ia]
-                    ]
+    sides = [(i, j)] if i == j else [(i, j), (j, i)]
+    for a, b in sides:
+        if reference is not None:
+            cf = reference.couplings.get((use[a], use[b]))
+            if cf is None and (a, b) != (i, j):
+                continue  # a symmetric reference reports the upper triangle only
+            if cf is None:
+                # (a, b) == (i, j) here; a non-symmetric reference may hold only the
+                # (j, i) side, which is the one pairs[(i, j)] was built from
+                cf = reference.get(use[a], use[b]) or reference.couplings.get(
+                    (use[b], use[a])
                 )
-                met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha)
-                entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
-                entry["order"] = int(n)
-                entry["CB"] = float(cphys @ br)
-                if reference is not None:
-                    assert cf is not None  # set for this side in the branch above
-                    entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
-                    entry["reference_order"] = int(cf.order)
-                per[f"{use[a]},{use[b]}"] = entry
-            del kh
-    ref_states = int(radiation_model(reference).n_states) if reference is not None else None
-    info = {
-        "method": "compact (common poles per DOF group, vector fitting)",
-        "groups": ginfo,
-        "per_coupling": per,
-        "n_states": int(n_tot),
-        "reference_states": ref_states,
-        "frequency_scale": ws,
-    }
-    return RadiationModel(
-        A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use),
-        state_dof=np.array(state_dof, dtype=int), blocks=blocks, passive=None, info=info,
-    )
+            assert cf is not None  # pairs holds only couplings the reference fitted
+            wa = cf.omega
+            ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
+        else:
+            ia = idx
+        kha = np.array(
+            [
+                cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br)
+                for wk in w_all[ia]
+            ]
+        )
+        met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha)
+        entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
+        entry["order"] = int(n)
+        entry["CB"] = float(cphys @ br)
+        if reference is not None:
+            assert cf is not None  # set for this side in the branch above
+            entry["reference_relerrK"] = float(cf.metrics.get("relerrK", np.nan))
+            entry["reference_order"] = int(cf.order)
+        per[f"{use[a]},{use[b]}"] = entry
+    return per
