@@ -321,17 +321,7 @@ def fit_compact(
     C = np.zeros((nd, A.shape[0]))
     blocks: dict[tuple[str, str], tuple[int, int]] = {}
     per: dict[str, dict[str, Any]] = {}
-    ginfo = []
-    for _g, gname, gp, n, poles, res, _data, _gidx, _errs, ok, peak_ok in group_results:
-        ginfo.append(
-            {
-                "dofs": list(gname),
-                "order": int(n),
-                "targets_met": bool(ok),
-                "peak_guard": bool(peak_ok),
-                "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
-            }
-        )
+    for _g, _gname, gp, n, _poles, res, _data, _gidx, _errs, _ok, _peak_ok in group_results:
         for (i, j), c in zip(gp, res, strict=True):
             # basis in s̃ = s/ws: φ_k(s̃) = ws φ_k(s) with the physical poles ⇒ c_phys = ws c
             cphys = c * ws
@@ -344,7 +334,7 @@ def fit_compact(
     ref_states = int(radiation_model(reference).n_states) if reference is not None else None
     info = {
         "method": "compact (common poles per DOF group, vector fitting)",
-        "groups": ginfo,
+        "groups": _group_info(group_results, ws),
         "per_coupling": per,
         "n_states": int(A.shape[0]),
         "reference_states": ref_states,
@@ -354,6 +344,20 @@ def fit_compact(
         A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use),
         state_dof=np.array(state_dof, dtype=int), blocks=blocks, passive=None, info=info,
     )
+
+
+def _group_info(group_results: list[tuple[Any, ...]], ws: float) -> list[dict[str, Any]]:
+    """``info["groups"]`` of :func:`fit_compact`: DOFs, order, targets met and poles [rad/s]."""
+    return [
+        {
+            "dofs": list(gname),
+            "order": int(n),
+            "targets_met": bool(ok),
+            "peak_guard": bool(peak_ok),
+            "poles": [[float(p.real * ws), float(p.imag * ws)] for p in poles],
+        }
+        for _g, gname, _gp, n, poles, _res, _data, _gidx, _errs, ok, peak_ok in group_results
+    ]
 
 
 def _compact_data(
