@@ -1,40 +1,17 @@
 """The shape of the cli/ package: thin commands, no function too long to follow.
 
-A function's length is its lines of code: blank lines, comment lines and its docstring do not
-count. Over :data:`LIMIT` a function needs a reason, in a comment ``# long: ...`` on the line
-above its ``def``.
+A function's length is its lines of code (:mod:`code_length`, shared with the test of
+``identify/``): over ``LIMIT`` a function needs a reason, in a comment ``# long: ...`` on the
+line above its ``def``.
 """
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 
+from code_length import LIMIT, code_lines
+
 CLI = Path(__file__).resolve().parents[2] / "src" / "cummins" / "cli"
-LIMIT = 80
-
-
-def code_lines(source: str) -> dict[str, int]:
-    """Function (qualified by its file's top-level name) -> its lines of code."""
-    tree = ast.parse(source)
-    lines = source.splitlines()
-    out: dict[str, int] = {}
-    for node in ast.walk(tree):
-        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-            continue
-        doc: set[int] = set()
-        first = node.body[0]
-        if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
-                and isinstance(first.value.value, str)):
-            doc = set(range(first.lineno, (first.end_lineno or first.lineno) + 1))
-        start = min([node.lineno] + [d.lineno for d in node.decorator_list])
-        if start >= 2 and lines[start - 2].strip().startswith("# long:"):
-            continue
-        out[node.name] = sum(
-            1 for k in range(start, (node.end_lineno or node.lineno) + 1)
-            if k not in doc and lines[k - 1].strip() and not lines[k - 1].strip().startswith("#")
-        )
-    return out
 
 
 def test_the_counter_counts_code_only():

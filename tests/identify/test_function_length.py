@@ -1,0 +1,49 @@
+"""No function of identify/ too long to follow (the rule of the cli/ package, extended).
+
+Lengths are lines of code (:mod:`code_length`). A function over the limit needs a reason: a
+comment ``# long: ...`` above its ``def``, or, for a file being rewritten on another branch
+(where a comment now would only collide), an entry with its reason in :data:`ALLOWED`. The
+allow-list is a ratchet: an entry whose function is gone or back under the limit must go.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from code_length import LIMIT, code_lines
+
+IDENTIFY = Path(__file__).resolve().parents[2] / "src" / "cummins" / "identify"
+
+#: "file:function" over the limit -> why it is not split here
+ALLOWED = {
+    "radiation.py:fit_radiation": "identify/radiation.py is being changed on another branch "
+    "(the passivity='mimo' default); split there",
+    "radiation.py:fit_coupling": "identify/radiation.py is being changed on another branch "
+    "(the passivity='mimo' default); split there",
+    "prepare.py:irregular_frequencies": "identify/prepare.py (data preparation) is being changed "
+    "on another branch; split there",
+}
+
+
+def _lengths() -> dict[str, int]:
+    return {f"{p.name}:{name}": n for p in sorted(IDENTIFY.glob("*.py"))
+            for name, n in code_lines(p.read_text(encoding="utf-8")).items()}
+
+
+def test_the_counter_names_methods_and_nested_functions():
+    src = ("class C:\n    def m(self):\n        return 1\n\n"
+           "def f():\n    def g():\n        return 2\n    return g\n")
+    assert code_lines(src) == {"C.m": 2, "f": 4, "f.g": 2}
+
+
+def test_no_function_in_identify_is_too_long():
+    lengths = _lengths()
+    assert len(lengths) > 100  # the reader sees the package
+    long = {k: n for k, n in lengths.items() if n > LIMIT and k not in ALLOWED}
+    assert not long, f"functions over {LIMIT} lines of code (split, or say why): {long}"
+
+
+def test_the_allow_list_holds_only_long_functions():
+    lengths = _lengths()
+    stale = [k for k in ALLOWED if lengths.get(k, 0) <= LIMIT]
+    assert not stale, f"no longer over {LIMIT} lines (remove from ALLOWED): {stale}"
