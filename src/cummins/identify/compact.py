@@ -27,8 +27,11 @@ import xarray as xr
 from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
 from ..errors import FitError, HydroDataError
+from ..hydro import nonzero_couplings
 from ..kernels import kernel_response
 from ..models import RadiationFit, RadiationModel
+from ..realize import radiation_model
+from ..validate.metrics import fit_metrics
 from .core import GUARD_FACTOR
 from .guard import peak_response
 
@@ -282,8 +285,6 @@ def fit_compact(
     relative accuracy of all couplings. Orders are counted in real states per DOF; complex
     pole pairs make even orders the natural steps.
     """
-    from ..realize import radiation_model
-
     sub, use, w_all, Am, Bm, ainf, Ks = _compact_data(hydro, reference, dofs)
     nd = len(use)
     pairs = _compact_pairs(sub, use, w_all, reference, band)
@@ -419,8 +420,6 @@ def _compact_pairs(
                         )
                     pairs[(i, j)] = idx
     else:
-        from ..hydro import nonzero_couplings
-
         nzp = set(nonzero_couplings(sub))
         lo, hi = (w_all.min(), w_all.max()) if band is None else band
         idx = np.flatnonzero((w_all >= lo) & (w_all <= hi))
@@ -538,8 +537,6 @@ def _coupling_metrics(
     """The metrics of the model of coupling ``ij`` (residues ``cphys`` on the column
     realisation ``real``), measured against the raw data of each side (what a per-coupling
     fit is judged on): ``{"influenced,radiating": entry}``."""
-    from ..validate.metrics import fit_metrics
-
     i, j = ij
     Ar, br = real
     per: dict[str, dict[str, Any]] = {}

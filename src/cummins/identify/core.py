@@ -30,6 +30,7 @@ from ..errors import FitError
 from ..lti import den_roots, evaluate
 from ..models import CouplingFit
 from ..realize import realize
+from ..validate.metrics import fit_metrics
 from .guard import (  # noqa: F401  (their old home)
     GUARD_GRID,
     guard_frequencies,
@@ -1147,8 +1148,6 @@ def make_coupling_fit(
     CouplingFit
         Stable always; for a diagonal coupling ``passive`` is decided exactly over 0 < ω < ∞.
     """
-    from ..validate.metrics import fit_metrics
-
     w, k, wt = _check_data(omega, K, weights)
     A_data, B_data = _per_frequency(w, added_mass, damping)
     num = np.asarray(num, dtype=float)
@@ -1235,8 +1234,6 @@ def _diagonal_passivity(
     ``num`` itself unless enforcement changed it. The record of the enforcement goes into
     ``extra`` (what an earlier enforcement, in order selection, put there is kept).
     """
-    from ..validate.metrics import fit_metrics
-
     if enforce:
         num_p, pinfo = enforce_passive_numerator(w, k, num, den, weights=wt)
     else:
@@ -1285,8 +1282,6 @@ def rebuild_coupling_fit(
         Entries to add to ``fit.info``.
     """
     from dataclasses import replace
-
-    from ..validate.metrics import fit_metrics
 
     num = np.asarray(num, dtype=float).copy()
     if num.size != fit.order:
