@@ -2,8 +2,10 @@
 
 Public entry points: :func:`fit_radiation` (every non-zero coupling of a dataset) and
 :func:`fit_coupling` (one coupling). The building blocks are in :mod:`.core` (the constrained
-rational fit, numerator re-fit, stabilisation, CouplingFit assembly), :mod:`.prepare` (K(jω),
-band, wild points), :mod:`.order` (order selection) and :mod:`.joint` (joint A∞, section 9).
+rational fit, numerator re-fit, stabilisation, CouplingFit assembly), :mod:`.prepare` (band,
+wild points; K(jω) itself is :func:`cummins.kernels.kernel_response`), :mod:`.order` (order
+selection), :mod:`.joint` (joint A∞, section 9) and :mod:`.compact` (common poles per DOF
+group). K̂(jω) of a fit is :func:`cummins.lti.evaluate`.
 """
 
 from __future__ import annotations
