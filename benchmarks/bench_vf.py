@@ -30,7 +30,7 @@ import numpy as np
 
 import cummins
 from cummins.identify import fit_coupling
-from cummins.identify.prepare import kernel_response
+from cummins.kernels import kernel_response
 
 ROOT = Path(__file__).resolve().parents[1]
 IEA = ROOT.parent / "shared" / "data" / "iea15_umainesemi" / "IEA-15-240-RWT-UMaineSemi.1"

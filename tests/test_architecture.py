@@ -5,9 +5,10 @@ function-level import is still an arrow, only a deferred one). ``if TYPE_CHECKIN
 not count, since they never run.
 
 One cycle is still known: passivity enforcement and the whole-body passive refit live in
-``validate.passivity`` and reach back into ``identify``, and ``validate.metrics`` takes
-``identify.core.evaluate``. The test is a ratchet: no other cycle may appear, and the known one
-may only shrink (when it does, shrink :data:`KNOWN_CYCLE` with it).
+``validate.passivity`` and reach back into ``identify``. (``validate.metrics`` left it when the
+rational response K̂(jω) moved to :mod:`cummins.lti`, below both.) The test is a ratchet: no
+other cycle may appear, and the known one may only shrink (when it does, shrink
+:data:`KNOWN_CYCLE` with it).
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ KNOWN_CYCLE = frozenset(
         "cummins.identify.joint",
         "cummins.identify.order",
         "cummins.identify.radiation",
-        "cummins.validate.metrics",
         "cummins.validate.passivity",
     }
 )
@@ -149,8 +149,32 @@ def test_no_import_cycle_beyond_the_known_one():
     assert not new, f"new import cycle(s): {new}"
 
 
+def test_metrics_and_lti_sit_below_identify():
+    # the fit metrics judge a model without importing the fitting; lti imports nothing
+    graph = import_graph()
+    assert not any(m.startswith("cummins.identify") for m in graph["cummins.validate.metrics"])
+    assert graph["cummins.lti"] == set()
+
+
 def test_models_sit_below_simulation():
     # the data classes import nothing that builds, fits or simulates
     graph = import_graph()
     allowed = {"cummins.errors", "cummins.conventions"}
     assert graph["cummins.models"] <= allowed, graph["cummins.models"] - allowed
+
+
+#: Test folders that mirror no package of src/cummins, with the reason.
+TEST_FOLDERS_OF_THEIR_OWN = {
+    "data": "the bundled data files the tests read (README gives each file's provenance)",
+    "clients": "the exported files loaded by other programs (HydroDyn driver, GNU Octave)",
+}
+
+
+def test_test_folders_mirror_src():
+    # tests/<pkg>/ holds the tests of src/cummins/<pkg>/ (e.g. the writers of cummins.io in
+    # tests/io), so a module's tests are found where the module is
+    tests = Path(__file__).resolve().parent
+    folders = {p.name for p in tests.iterdir() if p.is_dir() and not p.name.startswith((".", "_"))}
+    packages = {p.parent.name for p in PACKAGE.glob("*/__init__.py")}
+    stray = folders - packages - set(TEST_FOLDERS_OF_THEIR_OWN)
+    assert not stray, f"test folders with no package of that name in src/cummins: {sorted(stray)}"

@@ -16,10 +16,11 @@ import pytest
 
 import cummins
 from cummins.identify import order as order_mod
-from cummins.identify.core import RationalFit, evaluate
+from cummins.identify.core import RationalFit
 from cummins.identify.order import RISE_PAST_BAND, judge_order, rise_past_band
 from cummins.identify.radiation import requirements_shortfalls
 from cummins.kernels import impulse_response, retardation_function
+from cummins.lti import evaluate
 from cummins.realize import realize
 from cummins.validate.metrics import kernel_agreement
 
@@ -173,7 +174,7 @@ def test_capytaine_cylinder_hump_past_the_band_is_caught(data_dir):
         h = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
         fit = cummins.fit_radiation(h)
     c = fit.couplings[("Heave", "Heave")]
-    from cummins.identify.prepare import kernel_response
+    from cummins.kernels import kernel_response
 
     sel = dict(influenced_dof="Heave", radiating_dof="Heave")
     A = h["added_mass"].sel(**sel).sel(omega=c.omega).values
