@@ -3,9 +3,9 @@
 Measured in the same run on the same machine, with the same excitation (JONSWAP Hs = 3 m,
 Tp = 9 s, head seas) and the same M, A∞, G and a soft mooring:
 
-- state space: :func:`cummins.simulate.simulate` (exact FOH discretisation, batched
+- state space: :func:`cummins.timedomain.simulate` (exact FOH discretisation, batched
   propagation), radiation model from :func:`cummins.fit_radiation` (package defaults);
-- direct convolution: :func:`cummins.simulate.simulate_convolution` with K(t) from the data
+- direct convolution: :func:`cummins.timedomain.simulate_convolution` with K(t) from the data
   (9) and the tail (29), vectorised over the 6 DOFs (one (6 × 6m) product per step), the
   couplings that are zero by symmetry dropped, and the kernel truncated where every K_ij(t)
   has decayed below 1e-3 of sqrt(peak_ii peak_jj) (the duration is printed).
@@ -34,7 +34,7 @@ import numpy as np  # noqa: E402
 
 import cummins  # noqa: E402
 from cummins.errors import HydroDataWarning  # noqa: E402
-from cummins.simulate import (  # noqa: E402
+from cummins.timedomain import (  # noqa: E402
     cummins_model,
     simulate,
     simulate_convolution,

@@ -20,7 +20,7 @@ DOCUMENTED = [
     ("cummins.validate.passivity", "check_passivity"),
     ("cummins.realize", "radiation_model"),
     ("cummins.models", "CumminsModel.state_space"),
-    ("cummins.simulate", "simulate"),
+    ("cummins.timedomain.integrate", "simulate"),
     ("cummins.io.wamit_write", "write_wamit"),
     ("cummins.io.hydrodyn", "write_hydrodyn_ss"),
     ("cummins.validate.check", "check_model"),

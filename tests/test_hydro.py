@@ -89,8 +89,8 @@ def test_functions_named_like_their_modules_stay_functions():
     import sys
 
     code = (
-        "import cummins, cummins.simulate, cummins.realize\n"
-        "from cummins.simulate import cummins_model\n"
+        "import cummins, cummins.timedomain, cummins.realize\n"
+        "from cummins.timedomain import cummins_model\n"
         "import types\n"
         "assert not isinstance(cummins.simulate, types.ModuleType)\n"
         "assert not isinstance(cummins.realize, types.ModuleType)\n"

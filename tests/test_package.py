@@ -72,9 +72,10 @@ def test_import_and_help_load_no_heavy_library():
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert out.stdout.strip() == "|"
     # the functions that share their module's name stay the functions
-    from cummins.simulate import wave_excitation  # noqa: F401  (loads the module)
+    from cummins.timedomain import wave_excitation  # noqa: F401  (loads the module)
 
     assert callable(cummins.simulate) and cummins.simulate.__name__ == "simulate"
+    assert cummins.timedomain.__name__ == "cummins.timedomain"
     assert callable(cummins.realize) and cummins.realize.__name__ == "realize"
 
 

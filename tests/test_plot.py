@@ -37,7 +37,7 @@ def fit():
 def test_import_cummins_does_not_import_matplotlib():
     code = (
         "import sys, cummins, cummins.cli, cummins.hydro, cummins.kernels, cummins.realize, "
-        "cummins.simulate, cummins.config, cummins.io, cummins.models\n"
+        "cummins.timedomain, cummins.config, cummins.io, cummins.models\n"
         "cummins.read_hydro; cummins.check_hydro\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib')\n"
         "assert not bad, bad\n"

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_simulate import coupling, read
+from timedomain.test_simulate import coupling, read
 
 from cummins import build_hydro
 from cummins.errors import HydroDataError, ModelError
 from cummins.models import RadiationFit
-from cummins.simulate import cummins_model
+from cummins.timedomain import cummins_model
 from cummins.validate.response import compare_force_to_motion, force_to_motion, force_to_motion_data
 
 DOFS = ("Heave", "Pitch")

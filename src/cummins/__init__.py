@@ -72,15 +72,15 @@ _EXPORTS: dict[str, str] = {
     "force_to_motion_data": "validate.response",
     "compare_force_to_motion": "validate.response",
     # whole-body model and simulation
-    "cummins_model": "simulate",
-    "simulate": "simulate",
-    "simulate_convolution": "simulate",
-    "wave_excitation": "simulate",
-    "wave_spectrum": "simulate",
-    "cummins_state_space": "simulate",
-    "free_decay": "simulate",
-    "mechanical_energy": "simulate",
-    "write_motions": "simulate",
+    "cummins_model": "timedomain",
+    "simulate": "timedomain",
+    "simulate_convolution": "timedomain",
+    "wave_excitation": "timedomain",
+    "wave_spectrum": "timedomain",
+    "cummins_state_space": "timedomain",
+    "free_decay": "timedomain",
+    "mechanical_energy": "timedomain",
+    "write_motions": "timedomain",
     # interoperability
     "to_control": "interop",
     "to_scipy": "interop",
@@ -88,12 +88,12 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = ["__version__", *sorted(_EXPORTS)]
 
-# Two public functions share their name with the module that defines them: ``cummins.simulate``
-# and ``cummins.realize`` are the functions. Loading a submodule sets its name on the package
-# (``from cummins.simulate import ...`` does), which would hide the function; the package's
-# class refuses that one assignment, so the name keeps resolving to the function through
-# ``__getattr__`` below, and nothing heavy (scipy, xarray) is imported by ``import cummins``.
-_SHADOWED = ("simulate", "realize")
+# A public function shares its name with the module that defines it: ``cummins.realize`` is
+# the function. Loading a submodule sets its name on the package (``from cummins.realize
+# import ...`` does), which would hide the function; the package's class refuses that one
+# assignment, so the name keeps resolving to the function through ``__getattr__`` below, and
+# nothing heavy (scipy, xarray) is imported by ``import cummins``.
+_SHADOWED = ("realize",)
 
 
 class _Package(types.ModuleType):
@@ -106,7 +106,7 @@ class _Package(types.ModuleType):
 sys.modules[__name__].__class__ = _Package
 
 #: Subpackages reached as attributes (``cummins.examples.path("semisub")``), imported on first use.
-_SUBMODULES = ("examples", "plot", "report", "io", "identify", "validate")
+_SUBMODULES = ("examples", "plot", "report", "io", "identify", "validate", "timedomain")
 
 
 def __getattr__(name: str) -> Any:

@@ -8,7 +8,7 @@ Three kinds of object can be converted:
   is first assembled with :func:`cummins.realize.radiation_model`): the MIMO model μ = K̂(s) ξ̇
   of eq. (20), inputs and outputs in DOF order;
 - the whole :class:`~cummins.models.CumminsModel`, eq. (4) with the state-space radiation
-  model, as built by :func:`cummins.simulate.cummins_state_space`.
+  model, as built by :func:`cummins.timedomain.cummins_state_space`.
 
 The sign convention is cummins' throughout: μ is the fluid-memory force and the radiation force
 on the body is −μ. Nothing is rescaled: every matrix is in SI units.
@@ -149,8 +149,9 @@ def _matrices(obj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 def _cummins_matrices(
     model: CumminsModel,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-    """The whole-body state space of ``model`` from :func:`cummins.simulate.cummins_state_space`."""
-    from .simulate import cummins_state_space
+    """The whole-body state space of ``model`` from
+    :func:`cummins.timedomain.cummins_state_space`."""
+    from .timedomain import cummins_state_space
 
     ss = cummins_state_space(model)
     A, B, C, D = _unpack_ss(ss)
@@ -197,7 +198,7 @@ def to_control(obj: Any) -> Any:
     obj
         :class:`CouplingFit` (K̂_ij(s), 1 input ξ̇_j, 1 output μ_i), :class:`RadiationFit` or
         :class:`RadiationModel` (μ = K̂(s) ξ̇, eq. (20)) or :class:`CumminsModel` (eq. (4),
-        as :func:`cummins.simulate.cummins_state_space` defines its inputs and outputs).
+        as :func:`cummins.timedomain.cummins_state_space` defines its inputs and outputs).
 
     Returns
     -------

@@ -9,7 +9,7 @@ import pytest
 import scipy.signal
 
 from cummins.interop import siso_couplings, to_control, to_scipy
-from cummins.simulate import cummins_model, simulate
+from cummins.timedomain import cummins_model, simulate
 
 from . import assemble, read_quietly, real_fit, transfer
 

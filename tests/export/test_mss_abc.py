@@ -11,7 +11,7 @@ import scipy.io
 
 from cummins.errors import HydroDataError, ModelError
 from cummins.io.mss_abc import write_mss_abc
-from cummins.simulate import cummins_model
+from cummins.timedomain import cummins_model
 
 from . import known_fit, read_quietly, real_fit, transfer
 

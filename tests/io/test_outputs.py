@@ -72,7 +72,7 @@ _WRITERS = textwrap.dedent(
     from cummins.io.hydrodyn import write_hydrodyn_ss
     from cummins.io.mss_abc import write_mss_abc
     from cummins.io.model import write_model
-    from cummins.simulate import write_motions
+    from cummins.timedomain import write_motions
     import xarray as xr
     hydro = cummins.read_wamit({semisub!r})
     dofs = [str(d) for d in hydro["influenced_dof"].values]

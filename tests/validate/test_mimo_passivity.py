@@ -327,7 +327,7 @@ def test_free_decay_energy_never_exceeds_initial(semisub_mimo):
     """
     import scipy.linalg
 
-    from cummins.simulate import cummins_model, cummins_state_space, free_decay, mechanical_energy
+    from cummins.timedomain import cummins_model, cummins_state_space, free_decay, mechanical_energy
 
     hydro, _, new = semisub_mimo
     model = cummins_model(new, hydro)
@@ -363,7 +363,7 @@ def _energy_rise(fit, mass, stiffness, *, seeds=100, dt=0.25, nt=1200):
     at rest; propagated exactly (matrix exponential), and the largest real part of its poles."""
     import scipy.linalg
 
-    from cummins.simulate import cummins_model, cummins_state_space
+    from cummins.timedomain import cummins_model, cummins_state_space
 
     model = cummins_model(fit, mass=mass, stiffness=stiffness)
     A, *_ = cummins_state_space(model)

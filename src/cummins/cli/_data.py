@@ -135,7 +135,7 @@ def body_model(fit: RadiationFit, hydro: xr.Dataset, extra: Mapping[str, Any] | 
             "hold (WAMIT: a .frc in form 2 with the mass matrix, and a .hst, beside the .1)"
             + hint
         )
-    return api("cummins.simulate:cummins_model")(fit, hydro, **dict(extra or {}))
+    return api("cummins.timedomain:cummins_model")(fit, hydro, **dict(extra or {}))
 
 
 def try_body_model(fit: RadiationFit, hydro: xr.Dataset, con: Console

@@ -163,8 +163,8 @@ def simulate_waves(hydro: xr.Dataset, model: CumminsModel, t: Any, wave: Mapping
                    con: Console) -> tuple[xr.Dataset, float]:
     """The motions of ``model`` in the wave (wave_excitation keywords) on the times ``t`` [s],
     and the wall time [s] it took."""
-    wave_excitation = api("cummins.simulate:wave_excitation")
-    simulate = api("cummins.simulate:simulate")
+    wave_excitation = api("cummins.timedomain:wave_excitation")
+    simulate = api("cummins.timedomain:simulate")
     t0 = time.perf_counter()
     with collect_warnings(con):
         force = wave_excitation(hydro, t, **wave)
@@ -175,7 +175,7 @@ def simulate_waves(hydro: xr.Dataset, model: CumminsModel, t: Any, wave: Mapping
 def motion_summary(res: xr.Dataset, model: CumminsModel | None = None
                    ) -> dict[str, dict[str, Any]]:
     """Mean, standard deviation and largest |ξ| of each DOF's displacement [m | rad] and, for a
-    DOF without restoring, its trend and whether it drifts (cummins.simulate.drift)."""
+    DOF without restoring, its trend and whether it drifts (cummins.timedomain.drift)."""
     import numpy as np
 
     x = res["displacement"]
@@ -186,7 +186,7 @@ def motion_summary(res: xr.Dataset, model: CumminsModel | None = None
         out[str(d)] = {"mean": float(v.mean()), "std": float(v.std()),
                        "max_abs": float(np.abs(v).max())}
     if model is not None:
-        drift = api("cummins.simulate:drift")
+        drift = api("cummins.timedomain:drift")
         for d, v in drift(model, res).items():
             out[d].update(no_restoring=True, trend=v["trend"], drifts=v["drifts"])
     return out
@@ -197,7 +197,7 @@ def write_motions_file(res: xr.Dataset, out: Path, meta: Mapping[str, str], forc
     """NetCDF with the run's provenance as attributes, or CSV with it as '#' comment lines."""
     from ..io._files import atomic_output
 
-    write_motions = api("cummins.simulate:write_motions")
+    write_motions = api("cummins.timedomain:write_motions")
     res = res.copy()
     res.attrs.update(meta)
     if out.suffix.lower() == ".nc":

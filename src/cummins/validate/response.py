@@ -76,7 +76,7 @@ def force_to_motion(
     where G̃(s) is meant as the last factor (s⁻¹[I + G̃K̂]⁻¹G̃ is the Laplace transform of
     (4)); the state space has no such ambiguity.
     """
-    from ..simulate import cummins_state_space
+    from ..timedomain import cummins_state_space
 
     if output not in ("displacement", "velocity"):
         raise ModelError(f"output must be 'displacement' or 'velocity', got {output!r}")

@@ -20,7 +20,7 @@ from cummins.hydro import nonzero_couplings
 from cummins.kernels import impulse_response, kernel_frequency_response
 from cummins.models import CouplingFit, RadiationFit, RadiationModel
 from cummins.realize import radiation_model, realize
-from cummins.simulate import (
+from cummins.timedomain import (
     DRIFT_BOUND,
     cummins_model,
     cummins_state_space,
