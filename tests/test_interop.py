@@ -10,7 +10,7 @@ import scipy.signal
 from known_fits import assemble, read_quietly, real_fit, transfer
 
 from cummins.interop import siso_couplings, to_control, to_scipy
-from cummins.simulate import cummins_model, simulate
+from cummins.timedomain import cummins_model, simulate
 
 control = pytest.importorskip("control")
 
