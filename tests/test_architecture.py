@@ -178,3 +178,17 @@ def test_test_folders_mirror_src():
     packages = {p.parent.name for p in PACKAGE.glob("*/__init__.py")}
     stray = folders - packages - set(TEST_FOLDERS_OF_THEIR_OWN)
     assert not stray, f"test folders with no package of that name in src/cummins: {sorted(stray)}"
+
+
+def test_time_domain_sits_above_the_models_and_below_the_fitting():
+    # the Cummins equation in time is built from models and kernels; it neither fits nor
+    # judges, and the layers beneath it do not reach up to it
+    graph = import_graph()
+    td = {m for m in graph if m.startswith("cummins.timedomain")}
+    above = ("cummins.identify", "cummins.validate", "cummins.cli", "cummins.report",
+             "cummins.plot")
+    for m in td:
+        assert not any(t.startswith(above) for t in graph[m]), (m, graph[m])
+    for low in ("cummins.models", "cummins.kernels", "cummins.realize", "cummins.lti",
+                "cummins.hydro", "cummins.conventions", "cummins.errors"):
+        assert not graph[low] & td, (low, graph[low] & td)
