@@ -1,4 +1,5 @@
-"""No function of identify/ too long to follow (the rule of the cli/ package, extended).
+"""No function of identify/ or timedomain/ too long to follow (the rule of the cli/ package,
+extended).
 
 Lengths are lines of code (:mod:`code_length`). A function over the limit needs a reason: a
 comment ``# long: ...`` above its ``def``, or, for a file being rewritten on another branch
@@ -12,7 +13,9 @@ from pathlib import Path
 
 from code_length import LIMIT, code_lines
 
-IDENTIFY = Path(__file__).resolve().parents[2] / "src" / "cummins" / "identify"
+SRC = Path(__file__).resolve().parents[2] / "src" / "cummins"
+#: The packages this test holds to the limit (cli/ has its own test)
+PACKAGES = ("identify", "timedomain")
 
 #: "file:function" over the limit -> why it is not split here
 ALLOWED = {
@@ -20,13 +23,12 @@ ALLOWED = {
     "(the passivity='mimo' default); split there",
     "radiation.py:fit_coupling": "identify/radiation.py is being changed on another branch "
     "(the passivity='mimo' default); split there",
-    "prepare.py:irregular_frequencies": "identify/prepare.py (data preparation) is being changed "
-    "on another branch; split there",
 }
 
 
 def _lengths() -> dict[str, int]:
-    return {f"{p.name}:{name}": n for p in sorted(IDENTIFY.glob("*.py"))
+    return {(f"{p.name}:{name}" if pkg == "identify" else f"{pkg}/{p.name}:{name}"): n
+            for pkg in PACKAGES for p in sorted((SRC / pkg).glob("*.py"))
             for name, n in code_lines(p.read_text(encoding="utf-8")).items()}
 
 
@@ -36,7 +38,7 @@ def test_the_counter_names_methods_and_nested_functions():
     assert code_lines(src) == {"C.m": 2, "f": 4, "f.g": 2}
 
 
-def test_no_function_in_identify_is_too_long():
+def test_no_function_in_identify_or_timedomain_is_too_long():
     lengths = _lengths()
     assert len(lengths) > 100  # the reader sees the package
     long = {k: n for k, n in lengths.items() if n > LIMIT and k not in ALLOWED}

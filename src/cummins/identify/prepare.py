@@ -199,6 +199,46 @@ def irregular_frequencies(
         for m in bad:
             found.setdefault(int(m), []).append(f"B[{d},{d}] = {bkk[m] / peak:.1%} of its peak")
     diag_idx = sorted(found)
+    matrix = _matrix_flags(hydro, B, mask, groups, coupling, found, tolerance)
+    trend_found: dict[int, str] = {}
+    if trend:
+        for group in groups:
+            if not group or (coupling is not None and coupling[0] not in group):
+                continue
+            Kc, scale, pairs, finite = _group_kernel(hydro, names, group)
+            if not pairs:
+                continue
+            labels = [f"{a}–{b}" for a, b in pairs]
+            for run, why in excursions(w, Kc, scale, labels, mask=mask & finite):
+                for m in run:
+                    if m not in found and m not in matrix:
+                        trend_found[m] = why
+    flagged = sorted(
+        [
+            (
+                float(w[m]),
+                "negative diagonal damping (" + "; ".join(found[m]) + "): irregular frequency",
+            )
+            for m in diag_idx
+        ]
+        + [(float(w[m]), why) for m, why in matrix.items()]
+        + [(float(w[m]), why) for m, why in trend_found.items()]
+    )
+    # The cut starts at the lowest negative diagonal above which two or more are and the
+    # flagged frequencies make at least CUT_DENSITY of the band: the sequence of irregular
+    # frequencies grows denser with ω (FPSO: 6 of the 11 frequencies from 3.16 rad/s up),
+    # while a few isolated bad points spread over the band (a single excursion here and
+    # there) are dropped by themselves.
+    bad_idx = np.array(sorted(set(found) | set(matrix) | set(trend_found)), dtype=int)
+    return _cut(w, mask, diag_idx, bad_idx), flagged
+
+
+def _matrix_flags(hydro: xr.Dataset, B: np.ndarray, mask: np.ndarray, groups: list[list[str]],
+                  coupling: tuple[str, str] | None, found: dict[int, list[str]],
+                  tolerance: float) -> dict[int, str]:
+    """The damping-matrix test of :func:`irregular_frequencies`: frequency index -> reason,
+    for the frequencies no negative diagonal (``found``) flags already."""
+    names = _dofs(hydro)
     matrix: dict[int, str] = {}
     for group in groups:
         if len(group) < 2 or (coupling is not None and coupling[0] not in group):
@@ -231,37 +271,14 @@ def irregular_frequencies(
                     "data, not an irregular frequency")
             else:
                 matrix[int(m)] = f"{head}: irregular frequency"
-    trend_found: dict[int, str] = {}
-    if trend:
-        for group in groups:
-            if not group or (coupling is not None and coupling[0] not in group):
-                continue
-            Kc, scale, pairs, finite = _group_kernel(hydro, names, group)
-            if not pairs:
-                continue
-            labels = [f"{a}–{b}" for a, b in pairs]
-            for run, why in excursions(w, Kc, scale, labels, mask=mask & finite):
-                for m in run:
-                    if m not in found and m not in matrix:
-                        trend_found[m] = why
-    flagged = sorted(
-        [
-            (
-                float(w[m]),
-                "negative diagonal damping (" + "; ".join(found[m]) + "): irregular frequency",
-            )
-            for m in diag_idx
-        ]
-        + [(float(w[m]), why) for m, why in matrix.items()]
-        + [(float(w[m]), why) for m, why in trend_found.items()]
-    )
-    # The cut starts at the lowest negative diagonal above which two or more are and the
-    # flagged frequencies make at least CUT_DENSITY of the band: the sequence of irregular
-    # frequencies grows denser with ω (FPSO: 6 of the 11 frequencies from 3.16 rad/s up),
-    # while a few isolated bad points spread over the band (a single excursion here and
-    # there) are dropped by themselves.
+    return matrix
+
+
+def _cut(w: np.ndarray, mask: np.ndarray, diag_idx: list[int], bad_idx: np.ndarray
+         ) -> float | None:
+    """The cut of :func:`irregular_frequencies` from the negative diagonals (``diag_idx``) and
+    every flagged index (``bad_idx``)."""
     cut = None
-    bad_idx = np.array(sorted(set(found) | set(matrix) | set(trend_found)), dtype=int)
     for q, m in enumerate(diag_idx):
         if len(diag_idx) - q < 2:
             break
@@ -269,7 +286,7 @@ def irregular_frequencies(
         if np.count_nonzero(bad_idx >= m) >= CUT_DENSITY * above:
             cut = float(w[m])
             break
-    return cut, flagged
+    return cut
 
 
 #: A point stands out of its neighbours' trend when |K − trend|, the trend being the cubic

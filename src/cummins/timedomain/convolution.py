@@ -142,6 +142,33 @@ def simulate_convolution(
     where it has decayed, so its cost is n² m per step: the honest cost of direct
     convolution, which the state-space model avoids.
     """
+    dof_list, (M, Ainf, G, Be, Ge) = _parts(
+        hydro_or_kernel, model, dofs, mass, added_mass_inf, stiffness, extra_damping,
+        extra_stiffness)
+    n = len(dof_list)
+    tt, dt = time_grid(t)
+    F = force_array(force, tt, dof_list)
+    K, kinfo = _kernel_on_grid(
+        hydro_or_kernel,
+        dof_list,
+        dt,
+        tt[-1] - tt[0],
+        tail=tail,
+        tolerance=kernel_tolerance,
+        duration=kernel_duration,
+    )
+    X, V = _newmark(K, M + Ainf, G + Ge, Be, F, dt, vector_arg("x0", x0, n),
+                    vector_arg("v0", v0, n))
+    attrs = {"method": "direct convolution, Newmark average acceleration", "dt": dt, **kinfo}
+    return result_dataset(dof_list, tt, X, V, F, attrs)
+
+
+def _parts(
+    hydro_or_kernel: xr.Dataset | xr.DataArray, model: CumminsModel | None, dofs: Any,
+    mass: Any, added_mass_inf: Any, stiffness: Any, extra_damping: Any, extra_stiffness: Any,
+) -> tuple[list[str], tuple[Any, ...]]:
+    """The DOFs and (M, A∞, G, B_e, G_e) of :func:`simulate_convolution`: the model's, or the
+    ones given, M, A∞ and G defaulting to the data's."""
     if model is not None:
         if not isinstance(model, CumminsModel):
             raise ModelError(f"model: expected a CumminsModel, got {type(model).__name__}")
@@ -172,32 +199,26 @@ def simulate_convolution(
             Be = matrix_arg("extra_damping", extra_damping, n)
         if extra_stiffness is not None:
             Ge = matrix_arg("extra_stiffness", extra_stiffness, n)
-    n = len(dof_list)
-    tt, dt = time_grid(t)
-    F = force_array(force, tt, dof_list)
-    K, kinfo = _kernel_on_grid(
-        hydro_or_kernel,
-        dof_list,
-        dt,
-        tt[-1] - tt[0],
-        tail=tail,
-        tolerance=kernel_tolerance,
-        duration=kernel_duration,
-    )
+    return dof_list, (M, Ainf, G, Be, Ge)
+
+
+def _newmark(K: np.ndarray, Mt: np.ndarray, Gt: np.ndarray, Be: np.ndarray, F: np.ndarray,
+             dt: float, x0: np.ndarray, v0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Displacements and velocities of (M + A∞) ξ̈ + B_e ξ̇ + G ξ = τ − μ stepped as the Notes of
+    :func:`simulate_convolution` say (``Mt`` = M + A∞, ``Gt`` = G + G_e, K on the time step)."""
+    n = Mt.shape[0]
     m = K.shape[0] - 1  # history terms K_1..K_m
-    Mt = M + Ainf
-    Gt = G + Ge
     Cimp = Be + 0.5 * dt * K[0]
     S = Mt + 0.5 * dt * Cimp + 0.25 * dt * dt * Gt
     Sinv = np.linalg.inv(S)
     # history weights in time order: window rows v_{k-m} .. v_{k-1} meet K_m .. K_1
     Kflat = np.ascontiguousarray(K[:0:-1].transpose(1, 0, 2).reshape(n, m * n)) * dt
-    N = tt.size
+    N = F.shape[0]
     Vp = np.zeros((m + N, n))  # velocity history, m zero rows before t0
     X = np.empty((N, n))
     V = np.empty((N, n))
-    X[0] = vector_arg("x0", x0, n)
-    V[0] = vector_arg("v0", v0, n)
+    X[0] = x0
+    V[0] = v0
     # v_0 only ever meets the convolution as its end point, where the trapezoid weight is 1/2
     Vp[m] = 0.5 * V[0]
     a = np.linalg.solve(Mt, F[0] - Gt @ X[0] - Be @ V[0])
@@ -214,5 +235,4 @@ def simulate_convolution(
         X[k] = x
         V[k] = v
         Vp[m + k] = v
-    attrs = {"method": "direct convolution, Newmark average acceleration", "dt": dt, **kinfo}
-    return result_dataset(dof_list, tt, X, V, F, attrs)
+    return X, V
