@@ -192,3 +192,42 @@ def test_time_domain_sits_above_the_models_and_below_the_fitting():
     for low in ("cummins.models", "cummins.kernels", "cummins.realize", "cummins.lti",
                 "cummins.hydro", "cummins.conventions", "cummins.errors"):
         assert not graph[low] & td, (low, graph[low] & td)
+
+
+#: (importing module, module imported from, private name) still crossing a module boundary:
+#: a ratchet like KNOWN_CYCLE (shrink it as they are made public or moved)
+KNOWN_PRIVATE_IMPORTS = frozenset({
+    ("cummins.identify.joint", "core", "_basis"),
+    ("cummins.identify.joint", "core", "_basis_at_zero"),
+    ("cummins.identify.joint", "core", "_lstsq"),
+    ("cummins.identify.joint", "core", "_nullspace_row"),
+    ("cummins.identify.joint", "core", "_split"),
+    ("cummins.identify.joint", "core", "_stack"),
+    ("cummins.identify.radiation", "validate.passivity", "_compact_couplings"),
+    ("cummins.cli._common", "config", "_load_toml"),
+    ("cummins.cli._fitting", "config", "_fit_parameters"),
+})
+
+
+def private_imports() -> set[tuple[str, str, str]]:
+    """(module, imported-from as written, name) of every ``from … import _name`` inside the
+    package (function-level imports included)."""
+    found = set()
+    for path in PACKAGE.rglob("*.py"):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (
+                    node.level or (node.module or "").split(".")[0] == "cummins"):
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                        found.add((_module_name(path), node.module or "", alias.name))
+    return found
+
+
+def test_no_private_name_crosses_a_module_beyond_the_known_ones():
+    found = private_imports()
+    assert found, "the reader sees the known ones"
+    new = sorted(found - KNOWN_PRIVATE_IMPORTS)
+    assert not new, f"private names imported from another module: {new}"
+    gone = sorted(KNOWN_PRIVATE_IMPORTS - found)
+    assert not gone, f"no longer imported (remove from KNOWN_PRIVATE_IMPORTS): {gone}"
