@@ -24,36 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ModelError
-from .models import CouplingFit, CumminsModel, RadiationFit, RadiationModel
+from .models import CouplingFit, CumminsModel, RadiationFit
+from .realize import as_radiation_model
 
 __all__ = ["to_control", "to_scipy"]
 
 #: One SISO realisation (A, B, C, D): n×n, n×1, 1×n, 1×1.
 SISO = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-def radiation_model_of(obj: Any) -> RadiationModel:
-    """The MIMO fluid-memory model held by or built from ``obj``.
-
-    Parameters
-    ----------
-    obj
-        A :class:`RadiationModel` (returned as is), a :class:`CumminsModel` (its
-        ``radiation``) or a :class:`RadiationFit` (assembled with
-        :func:`cummins.realize.radiation_model`, states grouped by radiating DOF).
-    """
-    if isinstance(obj, RadiationModel):
-        return obj
-    if isinstance(obj, CumminsModel):
-        return obj.radiation
-    if isinstance(obj, RadiationFit):
-        from .realize import radiation_model
-
-        return radiation_model(obj)
-    raise ModelError(
-        f"expected a RadiationFit, RadiationModel or CumminsModel, got {type(obj).__name__}"
-    )
 
 
 def _structural_siso(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> SISO:
@@ -112,7 +89,7 @@ def siso_couplings(obj: Any) -> tuple[tuple[str, ...], dict[tuple[str, str], SIS
                 if fit is not None:
                     out[(i, j)] = (fit.A, fit.B, fit.C, fit.D)
         return obj.dofs, out
-    model = radiation_model_of(obj)
+    model = as_radiation_model(obj)
     for jj, j in enumerate(model.dofs):
         for ii, i in enumerate(model.dofs):
             sys = _structural_siso(model.A, model.B[:, jj], model.C[ii, :])
@@ -137,7 +114,7 @@ def _matrices(obj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
     if isinstance(obj, CumminsModel):
         A, B, C, D, names = _cummins_matrices(obj)
         return A, B, C, D, names
-    model = radiation_model_of(obj)
+    model = as_radiation_model(obj)
     names = {
         "inputs": [f"v_{d}" for d in model.dofs],
         "outputs": [f"mu_{d}" for d in model.dofs],

@@ -309,15 +309,12 @@ def retardation_function(
 
 def _abc(obj: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     from .models import CouplingFit, RadiationFit, RadiationModel
+    from .realize import as_radiation_model
 
     if isinstance(obj, CouplingFit):
         return obj.A, obj.B, obj.C, "siso"
-    if isinstance(obj, RadiationModel):
-        return obj.A, obj.B, obj.C, "mimo"
-    if isinstance(obj, RadiationFit):
-        from .realize import radiation_model
-
-        rm = radiation_model(obj)
+    if isinstance(obj, (RadiationModel, RadiationFit)):
+        rm = as_radiation_model(obj)
         return rm.A, rm.B, rm.C, "mimo"
     if isinstance(obj, tuple) and len(obj) >= 3:
         A, B, C = (np.atleast_2d(np.asarray(x, dtype=float)) for x in obj[:3])

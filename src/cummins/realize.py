@@ -7,14 +7,15 @@ which stays well conditioned at high orders, and in a balanced companion form ot
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 
 from .errors import ModelError
-from .models import CouplingFit, RadiationFit, RadiationModel
+from .models import CouplingFit, CumminsModel, RadiationFit, RadiationModel
 
-__all__ = ["realize", "radiation_model"]
+__all__ = ["realize", "radiation_model", "as_radiation_model"]
 
 
 def _companion(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -318,4 +319,25 @@ def radiation_model(
         blocks=blocks,
         passive=None,
         info=info,
+    )
+
+
+def as_radiation_model(obj: Any) -> RadiationModel:
+    """The MIMO fluid-memory model held by or built from ``obj``.
+
+    Parameters
+    ----------
+    obj
+        A :class:`RadiationModel` (returned as is), a :class:`CumminsModel` (its
+        ``radiation``) or a :class:`RadiationFit` (assembled with :func:`radiation_model`,
+        states grouped by radiating DOF).
+    """
+    if isinstance(obj, RadiationModel):
+        return obj
+    if isinstance(obj, CumminsModel):
+        return obj.radiation
+    if isinstance(obj, RadiationFit):
+        return radiation_model(obj)
+    raise ModelError(
+        f"expected a RadiationFit, RadiationModel or CumminsModel, got {type(obj).__name__}"
     )

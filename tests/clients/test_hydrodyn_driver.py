@@ -167,15 +167,15 @@ def test_hydrodyn_integration_error_is_the_predicted_one(driver, semisub, tmp_pa
     # what HydroDyn does: its memory force follows the predicted response of the same matrices
     # far more closely than it follows the exact (continuous) model. Run at RdtnDT = 0.1 s so
     # that the integration effect (a lag of ~3/8 dt, first order) stands well above the rest.
-    from cummins.interop import radiation_model_of
     from cummins.io.hydrodyn import abm4_frequency_response
+    from cummins.realize import as_radiation_model
 
     from .steady import in_band_sine
 
     ds, fit, files = semisub
     dt, band = 0.1, (0.2, 1.3)
     ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss", dt=dt)
-    rad = radiation_model_of(fit)
+    rad = as_radiation_model(fit)
     w = in_band_sine(ds, band, 8, 1.0, 0.01, ramp=RAMP).omega  # run_case's motion
     held = abm4_frequency_response(rad.A, rad.B, rad.C, w, dt)
     exact = rad.frequency_response(w)

@@ -546,7 +546,7 @@ def write_hydrodyn_ss(
     True
     >>> tmp.cleanup()
     """
-    from ..interop import radiation_model_of
+    from ..realize import as_radiation_model
 
     try:
         dt = float(dt)
@@ -554,7 +554,7 @@ def write_hydrodyn_ss(
         raise ModelError(f"dt: expected HydroDyn's RdtnDT in seconds, got {dt!r}") from exc
     if not (np.isfinite(dt) and dt > 0.0):
         raise ModelError(f"dt: HydroDyn's RdtnDT must be a positive number of seconds, got {dt}")
-    rad = radiation_model_of(model)
+    rad = as_radiation_model(model)
     bodies, slots = body_layout(rad.dofs)
     n_full = 6 * len(bodies)
     enabled = _enabled_mask(dofs, rad.dofs, slots, n_full)

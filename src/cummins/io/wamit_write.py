@@ -53,9 +53,9 @@ def model_low_frequency_limit(model: Any) -> np.ndarray:
 
     For K̂(s) = C (sI − A)⁻¹ B + D with D = 0, dK̂/ds(0) = −C A⁻² B.
     """
-    from ..interop import radiation_model_of
+    from ..realize import as_radiation_model
 
-    rad = radiation_model_of(model)
+    rad = as_radiation_model(model)
     if rad.n_states == 0:
         return np.zeros((len(rad.dofs), len(rad.dofs)))
     x = np.linalg.solve(rad.A, rad.B)
@@ -64,7 +64,8 @@ def model_low_frequency_limit(model: Any) -> np.ndarray:
 
 def wamit_limits(hydro: xr.Dataset, model: Any = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """(A(0), A∞, sources) over the data's DOFs, as :func:`write_wamit` writes them."""
-    from ..interop import added_mass_inf_of, radiation_model_of
+    from ..interop import added_mass_inf_of
+    from ..realize import as_radiation_model
 
     dofs = [str(d) for d in hydro[DIM_INFLUENCED].values]
     n = len(dofs)
@@ -85,7 +86,7 @@ def wamit_limits(hydro: xr.Dataset, model: Any = None) -> tuple[np.ndarray, np.n
         a0 = np.array(hydro["added_mass_zero"].values, dtype=float)
         sources["added_mass_zero"] = "data"
     elif model is not None:
-        rad = radiation_model_of(model)
+        rad = as_radiation_model(model)
         idx = [dofs.index(d) for d in rad.dofs]
         a0 = ainf.copy()
         a0[np.ix_(idx, idx)] += model_low_frequency_limit(rad)
