@@ -234,11 +234,14 @@ def test_two_cylinders(data_dir):
     "the order cap 20, heave 2.45 % at 11 (roll 1.44 %, pitch 1.39 %). Surge/sway/yaw: the cap; "
     "relerrK falls slowly with order (surge 4.3 % at 15, 3.5 % at 17, 2.18 % at 29 with "
     "max_order=30, sway 2.14 % at 30, yaw 2.02 % at 23: 166 states), 68 % of surge's squared "
-    "misfit lies in 2-4 rad/s, not at the irregular frequencies, and vector fitting is no better "
-    "(surge 3.8 % at 20). Heave: the irregular frequency at 4.65 rad/s reaches past the dropped "
-    "point (70 % of the squared misfit in 4.5-5 rad/s, A dispersive at 4.6 and 4.7); every fit "
-    "of order >= 12 (1.36 % at 12) puts a pair with zeta 5e-4-8e-3 at 4.64-4.67 rad/s, which "
-    "the dropped-frequency rule rejects, also with 4.6 and 4.7 dropped (2.11 % at 11)",
+    "misfit lies in 2-4 rad/s, not at the irregular frequencies (the columns' wave "
+    "interaction, bumps 0.1-0.25 rad/s apart from 1 rad/s up), and vector fitting with no "
+    "constraint at all is no better (benchmarks/bench_vf.py --iea --orders 20,30,40: surge "
+    "3.43 % at 20, 1.93 % at 30, 1.19 % at 40). Heave: the irregular frequency at 4.65 rad/s "
+    "reaches past the dropped point (70 % of the squared misfit in 4.5-5 rad/s, A dispersive "
+    "at 4.6 and 4.7); every fit of order >= 12 (1.36 % at 12) puts a pair with zeta "
+    "5e-4-8e-3 at 4.64-4.67 rad/s, which the dropped-frequency rule rejects, also with 4.6 "
+    "and 4.7 dropped (2.11 % at 11)",
 )
 def test_iea_semi_diagonal_accuracy(iea_fit):
     _, fit = iea_fit
