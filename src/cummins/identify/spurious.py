@@ -100,8 +100,8 @@ class SpuriousResonance:
     def describe(self) -> str:
         where = " (past the last frequency: its tail)" if self.beyond else ""
         return (f"a spurious resonance at {self.omega:.4g} rad/s{where} (ζ = {self.zeta:.2g}; "
-                f"one pole fits it to {self.fit_ratio:.1%} of the local trend's misfit; it takes "
-                f"{self.depth:.1%} of the scale of {self.strongest} away at resonance, a dip "
+                f"one pole leaves {100 * self.fit_ratio:.2g} % of the local trend's misfit; it "
+                f"takes {self.depth:.1%} of the scale of {self.strongest} away at resonance, a dip "
                 "no radiating body has): irregular frequency")
 
 
