@@ -208,3 +208,34 @@ def test_tail_fit_of_data_with_fewer_frequencies_than_tail_points():
     assert np.all(np.isfinite(K))
     with pytest.raises(HydroDataError, match="tail points"):
         tail_coefficient(w, B, points=3)
+
+
+def test_impulse_response_of_an_ill_conditioned_realisation():
+    # 24 poles 0.05 rad/s apart in a companion realisation: its eigenvector matrix has
+    # cond ~ 5e12, so K̂(t) = C e^{At} B is not taken from the eigendecomposition, and e^{At}
+    # itself at late t was off by e^{‖A‖t} (3e24 × the peak here; the IEA semi's sway at
+    # order 30 read 6e19 at t = 118 s). The modal realisation of the same num/den has a
+    # well-conditioned V; the two agree to the companion's rounding, about ε·cond(V) ~ 1e-3
+    # of the peak at most (measured 1.3e-4); 1 % holds that with margin
+    from cummins.realize import _modal
+
+    wk = 1.0 + 0.05 * np.arange(12)
+    p = np.concatenate([-0.01 * wk + 1j * wk, -0.01 * wk - 1j * wk])
+    den = np.real(np.poly(p))
+    num = np.random.default_rng(0).normal(size=24)
+    n = den.size - 1
+    A = np.zeros((n, n))
+    A[0, :] = -den[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    C = num[None, :].copy()
+    assert np.linalg.cond(np.linalg.eig(A)[1]) > 1e8  # the path under test
+    t = np.linspace(0.0, 300.0, 3001)
+    k_comp = impulse_response((A, B, C), t)[:, 0, 0]
+    k_modal = impulse_response(_modal(num, den), t)[:, 0, 0]
+    assert np.abs(k_comp - k_modal).max() <= 0.01 * np.abs(k_modal).max()
+    # unsorted times give the same values at the same times
+    perm = np.random.default_rng(1).permutation(t.size)
+    assert np.allclose(impulse_response((A, B, C), t[perm])[:, 0, 0], k_comp[perm],
+                       rtol=0, atol=1e-9 * np.abs(k_comp).max())

@@ -345,7 +345,8 @@ def impulse_response(fit_or_model: Any, t: Any) -> np.ndarray | xr.DataArray:
     Notes
     -----
     Uses one eigendecomposition A = V Λ V⁻¹ when V is well conditioned (K̂(t) = C V e^{Λt}
-    V⁻¹ B, exact), and otherwise the matrix exponential at every time (scipy.linalg.expm).
+    V⁻¹ B, exact), and otherwise steps the state from one time to the next with the matrix
+    exponential of each increment (:func:`_stepped_impulse`).
     """
     A, B, C, kind = _abc(fit_or_model)
     tt = np.atleast_1d(np.asarray(t, dtype=float))
@@ -362,7 +363,7 @@ def impulse_response(fit_or_model: Any, t: Any) -> np.ndarray | xr.DataArray:
             E = np.exp(np.outer(tt, lam))  # (nt, n)
             out = np.einsum("ok,tk,ki->toi", CV, E, ViB).real
         else:
-            out = np.stack([C @ scipy.linalg.expm(A * tk) @ B for tk in tt])
+            out = _stepped_impulse(A, B, C, tt)
     if kind == "siso":
         return out[:, 0, 0]
     dofs = getattr(fit_or_model, "dofs", None)
@@ -382,6 +383,37 @@ def impulse_response(fit_or_model: Any, t: Any) -> np.ndarray | xr.DataArray:
             "units": "kg/s^2 | kg m/s^2 | kg m^2/s^2",
         },
     )
+
+
+def _stepped_impulse(A: np.ndarray, B: np.ndarray, C: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """C e^{At} B at the times ``t`` (any order), X(t_k) = e^{A(t_k − t_{k−1})} X(t_{k−1}) from
+    X(0) = B over the sorted times, one matrix exponential per distinct increment.
+
+    The exponential of A·t itself at a late time is not usable when V of A = V Λ V⁻¹ is ill
+    conditioned (a companion realisation of order 20-30 with close poles): its scaling and
+    squaring multiplies rounding by up to e^{‖A‖t} (the IEA semi's sway fitted at order 30 gave
+    |K̂| = 6e19 at t = 118 s, where its true K̂(t) has decayed below 1e6). Stepping needs the
+    exponential of the increment only, whose norm is small, and propagates the decaying state."""
+    # a diagonal similarity first: it changes no response and brings ‖A‖ down (companion forms)
+    _, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    A, B, C = A * (sc[None, :] / sc[:, None]), B / sc[:, None], C * sc[None, :]
+    order = np.argsort(t, kind="stable")
+    out = np.empty((t.size, C.shape[0], B.shape[1]))
+    X = B.astype(float)
+    prev = 0.0
+    steps: dict[float, np.ndarray] = {}
+    scale = max(float(np.max(t)), 1.0)
+    for k in order:
+        d = float(t[k]) - prev
+        if d > 0:
+            key = round(d / scale, 12)  # a uniform grid's increments differ by rounding only
+            Phi = steps.get(key)
+            if Phi is None:
+                Phi = steps[key] = scipy.linalg.expm(A * d)
+            X = Phi @ X
+            prev = float(t[k])
+        out[k] = C @ X
+    return out
 
 
 def compare_kernels(
