@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["den_roots", "evaluate", "evaluate_poles"]
+__all__ = ["den_roots", "evaluate", "evaluate_poles", "response_function"]
 
 _ROOTS: dict[bytes, np.ndarray] = {}
 _ROOTS_SIZE = 64
@@ -57,9 +57,24 @@ def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
 
 def evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:
     """K̂(jω) of :func:`evaluate` with the poles ``p`` of ``den`` given."""
-    s = 1j * w
+    return response_function(num, den, p)(w)
+
+
+def response_function(num: np.ndarray, den: np.ndarray, p: np.ndarray):
+    """ω -> K̂(jω) of :func:`evaluate_poles`, with what does not depend on ω (the choice of
+    form, the residues) computed once: for callers that evaluate one model many times."""
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(p.size, np.inf))
     if p.size and sep.min() > 1e-8 * max(np.abs(p).max(), 1e-300):
         r = np.polyval(num, p) / np.polyval(np.polyder(den), p)
-        return (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
-    return np.polyval(num, s) / np.polyval(den, s)
+
+        def by_residues(w: np.ndarray) -> np.ndarray:
+            s = 1j * w
+            return (r[None, :] / (s[:, None] - p[None, :])).sum(axis=1)
+
+        return by_residues
+
+    def by_polynomials(w: np.ndarray) -> np.ndarray:
+        s = 1j * w
+        return np.polyval(num, s) / np.polyval(den, s)
+
+    return by_polynomials

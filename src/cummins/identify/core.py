@@ -765,8 +765,25 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     """max|K̂(jω)| over max|K(jω_data)|, the maximum found by
     :func:`cummins.identify.guard.peak_response` (on :data:`GUARD_GRID`, at the model's own
     resonances, where a grid can miss a sharp peak, and maximised locally)."""
-    pk, _ = peak_response(*rational_response(num, den))
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    key = (num.shape, num.tobytes(), den.shape, den.tobytes())
+    pk = _PEAKS.get(key)
+    if pk is None:
+        pk, _ = peak_response(*rational_response(num, den))
+        if len(_PEAKS) >= _PEAKS_SIZE:
+            oldest = next(iter(_PEAKS), None)
+            if oldest is not None:
+                _PEAKS.pop(oldest, None)  # (tolerant of another thread's pop)
+        _PEAKS[key] = pk
     return float(pk / np.abs(K).max())
+
+
+#: max|K̂(jω)| of the last few models :func:`peak_ratio` was asked about: the order search
+#: judges one model up to three times (its candidate, the raw model it records, the chosen
+#: coupling's final metrics), and the peak is a deterministic function of num and den alone.
+_PEAKS: dict[tuple[Any, ...], float] = {}
+_PEAKS_SIZE = 64
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..lti import evaluate_poles
+from ..lti import response_function
 
 __all__ = ["GUARD_GRID", "resonance_frequencies", "guard_frequencies", "peak_response",
            "rational_response"]
@@ -60,12 +60,14 @@ def guard_frequencies(den: Any) -> np.ndarray:
 
 def rational_response(num: Any, den: Any) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
     """(ω -> num(jω)/den(jω), poles of den), the poles computed once
-    (:func:`cummins.lti.evaluate_poles`): for :func:`peak_response`, which evaluates a model
+    and the residues once
+    (:func:`cummins.lti.response_function`): for :func:`peak_response`, which evaluates a model
     several times."""
     num = np.asarray(num, dtype=float)
     den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
     p = np.roots(den) if den.size > 1 else np.zeros(0, dtype=complex)
-    return (lambda w: evaluate_poles(num, den, p, np.asarray(w, dtype=float))), p
+    f = response_function(num, den, p)
+    return (lambda w: f(np.asarray(w, dtype=float))), p
 
 
 def peak_response(
