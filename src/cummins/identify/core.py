@@ -390,10 +390,14 @@ def _clean_poles(p: np.ndarray, stable: bool) -> np.ndarray:
     if stable:
         # Reflect unstable poles about the imaginary axis (8.3.4) at every relocation, so the
         # iteration converges to a stable model instead of being reflected afterwards.
-        p = np.where(p.real > 0, -np.conj(p), p)
+        up = p.real > 0
+        if up.any():  # (else np.where would return the same values)
+            p = np.where(up, -np.conj(p), p)
     # poles exactly on the imaginary axis or at 0 make the basis singular on the data
     tiny = 1e-10 * max(float(np.abs(p).max()), 1.0)
-    p = np.where(np.abs(p.real) < tiny, p - tiny, p)
+    on_axis = np.abs(p.real) < tiny
+    if on_axis.any():
+        p = np.where(on_axis, p - tiny, p)
     return p
 
 
@@ -551,7 +555,8 @@ class _SK:
     n: int
 
     def residue_fit(self, poles: np.ndarray) -> tuple[Any, ...]:
-        """(cost, real, upper, c, Phi, PZ): the residues for these poles under the zero at s = 0.
+        """(cost, real, upper, c, Phi, PZ, WPZ): the residues for these poles under the zero at
+        s = 0 (WPZ: the weighted, real-stacked PZ).
 
         The basis of the poles serves both the residue fit and the next relocation.
         """
@@ -559,18 +564,21 @@ class _SK:
         Phi = _basis(self.s, real, upper)
         Z = _nullspace_row(_basis_at_zero(real, upper))
         PZ = Phi @ Z
-        y = _lstsq(_wstack(PZ, self.sw), self.swk)
+        WPZ = _wstack(PZ, self.sw)
+        y = _lstsq(WPZ, self.swk)
         c = Z @ y
         cost = float(np.linalg.norm(_wstack(self.kn - PZ @ y, self.sw))) / self.norm_k
-        return cost, real, upper, c, Phi, PZ
+        return cost, real, upper, c, Phi, PZ, WPZ
 
     def relocate(self, cur: tuple[Any, ...]) -> tuple[np.ndarray, float]:
         """The zeros of σ(s) = 1 + Σ c̃ φ(s) (the next poles) and max|σ − 1| on the data."""
         n = self.n
-        _, real, upper, _, Phi, PZ = cur
-        # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n)
-        M = np.concatenate([PZ, -self.kn[:, None] * Phi], axis=1)
-        x = _lstsq(_wstack(M, self.sw), self.swk)
+        _, real, upper, _, Phi, _, WPZ = cur
+        # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n); the weighted
+        # columns of y are the residue fit's (weighting is elementwise: the same numbers as
+        # weighting the joined matrix)
+        M = np.concatenate([WPZ, _wstack(-self.kn[:, None] * Phi, self.sw)], axis=1)
+        x = _lstsq(M, self.swk)
         ct = x[n - 1 :]
         # zeros of σ: eigenvalues of A − b c̃ᵀ in the real realisation
         nr = real.size
