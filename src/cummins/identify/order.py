@@ -202,9 +202,10 @@ class _Judge:
         if pole_weights is not weights:
             # poles located with other weights, numerator for the user's objective
             num_ = refit_numerator(omega, K, den_, weights=weights)
-        c: dict[str, Any] = {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
+        c: dict[str, Any] = _Candidate(
+            {"rf": rf_, "num": num_, "num_raw": num_, "den": den_,
              "stable": bool(np.all(den_roots(den_).real < 0)), "enforced": False,
-             "certified": not self.passive, "extra": {}}
+             "certified": not self.passive, "extra": {}})
         self.judge(c)
         c["raw"] = float(c["m"]["relerrK"])
         if self.passive and c["stable"] and c["accepted"]:
@@ -250,26 +251,52 @@ class _Judge:
 
     def judge(self, c: dict[str, Any]) -> None:
         """Metrics, peak ratio and acceptance of the model ``c["num"] / c["den"]`` (into ``c``)."""
-        omega, K, avoid = self.omega, self.K, self.avoid
+        omega, K, avoid, num, den = self.omega, self.K, self.avoid, c["num"], c["den"]
         m_ = fit_metrics(omega, self.added_mass, self.damping, self.added_mass_inf,
-                         evaluate(c["num"], c["den"], omega), K=K)
-        pk_ = peak_ratio(c["num"], c["den"], K)
-        if (avoid is not None and light_pole_at(c["den"], avoid[0], avoid[1])) or (
-                beyond_band(c["num"], c["den"], float(np.max(omega)))):
-            # a resonance where the data were dropped as bad is the model of the bad point
-            # (IEA semi heave at 4.65 rad/s), and poles far beyond the band are not
-            # determined by the data: outside even the relaxed guard
-            pk_ = max(pk_, LIGHT_POLE_PENALTY)
-        c["m"], c["pk"] = m_, pk_
+                         evaluate(num, den, omega), K=K)
+
+        def peak() -> float:
+            pk_ = peak_ratio(num, den, K)
+            if (avoid is not None and light_pole_at(den, avoid[0], avoid[1])) or (
+                    beyond_band(num, den, float(np.max(omega)))):
+                # a resonance where the data were dropped as bad is the model of the bad
+                # point (IEA semi heave at 4.65 rad/s), and poles far beyond the band are not
+                # determined by the data: outside even the relaxed guard
+                pk_ = max(pk_, LIGHT_POLE_PENALTY)
+            return pk_
+
+        # the cheap criteria first: the peak guard (a dense-grid search) only for a model
+        # they accept, or when the peak is read (the conjunction is the same either way)
+        cheap = bool(c["stable"] and m_["R2A"] >= self.r2_min and m_["R2B"] >= self.r2_min
+                     and m_["relerrK"] <= self.tolerance)
+        c["m"] = m_
+        if not cheap and isinstance(c, _Candidate):
+            c.pop("pk", None)
+            c.peak = peak
+            c["accepted"] = False
+            return
+        c["pk"] = pk_ = peak()
         c["accepted"] = bool(
-            c["stable"]
+            cheap
             and pk_ <= GUARD_FACTOR
             and (not self.rise_guard
-                 or rise_past_band(c["num"], c["den"], omega, K) <= RISE_PAST_BAND)
-            and m_["R2A"] >= self.r2_min
-            and m_["R2B"] >= self.r2_min
-            and m_["relerrK"] <= self.tolerance
+                 or rise_past_band(num, den, omega, K) <= RISE_PAST_BAND)
         )
+
+
+class _Candidate(dict):
+    """A candidate of :class:`_Judge` (a dict) whose peak ratio ``"pk"``, when its acceptance
+    did not need it, is computed on first reading: a candidate that loses to another of its
+    order is never asked. The value read is the one an eager judge would have stored (a
+    function of the model alone)."""
+
+    peak: Any = None
+
+    def __missing__(self, key: str) -> Any:
+        if key == "pk" and self.peak is not None:
+            self["pk"] = pk = self.peak()
+            return pk
+        raise KeyError(key)
 
 
 def _better(a: dict[str, Any], b: dict[str, Any]) -> bool:
