@@ -13,10 +13,23 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["den_roots", "evaluate", "evaluate_poles", "response_function"]
+__all__ = ["den_roots", "evaluate", "evaluate_poles", "model_response", "response_function",
+           "remember"]
 
 _ROOTS: dict[bytes, np.ndarray] = {}
 _ROOTS_SIZE = 64
+
+
+def remember(cache: dict, key: Any, value: Any, size: int = 64) -> Any:
+    """Store ``cache[key] = value``, first dropping the oldest entry when ``cache`` holds
+    ``size``; returns ``value``. The bounded memo of :func:`den_roots` and of the other
+    pure functions of a model that the order search asks several times."""
+    if len(cache) >= size:
+        oldest = next(iter(cache), None)
+        if oldest is not None:
+            cache.pop(oldest, None)  # (tolerant of another thread's pop)
+    cache[key] = value
+    return value
 
 
 def den_roots(den: Any) -> np.ndarray:
@@ -32,12 +45,25 @@ def den_roots(den: Any) -> np.ndarray:
     if p is None:
         p = np.roots(d)
         p.setflags(write=False)
-        if len(_ROOTS) >= _ROOTS_SIZE:
-            oldest = next(iter(_ROOTS), None)
-            if oldest is not None:
-                _ROOTS.pop(oldest, None)  # (tolerant of another thread's pop)
-        _ROOTS[key] = p
+        remember(_ROOTS, key, p, _ROOTS_SIZE)
     return p
+
+
+_RESPONSES: dict[tuple[Any, ...], Any] = {}
+
+
+def model_response(num: Any, den: Any):
+    """ω -> K̂(jω) of :func:`evaluate` for this model (:func:`response_function` with the
+    poles of :func:`den_roots`), remembered for the last few models: one candidate of the
+    order search is evaluated four to six times (the data, the peak guard, the rise past the
+    band, the passivity screen), and the residues are the same each time, bit for bit."""
+    num = np.array(num, dtype=float)  # (copies: the function keeps them)
+    den = np.array(den, dtype=float)
+    key = (num.shape, num.tobytes(), den.shape, den.tobytes())
+    f = _RESPONSES.get(key)
+    if f is None:
+        f = remember(_RESPONSES, key, response_function(num, den, den_roots(den)))
+    return f
 
 
 def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -50,9 +76,7 @@ def evaluate(num: np.ndarray, den: np.ndarray, omega: np.ndarray) -> np.ndarray:
     omega
         Frequencies [rad/s].
     """
-    den = np.asarray(den, dtype=float)
-    return evaluate_poles(np.asarray(num, dtype=float), den, den_roots(den),
-                          np.asarray(omega, dtype=float))
+    return model_response(num, den)(np.asarray(omega, dtype=float))
 
 
 def evaluate_poles(num: np.ndarray, den: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from ..errors import FitError
-from ..lti import den_roots, evaluate
+from ..lti import den_roots, evaluate, remember
 from ..models import CouplingFit
 from ..realize import realize
 from ..validate.metrics import fit_metrics
@@ -223,7 +223,7 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
     """Orthonormal basis Z (n × (n−1)) of {x : a·x = 0} (a Householder reflection of a)."""
     n = a.size
     v = np.array(a, dtype=float)
-    norm = float(np.linalg.norm(v))
+    norm = _norm(v)
     if norm == 0.0:
         return np.eye(n)[:, 1:]
     v[0] += np.copysign(norm, v[0])
@@ -232,6 +232,12 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
     H = -((2.0 / float(v @ v)) * (v[:, None] * v[None, 1:]))
     H[np.arange(1, n), np.arange(n - 1)] += 1.0
     return H
+
+
+def _norm(v: np.ndarray) -> float:
+    """‖v‖₂ of a real 1-D array: what ``numpy.linalg.norm(v)`` computes (sqrt(v·v)), without
+    its dispatch (the SK iterations take thousands of these tiny norms per vessel)."""
+    return float(np.sqrt(v.dot(v)))
 
 
 def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -567,7 +573,7 @@ class _SK:
         WPZ = _wstack(PZ, self.sw)
         y = _lstsq(WPZ, self.swk)
         c = Z @ y
-        cost = float(np.linalg.norm(_wstack(self.kn - PZ @ y, self.sw))) / self.norm_k
+        cost = _norm(_wstack(self.kn - PZ @ y, self.sw)) / self.norm_k
         return cost, real, upper, c, Phi, PZ, WPZ
 
     def relocate(self, cur: tuple[Any, ...]) -> tuple[np.ndarray, float]:
@@ -778,12 +784,7 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     key = (num.shape, num.tobytes(), den.shape, den.tobytes())
     pk = _PEAKS.get(key)
     if pk is None:
-        pk, _ = peak_response(*rational_response(num, den))
-        if len(_PEAKS) >= _PEAKS_SIZE:
-            oldest = next(iter(_PEAKS), None)
-            if oldest is not None:
-                _PEAKS.pop(oldest, None)  # (tolerant of another thread's pop)
-        _PEAKS[key] = pk
+        pk = remember(_PEAKS, key, peak_response(*rational_response(num, den))[0])
     return float(pk / np.abs(K).max())
 
 
@@ -791,7 +792,6 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
 #: judges one model up to three times (its candidate, the raw model it records, the chosen
 #: coupling's final metrics), and the peak is a deterministic function of num and den alone.
 _PEAKS: dict[tuple[Any, ...], float] = {}
-_PEAKS_SIZE = 64
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..lti import response_function
+from ..lti import den_roots, model_response, response_function
 
 __all__ = ["GUARD_GRID", "resonance_frequencies", "guard_frequencies", "peak_response",
            "rational_response"]
@@ -59,14 +59,16 @@ def guard_frequencies(den: Any) -> np.ndarray:
 
 
 def rational_response(num: Any, den: Any) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
-    """(ω -> num(jω)/den(jω), poles of den), the poles computed once
-    and the residues once
-    (:func:`cummins.lti.response_function`): for :func:`peak_response`, which evaluates a model
-    several times."""
+    """(ω -> num(jω)/den(jω), poles of den), the poles and the residues computed once
+    (:func:`cummins.lti.den_roots`, :func:`cummins.lti.model_response`): for
+    :func:`peak_response`, which evaluates a model several times."""
     num = np.asarray(num, dtype=float)
     den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
-    p = np.roots(den) if den.size > 1 else np.zeros(0, dtype=complex)
-    f = response_function(num, den, p)
+    if den.size < 2:
+        p = np.zeros(0, dtype=complex)
+        f = response_function(num, den, p)
+    else:
+        p, f = den_roots(den), model_response(num, den)
     return (lambda w: f(np.asarray(w, dtype=float))), p
 
 
