@@ -53,7 +53,8 @@ import cummins
 
 def feed(h, obj):
     if isinstance(obj, np.ndarray):
-        h.update(str((obj.dtype.str, obj.shape)).encode()); h.update(np.ascontiguousarray(obj).tobytes())
+        h.update(str((obj.dtype.str, obj.shape)).encode())
+        h.update(np.ascontiguousarray(obj).tobytes())
     elif isinstance(obj, dict):
         for k in sorted(obj, key=str):
             h.update(repr(k).encode()); feed(h, obj[k])

@@ -6,7 +6,9 @@
   no more relerrK than the exact enforcement from the same unconstrained fit;
 - screening only the candidates that can rank among the best (:func:`_screen_lowest`) picks
   the same ones as screening all of them;
-- the memoised irregular-frequency search answers for the data it is given, not for older data.
+- the memoised irregular-frequency search answers for the data it is given, not for older data;
+- a remembered model response is that of the model as it was given, and a peak ratio computed
+  only when read is the one computed at once.
 """
 
 from __future__ import annotations
@@ -115,3 +117,41 @@ def test_irregular_frequency_memo_follows_the_data(semisub):
     c = prepare_coupling(semisub, "Heave", "Heave",
                          added_mass_inf=float(semisub["added_mass_inf"].values[2, 2]))
     assert c.dropped == a.dropped
+
+
+def test_remembered_model_response_is_the_model_given_then():
+    """lti.model_response keeps copies: a caller that changes its num or den in place after an
+    evaluation gets the new model's response, and the old values still give the old one."""
+    w = np.geomspace(0.05, 5.0, 40)
+    # a double pole: the polynomial form, which reads num and den when it is called
+    den = np.poly([-0.3, -0.3, -2.0])
+    num = np.array([1.0, 0.4, 0.0])
+    s = 1j * w
+    first = evaluate(num, den, w)
+    # (the same formula as the polynomial form: equal to rounding of one evaluation)
+    np.testing.assert_allclose(first, np.polyval(num, s) / np.polyval(den, s), rtol=1e-12)
+    kept = num.copy()
+    num[0] = 3.0
+    np.testing.assert_allclose(evaluate(num, den, w), np.polyval(num, s) / np.polyval(den, s),
+                               rtol=1e-12)
+    np.testing.assert_array_equal(evaluate(kept, den, w), first)
+
+
+def test_lazy_peak_ratio_is_the_eager_one(semisub):
+    """A candidate that its cheap criteria reject gets its peak ratio when it is read
+    (order._Candidate), and that value is core.peak_ratio of its model."""
+    from cummins.identify.core import peak_ratio
+    from cummins.identify.order import _Judge
+
+    names = [str(d) for d in semisub["influenced_dof"].values]
+    k = names.index("Heave")
+    ainf = float(semisub["added_mass_inf"].values[k, k])
+    prep = prepare_coupling(semisub, "Heave", "Heave", added_mass_inf=ainf)
+    # tolerance 1e-9: no order-4 fit meets it, so the guard is not needed for the verdict
+    J = _Judge(prep.omega, prep.K, prep.added_mass, prep.damping, ainf, 4, weights=None,
+               max_iter=20, tolerance=1e-9, r2_min=0.99, passive=False, refine=False,
+               avoid=None, rise_guard=True)
+    c = J.candidate(None, "levy")
+    assert not c["accepted"] and "pk" not in c
+    assert c["pk"] == peak_ratio(c["num"], c["den"], prep.K)
+    assert "pk" in c
