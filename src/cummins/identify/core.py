@@ -27,7 +27,7 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from ..errors import FitError
-from ..lti import den_roots, evaluate
+from ..lti import den_roots, evaluate, remember
 from ..models import CouplingFit
 from ..realize import realize
 from ..validate.metrics import fit_metrics
@@ -223,7 +223,7 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
     """Orthonormal basis Z (n × (n−1)) of {x : a·x = 0} (a Householder reflection of a)."""
     n = a.size
     v = np.array(a, dtype=float)
-    norm = float(np.linalg.norm(v))
+    norm = _norm(v)
     if norm == 0.0:
         return np.eye(n)[:, 1:]
     v[0] += np.copysign(norm, v[0])
@@ -232,6 +232,12 @@ def _nullspace_row(a: np.ndarray) -> np.ndarray:
     H = -((2.0 / float(v @ v)) * (v[:, None] * v[None, 1:]))
     H[np.arange(1, n), np.arange(n - 1)] += 1.0
     return H
+
+
+def _norm(v: np.ndarray) -> float:
+    """‖v‖₂ of a real 1-D array: what ``numpy.linalg.norm(v)`` computes (sqrt(v·v)), without
+    its dispatch (the SK iterations take thousands of these tiny norms per vessel)."""
+    return float(np.sqrt(v.dot(v)))
 
 
 def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -390,10 +396,14 @@ def _clean_poles(p: np.ndarray, stable: bool) -> np.ndarray:
     if stable:
         # Reflect unstable poles about the imaginary axis (8.3.4) at every relocation, so the
         # iteration converges to a stable model instead of being reflected afterwards.
-        p = np.where(p.real > 0, -np.conj(p), p)
+        up = p.real > 0
+        if up.any():  # (else np.where would return the same values)
+            p = np.where(up, -np.conj(p), p)
     # poles exactly on the imaginary axis or at 0 make the basis singular on the data
     tiny = 1e-10 * max(float(np.abs(p).max()), 1.0)
-    p = np.where(np.abs(p.real) < tiny, p - tiny, p)
+    on_axis = np.abs(p.real) < tiny
+    if on_axis.any():
+        p = np.where(on_axis, p - tiny, p)
     return p
 
 
@@ -551,7 +561,8 @@ class _SK:
     n: int
 
     def residue_fit(self, poles: np.ndarray) -> tuple[Any, ...]:
-        """(cost, real, upper, c, Phi, PZ): the residues for these poles under the zero at s = 0.
+        """(cost, real, upper, c, Phi, PZ, WPZ): the residues for these poles under the zero at
+        s = 0 (WPZ: the weighted, real-stacked PZ).
 
         The basis of the poles serves both the residue fit and the next relocation.
         """
@@ -559,18 +570,21 @@ class _SK:
         Phi = _basis(self.s, real, upper)
         Z = _nullspace_row(_basis_at_zero(real, upper))
         PZ = Phi @ Z
-        y = _lstsq(_wstack(PZ, self.sw), self.swk)
+        WPZ = _wstack(PZ, self.sw)
+        y = _lstsq(WPZ, self.swk)
         c = Z @ y
-        cost = float(np.linalg.norm(_wstack(self.kn - PZ @ y, self.sw))) / self.norm_k
-        return cost, real, upper, c, Phi, PZ
+        cost = _norm(_wstack(self.kn - PZ @ y, self.sw)) / self.norm_k
+        return cost, real, upper, c, Phi, PZ, WPZ
 
     def relocate(self, cur: tuple[Any, ...]) -> tuple[np.ndarray, float]:
         """The zeros of σ(s) = 1 + Σ c̃ φ(s) (the next poles) and max|σ − 1| on the data."""
         n = self.n
-        _, real, upper, _, Phi, PZ = cur
-        # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n)
-        M = np.concatenate([PZ, -self.kn[:, None] * Phi], axis=1)
-        x = _lstsq(_wstack(M, self.sw), self.swk)
+        _, real, upper, _, Phi, _, WPZ = cur
+        # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n); the weighted
+        # columns of y are the residue fit's (weighting is elementwise: the same numbers as
+        # weighting the joined matrix)
+        M = np.concatenate([WPZ, _wstack(-self.kn[:, None] * Phi, self.sw)], axis=1)
+        x = _lstsq(M, self.swk)
         ct = x[n - 1 :]
         # zeros of σ: eigenvalues of A − b c̃ᵀ in the real realisation
         nr = real.size
@@ -765,8 +779,19 @@ def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     """max|K̂(jω)| over max|K(jω_data)|, the maximum found by
     :func:`cummins.identify.guard.peak_response` (on :data:`GUARD_GRID`, at the model's own
     resonances, where a grid can miss a sharp peak, and maximised locally)."""
-    pk, _ = peak_response(*rational_response(num, den))
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    key = (num.shape, num.tobytes(), den.shape, den.tobytes())
+    pk = _PEAKS.get(key)
+    if pk is None:
+        pk = remember(_PEAKS, key, peak_response(*rational_response(num, den))[0])
     return float(pk / np.abs(K).max())
+
+
+#: max|K̂(jω)| of the last few models :func:`peak_ratio` was asked about: the order search
+#: judges one model up to three times (its candidate, the raw model it records, the chosen
+#: coupling's final metrics), and the peak is a deterministic function of num and den alone.
+_PEAKS: dict[tuple[Any, ...], float] = {}
 
 
 def _ss_to_num(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
