@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 
 from .._parallel import resolve_workers, run_items
+from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED
 from ..errors import FitError, HydroDataError
 from ..hydro import nonzero_couplings
@@ -624,6 +625,7 @@ def fit_radiation(
 MIMO_MAX_COST = 1.10
 
 
+@single_blas_thread
 def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
 
@@ -641,14 +643,16 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
 
     ``options["mimo_method"]`` names the step used for each group.
     """
-    import warnings
     from dataclasses import replace
 
-    from ..errors import ModelError, PassivityWarning
+    from ..errors import ModelError
     from ..validate.passivity import (
         _compact_couplings,
+        _perturb_groups,
+        _perturbation_data,
+        _violated_groups,
+        check_passivity,
         enforce_radiation_passivity,
-        perturb_residues,
     )
 
     base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
@@ -661,29 +665,31 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
              if base[k] > 0]
         return max(r, default=1.0)
 
-    def perturbed(start: RadiationFit) -> tuple[Any, list]:
-        with warnings.catch_warnings(record=True) as said:
-            warnings.simplefilter("always", PassivityWarning)
-            res = perturb_residues(start, hydro, on_failure="warn", reference=fit)
-        return res, [w for w in said if "no passive model found" not in str(w.message)]
+    def perturbed(start: RadiationFit, g: tuple[str, ...], bands: Any) -> dict | None:
+        """The group's couplings made passive by residue perturbation (None if not found), the
+        realisation of the model certified by the exact test of the group as assembled."""
+        new, failed, _ = _perturb_groups(start, data, [(g, bands)], reference=fit, quick=True)
+        if failed:
+            return None
+        mine = group_of(g, {**start.couplings, **new})
+        if not check_passivity(replace(start, couplings=mine)).passive:
+            raise FitError(f"MIMO passivity of {g}: the certified residues lost passivity "
+                           "when the couplings were re-assembled")
+        return mine
 
-    res, said = perturbed(fit)
-    for w in said:  # the data's own non-passivity, said once
-        warnings.warn(w.message, w.category, stacklevel=2)
-    bad = {tuple(b) for b in res.report_before.band_dofs}
-    groups = [tuple(g) for g in res.report_before.components if tuple(g) in bad]
-    left = {tuple(b) for b in res.report_after.band_dofs}
+    # the data's own non-passivity is said here, once
+    data = _perturbation_data(fit, hydro, stacklevel=2)[0]
     couplings = dict(fit.couplings)
     method: dict[str, str] = {}
     thorough = []
-    for g in groups:
-        mine = group_of(g, res.fit.couplings)
-        if g not in left and worst(mine) <= MIMO_MAX_COST:
+    for g, bands in _violated_groups(fit):
+        mine = perturbed(fit, g, bands)
+        if mine is not None and worst(mine) <= MIMO_MAX_COST:
             couplings.update(mine)
             method[",".join(g)] = "residue perturbation"
             continue
         log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
-                 "found no passive model" if g in left else f"costs relerrK x{worst(mine):.3f}")
+                 "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
         try:
             compact = _compact_couplings(fit, fitted_hydro(hydro, fit), g, 0.5)
         except (FitError, ModelError) as exc:
@@ -691,9 +697,8 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
             thorough.append(g)
             continue
         sub = replace(fit, couplings={**group_of(g, fit.couplings), **compact})
-        res2, _ = perturbed(sub)
-        mine = group_of(g, res2.fit.couplings)
-        if res2.report_after.passive and worst(mine) <= MIMO_MAX_COST:
+        mine = perturbed(sub, g, None)
+        if mine is not None and worst(mine) <= MIMO_MAX_COST:
             couplings.update(mine)
             method[",".join(g)] = "common poles, residue perturbation"
         else:

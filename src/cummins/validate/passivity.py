@@ -478,9 +478,13 @@ def _asymptotic_matrices(
 
 
 def _find_bands(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float, refine: bool = True,
 ) -> tuple[list[_Band], float, np.ndarray]:
     """Violation bands of K̂(jω) + K̂(jω)^H ⪰ 0 over 0 < ω < ∞; also the peak and crossings.
+
+    ``refine=False`` takes each band's depth and worst frequency from a grid over it without
+    the bounded search (:func:`_band_minimum`) wherever the grid already proves the band
+    deeper than the tolerance: the verdict and the band edges are the same.
 
     A negative interval is a violation when its depth is below −rtol·peak, or when it touches
     ω = 0 (ω = ∞) and the exact asymptotic term there is negative beyond roundoff: a violation
@@ -530,7 +534,11 @@ def _find_bands(
         while j + 1 < neg.size and neg[j + 1]:
             j += 1
         lo, hi = float(edges[k]), float(edges[j + 1])
-        depth, wdepth = _band_minimum(sys_, lo, hi, mids[k : j + 1], vals[k : j + 1])
+        depth, wdepth = _band_minimum(sys_, lo, hi, mids[k : j + 1], vals[k : j + 1],
+                                      refine=refine)
+        if not refine and depth >= -tol:
+            # the verdict on this interval needs its true minimum
+            depth, wdepth = _band_minimum(sys_, lo, hi, mids[k : j + 1], vals[k : j + 1])
         if depth < -tol or (lo == 0.0 and low_bad) or (np.isinf(hi) and high_bad):
             bands.append(_Band(lo, hi, depth, wdepth))
         k = j + 1
@@ -543,8 +551,10 @@ def _band_minimum(
     hi: float,
     w0: np.ndarray,
     v0: np.ndarray,
+    refine: bool = True,
 ) -> tuple[float, float]:
-    """Minimum of λ_min(K̂ + K̂^H) over (lo, hi), by a bounded search in log ω."""
+    """Minimum of λ_min(K̂ + K̂^H) over (lo, hi), by a bounded search in log ω (on the grid
+    only when not ``refine``)."""
     wmin, wmax = sys_.wmin, sys_.wmax
     a = lo if lo > 0 else min(hi, wmin) * 1e-4
     b = hi if np.isfinite(hi) else max(lo, wmax) * 1e4
@@ -556,6 +566,8 @@ def _band_minimum(
     allv = np.concatenate([gv, v0])
     i = int(np.argmin(allv))
     best_w, best_v = float(allw[i]), float(allv[i])
+    if not refine:
+        return best_v, best_w
     # refine around the best grid point
     j = int(np.argmin(np.abs(grid - best_w)))
     la = np.log(grid[max(j - 1, 0)])
@@ -2259,6 +2271,8 @@ OUT_OF_BAND_WEIGHT = 0.1
 #: Weight of each part's own change on the band (:func:`_change_cost`), relative to the
 #: change of the coupling it feeds.
 PART_WEIGHT = 1e-3
+OUT_OF_BAND_POINTS = 12
+SCREEN_POINTS = 400
 #: Largest order of a diagonal coupling that takes terms on its neighbours' states
 #: (:func:`_perturbation_parts`): its num/den reproduce the realisation to ≤ 3.4e-6 of the
 #: peak up to it on the shared vessels (FPSO heave, order 29), to 1e-5…1 at orders 33–49.
@@ -2323,25 +2337,29 @@ def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Gro
                  index: Mapping[str, int], data: Any,
                  factors: Mapping[tuple[str, str], float] | None = None,
                  base_rel: Mapping[tuple[str, str], float] | None = None) -> tuple[Any, ...]:
-    """(M, t, measure) with ||M x − t||² = Σ_ij w_ij² ||K̂_ij(x) − K_ij||² on the coupling's fitted
+    """(blocks, measure): ||M x − t||² = Σ_ij w_ij² ||K̂_ij(x) − K_ij||² on the coupling's fitted
     frequencies (K the data, their nearest passive version where they are not passive; the
     current model without data), plus :data:`OUT_OF_BAND_WEIGHT` times the change of K̂_ij
-    over two decades beyond them.
+    over two decades beyond them, as one block (cols, M_ij, t_ij) per coupling: M_ij holds the
+    columns ``cols`` of M that K̂_ij depends on (the residues of its entry's parts), the only
+    ones not zero in its rows.
 
     w_ij = 1 / (||K_ij|| max(relerrK_ij, RELERR_FLOOR)): the change of each coupling counts
     in units of its own misfit (``base_rel[ij]`` when given), the measure of the 10 %
     criterion, times ``factors[ij]``.
-    ||K_ij|| is the data's norm (the model's without data). ``measure[ij]`` = (G, K, ||K||)
-    with relerrK_ij(x) = ||G x − K|| / ||K|| against the data as given (the change of the
-    model without data).
+    ||K_ij|| is the data's norm (the model's without data). ``measure[ij]`` = (cols, G, K, ||K||)
+    with relerrK_ij(x) = ||G x[cols] − K|| / ||K|| against the data as given (the change of
+    the model without data).
     """
     off = _offsets(list(parts))
-    nvar = sum(g.n for g in parts)
-    rows, tgt = [], []
+    x0 = np.concatenate([g.c0 for g in parts])
+    blocks = []
     measure = {}
     for key in keys:
         cf = fit.couplings[key]
         entry = (index[key[0]], index[key[1]])
+        mine = _entry_parts(parts, entry)
+        cols = np.concatenate([np.arange(off[k], off[k] + parts[k].n) for k in mine])
         w = cf.omega
         kh = cf.frequency_response(w)
         target = raw = kh
@@ -2357,27 +2375,29 @@ def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Gro
         if factors is not None:
             wt *= float(factors.get(key, 1.0))
         lo, hi = float(w.min()), float(w.max())
-        wo = np.concatenate([np.geomspace(lo / 100.0, lo, 12, endpoint=False),
-                             np.geomspace(hi * 100.0, hi, 12, endpoint=False)])
+        wo = np.concatenate([np.geomspace(lo / 100.0, lo, OUT_OF_BAND_POINTS, endpoint=False),
+                             np.geomspace(hi * 100.0, hi, OUT_OF_BAND_POINTS, endpoint=False)])
         wo_wt = OUT_OF_BAND_WEIGHT * np.sqrt(w.size / wo.size)
+        rows, tgt = [], []
         for pts, scale, t in ((w, wt, target), (wo, wt * wo_wt, cf.frequency_response(wo))):
-            G = np.zeros((pts.size, nvar), dtype=complex)
-            for k in _entry_parts(parts, entry):
-                G[:, off[k]: off[k] + parts[k].n] = parts[k].basis(pts)
+            G = np.hstack([parts[k].basis(pts) for k in mine])
             rows += [scale * G.real, scale * G.imag]
             tgt += [scale * t.real, scale * t.imag]
             if pts is w:
-                measure[key] = (G, raw, nK or 1.0)
+                measure[key] = (cols, G, raw, nK or 1.0)
                 # each part's own change, lightly: the poles of a coupling and of its
                 # neighbours can represent nearly the same functions, and without this the
                 # optimum may be two large changes that cancel on the band
-                for k in _entry_parts(parts, entry):
-                    Gk = np.zeros((pts.size, nvar), dtype=complex)
-                    Gk[:, off[k]: off[k] + parts[k].n] = G[:, off[k]: off[k] + parts[k].n]
-                    tk = Gk @ np.concatenate([g.c0 for g in parts])
+                at = 0
+                for k in mine:
+                    Gk = np.zeros_like(G)
+                    Gk[:, at: at + parts[k].n] = G[:, at: at + parts[k].n]
+                    at += parts[k].n
+                    tk = Gk @ x0[cols]
                     rows += [PART_WEIGHT * scale * Gk.real, PART_WEIGHT * scale * Gk.imag]
                     tgt += [PART_WEIGHT * scale * tk.real, PART_WEIGHT * scale * tk.imag]
-    return np.vstack(rows), np.concatenate(tgt), measure
+        blocks.append((cols, np.vstack(rows), np.concatenate(tgt)))
+    return blocks, measure
 
 
 def _equalities(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Group],
@@ -2411,35 +2431,84 @@ def _equalities(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Grou
 
 class _MinChange:
     """min ||M x − t|| subject to E_eq x = 0 and rows · x ≥ rhs, x = x0 + Δ (least-distance
-    programming after null-space elimination and a QR of the reduced cost)."""
+    programming after null-space elimination and a QR of the reduced cost).
 
-    def __init__(self, M: np.ndarray, t: np.ndarray, Eeq: np.ndarray, x0: np.ndarray) -> None:
+    The cost comes in column blocks (:func:`_change_cost`): each is reduced by its own QR, and
+    the stacked triangular factors by one more, which gives the triangular factor of the
+    whole cost without a QR of all its rows. The constraints only grow between calls (the
+    cuts of :func:`_perturb_group` accumulate), so their reduced rows are kept, and each
+    least-distance programme is solved on a working set — the constraints active at the last
+    optimum and the new ones — then checked on all the others, which join it when violated
+    until none is: the optimum of a relaxation that satisfies every constraint is the
+    optimum (the programme is strictly convex), found with a programme the size of the
+    active set instead of every cut so far."""
+
+    def __init__(self, blocks: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+                 nvar: int, Eeq: np.ndarray, x0: np.ndarray) -> None:
         self.x0 = x0
-        d = np.linalg.norm(M, axis=0)
+        d2 = np.zeros(nvar)
+        for cols, Mb, _ in blocks:
+            np.add.at(d2, cols, np.sum(Mb**2, axis=0))
+        d = np.sqrt(d2)
         d[d == 0] = 1.0
         self.d = 1.0 / d  # Δ = d ⊙ δ: unit columns
-        Ms = M * self.d[None, :]
+        Rs, qs = [], []
+        for cols, Mb, tb in blocks:
+            Qb, Rb = np.linalg.qr(Mb * self.d[cols][None, :])
+            full = np.zeros((Rb.shape[0], nvar))
+            full[:, cols] = Rb
+            Rs.append(full)
+            qs.append(Qb.T @ (tb - Mb @ x0[cols]))
         # a ridge far below the cost's own scale: residues no frequency sees stay put
-        Ms = np.vstack([Ms, 1e-6 * np.eye(Ms.shape[1])])
-        r = np.concatenate([t - M @ x0, np.zeros(Ms.shape[1])])
-        Q, R = np.linalg.qr(Ms)
+        Rs.append(1e-6 * np.eye(nvar))
+        qs.append(np.zeros(nvar))
+        Q, R = np.linalg.qr(np.vstack(Rs))
+        qtr = Q.T @ np.concatenate(qs)
         Es = Eeq * self.d[None, :]
         self.dp = np.linalg.lstsq(Es, -Eeq @ x0, rcond=None)[0]
         self.N = scipy.linalg.null_space(Es)
         Q2, self.R2 = np.linalg.qr(R @ self.N)
-        self.h = Q2.T @ (R @ self.dp - Q.T @ r)
+        self.h = Q2.T @ (R @ self.dp - qtr)
+        self._E = np.zeros((0, self.N.shape[1]))
+        self._f = np.zeros(0)
+        self._active = np.zeros(0, dtype=int)
+
+    def _reduce(self, rows: Sequence[np.ndarray], rhs: Sequence[float]) -> None:
+        """Reduced rows E, f of the constraints not yet seen (rows only grow between calls)."""
+        k = self._E.shape[0]
+        if len(rows) == k:
+            return
+        Rn = np.array(rows[k:])
+        G = Rn * self.d[None, :]
+        f = np.asarray(rhs[k:], dtype=float) - Rn @ self.x0 - G @ self.dp
+        E = scipy.linalg.solve_triangular(self.R2, (G @ self.N).T, trans="T").T
+        self._E = np.vstack([self._E, E])
+        self._f = np.concatenate([self._f, f + E @ self.h])
 
     def solve(self, rows: Sequence[np.ndarray], rhs: Sequence[float]) -> np.ndarray | None:
         if not rows:
             return self.x0 + self.d * (self.dp + self.N @ scipy.linalg.solve_triangular(
                 self.R2, -self.h))
-        G = np.array(rows) * self.d[None, :]
-        f = np.asarray(rhs) - np.array(rows) @ self.x0 - G @ self.dp
-        GN = G @ self.N
-        E = scipy.linalg.solve_triangular(self.R2, GN.T, trans="T").T
-        z = least_distance(E, f + E @ self.h)
-        if z is None:
-            return None
+        if len(rows) < self._E.shape[0]:
+            raise ValueError("_MinChange.solve: the constraints may only grow between calls")
+        new = np.arange(self._E.shape[0], len(rows))
+        self._reduce(rows, rhs)
+        E, f = self._E, self._f
+        norm = np.linalg.norm(E, axis=1)
+        work = np.union1d(self._active, new)
+        while True:
+            z = least_distance(E[work], f[work])
+            if z is None:
+                return None
+            # slack relative to each row's size at z: NNLS's roundoff is far below 1e-9
+            slack = E @ z - f
+            tol = 1e-9 * (norm * float(np.linalg.norm(z)) + np.abs(f))
+            out = np.setdiff1d(np.flatnonzero(slack < -tol), work)
+            if not out.size:
+                break
+            work = np.union1d(work, out)
+        self._active = work[slack[work] <= 1e-6 * (norm[work] * float(np.linalg.norm(z))
+                                                   + np.abs(f[work]))]
         y = scipy.linalg.solve_triangular(self.R2, z - self.h)
         return self.x0 + self.d * (self.dp + self.N @ y)
 
@@ -2524,7 +2593,7 @@ class _Screen:
         mag = np.abs(p)
         p = p[p.imag > 0]
         w = np.concatenate([np.geomspace(min(wlo, mag.min()) / 100, max(whi, mag.max()) * 100,
-                                         400),
+                                         SCREEN_POINTS),
                             p.imag, p.imag - np.abs(p.real), p.imag + np.abs(p.real)])
         self.w = np.unique(w[w > 0])
         self.parts, self.nd, self.scale, self.act = parts, nd, scale, act
@@ -2554,7 +2623,7 @@ class _Screen:
 def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, int],
                    data: Any, *, margin: float, rtol: float, max_iter: int,
                    max_cost: float, base_rel: Mapping[tuple[str, str], float] | None = None,
-                   bands0: list[_Band] | None = None,
+                   bands0: list[_Band] | None = None, quick: bool = False,
                    ) -> tuple[list[_Group], np.ndarray | None, int]:
     """Residue perturbation of one coupled group until the exact test finds no band.
 
@@ -2569,14 +2638,19 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     parts = _perturbation_parts(fit, keys, index)
     x0 = np.concatenate([g.c0 for g in parts])
     eq = _equalities(fit, keys, parts, index)
-    M, t, measure = _change_cost(fit, keys, parts, index, data, base_rel=base_rel)
-    solver = _MinChange(M, t, eq, x0)
+    blocks, measure = _change_cost(fit, keys, parts, index, data, base_rel=base_rel)
+    solver = _MinChange(blocks, x0.size, eq, x0)
 
     def relerr(x: np.ndarray) -> dict:
-        return {k: float(np.linalg.norm(G @ x - K)) / nK for k, (G, K, nK) in measure.items()}
+        return {k: float(np.linalg.norm(G @ x[cols] - K)) / nK
+                for k, (cols, G, K, nK) in measure.items()}
 
     rel0 = relerr(x0) if base_rel is None else dict(base_rel)
     judged = data is not None or base_rel is not None
+
+    def hopeless_at(x: np.ndarray) -> bool:
+        return judged and max(r / rel0[k] if rel0[k] > 0 else 1.0
+                              for k, r in relerr(x).items()) > HOPELESS * max_cost
     act = np.array(sorted({k for g in parts for t in g.terms for k in t}), dtype=int)
     A0, B0, C0 = _assemble(parts, x0, nd)
     scale = _dof_scale(A0, B0, C0)
@@ -2614,7 +2688,7 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         # between exact tests, a screen on fixed frequencies (a matrix product and a batched
         # eigvalsh per solve) adds the cuts it finds; the exact test runs once it finds none
         for _ in range(SCREEN_ROUNDS):
-            if xn is None:
+            if xn is None or (quick and best is None and hopeless_at(xn)):
                 break
             wbad = screen.violations(xn)
             if not wbad.size:
@@ -2626,10 +2700,17 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
             xn = solver.solve(rows, rhs)
         if xn is None:
             break
+        if quick and best is None and hopeless_at(xn):
+            # a relaxed optimum: every later one costs at least as much, passive or not
+            log.debug("perturb_residues: group %s, round %d, relaxed optimum costs over "
+                      "x%.3f before any exact test of it: giving up", dofs_of, it,
+                      HOPELESS * max_cost)
+            break
         x = xn
         A1, B1, C1 = _assemble(parts, x, nd)
+        # the bands where the next cuts go: a grid minimum serves as well as a bounded search
         bands = _find_bands(A1, (B1 * scale[None, :])[:, act], (scale[:, None] * C1)[act],
-                            rtol=rtol)[0]
+                            rtol=rtol, refine=False)[0]
         ends = _asymptotic_rows(parts, x, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
         log.debug("perturb_residues: group %s, round %d, %d cuts, %d bands, %d end terms "
                   "below half their margin", dofs_of, it, len(rows), len(bands), len(ends))
@@ -2659,8 +2740,8 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
             break
         reweighted += 1
         factors = {k: factors[k] * max(ratio[k], 1.0) ** 3 for k in keys}
-        M, t, _ = _change_cost(fit, keys, parts, index, data, factors, base_rel)
-        solver = _MinChange(M, t, eq, x0)
+        blocks, _ = _change_cost(fit, keys, parts, index, data, factors, base_rel)
+        solver = _MinChange(blocks, x0.size, eq, x0)
     return parts, (None if best is None else best[1]), it
 
 
@@ -2731,6 +2812,104 @@ def _composed_couplings(fit: Any, parts: Sequence[_Group], x: np.ndarray,
         out[key] = replace(cf, order=int(A.shape[0]), num=num, den=den, A=A, B=b[:, None], C=Cn,
                            metrics=metrics, passive=passive, info=info)
     return out
+
+
+#: A frequency where the smallest eigenvalue of the DOF-scaled K̂ + K̂ᴴ (each DOF's peak
+#: |K̂_ii| scaled to 1) is below −SCREEN_DEPTH proves a violation band: the exact test calls
+#: a band one deeper than RTOL × the peak, 100 times less, and the modal responses are
+#: accurate to ~1e-13 of the peak.
+SCREEN_DEPTH = 1e-8
+
+
+def _group_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float = RTOL,
+                 ) -> list[_Band]:
+    """The violation bands of one decoupled, DOF-scaled group, or [] when it is passive.
+
+    A scan of a log grid over the poles (two decades beyond) and every pole's resonance comes
+    first: a point below −:data:`SCREEN_DEPTH` proves the group is not passive, and the runs
+    of such points, widened to the grid points around them, serve as its bands (where the
+    perturbation linearises; it certifies its result with the exact test). Only a group the
+    scan finds nothing wrong with needs the exact test (:func:`_find_bands`) for its
+    verdict."""
+    sys_ = _System(A, B, C)
+    w = np.unique(np.concatenate([
+        np.geomspace(sys_.wmin / 100.0, sys_.wmax * 100.0, SCREEN_POINTS), sys_.resonances()]))
+    lam = sys_.min_eig(w)
+    neg = lam < -SCREEN_DEPTH
+    if not neg.any():
+        return _find_bands(A, B, C, rtol=rtol)[0]
+    bands = []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], neg.astype(int), [0]])))
+    for k0, k1 in zip(edges[::2], edges[1::2], strict=True):
+        i = k0 + int(np.argmin(lam[k0:k1]))
+        lo = float(w[k0 - 1]) if k0 > 0 else 0.0
+        hi = float(w[k1]) if k1 < w.size else np.inf
+        bands.append(_Band(lo, hi, float(lam[i]), float(w[i])))
+    return bands
+
+
+def _violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, ...], list]]:
+    """(DOF names, bands) of every decoupled group of the assembled model that is not
+    passive (:func:`_group_bands`; the groups of :func:`check_passivity`)."""
+    m = _as_model(fit)
+    A, B, C = _as_ss(m.A, m.B, m.C)
+    out = []
+    for di, si in _components(A, B, C):
+        Ac, Bc, Cc = A[np.ix_(si, si)], B[np.ix_(si, di)], C[np.ix_(di, si)]
+        sc = _dof_scale(Ac, Bc, Cc)
+        bands = _group_bands(Ac, Bc * sc[None, :], sc[:, None] * Cc, rtol=rtol)
+        if bands:
+            out.append((tuple(m.dofs[k] for k in di), bands))
+    return out
+
+
+def _perturbation_data(fit: Any, hydro: Any, *, stacklevel: int = 2) -> tuple[Any, ...]:
+    """(data, data_passive, data_min) for :func:`_perturb_groups`: data = (ω, K, A, B, K_p) of
+    the fitted dataset, K_p with B(ω) replaced by its nearest PSD matrix; (None, None, None)
+    without data. Data that are not passive are said (PassivityWarning)."""
+    hydro = _fitted_data(fit, hydro)
+    if hydro is None:
+        return None, None, None
+    ainf = np.asarray(fit.added_mass_inf, dtype=float)
+    wd, Kd, Ad, Bd = _data_kernel(hydro, tuple(fit.dofs), ainf)
+    Bp, data_min, negw = _psd_projection(Bd)
+    Kt = Bp + 1j * wd[:, None, None] * (Ad - ainf[None])
+    data_passive = bool(data_min >= -1e-6)
+    if not data_passive and data_min < -1e-3:
+        where = wd[negw]
+        warnings.warn(
+            f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
+            f"the DOF-scaled damping) at {where.size} frequencies in [{where.min():.3g}, "
+            f"{where.max():.3g}] rad/s; the model is made passive, closest to its fit",
+            PassivityWarning, stacklevel=stacklevel + 1)
+    return (wd, Kd, Ad, Bd, Kt), data_passive, data_min
+
+
+def _perturb_groups(fit: Any, data: Any, groups: Sequence[tuple[tuple[str, ...], Any]], *,
+                    margin: float = 1e-6, rtol: float = RTOL, max_iter: int = PERTURB_ROUNDS,
+                    max_cost: float = 1.08, reference: Any = None, quick: bool = False,
+                    ) -> tuple[dict, list[tuple[str, ...]], int]:
+    """Residue perturbation (:func:`_perturb_group`) of each (DOF group, its bands or None):
+    the new couplings of the groups made passive (certified by the exact test of their
+    residues), the groups for which none was found, and the most rounds taken."""
+    index = {d: k for k, d in enumerate(fit.dofs)}
+    kern = None if data is None else (data[0], data[1], data[4])
+    new: dict = {}
+    failed = []
+    rounds = 0
+    for comp, bands0 in groups:
+        keys = [k for k in fit.couplings if k[0] in comp and k[1] in comp]
+        base_rel = None if reference is None else {
+            k: float(reference.couplings[k].metrics.get("relerrK", np.nan)) for k in keys}
+        parts, x, it = _perturb_group(fit, keys, index, kern, margin=margin, rtol=rtol,
+                                      max_iter=max_iter, max_cost=max_cost, base_rel=base_rel,
+                                      bands0=bands0, quick=quick)
+        rounds = max(rounds, it)
+        if x is None:
+            failed.append(tuple(comp))
+        else:
+            new.update(_composed_couplings(fit, parts, x, index, data))
+    return new, failed, rounds
 
 
 @single_blas_thread
@@ -2810,27 +2989,8 @@ def perturb_residues(
         raise ModelError(f"perturb_residues: expected a RadiationFit, got {type(fit).__name__}")
     if on_failure not in ("warn", "raise"):
         raise ModelError(f"on_failure must be 'warn' or 'raise', got {on_failure!r}")
-    hydro = _fitted_data(fit, hydro)
-    dofs = tuple(fit.dofs)
-    index = {d: k for k, d in enumerate(dofs)}
     before = check_passivity(fit, rtol=rtol)
-    data = None
-    data_passive: bool | None = None
-    data_min: float | None = None
-    if hydro is not None:
-        ainf = np.asarray(fit.added_mass_inf, dtype=float)
-        wd, Kd, Ad, Bd = _data_kernel(hydro, dofs, ainf)
-        Bp, data_min, negw = _psd_projection(Bd)
-        Kt = Bp + 1j * wd[:, None, None] * (Ad - ainf[None])
-        data_passive = bool(data_min >= -1e-6)
-        if not data_passive and data_min < -1e-3:
-            where = wd[negw]
-            warnings.warn(
-                f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
-                f"the DOF-scaled damping) at {where.size} frequencies in [{where.min():.3g}, "
-                f"{where.max():.3g}] rad/s; the model is made passive, closest to its fit",
-                PassivityWarning, stacklevel=2)
-        data = (wd, Kd, Ad, Bd, Kt)
+    data, data_passive, data_min = _perturbation_data(fit, hydro, stacklevel=3)
     unchanged = {f"{k[0]},{k[1]}": {"relerrK_before": float(cf.metrics.get("relerrK", np.nan)),
                                    "relerrK_after": float(cf.metrics.get("relerrK", np.nan)),
                                    "ratio": 1.0} for k, cf in fit.couplings.items()}
@@ -2838,37 +2998,25 @@ def perturb_residues(
         return PassivityEnforcement(_with_passive(_as_model(fit), before), fit, before, before,
                                     unchanged, data_passive, data_min, 0, False)
     bad = {tuple(b) for b in before.band_dofs}
-    new = dict(fit.couplings)
-    rounds = 0
-    for comp in before.components:
-        if tuple(comp) not in bad:
-            continue
-        keys = [k for k in fit.couplings if k[0] in comp and k[1] in comp]
-        kern = None if data is None else (data[0], data[1], data[4])
-        base_rel = None if reference is None else {
-            k: float(reference.couplings[k].metrics.get("relerrK", np.nan)) for k in keys}
-        bands0 = [_Band(lo, hi, d, w) for (lo, hi), d, w, g in
-                  zip(before.bands, before.depths, before.band_omegas, before.band_dofs,
-                      strict=True) if tuple(g) == tuple(comp)]
-        parts, x, it = _perturb_group(fit, keys, index, kern,
-                                      margin=margin, rtol=rtol, max_iter=max_iter,
-                                      max_cost=max_cost, base_rel=base_rel, bands0=bands0)
-        rounds = max(rounds, it)
-        if x is None:
-            msg = (f"perturb_residues: no passive model found for {tuple(comp)} with the "
-                   f"per-coupling poles within {max_iter} rounds and {HOPELESS} x max_cost")
-            if on_failure == "raise":
-                raise FitError(msg)
-            warnings.warn(msg + "; that group is returned unchanged", PassivityWarning,
-                          stacklevel=2)
-            continue
-        new.update(_composed_couplings(fit, parts, x, index, data))
+    groups = [(tuple(comp), [_Band(lo, hi, d, w) for (lo, hi), d, w, g in
+                             zip(before.bands, before.depths, before.band_omegas,
+                                 before.band_dofs, strict=True) if tuple(g) == tuple(comp)])
+              for comp in before.components if tuple(comp) in bad]
+    new, failed, rounds = _perturb_groups(fit, data, groups, margin=margin, rtol=rtol,
+                                          max_iter=max_iter, max_cost=max_cost,
+                                          reference=reference)
+    for comp in failed:
+        msg = (f"perturb_residues: no passive model found for {comp} with the "
+               f"per-coupling poles within {max_iter} rounds and {HOPELESS} x max_cost")
+        if on_failure == "raise":
+            raise FitError(msg)
+        warnings.warn(msg + "; that group is returned unchanged", PassivityWarning,
+                      stacklevel=2)
+    new = {**fit.couplings, **new}
     out = replace(fit, couplings=new)
     model = _as_model(out)
     after = check_passivity(model, rtol=rtol)
-    failed = {tuple(c) for c in before.components if tuple(c) in bad
-              and all(new[k] is fit.couplings[k] for k in fit.couplings
-                      if k[0] in c and k[1] in c)}
+    failed = set(failed)
     if any(tuple(d) not in failed for d in after.band_dofs):
         raise FitError("perturb_residues: the certified residues lost passivity when the "
                        f"couplings were re-assembled (bands {after.bands})")
