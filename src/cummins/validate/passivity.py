@@ -200,7 +200,12 @@ class _Modal:
     def response(self, omega: np.ndarray) -> np.ndarray:
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         inv = 1.0 / (1j * w[:, None] - self.lam[None, :])
-        out = np.einsum("ok,wk,ki->woi", self.C, inv, self.B)
+        # C diag(inv) B per frequency as batched products (BLAS), in chunks of ~2e6 entries
+        p, n = self.C.shape
+        step = max(1, int(2e6 // max(p * n, 1)))
+        out = np.concatenate([(inv[a: a + step, None, :] * self.C[None]) @ self.B
+                              for a in range(0, w.size, step)]) if w.size else \
+            np.zeros((0, p, self.B.shape[1]), dtype=complex)
         # the undiagonalised blocks one by one (Ar is block diagonal over them): batched LU
         # solves of each block's size, not of their sum
         for idx in self.raw_blocks:
@@ -340,9 +345,9 @@ class _System:
         w = np.concatenate([im, np.abs(p), (im[:, None] + off[None, :] * re[:, None]).ravel()])
         return w[w > 0]
 
-    def peak(self) -> float:
-        """max_ω ||K̂(jω)||₂: a log grid around the poles, every pole's resonance, then a
-        bounded search around the largest values."""
+    def peak(self, refine: bool = True) -> float:
+        """max_ω ||K̂(jω)||₂: a log grid around the poles, every pole's resonance, then (if
+        ``refine``) a bounded search around the largest values."""
         w = np.unique(np.concatenate([np.geomspace(self.wmin * 1e-2, self.wmax * 1e2, 200),
                                       self.resonances()]))
 
@@ -354,7 +359,7 @@ class _System:
 
         g = gain(w)
         best = float(g.max())
-        for i in np.argsort(g)[::-1][:3]:
+        for i in np.argsort(g)[::-1][:3 if refine else 0]:
             lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
             if hi > lo:
                 res = scipy.optimize.minimize_scalar(
@@ -491,7 +496,9 @@ def _find_bands(
     that starts as c ω² with c < 0 is real however shallow it is on the computed interval.
     """
     sys_ = _System(A, B, C)
-    peak = sys_.peak()
+    # without ``refine`` the peak of the grid alone (≤ the true peak: the tolerance is only
+    # stricter, so no band the refined test reports is missed)
+    peak = sys_.peak(refine=refine)
     if peak == 0.0:
         return [], 0.0, np.zeros(0)
     wc = _axis_zero_candidates(sys_, peak)
@@ -2025,6 +2032,13 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
     return replace(fit, couplings=new)
 
 
+#: Pole relocations per order of the common-pole refit: two cylinders' surge-heave-pitch
+#: (the shared vessel that needs it) reaches relerrK x0.38 of the per-coupling fits with 6
+#: (132 states, x0.74 after the MIMO step) against x0.45 with 15 (126 states, x0.94 after)
+#: in half the time; with 3 it stops at x0.98.
+COMMON_POLE_ITERATIONS = 6
+
+
 def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: float) -> dict:
     """CouplingFits of ``group`` re-fitted with common poles (:func:`~cummins.identify.compact.fit_compact`)."""
     from dataclasses import replace
@@ -2035,7 +2049,8 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     ref_orders = [cf.order for k, cf in fit.couplings.items() if k[0] in group and k[1] in group]
     m = fit_compact(
         hydro, reference=fit, dofs=list(group), reference_factor=factor,
-        min_order=max(ref_orders), max_order=max(ref_orders) + 12, iterations=15,
+        min_order=max(ref_orders), max_order=max(ref_orders) + 12,
+        iterations=COMMON_POLE_ITERATIONS,
         warn_targets=False,
     )
     idx = {d: k for k, d in enumerate(m.dofs)}
@@ -2380,7 +2395,7 @@ def _change_cost(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[_Gro
         wo_wt = OUT_OF_BAND_WEIGHT * np.sqrt(w.size / wo.size)
         rows, tgt = [], []
         for pts, scale, t in ((w, wt, target), (wo, wt * wo_wt, cf.frequency_response(wo))):
-            G = np.hstack([parts[k].basis(pts) for k in mine])
+            G = np.hstack(_bases([parts[k] for k in mine], pts))
             rows += [scale * G.real, scale * G.imag]
             tgt += [scale * t.real, scale * t.imag]
             if pts is w:
@@ -2513,6 +2528,19 @@ class _MinChange:
         return self.x0 + self.d * (self.dp + self.N @ y)
 
 
+def _bases(parts: Sequence[_Group], w: np.ndarray) -> list[np.ndarray]:
+    """Each part's basis at w, computed once per distinct (A, B) (the couplings of a
+    common-pole group share theirs)."""
+    memo: dict[tuple[bytes, bytes], np.ndarray] = {}
+    out = []
+    for g in parts:
+        key = (g.A.tobytes(), g.B.tobytes())
+        if key not in memo:
+            memo[key] = g.basis(w)
+        out.append(memo[key])
+    return out
+
+
 def _cut_rows(parts: Sequence[_Group], x: np.ndarray, nd: int, w: np.ndarray,
               scale: np.ndarray, act: np.ndarray, ref: np.ndarray) -> tuple[list, list]:
     """Linearised constraints at the frequencies w: for each eigenvalue λ < ref of the
@@ -2520,7 +2548,7 @@ def _cut_rows(parts: Sequence[_Group], x: np.ndarray, nd: int, w: np.ndarray,
     that v (∂λ/∂x = vᴴ (∂Φ/∂x) v, first-order eigenvalue perturbation; the eigenvalue itself
     can only be larger than vᴴ Φ v after the change, so the cut never loses a violation)."""
     off = _offsets(list(parts))
-    bases = [g.basis(w) for g in parts]
+    bases = _bases(parts, w)
     K = np.zeros((w.size, nd, nd), dtype=complex)
     for g, b, c in zip(parts, bases, _split_x(list(parts), x), strict=True):
         val = b @ c
@@ -2597,7 +2625,7 @@ class _Screen:
                             p.imag, p.imag - np.abs(p.real), p.imag + np.abs(p.real)])
         self.w = np.unique(w[w > 0])
         self.parts, self.nd, self.scale, self.act = parts, nd, scale, act
-        self.bases = [g.basis(self.w) for g in parts]
+        self.bases = _bases(parts, self.w)
         self.ref = 0.5 * margin * np.minimum(1.0, np.minimum((self.w / wlo) ** 2,
                                                               (whi / self.w) ** 2))
 
