@@ -7,10 +7,11 @@ semisub, barge, fpso, twocyl, iea; default all). Prints
   grid test it replaces, λ_min(K̂ + K̂^H) on 4000 log-spaced points in 1e-4…1e3 rad/s (a
   sample: it can miss narrow bands between points and says nothing beyond the grid);
 - per vessel, in one run and in this order: the per-coupling fit (``fit_radiation``, default
-  options), the baseline MIMO step (``enforce_radiation_passivity``: residues, common-pole
-  refits, out-of-band states), the fast residue perturbation (``perturb_residues``) and what
-  ``passivity="mimo"`` runs (``apply_mimo_passivity``: the fast method, and the baseline for
-  the groups where the fast one costs more than 10 % relerrK). For each: wall time and its
+  options but ``passivity="diagonal"``: the step before the MIMO one), the baseline MIMO step
+  (``enforce_radiation_passivity``: residues, common-pole refits, out-of-band states), the
+  fast residue perturbation (``perturb_residues``) and what ``passivity="mimo"`` runs
+  (``apply_mimo_passivity``: the fast method, a common-pole refit, the baseline only for
+  groups neither serves within 10 % relerrK). For each: wall time and its
   ratio to the fit's, states of the MIMO model, the worst relerrK ratio over the couplings,
   the exact verdict, and the smallest eigenvalue of the DOF-scaled K̂ + K̂^H on a dense grid
   (4000 log points in 1e-4…1e3 rad/s, every data frequency and every pole's resonance),
@@ -104,7 +105,7 @@ def semisub_exact_vs_grid() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hydro = cummins.read_hydro(path, **kw)
-        fit = fit_radiation(hydro)
+        fit = fit_radiation(hydro, passivity="diagonal")
     model = radiation_model(fit)
     t_exact, rep = best_of(lambda: check_passivity(model))
     w = np.geomspace(1e-4, 1e3, 4000)
@@ -130,7 +131,7 @@ def main(argv: list[str]) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             hydro = cummins.read_hydro(path, **kw)
-        t_fit, fit = timed(fit_radiation, hydro)
+        t_fit, fit = timed(fit_radiation, hydro, passivity="diagonal")
         m0 = radiation_model(fit)
         print(f"{name}: per-coupling fit {t_fit:.2f} s, {m0.n_states} states, "
               f"passive={check_passivity(m0).passive}")

@@ -178,7 +178,7 @@ def test_vessel_mimo_step(name, data_dir):
         hydro = _read_quiet(data_dir / rel, **kw)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = fit_radiation(hydro)
+        fit = fit_radiation(hydro, passivity="diagonal")  # the per-coupling fit
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always")
         new = apply_mimo_passivity(fit, hydro)
@@ -216,3 +216,97 @@ def test_vessel_mimo_step(name, data_dir):
             tf = np.polyval(cf.num, 1j * wd) / np.polyval(cf.den, 1j * wd)
             assert np.abs(tf - h).max() < 1e-4 * np.abs(h).max(), cf.key
             assert siso_passivity(cf.num, cf.den).passive, cf.key
+
+
+# --------------------------------------------------------------------------------------------
+# the pieces that make it fast: each must give what the plain computation gives
+# --------------------------------------------------------------------------------------------
+
+
+def _random_programme(seed):
+    """A least-change programme with the structure of _change_cost: column blocks (one per
+    'coupling', overlapping), one equality row, and random half-space cuts around x0."""
+    rng = np.random.default_rng(seed)
+    nvar = 24
+    blocks = []
+    for cols in (np.arange(0, 10), np.arange(6, 18), np.arange(14, 24), np.arange(0, 24, 3)):
+        blocks.append((cols, rng.normal(size=(40, cols.size)), rng.normal(size=40)))
+    eq = rng.normal(size=(1, nvar))
+    eq /= np.linalg.norm(eq)
+    x0 = rng.normal(size=nvar)
+    x0 -= eq[0] * (eq[0] @ x0)  # feasible for the equality
+    # cuts that a point x* (on the equality) satisfies, most of them tightly: feasible, and
+    # x0 violates about half of them
+    d = rng.normal(size=nvar)
+    xs = x0 + d - eq[0] * (eq[0] @ d)
+    rows = [rng.normal(size=nvar) for _ in range(60)]
+    rhs = [float(r @ xs) - rng.uniform(0.0, 0.2) for r in rows]
+    return blocks, nvar, eq, x0, rows, rhs
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_min_change_matches_the_dense_programme(seed):
+    """Blockwise QR + working set against the plain computation of the same programme: the
+    dense cost (one QR of all its rows), the equality eliminated by its null space and every
+    cut in one least-distance programme (Lawson & Hanson ch. 23). Known truth: a strictly
+    convex QP has one optimum."""
+    import scipy.linalg
+
+    from cummins.validate.passivity import _MinChange, least_distance
+
+    blocks, nvar, eq, x0, rows, rhs = _random_programme(seed)
+    M = np.zeros((sum(b[1].shape[0] for b in blocks), nvar))
+    t = np.concatenate([b[2] for b in blocks])
+    at = 0
+    for cols, Mb, _ in blocks:
+        M[at: at + Mb.shape[0], cols] = Mb
+        at += Mb.shape[0]
+    solver = _MinChange(blocks, nvar, eq, x0)
+    # constraints arrive in three rounds (as cuts do), so the later solves use the working set
+    for k in (20, 40, 60):
+        x = solver.solve(rows[:k], rhs[:k])
+    G, h = np.array(rows), np.array(rhs)
+    assert np.sum(G @ x0 - h < 0) >= 10  # the cuts matter
+    # the plain computation: x = x0 + D (dp + N y), min ||[M D; 1e-6 I] δ − [t − M x0; 0]||
+    d = 1.0 / np.linalg.norm(M, axis=0)
+    Ms = np.vstack([M * d, 1e-6 * np.eye(nvar)])
+    r = np.concatenate([t - M @ x0, np.zeros(nvar)])
+    N = scipy.linalg.null_space(eq * d)
+    dp = np.linalg.lstsq(eq * d, -eq @ x0, rcond=None)[0]
+    Q, R = np.linalg.qr(Ms @ N)
+    # min ||R y − Qᵀ(r − Ms dp)|| s.t. G D (dp + N y) ≥ h − G x0: z = R y − b, LDP in z
+    bvec = Q.T @ (r - Ms @ dp)
+    GN = (G * d) @ N
+    E = scipy.linalg.solve_triangular(R, GN.T, trans="T").T
+    f = h - G @ x0 - (G * d) @ dp - E @ bvec
+    z = least_distance(E, f)
+    ref = x0 + d * (dp + N @ scipy.linalg.solve_triangular(R, z + bvec))
+    assert np.all(G @ ref - h >= -1e-9 * np.abs(h).max())
+    assert np.linalg.norm(x - ref) <= 1e-8 * np.linalg.norm(ref)
+    assert abs(float((eq @ x)[0])) <= 1e-10 * np.linalg.norm(x)
+
+
+def test_grid_scan_verdict_agrees_with_the_exact_test(data_dir):
+    """_violated_groups skips the exact test where a grid point is below −SCREEN_DEPTH: the
+    groups it names and the exact test's must be the same, on the semisub's per-coupling
+    model (two groups not passive) and on a passive construction (none)."""
+    import warnings
+
+    from cummins import read_hydro
+    from cummins.identify import fit_radiation
+    from cummins.validate.passivity import _violated_groups
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hydro = read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
+        fit = fit_radiation(hydro, passivity="diagonal")
+    exact = check_passivity(fit)
+    named = _violated_groups(fit)
+    assert {g for g, _ in named} == {tuple(b) for b in exact.band_dofs}
+    assert len(named) == 2
+    # each band the scan reports holds a point where the exact test's bands say "violated"
+    for _, bands in named:
+        for b in bands:
+            assert b.depth < -1e-8
+            assert any(lo <= b.omega <= hi for lo, hi in exact.bands), b
+    assert _violated_groups(two_dof_fit(P1, P1, 0.9 * P1)) == []

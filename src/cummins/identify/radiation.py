@@ -623,25 +623,39 @@ def fit_radiation(
 #: Largest growth of any coupling's relerrK that the fast MIMO step may cost (issue 8's
 #: criterion); beyond it the thorough enforcement is run instead.
 MIMO_MAX_COST = 1.10
+#: The common-pole refit of a group the per-coupling poles cannot serve: 6 pole relocations
+#: per order (two cylinders' surge-heave-pitch, the shared vessel that needs it: relerrK
+#: x0.38 of the per-coupling fits at 132 states, against x0.45 at 126 with 15 relocations
+#: in twice the time, x0.98 with 3).
+COMMON_POLE_ITERATIONS = 6
+#: Margin of the residue perturbation of a common-pole refit (relative to the DOF-scaled
+#: K̂ + K̂ᴴ; 1e-6 on the per-coupling poles): the refit aims at half the per-coupling relerrK,
+#: and the larger margin takes the two cylinders' surge-heave-pitch to passive in 6 rounds
+#: of the exact test instead of 13, at relerrK x0.745 of the per-coupling fits instead of
+#: x0.740 (sway-roll: x0.62 instead of x0.35).
+COMMON_POLE_MARGIN = 1e-4
 
 
 @single_blas_thread
 def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
 
-    Per decoupled group of DOFs that the exact test finds not passive, the first of these
-    that makes it passive with no coupling's relerrK above :data:`MIMO_MAX_COST` × its
+    Per decoupled group of DOFs that is not passive (a grid scan proves it where it finds a
+    negative eigenvalue of K̂ + K̂ᴴ; the exact test decides every other group), the first of
+    these that makes it passive with no coupling's relerrK above :data:`MIMO_MAX_COST` × its
     per-coupling value:
 
-    1. residue perturbation on the per-coupling poles and states
-       (:func:`cummins.validate.passivity.perturb_residues`);
+    1. residue perturbation on the per-coupling poles and states (the method of
+       :func:`cummins.validate.passivity.perturb_residues`), given up as soon as a relaxed
+       optimum already costs too much;
     2. the group re-fitted with common poles (:func:`cummins.identify.compact.fit_compact`,
        more accurate than the per-coupling fits and with fewer states), then residue
-       perturbation on them;
+       perturbation on them (margin :data:`COMMON_POLE_MARGIN`);
     3. the thorough :func:`cummins.validate.passivity.enforce_radiation_passivity` (common
        poles and extra states with the cost shared by re-weighting).
 
-    ``options["mimo_method"]`` names the step used for each group.
+    ``options["mimo_method"]`` names the step used for each group. Each group's result is
+    certified by the exact test of that group as the model realises it.
     """
     from dataclasses import replace
 
@@ -665,10 +679,12 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
              if base[k] > 0]
         return max(r, default=1.0)
 
-    def perturbed(start: RadiationFit, g: tuple[str, ...], bands: Any) -> dict | None:
+    def perturbed(start: RadiationFit, g: tuple[str, ...], bands: Any,
+                  margin: float = 1e-6) -> dict | None:
         """The group's couplings made passive by residue perturbation (None if not found), the
         realisation of the model certified by the exact test of the group as assembled."""
-        new, failed, _ = _perturb_groups(start, data, [(g, bands)], reference=fit, quick=True)
+        new, failed, _ = _perturb_groups(start, data, [(g, bands)], reference=fit, quick=True,
+                                         margin=margin)
         if failed:
             return None
         mine = group_of(g, {**start.couplings, **new})
@@ -691,13 +707,14 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
         log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
                  "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
         try:
-            compact = _compact_couplings(fit, fitted_hydro(hydro, fit), g, 0.5)
+            compact = _compact_couplings(fit, fitted_hydro(hydro, fit), g, 0.5,
+                                         iterations=COMMON_POLE_ITERATIONS)
         except (FitError, ModelError) as exc:
             log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
             thorough.append(g)
             continue
         sub = replace(fit, couplings={**group_of(g, fit.couplings), **compact})
-        mine = perturbed(sub, g, None)
+        mine = perturbed(sub, g, None, margin=COMMON_POLE_MARGIN)
         if mine is not None and worst(mine) <= MIMO_MAX_COST:
             couplings.update(mine)
             method[",".join(g)] = "common poles, residue perturbation"

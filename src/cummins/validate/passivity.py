@@ -2032,15 +2032,10 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
     return replace(fit, couplings=new)
 
 
-#: Pole relocations per order of the common-pole refit: two cylinders' surge-heave-pitch
-#: (the shared vessel that needs it) reaches relerrK x0.38 of the per-coupling fits with 6
-#: (132 states, x0.74 after the MIMO step) against x0.45 with 15 (126 states, x0.94 after)
-#: in half the time; with 3 it stops at x0.98.
-COMMON_POLE_ITERATIONS = 6
-
-
-def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: float) -> dict:
-    """CouplingFits of ``group`` re-fitted with common poles (:func:`~cummins.identify.compact.fit_compact`)."""
+def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: float, *,
+                       iterations: int = 15) -> dict:
+    """CouplingFits of ``group`` re-fitted with common poles (:func:`~cummins.identify.compact.fit_compact`,
+    ``iterations`` pole relocations per order)."""
     from dataclasses import replace
 
     from ..identify.compact import fit_compact
@@ -2049,8 +2044,7 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     ref_orders = [cf.order for k, cf in fit.couplings.items() if k[0] in group and k[1] in group]
     m = fit_compact(
         hydro, reference=fit, dofs=list(group), reference_factor=factor,
-        min_order=max(ref_orders), max_order=max(ref_orders) + 12,
-        iterations=COMMON_POLE_ITERATIONS,
+        min_order=max(ref_orders), max_order=max(ref_orders) + 12, iterations=iterations,
         warn_targets=False,
     )
     idx = {d: k for k, d in enumerate(m.dofs)}
