@@ -311,7 +311,11 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
         }
     return run_config(
         input_file=src.get("file"), input_format=src.get("format"), sha256=src.get("sha256"),
-        fit_options=options, orders={k: c.order for k, c in fit.couplings.items()}, extra=extra,
+        fit_options=options, extra=extra,
+        # the per-coupling fit's order (the MIMO passivity step may add states to a coupling or
+        # re-fit its group with common poles; repeated on the same fits, it repeats itself)
+        orders={k: int(c.info.get("order_per_coupling_fit", c.order))
+                for k, c in fit.couplings.items()},
     )
 
 

@@ -106,5 +106,6 @@ def read_quietly(path: Path):
 
 @functools.cache
 def real_fit(path: Path, order: Any = "auto") -> RadiationFit:
-    """cummins.fit_radiation of the data in ``path`` (cached: several test modules share it)."""
-    return fit_radiation(read_quietly(path), order=order)
+    """cummins.fit_radiation of the data in ``path``, the per-coupling step (cached: several test
+    modules share it)."""
+    return fit_radiation(read_quietly(path), order=order, passivity="diagonal")

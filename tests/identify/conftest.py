@@ -22,4 +22,4 @@ def iea_fit():
         warnings.simplefilter("ignore", cummins.HydroDataWarning)
         # README of the data: g = 9.80665, rho = 1025, ULEN = 1 (from the .out.wamit)
         ds = cummins.read_hydro(IEA, rho=1025.0, g=9.80665, ulen=1.0)
-    return ds, cummins.fit_radiation(ds)
+    return ds, cummins.fit_radiation(ds, passivity="diagonal")

@@ -83,7 +83,7 @@ def _compare(hydro, name):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # data-quality warnings of the readers are not ours
-        ref = fit_radiation(hydro)
+        ref = fit_radiation(hydro, passivity="diagonal")
     m = fit_compact(hydro, reference=ref)
     per = m.info["per_coupling"]
     print(f"\n{name}: states compact {m.n_states}  per-coupling {m.info['reference_states']}")
@@ -130,7 +130,7 @@ def test_reference_with_only_the_lower_triangle_fitted():
     hydro = _hydro_from(truth, w, np.diag([2e5, 3e9]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # data-quality warnings are not what is tested here
-        ref = fit_radiation(hydro, symmetric=False,
+        ref = fit_radiation(hydro, passivity="diagonal", symmetric=False,
                             couplings=[("Surge", "Surge"), ("Pitch", "Pitch"), ("Pitch", "Surge")])
     assert not ref.symmetric and ("Surge", "Pitch") not in ref.couplings
     m = fit_compact(hydro, reference=ref)

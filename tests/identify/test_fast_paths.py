@@ -29,7 +29,7 @@ def semisub(data_dir):
 
 @pytest.fixture(scope="module")
 def semisub_fit(semisub):
-    return fit_radiation(semisub, workers=1)
+    return fit_radiation(semisub, passivity="diagonal", workers=1)
 
 
 def test_default_order_is_the_lowest_that_meets_the_requirements(semisub_fit):

@@ -178,7 +178,8 @@ def test_cli_check_guard_sees_the_pair(semisub, data_dir, tmp_path):
     src = data_dir / "mss" / "semisub" / "semisub.1"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = cummins.fit_radiation(semisub, couplings=[("Heave", "Heave")], order=8)
+        fit = cummins.fit_radiation(semisub, passivity="diagonal",
+                                    couplings=[("Heave", "Heave")], order=8)
     key = ("Heave", "Heave")
     c = fit.couplings[key]
     K = _data_kmax(semisub, c)

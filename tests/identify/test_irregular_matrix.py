@@ -67,7 +67,8 @@ def test_non_psd_point_flagged_for_its_group_only():
 def test_fit_drops_the_point_in_the_group_not_elsewhere(excess, dropped):
     m = 15  # B there is 42 % of its peak: λ_min = −0.2 × 0.42 of the scale
     ds = _four_dof(m, excess=excess)
-    fit = fit_radiation(ds, couplings=[("Surge", "Pitch"), ("Heave", "Heave"), ("Sway", "Sway")])
+    fit = fit_radiation(ds, passivity="diagonal",
+                        couplings=[("Surge", "Pitch"), ("Heave", "Heave"), ("Sway", "Sway")])
     for key, c in fit.couplings.items():
         where = [w for w, _ in c.dropped]
         if key == ("Surge", "Pitch") and dropped:

@@ -285,7 +285,8 @@ def test_joint_fit_round_trips_through_the_model_file(tmp_path):
     from cummins.identify import fit_radiation
     from cummins.io.model import read_model, write_model
 
-    rfit = fit_radiation(_hydro(), order=6)  # no A∞ in the data: ainf="auto" estimates it
+    # no A∞ in the data: ainf="auto" estimates it
+    rfit = fit_radiation(_hydro(), order=6, passivity="diagonal")
     assert rfit.ainf_mode == "estimate"
     np.testing.assert_allclose(np.diag(rfit.added_mass_inf), [TRUE_AINF / 3, TRUE_AINF], rtol=1e-8)
     back = read_model(write_model(rfit, tmp_path / "joint.nc"))
@@ -327,7 +328,7 @@ def test_forced_estimate_ignores_the_data_ainf():
     A, B = _data()
     with_ainf = build_hydro(OMEGA, A[:, None, None], B[:, None, None], ["Heave"],
                             added_mass_inf=np.array([[1.0e9]]))  # a wrong value, to be ignored
-    rfit = fit_radiation(with_ainf, ainf="estimate", order=6)
+    rfit = fit_radiation(with_ainf, passivity="diagonal", ainf="estimate", order=6)
     assert rfit.ainf_mode == "estimate"
     assert rfit.added_mass_inf[0, 0] == pytest.approx(TRUE_AINF, rel=1e-8)
 

@@ -48,7 +48,7 @@ def fpso_fits(fpso):
     # the user's path (`cummins fit --ainf estimate`): fit_radiation, which fits reciprocal
     # data on their symmetric part
     hydro, _ = fpso
-    rfit = fit_radiation(hydro, ainf="estimate", couplings=list(FPSO_AINF))
+    rfit = fit_radiation(hydro, passivity="diagonal", ainf="estimate", couplings=list(FPSO_AINF))
     return {key: rfit.get(*key) for key in FPSO_AINF}
 
 
@@ -108,7 +108,8 @@ def semisub(data_dir):
         _read(data_dir / "mss" / "semisub" / "semisub.1", rho=1025.0, g=9.81, ulen=1.0)
     )
     names = [str(d) for d in hydro["influenced_dof"].values]
-    fit = fit_radiation(hydro, ainf="estimate", couplings=[(d, d) for d in names])
+    fit = fit_radiation(hydro, passivity="diagonal",
+                        ainf="estimate", couplings=[(d, d) for d in names])
     return hydro, truth, names, fit
 
 
@@ -188,7 +189,7 @@ def barge(data_dir):
         hydro,
         truth,
         [str(d) for d in hydro["influenced_dof"].values],
-        fit_radiation(hydro, ainf="estimate"),
+        fit_radiation(hydro, passivity="diagonal", ainf="estimate"),
     )
 
 
@@ -266,7 +267,7 @@ def test_barge_surge_sway_yaw_within_one_percent(barge):
 def supply(data_dir):
     hydro = _read(data_dir / "mss" / "supply" / "supply.mat")
     assert "added_mass_inf" not in hydro  # ShipX strip theory: no A∞ at all
-    return hydro, fit_radiation(hydro)  # ainf="auto" must estimate
+    return hydro, fit_radiation(hydro, passivity="diagonal")  # ainf="auto" must estimate
 
 
 @pytest.mark.slow
@@ -308,7 +309,8 @@ def two_cylinders(data_dir):
             or peak[names.index(a), names.index(b)] >= 0.3 * d[names.index(a), names.index(b)]
         )
     ]
-    return hydro, truth, names, fit_radiation(hydro, ainf="estimate", couplings=pairs)
+    return hydro, truth, names, fit_radiation(hydro, passivity="diagonal",
+                                              ainf="estimate", couplings=pairs)
 
 
 @pytest.mark.slow

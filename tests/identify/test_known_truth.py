@@ -54,7 +54,7 @@ def test_rational_fit_recovers_poles_and_residues(n, npts):
 def test_fit_radiation_chooses_true_order(n):
     num, den = truth(n)
     ds, _ = dataset(num, den, np.linspace(0.05, 4.0, 60))
-    fit = fit_radiation(ds)
+    fit = fit_radiation(ds, passivity="diagonal")
     c = fit.couplings[("Heave", "Heave")]
     assert c.order == n
     assert c.stable and c.passive
@@ -71,7 +71,7 @@ def test_noisy_truth_order_and_error_within_noise(n):
     ds, Knoisy = dataset(num, den, w, noise=noise, seed=n)
     # The tolerance is the user's knowledge of the noise: its RMS level plus 20 % (the RMS of
     # 80 complex noise samples varies by ~8 %; an order too low adds >= 1.1 % of misfit, below).
-    fit = fit_radiation(ds, tolerance=1.2 * noise)
+    fit = fit_radiation(ds, passivity="diagonal", tolerance=1.2 * noise)
     c = fit.couplings[("Heave", "Heave")]
     assert c.order == n
     assert c.stable and c.passive

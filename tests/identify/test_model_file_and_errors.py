@@ -16,7 +16,8 @@ from ._truth import dataset, truth
 @pytest.fixture(scope="module")
 def small_fit(data_dir):
     ds = cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
-    return fit_radiation(ds, couplings=[("Heave", "Heave"), ("Surge", "Pitch")], refine=False)
+    return fit_radiation(ds, passivity="diagonal",
+                         couplings=[("Heave", "Heave"), ("Surge", "Pitch")], refine=False)
 
 
 def test_model_file_round_trip_exact(small_fit, tmp_path):
@@ -56,7 +57,7 @@ def test_no_ainf_with_data_mode_asks_for_joint_identification():
         HydroDataError,
         match=r"no infinite-frequency added mass.*ainf='estimate'.*joint identification",
     ):
-        fit_radiation(ds, ainf="data")
+        fit_radiation(ds, passivity="diagonal", ainf="data")
 
 
 def test_zero_coupling_is_skipped():
@@ -68,9 +69,10 @@ def test_zero_coupling_is_skipped():
     A[:, 0, 0] = A[:, 1, 1] = 2e5 + K.imag / w
     B[:, 0, 0] = B[:, 1, 1] = K.real
     ds = build_hydro(w, A, B, ["Surge", "Heave"], added_mass_inf=np.diag([2e5, 2e5]))
-    fit = fit_radiation(ds, refine=False)
+    fit = fit_radiation(ds, passivity="diagonal", refine=False)
     assert set(fit.couplings) == {("Surge", "Surge"), ("Heave", "Heave")}
-    fit2 = fit_radiation(ds, couplings=[("Surge", "Heave"), ("Heave", "Heave")], refine=False)
+    fit2 = fit_radiation(ds, passivity="diagonal",
+                         couplings=[("Surge", "Heave"), ("Heave", "Heave")], refine=False)
     assert set(fit2.couplings) == {("Heave", "Heave")}
 
 
@@ -82,6 +84,6 @@ def test_order_above_data_support_is_a_clear_error():
         fit_rational(w, K, 11)
     ds, _ = dataset(num, den, w)
     with pytest.raises(FitError, match="lower the order"):
-        fit_radiation(ds, order=12)
+        fit_radiation(ds, passivity="diagonal", order=12)
     with pytest.raises(FitError, match="integer >= 2"):
         fit_rational(w, K, 1)

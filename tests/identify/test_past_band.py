@@ -118,7 +118,7 @@ def test_kernel_agreement_numbers_are_what_they_say(data_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         h = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
-        c = cummins.fit_radiation(h).couplings[("Heave", "Heave")]
+        c = cummins.fit_radiation(h, passivity="diagonal").couplings[("Heave", "Heave")]
     kt = c.info["kernel_time"]
     B = h["radiation_damping"].sel(influenced_dof="Heave", radiating_dof="Heave")
     B = B.sel(omega=c.omega).values
@@ -147,7 +147,8 @@ def test_semisub_no_resonance_past_the_band_and_kernel_in_time(data_dir):
     within 5 % of K(0) with the tail (measured 0.972)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = cummins.fit_radiation(cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1"))
+        fit = cummins.fit_radiation(cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1"),
+                                    passivity="diagonal")
     _check_vessel(fit)
     surge = fit.couplings[("Surge", "Surge")].info["kernel_time"]
     assert abs(surge["K_hat0_over_K0"] - 1.0) <= surge["tolerance"]
@@ -160,7 +161,7 @@ def test_capytaine_barge_no_resonance_past_the_band_and_kernel_in_time(data_dir)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hydro = cummins.read_hydro(data_dir / "capytaine" / "barge_6dof_deep.nc")
-        fit = cummins.fit_radiation(hydro)
+        fit = cummins.fit_radiation(hydro, passivity="diagonal")
     _check_vessel(fit, diagonal_only=True)
 
 
@@ -171,7 +172,7 @@ def test_capytaine_cylinder_hump_past_the_band_is_caught(data_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         h = cummins.read_hydro(data_dir / "capytaine" / "cylinder_heave_deep.nc")
-        fit = cummins.fit_radiation(h)
+        fit = cummins.fit_radiation(h, passivity="diagonal")
     c = fit.couplings[("Heave", "Heave")]
     from cummins.identify.prepare import kernel_response
 

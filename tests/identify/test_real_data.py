@@ -24,7 +24,7 @@ def semisub(data_dir):
 
 @pytest.fixture(scope="module")
 def semisub_fit(semisub):
-    return fit_radiation(semisub)
+    return fit_radiation(semisub, passivity="diagonal")
 
 
 def _passive_on_grid(c):
@@ -84,7 +84,7 @@ def _load_capytaine(path):
 @pytest.mark.parametrize("name", ["barge_6dof_deep.nc"])
 def test_capytaine_barge(data_dir, name):
     ds = _load_capytaine(data_dir / "capytaine" / name)
-    fit = fit_radiation(ds)
+    fit = fit_radiation(ds, passivity="diagonal")
     nz = [p for p in cummins.nonzero_couplings(ds)]
     names = list(fit.dofs)
     expect = {p for p in nz if not fit.symmetric or names.index(p[0]) <= names.index(p[1])}
@@ -112,7 +112,8 @@ def test_barge_heave_misfit_is_not_causal(data_dir):
     ds = _load_capytaine(data_dir / "capytaine" / "barge_6dof_deep.nc")
     # the pipeline itself says so for heave, roll and pitch (causality_check), with the same
     # right-half-plane pair near 2.4 rad/s in all three
-    fits = fit_radiation(ds, couplings=[("Heave", "Heave"), ("Roll", "Roll"), ("Pitch", "Pitch")])
+    fits = fit_radiation(ds, passivity="diagonal",
+                         couplings=[("Heave", "Heave"), ("Roll", "Roll"), ("Pitch", "Pitch")])
     for c in fits.couplings.values():
         caus = c.info["causality"]
         assert caus["consistent"] is False, c.key
@@ -138,7 +139,7 @@ def fpso_fit(data_dir):
         warnings.simplefilter("ignore", cummins.HydroDataWarning)
         # fpso.out carries no rho/g/ULEN (MSS README: 1025 kg/m^3, 9.81 m/s^2, ULEN = 1 m)
         ds = cummins.read_hydro(data_dir / "mss" / "fpso" / "fpso.1", rho=1025.0, g=9.81, ulen=1.0)
-    return ds, fit_radiation(ds)
+    return ds, fit_radiation(ds, passivity="diagonal")
 
 
 @pytest.mark.slow
@@ -213,7 +214,7 @@ def _diagonals_above(fit, limit):
 @pytest.mark.slow
 def test_two_cylinders(data_dir):
     ds = _load_capytaine(data_dir / "capytaine" / "two_cylinders_deep.nc")
-    fit = fit_radiation(ds)
+    fit = fit_radiation(ds, passivity="diagonal")
     names = list(fit.dofs)
     skipped = {tuple(p) for p in fit.options["negligible_couplings"]}
     expect = {p for p in cummins.nonzero_couplings(ds)

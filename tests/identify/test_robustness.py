@@ -27,7 +27,7 @@ def test_a_coupling_that_meets_nothing_still_gets_a_model(data_dir, monkeypatch)
     monkeypatch.setattr(order, "RELAXED_GUARD_FACTOR", 0.5)
     monkeypatch.setattr(core, "GUARD_FACTOR", 0.5)
     ds = _capytaine(data_dir / "capytaine" / "cylinder_heave_deep.nc")
-    fit = fit_radiation(ds, max_order=6)
+    fit = fit_radiation(ds, passivity="diagonal", max_order=6)
     assert fit.couplings
     for key, c in fit.couplings.items():
         assert c.stable and np.all(c.poles.real < 0), key
@@ -51,7 +51,7 @@ def test_joint_ainf_coupling_that_meets_nothing_still_gets_a_model(data_dir, mon
     monkeypatch.setattr(joint, "RELAXED_GUARD_FACTOR", 0.5)
     monkeypatch.setattr(core, "GUARD_FACTOR", 0.5)
     ds = _capytaine(data_dir / "capytaine" / "cylinder_heave_deep.nc")
-    fit = fit_radiation(ds.drop_vars("added_mass_inf"), max_order=4)
+    fit = fit_radiation(ds.drop_vars("added_mass_inf"), max_order=4, passivity="diagonal")
     assert fit.couplings and fit.ainf_mode != "data"
     for key, c in fit.couplings.items():
         assert c.ainf_estimated and np.isfinite(c.added_mass_inf), key
@@ -65,7 +65,7 @@ def test_joint_ainf_coupling_that_meets_nothing_still_gets_a_model(data_dir, mon
 
 def test_requirements_met_agrees_with_the_metrics(data_dir):
     ds = _capytaine(data_dir / "capytaine" / "cylinder_finite_depth.nc")
-    fit = fit_radiation(ds)
+    fit = fit_radiation(ds, passivity="diagonal")
     for key, c in fit.couplings.items():
         err = c.metrics["relerrK"]
         why = c.info["requirements_not_met"]

@@ -34,7 +34,8 @@ def _same(a, b):
 
 
 def test_two_workers_give_the_serial_fit(semisub):
-    _same(fit_radiation(semisub, workers=1), fit_radiation(semisub, workers=2))
+    _same(fit_radiation(semisub, passivity="diagonal", workers=1),
+          fit_radiation(semisub, passivity="diagonal", workers=2))
 
 
 def test_warnings_of_the_workers_reach_the_caller(semisub):
@@ -50,7 +51,7 @@ def test_warnings_of_the_workers_reach_the_caller(semisub):
     for n in (1, 2):
         with warnings.catch_warnings(record=True) as rec:
             warnings.simplefilter("always")
-            fit_radiation(semisub, workers=n, weights=weights)
+            fit_radiation(semisub, passivity="diagonal", workers=n, weights=weights)
         got[n] = [str(w.message) for w in rec if issubclass(w.category, UserWarning)
                   and str(id(tag)) in str(w.message)]
     assert got[1] and got[2] == got[1]  # the same messages, in the same order
@@ -60,16 +61,16 @@ def test_an_error_in_a_worker_is_the_serial_error(semisub):
     # an order the data cannot support, for one coupling: the caller gets the genuine FitError
     order = {("Roll", "Roll"): 500}
     with pytest.raises(FitError) as serial:
-        fit_radiation(semisub, order=order, workers=1)
+        fit_radiation(semisub, passivity="diagonal", order=order, workers=1)
     with pytest.raises(FitError) as parallel:
-        fit_radiation(semisub, order=order, workers=2)
+        fit_radiation(semisub, passivity="diagonal", order=order, workers=2)
     assert str(parallel.value) == str(serial.value)
 
 
 @pytest.mark.parametrize("bad", [0, -2, 1.5, "many", True])
 def test_bad_workers_value_names_the_option(semisub, bad):
     with pytest.raises(FitError, match="workers must be 'auto' or an int >= 1"):
-        fit_radiation(semisub, workers=bad)
+        fit_radiation(semisub, passivity="diagonal", workers=bad)
 
 
 def test_auto_rules():

@@ -93,7 +93,7 @@ def test_iea_semi_default_fits_report_their_true_peak(iea):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = fit_radiation(iea)
+        fit = fit_radiation(iea, passivity="diagonal")
     for (i, j), c in fit.couplings.items():
         pk, true = peak_ratio(c.num, c.den, np.ones(1)), _dense_max(c.num, c.den)
         # above it only by what the brute-force grid itself misses of a sharp peak (≤ 5e-7)

@@ -189,7 +189,7 @@ def _pipeline(hydro, caught=None):
 
     with warnings.catch_warnings(record=True) as got:
         warnings.simplefilter("always")  # the readers' data-quality warnings are not the point
-        fit = fit_radiation(hydro)
+        fit = fit_radiation(hydro, passivity="diagonal")  # the per-coupling fit, then MIMO
         new = enforce_radiation_passivity(fit, hydro)
     if caught is not None:
         caught.extend(str(w.message) for w in got if issubclass(w.category, PassivityWarning))
@@ -408,7 +408,7 @@ def test_symmetric_fit_is_enforced_against_the_data_it_was_fitted_on(data_dir):
     from cummins.identify.radiation import symmetrised
 
     hydro = _read_quiet(data_dir / "capytaine" / "barge_6dof_deep.nc")
-    fit = fit_radiation(hydro)
+    fit = fit_radiation(hydro, passivity="diagonal")
     assert fit.symmetric
     raw = enforce_passivity(fit, hydro)
     sym = enforce_passivity(fit, symmetrised(hydro))

@@ -64,8 +64,8 @@ def fit_options(p: argparse.ArgumentParser) -> None:
                    help="A∞ from the data, or estimated jointly (section 9; automatic when the "
                         "data have none)")
     g.add_argument("--passivity", choices=["diagonal", "mimo", "check"],
-                   help="enforce passivity per diagonal coupling (default), also of the whole "
-                        "MIMO model, or only decide it")
+                   help="enforce passivity of the whole MIMO model (mimo, default), only per "
+                        "diagonal coupling (diagonal), or only decide it (check)")
     g.add_argument("--couplings", nargs="+", metavar="IJ",
                    help="fit only these couplings (33 15 or Heave,Heave ...)")
     g.add_argument("--workers", metavar="N",

@@ -94,7 +94,7 @@ def _print_check(con: Console, args: argparse.Namespace, fit: RadiationFit, res:
         con.out(f"MIMO passivity: {mimo['text']}"
                 + ("" if mimo["passive"] or args.require_mimo else
                    " -- not required (--require-mimo); refit with --passivity mimo "
-                   "to enforce it"))
+                   "(the default) to enforce it"))
     else:
         con.out(f"MIMO passivity: not checked ({mimo.get('reason')})")
     if res.ok:

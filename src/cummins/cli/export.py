@@ -13,6 +13,7 @@ from ._common import (
     Console,
     UsageError,
     api,
+    collect_warnings,
     output_path,
     parse_dof,
     print_json,
@@ -62,13 +63,8 @@ def _hydrodyn_companions(fit: RadiationFit, out: Path, to_stdout: bool, args: ar
                      "add --wamit to write them (limits from the model)")
 
 
-def cmd_export(args: argparse.Namespace, con: Console) -> int:
-    binary = {"bemio": "a BEMIO file is HDF5 (binary)", "mss": "an MSS file is MATLAB .mat "
-              "(binary)"}.get(args.to, "")
-    out, to_stdout = output_path(args, "model.ss" if args.to == "hydrodyn" else "model.json",
-                                 binary=binary)
-    fit = read_model_file(args.model)
-    to = args.to
+def _write(fit: Any, to: str, out: Any, to_stdout: bool, args: argparse.Namespace,
+           con: Console) -> None:
     if to == "json":
         api("cummins.io.json_write:write_model_json")(fit, out, overwrite=args.force)
     else:
@@ -86,6 +82,18 @@ def cmd_export(args: argparse.Namespace, con: Console) -> int:
             writer = api("write_mss_abc")
             writer(fit, with_mass(hydro_for_model(fit, args, con), args, con), out,
                    overwrite=args.force)
+
+
+def cmd_export(args: argparse.Namespace, con: Console) -> int:
+    binary = {"bemio": "a BEMIO file is HDF5 (binary)", "mss": "an MSS file is MATLAB .mat "
+              "(binary)"}.get(args.to, "")
+    out, to_stdout = output_path(args, "model.ss" if args.to == "hydrodyn" else "model.json",
+                                 binary=binary)
+    fit = read_model_file(args.model)
+    to = args.to
+    # the writers' warnings (e.g. the HydroDyn RdtnDT advice) as "cummins: warning:" lines
+    with collect_warnings(con):
+        _write(fit, to, out, to_stdout, args, con)
     if to_stdout:
         send_to_stdout(out)
         return EXIT_OK

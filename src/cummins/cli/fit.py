@@ -33,7 +33,7 @@ examples:
   cummins fit semisub.1 -o model.nc
   cummins fit semisub.1 -o model.nc --order 33=8 15=5 --band 0.05 1.4
   cummins fit supply.mat -o model.nc --ainf estimate
-  cummins fit semisub.1 -o model.nc --passivity mimo         # the whole K̂(s) passive
+  cummins fit semisub.1 -o model.nc --passivity diagonal     # each diagonal K̂_ii only
   cummins fit semisub.1 -o model.nc --save-config run.toml   # record every choice
   cummins fit --config run.toml -o again.nc                   # repeat the run exactly
   cummins fit semisub.1 -o model.nc --set max_iter=50          # any fit_radiation option

@@ -421,7 +421,7 @@ def fit_radiation(
     r2_min: float = 0.99,
     max_order: int = 20,
     wild_points: Any = "auto",
-    passivity: str = "diagonal",
+    passivity: str = "mimo",
     weights: Any = None,
     symmetric: bool | None = None,
     max_iter: int = 20,
@@ -467,9 +467,10 @@ def fit_radiation(
         Frequencies [rad/s] (a list, or a dict per coupling) that ``wild_points="auto"`` must
         not drop: the user overrules the automatic rules point by point.
     passivity
-        ``"diagonal"``: decide passivity of each diagonal K̂_ii exactly and enforce it;
-        ``"check"``: decide only; ``"mimo"``: as diagonal, then the MIMO enforcement of
-        :func:`apply_mimo_passivity`.
+        ``"mimo"`` (default): decide passivity of each diagonal K̂_ii exactly and enforce it,
+        then make the whole K̂(s) passive (:func:`apply_mimo_passivity`; the exact MIMO test
+        certifies it); ``"diagonal"``: the per-coupling step only (each diagonal K̂_ii
+        passive, the whole model not necessarily); ``"check"``: decide only.
     weights
         None (uniform on K), ``"paper"`` (1/ω² on K, the weighting of (46)), a callable of ω,
         or a dict per coupling.
@@ -655,11 +656,15 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
        poles and extra states with the cost shared by re-weighting).
 
     ``options["mimo_method"]`` names the step used for each group. Each group's result is
-    certified by the exact test of that group as the model realises it.
+    certified by the exact test of that group as the model realises it. A group none of them
+    makes passive (one whose DOF has couplings but no diagonal coupling fitted, which no
+    residues can mend) keeps its per-coupling fits, with a PassivityWarning, and
+    ``mimo_method`` says "not passive".
     """
+    import warnings
     from dataclasses import replace
 
-    from ..errors import ModelError
+    from ..errors import ModelError, PassivityWarning
     from ..validate.passivity import (
         _compact_couplings,
         _perturb_groups,
@@ -699,6 +704,17 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     method: dict[str, str] = {}
     thorough = []
     for g, bands in _violated_groups(fit):
+        missing = [d for d in g if (d, d) not in fit.couplings]
+        if missing:
+            # K̂_dd = 0 beside a non-zero K̂_dj: K̂ + K̂ᴴ has a negative eigenvalue wherever
+            # K̂_dj(jω) ≠ 0, whatever the residues
+            warnings.warn(
+                f"MIMO passivity: {', '.join(g)} cannot be made passive as a whole: no "
+                f"diagonal coupling fitted for {', '.join(missing)} (fit it too, or leave its "
+                "couplings out); the model is passive per diagonal coupling only",
+                PassivityWarning, stacklevel=2)
+            method[",".join(g)] = f"not passive (no diagonal coupling for {', '.join(missing)})"
+            continue
         mine = perturbed(fit, g, bands)
         if mine is not None and worst(mine) <= MIMO_MAX_COST:
             couplings.update(mine)
@@ -707,9 +723,9 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
         log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
                  "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
         try:
-            compact = _compact_couplings(fit, fitted_hydro(hydro, fit), g, 0.5,
+            compact = _compact_couplings(fit, _with_ainf(fitted_hydro(hydro, fit), fit), g, 0.5,
                                          iterations=COMMON_POLE_ITERATIONS)
-        except (FitError, ModelError) as exc:
+        except (FitError, ModelError, HydroDataError) as exc:
             log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
             thorough.append(g)
             continue
@@ -724,12 +740,58 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
         dofs = set().union(*(set(g) for g in thorough))
         sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()
                                       if k[0] in dofs and k[1] in dofs})
-        couplings.update(enforce_radiation_passivity(sub, hydro).couplings)
-        method.update({",".join(g): "thorough" for g in thorough})
+        try:
+            couplings.update(enforce_radiation_passivity(sub, _with_ainf(hydro, fit)).couplings)
+            method.update({",".join(g): "thorough" for g in thorough})
+        except (FitError, HydroDataError) as exc:
+            warnings.warn(f"MIMO passivity: no passive model found for {sorted(dofs)} ({exc}); "
+                          "the model is passive per diagonal coupling only", PassivityWarning,
+                          stacklevel=2)
+            method.update({",".join(g): "not passive (no passive model found)"
+                           for g in thorough})
+    couplings = {k: cf if cf is fit.couplings[k] else _after_mimo(cf, fit.couplings[k], fit)
+                 for k, cf in couplings.items()}
     # no test of the whole again: each group's couplings were certified by the exact test of a
     # model holding exactly these realisations, and the groups are decoupled (the exact test
     # itself decides them one by one)
     return replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
+
+
+def _with_ainf(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
+    """``hydro`` with the fit's A∞ where the data have none (estimated jointly): what the
+    common-pole refit, which takes the per-coupling fit's A∞, reads."""
+    if "added_mass_inf" in hydro:
+        return hydro
+    from ..conventions import DIM_RADIATING
+
+    dofs = list(fit.dofs)
+    ainf = xr.DataArray(np.asarray(fit.added_mass_inf, dtype=float),
+                        coords={DIM_INFLUENCED: dofs, DIM_RADIATING: dofs},
+                        dims=(DIM_INFLUENCED, DIM_RADIATING))
+    return hydro.assign(added_mass_inf=ainf)
+
+
+def _after_mimo(cf: CouplingFit, before: CouplingFit, fit: RadiationFit) -> CouplingFit:
+    """A coupling the MIMO step changed, with what the per-coupling step recorded about it
+    brought up to date: the order it had there (``info["order_per_coupling_fit"]``: a run
+    config pins that one, and the MIMO step then repeats itself), and the causality verdict
+    on its data, which compares a free-pole fit with the stable model's cost: against the
+    model now returned when that cost is its relerrK (an unweighted fit)."""
+    from dataclasses import replace
+
+    from .order import CAUSALITY_FACTOR
+
+    info = {**cf.info, "order_per_coupling_fit": int(before.order)}
+    caus = info.get("causality")
+    if (isinstance(caus, dict) and "cost_free_poles" in caus and fit.options.get("weights") is None
+            and np.isfinite(cf.metrics.get("relerrK", np.nan))):
+        new = float(cf.metrics["relerrK"])
+        free = float(caus["cost_free_poles"])
+        info["causality"] = {
+            **caus, "cost_stable": new,
+            "anticausal_share": float(1.0 - (free / new) ** 2) if new > 0 else 0.0,
+            "consistent": not (bool(caus.get("unstable_poles")) and free * CAUSALITY_FACTOR < new)}
+    return replace(cf, info=info)
 
 
 def _jsonable_option(value: Any) -> Any:

@@ -39,7 +39,7 @@ import scipy.optimize
 
 from .._parallel import run_items
 from .._threads import single_blas_thread
-from ..errors import FitError, ModelError, PassivityWarning
+from ..errors import FitError, HydroDataWarning, ModelError, PassivityWarning
 
 __all__ = [
     "SisoPassivity",
@@ -2888,7 +2888,8 @@ def _violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, .
 def _perturbation_data(fit: Any, hydro: Any, *, stacklevel: int = 2) -> tuple[Any, ...]:
     """(data, data_passive, data_min) for :func:`_perturb_groups`: data = (ω, K, A, B, K_p) of
     the fitted dataset, K_p with B(ω) replaced by its nearest PSD matrix; (None, None, None)
-    without data. Data that are not passive are said (PassivityWarning)."""
+    without data. Data that are not passive are said (HydroDataWarning: a fact of the data,
+    which the MIMO step of every default fit meets)."""
     hydro = _fitted_data(fit, hydro)
     if hydro is None:
         return None, None, None
@@ -2903,7 +2904,7 @@ def _perturbation_data(fit: Any, hydro: Any, *, stacklevel: int = 2) -> tuple[An
             f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
             f"the DOF-scaled damping) at {where.size} frequencies in [{where.min():.3g}, "
             f"{where.max():.3g}] rad/s; the model is made passive, closest to its fit",
-            PassivityWarning, stacklevel=stacklevel + 1)
+            HydroDataWarning, stacklevel=stacklevel + 1)
     return (wd, Kd, Ad, Bd, Kt), data_passive, data_min
 
 
