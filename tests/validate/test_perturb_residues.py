@@ -287,21 +287,21 @@ def test_min_change_matches_the_dense_programme(seed):
 
 
 def test_grid_scan_verdict_agrees_with_the_exact_test(data_dir):
-    """_violated_groups skips the exact test where a grid point is below −SCREEN_DEPTH: the
+    """violated_groups skips the exact test where a grid point is below −SCREEN_DEPTH: the
     groups it names and the exact test's must be the same, on the semisub's per-coupling
     model (two groups not passive) and on a passive construction (none)."""
     import warnings
 
     from cummins import read_hydro
     from cummins.identify import fit_radiation
-    from cummins.validate.passivity import _violated_groups
+    from cummins.validate.passivity import violated_groups
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hydro = read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
         fit = fit_radiation(hydro, passivity="diagonal")
     exact = check_passivity(fit)
-    named = _violated_groups(fit)
+    named = violated_groups(fit)
     assert {g for g, _ in named} == {tuple(b) for b in exact.band_dofs}
     assert len(named) == 2
     # each band the scan reports holds a point where the exact test's bands say "violated"
@@ -309,4 +309,4 @@ def test_grid_scan_verdict_agrees_with_the_exact_test(data_dir):
         for b in bands:
             assert b.depth < -1e-8
             assert any(lo <= b.omega <= hi for lo, hi in exact.bands), b
-    assert _violated_groups(two_dof_fit(P1, P1, 0.9 * P1)) == []
+    assert violated_groups(two_dof_fit(P1, P1, 0.9 * P1)) == []

@@ -667,11 +667,11 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     from ..errors import ModelError, PassivityWarning
     from ..validate.passivity import (
         _compact_couplings,
-        _perturb_groups,
-        _perturbation_data,
-        _violated_groups,
         check_passivity,
         enforce_radiation_passivity,
+        perturb_groups,
+        perturbation_data,
+        violated_groups,
     )
 
     base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
@@ -688,7 +688,7 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
                   margin: float = 1e-6) -> dict | None:
         """The group's couplings made passive by residue perturbation (None if not found), the
         realisation of the model certified by the exact test of the group as assembled."""
-        new, failed, _ = _perturb_groups(start, data, [(g, bands)], reference=fit, quick=True,
+        new, failed, _ = perturb_groups(start, data, [(g, bands)], reference=fit, quick=True,
                                          margin=margin)
         if failed:
             return None
@@ -699,11 +699,11 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
         return mine
 
     # the data's own non-passivity is said here, once
-    data = _perturbation_data(fit, hydro, stacklevel=2)[0]
+    data = perturbation_data(fit, hydro, stacklevel=2)[0]
     couplings = dict(fit.couplings)
     method: dict[str, str] = {}
     thorough = []
-    for g, bands in _violated_groups(fit):
+    for g, bands in violated_groups(fit):
         missing = [d for d in g if (d, d) not in fit.couplings]
         if missing:
             # K̂_dd = 0 beside a non-zero K̂_dj: K̂ + K̂ᴴ has a negative eigenvalue wherever

@@ -2870,7 +2870,7 @@ def _group_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float = R
     return bands
 
 
-def _violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, ...], list]]:
+def violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, ...], list]]:
     """(DOF names, bands) of every decoupled group of the assembled model that is not
     passive (:func:`_group_bands`; the groups of :func:`check_passivity`)."""
     m = _as_model(fit)
@@ -2885,8 +2885,8 @@ def _violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, .
     return out
 
 
-def _perturbation_data(fit: Any, hydro: Any, *, stacklevel: int = 2) -> tuple[Any, ...]:
-    """(data, data_passive, data_min) for :func:`_perturb_groups`: data = (ω, K, A, B, K_p) of
+def perturbation_data(fit: Any, hydro: Any, *, stacklevel: int = 2) -> tuple[Any, ...]:
+    """(data, data_passive, data_min) for :func:`perturb_groups`: data = (ω, K, A, B, K_p) of
     the fitted dataset, K_p with B(ω) replaced by its nearest PSD matrix; (None, None, None)
     without data. Data that are not passive are said (HydroDataWarning: a fact of the data,
     which the MIMO step of every default fit meets)."""
@@ -2908,7 +2908,7 @@ def _perturbation_data(fit: Any, hydro: Any, *, stacklevel: int = 2) -> tuple[An
     return (wd, Kd, Ad, Bd, Kt), data_passive, data_min
 
 
-def _perturb_groups(fit: Any, data: Any, groups: Sequence[tuple[tuple[str, ...], Any]], *,
+def perturb_groups(fit: Any, data: Any, groups: Sequence[tuple[tuple[str, ...], Any]], *,
                     margin: float = 1e-6, rtol: float = RTOL, max_iter: int = PERTURB_ROUNDS,
                     max_cost: float = 1.08, reference: Any = None, quick: bool = False,
                     ) -> tuple[dict, list[tuple[str, ...]], int]:
@@ -3013,7 +3013,7 @@ def perturb_residues(
     if on_failure not in ("warn", "raise"):
         raise ModelError(f"on_failure must be 'warn' or 'raise', got {on_failure!r}")
     before = check_passivity(fit, rtol=rtol)
-    data, data_passive, data_min = _perturbation_data(fit, hydro, stacklevel=3)
+    data, data_passive, data_min = perturbation_data(fit, hydro, stacklevel=3)
     unchanged = {f"{k[0]},{k[1]}": {"relerrK_before": float(cf.metrics.get("relerrK", np.nan)),
                                    "relerrK_after": float(cf.metrics.get("relerrK", np.nan)),
                                    "ratio": 1.0} for k, cf in fit.couplings.items()}
@@ -3025,7 +3025,7 @@ def perturb_residues(
                              zip(before.bands, before.depths, before.band_omegas,
                                  before.band_dofs, strict=True) if tuple(g) == tuple(comp)])
               for comp in before.components if tuple(comp) in bad]
-    new, failed, rounds = _perturb_groups(fit, data, groups, margin=margin, rtol=rtol,
+    new, failed, rounds = perturb_groups(fit, data, groups, margin=margin, rtol=rtol,
                                           max_iter=max_iter, max_cost=max_cost,
                                           reference=reference)
     for comp in failed:
