@@ -1,7 +1,10 @@
 """The exact MIMO passivity test, and the cost of the MIMO passivity step on every shared vessel.
 
-Run: ``python benchmarks/bench_passivity.py [vessel ...] [--no-baseline]`` (vessels:
-semisub, barge, fpso, twocyl, iea; default all). Prints
+Run: ``python benchmarks/bench_passivity.py [vessel ...] [--no-baseline] [--repeat K]``
+(vessels: semisub, barge, fpso, twocyl, iea; default all). ``--repeat K`` only times the
+per-coupling fit and the MIMO step, alternated K times, and compares the fastest of each (on a
+machine shared with other work a single timing of either can be several times too long).
+Otherwise it prints
 
 - on the semisub: check_passivity (exact over 0 < ω < ∞) of the per-coupling model against the
   grid test it replaces, λ_min(K̂ + K̂^H) on 4000 log-spaced points in 1e-4…1e3 rad/s (a
@@ -122,9 +125,36 @@ def semisub_exact_vs_grid() -> None:
           f"{t_exact / t_grid:.2f})")
 
 
+def repeated(names: list[str], k: int) -> None:
+    """--repeat K: per vessel, K alternations of the per-coupling fit and the MIMO step; the
+    fastest of each (the one least disturbed by whatever else the machine runs) and their
+    ratio."""
+    for name in names:
+        path, kw = VESSELS[name]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            hydro = cummins.read_hydro(path, **kw)
+        tf, tm = [], []
+        for _ in range(k):
+            t, fit = timed(fit_radiation, hydro, passivity="diagonal")
+            tf.append(t)
+            t, new = timed(apply_mimo_passivity, fit, hydro)
+            tm.append(t)
+        print(f"{name}: fit best {min(tf):.2f} s of {k} ({', '.join(f'{x:.2f}' for x in tf)}), "
+              f"MIMO step best {min(tm):.2f} s ({', '.join(f'{x:.2f}' for x in tm)}): "
+              f"x{min(tm) / min(tf):.2f} of the fit")
+        row("passivity='mimo' step", min(tm), min(tf), fit, new)
+        sys.stdout.flush()
+
+
 def main(argv: list[str]) -> None:
     baseline = "--no-baseline" not in argv
     names = [a for a in argv if not a.startswith("-")] or list(VESSELS)
+    if "--repeat" in argv:
+        k = int(argv[argv.index("--repeat") + 1])
+        names = [a for a in names if a in VESSELS] or list(VESSELS)
+        repeated(names, k)
+        return
     semisub_exact_vs_grid()
     for name in names:
         path, kw = VESSELS[name]
