@@ -1,16 +1,20 @@
 """The exact MIMO passivity test, and the cost of the MIMO passivity step on every shared vessel.
 
-Run: ``python benchmarks/bench_passivity.py [vessel ...] [--no-baseline]`` (vessels:
-semisub, barge, fpso, twocyl, iea; default all). Prints
+Run: ``python benchmarks/bench_passivity.py [vessel ...] [--no-baseline] [--repeat K]``
+(vessels: semisub, barge, fpso, twocyl, iea; default all). ``--repeat K`` only times the
+per-coupling fit and the MIMO step, alternated K times, and compares the fastest of each (on a
+machine shared with other work a single timing of either can be several times too long).
+Otherwise it prints
 
 - on the semisub: check_passivity (exact over 0 < ω < ∞) of the per-coupling model against the
   grid test it replaces, λ_min(K̂ + K̂^H) on 4000 log-spaced points in 1e-4…1e3 rad/s (a
   sample: it can miss narrow bands between points and says nothing beyond the grid);
 - per vessel, in one run and in this order: the per-coupling fit (``fit_radiation``, default
-  options), the baseline MIMO step (``enforce_radiation_passivity``: residues, common-pole
-  refits, out-of-band states), the fast residue perturbation (``perturb_residues``) and what
-  ``passivity="mimo"`` runs (``apply_mimo_passivity``: the fast method, and the baseline for
-  the groups where the fast one costs more than 10 % relerrK). For each: wall time and its
+  options but ``passivity="diagonal"``: the step before the MIMO one), the baseline MIMO step
+  (``enforce_radiation_passivity``: residues, common-pole refits, out-of-band states), the
+  fast residue perturbation (``perturb_residues``) and what ``passivity="mimo"`` runs
+  (``apply_mimo_passivity``: the fast method, a common-pole refit, the baseline only for
+  groups neither serves within 10 % relerrK). For each: wall time and its
   ratio to the fit's, states of the MIMO model, the worst relerrK ratio over the couplings,
   the exact verdict, and the smallest eigenvalue of the DOF-scaled K̂ + K̂^H on a dense grid
   (4000 log points in 1e-4…1e3 rad/s, every data frequency and every pole's resonance),
@@ -104,7 +108,7 @@ def semisub_exact_vs_grid() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hydro = cummins.read_hydro(path, **kw)
-        fit = fit_radiation(hydro)
+        fit = fit_radiation(hydro, passivity="diagonal")
     model = radiation_model(fit)
     t_exact, rep = best_of(lambda: check_passivity(model))
     w = np.geomspace(1e-4, 1e3, 4000)
@@ -121,16 +125,43 @@ def semisub_exact_vs_grid() -> None:
           f"{t_exact / t_grid:.2f})")
 
 
+def repeated(names: list[str], k: int) -> None:
+    """--repeat K: per vessel, K alternations of the per-coupling fit and the MIMO step; the
+    fastest of each (the one least disturbed by whatever else the machine runs) and their
+    ratio."""
+    for name in names:
+        path, kw = VESSELS[name]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            hydro = cummins.read_hydro(path, **kw)
+        tf, tm = [], []
+        for _ in range(k):
+            t, fit = timed(fit_radiation, hydro, passivity="diagonal")
+            tf.append(t)
+            t, new = timed(apply_mimo_passivity, fit, hydro)
+            tm.append(t)
+        print(f"{name}: fit best {min(tf):.2f} s of {k} ({', '.join(f'{x:.2f}' for x in tf)}), "
+              f"MIMO step best {min(tm):.2f} s ({', '.join(f'{x:.2f}' for x in tm)}): "
+              f"x{min(tm) / min(tf):.2f} of the fit")
+        row("passivity='mimo' step", min(tm), min(tf), fit, new)
+        sys.stdout.flush()
+
+
 def main(argv: list[str]) -> None:
     baseline = "--no-baseline" not in argv
     names = [a for a in argv if not a.startswith("-")] or list(VESSELS)
+    if "--repeat" in argv:
+        k = int(argv[argv.index("--repeat") + 1])
+        names = [a for a in names if a in VESSELS] or list(VESSELS)
+        repeated(names, k)
+        return
     semisub_exact_vs_grid()
     for name in names:
         path, kw = VESSELS[name]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             hydro = cummins.read_hydro(path, **kw)
-        t_fit, fit = timed(fit_radiation, hydro)
+        t_fit, fit = timed(fit_radiation, hydro, passivity="diagonal")
         m0 = radiation_model(fit)
         print(f"{name}: per-coupling fit {t_fit:.2f} s, {m0.n_states} states, "
               f"passive={check_passivity(m0).passive}")

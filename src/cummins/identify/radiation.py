@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 
 from .._parallel import resolve_workers, run_items
+from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED
 from ..errors import FitError, HydroDataError
 from ..hydro import nonzero_couplings
@@ -420,7 +421,7 @@ def fit_radiation(
     r2_min: float = 0.99,
     max_order: int = 20,
     wild_points: Any = "auto",
-    passivity: str = "diagonal",
+    passivity: str = "mimo",
     weights: Any = None,
     symmetric: bool | None = None,
     max_iter: int = 20,
@@ -466,9 +467,10 @@ def fit_radiation(
         Frequencies [rad/s] (a list, or a dict per coupling) that ``wild_points="auto"`` must
         not drop: the user overrules the automatic rules point by point.
     passivity
-        ``"diagonal"``: decide passivity of each diagonal K̂_ii exactly and enforce it;
-        ``"check"``: decide only; ``"mimo"``: as diagonal, then the MIMO enforcement of
-        :func:`apply_mimo_passivity`.
+        ``"mimo"`` (default): decide passivity of each diagonal K̂_ii exactly and enforce it,
+        then make the whole K̂(s) passive (:func:`apply_mimo_passivity`; the exact MIMO test
+        certifies it); ``"diagonal"``: the per-coupling step only (each diagonal K̂_ii
+        passive, the whole model not necessarily); ``"check"``: decide only.
     weights
         None (uniform on K), ``"paper"`` (1/ω² on K, the weighting of (46)), a callable of ω,
         or a dict per coupling.
@@ -622,24 +624,42 @@ def fit_radiation(
 #: Largest growth of any coupling's relerrK that the fast MIMO step may cost (issue 8's
 #: criterion); beyond it the thorough enforcement is run instead.
 MIMO_MAX_COST = 1.10
+#: The common-pole refit of a group the per-coupling poles cannot serve: 6 pole relocations
+#: per order (two cylinders' surge-heave-pitch, the shared vessel that needs it: relerrK
+#: x0.38 of the per-coupling fits at 132 states, against x0.45 at 126 with 15 relocations
+#: in twice the time, x0.98 with 3).
+COMMON_POLE_ITERATIONS = 6
+#: Margin of the residue perturbation of a common-pole refit (relative to the DOF-scaled
+#: K̂ + K̂ᴴ; 1e-6 on the per-coupling poles): the refit aims at half the per-coupling relerrK,
+#: and the larger margin takes the two cylinders' surge-heave-pitch to passive in 6 rounds
+#: of the exact test instead of 13, at relerrK x0.745 of the per-coupling fits instead of
+#: x0.740 (sway-roll: x0.62 instead of x0.35).
+COMMON_POLE_MARGIN = 1e-4
 
 
+@single_blas_thread
 def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
 
-    Per decoupled group of DOFs that the exact test finds not passive, the first of these
-    that makes it passive with no coupling's relerrK above :data:`MIMO_MAX_COST` × its
+    Per decoupled group of DOFs that is not passive (a grid scan proves it where it finds a
+    negative eigenvalue of K̂ + K̂ᴴ; the exact test decides every other group), the first of
+    these that makes it passive with no coupling's relerrK above :data:`MIMO_MAX_COST` × its
     per-coupling value:
 
-    1. residue perturbation on the per-coupling poles and states
-       (:func:`cummins.validate.passivity.perturb_residues`);
+    1. residue perturbation on the per-coupling poles and states (the method of
+       :func:`cummins.validate.passivity.perturb_residues`), given up as soon as a relaxed
+       optimum already costs too much;
     2. the group re-fitted with common poles (:func:`cummins.identify.compact.fit_compact`,
        more accurate than the per-coupling fits and with fewer states), then residue
-       perturbation on them;
+       perturbation on them (margin :data:`COMMON_POLE_MARGIN`);
     3. the thorough :func:`cummins.validate.passivity.enforce_radiation_passivity` (common
        poles and extra states with the cost shared by re-weighting).
 
-    ``options["mimo_method"]`` names the step used for each group.
+    ``options["mimo_method"]`` names the step used for each group. Each group's result is
+    certified by the exact test of that group as the model realises it. A group none of them
+    makes passive (one whose DOF has couplings but no diagonal coupling fitted, which no
+    residues can mend) keeps its per-coupling fits, with a PassivityWarning, and
+    ``mimo_method`` says "not passive".
     """
     import warnings
     from dataclasses import replace
@@ -647,8 +667,11 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     from ..errors import ModelError, PassivityWarning
     from ..validate.passivity import (
         _compact_couplings,
+        check_passivity,
         enforce_radiation_passivity,
-        perturb_residues,
+        perturb_groups,
+        perturbation_data,
+        violated_groups,
     )
 
     base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
@@ -661,39 +684,54 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
              if base[k] > 0]
         return max(r, default=1.0)
 
-    def perturbed(start: RadiationFit) -> tuple[Any, list]:
-        with warnings.catch_warnings(record=True) as said:
-            warnings.simplefilter("always", PassivityWarning)
-            res = perturb_residues(start, hydro, on_failure="warn", reference=fit)
-        return res, [w for w in said if "no passive model found" not in str(w.message)]
+    def perturbed(start: RadiationFit, g: tuple[str, ...], bands: Any,
+                  margin: float = 1e-6) -> dict | None:
+        """The group's couplings made passive by residue perturbation (None if not found), the
+        realisation of the model certified by the exact test of the group as assembled."""
+        new, failed, _ = perturb_groups(start, data, [(g, bands)], reference=fit, quick=True,
+                                         margin=margin)
+        if failed:
+            return None
+        mine = group_of(g, {**start.couplings, **new})
+        if not check_passivity(replace(start, couplings=mine)).passive:
+            raise FitError(f"MIMO passivity of {g}: the certified residues lost passivity "
+                           "when the couplings were re-assembled")
+        return mine
 
-    res, said = perturbed(fit)
-    for w in said:  # the data's own non-passivity, said once
-        warnings.warn(w.message, w.category, stacklevel=2)
-    bad = {tuple(b) for b in res.report_before.band_dofs}
-    groups = [tuple(g) for g in res.report_before.components if tuple(g) in bad]
-    left = {tuple(b) for b in res.report_after.band_dofs}
+    # the data's own non-passivity is said here, once
+    data = perturbation_data(fit, hydro, stacklevel=2)[0]
     couplings = dict(fit.couplings)
     method: dict[str, str] = {}
     thorough = []
-    for g in groups:
-        mine = group_of(g, res.fit.couplings)
-        if g not in left and worst(mine) <= MIMO_MAX_COST:
+    for g, bands in violated_groups(fit):
+        missing = [d for d in g if (d, d) not in fit.couplings]
+        if missing:
+            # K̂_dd = 0 beside a non-zero K̂_dj: K̂ + K̂ᴴ has a negative eigenvalue wherever
+            # K̂_dj(jω) ≠ 0, whatever the residues
+            warnings.warn(
+                f"MIMO passivity: {', '.join(g)} cannot be made passive as a whole: no "
+                f"diagonal coupling fitted for {', '.join(missing)} (fit it too, or leave its "
+                "couplings out); the model is passive per diagonal coupling only",
+                PassivityWarning, stacklevel=2)
+            method[",".join(g)] = f"not passive (no diagonal coupling for {', '.join(missing)})"
+            continue
+        mine = perturbed(fit, g, bands)
+        if mine is not None and worst(mine) <= MIMO_MAX_COST:
             couplings.update(mine)
             method[",".join(g)] = "residue perturbation"
             continue
         log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
-                 "found no passive model" if g in left else f"costs relerrK x{worst(mine):.3f}")
+                 "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
         try:
-            compact = _compact_couplings(fit, fitted_hydro(hydro, fit), g, 0.5)
-        except (FitError, ModelError) as exc:
+            compact = _compact_couplings(fit, _with_ainf(fitted_hydro(hydro, fit), fit), g, 0.5,
+                                         iterations=COMMON_POLE_ITERATIONS)
+        except (FitError, ModelError, HydroDataError) as exc:
             log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
             thorough.append(g)
             continue
         sub = replace(fit, couplings={**group_of(g, fit.couplings), **compact})
-        res2, _ = perturbed(sub)
-        mine = group_of(g, res2.fit.couplings)
-        if res2.report_after.passive and worst(mine) <= MIMO_MAX_COST:
+        mine = perturbed(sub, g, None, margin=COMMON_POLE_MARGIN)
+        if mine is not None and worst(mine) <= MIMO_MAX_COST:
             couplings.update(mine)
             method[",".join(g)] = "common poles, residue perturbation"
         else:
@@ -702,12 +740,58 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
         dofs = set().union(*(set(g) for g in thorough))
         sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()
                                       if k[0] in dofs and k[1] in dofs})
-        couplings.update(enforce_radiation_passivity(sub, hydro).couplings)
-        method.update({",".join(g): "thorough" for g in thorough})
+        try:
+            couplings.update(enforce_radiation_passivity(sub, _with_ainf(hydro, fit)).couplings)
+            method.update({",".join(g): "thorough" for g in thorough})
+        except (FitError, HydroDataError) as exc:
+            warnings.warn(f"MIMO passivity: no passive model found for {sorted(dofs)} ({exc}); "
+                          "the model is passive per diagonal coupling only", PassivityWarning,
+                          stacklevel=2)
+            method.update({",".join(g): "not passive (no passive model found)"
+                           for g in thorough})
+    couplings = {k: cf if cf is fit.couplings[k] else _after_mimo(cf, fit.couplings[k], fit)
+                 for k, cf in couplings.items()}
     # no test of the whole again: each group's couplings were certified by the exact test of a
     # model holding exactly these realisations, and the groups are decoupled (the exact test
     # itself decides them one by one)
     return replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
+
+
+def _with_ainf(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
+    """``hydro`` with the fit's A∞ where the data have none (estimated jointly): what the
+    common-pole refit, which takes the per-coupling fit's A∞, reads."""
+    if "added_mass_inf" in hydro:
+        return hydro
+    from ..conventions import DIM_RADIATING
+
+    dofs = list(fit.dofs)
+    ainf = xr.DataArray(np.asarray(fit.added_mass_inf, dtype=float),
+                        coords={DIM_INFLUENCED: dofs, DIM_RADIATING: dofs},
+                        dims=(DIM_INFLUENCED, DIM_RADIATING))
+    return hydro.assign(added_mass_inf=ainf)
+
+
+def _after_mimo(cf: CouplingFit, before: CouplingFit, fit: RadiationFit) -> CouplingFit:
+    """A coupling the MIMO step changed, with what the per-coupling step recorded about it
+    brought up to date: the order it had there (``info["order_per_coupling_fit"]``: a run
+    config pins that one, and the MIMO step then repeats itself), and the causality verdict
+    on its data, which compares a free-pole fit with the stable model's cost: against the
+    model now returned when that cost is its relerrK (an unweighted fit)."""
+    from dataclasses import replace
+
+    from .order import CAUSALITY_FACTOR
+
+    info = {**cf.info, "order_per_coupling_fit": int(before.order)}
+    caus = info.get("causality")
+    if (isinstance(caus, dict) and "cost_free_poles" in caus and fit.options.get("weights") is None
+            and np.isfinite(cf.metrics.get("relerrK", np.nan))):
+        new = float(cf.metrics["relerrK"])
+        free = float(caus["cost_free_poles"])
+        info["causality"] = {
+            **caus, "cost_stable": new,
+            "anticausal_share": float(1.0 - (free / new) ** 2) if new > 0 else 0.0,
+            "consistent": not (bool(caus.get("unstable_poles")) and free * CAUSALITY_FACTOR < new)}
+    return replace(cf, info=info)
 
 
 def _jsonable_option(value: Any) -> Any:
