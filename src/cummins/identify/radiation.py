@@ -668,7 +668,6 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     from ..validate.passivity import (
         _compact_couplings,
         check_passivity,
-        enforce_radiation_passivity,
         perturb_groups,
         perturbation_data,
         violated_groups,
@@ -737,24 +736,40 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
         else:
             thorough.append(g)
     if thorough:
-        dofs = set().union(*(set(g) for g in thorough))
-        sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()
-                                      if k[0] in dofs and k[1] in dofs})
-        try:
-            couplings.update(enforce_radiation_passivity(sub, _with_ainf(hydro, fit)).couplings)
-            method.update({",".join(g): "thorough" for g in thorough})
-        except (FitError, HydroDataError) as exc:
-            warnings.warn(f"MIMO passivity: no passive model found for {sorted(dofs)} ({exc}); "
-                          "the model is passive per diagonal coupling only", PassivityWarning,
-                          stacklevel=2)
-            method.update({",".join(g): "not passive (no passive model found)"
-                           for g in thorough})
+        done, how = _thorough_mimo(fit, hydro, thorough)
+        couplings.update(done)
+        method.update(how)
     couplings = {k: cf if cf is fit.couplings[k] else _after_mimo(cf, fit.couplings[k], fit)
                  for k, cf in couplings.items()}
     # no test of the whole again: each group's couplings were certified by the exact test of a
     # model holding exactly these realisations, and the groups are decoupled (the exact test
     # itself decides them one by one)
     return replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
+
+
+def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str, ...]]
+                   ) -> tuple[dict[tuple[str, str], CouplingFit], dict[str, str]]:
+    """Step 3 of :func:`apply_mimo_passivity` on the groups the first two left: their
+    couplings made passive by the thorough enforcement, and the method per group (with a
+    PassivityWarning and the per-coupling fits kept where it finds no passive model)."""
+    import warnings
+    from dataclasses import replace
+
+    from ..errors import PassivityWarning
+    from ..validate.passivity import enforce_radiation_passivity
+
+    dofs = set().union(*(set(g) for g in groups))
+    sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()
+                                  if k[0] in dofs and k[1] in dofs})
+    try:
+        done = dict(enforce_radiation_passivity(sub, _with_ainf(hydro, fit)).couplings)
+        return done, {",".join(g): "thorough" for g in groups}
+    except (FitError, HydroDataError) as exc:
+        # stacklevel: where apply_mimo_passivity was called from, as for its own warnings
+        warnings.warn(f"MIMO passivity: no passive model found for {sorted(dofs)} ({exc}); "
+                      "the model is passive per diagonal coupling only", PassivityWarning,
+                      stacklevel=3)
+        return {}, {",".join(g): "not passive (no passive model found)" for g in groups}
 
 
 def _with_ainf(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
