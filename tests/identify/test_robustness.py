@@ -255,3 +255,24 @@ def test_iea_semi_symmetry_zero_couplings_skipped(iea_fit):
     assert skipped == {("Surge", "Heave"), ("Sway", "Yaw"), ("Heave", "Pitch"), ("Roll", "Yaw")}
     assert all(0 < s <= NEGLIGIBLE_COUPLING for s in fit.options["negligible_strengths"])
     assert not skipped & set(fit.couplings)
+
+
+def test_too_few_frequencies_are_said_before_the_fit(data_dir):
+    # a HAMS run with two or three wave frequencies gave models with relerrK 34-100 % and no
+    # word on why; with fewer than MIN_FREQUENCIES in the band the fit says so first, and still
+    # returns a stable model for every coupling (the CLI writes it and exits 1)
+    from cummins.identify.radiation import MIN_FREQUENCIES
+
+    ds0 = _capytaine(data_dir / "capytaine" / "cylinder_finite_depth.nc")
+    ds = ds0.isel(omega=slice(0, None, 12))  # 5 of its 58 frequencies
+    assert ds.sizes["omega"] < MIN_FREQUENCIES
+    with pytest.warns(cummins.HydroDataWarning, match=f"only {ds.sizes['omega']} wave freq"):
+        fit = fit_radiation(ds, couplings=[("Heave", "Heave")], workers=1)
+    assert fit.all_stable
+    # a band that holds few of them is said as well; the whole band is not
+    w = ds0["omega"].values
+    with pytest.warns(cummins.HydroDataWarning, match="only 6 wave frequencies"):
+        fit_radiation(ds0, couplings=[("Heave", "Heave")], band=(w[0], w[5]), workers=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cummins.HydroDataWarning)
+        fit_radiation(ds0, couplings=[("Heave", "Heave")], workers=1)

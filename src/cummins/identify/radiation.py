@@ -531,6 +531,7 @@ def fit_radiation(
     if passivity not in _PASSIVITY:
         raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    _warn_if_few_frequencies(hydro, band)
     if symmetric is None:
         auto = isinstance(wild_points, str) and wild_points == "auto"
         cut = irregular_frequencies(hydro, trend=False)[0] if auto else None
@@ -770,6 +771,34 @@ def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str,
                       "the model is passive per diagonal coupling only", PassivityWarning,
                       stacklevel=3)
         return {}, {",".join(g): "not passive (no passive model found)" for g in groups}
+
+
+#: Fewer frequencies than this in the band cannot determine a radiation model: an order-4 fit
+#: of a diagonal coupling (the least that follows a damping peak with its rise and fall) has
+#: 7 real parameters, and its misfit says something about the model only with about three
+#: real equations per parameter, i.e. 10 complex samples.
+MIN_FREQUENCIES = 10
+
+
+def _warn_if_few_frequencies(hydro: xr.Dataset, band: Any) -> None:
+    """A HydroDataWarning when the band (a global one; all the data otherwise) holds fewer
+    than :data:`MIN_FREQUENCIES` wave frequencies."""
+    import warnings
+
+    from ..conventions import DIM_OMEGA
+    from ..errors import HydroDataWarning
+
+    w = np.asarray(hydro[DIM_OMEGA].values, dtype=float)
+    if isinstance(band, (tuple, list)) and len(band) == 2:
+        w = w[(w >= float(band[0])) & (w <= float(band[1]))]
+    if 0 < w.size < MIN_FREQUENCIES:
+        src = hydro.attrs.get("source_file") or "the data"
+        warnings.warn(
+            f"{src}: only {w.size} wave frequencies ({w.min():.4g}–{w.max():.4g} rad/s) to fit; "
+            f"a radiation model is identified from the shape of A(ω) and B(ω) over the band, and "
+            f"fewer than {MIN_FREQUENCIES} samples cannot determine it (expect every coupling to "
+            "miss its requirements). Use BEM results with tens of frequencies spanning the rise "
+            "and fall of the damping", HydroDataWarning, stacklevel=3)
 
 
 def _with_ainf(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
