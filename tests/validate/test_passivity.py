@@ -248,3 +248,29 @@ def test_infeasible_enforcement_warns():
     with pytest.warns(PassivityWarning, match="no passive model exists"):
         Cn, info = enforce_siso_passivity(A, B, C, w, K)
     assert not info["passive"]
+
+
+def test_least_distance_when_nnls_stops_at_its_iteration_limit(monkeypatch):
+    # scipy 1.12-1.14's NNLS can raise "Maximum number of iterations reached" on a degenerate
+    # programme (the hemisphere's heave under scipy 1.13 did); the fallback solves the same
+    # least-distance programme and must give its optimum: checked against NNLS itself on
+    # random feasible problems (the optimum is unique: a strictly convex cost)
+    import scipy.optimize
+
+    from cummins.validate.passivity import least_distance
+
+    rng = np.random.default_rng(7)
+    cases = []
+    for _ in range(5):
+        E = rng.normal(size=(12, 6))
+        f = E @ rng.normal(size=6) - rng.random(12)  # feasible: that point satisfies E z >= f
+        cases.append((E, f, least_distance(E, f)))
+
+    def stops(*args, **kwargs):
+        raise RuntimeError("Maximum number of iterations reached.")
+
+    monkeypatch.setattr(scipy.optimize, "nnls", stops)
+    for E, f, z_nnls in cases:
+        z = least_distance(E, f)
+        assert z is not None and np.all(E @ z >= f - 1e-9 * np.abs(f).max())
+        assert np.linalg.norm(z - z_nnls) <= 1e-8 * max(np.linalg.norm(z_nnls), 1.0)

@@ -749,7 +749,14 @@ def least_distance(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     G = np.vstack([En.T, fn[None, :]])
     e = np.zeros(m + 1)
     e[m] = 1.0
-    u, _ = scipy.optimize.nnls(G, e, maxiter=50 * (p + m + 1))
+    try:
+        u, _ = scipy.optimize.nnls(G, e, maxiter=50 * (p + m + 1))
+    except RuntimeError:
+        # scipy 1.12-1.14's NNLS can stop at its iteration limit on a degenerate programme
+        # (the hemisphere's heave, scipy 1.13); bounded-variable least squares solves the same
+        # problem by another active-set method
+        u = scipy.optimize.lsq_linear(G, e, bounds=(0.0, np.inf), method="bvls",
+                                      tol=1e-14).x
     r = G @ u - e
     if np.linalg.norm(r) < 1e-10 or abs(r[m]) < 1e-14:
         return None
