@@ -17,10 +17,10 @@ import xarray as xr
 from ..conventions import BODY_SEPARATOR, DIM_INFLUENCED, DIM_OMEGA, is_rotation, rigid_dof_index
 from ..errors import FitError
 from ..hydro import nonzero_couplings, scaled_damping_eig
-from ..kernels import kernel_response  # noqa: F401  (re-exported: its old home)
+from ..kernels import kernel_response
+from ..lti import remember
 
 __all__ = [
-    "kernel_response",
     "PreparedCoupling",
     "irregular_frequencies",
     "noise_dofs",
@@ -431,10 +431,7 @@ def _group_memo(cache: dict[tuple[Any, ...], Any], hydro: xr.Dataset, mask: np.n
     ck = (_digest(hydro), *extra, np.asarray(mask, bool).tobytes(), group)
     hit = cache.get(ck)
     if hit is None:
-        hit = compute(group)
-        if len(cache) >= _IRREGULAR_CACHE_SIZE:
-            cache.pop(next(iter(cache)), None)
-        cache[ck] = hit
+        hit = remember(cache, ck, compute(group), _IRREGULAR_CACHE_SIZE)
     return hit
 
 
@@ -457,7 +454,7 @@ def _group_kernel(hydro: xr.Dataset, names: list[str], group: Sequence[str]
     B = hydro["radiation_damping"].values
     ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
             else A[int(np.argmax(w))])
-    K = B + 1j * w[:, None, None] * (A - ainf[None])
+    K = kernel_response(w, A, B, ainf)
     sc = np.abs(np.diagonal(K, axis1=1, axis2=2)).max(axis=0)
     finite = np.all(np.isfinite(K), axis=(1, 2))
     g = [names.index(d) for d in group if sc[names.index(d)] > 0]
@@ -512,20 +509,15 @@ def _without_spurious(hydro: xr.Dataset, mask: np.ndarray) -> xr.Dataset:
     if found:
         A = hydro["added_mass"].values.copy()
         B = hydro["radiation_damping"].values.copy()
-        wpos = np.where(w > 0, w, 1.0)
         for r in found:
             for a, b in r.residues:
                 t = r.term((a, b), w)
                 for i, j in {(names.index(a), names.index(b)), (names.index(b), names.index(a))}:
-                    B[:, i, j] -= t.real
-                    A[:, i, j] -= np.where(w > 0, t.imag / wpos, 0.0)
+                    A[:, i, j], B[:, i, j] = _minus_term(w, A[:, i, j], B[:, i, j], t)
         out = hydro.copy()
         out["added_mass"] = hydro["added_mass"].copy(data=A)
         out["radiation_damping"] = hydro["radiation_damping"].copy(data=B)
-    if len(_CLEANED_CACHE) >= _IRREGULAR_CACHE_SIZE:
-        _CLEANED_CACHE.pop(next(iter(_CLEANED_CACHE)), None)
-    _CLEANED_CACHE[ck] = out
-    return out
+    return remember(_CLEANED_CACHE, ck, out, _IRREGULAR_CACHE_SIZE)
 
 
 def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
@@ -770,9 +762,15 @@ def _take_out_spurious(hydro: xr.Dataset, w: np.ndarray, A: np.ndarray, B: np.nd
                         "max_correction": float(np.abs(t[keep]).max() / sc) if keep.any() else 0.0,
                         "points_corrected": int(rest.sum())})
     dropped[:] = sorted(reasons.items())
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dA = np.where(w > 0, total.imag / np.where(w > 0, w, 1.0), 0.0)
-    return A - dA, B - total.real, records
+    A, B = _minus_term(w, A, B, total)
+    return A, B, records
+
+
+def _minus_term(w: np.ndarray, A: np.ndarray, B: np.ndarray, t: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """A and B of one coupling with a term t(jω) of K = B + jω(A − A∞) taken out."""
+    dA = np.where(w > 0, t.imag / np.where(w > 0, w, 1.0), 0.0)
+    return A - dA, B - t.real
 
 
 def residual_outliers(

@@ -15,6 +15,7 @@ from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED
 from ..errors import FitError, HydroDataError
 from ..hydro import nonzero_couplings
+from ..kernels import kernel_response
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
 from .order import causality_check, select_order
@@ -69,7 +70,7 @@ def coupling_strength(hydro: xr.Dataset) -> np.ndarray:
     B = hydro["radiation_damping"].values
     ainf = (hydro["added_mass_inf"].values if "added_mass_inf" in hydro
             else A[int(np.argmax(w))])
-    K = np.abs(B + 1j * w[:, None, None] * (A - ainf[None]))
+    K = np.abs(kernel_response(w, A, B, ainf))
     K = np.where(np.isfinite(K), K, 0.0).max(axis=0)
     d = np.diag(K)
     scale = np.sqrt(np.outer(d, d))
@@ -332,8 +333,6 @@ def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> C
     from dataclasses import replace
 
     from ..validate.metrics import fit_metrics
-    from .prepare import kernel_response
-
     w = hydro["omega"].values
     sel = (w >= fit.band[0]) & (w <= fit.band[1])
     A = hydro["added_mass"].values[sel, i, j]

@@ -33,6 +33,7 @@ and the points where that correction exceeds :data:`SPURIOUS_DROP` of the coupli
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -126,41 +127,57 @@ def _window_fit(ww: np.ndarray, X: np.ndarray, P: np.ndarray, nu: np.ndarray,
     return np.maximum(r2, 0.0), c
 
 
-def _one_pole(w: np.ndarray, X: np.ndarray, m: int, half: int, cols: np.ndarray
-              ) -> tuple[float, float, float, np.ndarray, int] | None:
-    """Trend + one pole on the window of ``half`` samples each side of m: (residual ratio on
-    the diagonal where the pole is strongest, ν, σ, residues per column, that column), or None
-    when the window is cut by the ends of the data or nothing there looks like one pole."""
-    lo, hi = m - half, m + half + 1
-    if lo < 0 or hi > w.size:
-        return None
-    ww, Xw = w[lo:hi], X[lo:hi]
+Pole = tuple[float, float, float, np.ndarray, int]
+
+
+def _fit_one_pole(ww: np.ndarray, Xw: np.ndarray, centre: float, nu_grid: np.ndarray,
+                  cols: np.ndarray, inside: Callable[[float], bool], dip_gate: bool
+                  ) -> Pole | None:
+    """Trend (about ``centre``) + one pole on the window (ww, Xw): the pole started from the
+    best of ``nu_grid`` × a grid of σ and refined (Nelder–Mead); (residual ratio on the
+    diagonal where the pole is strongest, ν, σ, residues per column, that column), or None
+    when nothing there looks like one lightly damped pole, or the refined centre is not
+    ``inside``. With ``dip_gate`` the coarse candidate must also take damping away."""
     d = float(np.median(np.diff(ww)))
-    P = _project(np.vander((ww - w[m]) / (ww[-1] - ww[0]), SPURIOUS_TREND + 1).astype(complex))
+    P = _project(np.vander((ww - centre) / (ww[-1] - ww[0]), SPURIOUS_TREND + 1).astype(complex))
     r0 = np.sum(np.abs(P @ Xw) ** 2, axis=0)
-    nu, sg = np.meshgrid(w[m] + d * np.linspace(-1.5, 1.5, 13), d * np.geomspace(0.02, 3, 14))
+    nu, sg = np.meshgrid(nu_grid, d * np.geomspace(0.02, 3, 14))
     cost = _window_fit(ww, Xw, P, nu, sg)[0][..., cols].sum(axis=-1)
     k = np.unravel_index(np.argmin(cost), cost.shape)
-    # a candidate must already look like one lightly damped pole that takes damping away
+    # a candidate must already look like one lightly damped pole (that takes damping away)
     # before it is refined (on the coarse grid of ν and σ: twice the bounds, 30° wider)
     if cost[k] > 0.3**2 * np.sum(r0[cols]) or sg[k] > 2 * SPURIOUS_DAMPING * nu[k]:
         return None
-    c = _window_fit(ww, Xw, P, nu[k], sg[k])[1]
-    if 180.0 - abs(float(np.degrees(np.angle(c[cols][np.argmax(np.abs(c[cols]))])))) > (
-            SPURIOUS_DIP + 30.0):
-        return None
+    if dip_gate:
+        c = _window_fit(ww, Xw, P, nu[k], sg[k])[1]
+        if 180.0 - abs(float(np.degrees(np.angle(c[cols][np.argmax(np.abs(c[cols]))])))) > (
+                SPURIOUS_DIP + 30.0):
+            return None
     res = scipy.optimize.minimize(
         lambda x: float(_window_fit(ww, Xw, P, np.array(x[0]), np.array(abs(x[1])))[0][cols].sum()),
         [nu[k], sg[k]], method="Nelder-Mead",
         options={"xatol": 1e-6 * d, "fatol": 1e-15 * float(np.sum(r0[cols]))},
     )
     nu_k, sg_k = float(res.x[0]), abs(float(res.x[1]))
-    if not (ww[0] < nu_k < ww[-1]) or sg_k == 0:
+    if not inside(nu_k) or sg_k == 0:
         return None
     r2, c = _window_fit(ww, Xw, P, np.array(nu_k), np.array(sg_k))
     q = int(cols[np.argmax(np.abs(c[cols]))])
     ratio = float(np.sqrt(r2[q] / r0[q])) if r0[q] > 0 else 1.0
     return ratio, nu_k, sg_k, c, q
+
+
+def _one_pole(w: np.ndarray, X: np.ndarray, m: int, half: int, cols: np.ndarray
+              ) -> Pole | None:
+    """:func:`_fit_one_pole` on the window of ``half`` samples each side of m (None when the
+    window is cut by the ends of the data)."""
+    lo, hi = m - half, m + half + 1
+    if lo < 0 or hi > w.size:
+        return None
+    ww = w[lo:hi]
+    d = float(np.median(np.diff(ww)))
+    return _fit_one_pole(ww, X[lo:hi], float(w[m]), w[m] + d * np.linspace(-1.5, 1.5, 13),
+                         cols, lambda x: bool(ww[0] < x < ww[-1]), dip_gate=True)
 
 
 #: How far past the last frequency [grid steps] the centre of a resonance seen only by its
@@ -168,39 +185,22 @@ def _one_pole(w: np.ndarray, X: np.ndarray, m: int, half: int, cols: np.ndarray
 SPURIOUS_BEYOND = 3.0
 
 
-def _edge_pole(w: np.ndarray, X: np.ndarray, half: int, cols: np.ndarray
-               ) -> tuple[float, float, float, np.ndarray, int] | None:
-    """Trend + one pole on the last 2·``half`` + 1 samples, the pole's centre between the
+def _edge_pole(w: np.ndarray, X: np.ndarray, half: int, cols: np.ndarray) -> Pole | None:
+    """:func:`_fit_one_pole` on the last 2·``half`` + 1 samples, the pole's centre between the
     point where the interior windows of :func:`_one_pole` end and :data:`SPURIOUS_BEYOND`
-    steps past the last frequency (the same return as :func:`_one_pole`). There the data show
-    one flank of a resonance; its centre, and its width when it lies past the data, are
-    extrapolated, so the same three properties are asked of it as of any other."""
+    steps past the last frequency. There the data show one flank of a resonance; its centre,
+    and its width when it lies past the data, are extrapolated, so the same three properties
+    are asked of it as of any other (the angle only of the refined pole: one flank does not
+    fix the coarse candidate's)."""
     n = 2 * half + 1
     if w.size < n:
         return None
-    ww, Xw = w[-n:], X[-n:]
+    ww = w[-n:]
     d = float(np.median(np.diff(ww)))
     lo, hi = float(w[-SPURIOUS_WINDOWS[0] - 1]), float(ww[-1] + SPURIOUS_BEYOND * d)
-    P = _project(np.vander((ww - ww[-1]) / (ww[-1] - ww[0]), SPURIOUS_TREND + 1).astype(complex))
-    r0 = np.sum(np.abs(P @ Xw) ** 2, axis=0)
-    nu, sg = np.meshgrid(np.linspace(lo, hi, 4 * int(round((hi - lo) / d)) + 1),
-                         d * np.geomspace(0.02, 3, 14))
-    cost = _window_fit(ww, Xw, P, nu, sg)[0][..., cols].sum(axis=-1)
-    k = np.unravel_index(np.argmin(cost), cost.shape)
-    if cost[k] > 0.3**2 * np.sum(r0[cols]) or sg[k] > 2 * SPURIOUS_DAMPING * nu[k]:
-        return None
-    res = scipy.optimize.minimize(
-        lambda x: float(_window_fit(ww, Xw, P, np.array(x[0]), np.array(abs(x[1])))[0][cols].sum()),
-        [nu[k], sg[k]], method="Nelder-Mead",
-        options={"xatol": 1e-6 * d, "fatol": 1e-15 * float(np.sum(r0[cols]))},
-    )
-    nu_k, sg_k = float(res.x[0]), abs(float(res.x[1]))
-    if not (lo < nu_k <= hi) or sg_k == 0:
-        return None
-    r2, c = _window_fit(ww, Xw, P, np.array(nu_k), np.array(sg_k))
-    q = int(cols[np.argmax(np.abs(c[cols]))])
-    ratio = float(np.sqrt(r2[q] / r0[q])) if r0[q] > 0 else 1.0
-    return ratio, nu_k, sg_k, c, q
+    grid = np.linspace(lo, hi, 4 * int(round((hi - lo) / d)) + 1)
+    return _fit_one_pole(ww, X[-n:], float(ww[-1]), grid, cols,
+                         lambda x: bool(lo < x <= hi), dip_gate=False)
 
 
 def _candidates(w: np.ndarray, X: np.ndarray, diag: np.ndarray, tol: float,
@@ -253,7 +253,7 @@ def find_spurious_resonances(
     step = float(np.median(np.diff(w)))
     tried: list[float] = []  # poles already refined: the next candidates near one are its
 
-    def windows(m: int | None) -> list[tuple[float, float, float, np.ndarray, int]]:
+    def windows(m: int | None) -> list[Pole]:
         # the narrowest window first: what does not look like one pole there is not one
         fit = (lambda half: _one_pole(w, X, m, half, cols)) if m is not None else (
             lambda half: _edge_pole(w[ok], X[ok], half, cols))

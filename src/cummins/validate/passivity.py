@@ -40,6 +40,8 @@ import scipy.optimize
 from .._parallel import run_items
 from .._threads import single_blas_thread
 from ..errors import FitError, HydroDataWarning, ModelError, PassivityWarning
+from ..kernels import kernel_response
+from ..realize import as_radiation_model
 
 __all__ = [
     "SisoPassivity",
@@ -1053,20 +1055,6 @@ class PassivityReport:
         }
 
 
-def _as_model(model_or_fit: Any) -> Any:
-    from ..models import RadiationFit, RadiationModel
-
-    if isinstance(model_or_fit, RadiationModel):
-        return model_or_fit
-    if isinstance(model_or_fit, RadiationFit):
-        from ..realize import radiation_model
-
-        return radiation_model(model_or_fit)
-    raise ModelError(
-        f"expected a RadiationModel or a RadiationFit, got {type(model_or_fit).__name__}"
-    )
-
-
 def _components(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     """Decoupled sub-models: [(dof indices, state indices), ...] of the connected components.
 
@@ -1160,7 +1148,7 @@ def check_passivity(model: Any, *, rtol: float = RTOL) -> PassivityReport:
     >>> report.passive, report.n_states
     (True, 12)
     """
-    m = _as_model(model)
+    m = as_radiation_model(model)
     A, B, C = _as_ss(m.A, m.B, m.C)
     if np.any(m.D != 0):
         raise ModelError("check_passivity: D must be zero (relative degree one)")
@@ -1462,7 +1450,7 @@ def _data_kernel(hydro: Any, dofs: tuple[str, ...], ainf: np.ndarray | None) -> 
         if "added_mass_inf" not in sub:
             raise ModelError("enforce_passivity: hydro has no added_mass_inf and none was given")
         ainf = np.asarray(sub["added_mass_inf"].values, dtype=float)
-    K = Bm + 1j * w[:, None, None] * (Am - ainf[None])
+    K = kernel_response(w, Am, Bm, ainf)
     return w, K, Am, Bm
 
 
@@ -1573,7 +1561,7 @@ def enforce_passivity(
         raise ModelError(
             f"enforce_passivity: expected a RadiationFit or RadiationModel, got {type(model_or_fit).__name__}"
         )
-    model0 = _as_model(model_or_fit)
+    model0 = as_radiation_model(model_or_fit)
     hydro = _fitted_data(fit, hydro)
     before = check_passivity(model0, rtol=rtol)
     nd = len(dofs)
@@ -1595,7 +1583,7 @@ def enforce_passivity(
             cost = dict(_costs_unchanged(keep, hydro, fit))
             cost.update(r.cost)
             after = check_passivity(merged, rtol=rtol) if r.changed else before
-            model1 = _with_passive(_as_model(merged), after, extra={
+            model1 = _with_passive(as_radiation_model(merged), after, extra={
                 "mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
             return PassivityEnforcement(
                 model1, merged, before, after, cost, r.data_passive, r.data_min_eig,
@@ -1630,7 +1618,7 @@ def enforce_passivity(
             if fit is not None
             else np.asarray(hydro["added_mass_inf"].sel(influenced_dof=list(dofs), radiating_dof=list(dofs)).values)
         )
-        Kt = (Bp if project_data else Bd) + 1j * wd[:, None, None] * (Ad - Ainf[None])
+        Kt = kernel_response(wd, Ad, Bp if project_data else Bd, Ainf)
         data = (wd, Kd, Kt, Ad, Bd)
 
     # ---- groups of free residues
@@ -1884,7 +1872,7 @@ def enforce_passivity(
     cost = _costs(groups, cs, data, dofs, index)
     if fit is not None:
         new_fit = _rebuild_fit(fit, groups, cs, data, dofs, index, cost)
-        model1 = _as_model(new_fit)
+        model1 = as_radiation_model(new_fit)
     else:
         new_fit = None
         m0 = model_or_fit
@@ -2077,7 +2065,7 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
         sel = _match_omega(wd, cf.omega, key)
         kh = _response(A, b[:, None], c[None, :], cf.omega)[:, 0, 0]
         ainf = float(fit.added_mass_inf[fit.dofs.index(key[0]), fit.dofs.index(key[1])])
-        K = Bd[sel, i, j] + 1j * wd[sel] * (Ad[sel, i, j] - ainf)
+        K = kernel_response(wd[sel], Ad[sel, i, j], Bd[sel, i, j], ainf)
         met = fit_metrics(cf.omega, Ad[sel, i, j], Bd[sel, i, j], ainf, kh, K=K)
         info = dict(cf.info)
         info["compact"] = {"group": list(group), "order": int(ginfo["order"]),
@@ -2880,7 +2868,7 @@ def _group_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float = R
 def violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, ...], list]]:
     """(DOF names, bands) of every decoupled group of the assembled model that is not
     passive (:func:`_group_bands`; the groups of :func:`check_passivity`)."""
-    m = _as_model(fit)
+    m = as_radiation_model(fit)
     A, B, C = _as_ss(m.A, m.B, m.C)
     out = []
     for di, si in _components(A, B, C):
@@ -3025,7 +3013,7 @@ def perturb_residues(
                                    "relerrK_after": float(cf.metrics.get("relerrK", np.nan)),
                                    "ratio": 1.0} for k, cf in fit.couplings.items()}
     if before.passive:
-        return PassivityEnforcement(_with_passive(_as_model(fit), before), fit, before, before,
+        return PassivityEnforcement(_with_passive(as_radiation_model(fit), before), fit, before, before,
                                     unchanged, data_passive, data_min, 0, False)
     bad = {tuple(b) for b in before.band_dofs}
     groups = [(tuple(comp), [_Band(lo, hi, d, w) for (lo, hi), d, w, g in
@@ -3044,7 +3032,7 @@ def perturb_residues(
                       stacklevel=2)
     new = {**fit.couplings, **new}
     out = replace(fit, couplings=new)
-    model = _as_model(out)
+    model = as_radiation_model(out)
     after = check_passivity(model, rtol=rtol)
     failed = set(failed)
     if any(tuple(d) not in failed for d in after.band_dofs):
