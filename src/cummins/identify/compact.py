@@ -232,6 +232,7 @@ def fit_compact(
     reference_factor: float = 1.0,
     min_order: int = 2,
     warn_targets: bool = True,
+    order_step: int = 1,
 ) -> RadiationModel:
     """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
 
@@ -265,6 +266,10 @@ def fit_compact(
     warn_targets
         Log a warning when a group misses its targets (False: a debug message, for callers
         that try several variants and keep the best, as the MIMO passivity step does).
+    order_step
+        With ``"auto"``, try every ``order_step``-th order from ``min_order``, then the
+        orders skipped below the first that meets the targets (the same order as trying
+        every one wherever meeting the targets is monotone in the order, in fewer fits).
 
     Returns
     -------
@@ -310,7 +315,8 @@ def fit_compact(
         orders = _group_orders(order, gname, [tuple(use[k] for k in gg) for gg in groups],
                                min_order, max_order)
         n, poles, res, errs, ok, peak_ok = _fit_group_order(
-            s, data, gp, gname, target, orders, (w_lo / ws, w_hi / ws, ws), iterations)
+            s, data, gp, gname, target, orders, (w_lo / ws, w_hi / ws, ws), iterations,
+            order_step)
         if not ok:
             (log.warning if warn_targets else log.debug)(
                 "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
@@ -476,29 +482,54 @@ def _group_orders(order: Any, gname: tuple[str, ...], known: list[tuple[str, ...
 def _fit_group_order(
     s: np.ndarray, data: list[tuple[np.ndarray, np.ndarray]], gp: list[tuple[int, int]],
     gname: tuple[str, ...], target: dict[tuple[int, int], float], orders: list[int],
-    scales: tuple[float, float, float], iterations: int,
+    scales: tuple[float, float, float], iterations: int, step: int = 1,
 ) -> tuple[Any, ...]:
     """(n, poles, residues, relerrK per coupling, targets met, peak guard met) of the lowest
-    of ``orders`` that meets every target and the peak guard, else of the last one tried.
-    ``scales`` = (ω_lo/ws, ω_hi/ws, ws)."""
+    of ``orders`` that meets every target and the peak guard, else of the last one.
+    ``scales`` = (ω_lo/ws, ω_hi/ws, ws).
+
+    With ``step`` > 1 every ``step``-th order is tried, then the ones skipped below the first
+    that meets its targets, lowest first: the same order as trying them all wherever meeting
+    the targets is monotone in the order (each order is fitted from its own cold start, so a
+    fit does not depend on which orders were tried before it)."""
     lo, hi, ws = scales
-    best = None
-    for n in orders:
+
+    def peak_ok(poles: np.ndarray, res: list[np.ndarray]) -> bool:
+        return all(_peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
+                   for (_, K), c in zip(data, res, strict=True))
+
+    def judged(n: int) -> tuple[Any, ...]:
         poles, res = _fit_group(s, data, n, lo, hi, iterations)
         errs = {}
-        peak_ok = True
         for p, (li, K), c in zip(gp, data, res, strict=True):
             kh = _basis(s[li], poles) @ c
             errs[p] = float(np.linalg.norm(kh - K) / np.linalg.norm(K))
-            peak_ok &= _peak(poles, c, ws) <= PEAK_GUARD * np.abs(K).max()
-        ok = all(errs[p] <= target[p] for p in gp) and peak_ok
-        log.info(
-            "fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs, peak_ok
-        )
-        best = (n, poles, res, errs, ok, peak_ok)
-        if ok:
+        # the peak guard (a dense-grid search per coupling, a third of an order's cost) only
+        # for an order that meets every target, or for the last one, whose verdict is reported
+        met = all(errs[p] <= target[p] for p in gp)
+        pk = peak_ok(poles, res) if met else None
+        log.info("fit_compact: group %s order %d relerrK %s peak_ok %s", gname, n, errs,
+                 "not needed" if pk is None else pk)
+        return (n, poles, res, errs, bool(met and pk), pk)
+
+    tried = list(range(0, len(orders), max(1, int(step))))
+    if tried[-1] != len(orders) - 1:
+        tried.append(len(orders) - 1)
+    best = None
+    prev = -1
+    for k in tried:
+        best = judged(orders[k])
+        if best[4]:
+            for below in orders[prev + 1:k]:
+                alt = judged(below)
+                if alt[4]:
+                    best = alt
+                    break
             break
+        prev = k
     assert best is not None
+    if best[5] is None:
+        best = (*best[:5], peak_ok(best[1], best[2]))
     return best
 
 

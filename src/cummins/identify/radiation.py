@@ -611,7 +611,7 @@ def fit_radiation(
         symmetric=sym, options=options, source=_source(hydro), version=__version__,
     )
     if passivity == "mimo":
-        result = apply_mimo_passivity(result, hydro)
+        result = apply_mimo_passivity(result, hydro, workers=workers)
         # the MIMO step moves residues, hence the metrics: judge the requirements again
         from dataclasses import replace
 
@@ -638,7 +638,8 @@ COMMON_POLE_MARGIN = 1e-4
 
 
 @single_blas_thread
-def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
+def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset, *,
+                         workers: Any = "auto") -> RadiationFit:
     """MIMO passivity of the whole K̂(s) (beyond the per-coupling test): a new RadiationFit.
 
     Per decoupled group of DOFs that is not passive (a grid scan proves it where it finds a
@@ -660,48 +661,22 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     makes passive (one whose DOF has couplings but no diagonal coupling fitted, which no
     residues can mend) keeps its per-coupling fits, with a PassivityWarning, and
     ``mimo_method`` says "not passive".
+
+    The groups are independent, so steps 1 and 2 of each run as one item of
+    :func:`cummins._parallel.run_items` (``workers`` as in :func:`fit_radiation`): the same
+    results on any number of processes.
     """
     import warnings
     from dataclasses import replace
 
-    from ..errors import ModelError, PassivityWarning
-    from ..validate.passivity import (
-        _compact_couplings,
-        check_passivity,
-        perturb_groups,
-        perturbation_data,
-        violated_groups,
-    )
-
-    base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
-
-    def group_of(g: tuple[str, ...], couplings: Any) -> dict:
-        return {k: cf for k, cf in couplings.items() if k[0] in g and k[1] in g}
-
-    def worst(couplings: dict) -> float:
-        r = [float(cf.metrics.get("relerrK", np.nan)) / base[k] for k, cf in couplings.items()
-             if base[k] > 0]
-        return max(r, default=1.0)
-
-    def perturbed(start: RadiationFit, g: tuple[str, ...], bands: Any,
-                  margin: float = 1e-6) -> dict | None:
-        """The group's couplings made passive by residue perturbation (None if not found), the
-        realisation of the model certified by the exact test of the group as assembled."""
-        new, failed, _ = perturb_groups(start, data, [(g, bands)], reference=fit, quick=True,
-                                         margin=margin)
-        if failed:
-            return None
-        mine = group_of(g, {**start.couplings, **new})
-        if not check_passivity(replace(start, couplings=mine)).passive:
-            raise FitError(f"MIMO passivity of {g}: the certified residues lost passivity "
-                           "when the couplings were re-assembled")
-        return mine
+    from ..errors import PassivityWarning
+    from ..validate.passivity import perturbation_data, violated_groups
 
     # the data's own non-passivity is said here, once
     data = perturbation_data(fit, hydro, stacklevel=2)[0]
     couplings = dict(fit.couplings)
     method: dict[str, str] = {}
-    thorough = []
+    items = []
     for g, bands in violated_groups(fit):
         missing = [d for d in g if (d, d) not in fit.couplings]
         if missing:
@@ -714,27 +689,22 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
                 PassivityWarning, stacklevel=2)
             method[",".join(g)] = f"not passive (no diagonal coupling for {', '.join(missing)})"
             continue
-        mine = perturbed(fit, g, bands)
-        if mine is not None and worst(mine) <= MIMO_MAX_COST:
-            couplings.update(mine)
-            method[",".join(g)] = "residue perturbation"
-            continue
-        log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
-                 "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
-        try:
-            compact = _compact_couplings(fit, _with_ainf(fitted_hydro(hydro, fit), fit), g, 0.5,
-                                         iterations=COMMON_POLE_ITERATIONS)
-        except (FitError, ModelError, HydroDataError) as exc:
-            log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
+        items.append((g, bands))
+    # the largest group first (it takes longest, and a pool hands out items in order); the
+    # results are taken in the groups' own order
+    first = sorted(items, key=lambda it: -sum(cf.order for k, cf in fit.couplings.items()
+                                              if k[0] in it[0] and k[1] in it[0]))
+    found = dict(zip([g for g, _ in first],
+                     run_items(lambda it: _fast_mimo(fit, hydro, data, it[0], it[1]), first,
+                               workers, min_items=2), strict=True))
+    thorough = []
+    for g, _ in items:
+        mine, how = found[g]
+        if mine is None:
             thorough.append(g)
-            continue
-        sub = replace(fit, couplings={**group_of(g, fit.couplings), **compact})
-        mine = perturbed(sub, g, None, margin=COMMON_POLE_MARGIN)
-        if mine is not None and worst(mine) <= MIMO_MAX_COST:
-            couplings.update(mine)
-            method[",".join(g)] = "common poles, residue perturbation"
         else:
-            thorough.append(g)
+            couplings.update(mine)
+            method[",".join(g)] = how
     if thorough:
         done, how = _thorough_mimo(fit, hydro, thorough)
         couplings.update(done)
@@ -745,6 +715,57 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset) -> RadiationFit:
     # model holding exactly these realisations, and the groups are decoupled (the exact test
     # itself decides them one by one)
     return replace(fit, couplings=couplings, options={**fit.options, "mimo_method": method})
+
+
+def _fast_mimo(fit: RadiationFit, hydro: xr.Dataset, data: Any, g: tuple[str, ...],
+               bands: Any) -> tuple[dict | None, str]:
+    """Steps 1 and 2 of :func:`apply_mimo_passivity` on the group ``g`` (violation bands
+    ``bands``): (its couplings made passive, the method), or (None, "") when neither serves
+    within :data:`MIMO_MAX_COST`."""
+    from dataclasses import replace
+
+    from ..errors import ModelError
+    from ..validate.passivity import _compact_couplings, check_passivity, perturb_groups
+
+    base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
+
+    def group_of(couplings: Any) -> dict:
+        return {k: cf for k, cf in couplings.items() if k[0] in g and k[1] in g}
+
+    def worst(couplings: dict) -> float:
+        r = [float(cf.metrics.get("relerrK", np.nan)) / base[k] for k, cf in couplings.items()
+             if base[k] > 0]
+        return max(r, default=1.0)
+
+    def perturbed(start: RadiationFit, bands: Any, margin: float = 1e-6) -> dict | None:
+        """The group's couplings made passive by residue perturbation (None if not found), the
+        realisation of the model certified by the exact test of the group as assembled."""
+        new, failed, _ = perturb_groups(start, data, [(g, bands)], reference=fit, quick=True,
+                                         margin=margin)
+        if failed:
+            return None
+        mine = group_of({**start.couplings, **new})
+        if not check_passivity(replace(start, couplings=mine)).passive:
+            raise FitError(f"MIMO passivity of {g}: the certified residues lost passivity "
+                           "when the couplings were re-assembled")
+        return mine
+
+    mine = perturbed(fit, bands)
+    if mine is not None and worst(mine) <= MIMO_MAX_COST:
+        return mine, "residue perturbation"
+    log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
+             "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
+    try:
+        compact = _compact_couplings(fit, _with_ainf(fitted_hydro(hydro, fit), fit), g, 0.5,
+                                     iterations=COMMON_POLE_ITERATIONS)
+    except (FitError, ModelError, HydroDataError) as exc:
+        log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
+        return None, ""
+    sub = replace(fit, couplings={**group_of(fit.couplings), **compact})
+    mine = perturbed(sub, None, margin=COMMON_POLE_MARGIN)
+    if mine is not None and worst(mine) <= MIMO_MAX_COST:
+        return mine, "common poles, residue perturbation"
+    return None, ""
 
 
 def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str, ...]]

@@ -2040,7 +2040,7 @@ def _compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: flo
     m = fit_compact(
         hydro, reference=fit, dofs=list(group), reference_factor=factor,
         min_order=max(ref_orders), max_order=max(ref_orders) + 12, iterations=iterations,
-        warn_targets=False,
+        warn_targets=False, order_step=2,
     )
     idx = {d: k for k, d in enumerate(m.dofs)}
     ginfo = m.info["groups"][0]
@@ -2575,7 +2575,10 @@ def _asymptotic_rows(parts: Sequence[_Group], x: np.ndarray, nd: int, scale: np.
                 L[i, j] += v @ c
                 L[j, i] += v @ c
         lam, V = np.linalg.eigh((scale[:, None] * L * scale[None, :])[np.ix_(act, act)])
-        for k in np.flatnonzero(lam < ref):
+        # when one eigenvalue is below its margin, a cut on every eigenvector: a cut on the
+        # low ones alone lets the next optimum push another direction negative (two
+        # cylinders' λ_min(H): -8e-4, -3e-4, -1e-4, ... over five exact tests)
+        for k in (range(lam.size) if np.any(lam < ref) else ()):
             u = np.zeros(nd)
             u[act] = scale[act] * V[:, k]
             row = np.zeros(x.size)
