@@ -278,6 +278,22 @@ def test_iea_memory_force_in_hydrodyn(driver, iea, tmp_path):
     _assert_good(problems, errors, fit.dofs)
 
 
+@pytest.mark.slow  # a fit at order cap 30 (~40 s) and three driver runs
+def test_iea_high_order_fit_in_hydrodyn(driver, iea, tmp_path):
+    # A user after more accuracy raises the order cap: at 30 the IEA semi's surge and sway
+    # take 29-30 (215 states) and the assembled realisation is far from orthogonal (cond of
+    # its eigenvectors ~6e8 measured, against 2.7e6 at the default cap). HydroDyn integrates
+    # the .ss explicitly (ABM4 at RdtnDT): the export must still run and agree with the data.
+    ds, _, files = iea
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HydroDataWarning)
+        fit = cummins.fit_radiation(ds, max_order=30)
+    assert max(cf.order for cf in fit.couplings.values()) > 20  # the cap was used
+    ss = write_hydrodyn_ss(fit, tmp_path / "plat.ss")
+    problems, errors = run_case(tmp_path, ds, files, [20132.0], ss, band=(0.2, 1.3))
+    _assert_good(problems, errors, fit.dofs)
+
+
 # ----------------------------------------------------------------------------- two bodies
 
 
