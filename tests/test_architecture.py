@@ -197,12 +197,6 @@ def test_time_domain_sits_above_the_models_and_below_the_fitting():
 #: (importing module, module imported from, private name) still crossing a module boundary:
 #: a ratchet like KNOWN_CYCLE (shrink it as they are made public or moved)
 KNOWN_PRIVATE_IMPORTS = frozenset({
-    ("cummins.identify.joint", "core", "_basis"),
-    ("cummins.identify.joint", "core", "_basis_at_zero"),
-    ("cummins.identify.joint", "core", "_lstsq"),
-    ("cummins.identify.joint", "core", "_nullspace_row"),
-    ("cummins.identify.joint", "core", "_split"),
-    ("cummins.identify.joint", "core", "_stack"),
     ("cummins.identify.radiation", "validate.passivity", "_compact_couplings"),
     ("cummins.cli._common", "config", "_load_toml"),
     ("cummins.cli._fitting", "config", "_fit_parameters"),

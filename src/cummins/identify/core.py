@@ -23,14 +23,22 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
-import scipy.linalg.lapack
 
 from ..errors import FitError
 from ..lti import den_roots, evaluate, remember
 from ..models import CouplingFit
 from ..realize import realize
 from ..validate.metrics import fit_metrics
+from .basis import (
+    basis_at_zero,
+    lstsq,
+    norm2,
+    nullspace_row,
+    pf_basis,
+    poles_and_residues,
+    split_poles,
+    weighted_stack,
+)
 from .guard import (  # noqa: F401  (their old home)
     GUARD_GRID,
     guard_frequencies,
@@ -155,145 +163,6 @@ def check_order(order: Any, n_points: int) -> int:
 
 
 # --------------------------------------------------------------------------------------------
-# the partial-fraction basis (real form) of a set of poles
-
-
-def _split(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Real poles and one of each complex-conjugate pair (Im > 0)."""
-    p = np.asarray(p, dtype=complex)
-    a = np.abs(p)
-    scale = max(float(a.max()), 1e-300) if p.size else 1.0
-    im = p.imag
-    is_real = np.abs(im) <= 1e-12 * scale
-    real = np.sort(p.real[is_real])
-    up = ~is_real & (im > 0)
-    if 2 * np.count_nonzero(up) != p.size - np.count_nonzero(is_real):
-        raise FitError("poles are not in complex-conjugate pairs (internal error)")
-    upper = p[up]
-    # (argsort of |upper|: the same values as np.abs(upper), taken from the one abs above)
-    upper = upper[np.argsort(a[up])]
-    return real, upper
-
-
-def _basis(s: np.ndarray, real: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Columns φ_k(s) of the real partial-fraction basis, shape (len(s), n).
-
-    Real pole a: 1/(s − a). Pair a, ā: 1/(s − a) + 1/(s − ā) and j/(s − a) − j/(s − ā), so
-    that real coefficients (c1, c2) stand for the residue c1 + j c2 at a.
-    """
-    cols = [1.0 / (s[:, None] - real[None, :])]
-    if upper.size:
-        d1 = 1.0 / (s[:, None] - upper[None, :])
-        d2 = 1.0 / (s[:, None] - np.conj(upper)[None, :])
-        pair = np.empty((s.size, 2 * upper.size), dtype=complex)
-        pair[:, 0::2] = d1 + d2
-        pair[:, 1::2] = 1j * (d1 - d2)
-        cols.append(pair)
-    return np.concatenate(cols, axis=1)
-
-
-def _basis_at_zero(real: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """φ_k(0) (real), the row of the constraint K̂(0) = 0 (the operations of :func:`_basis`
-    at s = 0, without its general layout)."""
-    r0 = (1.0 / (0j - real)).real
-    if not upper.size:
-        return r0
-    d1 = 1.0 / (0j - upper)
-    d2 = 1.0 / (0j - np.conj(upper))
-    out = np.empty(real.size + 2 * upper.size)
-    out[: real.size] = r0
-    out[real.size :: 2] = (d1 + d2).real
-    out[real.size + 1 :: 2] = (1j * (d1 - d2)).real
-    return out
-
-
-def _poles_and_residues(
-    c: np.ndarray, real: np.ndarray, upper: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    nr = real.size
-    cr = c[:nr]
-    cp = c[nr:].reshape(-1, 2)
-    res_up = cp[:, 0] + 1j * cp[:, 1]
-    poles = np.concatenate([real.astype(complex), np.column_stack([upper, np.conj(upper)]).ravel()])
-    res = np.concatenate([cr.astype(complex), np.column_stack([res_up, np.conj(res_up)]).ravel()])
-    return poles, res
-
-
-def _nullspace_row(a: np.ndarray) -> np.ndarray:
-    """Orthonormal basis Z (n × (n−1)) of {x : a·x = 0} (a Householder reflection of a)."""
-    n = a.size
-    v = np.array(a, dtype=float)
-    norm = _norm(v)
-    if norm == 0.0:
-        return np.eye(n)[:, 1:]
-    v[0] += np.copysign(norm, v[0])
-    # columns 1.. of I − (2 / v·v) v vᵀ (only those are needed)
-    # (the same operations as np.eye(n) - c * np.outer(v, v), bit for bit)
-    H = -((2.0 / float(v @ v)) * (v[:, None] * v[None, 1:]))
-    H[np.arange(1, n), np.arange(n - 1)] += 1.0
-    return H
-
-
-def _norm(v: np.ndarray) -> float:
-    """‖v‖₂ of a real 1-D array: what ``numpy.linalg.norm(v)`` computes (sqrt(v·v)), without
-    its dispatch (the SK iterations take thousands of these tiny norms per vessel)."""
-    return float(np.sqrt(v.dot(v)))
-
-
-def _lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Least squares by column-pivoted QR (LAPACK gelsy) on a column-scaled real matrix.
-
-    Never the normal equations (38): their condition number is the square of the matrix's.
-    Pivoted QR also copes with rank deficiency (e.g. two nearly equal poles), 2-3× faster than
-    the SVD for these small dense systems.
-    """
-    # (numpy.linalg.norm(M, axis=0) of a real M, without its dispatch)
-    norms = np.sqrt(np.add.reduce(M * M, axis=0))
-    if not (np.isfinite(norms).all() and np.isfinite(rhs).all()) and not (
-            np.isfinite(M).all() and np.isfinite(rhs).all()):
-        raise np.linalg.LinAlgError("non-finite entries in the least-squares system")
-    norms[norms == 0] = 1.0
-    m, n = M.shape
-    if m < n or rhs.ndim != 1:
-        x, *_ = scipy.linalg.lstsq(M / norms, rhs, lapack_driver="gelsy", check_finite=False)
-        return x / norms
-    # LAPACK gelsy called directly, as scipy.linalg.lstsq does it (same cond = eps, same
-    # workspace): the wrapper's checks cost a third of the solve for these small systems,
-    # which the SK iterations solve thousands of times per vessel
-    lwork = _gelsy_lwork(m, n)
-    _, x, _, _, info = _GELSY(M / norms, rhs[:, None], np.zeros((n, 1), dtype=np.int32),
-                              _EPS, lwork, True, False)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"LAPACK gelsy failed (info = {info})")
-    return x[:n, 0] / norms
-
-
-_GELSY, _GELSY_LWORK = scipy.linalg.lapack.get_lapack_funcs(("gelsy", "gelsy_lwork"),
-                                                            (np.zeros((1, 1)),))
-_EPS = float(np.finfo(float).eps)
-_LWORK: dict[tuple[int, int], int] = {}
-
-
-def _gelsy_lwork(m: int, n: int) -> int:
-    key = (m, n)
-    if key not in _LWORK:
-        work, info = _GELSY_LWORK(m, n, 1, _EPS)
-        _LWORK[key] = max(int(work), 1) if info == 0 else max(1, 2 * m * n + n)
-    return _LWORK[key]
-
-
-def _wstack(Mc: np.ndarray, sw: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Weighted real-stacked form [w_re Re; w_im Im] (rows l of the real and imaginary parts)."""
-    shape = (-1,) + (1,) * (Mc.ndim - 1)
-    return np.concatenate([sw[0].reshape(shape) * Mc.real, sw[1].reshape(shape) * Mc.imag], axis=0)
-
-
-def _stack(Mc: np.ndarray) -> np.ndarray:
-    """Real-stacked form [Re; Im] of a complex system."""
-    return np.concatenate([Mc.real, Mc.imag], axis=0)
-
-
-# --------------------------------------------------------------------------------------------
 # residues for fixed poles (the numerator least squares), normalised variables
 
 
@@ -305,10 +174,10 @@ def _residues(
     upper: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Real basis coefficients c minimising Σ w |K − Σ c φ(s)|² subject to Σ c φ(0) = 0."""
-    Phi = _basis(s, real, upper)
-    Z = _nullspace_row(_basis_at_zero(real, upper))
-    M = _wstack(Phi @ Z, sw)
-    y = _lstsq(M, _wstack(k, sw))
+    Phi = pf_basis(s, real, upper)
+    Z = nullspace_row(basis_at_zero(real, upper))
+    M = weighted_stack(Phi @ Z, sw)
+    y = lstsq(M, weighted_stack(k, sw))
     c = Z @ y
     return c, Phi @ c
 
@@ -340,7 +209,7 @@ def _monomial_refit(
     n = den.size - 1
     q = np.polyval(den, s)
     V = np.stack([s**m / q for m in range(n - 1, 0, -1)], axis=1)
-    b = _lstsq(_wstack(V, sw), _wstack(k, sw))
+    b = lstsq(weighted_stack(V, sw), weighted_stack(k, sw))
     return np.concatenate([b, [0.0]])
 
 
@@ -372,8 +241,8 @@ def _levy(s: np.ndarray, k: np.ndarray, sw: tuple[np.ndarray, np.ndarray], n: in
     # unknowns: b_1..b_{n-1} of s·P'(s) = Σ b_m s^m, and q_0..q_{n-1} of Q = s^n + Σ q_m s^m
     num_cols = np.stack([s**m for m in range(1, n)], axis=1)
     den_cols = np.stack([-k * s**m for m in range(n)], axis=1)
-    M = _wstack(np.concatenate([num_cols, den_cols], axis=1), sw)
-    x = _lstsq(M, _wstack(k * s**n, sw))
+    M = weighted_stack(np.concatenate([num_cols, den_cols], axis=1), sw)
+    x = lstsq(M, weighted_stack(k * s**n, sw))
     q = np.concatenate([[1.0], x[n - 1 :][::-1]])
     return np.roots(q)
 
@@ -504,9 +373,9 @@ def fit_rational(
     s = 1j * w / w_ref
     kn = alpha * k
     sw = _row_weights(wt, re_weights, w.size)
-    norm_k = float(np.linalg.norm(_wstack(kn, sw)))
+    norm_k = float(np.linalg.norm(weighted_stack(kn, sw)))
     p = _clean_poles(_first_poles(start, s, kn, sw, n, w, w_ref), stable)
-    sk = _SK(s, kn, sw, _wstack(kn, sw), norm_k, n)
+    sk = _SK(s, kn, sw, weighted_stack(kn, sw), norm_k, n)
     best, it, converged = sk.iterate(p, max_iter=max_iter, tol=tol, cost_rtol=cost_rtol,
                                      stable=stable)
     cost, real, upper, c = best[:4]
@@ -514,7 +383,7 @@ def fit_rational(
         ref = _varpro_refine(s, kn, sw, wt, norm_k, real, upper)
         if ref is not None and ref[0] < cost:
             cost, real, upper, c = ref
-    poles_n, res_n = _poles_and_residues(c, real, upper)
+    poles_n, res_n = poles_and_residues(c, real, upper)
     poles = poles_n * w_ref
     res = res_n * w_ref / alpha
     num, den = _poly_from_pr(poles, res)
@@ -566,14 +435,14 @@ class _SK:
 
         The basis of the poles serves both the residue fit and the next relocation.
         """
-        real, upper = _split(poles)
-        Phi = _basis(self.s, real, upper)
-        Z = _nullspace_row(_basis_at_zero(real, upper))
+        real, upper = split_poles(poles)
+        Phi = pf_basis(self.s, real, upper)
+        Z = nullspace_row(basis_at_zero(real, upper))
         PZ = Phi @ Z
-        WPZ = _wstack(PZ, self.sw)
-        y = _lstsq(WPZ, self.swk)
+        WPZ = weighted_stack(PZ, self.sw)
+        y = lstsq(WPZ, self.swk)
         c = Z @ y
-        cost = _norm(_wstack(self.kn - PZ @ y, self.sw)) / self.norm_k
+        cost = norm2(weighted_stack(self.kn - PZ @ y, self.sw)) / self.norm_k
         return cost, real, upper, c, Phi, PZ, WPZ
 
     def relocate(self, cur: tuple[Any, ...]) -> tuple[np.ndarray, float]:
@@ -583,8 +452,8 @@ class _SK:
         # unknowns: y (numerator, n − 1 after the constraint) and c̃ (σ − 1, n); the weighted
         # columns of y are the residue fit's (weighting is elementwise: the same numbers as
         # weighting the joined matrix)
-        M = np.concatenate([WPZ, _wstack(-self.kn[:, None] * Phi, self.sw)], axis=1)
-        x = _lstsq(M, self.swk)
+        M = np.concatenate([WPZ, weighted_stack(-self.kn[:, None] * Phi, self.sw)], axis=1)
+        x = lstsq(M, self.swk)
         ct = x[n - 1 :]
         # zeros of σ: eigenvalues of A − b c̃ᵀ in the real realisation
         nr = real.size
@@ -655,7 +524,7 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
             _, fitted = _residues(s, kn, sw, r, u)
         except np.linalg.LinAlgError:
             return np.full(2 * s.size, 1e3)
-        return _wstack(kn - fitted, sw)
+        return weighted_stack(kn - fitted, sw)
 
     try:
         with np.errstate(all="ignore"):
@@ -672,7 +541,7 @@ def _varpro_refine(s, kn, sw, wt, norm_k, real, upper):
         return None
     with np.errstate(all="ignore"):
         c, fitted = _residues(s, kn, sw, r, u)
-    cost = float(np.linalg.norm(_wstack(kn - fitted, sw))) / norm_k
+    cost = float(np.linalg.norm(weighted_stack(kn - fitted, sw))) / norm_k
     if not (np.isfinite(cost) and np.all(np.isfinite(c))):
         return None
     return cost, r, u, c
@@ -722,9 +591,9 @@ def refit_numerator(
     if sep.min() > 1e-6 * max(np.abs(p).max(), 1e-300) and np.all(np.abs(p) > 0):
         # np.roots of a real polynomial returns exact conjugate pairs only up to rounding:
         # symmetrise before building the real basis.
-        real, upper = _split(_symmetrise(p))
+        real, upper = split_poles(_symmetrise(p))
         c, _ = _residues(s, kn, sw, real, upper)
-        poles_n, res_n = _poles_and_residues(c, real, upper)
+        poles_n, res_n = poles_and_residues(c, real, upper)
         num, _ = _poly_from_pr(poles_n * w_ref, res_n * w_ref / alpha)
         return num
     numn = _monomial_refit(s, kn, sw, dn)
@@ -864,10 +733,10 @@ def _passive_residues(s, kn, sw, Pg, h, real, upper):
     the violated grid points (and their neighbours) are constrained, then the points the new
     solution violates are added, until there are none (a handful of rounds, not 400 rows).
     """
-    Phi = _basis(s, real, upper)
-    Z = _nullspace_row(_basis_at_zero(real, upper))
-    M = _wstack(Phi @ Z, sw)
-    rhs = _wstack(kn, sw)
+    Phi = pf_basis(s, real, upper)
+    Z = nullspace_row(basis_at_zero(real, upper))
+    M = weighted_stack(Phi @ Z, sw)
+    rhs = weighted_stack(kn, sw)
     cs = np.linalg.norm(M, axis=0)
     cs[cs == 0] = 1.0
     Q, R = np.linalg.qr(M / cs)
@@ -921,8 +790,8 @@ def grid_passive_numerator(
     sep = np.abs(p[:, None] - p[None, :]) + np.diag(np.full(n, np.inf))
     if not (sep.min() > 1e-6 * max(np.abs(p).max(), 1e-300) and np.all(p.real < 0)):
         return num, False  # repeated poles: leave it to the exact enforcement
-    real, upper = _split(_symmetrise(p))
-    Pg = _basis(1j * g / w_ref, real, upper)
+    real, upper = split_poles(_symmetrise(p))
+    Pg = pf_basis(1j * g / w_ref, real, upper)
     # the current model in this basis: its residues in normalised units
     numn = alpha * num * w_ref ** -(n - np.arange(1, n + 1))
     c0 = _coef_in_basis(p, numn, den * w_ref ** -np.arange(n + 1), real, upper)
@@ -936,13 +805,13 @@ def grid_passive_numerator(
     if out is None:
         return num, False
     c = out[0]
-    poles_n, res_n = _poles_and_residues(c, real, upper)
+    poles_n, res_n = poles_and_residues(c, real, upper)
     num_p, _ = _poly_from_pr(poles_n * w_ref, res_n * w_ref / alpha)
     return num_p, True
 
 
 def _coef_in_basis(p, numn, denn, real, upper) -> np.ndarray:
-    """Real basis coefficients (see :func:`_basis`) of numn/denn with simple poles p."""
+    """Real basis coefficients (see :func:`pf_basis`) of numn/denn with simple poles p."""
     r_real = np.polyval(numn, real) / np.polyval(np.polyder(denn), real)
     r_up = np.polyval(numn, upper) / np.polyval(np.polyder(denn), upper)
     return np.concatenate([r_real.real, np.column_stack([r_up.real, r_up.imag]).ravel()])
@@ -982,7 +851,7 @@ def refine_passive(
     p = np.roots(den * w_ref ** -np.arange(n + 1))
     if not np.all(p.real < 0):
         return None
-    real, upper = _split(_symmetrise(p))
+    real, upper = split_poles(_symmetrise(p))
     nr = real.size
     # a coarser grid than the screen's: the exact enforcement that follows removes what slips
     # between its points (a small change, the poles being right)
@@ -996,7 +865,7 @@ def refine_passive(
     h = SCREEN_MARGIN * peak * shape
     x0 = np.concatenate([np.log(-real), np.log(np.maximum(-upper.real - ZETA_MIN * upper.imag,
                                                           1e-8 * upper.imag)), np.log(upper.imag)])
-    bad = np.full(2 * w.size, 10.0 * float(np.linalg.norm(_wstack(kn, sw))))
+    bad = np.full(2 * w.size, 10.0 * float(np.linalg.norm(weighted_stack(kn, sw))))
 
     def poles_of(x):
         # damping ratio kept above ZETA_MIN: nearly undamped poles are the spurious "wins" of
@@ -1012,7 +881,7 @@ def refine_passive(
         r, u = poles_of(x)
         with np.errstate(all="ignore"):
             try:
-                Pg = _basis(sg, r, u)
+                Pg = pf_basis(sg, r, u)
                 out = _passive_residues(s, kn, sw, Pg, h, r, u)
             except (np.linalg.LinAlgError, ValueError):
                 return bad
@@ -1040,10 +909,10 @@ def refine_passive(
     if not np.all(np.isfinite(sol.x)) or np.linalg.norm(sol.fun) >= np.linalg.norm(r0):
         return None
     r, u = poles_of(sol.x)
-    out = _passive_residues(s, kn, sw, _basis(sg, r, u), h, r, u)
+    out = _passive_residues(s, kn, sw, pf_basis(sg, r, u), h, r, u)
     if out is None:
         return None
-    poles_n, res_n = _poles_and_residues(out[0], r, u)
+    poles_n, res_n = poles_and_residues(out[0], r, u)
     return _poly_from_pr(poles_n * w_ref, res_n * w_ref / alpha)
 
 

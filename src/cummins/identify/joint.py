@@ -70,15 +70,10 @@ from ..errors import CumminsWarning, FitError, ModelError
 from ..kernels import kernel_response
 from ..lti import evaluate
 from ..models import CouplingFit, RadiationFit
+from .basis import basis_at_zero, lstsq, nullspace_row, pf_basis, real_stack, split_poles
 from .core import (
     GUARD_FACTOR,
     RationalFit,
-    _basis,
-    _basis_at_zero,
-    _lstsq,
-    _nullspace_row,
-    _split,
-    _stack,
     check_order,
     fit_rational,
     make_coupling_fit,
@@ -188,11 +183,11 @@ def _best_ainf_for_den(
     """
     w_ref = float(np.sqrt(omega.min() * omega.max()))
     s = 1j * omega / w_ref
-    real, upper = _split(np.asarray(poles, dtype=complex) / w_ref)
-    Phi = _basis(s, real, upper)
-    Z = _nullspace_row(_basis_at_zero(real, upper))
+    real, upper = split_poles(np.asarray(poles, dtype=complex) / w_ref)
+    Phi = pf_basis(s, real, upper)
+    Z = nullspace_row(basis_at_zero(real, upper))
     M = np.concatenate([Phi @ Z, s[:, None]], axis=1)  # jω a = (s ω_ref) a
-    x = _lstsq(_stack(sw[:, None] * M), _stack(sw * K0))
+    x = lstsq(real_stack(sw[:, None] * M), real_stack(sw * K0))
     a = float(x[-1]) / w_ref
     if not np.isfinite(a):
         raise FitError("A∞ search: the denominator leaves no freedom for A∞ (internal error)")
