@@ -35,13 +35,11 @@ import numpy as np
 
 import cummins
 from cummins.identify import fit_radiation
+from cummins.identify.enforce_mimo import enforce_radiation_passivity
+from cummins.identify.perturb import perturb_residues
 from cummins.identify.radiation import apply_mimo_passivity
 from cummins.realize import radiation_model
-from cummins.validate.passivity import (
-    check_passivity,
-    enforce_radiation_passivity,
-    perturb_residues,
-)
+from cummins.validate.passivity import check_passivity
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"

@@ -19,7 +19,7 @@ from pathlib import Path
 import cummins
 from cummins import _threads
 from cummins.identify.compact import fit_compact
-from cummins.validate.passivity import enforce_radiation_passivity
+from cummins.identify.enforce_mimo import enforce_radiation_passivity
 
 ROOT = Path(__file__).resolve().parents[1]
 

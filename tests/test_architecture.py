@@ -4,11 +4,11 @@ The graph is read with :mod:`ast` from ``src/cummins`` (imports inside functions
 function-level import is still an arrow, only a deferred one). ``if TYPE_CHECKING:`` blocks do
 not count, since they never run.
 
-One cycle is still known: passivity enforcement and the whole-body passive refit live in
-``validate.passivity`` and reach back into ``identify``. (``validate.metrics`` left it when the
-rational response K̂(jω) moved to :mod:`cummins.lti`, below both.) The test is a ratchet: no
-other cycle may appear, and the known one may only shrink (when it does, shrink
-:data:`KNOWN_CYCLE` with it).
+There is no cycle: ``validate`` judges and ``identify`` fits, and the passivity enforcement
+(which fits) lives in ``identify`` above the exact tests of ``validate.passivity`` that
+certify it. (The last cycle, enforcement in ``validate.passivity`` reaching back into
+``identify``, went when the enforcement moved; ``validate.metrics`` left it when the rational
+response K̂(jω) moved to :mod:`cummins.lti`, below both.)
 """
 
 from __future__ import annotations
@@ -18,18 +18,6 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "cummins"
-
-KNOWN_CYCLE = frozenset(
-    {
-        "cummins.identify.compact",
-        "cummins.identify.core",
-        "cummins.identify.joint",
-        "cummins.identify.order",
-        "cummins.identify.radiation",
-        "cummins.validate.passivity",
-    }
-)
-
 
 def _module_name(path: Path) -> str:
     parts = path.relative_to(SRC).with_suffix("").parts
@@ -143,10 +131,17 @@ def test_graph_sees_the_package():
     assert len(graph) > 30
 
 
-def test_no_import_cycle_beyond_the_known_one():
-    cycles = strongly_connected(import_graph())
-    new = [sorted(c) for c in cycles if not c <= KNOWN_CYCLE]
-    assert not new, f"new import cycle(s): {new}"
+def test_no_import_cycle():
+    cycles = [sorted(c) for c in strongly_connected(import_graph())]
+    assert not cycles, f"import cycle(s): {cycles}"
+
+
+def test_passivity_tests_sit_below_the_enforcement():
+    # the exact tests judge without fitting; the enforcement (identify) imports them
+    graph = import_graph()
+    assert not any(m.startswith("cummins.identify") for m in graph["cummins.validate.passivity"])
+    for m in ("enforce_siso", "enforce_mimo", "perturb"):
+        assert "cummins.validate.passivity" in graph[f"cummins.identify.{m}"], m
 
 
 def test_metrics_and_lti_sit_below_identify():
@@ -195,7 +190,7 @@ def test_time_domain_sits_above_the_models_and_below_the_fitting():
 
 
 #: (importing module, module imported from, private name) still crossing a module boundary:
-#: a ratchet like KNOWN_CYCLE (shrink it as they are made public or moved)
+#: a ratchet (shrink it as they are made public or moved)
 KNOWN_PRIVATE_IMPORTS = frozenset({
     ("cummins.identify.joint", "core", "_basis"),
     ("cummins.identify.joint", "core", "_basis_at_zero"),
@@ -203,7 +198,6 @@ KNOWN_PRIVATE_IMPORTS = frozenset({
     ("cummins.identify.joint", "core", "_nullspace_row"),
     ("cummins.identify.joint", "core", "_split"),
     ("cummins.identify.joint", "core", "_stack"),
-    ("cummins.identify.radiation", "validate.passivity", "_compact_couplings"),
     ("cummins.cli._common", "config", "_load_toml"),
     ("cummins.cli._fitting", "config", "_fit_parameters"),
 })

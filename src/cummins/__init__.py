@@ -57,6 +57,7 @@ _EXPORTS: dict[str, str] = {
     "fit_coupling_joint": "identify",
     "added_mass_inf_matrix": "identify",
     "fit_compact": "identify",
+    "enforce_passivity": "identify",
     # kernels
     "kernel_frequency_response": "kernels",
     "retardation_function": "kernels",
@@ -66,7 +67,6 @@ _EXPORTS: dict[str, str] = {
     "realize": "realize",
     "radiation_model": "realize",
     "check_passivity": "validate",
-    "enforce_passivity": "validate",
     "fit_metrics": "validate",
     "force_to_motion": "validate.response",
     "force_to_motion_data": "validate.response",

@@ -27,7 +27,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from types import FrameType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
@@ -42,6 +42,9 @@ from .conventions import (
 )
 from .errors import HydroDataError, HydroDataWarning
 
+if TYPE_CHECKING:
+    from .models import RadiationFit
+
 __all__ = [
     "build_hydro",
     "validate_hydro",
@@ -49,6 +52,8 @@ __all__ = [
     "Finding",
     "nonzero_couplings",
     "select_dofs",
+    "symmetrised",
+    "fitted_hydro",
 ]
 
 #: Relative asymmetry of A or B above which validation warns (reciprocity A_ij = A_ji holds at
@@ -508,3 +513,35 @@ def select_dofs(ds: xr.Dataset, dofs: Sequence[str]) -> xr.Dataset:
         raise HydroDataError(f"unknown DOF names {missing}; the dataset has {known}")
     sub = ds.sel({DIM_INFLUENCED: list(dofs), DIM_RADIATING: list(dofs)})
     return validate_hydro(sub.drop_vars("coupling_nonzero", errors="ignore"), warn=False)
+
+
+def symmetrised(hydro: xr.Dataset) -> xr.Dataset:
+    """A copy whose A, B (and A∞) are replaced by their symmetric parts (X + Xᵀ)/2.
+
+    The best estimate of a reciprocal kernel from data that break reciprocity numerically;
+    the fit of K̂_ij then stands for K̂_ji as well
+    (:attr:`~cummins.models.RadiationFit.symmetric`). Data that are exactly symmetric already
+    (such as this function's own output: (X + Xᵀ)/2 is symmetric bit for bit) come back as
+    they are, so the steps of the MIMO passivity pipeline that each ask for the fitted data do
+    not copy them again.
+    """
+    names = [v for v in ("added_mass", "radiation_damping", "added_mass_inf") if v in hydro]
+    if all(np.array_equal(a := np.asarray(hydro[v].values), np.swapaxes(a, -1, -2))
+           for v in names):
+        return hydro
+    out = hydro.copy(deep=False)
+    for var in ("added_mass", "radiation_damping", "added_mass_inf"):
+        if var in out:
+            da = out[var]
+            vals = np.asarray(da.values, dtype=float)
+            out[var] = da.copy(data=0.5 * (vals + np.swapaxes(vals, -1, -2)))
+    return out
+
+
+def fitted_hydro(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
+    """The data as ``fit`` saw them: :func:`symmetrised` when only the upper triangle was
+    fitted (reciprocity, ``fit.symmetric``), else ``hydro`` itself. Measuring a symmetric fit
+    against the raw K_ij of data that break reciprocity (FPSO B: 6.8 %, barge B24: 2 %) charges
+    it for an asymmetry no symmetric model can have (MIMO enforcement: FPSO heave–pitch x3.0
+    against x1.8, barge surge–pitch x3.6 against x1.0)."""
+    return symmetrised(hydro) if getattr(fit, "symmetric", False) else hydro

@@ -134,7 +134,7 @@ def _realises(
 def _pieces(cf: CouplingFit | None) -> list[tuple[int, int]]:
     """State ranges of a coupling's realisation that may be realised on their own: the whole
     realisation, or, for a coupling listing ``info["mimo_shared_states"]`` (terms added by
-    :func:`cummins.validate.passivity.perturb_residues` on the states of other couplings of
+    :func:`cummins.identify.perturb.perturb_residues` on the states of other couplings of
     its column), its own part and each listed range, when A is block diagonal over them."""
     if cf is None:
         return []

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .identify.radiation import fitted_hydro
+from .hydro import fitted_hydro
 from .io.json_write import jsonable as _jsonable
 from .models import CouplingFit, CumminsModel, RadiationFit
 from .validate.check import mimo_passivity

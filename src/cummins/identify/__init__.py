@@ -4,8 +4,11 @@ Public entry points: :func:`fit_radiation` (every non-zero coupling of a dataset
 :func:`fit_coupling` (one coupling). The building blocks are in :mod:`.core` (the constrained
 rational fit, numerator re-fit, stabilisation, CouplingFit assembly), :mod:`.prepare` (band,
 wild points; K(jω) itself is :func:`cummins.kernels.kernel_response`), :mod:`.order` (order
-selection), :mod:`.joint` (joint A∞, section 9) and :mod:`.compact` (common poles per DOF
-group). K̂(jω) of a fit is :func:`cummins.lti.evaluate`.
+selection), :mod:`.joint` (joint A∞, section 9), :mod:`.compact` (common poles per DOF
+group) and passivity enforcement: :mod:`.enforce_siso` (one coupling, poles kept),
+:mod:`.enforce_mimo` (the whole model, on the output matrix C), :mod:`.perturb` (the fast
+residue perturbation) with what the last two share in :mod:`.mimo_residues`. K̂(jω) of a fit
+is :func:`cummins.lti.evaluate`.
 """
 
 from __future__ import annotations
@@ -25,6 +28,10 @@ _EXPORTS = {
     "fit_coupling_joint": "joint",
     "added_mass_inf_matrix": "joint",
     "fit_compact": "compact",
+    "enforce_siso_passivity": "enforce_siso",
+    "enforce_passivity": "enforce_mimo",
+    "enforce_radiation_passivity": "enforce_mimo",
+    "perturb_residues": "perturb",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -849,7 +849,7 @@ def _screen_grid(w: np.ndarray, points: int = SCREEN_POINTS) -> np.ndarray:
 def _ldp_nnls(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     """min ||z|| subject to E z ≥ f, None if infeasible or if NNLS does not converge (then the
     caller keeps its current model): :func:`cummins.validate.passivity.least_distance`."""
-    from ..validate.passivity import least_distance
+    from .enforce_siso import least_distance
 
     try:
         return least_distance(E, f)
@@ -1072,7 +1072,7 @@ def enforce_passive_numerator(
     w, k, wt = _check_data(omega, K, weights)
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
-    from ..validate.passivity import enforce_siso_passivity
+    from .enforce_siso import enforce_siso_passivity
 
     if prefer is not None:
         num_g = np.asarray(prefer, dtype=float).copy()

@@ -14,7 +14,7 @@ from .._parallel import resolve_workers, run_items
 from .._threads import single_blas_thread
 from ..conventions import DIM_INFLUENCED
 from ..errors import FitError, HydroDataError
-from ..hydro import nonzero_couplings
+from ..hydro import fitted_hydro, nonzero_couplings, symmetrised
 from ..kernels import kernel_response
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
@@ -126,37 +126,6 @@ def is_reciprocal(
         if np.nanmax(rel) > tolerance:
             return False
     return True
-
-
-def symmetrised(hydro: xr.Dataset) -> xr.Dataset:
-    """A copy whose A, B (and A∞) are replaced by their symmetric parts (X + Xᵀ)/2.
-
-    The best estimate of a reciprocal kernel from data that break reciprocity numerically;
-    the fit of K̂_ij then stands for K̂_ji as well (:attr:`RadiationFit.symmetric`). Data that
-    are exactly symmetric already (such as this function's own output: (X + Xᵀ)/2 is symmetric
-    bit for bit) come back as they are, so the steps of the MIMO passivity pipeline that each
-    ask for the fitted data do not copy them again.
-    """
-    names = [v for v in ("added_mass", "radiation_damping", "added_mass_inf") if v in hydro]
-    if all(np.array_equal(a := np.asarray(hydro[v].values), np.swapaxes(a, -1, -2))
-           for v in names):
-        return hydro
-    out = hydro.copy(deep=False)
-    for var in ("added_mass", "radiation_damping", "added_mass_inf"):
-        if var in out:
-            da = out[var]
-            vals = np.asarray(da.values, dtype=float)
-            out[var] = da.copy(data=0.5 * (vals + np.swapaxes(vals, -1, -2)))
-    return out
-
-
-def fitted_hydro(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
-    """The data as ``fit`` saw them: :func:`symmetrised` when only the upper triangle was
-    fitted (reciprocity, ``fit.symmetric``), else ``hydro`` itself. Measuring a symmetric fit
-    against the raw K_ij of data that break reciprocity (FPSO B: 6.8 %, barge B24: 2 %) charges
-    it for an asymmetry no symmetric model can have (MIMO enforcement: FPSO heave–pitch x3.0
-    against x1.8, barge surge–pitch x3.6 against x1.0)."""
-    return symmetrised(hydro) if getattr(fit, "symmetric", False) else hydro
 
 
 def _ainf_value(hydro: xr.Dataset, mode: str) -> str:
@@ -648,12 +617,12 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset, *,
     per-coupling value:
 
     1. residue perturbation on the per-coupling poles and states (the method of
-       :func:`cummins.validate.passivity.perturb_residues`), given up as soon as a relaxed
+       :func:`cummins.identify.perturb.perturb_residues`), given up as soon as a relaxed
        optimum already costs too much;
     2. the group re-fitted with common poles (:func:`cummins.identify.compact.fit_compact`,
        more accurate than the per-coupling fits and with fewer states), then residue
        perturbation on them (margin :data:`COMMON_POLE_MARGIN`);
-    3. the thorough :func:`cummins.validate.passivity.enforce_radiation_passivity` (common
+    3. the thorough :func:`cummins.identify.enforce_mimo.enforce_radiation_passivity` (common
        poles and extra states with the cost shared by re-weighting).
 
     ``options["mimo_method"]`` names the step used for each group. Each group's result is
@@ -670,7 +639,8 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset, *,
     from dataclasses import replace
 
     from ..errors import PassivityWarning
-    from ..validate.passivity import perturbation_data, violated_groups
+    from ..validate.passivity import violated_groups
+    from .perturb import perturbation_data
 
     # the data's own non-passivity is said here, once
     data = perturbation_data(fit, hydro, stacklevel=2)[0]
@@ -725,7 +695,9 @@ def _fast_mimo(fit: RadiationFit, hydro: xr.Dataset, data: Any, g: tuple[str, ..
     from dataclasses import replace
 
     from ..errors import ModelError
-    from ..validate.passivity import _compact_couplings, check_passivity, perturb_groups
+    from ..validate.passivity import check_passivity
+    from .enforce_mimo import compact_couplings
+    from .perturb import perturb_groups
 
     base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
 
@@ -756,7 +728,7 @@ def _fast_mimo(fit: RadiationFit, hydro: xr.Dataset, data: Any, g: tuple[str, ..
     log.info("MIMO passivity of %s: residue perturbation %s; trying common poles", g,
              "found no passive model" if mine is None else f"costs relerrK x{worst(mine):.3f}")
     try:
-        compact = _compact_couplings(fit, _with_ainf(fitted_hydro(hydro, fit), fit), g, 0.5,
+        compact = compact_couplings(fit, _with_ainf(fitted_hydro(hydro, fit), fit), g, 0.5,
                                      iterations=COMMON_POLE_ITERATIONS)
     except (FitError, ModelError, HydroDataError) as exc:
         log.info("MIMO passivity of %s: common-pole refit failed: %s", g, exc)
@@ -777,7 +749,7 @@ def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str,
     from dataclasses import replace
 
     from ..errors import PassivityWarning
-    from ..validate.passivity import enforce_radiation_passivity
+    from .enforce_mimo import enforce_radiation_passivity
 
     dofs = set().union(*(set(g) for g in groups))
     sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()

@@ -1,8 +1,9 @@
 """Judging models: stability, passivity (per coupling and MIMO), fit metrics, force-to-motion.
 
-Submodules: :mod:`.metrics` (section 6 metrics), :mod:`.passivity` (exact passivity tests and
-enforcement), :mod:`.response` (force-to-motion responses (19)-(23)), :mod:`.check` (a fitted
-model against the requirements of Table 2 and the data).
+Submodules: :mod:`.metrics` (section 6 metrics), :mod:`.passivity` (exact passivity tests;
+enforcement is fitting, in :mod:`cummins.identify`), :mod:`.response` (force-to-motion
+responses (19)-(23)), :mod:`.check` (a fitted model against the requirements of Table 2 and
+the data).
 """
 
 from __future__ import annotations
@@ -13,9 +14,7 @@ from typing import Any
 _EXPORTS = {
     "fit_metrics": "metrics",
     "check_passivity": "passivity",
-    "enforce_passivity": "passivity",
     "siso_passivity": "passivity",
-    "enforce_siso_passivity": "passivity",
     "force_to_motion": "response",
     "check_model": "check",
     "ModelCheck": "check",

@@ -213,8 +213,7 @@ def check_model(
     req = Requirements(passive=passive, mimo_passive=require_mimo, min_r2=min_r2,
                        max_relerr=max_relerr, max_peak_ratio=max_peak_ratio)
     if hydro is not None:
-        # validate sits below identify; these two are read from it until they move down
-        from ..identify.radiation import fitted_hydro
+        from ..hydro import fitted_hydro
 
         hydro = fitted_hydro(hydro, fit)  # the data as the fit saw them
     checks = tuple(_check_coupling(fit.couplings[key], hydro, req)

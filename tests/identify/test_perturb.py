@@ -1,6 +1,6 @@
 """Fast MIMO passivity enforcement by residue perturbation (issue 16).
 
-Known truth first (the 2-DOF constructions of test_mimo_passivity, whose violation band is
+Known truth first (the 2-DOF constructions of ``passivity_cases``, whose violation band is
 known from polynomial roots), then the shared vessels through ``passivity="mimo"``'s step.
 Every verdict of the exact test is checked against a dense eigenvalue scan of K̂ + K̂^H.
 """
@@ -11,17 +11,29 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from passivity_cases import (
+    DOFS,
+    GAIN,
+    P1,
+    POLES,
+    Q,
+    coupling,
+    model_with,
+    two_dof_fit,
+)
 
 from cummins.errors import ModelError
+from cummins.identify.perturb import perturb_residues
 from cummins.models import RadiationFit
 from cummins.realize import radiation_model
-from cummins.validate.passivity import check_passivity, perturb_residues, siso_passivity
-
-from .test_mimo_passivity import DOFS, GAIN, P1, Q, coupling, two_dof_fit
-from .test_passivity import POLES, model_with
+from cummins.validate.passivity import (
+    check_passivity,
+    siso_passivity,
+)
 
 IEA = (Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "iea15_umainesemi"
        / "IEA-15-240-RWT-UMaineSemi.1")
+
 
 #: Dense scans: the exact test calls a negative eigenvalue shallower than 1e-10 of the
 #: DOF-scaled peak roundoff (RTOL), and evaluating a realisation carries ~1e-14…1e-12 of it;
@@ -137,11 +149,6 @@ def test_bad_input_is_named():
         perturb_residues(two_dof_fit(P1, P1, Q), on_failure="ignore")
 
 
-# --------------------------------------------------------------------------------------------
-# the shared vessels: the "mimo" step of fit_radiation (issue 16's targets)
-# --------------------------------------------------------------------------------------------
-
-
 def _read_quiet(path, **kw):
     import warnings
 
@@ -252,7 +259,8 @@ def test_min_change_matches_the_dense_programme(seed):
     convex QP has one optimum."""
     import scipy.linalg
 
-    from cummins.validate.passivity import _MinChange, least_distance
+    from cummins.identify.enforce_siso import least_distance
+    from cummins.identify.perturb import _MinChange
 
     blocks, nvar, eq, x0, rows, rhs = _random_programme(seed)
     M = np.zeros((sum(b[1].shape[0] for b in blocks), nvar))
@@ -284,29 +292,3 @@ def test_min_change_matches_the_dense_programme(seed):
     assert np.all(G @ ref - h >= -1e-9 * np.abs(h).max())
     assert np.linalg.norm(x - ref) <= 1e-8 * np.linalg.norm(ref)
     assert abs(float((eq @ x)[0])) <= 1e-10 * np.linalg.norm(x)
-
-
-def test_grid_scan_verdict_agrees_with_the_exact_test(data_dir):
-    """violated_groups skips the exact test where a grid point is below −SCREEN_DEPTH: the
-    groups it names and the exact test's must be the same, on the semisub's per-coupling
-    model (two groups not passive) and on a passive construction (none)."""
-    import warnings
-
-    from cummins import read_hydro
-    from cummins.identify import fit_radiation
-    from cummins.validate.passivity import violated_groups
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        hydro = read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
-        fit = fit_radiation(hydro, passivity="diagonal")
-    exact = check_passivity(fit)
-    named = violated_groups(fit)
-    assert {g for g, _ in named} == {tuple(b) for b in exact.band_dofs}
-    assert len(named) == 2
-    # each band the scan reports holds a point where the exact test's bands say "violated"
-    for _, bands in named:
-        for b in bands:
-            assert b.depth < -1e-8
-            assert any(lo <= b.omega <= hi for lo, hi in exact.bands), b
-    assert violated_groups(two_dof_fit(P1, P1, 0.9 * P1)) == []
