@@ -1,4 +1,4 @@
-"""Cost of the peak guard's local maximisation (identify.guard.peak_response).
+"""Cost of the peak guard's local maximisation (validate.guard.peak_response).
 
 Run: ``.venv/bin/python benchmarks/bench_guard.py [REPEATS] [--baseline-src DIR]``. The guard
 samples GUARD_GRID and the model's resonances, then refines the largest local maxima
@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 import cummins
-from cummins.identify import guard
 from cummins.identify.core import peak_ratio
+from cummins.validate import guard
 
 SEMISUB = Path(__file__).resolve().parents[1] / "tests" / "data" / "mss" / "semisub" / "semisub.1"
 

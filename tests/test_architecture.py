@@ -136,10 +136,16 @@ def test_no_import_cycle():
     assert not cycles, f"import cycle(s): {cycles}"
 
 
-def test_passivity_tests_sit_below_the_enforcement():
-    # the exact tests judge without fitting; the enforcement (identify) imports them
+def test_validate_sits_below_identify():
+    # validate judges without fitting (identify imports it, never the other way)
     graph = import_graph()
-    assert not any(m.startswith("cummins.identify") for m in graph["cummins.validate.passivity"])
+    for m in (m for m in graph if m.startswith("cummins.validate")):
+        assert not any(t.startswith("cummins.identify") for t in graph[m]), (m, graph[m])
+
+
+def test_passivity_tests_sit_below_the_enforcement():
+    # the exact tests certify what the enforcement (identify) returns
+    graph = import_graph()
     for m in ("enforce_siso", "enforce_mimo", "perturb"):
         assert "cummins.validate.passivity" in graph[f"cummins.identify.{m}"], m
 

@@ -31,9 +31,9 @@ from ..hydro import nonzero_couplings
 from ..kernels import kernel_response
 from ..models import RadiationFit, RadiationModel
 from ..realize import radiation_model
+from ..validate.guard import peak_response
 from ..validate.metrics import fit_metrics
 from .core import GUARD_FACTOR
-from .guard import peak_response
 
 __all__ = ["fit_compact"]
 

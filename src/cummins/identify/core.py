@@ -30,14 +30,14 @@ from ..errors import FitError
 from ..lti import den_roots, evaluate, remember
 from ..models import CouplingFit
 from ..realize import realize
-from ..validate.metrics import fit_metrics
-from .guard import (  # noqa: F401  (their old home)
+from ..validate.guard import (  # noqa: F401  (their old home)
     GUARD_GRID,
     guard_frequencies,
     peak_response,
     rational_response,
     resonance_frequencies,
 )
+from ..validate.metrics import fit_metrics
 
 __all__ = [
     "RationalFit",

@@ -3,7 +3,8 @@
 Submodules: :mod:`.metrics` (section 6 metrics), :mod:`.passivity` (exact passivity tests;
 enforcement is fitting, in :mod:`cummins.identify`), :mod:`.response` (force-to-motion
 responses (19)-(23)), :mod:`.check` (a fitted model against the requirements of Table 2 and
-the data).
+the data), :mod:`.guard` (the peak of |K̂(jω)|, where a model can peak: the bound every fit
+and check holds a model to).
 """
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ __all__ = ["check_model", "ModelCheck", "CouplingCheck", "Requirements", "mimo_p
            "mimo_check", "PEAK_RATIO"]
 
 #: Largest max|K̂(jω)| allowed relative to max|K| of the data (the guard against spikes between
-#: or beyond the data points; :func:`cummins.identify.guard.peak_response`).
+#: or beyond the data points; :func:`cummins.validate.guard.peak_response`).
 PEAK_RATIO = 1.1
 
 
@@ -308,10 +308,10 @@ def against_data(c: CouplingFit, hydro: xr.Dataset) -> tuple[float, float]:
     """relerrK on the frequencies the fit used, and max|K̂(jω)| relative to max|K| of the data.
 
     The peak is sought on the dense guard grid, the data's frequencies and the model's own
-    resonances (:func:`cummins.identify.guard.peak_response`): a fit whose K̂ peaks above
+    resonances (:func:`cummins.validate.guard.peak_response`): a fit whose K̂ peaks above
     1.1 max|K| between or beyond the data points has spikes the data do not show.
     """
-    from ..identify.guard import peak_response
+    from .guard import peak_response
 
     sel = {"influenced_dof": c.influenced_dof, "radiating_dof": c.radiating_dof}
     w_all = np.asarray(hydro["omega"].values, dtype=float)

@@ -21,9 +21,9 @@ import pytest
 import cummins
 from cummins.identify import compact
 from cummins.identify.core import GUARD_FACTOR, peak_ratio
-from cummins.identify.guard import GUARD_GRID, peak_response
 from cummins.lti import evaluate
 from cummins.realize import realize
+from cummins.validate.guard import GUARD_GRID, peak_response
 
 #: The IEA heave–pitch pair of issue 19.
 ZETA, PEAK = 2.8e-5, 46.7
