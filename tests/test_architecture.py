@@ -204,8 +204,6 @@ KNOWN_PRIVATE_IMPORTS = frozenset({
     ("cummins.identify.joint", "core", "_nullspace_row"),
     ("cummins.identify.joint", "core", "_split"),
     ("cummins.identify.joint", "core", "_stack"),
-    ("cummins.cli._common", "config", "_load_toml"),
-    ("cummins.cli._fitting", "config", "_fit_parameters"),
 })
 
 

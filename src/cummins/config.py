@@ -51,6 +51,8 @@ __all__ = [
     "fit_options_from_config",
     "run_config",
     "fit_config",
+    "load_toml",
+    "fit_parameters",
 ]
 
 #: Separator of the two DOF names in a coupling key ("Heave,Heave"); DOF names never hold a
@@ -176,7 +178,8 @@ def write_config(data: Mapping[str, Any], path: str | Path, *, overwrite: bool =
 # ----------------------------------------------------------------------------- reading
 
 
-def _load_toml(text: str) -> dict[str, Any]:
+def load_toml(text: str) -> dict[str, Any]:
+    """The TOML document ``text`` as a dict (tomllib; tomli on Python 3.10)."""
     try:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
@@ -210,7 +213,7 @@ def read_config(path: str | Path) -> dict[str, Any]:
     except (OSError, UnicodeDecodeError) as exc:
         raise FileFormatError(f"cannot be read as UTF-8 text ({exc})", path=p) from exc
     try:
-        data = _load_toml(text)
+        data = load_toml(text)
     except ValueError as exc:  # tomllib.TOMLDecodeError is a ValueError
         m = re.search(r"line (\d+)", str(exc))
         raise FileFormatError(
@@ -295,7 +298,7 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
     """
     src = dict(fit.source)
     options = dict(fit.options)
-    known = _fit_parameters()
+    known = fit_parameters()
     if known is not None:
         # fit_radiation also records outcomes beside its choices (e.g. which couplings it
         # found negligible); only the choices are options a repeated run can take
@@ -319,7 +322,7 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
     )
 
 
-def _fit_parameters() -> set[str] | None:
+def fit_parameters() -> set[str] | None:
     """Keyword parameters of :func:`cummins.fit_radiation`, or None if they cannot be listed."""
     import inspect
 

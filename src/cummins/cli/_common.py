@@ -264,10 +264,10 @@ def parse_dof(token: str, dofs: Sequence[str]) -> str:
 
 def parse_value(text: str) -> Any:
     """A TOML value (number, bool, string, array, inline table), or the bare text."""
-    from ..config import _load_toml
+    from ..config import load_toml
 
     try:
-        return _load_toml(f"v = {text}")["v"]
+        return load_toml(f"v = {text}")["v"]
     except ValueError:
         return text
 

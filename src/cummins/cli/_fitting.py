@@ -30,10 +30,10 @@ if TYPE_CHECKING:
 
 
 def _fit_signature() -> set[str] | None:
-    from ..config import _fit_parameters
+    from ..config import fit_parameters
 
     api("fit_radiation")  # a clear MissingFeature if the fitting is not there
-    return _fit_parameters()
+    return fit_parameters()
 
 
 def fit_kwargs(args: argparse.Namespace, hydro: xr.Dataset, cfg: Mapping[str, Any]
