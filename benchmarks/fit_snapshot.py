@@ -71,9 +71,10 @@ def snapshot() -> dict[str, np.ndarray]:
     return out
 
 
-def main(argv: list[str]) -> int:
+def save_or_compare(argv: list[str], snapshot, doc: str | None) -> int:
+    """``save PATH`` or ``compare PATH`` for a ``snapshot()`` of named arrays."""
     if len(argv) != 2 or argv[0] not in ("save", "compare"):
-        print(__doc__)
+        print(doc)
         return 2
     snap = snapshot()
     if argv[0] == "save":
@@ -88,17 +89,21 @@ def main(argv: list[str]) -> int:
             differ += 1
             continue
         a, b = old[key], snap[key]
-        if a.shape == b.shape and np.array_equal(a, b):
+        if a.shape == b.shape and np.array_equal(a, b, equal_nan=True):
             same += 1
             continue
         differ += 1
         if a.shape != b.shape:
             print(f"{key}: shape {a.shape} -> {b.shape}")
         else:
-            scale = max(float(np.abs(a).max()), 1e-300)
-            print(f"{key}: max |diff| / max |a| = {float(np.abs(a - b).max()) / scale:.3g}")
+            scale = max(float(np.nanmax(np.abs(a))), 1e-300)
+            print(f"{key}: max |diff| / max |a| = {float(np.nanmax(np.abs(a - b))) / scale:.3g}")
     print(f"{same} arrays bit for bit the same, {differ} differ")
     return 0 if differ == 0 else 1
+
+
+def main(argv: list[str]) -> int:
+    return save_or_compare(argv, snapshot, __doc__)
 
 
 if __name__ == "__main__":
