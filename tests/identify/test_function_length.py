@@ -23,13 +23,6 @@ ALLOWED = {
     "(the passivity='mimo' default); split there",
     "radiation.py:fit_coupling": "identify/radiation.py is being changed on another branch "
     "(the passivity='mimo' default); split there",
-    # moved as they were from validate/passivity.py (a pure move: the import cycle first)
-    "enforce_mimo.py:enforce_passivity": "moved unchanged from validate.passivity; to be split",
-    "enforce_mimo.py:enforce_radiation_passivity": "moved unchanged from validate.passivity; "
-    "to be split",
-    "enforce_siso.py:enforce_siso_passivity": "moved unchanged from validate.passivity; "
-    "to be split",
-    "perturb.py:_perturb_group": "moved unchanged from validate.passivity; to be split",
 }
 
 

@@ -93,7 +93,7 @@ def _khat(groups: list[ResidueGroup], x: np.ndarray, nd: int, w: float) -> tuple
     """K̂(jω) (nd×nd) and the per-group basis vectors at ω."""
     K = np.zeros((nd, nd), dtype=complex)
     bases = []
-    for g, c in zip(groups, split_residues(groups, x)):
+    for g, c in zip(groups, split_residues(groups, x), strict=True):
         b = np.linalg.solve(1j * w * np.eye(g.n) - g.A, g.B)
         bases.append(b)
         val = b @ c
@@ -239,7 +239,8 @@ def enforce_passivity(
         dofs = tuple(model_or_fit.dofs)
     else:
         raise ModelError(
-            f"enforce_passivity: expected a RadiationFit or RadiationModel, got {type(model_or_fit).__name__}"
+            "enforce_passivity: expected a RadiationFit or RadiationModel, got "
+            f"{type(model_or_fit).__name__}"
         )
     model0 = as_radiation_model(model_or_fit)
     hydro = fitted_data(fit, hydro)
@@ -247,107 +248,173 @@ def enforce_passivity(
     nd = len(dofs)
     index = {d: k for k, d in enumerate(dofs)}
     if fit is not None and not before.passive:
-        # only the decoupled groups that violate are changed: the others keep their residues
-        bad = set().union(*(set(b) for b in before.band_dofs))
-        keep = {k: cf for k, cf in fit.couplings.items() if not (k[0] in bad and k[1] in bad)}
-        if keep:
-            from dataclasses import replace as _replace
+        part = _enforce_violating_groups(fit, hydro, before, {
+            "max_iter": max_iter, "margin": margin, "rtol": rtol, "project_data": project_data,
+            "on_failure": on_failure, "coupling_weights": coupling_weights})
+        if part is not None:
+            return part
 
-            sub = _replace(fit, couplings={k: cf for k, cf in fit.couplings.items() if k not in keep})
-            r = enforce_passivity(
-                sub, hydro, max_iter=max_iter, margin=margin, rtol=rtol,
-                project_data=project_data, on_failure=on_failure,
-                coupling_weights=coupling_weights,
-            )
-            merged = _replace(r.fit, couplings={**keep, **r.fit.couplings})
-            cost = dict(_costs_unchanged(keep, hydro, fit))
-            cost.update(r.cost)
-            after = check_passivity(merged, rtol=rtol) if r.changed else before
-            model1 = with_passive(as_radiation_model(merged), after, extra={
-                "mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
-            return PassivityEnforcement(
-                model1, merged, before, after, cost, r.data_passive, r.data_min_eig,
-                r.iterations, r.changed,
-            )
-
-    # ---- data
-    data = None
-    data_passive: bool | None = None
-    data_min: float | None = None
-    if hydro is not None:
-        ainf = None if fit is None else np.asarray(fit.added_mass_inf, dtype=float)
-        wd, Kd, Ad, Bd = data_kernel(hydro, dofs, ainf)
-        Bp, data_min, negw = psd_projection(Bd)
-        data_passive = bool(data_min >= -1e-6)
-        if not data_passive:
-            where = wd[negw]
-            msg = (
-                f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
-                f"the DOF-scaled damping) at {where.size} frequencies in "
-                f"[{where.min():.3g}, {where.max():.3g}] rad/s"
-            )
-            if data_min < -1e-3:
-                warnings.warn(
-                    msg + ("; fitting the nearest passive data (B projected onto B ⪰ 0)" if project_data else ""),
-                    PassivityWarning,
-                    stacklevel=2,
-                )
-            log.info("enforce_passivity: %s", msg)
-        Ainf = (
-            np.asarray(fit.added_mass_inf, dtype=float)
-            if fit is not None
-            else np.asarray(hydro["added_mass_inf"].sel(influenced_dof=list(dofs), radiating_dof=list(dofs)).values)
+    data, data_passive, data_min = _passivity_data(hydro, fit, dofs, project_data)
+    groups = (_fit_groups(fit, index) if fit is not None
+              else _model_groups(model_or_fit, index, nd))
+    _set_targets(groups, data, fit, dofs, index, coupling_weights)
+    cost0 = _costs(groups, None, data, dofs, index)
+    if before.passive:
+        res_model = with_passive(model0, before)
+        return PassivityEnforcement(
+            res_model, fit, before, before, cost0, data_passive, data_min, 0, False
         )
-        Kt = kernel_response(wd, Ad, Bp if project_data else Bd, Ainf)
-        data = (wd, Kd, Kt, Ad, Bd)
 
-    # ---- groups of free residues
+    R2, Nc, ytil = _reduced_least_squares(groups)
+    x, rep, it, ok = _cutting_planes(groups, nd, dofs, before, R2, Nc, ytil,
+                                     max_iter=max_iter, margin=margin, rtol=rtol)
+    if not ok:
+        if on_failure == "raise":
+            raise FitError(
+                f"enforce_passivity: no passive model found with these poles after {it} rounds "
+                f"(remaining bands {rep.bands}); refit with other orders"
+            )
+        warnings.warn(
+            f"enforce_passivity: no passive model found with these poles after {it} rounds "
+            f"(remaining bands {rep.bands}); the input is returned unchanged",
+            PassivityWarning,
+            stacklevel=2,
+        )
+        return PassivityEnforcement(
+            with_passive(model0, before), fit, before, before, cost0, data_passive, data_min,
+            it, False
+        )
+    model1, new_fit, after, cost = _passive_result(model_or_fit, fit, groups, x, data, dofs,
+                                                   index, before, rtol)
+    return PassivityEnforcement(model1, new_fit, before, after, cost, data_passive, data_min, it,
+                                True)
+
+
+def _enforce_violating_groups(fit: Any, hydro: Any, before: PassivityReport,
+                              opts: dict[str, Any]) -> PassivityEnforcement | None:
+    """:func:`enforce_passivity` of a RadiationFit on the couplings of its decoupled groups
+    that violate, the others kept with their residues; None when every coupling is in them."""
+    # only the decoupled groups that violate are changed: the others keep their residues
+    bad = set().union(*(set(b) for b in before.band_dofs))
+    keep = {k: cf for k, cf in fit.couplings.items() if not (k[0] in bad and k[1] in bad)}
+    if not keep:
+        return None
+    from dataclasses import replace as _replace
+
+    sub = _replace(fit, couplings={k: cf for k, cf in fit.couplings.items() if k not in keep})
+    r = enforce_passivity(sub, hydro, **opts)
+    merged = _replace(r.fit, couplings={**keep, **r.fit.couplings})
+    cost = dict(_costs_unchanged(keep, hydro, fit))
+    cost.update(r.cost)
+    after = check_passivity(merged, rtol=opts["rtol"]) if r.changed else before
+    model1 = with_passive(as_radiation_model(merged), after, extra={
+        "mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
+    return PassivityEnforcement(
+        model1, merged, before, after, cost, r.data_passive, r.data_min_eig,
+        r.iterations, r.changed,
+    )
+
+
+def _passivity_data(hydro: Any, fit: Any, dofs: tuple[str, ...], project_data: bool,
+                    ) -> tuple[Any, bool | None, float | None]:
+    """(data, data_passive, data_min) of :func:`enforce_passivity`: data = (ω, K, K_target,
+    A, B) on ``dofs``, K_target with B(ω) projected onto B ⪰ 0 when ``project_data``; data
+    that are not passive are said (PassivityWarning, at the caller of enforce_passivity).
+    (None, None, None) without data."""
+    if hydro is None:
+        return None, None, None
+    ainf = None if fit is None else np.asarray(fit.added_mass_inf, dtype=float)
+    wd, Kd, Ad, Bd = data_kernel(hydro, dofs, ainf)
+    Bp, data_min, negw = psd_projection(Bd)
+    data_passive = bool(data_min >= -1e-6)
+    if not data_passive:
+        where = wd[negw]
+        msg = (
+            f"the data are not passive: B(ω) has a negative eigenvalue ({data_min:.2e} of "
+            f"the DOF-scaled damping) at {where.size} frequencies in "
+            f"[{where.min():.3g}, {where.max():.3g}] rad/s"
+        )
+        if data_min < -1e-3:
+            warnings.warn(
+                msg + ("; fitting the nearest passive data (B projected onto B ⪰ 0)"
+                       if project_data else ""),
+                PassivityWarning,
+                stacklevel=3,
+            )
+        log.info("enforce_passivity: %s", msg)
+    Ainf = (
+        np.asarray(fit.added_mass_inf, dtype=float)
+        if fit is not None
+        else np.asarray(hydro["added_mass_inf"].sel(influenced_dof=list(dofs),
+                                                    radiating_dof=list(dofs)).values)
+    )
+    Kt = kernel_response(wd, Ad, Bp if project_data else Bd, Ainf)
+    return (wd, Kd, Kt, Ad, Bd), data_passive, data_min
+
+
+def _fit_groups(fit: Any, index: Mapping[str, int]) -> list[ResidueGroup]:
+    """The free residues of a RadiationFit: one group per coupling (realising K̂_ji too when
+    the fit is symmetric)."""
     groups: list[ResidueGroup] = []
-    if fit is not None:
-        for (i, j), cf in fit.couplings.items():
-            terms = [(index[i], index[j])]
-            if fit.symmetric and i != j:
-                terms.append((index[j], index[i]))
-            groups.append(ResidueGroup((i, j), cf.A, cf.B[:, 0], cf.C[0].copy(), terms, cf.omega, np.zeros(0)))
-    else:
-        m0 = model_or_fit
-        for (i, j), (s0, s1) in m0.blocks.items():
-            Ab = m0.A[s0:s1, s0:s1]
-            Bb = m0.B[s0:s1, index[j]]
-            cb = m0.C[index[i], s0:s1].copy()
-            tied = None
-            for gk, g in enumerate(groups):
-                if (
-                    g.key == (j, i)
-                    and g.A.shape == Ab.shape
-                    and np.array_equal(g.A, Ab)
-                    and np.array_equal(g.B, Bb)
-                    and np.allclose(g.c0, cb, rtol=1e-12, atol=0)
-                ):
-                    tied = gk
-            if tied is not None:
-                groups[tied].terms.append((index[i], index[j]))
-                continue
-            wmin, wmax = pole_scale(Ab)
-            groups.append(
-                ResidueGroup((i, j), Ab, Bb, cb, [(index[i], index[j])], np.geomspace(wmin / 10, wmax * 10, 100), np.zeros(0))
-            )
-        # the groups must reproduce the model exactly (A block diagonal over the blocks' ranges,
-        # nothing outside them); columns whose states are shared by several rows (compact
-        # models) are fine: each row's part is its own group
-        x_chk = np.concatenate([g.c0 for g in groups])
-        Ag, Bg, Cg = assemble_groups(groups, x_chk, nd)
-        wmin0, wmax0 = pole_scale(m0.A)
-        wt = np.geomspace(wmin0 / 3, wmax0 * 3, 7)
-        H0 = ss_response(m0.A, m0.B, m0.C, wt)
-        Hg = ss_response(Ag, Bg, Cg, wt)
-        if not np.allclose(Hg, H0, rtol=1e-8, atol=1e-10 * np.abs(H0).max()):
-            raise ModelError(
-                "enforce_passivity: this RadiationModel is not a union of per-coupling blocks "
-                "(blocks do not reproduce K̂); pass the RadiationFit instead"
-            )
+    for (i, j), cf in fit.couplings.items():
+        terms = [(index[i], index[j])]
+        if fit.symmetric and i != j:
+            terms.append((index[j], index[i]))
+        groups.append(ResidueGroup((i, j), cf.A, cf.B[:, 0], cf.C[0].copy(), terms, cf.omega,
+                                   np.zeros(0)))
+    return groups
 
-    # ---- targets and weights
+
+def _model_groups(m0: Any, index: Mapping[str, int], nd: int) -> list[ResidueGroup]:
+    """The free residues of a RadiationModel: one group per block (i, j), blocks (i, j) and
+    (j, i) with identical realisations tied; ModelError when the blocks do not reproduce the
+    model."""
+    groups: list[ResidueGroup] = []
+    for (i, j), (s0, s1) in m0.blocks.items():
+        Ab = m0.A[s0:s1, s0:s1]
+        Bb = m0.B[s0:s1, index[j]]
+        cb = m0.C[index[i], s0:s1].copy()
+        tied = None
+        for gk, g in enumerate(groups):
+            if (
+                g.key == (j, i)
+                and g.A.shape == Ab.shape
+                and np.array_equal(g.A, Ab)
+                and np.array_equal(g.B, Bb)
+                and np.allclose(g.c0, cb, rtol=1e-12, atol=0)
+            ):
+                tied = gk
+        if tied is not None:
+            groups[tied].terms.append((index[i], index[j]))
+            continue
+        wmin, wmax = pole_scale(Ab)
+        groups.append(
+            ResidueGroup((i, j), Ab, Bb, cb, [(index[i], index[j])],
+                         np.geomspace(wmin / 10, wmax * 10, 100), np.zeros(0))
+        )
+    # the groups must reproduce the model exactly (A block diagonal over the blocks' ranges,
+    # nothing outside them); columns whose states are shared by several rows (compact
+    # models) are fine: each row's part is its own group
+    x_chk = np.concatenate([g.c0 for g in groups])
+    Ag, Bg, Cg = assemble_groups(groups, x_chk, nd)
+    wmin0, wmax0 = pole_scale(m0.A)
+    wt = np.geomspace(wmin0 / 3, wmax0 * 3, 7)
+    H0 = ss_response(m0.A, m0.B, m0.C, wt)
+    Hg = ss_response(Ag, Bg, Cg, wt)
+    if not np.allclose(Hg, H0, rtol=1e-8, atol=1e-10 * np.abs(H0).max()):
+        raise ModelError(
+            "enforce_passivity: this RadiationModel is not a union of per-coupling blocks "
+            "(blocks do not reproduce K̂); pass the RadiationFit instead"
+        )
+    return groups
+
+
+def _set_targets(groups: list[ResidueGroup], data: Any, fit: Any, dofs: tuple[str, ...],
+                 index: Mapping[str, int],
+                 coupling_weights: Mapping[tuple[str, str], float] | None) -> None:
+    """Each group's frequencies, target K and weight (1 / (||K|| max(relerrK, floor)), times
+    its ``coupling_weights`` factor): the data's (their nearest passive version) when there
+    are data, the model's own response otherwise."""
     for g in groups:
         i, j = dofs[g.terms[0][0]], dofs[g.terms[0][1]]
         if data is not None:
@@ -367,20 +434,17 @@ def enforce_passivity(
         if coupling_weights is not None:
             g.weight *= float(coupling_weights.get(g.key, 1.0))
 
-    cost0 = _costs(groups, None, data, dofs, index)
-    if before.passive:
-        res_model = with_passive(model0, before)
-        return PassivityEnforcement(
-            res_model, fit, before, before, cost0, data_passive, data_min, 0, False
-        )
 
-    # ---- least squares in the residues, reduced to the equality null space
+def _reduced_least_squares(groups: list[ResidueGroup]) -> tuple[np.ndarray, ...]:
+    """(R2, Nc, ytil): the weighted least squares in the residues, reduced to the null space of
+    the equalities (K̂(0) = 0 for every group; equal first-order terms at both ends of the axis
+    for separately fitted mirror couplings), for :func:`_solve_cuts`."""
     nvar = sum(g.n for g in groups)
     off = group_offsets(groups)
     Rb = np.zeros((nvar, nvar))
     xstar = np.zeros(nvar)
     eq_rows = []
-    for g, o in zip(groups, off):
+    for g, o in zip(groups, off, strict=True):
         G = g.basis(g.omega) * g.weight
         M = np.vstack([G.real, G.imag])
         t = np.concatenate([(g.target * g.weight).real, (g.target * g.weight).imag])
@@ -407,42 +471,60 @@ def enforce_passivity(
     Q2, R2 = np.linalg.qr(MN / colscale[None, :])
     Nc = Nsp / colscale[None, :]
     ytil = scipy.linalg.solve_triangular(R2, Q2.T @ (Rb @ xstar))
+    return R2, Nc, ytil
 
-    # ---- cutting planes
-    x0 = np.concatenate([g.c0 for g in groups])
-    Af, Bf, Cf = assemble_groups(groups, x0, nd)
-    scale = dof_scale(Af, Bf, Cf)
-    wmin_all, wmax_all = pole_scale(Af)
-    wlo = min(float(g.omega.min()) for g in groups)
-    whi = max(float(g.omega.max()) for g in groups)
-    rows: list[np.ndarray] = []
-    rhs: list[float] = []
 
-    # DOFs that some coupling touches (a DOF without any is K̂ = 0 there: Φ = 0 is allowed)
-    act = np.array(sorted({k for g in groups for t in g.terms for k in t}), dtype=int)
+class _Cuts:
+    """The cuts of :func:`enforce_passivity` (rows · x ≥ rhs, x the residues of every group):
+    exact linear cuts vᴴ Φ(jω; x) v ≥ margin at violation frequencies and on the end terms,
+    and the dense-grid screen between rounds that finds where to add them."""
 
-    def cuts_at(x: np.ndarray, wpts: np.ndarray) -> None:
+    def __init__(self, groups: list[ResidueGroup], nd: int, margin: float) -> None:
+        self.groups, self.nd, self.margin = groups, nd, margin
+        self.nvar = sum(g.n for g in groups)
+        self.off = group_offsets(groups)
+        x0 = np.concatenate([g.c0 for g in groups])
+        Af, Bf, Cf = assemble_groups(groups, x0, nd)
+        self.scale = dof_scale(Af, Bf, Cf)
+        self.wmin_all, self.wmax_all = pole_scale(Af)
+        self.wlo = min(float(g.omega.min()) for g in groups)
+        self.whi = max(float(g.omega.max()) for g in groups)
+        self.rows: list[np.ndarray] = []
+        self.rhs: list[float] = []
+        # DOFs that some coupling touches (a DOF without any is K̂ = 0 there: Φ = 0 is allowed)
+        self.act = np.array(sorted({k for g in groups for t in g.terms for k in t}), dtype=int)
+        # Dense-grid screen between rounds: K̂(jω) on a fixed grid is linear in the residues, so
+        # the per-group bases are computed once and each round costs a batched eigvalsh; the
+        # exact test (a 2n-state pencil: 0.4 s per call for two cylinders, 12 DOFs) runs only
+        # once the grid finds no violation, and certifies or hands back the bands the grid
+        # missed.
+        self.wgrid = _screen_grid(groups, self.wlo, self.whi, self.wmin_all, self.wmax_all)
+        self.gbases = [g.basis(self.wgrid) for g in groups]
+
+    def cuts_at(self, x: np.ndarray, wpts: np.ndarray) -> None:
+        groups, nd, scale, act, margin = self.groups, self.nd, self.scale, self.act, self.margin
         for w in wpts:
             K, bases = _khat(groups, x, nd, float(w))
             Ks = scale[:, None] * K * scale[None, :]
             Ks = Ks[np.ix_(act, act)]
             lam, V = np.linalg.eigh(Ks + Ks.conj().T)
-            shape = min(1.0, (w / wlo) ** 2, (whi / w) ** 2)
+            shape = min(1.0, (w / self.wlo) ** 2, (self.whi / w) ** 2)
             for k in np.flatnonzero(lam < margin * shape)[:3]:
                 u = np.zeros(nd, dtype=complex)
                 u[act] = scale[act] * V[:, k]
-                row = np.zeros(nvar)
-                for g, o, b in zip(groups, off, bases):
+                row = np.zeros(self.nvar)
+                for g, o, b in zip(groups, self.off, bases, strict=True):
                     coef = sum(np.conj(u[i]) * u[j] for i, j in g.terms)
                     row[o : o + g.n] += 2.0 * np.real(coef * b)
-                rows.append(row)
-                rhs.append(margin * shape)
+                self.rows.append(row)
+                self.rhs.append(margin * shape)
 
-    def asymptotic_cuts(x: np.ndarray) -> None:
+    def asymptotic_cuts(self, x: np.ndarray) -> None:
+        groups, nd, scale, act, margin = self.groups, self.nd, self.scale, self.act, self.margin
         for which in ("low", "high"):
             Lm = np.zeros((nd, nd))
             vecs = []
-            for g, c in zip(groups, split_residues(groups, x)):
+            for g, c in zip(groups, split_residues(groups, x), strict=True):
                 if which == "low":
                     v = np.linalg.solve(g.A, np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)))
                 else:
@@ -453,101 +535,97 @@ def enforce_passivity(
                     Lm[j, i] += v @ c
             Ls = (scale[:, None] * Lm * scale[None, :])[np.ix_(act, act)]
             lam, V = np.linalg.eigh(Ls)
-            ref = margin / whi**2 if which == "low" else margin * wlo**2
+            ref = margin / self.whi**2 if which == "low" else margin * self.wlo**2
             for k in np.flatnonzero(lam < ref):
                 u = np.zeros(nd)
                 u[act] = scale[act] * V[:, k]
-                row = np.zeros(nvar)
-                for g, o, v in zip(groups, off, vecs):
+                row = np.zeros(self.nvar)
+                for g, o, v in zip(groups, self.off, vecs, strict=True):
                     coef = sum(u[i] * u[j] for i, j in g.terms)
                     row[o : o + g.n] += 2.0 * coef * v
-                rows.append(row)
-                rhs.append(ref)
+                self.rows.append(row)
+                self.rhs.append(ref)
 
-    def add_cuts(x: np.ndarray, rep: PassivityReport) -> None:
-        asymptotic_cuts(x)
+    def add_cuts(self, x: np.ndarray, rep: PassivityReport) -> None:
+        self.asymptotic_cuts(x)
         for lo, hi in rep.bands:
-            a = lo if lo > 0 else min(wlo, wmin_all) * 1e-3
-            b = hi if np.isfinite(hi) else max(whi, wmax_all) * 1e3
-            cuts_at(x, np.geomspace(a, b, 9)[1:-1])
+            a = lo if lo > 0 else min(self.wlo, self.wmin_all) * 1e-3
+            b = hi if np.isfinite(hi) else max(self.whi, self.wmax_all) * 1e3
+            self.cuts_at(x, np.geomspace(a, b, 9)[1:-1])
         if np.isfinite(rep.worst_omega):
-            cuts_at(x, np.array([rep.worst_omega]))
+            self.cuts_at(x, np.array([rep.worst_omega]))
 
-    # Dense-grid screen between rounds: K̂(jω) on a fixed grid is linear in the residues, so the
-    # per-group bases are computed once and each round costs a batched eigvalsh; the exact test
-    # (a 2n-state pencil: 0.4 s per call for two cylinders, 12 DOFs) runs only once the grid
-    # finds no violation, and certifies or hands back the bands the grid missed.
-    wgrid = _screen_grid(groups, wlo, whi, wmin_all, wmax_all)
-    gbases = [g.basis(wgrid) for g in groups]
-
-    def refine_grid(bands: Any) -> None:
+    def refine_grid(self, bands: Any) -> None:
         """Sample the bands the exact test found (narrow ones fall between grid points)."""
-        nonlocal wgrid, gbases
         new = []
         for lo, hi in bands:
-            a = lo if lo > 0 else wgrid[0]
-            b = hi if np.isfinite(hi) else wgrid[-1]
+            a = lo if lo > 0 else self.wgrid[0]
+            b = hi if np.isfinite(hi) else self.wgrid[-1]
             new.append(np.geomspace(a * 0.99, b * 1.01, 15))
         if new:
             extra = np.concatenate(new)
-            wgrid = np.concatenate([wgrid, extra])
-            gbases = [np.vstack([gb, g.basis(extra)]) for g, gb in zip(groups, gbases, strict=True)]
+            self.wgrid = np.concatenate([self.wgrid, extra])
+            self.gbases = [np.vstack([gb, g.basis(extra)])
+                           for g, gb in zip(self.groups, self.gbases, strict=True)]
 
-    def grid_violations(x: np.ndarray) -> np.ndarray:
+    def grid_violations(self, x: np.ndarray) -> np.ndarray:
+        groups, nd, scale, act, wgrid = self.groups, self.nd, self.scale, self.act, self.wgrid
         K = np.zeros((wgrid.size, nd, nd), dtype=complex)
-        for g, b, c in zip(groups, gbases, split_residues(groups, x), strict=True):
+        for g, b, c in zip(groups, self.gbases, split_residues(groups, x), strict=True):
             val = b @ c
             for i, j in g.terms:
                 K[:, i, j] += val
         Ks = (scale[None, :, None] * K * scale[None, None, :])[:, act][:, :, act]
         lam = np.linalg.eigvalsh(Ks + np.conj(np.swapaxes(Ks, 1, 2)))[:, 0]
-        shape = np.minimum(1.0, np.minimum((wgrid / wlo) ** 2, (whi / wgrid) ** 2))
-        return wgrid[lam < 0.5 * margin * shape]
+        shape = np.minimum(1.0, np.minimum((wgrid / self.wlo) ** 2, (self.whi / wgrid) ** 2))
+        return wgrid[lam < 0.5 * self.margin * shape]
 
-    x = x0
+
+def _cutting_planes(groups: list[ResidueGroup], nd: int, dofs: tuple[str, ...],
+                    before: PassivityReport, R2: np.ndarray, Nc: np.ndarray, ytil: np.ndarray,
+                    *, max_iter: int, margin: float, rtol: float,
+                    ) -> tuple[np.ndarray, PassivityReport, int, bool]:
+    """The rounds of :func:`enforce_passivity`: solve under the cuts so far, add cuts where
+    the grid screen (or, once it finds nothing, the exact test) sees violations. Returns the
+    last residues, the last exact test, the rounds that ended in it, and whether it passed."""
+    x = np.concatenate([g.c0 for g in groups])
+    cuts = _Cuts(groups, nd, margin)
     rep = before
-    add_cuts(x, rep)
+    cuts.add_cuts(x, rep)
     it = 0
     screened = 0
     ok = False
     while it < max_iter and screened < GRID_ROUNDS:
-        xn = _solve_cuts(R2, Nc, ytil, rows, rhs)
+        xn = _solve_cuts(R2, Nc, ytil, cuts.rows, cuts.rhs)
         if xn is None:
             break
         x = xn
-        bad_w = grid_violations(x)
+        bad_w = cuts.grid_violations(x)
         if bad_w.size:
             screened += 1
             log.debug("enforce_passivity: round %d, %d cuts, grid violations at %d points",
-                      it, len(rows), bad_w.size)
-            asymptotic_cuts(x)
-            cuts_at(x, bad_w[:: max(1, bad_w.size // 40)])
+                      it, len(cuts.rows), bad_w.size)
+            cuts.asymptotic_cuts(x)
+            cuts.cuts_at(x, bad_w[:: max(1, bad_w.size // 40)])
             continue
         it += 1
         A1, B1, C1 = assemble_groups(groups, x, nd)
         rep = check_passivity(_plain_model(A1, B1, C1, dofs), rtol=rtol)
-        log.debug("enforce_passivity: round %d, %d cuts, bands %s", it, len(rows), rep.bands)
+        log.debug("enforce_passivity: round %d, %d cuts, bands %s", it, len(cuts.rows),
+                  rep.bands)
         if rep.passive:
             ok = True
             break
-        add_cuts(x, rep)
-        refine_grid(rep.bands)
-    if not ok:
-        if on_failure == "raise":
-            raise FitError(
-                f"enforce_passivity: no passive model found with these poles after {it} rounds "
-                f"(remaining bands {rep.bands}); refit with other orders"
-            )
-        warnings.warn(
-            f"enforce_passivity: no passive model found with these poles after {it} rounds "
-            f"(remaining bands {rep.bands}); the input is returned unchanged",
-            PassivityWarning,
-            stacklevel=2,
-        )
-        return PassivityEnforcement(
-            with_passive(model0, before), fit, before, before, cost0, data_passive, data_min, it, False
-        )
+        cuts.add_cuts(x, rep)
+        cuts.refine_grid(rep.bands)
+    return x, rep, it, ok
 
+
+def _passive_result(model_or_fit: Any, fit: Any, groups: list[ResidueGroup], x: np.ndarray,
+                    data: Any, dofs: tuple[str, ...], index: Mapping[str, int],
+                    before: PassivityReport, rtol: float) -> tuple[Any, Any, PassivityReport, dict]:
+    """(model, fit or None, its exact test, cost) of the certified residues ``x``: the fit
+    rebuilt (:func:`_rebuild_fit`) or the model's C replaced, certified again as realised."""
     cs = split_residues(groups, x)
     cost = _costs(groups, cs, data, dofs, index)
     if fit is not None:
@@ -557,7 +635,7 @@ def enforce_passivity(
         new_fit = None
         m0 = model_or_fit
         C1 = m0.C.copy()
-        for g, c in zip(groups, cs):
+        for g, c in zip(groups, cs, strict=True):
             for i, j in g.terms:
                 s0, s1 = m0.blocks[(dofs[i], dofs[j])]
                 C1[i, s0:s1] = c
@@ -570,8 +648,9 @@ def enforce_passivity(
             "enforce_passivity: the certified residues lost passivity when re-realised "
             f"(bands {after.bands}); raise margin= and retry"
         )
-    model1 = with_passive(model1, after, extra={"mimo_enforcement": {"bands_before": before.to_dict()["bands"], "cost": cost}})
-    return PassivityEnforcement(model1, new_fit, before, after, cost, data_passive, data_min, it, True)
+    model1 = with_passive(model1, after, extra={"mimo_enforcement": {
+        "bands_before": before.to_dict()["bands"], "cost": cost}})
+    return model1, new_fit, after, cost
 
 
 def _costs_unchanged(keep: Mapping, hydro: Any, fit: Any) -> dict[str, dict[str, float]]:
@@ -641,7 +720,7 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
     from ..validate.metrics import fit_metrics
 
     new = {}
-    for g, c in zip(groups, cs):
+    for g, c in zip(groups, cs, strict=True):
         cf = fit.couplings[g.key]
         num = numerator_of(g.A, g.B, c, cf.den)
         num[-1] = 0.0
@@ -667,8 +746,9 @@ def _rebuild_fit(fit, groups, cs, data, dofs, index, cost):
 
 def compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: float, *,
                        iterations: int = 15) -> dict:
-    """CouplingFits of ``group`` re-fitted with common poles (:func:`~cummins.identify.compact.fit_compact`,
-    ``iterations`` pole relocations per order)."""
+    """CouplingFits of ``group`` re-fitted with common poles
+    (:func:`~cummins.identify.compact.fit_compact`, ``iterations`` pole relocations per
+    order)."""
     from dataclasses import replace
 
     from ..validate.metrics import fit_metrics
@@ -711,7 +791,8 @@ def compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: floa
         out[key] = replace(
             cf, order=int(den.size - 1), num=num, den=den, A=A, B=b[:, None], C=c[None, :],
             D=np.zeros((1, 1)), stable=True, metrics=met,
-            passive=(siso_passivity_ss(A, b[:, None], c[None, :]).passive if cf.is_diagonal else None),
+            passive=(siso_passivity_ss(A, b[:, None], c[None, :]).passive if cf.is_diagonal
+                     else None),
             info=info, order_selection={},
         )
     return out
@@ -745,16 +826,18 @@ def enforce_radiation_passivity(
        per-coupling fits get states for the pole pairs :data:`OUT_OF_BAND_PAIRS` just above
        the band. Barge sway–roll: roll x1.58 with its own poles, x1.11 this way.
 
-    Each variant is enforced up to :data:`~cummins.identify.mimo_residues.MINIMAX_ROUNDS` times with the worst-treated
-    couplings' weights raised (× ratio³), so the cost is shared rather than dumped on one
-    coupling, and per group the variant whose worst relerrK ratio against the original fit
-    is smallest is kept. The groups are independent and run on separate cores
-    (:mod:`cummins._parallel`). FPSO sway–roll–yaw: x1.45 (common poles, one round) -> x1.24.
+    Each variant is enforced up to :data:`~cummins.identify.mimo_residues.MINIMAX_ROUNDS`
+    times with the worst-treated couplings' weights raised (× ratio³), so the cost is shared
+    rather than dumped on one coupling, and per group the variant whose worst relerrK ratio
+    against the original fit is smallest is kept. The groups are independent and run on
+    separate cores (:mod:`cummins._parallel`). FPSO sway–roll–yaw: x1.45 (common poles, one
+    round) -> x1.24.
 
     Every coupling returned carries ``info["mimo_passivity"]`` (relerrK before/after of the
     enforcement step it went through) and, if re-fitted, ``info["compact"]``. The result is
-    certified by :func:`~cummins.validate.passivity.check_passivity`. Raises :class:`~cummins.errors.FitError` when no
-    passive model is found. Other options go to :func:`enforce_passivity`.
+    certified by :func:`~cummins.validate.passivity.check_passivity`. Raises
+    :class:`~cummins.errors.FitError` when no passive model is found. Other options go to
+    :func:`enforce_passivity`.
 
     Notes
     -----
@@ -770,22 +853,15 @@ def enforce_radiation_passivity(
     from ..models import RadiationFit
 
     if not isinstance(fit, RadiationFit):
-        raise ModelError(f"enforce_radiation_passivity: expected a RadiationFit, got {type(fit).__name__}")
+        raise ModelError("enforce_radiation_passivity: expected a RadiationFit, got "
+                         f"{type(fit).__name__}")
     hydro = fitted_data(fit, hydro)
     base = {k: float(cf.metrics.get("relerrK", np.nan)) for k, cf in fit.couplings.items()}
     res_a = enforce_passivity(fit, hydro, on_failure="raise", **kwargs)
     if not res_a.changed:
         return fit
 
-    def ratios(newfit: Any) -> dict:
-        out = {}
-        for k, cf in newfit.couplings.items():
-            b = base[k]
-            a = float(cf.metrics.get("relerrK", np.nan))
-            out[k] = a / b if b > 0 else (1.0 if a == 0 else np.inf)
-        return out
-
-    ra = ratios(res_a.fit) if hydro is not None else {k: 1.0 for k in fit.couplings}
+    ra = _ratios(res_a.fit, base) if hydro is not None else {k: 1.0 for k in fit.couplings}
     comps = [c for c in res_a.report_before.components if len(c) > 1]
     bad = [
         c for c in comps
@@ -797,14 +873,56 @@ def enforce_radiation_passivity(
     chosen = dict(res_a.fit.couplings)
     best = {grp: max(ra[k] for k in fit.couplings if k[0] in grp and k[1] in grp) for grp in bad}
 
-    def minimax(grp: tuple[str, ...], couplings: dict, weights: dict, top: float,
+    search = _Variants(fit, hydro, res_a, base, best, max_cost=max_cost, compact=compact,
+                       out_of_band=out_of_band, kwargs=kwargs)
+
+    # the groups are independent: each on its own core
+    for grp, (top, picked) in zip(bad, run_items(search.improve, bad, min_items=2), strict=True):
+        if top < best[grp]:
+            best[grp] = top
+            chosen.update(picked)
+    out = replace(fit, couplings=chosen)
+    rep = check_passivity(out)
+    if not rep.passive:  # cannot happen: passivity is decided per decoupled group
+        raise FitError("enforce_radiation_passivity: the combined model is not passive "
+                       f"({rep.bands})")
+    return out
+
+
+def _ratios(newfit: Any, base: Mapping) -> dict:
+    """relerrK of each coupling of ``newfit`` over its ``base`` value."""
+    out = {}
+    for k, cf in newfit.couplings.items():
+        b = base[k]
+        a = float(cf.metrics.get("relerrK", np.nan))
+        out[k] = a / b if b > 0 else (1.0 if a == 0 else np.inf)
+    return out
+
+
+class _Variants:
+    """The groups of :func:`enforce_radiation_passivity` whose residue-only enforcement costs
+    too much: their variants (common poles, extra states), each enforced with re-weighting,
+    against the per-coupling relerrK ``base`` and the best worst ratio so far, ``best``."""
+
+    def __init__(self, fit: Any, hydro: Any, res_a: PassivityEnforcement, base: dict,
+                 best: dict, *, max_cost: float, compact: bool, out_of_band: bool,
+                 kwargs: dict[str, Any]) -> None:
+        self.fit, self.hydro, self.res_a, self.base, self.best = fit, hydro, res_a, base, best
+        self.max_cost, self.compact, self.out_of_band = max_cost, compact, out_of_band
+        self.kwargs = kwargs
+
+    def minimax(self, grp: tuple[str, ...], couplings: dict, weights: dict, top: float,
                 rounds: int) -> tuple[float, dict, dict | None]:
         """Enforce on one group's couplings up to ``rounds`` times, re-weighting the
         worst-treated (× ratio³) after each: (worst ratio, couplings) of the best round if
         below ``top`` (else ``top``, {}), and the weights for a next round (None: stop)."""
+        from dataclasses import replace
+
+        fit, hydro, kwargs, max_cost = self.fit, self.hydro, self.kwargs, self.max_cost
         sub = replace(fit, couplings=couplings)
         keys = list(couplings)
-        wts, picked = dict(weights), {}
+        wts = dict(weights)
+        picked: dict = {}
         for _ in range(rounds):
             try:
                 res = enforce_passivity(sub, hydro, on_failure="raise", coupling_weights=wts,
@@ -813,7 +931,7 @@ def enforce_radiation_passivity(
                 log.info("enforce_radiation_passivity: a variant of %s: %s", grp, exc)
                 return top, picked, None
             fc = res.fit if res.changed else sub
-            rc = ratios(fc)
+            rc = _ratios(fc, self.base)
             worst = max(rc[k] for k in keys)
             log.debug("enforce_radiation_passivity: %s, a variant with %d states: worst "
                       "relerrK ratio %.3f", grp, sum(fc.couplings[k].order for k in keys), worst)
@@ -824,16 +942,17 @@ def enforce_radiation_passivity(
             wts = {k: wts.get(k, 1.0) * max(rc[k], 1.0) ** 3 for k in keys}
         return top, picked, wts
 
-    def variants(grp: tuple[str, ...], keys: list, passed: Any) -> Any:
+    def variants(self, grp: tuple[str, ...], keys: list, passed: Any) -> Any:
         """(couplings, starting weights) of each variant of a group, in the order tried;
         ``passed()`` says whether one tried so far met ``max_cost``."""
+        fit, hydro, base, res_a = self.fit, self.hydro, self.base, self.res_a
         # common poles with some accuracy to spare (the enforcement spends part of it), with
         # two weightings: each coupling's misfit relative to the common-pole fit's own error
         # (enforce_passivity's default) or to the per-coupling fit's, the criterion's
         # measure. Neither wins everywhere: FPSO surge-heave-pitch x1.37 the first way,
         # x0.94 the second (the first protects surge-surge's 0.15 % against its 0.96 % and
         # spends the slack on surge-heave); two cylinders (factor 0.3) x0.84 the first way.
-        for factor in (0.5, 0.3) if compact else ():
+        for factor in (0.5, 0.3) if self.compact else ():
             try:
                 new = compact_couplings(fit, hydro, grp, factor)
             except (FitError, ModelError) as exc:  # keep what the group has
@@ -847,7 +966,7 @@ def enforce_radiation_passivity(
         # the fits' extrapolations disagree, then cost little inside the band) and at the
         # centre of each violation band below the top of the data (at low frequency B(ω) is
         # nearly singular and the per-coupling poles leave the residues no room there)
-        if out_of_band and not passed():  # the biggest variant: not once another passed
+        if self.out_of_band and not passed():  # the biggest variant: not once another passed
             wtop = min(float(np.max(fit.couplings[k].omega)) for k in keys)
             at = [np.sqrt(lo * hi) if lo > 0 else hi / 2
                   for (lo, hi), d in zip(res_a.report_before.bands, res_a.report_before.band_dofs,
@@ -855,16 +974,21 @@ def enforce_radiation_passivity(
                   if set(d) <= set(grp) and hi < wtop][:MAX_VIOLATION_PAIRS]
             yield {k: _with_out_of_band_states(fit.couplings[k], at=at) for k in keys}, {}
 
-    def improve(grp: tuple[str, ...]) -> tuple[float, dict]:
+    def improve(self, grp: tuple[str, ...]) -> tuple[float, dict]:
         """The best variant of a group: one round of each common-pole variant (all of them:
         the first to meet ``max_cost`` is not always the best, two cylinders x1.10 against
         x0.84) and of the extra-states one if none met it, then, if still none did, the
         re-weighting rounds of each in the same order."""
+        fit, max_cost = self.fit, self.max_cost
         keys = [k for k in fit.couplings if k[0] in grp and k[1] in grp]
-        top, picked = best[grp], {}
+        top, picked = self.best[grp], {}
         again = []
-        for couplings, weights in variants(grp, keys, lambda: top <= max_cost):
-            t, p, nxt = minimax(grp, couplings, weights, top, 1)
+
+        def passed() -> bool:  # the current best, as the variants are tried
+            return top <= max_cost
+
+        for couplings, weights in self.variants(grp, keys, passed):
+            t, p, nxt = self.minimax(grp, couplings, weights, top, 1)
             if p:
                 top, picked = t, p
             if nxt is not None:
@@ -872,20 +996,9 @@ def enforce_radiation_passivity(
         if top <= max_cost:
             return top, picked
         for couplings, weights in again:
-            t, p, _ = minimax(grp, couplings, weights, top, MINIMAX_ROUNDS - 1)
+            t, p, _ = self.minimax(grp, couplings, weights, top, MINIMAX_ROUNDS - 1)
             if p:
                 top, picked = t, p
             if top <= max_cost:
                 break
         return top, picked
-
-    # the groups are independent: each on its own core
-    for grp, (top, picked) in zip(bad, run_items(improve, bad, min_items=2), strict=True):
-        if top < best[grp]:
-            best[grp] = top
-            chosen.update(picked)
-    out = replace(fit, couplings=chosen)
-    rep = check_passivity(out)
-    if not rep.passive:  # cannot happen: passivity is decided per decoupled group
-        raise FitError(f"enforce_radiation_passivity: the combined model is not passive ({rep.bands})")
-    return out

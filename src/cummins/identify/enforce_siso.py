@@ -147,22 +147,8 @@ def enforce_siso_passivity(
     degree stays one: a passive K̂ has K̂(t=0⁺) = C B = (2/π) ∫₀^∞ Re K̂(jω) dω > 0 unless
     Re K̂ ≡ 0, which the fit to data excludes; this is checked on the result.
     """
-    A, B, C = as_ss(A, B, C)
+    A, B, C, w, Kd, wt = _siso_inputs(A, B, C, omega, K, weights)
     n = A.shape[0]
-    if B.shape != (n, 1) or C.shape != (1, n):
-        raise ModelError(
-            f"enforce_siso_passivity needs B n×1 and C 1×n, got B{B.shape}, C{C.shape}")
-    w = np.atleast_1d(np.asarray(omega, dtype=float))
-    Kd = np.atleast_1d(np.asarray(K, dtype=complex))
-    if w.shape != Kd.shape or w.ndim != 1:
-        raise ModelError(f"omega {w.shape} and K {Kd.shape} must be 1-D of equal length")
-    if weights is None:
-        wt = np.ones(w.size)
-    else:
-        wt = np.broadcast_to(np.asarray(weights, dtype=float), w.shape).copy()
-        if np.any(wt < 0) or not np.all(np.isfinite(wt)):
-            raise ModelError("weights must be finite and non-negative")
-
     before = siso_passivity_ss(A, B, C, rtol=rtol)
     Hd = ss_response(A, B, C, w)[:, 0, 0]
     nK = float(np.linalg.norm(Kd)) or 1.0
@@ -183,10 +169,6 @@ def enforce_siso_passivity(
     if before.passive:
         return C.copy(), info
 
-    # basis vectors of K̂(jω) in c: G[l, k] = [(jω_l I − A)^{-1} B]_k
-    Gd = resolvent(A, B[:, 0], 1j * w)
-    M = np.vstack([(wt[:, None] * Gd).real, (wt[:, None] * Gd).imag])
-    rhs = np.concatenate([(wt * Kd).real, (wt * Kd).imag])
     a0, a_low, a_high = _lowhigh_rows(A, B)
     # c = N y keeps K̂(0) = 0 exactly (null space of the one equality row)
     N = scipy.linalg.null_space(a0[None, :] / np.linalg.norm(a0))
@@ -199,6 +181,70 @@ def enforce_siso_passivity(
         )
         info["passive"] = False
         return C.copy(), info
+    R, colscale, ystar = _reduced_least_squares(A, B, w, Kd, wt, N)
+    Cn, res, it, z, points = _cutting_rounds(A, B, w, Kd, N, R, colscale, ystar,
+                                             (a_low, a_high), before, margin=margin,
+                                             rtol=rtol, max_iter=max_iter)
+    info["iterations"] = it
+    info["n_constraints"] = len(set(points)) + 2
+    if not res.passive or z is None:
+        warnings.warn(
+            f"enforce_siso_passivity: no passive model found with these poles after {it} "
+            f"rounds (remaining bands {res.bands}); the model is returned unchanged — try "
+            "another order",
+            PassivityWarning,
+            stacklevel=2,
+        )
+        info["passive"] = False
+        return C.copy(), info
+    Hn = ss_response(A, B, Cn, w)[:, 0, 0]
+    info.update(
+        passive=True,
+        changed=True,
+        relerrK_after=float(np.linalg.norm(Kd - Hn) / nK),
+        CB_after=float((Cn @ B)[0, 0]),
+        K0_after=float((Cn @ np.linalg.solve(A, B))[0, 0]),
+    )
+    if not info["CB_after"] > 0:
+        # cannot happen for a passive, non-zero model (Notes); guard the relative degree anyway
+        raise FitError(
+            f"enforce_siso_passivity: the passive model has C·B = {info['CB_after']:.3g} ≤ 0, "
+            "i.e. relative degree > 1 (Table 2 property 3); the fit is unusable"
+        )
+    return Cn, info
+
+
+def _siso_inputs(A: Any, B: Any, C: Any, omega: Any, K: Any, weights: Any,
+                 ) -> tuple[np.ndarray, ...]:
+    """(A, B, C, ω, K, weights) of :func:`enforce_siso_passivity` as arrays, checked."""
+    A, B, C = as_ss(A, B, C)
+    n = A.shape[0]
+    if B.shape != (n, 1) or C.shape != (1, n):
+        raise ModelError(
+            f"enforce_siso_passivity needs B n×1 and C 1×n, got B{B.shape}, C{C.shape}")
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    Kd = np.atleast_1d(np.asarray(K, dtype=complex))
+    if w.shape != Kd.shape or w.ndim != 1:
+        raise ModelError(f"omega {w.shape} and K {Kd.shape} must be 1-D of equal length")
+    if weights is None:
+        wt = np.ones(w.size)
+    else:
+        wt = np.broadcast_to(np.asarray(weights, dtype=float), w.shape).copy()
+        if np.any(wt < 0) or not np.all(np.isfinite(wt)):
+            raise ModelError("weights must be finite and non-negative")
+    return A, B, C, w, Kd, wt
+
+
+def _reduced_least_squares(A: np.ndarray, B: np.ndarray, w: np.ndarray, Kd: np.ndarray,
+                           wt: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(R, colscale, ystar): the weighted least squares of K̂(jω; c) against K in c = N y,
+    QR-factorised with unit columns, and its unconstrained optimum (scaled); FitError when
+    the data do not determine the residues."""
+    n = A.shape[0]
+    # basis vectors of K̂(jω) in c: G[l, k] = [(jω_l I − A)^{-1} B]_k
+    Gd = resolvent(A, B[:, 0], 1j * w)
+    M = np.vstack([(wt[:, None] * Gd).real, (wt[:, None] * Gd).imag])
+    rhs = np.concatenate([(wt * Kd).real, (wt * Kd).imag])
     MN = M @ N
     colscale = np.linalg.norm(MN, axis=0)
     colscale[colscale == 0] = 1.0
@@ -209,6 +255,17 @@ def enforce_siso_passivity(
             f"least squares with {w.size} frequencies and order {n}); use more frequencies"
         )
     ystar = np.linalg.solve(R, Q.T @ rhs)  # scaled unconstrained optimum
+    return R, colscale, ystar
+
+
+def _cutting_rounds(A: np.ndarray, B: np.ndarray, w: np.ndarray, Kd: np.ndarray,
+                    N: np.ndarray, R: np.ndarray, colscale: np.ndarray, ystar: np.ndarray,
+                    ends: tuple[np.ndarray, np.ndarray], before: SisoPassivity, *,
+                    margin: float, rtol: float, max_iter: int) -> tuple[Any, ...]:
+    """The rounds of :func:`enforce_siso_passivity`: least-distance programming under the
+    constraints so far, the exact test of the result, constraint points added in its bands.
+    Returns (C, its test, rounds, the last least-distance solution (None: infeasible), the
+    constraint points)."""
 
     def c_of(z: np.ndarray) -> np.ndarray:
         return N @ ((ystar + np.linalg.solve(R, z)) / colscale)
@@ -218,8 +275,9 @@ def enforce_siso_passivity(
     h_pt = margin * peak
     rows: list[np.ndarray] = []
     rhs_c: list[float] = []
-    # asymptotic constraints (always present, cheap): c ≥ margin·peak/ω_max², d ≥ margin·peak·ω_min²
-    rows += [a_low, a_high]
+    # asymptotic constraints (always present, cheap): c ≥ margin·peak/ω_max²,
+    # d ≥ margin·peak·ω_min²
+    rows += list(ends)
     rhs_c += [margin * peak / whi**2, margin * peak * wlo**2]
     points: list[float] = []
 
@@ -233,7 +291,7 @@ def enforce_siso_passivity(
 
     add_points(before)
     res = before
-    Cn = C.copy()
+    Cn = None
     it = 0
     for it in range(1, max_iter + 1):
         pts = np.array(sorted(set(points)))
@@ -262,33 +320,7 @@ def enforce_siso_passivity(
         if res.passive:
             break
         add_points(res)
-    info["iterations"] = it
-    info["n_constraints"] = len(set(points)) + 2
-    if not res.passive or z is None:
-        warnings.warn(
-            f"enforce_siso_passivity: no passive model found with these poles after {it} "
-            f"rounds (remaining bands {res.bands}); the model is returned unchanged — try "
-            "another order",
-            PassivityWarning,
-            stacklevel=2,
-        )
-        info["passive"] = False
-        return C.copy(), info
-    Hn = ss_response(A, B, Cn, w)[:, 0, 0]
-    info.update(
-        passive=True,
-        changed=True,
-        relerrK_after=float(np.linalg.norm(Kd - Hn) / nK),
-        CB_after=float((Cn @ B)[0, 0]),
-        K0_after=float((Cn @ np.linalg.solve(A, B))[0, 0]),
-    )
-    if not info["CB_after"] > 0:
-        # cannot happen for a passive, non-zero model (Notes); guard the relative degree anyway
-        raise FitError(
-            f"enforce_siso_passivity: the passive model has C·B = {info['CB_after']:.3g} ≤ 0, "
-            "i.e. relative degree > 1 (Table 2 property 3); the fit is unusable"
-        )
-    return Cn, info
+    return Cn, res, it, z, points
 
 
 def _worst_omega(res: SisoPassivity) -> float:

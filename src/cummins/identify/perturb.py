@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import logging
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -496,38 +496,21 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     screen = _Screen(parts, nd, scale, act, wlo, whi, margin)
     factors = dict.fromkeys(keys, 1.0)
     best: tuple[float, np.ndarray] | None = None
+
+    def give_up(x: np.ndarray) -> bool:
+        # quick: a relaxed optimum before any passive candidate already costs too much
+        return quick and best is None and hopeless_at(x)
+
     reweighted = 0
     for it in range(1, max_iter + 1):
-        w = _band_points(bands, wlo, whi)
-        shape = np.minimum(1.0, np.minimum((w / wlo) ** 2, (whi / w) ** 2))
-        r1, f1 = _cut_rows(parts, x, nd, w, scale, act, margin * shape)
-        r2, f2 = _asymptotic_rows(parts, x, nd, scale, act, refs)
-        rows += r1 + r2
-        rhs += f1 + f2
-        if bands and not (r1 or r2):
-            # the bands lie where Φ's smallest eigenvalue is above the margin at every point
-            # tried (a narrow band between them): the worst point with no margin at all
-            r1, f1 = _cut_rows(parts, x, nd, np.array([b.omega for b in bands]), scale, act,
-                               np.full(len(bands), np.inf))
-            rows += r1
-            rhs += [margin] * len(r1)
-        xn = solver.solve(rows, rhs)
-        # between exact tests, a screen on fixed frequencies (a matrix product and a batched
-        # eigvalsh per solve) adds the cuts it finds; the exact test runs once it finds none
-        for _ in range(SCREEN_ROUNDS):
-            if xn is None or (quick and best is None and hopeless_at(xn)):
-                break
-            wbad = screen.violations(xn)
-            if not wbad.size:
-                break
-            shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
-            r1, f1 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
-            rows += r1
-            rhs += f1
-            xn = solver.solve(rows, rhs)
+        r1, f1 = _round_cuts(parts, x, nd, bands, scale, act, margin, (wlo, whi), refs)
+        rows += r1
+        rhs += f1
+        xn = _screened_solve(solver, screen, rows, rhs, parts, nd, scale, act, margin,
+                             (wlo, whi), give_up)
         if xn is None:
             break
-        if quick and best is None and hopeless_at(xn):
+        if give_up(xn):
             # a relaxed optimum: every later one costs at least as much, passive or not
             log.debug("perturb_residues: group %s, round %d, relaxed optimum costs over "
                       "x%.3f before any exact test of it: giving up", dofs_of, it,
@@ -570,6 +553,53 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         blocks, _ = _change_cost(fit, keys, parts, index, data, factors, base_rel)
         solver = _MinChange(blocks, x0.size, eq, x0)
     return parts, (None if best is None else best[1]), it
+
+
+def _round_cuts(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, bands: Sequence[Band],
+                scale: np.ndarray, act: np.ndarray, margin: float, band: tuple[float, float],
+                refs: tuple[float, float]) -> tuple[list, list]:
+    """The cuts of one round of :func:`_perturb_group` (rows, rhs): at the points of the
+    exact test's bands (:func:`_band_points`) and on the end terms."""
+    wlo, whi = band
+    w = _band_points(bands, wlo, whi)
+    shape = np.minimum(1.0, np.minimum((w / wlo) ** 2, (whi / w) ** 2))
+    r1, f1 = _cut_rows(parts, x, nd, w, scale, act, margin * shape)
+    r2, f2 = _asymptotic_rows(parts, x, nd, scale, act, refs)
+    rows = r1 + r2
+    rhs = f1 + f2
+    if bands and not (r1 or r2):
+        # the bands lie where Φ's smallest eigenvalue is above the margin at every point
+        # tried (a narrow band between them): the worst point with no margin at all
+        r1, f1 = _cut_rows(parts, x, nd, np.array([b.omega for b in bands]), scale, act,
+                           np.full(len(bands), np.inf))
+        rows += r1
+        rhs += [margin] * len(r1)
+    return rows, rhs
+
+
+def _screened_solve(solver: _MinChange, screen: _Screen, rows: list, rhs: list,
+                    parts: Sequence[ResidueGroup], nd: int, scale: np.ndarray, act: np.ndarray,
+                    margin: float, band: tuple[float, float],
+                    give_up: Callable[[np.ndarray], bool]) -> np.ndarray | None:
+    """The least change under the cuts ``rows``/``rhs`` (None: infeasible), with the cuts
+    the screen finds at it added (to ``rows``/``rhs``, in place) and the programme solved
+    again, :data:`SCREEN_ROUNDS` times at most or until ``give_up`` says so."""
+    wlo, whi = band
+    xn = solver.solve(rows, rhs)
+    # between exact tests, a screen on fixed frequencies (a matrix product and a batched
+    # eigvalsh per solve) adds the cuts it finds; the exact test runs once it finds none
+    for _ in range(SCREEN_ROUNDS):
+        if xn is None or give_up(xn):
+            break
+        wbad = screen.violations(xn)
+        if not wbad.size:
+            break
+        shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
+        r1, f1 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
+        rows += r1
+        rhs += f1
+        xn = solver.solve(rows, rhs)
+    return xn
 
 
 def _composed_couplings(fit: Any, parts: Sequence[ResidueGroup], x: np.ndarray,
