@@ -24,9 +24,18 @@ from pathlib import Path
 import numpy as np
 
 import cummins
-from cummins.identify.enforce_mimo import enforce_passivity, enforce_radiation_passivity
-from cummins.identify.enforce_siso import enforce_siso_passivity
-from cummins.identify.perturb import perturb_residues
+
+try:
+    from cummins.identify.enforce_mimo import enforce_passivity, enforce_radiation_passivity
+    from cummins.identify.enforce_siso import enforce_siso_passivity
+    from cummins.identify.perturb import perturb_residues
+except ImportError:  # the code before the enforcement moved to identify (to save a baseline)
+    from cummins.validate.passivity import (  # type: ignore[no-redef]
+        enforce_passivity,
+        enforce_radiation_passivity,
+        enforce_siso_passivity,
+        perturb_residues,
+    )
 from cummins.kernels import kernel_response
 from cummins.realize import radiation_model
 

@@ -218,30 +218,7 @@ def radiation_model(
         raise ModelError(f"radiation_model: expected a RadiationFit, got {type(fit).__name__}")
     dofs = list(fit.dofs)
     index = {d: k for k, d in enumerate(dofs)}
-    if couplings is None:
-        wanted = [(i, j) for j in dofs for i in dofs if fit.get(i, j) is not None]
-    else:
-        wanted = []
-        for pair in couplings:
-            try:
-                i, j = (str(x) for x in pair)
-            except (TypeError, ValueError) as exc:
-                raise ModelError(
-                    f"couplings: expected (influenced, radiating) pairs, got {pair!r}"
-                ) from exc
-            if i not in index or j not in index:
-                raise ModelError(f"couplings: {pair} names a DOF outside {tuple(dofs)}")
-            if fit.get(i, j) is None:
-                raise ModelError(
-                    f"couplings: no fit for ({i}, {j}); "
-                    f"fitted couplings are {sorted(fit.couplings)}"
-                )
-            wanted.append((i, j))
-        wanted = list(dict.fromkeys(wanted))
-    # group by radiating DOF (column), DOF order, influenced DOF order inside the column
-    # group by radiating DOF (column), DOF order, influenced DOF order inside the column; a
-    # coupling that reuses other couplings' states of its column comes after them
-    wanted.sort(key=lambda p: (index[p[1]], bool(_pieces(fit.get(*p))[1:]), index[p[0]]))
+    wanted = _wanted_couplings(fit, couplings, index)
     nd = len(dofs)
     A_blocks: list[np.ndarray] = []
     B_rows: list[np.ndarray] = []
@@ -295,11 +272,7 @@ def radiation_model(
         blocks[(i, j)] = (ranges[0][0], ranges[0][1])
         if len(ranges) > 1:
             composite[f"{i},{j}"] = ranges
-    A = scipy.linalg.block_diag(*A_blocks) if A_blocks else np.zeros((0, 0))
-    B = np.vstack(B_rows) if B_rows else np.zeros((0, nd))
-    C = np.zeros((nd, n))
-    for i, s0, s1, Cb in outputs:
-        C[index[i], s0:s1] += Cb[0]
+    A, B, C = _stacked(A_blocks, B_rows, outputs, index, n)
     per_dof = np.bincount(np.asarray(state_dof, dtype=int), minlength=nd)
     info = {
         "n_states": int(n),
@@ -309,17 +282,55 @@ def radiation_model(
         "composite": composite,
         "symmetric_fit": bool(fit.symmetric),
     }
-    return RadiationModel(
-        A=A,
-        B=B,
-        C=C,
-        D=np.zeros((nd, nd)),
-        dofs=tuple(dofs),
-        state_dof=np.asarray(state_dof, dtype=int),
-        blocks=blocks,
-        passive=None,
-        info=info,
-    )
+    return RadiationModel(A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(dofs),
+                          state_dof=np.asarray(state_dof, dtype=int), blocks=blocks,
+                          passive=None, info=info)
+
+
+def _wanted_couplings(fit: RadiationFit, couplings: Sequence[tuple[str, str]] | None,
+                      index: dict[str, int]) -> list[tuple[str, str]]:
+    """The couplings :func:`radiation_model` realises, checked, in its state order: by
+    radiating DOF (column), a coupling that reuses other couplings' states of its column
+    after them, by influenced DOF inside the column."""
+    dofs = list(fit.dofs)
+    if couplings is None:
+        wanted = [(i, j) for j in dofs for i in dofs if fit.get(i, j) is not None]
+    else:
+        wanted = []
+        for pair in couplings:
+            try:
+                i, j = (str(x) for x in pair)
+            except (TypeError, ValueError) as exc:
+                raise ModelError(
+                    f"couplings: expected (influenced, radiating) pairs, got {pair!r}"
+                ) from exc
+            if i not in index or j not in index:
+                raise ModelError(f"couplings: {pair} names a DOF outside {tuple(dofs)}")
+            if fit.get(i, j) is None:
+                raise ModelError(
+                    f"couplings: no fit for ({i}, {j}); "
+                    f"fitted couplings are {sorted(fit.couplings)}"
+                )
+            wanted.append((i, j))
+        wanted = list(dict.fromkeys(wanted))
+    # group by radiating DOF (column), DOF order, influenced DOF order inside the column; a
+    # coupling that reuses other couplings' states of its column comes after them
+    wanted.sort(key=lambda p: (index[p[1]], bool(_pieces(fit.get(*p))[1:]), index[p[0]]))
+    return wanted
+
+
+def _stacked(A_blocks: list[np.ndarray], B_rows: list[np.ndarray],
+             outputs: list[tuple[str, int, int, np.ndarray]], index: dict[str, int], n: int,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of :func:`radiation_model`: A block diagonal, B's rows stacked, each output
+    row's C added at its state range."""
+    nd = len(index)
+    A = scipy.linalg.block_diag(*A_blocks) if A_blocks else np.zeros((0, 0))
+    B = np.vstack(B_rows) if B_rows else np.zeros((0, nd))
+    C = np.zeros((nd, n))
+    for i, s0, s1, Cb in outputs:
+        C[index[i], s0:s1] += Cb[0]
+    return A, B, C
 
 
 def as_radiation_model(obj: Any) -> RadiationModel:

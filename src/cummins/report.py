@@ -468,53 +468,8 @@ def report_html(
     name = Path(str(src.get("file") or hydro.attrs.get("source_file") or "dataset")).name
     title = title or f"cummins report – {name}"
     now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    passive_mimo, passive_text = mimo["passive"], mimo["text"]
-    mimo_class = {True: "ok", False: "bad", None: "na"}[passive_mimo]
-    n_states = model.radiation.n_states if model is not None else fit.total_order
-    diag = [c for c in fit.couplings.values() if c.is_diagonal]
-    summary = _kv([
-        ("couplings fitted", f"{len(fit.couplings)}" + (
-            " (upper triangle; K̂ji = K̂ij by reciprocity)" if fit.symmetric else "")),
-        ("all stable", '<span class="ok">yes</span>' if fit.all_stable
-         else '<span class="bad">no</span>'),
-        ("diagonal passive", f'{sum(bool(c.passive) for c in diag)} of {len(diag)}'),
-        ("MIMO passivity", f'<span class="{mimo_class}">{_e(passive_text)}</span>'),
-        ("A∞", _ainf_summary(fit)),
-        ("states of the radiation model", f"{n_states}"),
-    ])
-    index = {d: k for k, d in enumerate(fit.dofs)}
-    fitted_data = fitted_hydro(hydro, fit)
-    keys = sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]]))
-
-    def draw(item: Any) -> str | None:
-        import matplotlib
-
-        # titles at a fixed height: matplotlib otherwise measures every tick label of every
-        # panel to place each title (a fifth of the drawing time)
-        with matplotlib.rc_context({"axes.titley": 1.0}):
-            if item is None:
-                return _f2d_figure(hydro, fit, model)
-            label = f"{index[item[0]] + 1}{index[item[1]] + 1}"
-            return _coupling_figure(fitted_data, fit.couplings[item], label,
-                                    symmetric=fit.symmetric,
-                                    missed=_missed_tolerance(fit, fit.couplings[item]))
-
-    # the force-to-displacement page (six panels) first: the slowest item, started first, does
-    # not leave one core drawing it alone at the end
-    items: list[Any] = [None, *keys]
-    tell = None
-    if progress is not None:
-        def tell(done: int, total: int, k: int) -> None:
-            what = ("force-to-displacement" if items[k] is None
-                    else "coupling " + "–".join(items[k]))
-            progress(f"drawn {done}/{total}: {what}")
-    # every figure is independent of the others: drawn on the cores there are (matplotlib's
-    # artists, not the numbers, take the time)
-    from ._parallel import run_items
-
-    drawn = run_items(draw, items, workers, min_items=2, progress=tell)
-    figures = [d for d in drawn[1:] if d is not None]
-    f2d = drawn[0]
+    summary = _fit_summary(fit, model, mimo)
+    f2d, figures = _figures(hydro, fit, model, workers, progress)
     cfg = fit_config(fit, extra={k: v for k, v in (options or {}).items()
                                  if isinstance(v, Mapping) and k in KNOWN_TABLES})
     toml_text = dumps_toml(cfg, header="run configuration that repeats this fit "
@@ -565,6 +520,62 @@ def report_html(
         "</body></html>",
     ]
     return "\n".join(parts) + "\n"
+
+
+def _fit_summary(fit: RadiationFit, model: CumminsModel | None, mimo: Mapping[str, Any]) -> str:
+    """The key-value table that opens the report's fitted couplings."""
+    passive_mimo, passive_text = mimo["passive"], mimo["text"]
+    mimo_class = {True: "ok", False: "bad", None: "na"}[passive_mimo]
+    n_states = model.radiation.n_states if model is not None else fit.total_order
+    diag = [c for c in fit.couplings.values() if c.is_diagonal]
+    return _kv([
+        ("couplings fitted", f"{len(fit.couplings)}" + (
+            " (upper triangle; K̂ji = K̂ij by reciprocity)" if fit.symmetric else "")),
+        ("all stable", '<span class="ok">yes</span>' if fit.all_stable
+         else '<span class="bad">no</span>'),
+        ("diagonal passive", f'{sum(bool(c.passive) for c in diag)} of {len(diag)}'),
+        ("MIMO passivity", f'<span class="{mimo_class}">{_e(passive_text)}</span>'),
+        ("A∞", _ainf_summary(fit)),
+        ("states of the radiation model", f"{n_states}"),
+    ])
+
+
+def _figures(hydro: Any, fit: RadiationFit, model: CumminsModel | None, workers: Any,
+             progress: Any) -> tuple[str | None, list[str]]:
+    """The report's figures as inline SVG: the force-to-displacement page (None without the
+    data it needs) and one per coupling, drawn on the cores there are."""
+    index = {d: k for k, d in enumerate(fit.dofs)}
+    fitted_data = fitted_hydro(hydro, fit)
+    keys = sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]]))
+
+    def draw(item: Any) -> str | None:
+        import matplotlib
+
+        # titles at a fixed height: matplotlib otherwise measures every tick label of every
+        # panel to place each title (a fifth of the drawing time)
+        with matplotlib.rc_context({"axes.titley": 1.0}):
+            if item is None:
+                return _f2d_figure(hydro, fit, model)
+            label = f"{index[item[0]] + 1}{index[item[1]] + 1}"
+            return _coupling_figure(fitted_data, fit.couplings[item], label,
+                                    symmetric=fit.symmetric,
+                                    missed=_missed_tolerance(fit, fit.couplings[item]))
+
+    # the force-to-displacement page (six panels) first: the slowest item, started first, does
+    # not leave one core drawing it alone at the end
+    items: list[Any] = [None, *keys]
+    tell = None
+    if progress is not None:
+        def tell(done: int, total: int, k: int) -> None:
+            what = ("force-to-displacement" if items[k] is None
+                    else "coupling " + "–".join(items[k]))
+            progress(f"drawn {done}/{total}: {what}")
+    # every figure is independent of the others: drawn on the cores there are (matplotlib's
+    # artists, not the numbers, take the time)
+    from ._parallel import run_items
+
+    drawn = run_items(draw, items, workers, min_items=2, progress=tell)
+    return drawn[0], [d for d in drawn[1:] if d is not None]
 
 
 def write_report(
