@@ -147,34 +147,8 @@ def build_hydro(
     nw = w.size
     A = _as_matrix_stack("added_mass", added_mass, (nw, n, n))
     B = _as_matrix_stack("radiation_damping", radiation_damping, (nw, n, n))
-    X = None
-    if excitation_force is not None:
-        if wave_direction is None:
-            raise HydroDataError("excitation_force given without wave_direction")
-        beta = np.asarray(wave_direction, dtype=float).ravel()
-        X = np.asarray(excitation_force, dtype=complex)
-        if X.shape != (nw, beta.size, n):
-            raise HydroDataError(
-                f"excitation_force: expected shape {(nw, beta.size, n)} "
-                f"(omega, wave_direction, dof), got {X.shape}"
-            )
-    if np.isnan(w).any():
-        raise HydroDataError("omega contains NaN")
-    is_inf = np.isposinf(w)
-    is_zero = w == 0.0
-    if (w < 0).any():
-        raise HydroDataError(f"omega must be >= 0, got {w[w < 0][:3]}")
-    if is_inf.any():
-        if is_inf.sum() > 1:
-            raise HydroDataError("omega holds more than one infinite-frequency entry")
-        if added_mass_inf is None:
-            added_mass_inf = A[is_inf][0]
-    if is_zero.any():
-        if is_zero.sum() > 1:
-            raise HydroDataError("omega holds more than one zero-frequency entry")
-        if added_mass_zero is None:
-            added_mass_zero = A[is_zero][0]
-    keep = ~(is_inf | is_zero)
+    X, beta = _excitation(excitation_force, wave_direction, (nw, n))
+    keep, added_mass_inf, added_mass_zero = _end_points(w, A, added_mass_inf, added_mass_zero)
     w, A, B = w[keep], A[keep], B[keep]
     if X is not None:
         X = X[keep]
@@ -219,6 +193,48 @@ def build_hydro(
     )
     ds = xr.Dataset(data_vars, coords=coords, attrs=all_attrs)
     return validate_hydro(ds) if validate else ds
+
+
+def _excitation(excitation_force: Any, wave_direction: Any, shape: tuple[int, int],
+                ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(X, β) of :func:`build_hydro` as arrays, X of shape (n_omega, n_direction, n_dof)
+    checked; (None, None) without excitation."""
+    if excitation_force is None:
+        return None, None
+    nw, n = shape
+    if wave_direction is None:
+        raise HydroDataError("excitation_force given without wave_direction")
+    beta = np.asarray(wave_direction, dtype=float).ravel()
+    X = np.asarray(excitation_force, dtype=complex)
+    if X.shape != (nw, beta.size, n):
+        raise HydroDataError(
+            f"excitation_force: expected shape {(nw, beta.size, n)} "
+            f"(omega, wave_direction, dof), got {X.shape}"
+        )
+    return X, beta
+
+
+def _end_points(w: np.ndarray, A: np.ndarray, added_mass_inf: Any, added_mass_zero: Any,
+                ) -> tuple[np.ndarray, Any, Any]:
+    """(the finite, positive frequencies of ``w``, A∞, A(0)) of :func:`build_hydro`: an entry
+    ω = inf (ω = 0) gives A∞ (A(0)) unless it is given; at most one of each."""
+    if np.isnan(w).any():
+        raise HydroDataError("omega contains NaN")
+    is_inf = np.isposinf(w)
+    is_zero = w == 0.0
+    if (w < 0).any():
+        raise HydroDataError(f"omega must be >= 0, got {w[w < 0][:3]}")
+    if is_inf.any():
+        if is_inf.sum() > 1:
+            raise HydroDataError("omega holds more than one infinite-frequency entry")
+        if added_mass_inf is None:
+            added_mass_inf = A[is_inf][0]
+    if is_zero.any():
+        if is_zero.sum() > 1:
+            raise HydroDataError("omega holds more than one zero-frequency entry")
+        if added_mass_zero is None:
+            added_mass_zero = A[is_zero][0]
+    return ~(is_inf | is_zero), added_mass_inf, added_mass_zero
 
 
 def _stacklevel_outside_package() -> int:

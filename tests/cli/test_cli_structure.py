@@ -1,17 +1,13 @@
 """The shape of the cli/ package: thin commands, no function too long to follow.
 
-A function's length is its lines of code (:mod:`code_length`, shared with the test of
-``identify/``): over ``LIMIT`` a function needs a reason, in a comment ``# long: ...`` on the
-line above its ``def``.
+A function's length is its lines of code (:mod:`code_length`): over ``LIMIT`` a function needs
+a reason, in a comment ``# long: ...`` on the line above its ``def``. The limit itself is held
+for the whole package, cli/ included, by tests/test_function_length.py.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from code_length import LIMIT, code_lines
-
-CLI = Path(__file__).resolve().parents[2] / "src" / "cummins" / "cli"
 
 
 def test_the_counter_counts_code_only():
@@ -19,14 +15,6 @@ def test_the_counter_counts_code_only():
     src = f'def f():\n    """doc\n\n    more doc\n    """\n    # a comment\n\n{body}\n'
     assert code_lines(src) == {"f": LIMIT + 2}
     assert code_lines("# long: a table of cases\n" + src) == {}
-
-
-def test_no_function_in_cli_is_too_long():
-    files = sorted(CLI.glob("*.py"))
-    assert len(files) >= 8  # one module per command and the shared ones
-    long = {f"{p.name}:{name}": n for p in files
-            for name, n in code_lines(p.read_text(encoding="utf-8")).items() if n > LIMIT}
-    assert not long, f"functions over {LIMIT} lines of code (split, or say why): {long}"
 
 
 def test_help_imports_only_the_command_it_shows():

@@ -400,28 +400,8 @@ def _bodies(h: _H5, code: str, nw: int) -> tuple[Any, ...]:
     for _, key in bodies:
         hc = f"{key}/hydro_coeffs"
         k_am = f"{hc}/added_mass/all"
-        if code == "CAPYTAINE" and not h.has(k_am):
-            # Capytaine's own save_as_bemio_hdf5 writes the excitation forces only.
-            raise FileFormatError(
-                f"dataset /{k_am} is missing: this file (bem_data/code = Capytaine) holds no "
-                "radiation data, as written by Capytaine's save_as_bemio_hdf5; read the "
-                "Capytaine NetCDF file instead (cummins.read_capytaine)",
-                path=p,
-            )
-        a = h.finite(k_am, "added mass / rho, [i, j, f]")
-        if a.ndim != 3:
-            raise FileFormatError(
-                f"dataset /{k_am} has shape {a.shape}, expected (m, N, {nw})", path=p
-            )
-        if a.shape[2] != nw and a.shape[0] == nw:
-            a = _frequency_last(a, k_am, p, "added mass")
+        a = _body_added_mass(h, k_am, code, nw)
         m, ncol = a.shape[0], a.shape[1]
-        if a.shape[2] != nw:
-            raise FileFormatError(
-                f"dataset /{k_am} has shape {a.shape}: its last axis should match the {nw} "
-                "frequencies of /simulation_parameters/w",
-                path=p,
-            )
         if ntot is None:
             ntot = ncol
         elif ncol != ntot:
@@ -464,6 +444,34 @@ def _bodies(h: _H5, code: str, nw: int) -> tuple[Any, ...]:
         )
     return (rows_A, rows_B, rows_inf if has_inf else None, rows_X if has_x else None,
             blocks_C if has_c else None, dofs, names)
+
+
+def _body_added_mass(h: _H5, k_am: str, code: str, nw: int) -> np.ndarray:
+    """A body's rows of added mass / rho, (m, N, n_omega), checked (and turned frequency-last
+    when written frequency-first)."""
+    p = h.p
+    if code == "CAPYTAINE" and not h.has(k_am):
+        # Capytaine's own save_as_bemio_hdf5 writes the excitation forces only.
+        raise FileFormatError(
+            f"dataset /{k_am} is missing: this file (bem_data/code = Capytaine) holds no "
+            "radiation data, as written by Capytaine's save_as_bemio_hdf5; read the "
+            "Capytaine NetCDF file instead (cummins.read_capytaine)",
+            path=p,
+        )
+    a = h.finite(k_am, "added mass / rho, [i, j, f]")
+    if a.ndim != 3:
+        raise FileFormatError(
+            f"dataset /{k_am} has shape {a.shape}, expected (m, N, {nw})", path=p
+        )
+    if a.shape[2] != nw and a.shape[0] == nw:
+        a = _frequency_last(a, k_am, p, "added mass")
+    if a.shape[2] != nw:
+        raise FileFormatError(
+            f"dataset /{k_am} has shape {a.shape}: its last axis should match the {nw} "
+            "frequencies of /simulation_parameters/w",
+            path=p,
+        )
+    return a
 
 
 def _excitation(h: _H5, rows_X: list[np.ndarray], rot: np.ndarray, rho_g: float | None,

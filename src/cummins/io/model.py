@@ -173,47 +173,7 @@ def _read_model(p: Path) -> RadiationFit:
             if name not in groups:
                 raise FileFormatError(f"group {name} (coupling {order[idx]}) is missing", path=p)
             g = groups[name]
-
-            def arr(var: str, g: Any = g) -> np.ndarray:
-                return np.array(g.variables[var][:], dtype=float)
-
-            reasons = _loads(g.getncattr("dropped_reason"), p, f"{name}.dropped_reason")
-            dropped_omega = arr("dropped_omega").tolist()
-            if len(reasons) != len(dropped_omega):
-                raise FileFormatError(
-                    f"{name}: {len(dropped_omega)} dropped_omega values but "
-                    f"{len(reasons)} dropped_reason entries",
-                    path=p,
-                )
-            dropped = tuple(
-                (float(w), str(r)) for w, r in zip(dropped_omega, reasons, strict=True)
-            )
-            band = _loads(g.getncattr("band"), p, f"{name}.band")
-            fit = CouplingFit(
-                influenced_dof=str(g.getncattr("influenced_dof")),
-                radiating_dof=str(g.getncattr("radiating_dof")),
-                order=int(g.getncattr("order")),
-                num=arr("num"),
-                den=arr("den"),
-                A=arr("A"),
-                B=arr("B"),
-                C=arr("C"),
-                D=arr("D"),
-                stable=bool(int(g.getncattr("stable"))),
-                passive=_loads(g.getncattr("passive"), p, f"{name}.passive"),
-                metrics=_loads(g.getncattr("metrics"), p, f"{name}.metrics"),
-                band=(float(band[0]), float(band[1])),
-                omega=arr("omega"),
-                dropped=dropped,
-                order_selection=_loads(
-                    g.getncattr("order_selection"), p, f"{name}.order_selection"
-                ),
-                added_mass_inf=float(
-                    _loads(g.getncattr("added_mass_inf"), p, f"{name}.added_mass_inf")
-                ),
-                ainf_estimated=bool(int(g.getncattr("ainf_estimated"))),
-                info=_loads(g.getncattr("info"), p, f"{name}.info"),
-            )
+            fit = _read_coupling(g, name, p)
             couplings[fit.key] = fit
         return RadiationFit(
             couplings=couplings,
@@ -225,6 +185,51 @@ def _read_model(p: Path) -> RadiationFit:
             source=_loads(nc.getncattr("source"), p, "source"),
             version=str(nc.getncattr("cummins_version")),
         )
+
+
+def _read_coupling(g: Any, name: str, p: Path) -> CouplingFit:
+    """The CouplingFit stored in group ``name`` of a model file."""
+
+    def arr(var: str, g: Any = g) -> np.ndarray:
+        return np.array(g.variables[var][:], dtype=float)
+
+    reasons = _loads(g.getncattr("dropped_reason"), p, f"{name}.dropped_reason")
+    dropped_omega = arr("dropped_omega").tolist()
+    if len(reasons) != len(dropped_omega):
+        raise FileFormatError(
+            f"{name}: {len(dropped_omega)} dropped_omega values but "
+            f"{len(reasons)} dropped_reason entries",
+            path=p,
+        )
+    dropped = tuple(
+        (float(w), str(r)) for w, r in zip(dropped_omega, reasons, strict=True)
+    )
+    band = _loads(g.getncattr("band"), p, f"{name}.band")
+    return CouplingFit(
+        influenced_dof=str(g.getncattr("influenced_dof")),
+        radiating_dof=str(g.getncattr("radiating_dof")),
+        order=int(g.getncattr("order")),
+        num=arr("num"),
+        den=arr("den"),
+        A=arr("A"),
+        B=arr("B"),
+        C=arr("C"),
+        D=arr("D"),
+        stable=bool(int(g.getncattr("stable"))),
+        passive=_loads(g.getncattr("passive"), p, f"{name}.passive"),
+        metrics=_loads(g.getncattr("metrics"), p, f"{name}.metrics"),
+        band=(float(band[0]), float(band[1])),
+        omega=arr("omega"),
+        dropped=dropped,
+        order_selection=_loads(
+            g.getncattr("order_selection"), p, f"{name}.order_selection"
+        ),
+        added_mass_inf=float(
+            _loads(g.getncattr("added_mass_inf"), p, f"{name}.added_mass_inf")
+        ),
+        ainf_estimated=bool(int(g.getncattr("ainf_estimated"))),
+        info=_loads(g.getncattr("info"), p, f"{name}.info"),
+    )
 
 
 def source_record(

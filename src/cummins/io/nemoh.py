@@ -144,29 +144,58 @@ class _Cal:
     headings_deg: np.ndarray
 
 
-def _read_cal(p: Path) -> _Cal:
-    lines = _read_lines(p)
-    pos = 0
+class _CalLines:
+    """The lines of a Nemoh.cal read in order, each with its line number for the errors."""
 
-    def next_line(what: str) -> tuple[int, str]:
-        nonlocal pos
-        if pos >= len(lines):
+    def __init__(self, p: Path) -> None:
+        self.p = p
+        self.lines = _read_lines(p)
+        self.pos = 0
+
+    def next_line(self, what: str) -> tuple[int, str]:
+        lines, p = self.lines, self.p
+        if self.pos >= len(lines):
             raise FileFormatError(
                 f"ends after {len(lines)} lines; expected {what}: the file is truncated",
                 path=p, line=len(lines),
             )
-        pos += 1
-        return pos, lines[pos - 1]
+        self.pos += 1
+        return self.pos, lines[self.pos - 1]
 
-    def header(what: str) -> None:
-        n, t = next_line(f"a '--- {what}' line")
+    def header(self, what: str) -> None:
+        n, t = self.next_line(f"a '--- {what}' line")
         if not t.strip().startswith("---"):
             raise FileFormatError(
                 f"expected a '--- {what} ---' section line, got {t.strip()!r}; "
                 "is this a Nemoh.cal?",
-                path=p, line=n,
+                path=self.p, line=n,
             )
 
+    def definitions(self, what: str) -> list[tuple[int, tuple[float, ...], tuple[float, ...]]]:
+        """A body's degrees of freedom or generalised forces: a count, then one line each."""
+        p = self.p
+        n, t = self.next_line(f"number of {what}")
+        k = _numbers(p, n, t, 1, f"number of {what}")[0]
+        if k < 0 or k != int(k):
+            raise FileFormatError(f"number of {what} = {k} must be an integer", path=p, line=n)
+        out = []
+        for _ in range(int(k)):
+            n, t = self.next_line(f"a {what} line")
+            v = _numbers(
+                p, n, t, 7, f"{what}: type (1 translation, 2 rotation), direction, point"
+            )
+            if v[0] not in (1.0, 2.0):
+                raise FileFormatError(
+                    f"{what} type {v[0]:g} is not 1 (translation) or 2 (rotation)",
+                    path=p, line=n,
+                )
+            out.append((int(v[0]), tuple(v[1:4]), tuple(v[4:7])))
+        return out
+
+
+def _read_cal(p: Path) -> _Cal:
+    cal = _CalLines(p)
+    next_line, header, definitions = cal.next_line, cal.header, cal.definitions
     header("Environment")
     n, t = next_line("RHO")
     rho = _numbers(p, n, t, 1, "water density RHO [kg/m^3]")[0]
@@ -192,26 +221,6 @@ def _read_cal(p: Path) -> _Cal:
         header(f"Body {b + 1}")
         _, mesh = next_line("the mesh file name")
         next_line("number of points and panels")
-
-        def definitions(what: str) -> list[tuple[int, tuple[float, ...], tuple[float, ...]]]:
-            n, t = next_line(f"number of {what}")
-            k = _numbers(p, n, t, 1, f"number of {what}")[0]
-            if k < 0 or k != int(k):
-                raise FileFormatError(f"number of {what} = {k} must be an integer", path=p, line=n)
-            out = []
-            for _ in range(int(k)):
-                n, t = next_line(f"a {what} line")
-                v = _numbers(
-                    p, n, t, 7, f"{what}: type (1 translation, 2 rotation), direction, point"
-                )
-                if v[0] not in (1.0, 2.0):
-                    raise FileFormatError(
-                        f"{what} type {v[0]:g} is not 1 (translation) or 2 (rotation)",
-                        path=p, line=n,
-                    )
-                out.append((int(v[0]), tuple(v[1:4]), tuple(v[4:7])))
-            return out
-
         dofs = definitions("degrees of freedom")
         forces = definitions("generalised forces")
         n, t = next_line("number of additional lines")
@@ -330,35 +339,7 @@ def _read_tec(p: Path, what: str) -> tuple[str, int, list[_Zone]]:
                 i += 1
                 continue
             start = i
-            tokens = lines[i].split()
-            i += 1
-            # Rows longer than a Fortran record wrap onto the next lines.
-            while len(tokens) < ncols and len(tokens) % _FORTRAN_RECORD == 0 and i < len(lines):
-                more = lines[i].split()
-                if not more or _ZONE.match(lines[i]):
-                    break
-                tokens += more
-                i += 1
-            if len(tokens) != ncols:
-                raise FileFormatError(
-                    f"expected {ncols} numbers per row ({labels[0]} and {ncols - 1} values: "
-                    f"{what}), found {len(tokens)}: truncated or malformed line",
-                    path=p, line=start + 1,
-                )
-            try:
-                vals = [float(t) for t in tokens]
-            except ValueError:
-                bad = next(t for t in tokens if not _is_float(t))
-                raise FileFormatError(
-                    f"{bad!r} is not a number; expected {ncols} numbers ({what})",
-                    path=p, line=start + 1,
-                ) from None
-            if not all(np.isfinite(vals)):
-                raise FileFormatError(
-                    f"NaN or infinite value in a row of {what}; the solver failed at this "
-                    "frequency: re-run it or remove the frequency",
-                    path=p, line=start + 1,
-                )
+            vals, i = _tec_row(p, lines, i, labels, what)
             rows.append(vals)
             row_lines.append(start + 1)
         table = np.array(rows, dtype=float).reshape(nrows, ncols)
@@ -366,6 +347,44 @@ def _read_tec(p: Path, what: str) -> tuple[str, int, list[_Zone]]:
     if not zones:
         raise FileFormatError(f"has no 'Zone' lines; expected {what}", path=p)
     return labels[0], ncols, zones
+
+
+def _tec_row(p: Path, lines: list[str], i: int, labels: list[str], what: str,
+             ) -> tuple[list[float], int]:
+    """The row of numbers that starts at line index ``i`` (wrapped onto the next lines where
+    it is longer than a Fortran record), checked, and the index of the line after it."""
+    ncols = len(labels)
+    start = i
+    tokens = lines[i].split()
+    i += 1
+    # Rows longer than a Fortran record wrap onto the next lines.
+    while len(tokens) < ncols and len(tokens) % _FORTRAN_RECORD == 0 and i < len(lines):
+        more = lines[i].split()
+        if not more or _ZONE.match(lines[i]):
+            break
+        tokens += more
+        i += 1
+    if len(tokens) != ncols:
+        raise FileFormatError(
+            f"expected {ncols} numbers per row ({labels[0]} and {ncols - 1} values: "
+            f"{what}), found {len(tokens)}: truncated or malformed line",
+            path=p, line=start + 1,
+        )
+    try:
+        vals = [float(t) for t in tokens]
+    except ValueError:
+        bad = next(t for t in tokens if not _is_float(t))
+        raise FileFormatError(
+            f"{bad!r} is not a number; expected {ncols} numbers ({what})",
+            path=p, line=start + 1,
+        ) from None
+    if not all(np.isfinite(vals)):
+        raise FileFormatError(
+            f"NaN or infinite value in a row of {what}; the solver failed at this "
+            "frequency: re-run it or remove the frequency",
+            path=p, line=start + 1,
+        )
+    return vals, i
 
 
 def _is_float(t: str) -> bool:

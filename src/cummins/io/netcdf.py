@@ -170,6 +170,37 @@ def write_cummins_hydro(ds: xr.Dataset, path: str | Path, *, overwrite: bool = F
     return target
 
 
+def _check_layout(raw: xr.Dataset, p: Path) -> None:
+    """FileFormatError unless ``raw`` is a cummins hydro file of a version this cummins reads,
+    with added_mass and radiation_damping."""
+    if _MARKER not in raw.attrs:
+        raise FileFormatError(
+            f"has no global attribute {_MARKER!r}, so it is not a cummins hydro file; read a "
+            "Capytaine file with cummins.read_capytaine, or let cummins.read_hydro sniff it",
+            path=p,
+        )
+    try:
+        version = int(raw.attrs[_MARKER])
+    except (TypeError, ValueError) as exc:
+        raise FileFormatError(
+            f"global attribute {_MARKER!r} = {raw.attrs[_MARKER]!r} is not an integer", path=p
+        ) from exc
+    if version > HYDRO_FILE_VERSION or version < 1:
+        raise FileFormatError(
+            f"{_MARKER} = {version}, but this cummins reads versions 1..{HYDRO_FILE_VERSION}; "
+            "upgrade cummins",
+            path=p,
+        )
+    for name in ("added_mass", "radiation_damping"):
+        if name not in raw.variables:
+            raise FileFormatError(
+                f"variable {name!r} is missing; a cummins hydro file holds added_mass and "
+                "radiation_damping (omega, influenced_dof, radiating_dof): write it again with "
+                "cummins.write_hydro",
+                path=p,
+            )
+
+
 def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
     """Read a file written by :func:`write_cummins_hydro`.
 
@@ -202,32 +233,7 @@ def read_cummins_hydro(path: str | Path, **ignored: Any) -> xr.Dataset:
             p, f"is not a readable NetCDF-4 file ({type(exc).__name__}: {exc}); write it with "
             "cummins.write_hydro",
         ) from exc
-    if _MARKER not in raw.attrs:
-        raise FileFormatError(
-            f"has no global attribute {_MARKER!r}, so it is not a cummins hydro file; read a "
-            "Capytaine file with cummins.read_capytaine, or let cummins.read_hydro sniff it",
-            path=p,
-        )
-    try:
-        version = int(raw.attrs[_MARKER])
-    except (TypeError, ValueError) as exc:
-        raise FileFormatError(
-            f"global attribute {_MARKER!r} = {raw.attrs[_MARKER]!r} is not an integer", path=p
-        ) from exc
-    if version > HYDRO_FILE_VERSION or version < 1:
-        raise FileFormatError(
-            f"{_MARKER} = {version}, but this cummins reads versions 1..{HYDRO_FILE_VERSION}; "
-            "upgrade cummins",
-            path=p,
-        )
-    for name in ("added_mass", "radiation_damping"):
-        if name not in raw.variables:
-            raise FileFormatError(
-                f"variable {name!r} is missing; a cummins hydro file holds added_mass and "
-                "radiation_damping (omega, influenced_dof, radiating_dof): write it again with "
-                "cummins.write_hydro",
-                path=p,
-            )
+    _check_layout(raw, p)
     try:
         complex_vars = json.loads(raw.attrs.get(_COMPLEX_VARS, "[]"))
     except (TypeError, ValueError) as exc:

@@ -1,5 +1,5 @@
-"""No function of identify/ or timedomain/ too long to follow (the rule of the cli/ package,
-extended).
+"""No function of the package too long to follow (the rule of the cli/ package, extended to
+all of src/cummins).
 
 Lengths are lines of code (:mod:`code_length`). A function over the limit needs a reason: a
 comment ``# long: ...`` above its ``def``, or, for a file being rewritten on another branch
@@ -13,22 +13,20 @@ from pathlib import Path
 
 from code_length import LIMIT, code_lines
 
-SRC = Path(__file__).resolve().parents[2] / "src" / "cummins"
-#: The packages this test holds to the limit (cli/ has its own test)
-PACKAGES = ("identify", "timedomain")
+SRC = Path(__file__).resolve().parents[1] / "src" / "cummins"
 
-#: "file:function" over the limit -> why it is not split here
+#: "path/in/the/package.py:function" over the limit -> why it is not split here
 ALLOWED = {
-    "radiation.py:fit_radiation": "identify/radiation.py is being changed on another branch "
-    "(the passivity='mimo' default); split there",
-    "radiation.py:fit_coupling": "identify/radiation.py is being changed on another branch "
-    "(the passivity='mimo' default); split there",
+    "identify/radiation.py:fit_radiation": "identify/radiation.py is being changed on another "
+    "branch (the passivity='mimo' default); split there",
+    "identify/radiation.py:fit_coupling": "identify/radiation.py is being changed on another "
+    "branch (the passivity='mimo' default); split there",
 }
 
 
 def _lengths() -> dict[str, int]:
-    return {(f"{p.name}:{name}" if pkg == "identify" else f"{pkg}/{p.name}:{name}"): n
-            for pkg in PACKAGES for p in sorted((SRC / pkg).glob("*.py"))
+    return {f"{p.relative_to(SRC).as_posix()}:{name}": n
+            for p in sorted(SRC.rglob("*.py"))
             for name, n in code_lines(p.read_text(encoding="utf-8")).items()}
 
 
@@ -38,10 +36,16 @@ def test_the_counter_names_methods_and_nested_functions():
     assert code_lines(src) == {"C.m": 2, "f": 4, "f.g": 2}
 
 
-def test_no_function_in_identify_or_timedomain_is_too_long():
+def test_the_reader_sees_every_package():
     lengths = _lengths()
-    assert len(lengths) > 100  # the reader sees the package
-    long = {k: n for k, n in lengths.items() if n > LIMIT and k not in ALLOWED}
+    seen = {k.split(":")[0].split("/")[0] for k in lengths}
+    packages = {p.parent.name for p in SRC.glob("*/__init__.py")}
+    assert packages <= seen and "realize.py" in seen, (packages - seen)
+    assert len(lengths) > 500
+
+
+def test_no_function_in_the_package_is_too_long():
+    long = {k: n for k, n in _lengths().items() if n > LIMIT and k not in ALLOWED}
     assert not long, f"functions over {LIMIT} lines of code (split, or say why): {long}"
 
 
