@@ -4,11 +4,11 @@ The graph is read with :mod:`ast` from ``src/cummins`` (imports inside functions
 function-level import is still an arrow, only a deferred one). ``if TYPE_CHECKING:`` blocks do
 not count, since they never run.
 
-One cycle is still known: passivity enforcement and the whole-body passive refit live in
-``validate.passivity`` and reach back into ``identify``. (``validate.metrics`` left it when the
-rational response K̂(jω) moved to :mod:`cummins.lti`, below both.) The test is a ratchet: no
-other cycle may appear, and the known one may only shrink (when it does, shrink
-:data:`KNOWN_CYCLE` with it).
+There is no cycle: ``validate`` judges and ``identify`` fits, and the passivity enforcement
+(which fits) lives in ``identify`` above the exact tests of ``validate.passivity`` that
+certify it. (The last cycle, enforcement in ``validate.passivity`` reaching back into
+``identify``, went when the enforcement moved; ``validate.metrics`` left it when the rational
+response K̂(jω) moved to :mod:`cummins.lti`, below both.)
 """
 
 from __future__ import annotations
@@ -18,18 +18,6 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "cummins"
-
-KNOWN_CYCLE = frozenset(
-    {
-        "cummins.identify.compact",
-        "cummins.identify.core",
-        "cummins.identify.joint",
-        "cummins.identify.order",
-        "cummins.identify.radiation",
-        "cummins.validate.passivity",
-    }
-)
-
 
 def _module_name(path: Path) -> str:
     parts = path.relative_to(SRC).with_suffix("").parts
@@ -143,10 +131,23 @@ def test_graph_sees_the_package():
     assert len(graph) > 30
 
 
-def test_no_import_cycle_beyond_the_known_one():
-    cycles = strongly_connected(import_graph())
-    new = [sorted(c) for c in cycles if not c <= KNOWN_CYCLE]
-    assert not new, f"new import cycle(s): {new}"
+def test_no_import_cycle():
+    cycles = [sorted(c) for c in strongly_connected(import_graph())]
+    assert not cycles, f"import cycle(s): {cycles}"
+
+
+def test_validate_sits_below_identify():
+    # validate judges without fitting (identify imports it, never the other way)
+    graph = import_graph()
+    for m in (m for m in graph if m.startswith("cummins.validate")):
+        assert not any(t.startswith("cummins.identify") for t in graph[m]), (m, graph[m])
+
+
+def test_passivity_tests_sit_below_the_enforcement():
+    # the exact tests certify what the enforcement (identify) returns
+    graph = import_graph()
+    for m in ("enforce_siso", "enforce_mimo", "perturb"):
+        assert "cummins.validate.passivity" in graph[f"cummins.identify.{m}"], m
 
 
 def test_metrics_and_lti_sit_below_identify():
@@ -194,34 +195,38 @@ def test_time_domain_sits_above_the_models_and_below_the_fitting():
         assert not graph[low] & td, (low, graph[low] & td)
 
 
-#: (importing module, module imported from, private name) still crossing a module boundary:
-#: a ratchet like KNOWN_CYCLE (shrink it as they are made public or moved)
-KNOWN_PRIVATE_IMPORTS = frozenset({
-    ("cummins.identify.radiation", "validate.passivity", "_compact_couplings"),
-    ("cummins.cli._common", "config", "_load_toml"),
-    ("cummins.cli._fitting", "config", "_fit_parameters"),
-})
-
-
-def private_imports() -> set[tuple[str, str, str]]:
-    """(module, imported-from as written, name) of every ``from … import _name`` inside the
-    package (function-level imports included)."""
+def _private_names(source: str, module: str) -> set[tuple[str, str, str]]:
+    """(module, imported-from as written, name) of every ``from … import _name`` of the
+    package in ``source`` (function-level imports included)."""
     found = set()
-    for path in PACKAGE.rglob("*.py"):
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            if isinstance(node, ast.ImportFrom) and (
-                    node.level or (node.module or "").split(".")[0] == "cummins"):
-                for alias in node.names:
-                    if alias.name.startswith("_") and not alias.name.startswith("__"):
-                        found.add((_module_name(path), node.module or "", alias.name))
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and (
+                node.level or (node.module or "").split(".")[0] == "cummins"):
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    found.add((module, node.module or "", alias.name))
     return found
 
 
-def test_no_private_name_crosses_a_module_beyond_the_known_ones():
-    found = private_imports()
-    assert found, "the reader sees the known ones"
-    new = sorted(found - KNOWN_PRIVATE_IMPORTS)
-    assert not new, f"private names imported from another module: {new}"
-    gone = sorted(KNOWN_PRIVATE_IMPORTS - found)
-    assert not gone, f"no longer imported (remove from KNOWN_PRIVATE_IMPORTS): {gone}"
+def private_imports() -> set[tuple[str, str, str]]:
+    """:func:`_private_names` of every module of the package."""
+    found: set[tuple[str, str, str]] = set()
+    for path in PACKAGE.rglob("*.py"):
+        found |= _private_names(path.read_text(encoding="utf-8"), _module_name(path))
+    return found
+
+
+def test_the_private_import_reader_sees_them():
+    src = ("from .core import _basis, fit_rational\n"
+           "def f():\n    from cummins.config import _load_toml\n"
+           "import numpy as _np\nfrom numpy import _core\nfrom . import __version__\n")
+    assert _private_names(src, "cummins.identify.joint") == {
+        ("cummins.identify.joint", "core", "_basis"),
+        ("cummins.identify.joint", "cummins.config", "_load_toml"),
+    }
+
+
+def test_no_private_name_crosses_a_module():
+    # a module's private names are its own: what another module needs is made public or moved
+    found = sorted(private_imports())
+    assert not found, f"private names imported from another module: {found}"

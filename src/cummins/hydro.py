@@ -27,7 +27,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from types import FrameType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
@@ -42,6 +42,9 @@ from .conventions import (
 )
 from .errors import HydroDataError, HydroDataWarning
 
+if TYPE_CHECKING:
+    from .models import RadiationFit
+
 __all__ = [
     "build_hydro",
     "validate_hydro",
@@ -49,6 +52,8 @@ __all__ = [
     "Finding",
     "nonzero_couplings",
     "select_dofs",
+    "symmetrised",
+    "fitted_hydro",
 ]
 
 #: Relative asymmetry of A or B above which validation warns (reciprocity A_ij = A_ji holds at
@@ -142,34 +147,8 @@ def build_hydro(
     nw = w.size
     A = _as_matrix_stack("added_mass", added_mass, (nw, n, n))
     B = _as_matrix_stack("radiation_damping", radiation_damping, (nw, n, n))
-    X = None
-    if excitation_force is not None:
-        if wave_direction is None:
-            raise HydroDataError("excitation_force given without wave_direction")
-        beta = np.asarray(wave_direction, dtype=float).ravel()
-        X = np.asarray(excitation_force, dtype=complex)
-        if X.shape != (nw, beta.size, n):
-            raise HydroDataError(
-                f"excitation_force: expected shape {(nw, beta.size, n)} "
-                f"(omega, wave_direction, dof), got {X.shape}"
-            )
-    if np.isnan(w).any():
-        raise HydroDataError("omega contains NaN")
-    is_inf = np.isposinf(w)
-    is_zero = w == 0.0
-    if (w < 0).any():
-        raise HydroDataError(f"omega must be >= 0, got {w[w < 0][:3]}")
-    if is_inf.any():
-        if is_inf.sum() > 1:
-            raise HydroDataError("omega holds more than one infinite-frequency entry")
-        if added_mass_inf is None:
-            added_mass_inf = A[is_inf][0]
-    if is_zero.any():
-        if is_zero.sum() > 1:
-            raise HydroDataError("omega holds more than one zero-frequency entry")
-        if added_mass_zero is None:
-            added_mass_zero = A[is_zero][0]
-    keep = ~(is_inf | is_zero)
+    X, beta = _excitation(excitation_force, wave_direction, (nw, n))
+    keep, added_mass_inf, added_mass_zero = _end_points(w, A, added_mass_inf, added_mass_zero)
     w, A, B = w[keep], A[keep], B[keep]
     if X is not None:
         X = X[keep]
@@ -214,6 +193,48 @@ def build_hydro(
     )
     ds = xr.Dataset(data_vars, coords=coords, attrs=all_attrs)
     return validate_hydro(ds) if validate else ds
+
+
+def _excitation(excitation_force: Any, wave_direction: Any, shape: tuple[int, int],
+                ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(X, β) of :func:`build_hydro` as arrays, X of shape (n_omega, n_direction, n_dof)
+    checked; (None, None) without excitation."""
+    if excitation_force is None:
+        return None, None
+    nw, n = shape
+    if wave_direction is None:
+        raise HydroDataError("excitation_force given without wave_direction")
+    beta = np.asarray(wave_direction, dtype=float).ravel()
+    X = np.asarray(excitation_force, dtype=complex)
+    if X.shape != (nw, beta.size, n):
+        raise HydroDataError(
+            f"excitation_force: expected shape {(nw, beta.size, n)} "
+            f"(omega, wave_direction, dof), got {X.shape}"
+        )
+    return X, beta
+
+
+def _end_points(w: np.ndarray, A: np.ndarray, added_mass_inf: Any, added_mass_zero: Any,
+                ) -> tuple[np.ndarray, Any, Any]:
+    """(the finite, positive frequencies of ``w``, A∞, A(0)) of :func:`build_hydro`: an entry
+    ω = inf (ω = 0) gives A∞ (A(0)) unless it is given; at most one of each."""
+    if np.isnan(w).any():
+        raise HydroDataError("omega contains NaN")
+    is_inf = np.isposinf(w)
+    is_zero = w == 0.0
+    if (w < 0).any():
+        raise HydroDataError(f"omega must be >= 0, got {w[w < 0][:3]}")
+    if is_inf.any():
+        if is_inf.sum() > 1:
+            raise HydroDataError("omega holds more than one infinite-frequency entry")
+        if added_mass_inf is None:
+            added_mass_inf = A[is_inf][0]
+    if is_zero.any():
+        if is_zero.sum() > 1:
+            raise HydroDataError("omega holds more than one zero-frequency entry")
+        if added_mass_zero is None:
+            added_mass_zero = A[is_zero][0]
+    return ~(is_inf | is_zero), added_mass_inf, added_mass_zero
 
 
 def _stacklevel_outside_package() -> int:
@@ -508,3 +529,35 @@ def select_dofs(ds: xr.Dataset, dofs: Sequence[str]) -> xr.Dataset:
         raise HydroDataError(f"unknown DOF names {missing}; the dataset has {known}")
     sub = ds.sel({DIM_INFLUENCED: list(dofs), DIM_RADIATING: list(dofs)})
     return validate_hydro(sub.drop_vars("coupling_nonzero", errors="ignore"), warn=False)
+
+
+def symmetrised(hydro: xr.Dataset) -> xr.Dataset:
+    """A copy whose A, B (and A∞) are replaced by their symmetric parts (X + Xᵀ)/2.
+
+    The best estimate of a reciprocal kernel from data that break reciprocity numerically;
+    the fit of K̂_ij then stands for K̂_ji as well
+    (:attr:`~cummins.models.RadiationFit.symmetric`). Data that are exactly symmetric already
+    (such as this function's own output: (X + Xᵀ)/2 is symmetric bit for bit) come back as
+    they are, so the steps of the MIMO passivity pipeline that each ask for the fitted data do
+    not copy them again.
+    """
+    names = [v for v in ("added_mass", "radiation_damping", "added_mass_inf") if v in hydro]
+    if all(np.array_equal(a := np.asarray(hydro[v].values), np.swapaxes(a, -1, -2))
+           for v in names):
+        return hydro
+    out = hydro.copy(deep=False)
+    for var in ("added_mass", "radiation_damping", "added_mass_inf"):
+        if var in out:
+            da = out[var]
+            vals = np.asarray(da.values, dtype=float)
+            out[var] = da.copy(data=0.5 * (vals + np.swapaxes(vals, -1, -2)))
+    return out
+
+
+def fitted_hydro(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
+    """The data as ``fit`` saw them: :func:`symmetrised` when only the upper triangle was
+    fitted (reciprocity, ``fit.symmetric``), else ``hydro`` itself. Measuring a symmetric fit
+    against the raw K_ij of data that break reciprocity (FPSO B: 6.8 %, barge B24: 2 %) charges
+    it for an asymmetry no symmetric model can have (MIMO enforcement: FPSO heave–pitch x3.0
+    against x1.8, barge surge–pitch x3.6 against x1.0)."""
+    return symmetrised(hydro) if getattr(fit, "symmetric", False) else hydro

@@ -28,6 +28,13 @@ from ..errors import FitError
 from ..lti import den_roots, evaluate, remember
 from ..models import CouplingFit
 from ..realize import realize
+from ..validate.guard import (  # noqa: F401  (their old home)
+    GUARD_GRID,
+    guard_frequencies,
+    peak_response,
+    rational_response,
+    resonance_frequencies,
+)
 from ..validate.metrics import fit_metrics
 from .basis import (
     basis_at_zero,
@@ -38,13 +45,6 @@ from .basis import (
     poles_and_residues,
     split_poles,
     weighted_stack,
-)
-from .guard import (  # noqa: F401  (their old home)
-    GUARD_GRID,
-    guard_frequencies,
-    peak_response,
-    rational_response,
-    resonance_frequencies,
 )
 
 __all__ = [
@@ -718,7 +718,7 @@ def _screen_grid(w: np.ndarray, points: int = SCREEN_POINTS) -> np.ndarray:
 def _ldp_nnls(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     """min ||z|| subject to E z ≥ f, None if infeasible or if NNLS does not converge (then the
     caller keeps its current model): :func:`cummins.validate.passivity.least_distance`."""
-    from ..validate.passivity import least_distance
+    from .enforce_siso import least_distance
 
     try:
         return least_distance(E, f)
@@ -941,7 +941,7 @@ def enforce_passive_numerator(
     w, k, wt = _check_data(omega, K, weights)
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
-    from ..validate.passivity import enforce_siso_passivity
+    from .enforce_siso import enforce_siso_passivity
 
     if prefer is not None:
         num_g = np.asarray(prefer, dtype=float).copy()
