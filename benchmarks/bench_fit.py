@@ -82,7 +82,9 @@ def main(argv: list[str] | None = None) -> int:
                     r = subprocess.run([*cmd, "fit", str(path), "-o", str(out), "-q", *cli_args],
                                        capture_output=True, text=True)
                     ct.append(time.perf_counter() - t0)
-                    if r.returncode != 0:
+                    # exit 1: written, with couplings that miss their requirements (the
+                    # FPSO's non-causal data); the model is there and the time counts
+                    if r.returncode not in (0, 1) or not out.is_file():
                         ct = []
                         cli = f"failed: {r.stderr.strip().splitlines()[-1:]}"
                         break
