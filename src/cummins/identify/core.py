@@ -60,7 +60,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: A fit is usable only if max|K̂(jω)| (:func:`cummins.identify.guard.peak_response`: on
+#: A fit is usable only if max|K̂(jω)| (:func:`cummins.validate.guard.peak_response`: on
 #: GUARD_GRID, at the model's resonances and maximised locally) <= GUARD_FACTOR * max|K(jω_data)|.
 GUARD_FACTOR = 1.1
 
@@ -646,7 +646,7 @@ def stabilize(
 
 def peak_ratio(num: np.ndarray, den: np.ndarray, K: np.ndarray) -> float:
     """max|K̂(jω)| over max|K(jω_data)|, the maximum found by
-    :func:`cummins.identify.guard.peak_response` (on :data:`GUARD_GRID`, at the model's own
+    :func:`cummins.validate.guard.peak_response` (on :data:`GUARD_GRID`, at the model's own
     resonances, where a grid can miss a sharp peak, and maximised locally)."""
     num = np.asarray(num, dtype=float)
     den = np.asarray(den, dtype=float)
@@ -717,7 +717,7 @@ def _screen_grid(w: np.ndarray, points: int = SCREEN_POINTS) -> np.ndarray:
 
 def _ldp_nnls(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     """min ||z|| subject to E z ≥ f, None if infeasible or if NNLS does not converge (then the
-    caller keeps its current model): :func:`cummins.validate.passivity.least_distance`."""
+    caller keeps its current model): :func:`cummins.identify.enforce_siso.least_distance`."""
     from .enforce_siso import least_distance
 
     try:
@@ -767,7 +767,7 @@ def grid_passive_numerator(
     """Cheap screen of passivity enforcement: the constraint Re K̂ ≥ 0 on a dense grid only.
 
     The same convex programme as the exact enforcement
-    (:func:`cummins.validate.passivity.enforce_siso_passivity`: min Σ w |K − K̂|² over the
+    (:func:`cummins.identify.enforce_siso.enforce_siso_passivity`: min Σ w |K − K̂|² over the
     residues, poles kept, K̂(0) = 0 kept), but with the constraints imposed at once on the
     points of :func:`_screen_grid` instead of being added where the exact test finds
     violations. It estimates what enforcement will cost, so that order selection runs the
@@ -922,7 +922,7 @@ def enforce_passive_numerator(
     """Decide passivity of a diagonal K̂ = num/den exactly and enforce it if needed.
 
     Uses :func:`cummins.validate.passivity.siso_passivity` (exact over 0 < ω < ∞) and
-    :func:`cummins.validate.passivity.enforce_siso_passivity` (minimal change of the residues,
+    :func:`cummins.identify.enforce_siso.enforce_siso_passivity` (minimal change of the residues,
     poles kept, zero at s = 0 kept).
 
     ``prefer``: a numerator for the same ``den`` already made passive on a dense grid
@@ -1033,7 +1033,7 @@ def make_coupling_fit(
         ``num/den`` already passed the exact passivity test (it is then not repeated).
     enforce_passivity
         For a diagonal coupling that is not passive, make it passive by a minimal change of
-        its residues (:func:`cummins.validate.passivity.enforce_siso_passivity`).
+        its residues (:func:`cummins.identify.enforce_siso.enforce_siso_passivity`).
     weights
         Weights used in the fit (for the numerator re-fit after reflection).
 
@@ -1159,8 +1159,9 @@ def rebuild_coupling_fit(
 ) -> CouplingFit:
     """A copy of ``fit`` with a new numerator (same poles), re-realised and re-measured.
 
-    The hook for MIMO passivity enforcement (:mod:`cummins.validate.passivity`), which changes
-    residues of several couplings at once and must hand back CouplingFits.
+    The hook for MIMO passivity enforcement (:mod:`cummins.identify.enforce_mimo`,
+    :mod:`cummins.identify.perturb`), which changes residues of several couplings at once and
+    must hand back CouplingFits.
 
     Parameters
     ----------

@@ -17,7 +17,7 @@ Levy start added where the warm one does not improve on the order below or lands
 tolerance. For diagonal couplings what is judged is the model after passivity enforcement:
 a dense-grid version of the enforcement (:func:`cummins.identify.core.grid_passive_numerator`)
 estimates its cost first, and the exact enforcement and test
-(:func:`cummins.validate.passivity.enforce_siso_passivity`) certify the orders that can be
+(:func:`cummins.identify.enforce_siso.enforce_siso_passivity`) certify the orders that can be
 accepted and the order finally picked. When enforcement with the poles kept costs more than
 the tolerance, the best candidates are refitted with the poles free under passivity
 (:func:`cummins.identify.core.refine_passive`, then certified exactly). The lowest
@@ -126,7 +126,7 @@ def judge_order(
     """Fit one order, stabilise it, and judge it. Returns (fit, num, den, row of the curve).
 
     With ``passive`` (diagonal couplings), an order whose stable fit passes is then made
-    passive (:func:`cummins.validate.passivity.enforce_siso_passivity`, poles kept) and judged
+    passive (:func:`cummins.identify.enforce_siso.enforce_siso_passivity`, poles kept) and judged
     again: what is accepted is the model that leaves :func:`fit_radiation`, not a model that
     enforcement would later degrade. ``budget["alternatives"]`` (decremented) caps how many
     orders may try the alternative pole weightings (each costs two more enforcements).
