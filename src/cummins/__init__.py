@@ -55,6 +55,7 @@ _EXPORTS: dict[str, str] = {
     "fit_radiation": "identify",
     "fit_coupling": "identify",
     "fit_coupling_joint": "identify",
+    "FitOptions": "identify",
     "added_mass_inf_matrix": "identify",
     "fit_compact": "identify",
     "enforce_passivity": "identify",

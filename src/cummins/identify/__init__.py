@@ -1,7 +1,8 @@
 """Frequency-domain identification of fluid-memory models (sections 8-9 of Perez & Fossen 2009).
 
 Public entry points: :func:`fit_radiation` (every non-zero coupling of a dataset) and
-:func:`fit_coupling` (one coupling). The building blocks are in :mod:`.core` (the constrained
+:func:`fit_coupling` (one coupling), their options defined once in :class:`FitOptions`
+(:mod:`.options`). The building blocks are in :mod:`.core` (the constrained
 rational fit, numerator re-fit, stabilisation, CouplingFit assembly), :mod:`.prepare` (band,
 wild points; K(jω) itself is :func:`cummins.kernels.kernel_response`), :mod:`.order` (order
 selection), :mod:`.joint` (joint A∞, section 9), :mod:`.compact` (common poles per DOF
@@ -19,6 +20,7 @@ from typing import Any
 _EXPORTS = {
     "fit_radiation": "radiation",
     "fit_coupling": "radiation",
+    "FitOptions": "options",
     "apply_mimo_passivity": "radiation",
     "fit_rational": "core",
     "refit_numerator": "core",

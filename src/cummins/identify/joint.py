@@ -78,6 +78,7 @@ from .core import (
     fit_rational,
     make_coupling_fit,
 )
+from .options import BAND_CUTS, JOINT_MAX_ITER, SPREAD_TOLERANCE, FitOptions
 from .order import RELAXED_GUARD_FACTOR, judge_order
 from .prepare import (
     coupling_weights,
@@ -103,20 +104,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: A∞ is called well determined when its estimates over the variants of
-#: :func:`ainf_sensitivity` lie within this fraction of |Â∞| of each other. 2 %: the FPSO heave
-#: and pitch estimates, which are known to be good (measured: within ±0.25 % at every order
-#: ≥ 4), move by < 0.5 %; its heave–pitch coupling, which is not (±10 % with order), moves by more.
-#: Measured on the shared data (FPSO, semisub, barge, two cylinders; A∞ hidden): the 30 couplings
-#: called well determined were within 3 % of the BEM's A∞ (20 of them within 1 %); the flagged
-#: ones were off by up to several hundred percent (small off-diagonal terms). The spread alone is
-#: not a bound: an estimate that is stable over orders and band limits can still be biased by
-#: the part of B beyond the band (barge sway −1.9 %, spread 0.7 %), so the tail sensitivity
-#: (:func:`tail_sensitivity`) must meet the same tolerance.
-SPREAD_TOLERANCE = 0.02
-#: Fractions by which the upper band limit is lowered to probe the sensitivity of the estimate
-#: ("the top 20–30 % of the band": the FPSO's 2.0 … 3.0 rad/s check is a 33 % cut).
-BAND_CUTS = (0.1, 0.2, 0.3)
 #: Fixed-point tolerance (× max|A|) while orders are being judged, and for the returned
 #: estimate. Judging needs far less precision than the 1e-10 the final estimate gets.
 LOOP_TOL = 1e-6
@@ -744,9 +731,10 @@ def fit_coupling_joint(
     wild_points: Any = "auto",
     passivity: str = "diagonal",
     weights: Any = None,
-    max_iter: int = 30,
+    max_iter: int = JOINT_MAX_ITER,
     spread_tolerance: float = SPREAD_TOLERANCE,
     band_cuts: Any = BAND_CUTS,
+    options: FitOptions | None = None,
 ) -> CouplingFit:
     """Identify A∞_ij and K̂_ij(s) of one coupling together (section 9).
 
@@ -771,16 +759,23 @@ def fit_coupling_joint(
         negative diagonal damping, then points the fitted model misses far beyond all others),
         ``"none"``, or frequencies [rad/s] to drop.
     passivity
-        ``"diagonal"`` (decide and enforce for a diagonal coupling) or ``"check"``.
+        ``"diagonal"`` (decide and enforce for a diagonal coupling; ``"mimo"`` means the same
+        for one coupling) or ``"check"`` (decide only).
     weights
         None (uniform on K), ``"paper"`` (1/ω² on K: uniform on the Ã residual (60)), a
         callable of ω, or a dict per coupling.
     max_iter
-        Cap on the SK iterations per constrained fit.
+        Cap on the SK iterations per constrained fit: :data:`JOINT_MAX_ITER` (30) when this
+        function is called on its own; through ``options`` (and so through
+        :func:`cummins.fit_coupling` and :func:`cummins.fit_radiation`) ``options.max_iter``.
     spread_tolerance
         Relative spread of the estimate up to which A∞ is called well determined.
     band_cuts
         Fractions by which the upper band limit is lowered for the sensitivity.
+    options
+        These options as one :class:`cummins.FitOptions` (its ``ainf``, ``refine``,
+        ``keep_points``, ``symmetric`` and ``negligible`` are not used here). A keyword left
+        at its default defers to it; a keyword set to another value is a FitError.
 
     Returns
     -------
@@ -793,39 +788,39 @@ def fit_coupling_joint(
         estimate rests on the model's tail, which the spread need not reveal) and
         ``max_abs_added_mass``; ``order_selection["ainf"]`` is Â∞ per judged order.
     """
+    o = FitOptions.of_call(options, fit_coupling_joint, locals())
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     key = (str(influenced), str(radiating))
     if key[0] not in names or key[1] not in names:
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
-    if passivity not in ("diagonal", "check", "mimo"):
-        raise FitError(f"passivity must be 'diagonal', 'check' or 'mimo', got {passivity!r}")
-    wp, auto_wild = wild_point_option(wild_points, key)
+    wp, auto_wild = wild_point_option(o.wild_points, key)
     # A∞ does not enter the band or the irregular-frequency rule (negative diagonal damping).
-    prep = prepare_coupling(hydro, key[0], key[1], added_mass_inf=0.0, band=band, wild_points=wp)
+    prep = prepare_coupling(hydro, key[0], key[1], added_mass_inf=0.0, band=o.band,
+                            wild_points=wp)
     omega, A, B = prep.omega, prep.added_mass, prep.damping
     dropped = list(prep.dropped)
     if not np.any(A != 0) and not np.any(B != 0):
         raise FitError(f"coupling {key} is identically zero: there is nothing to fit (skip it)")
-    n_req = per_coupling(order, key, "auto")
+    n_req = per_coupling(o.order, key, "auto")
     diag = key[0] == key[1]
     opts = dict(
-        order=n_req, max_order=max_order, tolerance=tolerance, r2_min=r2_min,
-        max_iter=max_iter, passive=diag and passivity != "check",
+        order=n_req, max_order=o.max_order, tolerance=o.tolerance, r2_min=o.r2_min,
+        max_iter=o.max_iter, passive=diag and o.enforce_diagonal,
     )
-    wts = coupling_weights(weights, key, omega)
+    wts = coupling_weights(o.weights, key, omega)
     chosen = _select_order_joint(omega, A, B, weights=wts, **opts)
     assert chosen is not None  # None only with accepted_only=True
     if auto_wild:
         data: _Data = (omega, A, B, wts)
-        data, chosen = _residual_wild_points(key, data, chosen, dropped, weights, opts)
-        data, chosen = _edge_wild_point(key, data, chosen, dropped, weights, opts)
+        data, chosen = _residual_wild_points(key, data, chosen, dropped, o.weights, opts)
+        data, chosen = _edge_wild_point(key, data, chosen, dropped, o.weights, opts)
         omega, A, B, wts = data
     est, rf, num, den, curve, info = chosen
     ainf = est.ainf
     K = kernel_response(omega, A, B, ainf)
     sens = ainf_sensitivity(
-        omega, A, B, rf.order, ainf, weights=wts, band_cuts=band_cuts,
-        spread_tolerance=spread_tolerance, max_iter=max_iter,
+        omega, A, B, rf.order, ainf, weights=wts, band_cuts=o.band_cuts,
+        spread_tolerance=o.spread_tolerance, max_iter=o.max_iter,
     )
     info = _ainf_info(info, sens, prep.corrections, est, omega, A)
     if not sens["ainf_well_determined"]:
@@ -839,7 +834,7 @@ def fit_coupling_joint(
         key[0], key[1], omega, K, num, den,
         added_mass=A, damping=B, added_mass_inf=ainf, ainf_estimated=True,
         band=prep.band, dropped=sorted(dropped), order_selection=curve, info=info,
-        enforce_passivity=(passivity != "check"), weights=wts,
+        enforce_passivity=o.enforce_diagonal, weights=wts,
     )
 
 

@@ -538,12 +538,14 @@ def _coupled_groups(hydro: xr.Dataset, names: list[str]) -> list[list[str]]:
     return list(groups.values())
 
 
-def _band_of(band: Any, key: tuple[str, str]) -> tuple[float, float] | None:
+def band_of(band: Any, key: tuple[str, str]) -> tuple[float, float] | None:
+    """The band (ω_min, ω_max) [rad/s] of coupling ``key`` (None: all data), or a FitError for a
+    band that is not two increasing numbers."""
     if band is None:
         return None
     if isinstance(band, Mapping):
         b = band.get(key, band.get((key[1], key[0])))
-        return None if b is None else _band_of(b, key)
+        return None if b is None else band_of(b, key)
     try:
         lo, hi = (float(x) for x in band)
     except (TypeError, ValueError) as exc:
@@ -659,7 +661,7 @@ def prepare_coupling(
     A = hydro["added_mass"].values[:, i, j]
     B = hydro["radiation_damping"].values[:, i, j]
     key = (influenced, radiating)
-    b = _band_of(band, key)
+    b = band_of(band, key)
     in_band = np.ones(w.size, bool) if b is None else (w >= b[0]) & (w <= b[1])
     if not in_band.any():
         raise FitError(

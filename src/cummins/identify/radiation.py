@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,14 @@ from ..hydro import fitted_hydro, nonzero_couplings, symmetrised
 from ..kernels import kernel_response
 from ..models import CouplingFit, RadiationFit
 from .core import evaluate, make_coupling_fit
+from .options import (
+    AINF_MODES,
+    BAND_CUTS,
+    NEGLIGIBLE_COUPLING,
+    SPREAD_TOLERANCE,
+    FitOptions,
+    enforces_diagonal,
+)
 from .order import causality_check, select_order
 from .prepare import (
     coupling_weights,
@@ -44,21 +53,11 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-_PASSIVITY = ("diagonal", "check", "mimo")
-
 #: Zero-speed radiation data are reciprocal (A_ij = A_ji, B_ij = B_ji); BEM codes break it
 #: numerically by a few per cent of sqrt(max|X_ii| max|X_jj|) (FPSO B15/B51: 6.3 % at
 #: 1.27 rad/s, Capytaine barge ~1 %). Up to this level the data are taken as reciprocal and
 #: their symmetric part is fitted; beyond it each triangle is fitted on its own.
 RECIPROCITY_TOLERANCE = 0.1
-#: A coupling whose kernel never exceeds this fraction of sqrt(max|K_ii| max|K_jj|) (K of
-#: eq. (10), each DOF's own scale) is numerical noise around a coupling that symmetry makes
-#: zero, not a fluid-memory effect to model: the three-fold symmetric IEA 15 MW semi has
-#: heave–pitch, roll–yaw, surge–heave and sway–yaw at 1.3e-3 to 4.4e-3 (fitted at 30-450 %
-#: error with out-of-band peaks when kept), two Capytaine cylinders meshed without symmetry
-#: 2e-6 to 2e-5; the weakest genuine couplings of the bundled data are 0.037 (two cylinders),
-#: 0.061 (FPSO surge–heave) and up. 1e-2 lies between the two by a factor of 2-4 each way.
-NEGLIGIBLE_COUPLING = 1e-2
 
 
 def coupling_strength(hydro: xr.Dataset) -> np.ndarray:
@@ -101,9 +100,6 @@ def negligible_strengths(hydro: xr.Dataset, pairs: list[tuple[str, str]],
             else float(st[names.index(p), names.index(q)]) for p, q in pairs]
 
 
-_AINF = ("auto", "data", "estimate")
-
-
 def is_reciprocal(
     hydro: xr.Dataset, *, tolerance: float = RECIPROCITY_TOLERANCE, omega_max: float | None = None
 ) -> bool:
@@ -129,8 +125,8 @@ def is_reciprocal(
 
 
 def _ainf_value(hydro: xr.Dataset, mode: str) -> str:
-    if mode not in _AINF:
-        raise FitError(f"ainf must be one of {_AINF}, got {mode!r}")
+    if mode not in AINF_MODES:
+        raise FitError(f"ainf must be one of {AINF_MODES}, got {mode!r}")
     has = "added_mass_inf" in hydro
     if mode == "data" and not has:
         src = hydro.attrs.get("source_file") or "the dataset"
@@ -167,11 +163,14 @@ def fit_coupling(
     max_iter: int = 20,
     refine: bool = False,
     keep_points: Any = None,
+    options: FitOptions | None = None,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
 
     Parameters are those of :func:`fit_radiation`, for one coupling (``order``, ``band``,
-    ``wild_points`` and ``weights`` may still be dicts keyed by coupling).
+    ``wild_points`` and ``weights`` may still be dicts keyed by coupling); ``passivity``
+    defaults to ``"diagonal"``, which for one coupling means what ``"mimo"`` means
+    (:class:`cummins.FitOptions`).
 
     Returns
     -------
@@ -196,34 +195,30 @@ def fit_coupling(
     >>> c.metrics["R2A"] > 0.98 and c.metrics["R2B"] > 0.99
     True
     """
-    mode = _ainf_value(hydro, ainf)
-    if passivity not in _PASSIVITY:
-        raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
+    o = FitOptions.of_call(options, fit_coupling, locals())
+    mode = _ainf_value(hydro, o.ainf)
     key = (str(influenced), str(radiating))
     if mode == "estimate":
         from .joint import fit_coupling_joint
 
-        return with_requirements(fit_coupling_joint(
-            hydro, influenced, radiating, order=order, band=band, tolerance=tolerance,
-            r2_min=r2_min, max_order=max_order, wild_points=wild_points,
-            passivity=passivity, weights=weights, max_iter=max_iter,
-        ), tolerance=tolerance, r2_min=r2_min, passivity=passivity)
+        return with_requirements(fit_coupling_joint(hydro, influenced, radiating, options=o),
+                                 tolerance=o.tolerance, r2_min=o.r2_min, passivity=o.passivity)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     if key[0] not in names or key[1] not in names:
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
     i, j = names.index(key[0]), names.index(key[1])
     ainf_ij = float(hydro["added_mass_inf"].values[i, j])
-    wp, auto_wild = wild_point_option(wild_points, key)
+    wp, auto_wild = wild_point_option(o.wild_points, key)
     prep = prepare_coupling(
-        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=band, wild_points=wp,
-        keep_points=keep_points,
+        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=o.band, wild_points=wp,
+        keep_points=o.keep_points,
     )
-    n_req = per_coupling(order, key, "auto")
+    n_req = per_coupling(o.order, key, "auto")
     opts = dict(
-        max_order=max_order, tolerance=tolerance, r2_min=r2_min, max_iter=max_iter,
-        passive=(key[0] == key[1] and passivity != "check"), refine=refine,
+        max_order=o.max_order, tolerance=o.tolerance, r2_min=o.r2_min, max_iter=o.max_iter,
+        passive=(key[0] == key[1] and o.enforce_diagonal), refine=o.refine,
     )
-    wts = coupling_weights(weights, key, prep.omega)
+    wts = coupling_weights(o.weights, key, prep.omega)
     wb = hydro["omega"].values
     # within one grid step of a dropped frequency: a pole with ζ < 0.01 there has a
     # half-power width 2ζω of about one step (IEA semi: 0.05 rad/s at 4.65 rad/s)
@@ -242,8 +237,8 @@ def fit_coupling(
         num_o, den_o, _, n_o = choice.info.get("_raw_model") or (
             choice.num, choice.den, None, choice.fit.order)
         out = residual_outliers(K, evaluate(num_o, den_o, omega))
-        if keep_points is not None and out.size:
-            kept = {round(float(x), 9) for x in per_coupling(keep_points, key, [])}
+        if o.keep_points is not None and out.size:
+            kept = {round(float(x), 9) for x in per_coupling(o.keep_points, key, [])}
             out = np.array([m for m in out if round(float(omega[m]), 9) not in kept], dtype=int)
         if out.size and omega.size - out.size >= 2 * max(n_o, choice.fit.order):
             r = np.abs(K - evaluate(num_o, den_o, omega)) / np.abs(K).max()
@@ -254,7 +249,7 @@ def fit_coupling(
             keep[out] = False
             opts["avoid"] = ([x for x, _ in dropped], half)
             omega, K, A, B = omega[keep], K[keep], A[keep], B[keep]
-            wts = coupling_weights(weights, key, omega)
+            wts = coupling_weights(o.weights, key, omega)
             choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
     info = dict(choice.info)
     info.pop("judged", None)
@@ -262,7 +257,7 @@ def fit_coupling(
     if prep.corrections:
         info["spurious_resonances"] = [dict(c) for c in prep.corrections]
     if str(info.get("order_rule", "")).startswith("best") and choice.curve["relerrK"] and (
-            _chosen_relerr(choice) > tolerance):
+            _chosen_relerr(choice) > o.tolerance):
         # no order met the tolerance: say whether the data could have (causality_check); not
         # asked when the chosen order met the tolerance and fell short on R² or the peak guard
         # (the data are not at fault for those)
@@ -271,7 +266,7 @@ def fit_coupling(
         r = np.abs(K - evaluate(choice.num, choice.den, omega)) ** 2
         stable_cost = float(np.sqrt(np.sum(wc * r) / np.sum(wc * np.abs(K) ** 2)))
         info["causality"] = causality_check(omega, K, choice.fit.order, stable_cost,
-                                            weights=wts, max_iter=max_iter)
+                                            weights=wts, max_iter=o.max_iter)
         if info["causality"].get("consistent") is False:
             c = info["causality"]
             log.info(
@@ -283,7 +278,7 @@ def fit_coupling(
         key[0], key[1], omega, K, choice.num, choice.den,
         added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
         band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
-        enforce_passivity=(passivity == "diagonal"), weights=wts,
+        enforce_passivity=o.enforce_diagonal, weights=wts,
     )
     from .order import rise_past_band
 
@@ -292,14 +287,13 @@ def fit_coupling(
     from ..validate.metrics import kernel_agreement
 
     fit.info["kernel_time"] = kernel_agreement(fit, omega, B)
-    return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=tolerance,
-                             r2_min=r2_min, passivity=passivity)
+    return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=o.tolerance,
+                             r2_min=o.r2_min, passivity=o.passivity)
 
 
 def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> CouplingFit:
     """``fit`` with ``info["metrics_all_band"]``: its metrics on every frequency of its band,
     the dropped ones included (what the model does where the data were judged bad)."""
-    from dataclasses import replace
 
     from ..validate.metrics import fit_metrics
     w = hydro["omega"].values
@@ -361,7 +355,7 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min
     if rise is not None and not rise <= RISE_PAST_BAND:
         out.append(f"|K̂(jω)| rises again past the band by {rise:.3g} max|K(jω_data)| > "
                    f"{RISE_PAST_BAND} (a resonance beyond the data)")
-    if fit.is_diagonal and passivity != "check" and fit.passive is not True:
+    if fit.is_diagonal and enforces_diagonal(passivity) and fit.passive is not True:
         out.append("diagonal model not certified passive")
     return out
 
@@ -369,7 +363,6 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min
 def with_requirements(fit: CouplingFit, **kw: Any) -> CouplingFit:
     """``fit`` with ``info["requirements_met"]`` and ``info["requirements_not_met"]`` (the
     reasons, :func:`requirements_shortfalls`) set."""
-    from dataclasses import replace
 
     why = requirements_shortfalls(fit, **kw)
     info = dict(fit.info)
@@ -397,6 +390,7 @@ def fit_radiation(
     negligible: float = NEGLIGIBLE_COUPLING,
     workers: Any = "auto",
     keep_points: Any = None,
+    options: FitOptions | None = None,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
 
@@ -468,6 +462,11 @@ def fit_radiation(
         per coupling; serial for fewer than three couplings or where ``fork`` is not
         available) or an int (1: serial). The result does not depend on it
         (:mod:`cummins._parallel`).
+    options
+        All the options above but ``couplings`` and ``workers`` as one
+        :class:`cummins.FitOptions` (checked when it is made; what ``passivity`` means is
+        its rule). A keyword left at its default defers to it; a keyword set to another
+        value than ``options`` holds is a FitError.
 
     Returns
     -------
@@ -495,17 +494,16 @@ def fit_radiation(
     """
     from .. import __version__
 
-    mode = _ainf_value(hydro, ainf)
-    if passivity not in _PASSIVITY:
-        raise FitError(f"passivity must be one of {_PASSIVITY}, got {passivity!r}")
+    o = FitOptions.of_call(options, fit_radiation, locals())
+    mode = _ainf_value(hydro, o.ainf)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    _warn_if_few_frequencies(hydro, band)
-    if symmetric is None:
-        auto = isinstance(wild_points, str) and wild_points == "auto"
+    _warn_if_few_frequencies(hydro, o.band)
+    if o.symmetric is None:
+        auto = isinstance(o.wild_points, str) and o.wild_points == "auto"
         cut = irregular_frequencies(hydro, trend=False)[0] if auto else None
         sym = is_reciprocal(hydro, omega_max=cut)
     else:
-        sym = bool(symmetric)
+        sym = bool(o.symmetric)
     if sym:
         hydro = symmetrised(hydro)
     if couplings is None:
@@ -523,26 +521,23 @@ def fit_radiation(
                 log.info("coupling %s is identically zero: skipped", p)
                 continue
             pairs.append(p)
-    tiny = (set(negligible_couplings(hydro, tolerance=negligible))
-            if negligible > 0 and couplings is None else set())
+    tiny = (set(negligible_couplings(hydro, tolerance=o.negligible))
+            if o.negligible > 0 and couplings is None else set())
     skipped = [p for p in pairs if p in tiny]
-    quiet = dict(noise_dofs(hydro)) if negligible > 0 and couplings is None else {}
+    quiet = dict(noise_dofs(hydro)) if o.negligible > 0 and couplings is None else {}
     if skipped:
         log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
-                 "noise (negligible=0 fits them): %s", len(skipped), negligible, skipped)
+                 "noise (negligible=0 fits them): %s", len(skipped), o.negligible, skipped)
     pairs = [p for p in pairs if p not in tiny]
     try:
         n_proc = resolve_workers(workers, len(pairs))
     except ValueError as exc:
         raise FitError(str(exc)) from None
 
+    per = replace(o, ainf=mode)  # (passivity "mimo" means "diagonal" per coupling)
+
     def one(p: tuple[str, str]) -> CouplingFit:
-        return fit_coupling(
-            hydro, p[0], p[1], order=order, band=band, ainf=mode, tolerance=tolerance,
-            r2_min=r2_min, max_order=max_order, wild_points=wild_points,
-            passivity="check" if passivity == "check" else "diagonal", weights=weights,
-            max_iter=max_iter, refine=refine, keep_points=keep_points,
-        )
+        return fit_coupling(hydro, p[0], p[1], options=per)
 
     fits: dict[tuple[str, str], CouplingFit] = dict(zip(pairs, run_items(one, pairs, n_proc),
                                                         strict=True))
@@ -555,39 +550,53 @@ def fit_radiation(
         from .joint import added_mass_inf_matrix
 
         ainf_mat = added_mass_inf_matrix(fits, dofs=names)
-    options = {
-        "order": _jsonable_option(order),
-        "band": _jsonable_option(band),
-        "couplings": None if couplings is None else [list(p) for p in couplings],
-        "ainf": ainf,
-        "tolerance": float(tolerance),
-        "r2_min": float(r2_min),
-        "max_order": int(max_order),
-        "wild_points": _jsonable_option(wild_points),
-        "passivity": passivity,
-        "weights": _jsonable_option(weights),
-        "symmetric": sym,
-        "max_iter": int(max_iter),
-        "refine": bool(refine),
-        "negligible": float(negligible),
-        "negligible_couplings": [list(p) for p in skipped],
-        "negligible_strengths": negligible_strengths(hydro, skipped, quiet),
-        "negligible_dofs": quiet,
-        "keep_points": _jsonable_option(keep_points),
-    }
     result = RadiationFit(
         couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,
-        symmetric=sym, options=options, source=_source(hydro), version=__version__,
+        symmetric=sym, options=_recorded(o, couplings, sym, skipped,
+                                         negligible_strengths(hydro, skipped, quiet), quiet),
+        source=_source(hydro), version=__version__,
     )
-    if passivity == "mimo":
+    if o.mimo:
         result = apply_mimo_passivity(result, hydro, workers=workers)
         # the MIMO step moves residues, hence the metrics: judge the requirements again
-        from dataclasses import replace
-
         result = replace(result, couplings={
-            k: with_requirements(c, tolerance=tolerance, r2_min=r2_min, passivity=passivity)
+            k: with_requirements(c, tolerance=o.tolerance, r2_min=o.r2_min,
+                                 passivity=o.passivity)
             for k, c in result.couplings.items()})
     return result
+
+
+def _recorded(o: FitOptions, couplings: Sequence[tuple[str, str]] | None, sym: bool,
+              skipped: list[tuple[str, str]], strengths: list[float],
+              quiet: Mapping[str, float]) -> dict[str, Any]:
+    """``RadiationFit.options``: every choice of the fit (JSON-able; ``symmetric`` as decided)
+    and the couplings and DOFs it found negligible. The A∞-sensitivity options are recorded
+    only where they differ from their defaults (they change what ``info`` says about an
+    estimated A∞, not the model)."""
+    out = {
+        "order": _jsonable_option(o.order),
+        "band": _jsonable_option(o.band),
+        "couplings": None if couplings is None else [list(p) for p in couplings],
+        "ainf": o.ainf,
+        "tolerance": float(o.tolerance),
+        "r2_min": float(o.r2_min),
+        "max_order": int(o.max_order),
+        "wild_points": _jsonable_option(o.wild_points),
+        "passivity": o.passivity,
+        "weights": _jsonable_option(o.weights),
+        "symmetric": sym,
+        "max_iter": int(o.max_iter),
+        "refine": bool(o.refine),
+        "negligible": float(o.negligible),
+        "negligible_couplings": [list(p) for p in skipped],
+        "negligible_strengths": strengths,
+        "negligible_dofs": dict(quiet),
+        "keep_points": _jsonable_option(o.keep_points),
+    }
+    for k, default in (("spread_tolerance", SPREAD_TOLERANCE), ("band_cuts", BAND_CUTS)):
+        if getattr(o, k) != default:
+            out[k] = _jsonable_option(getattr(o, k))
+    return out
 
 
 #: Largest growth of any coupling's relerrK that the fast MIMO step may cost (issue 8's
@@ -636,7 +645,6 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset, *,
     results on any number of processes.
     """
     import warnings
-    from dataclasses import replace
 
     from ..errors import PassivityWarning
     from ..validate.passivity import violated_groups
@@ -692,7 +700,6 @@ def _fast_mimo(fit: RadiationFit, hydro: xr.Dataset, data: Any, g: tuple[str, ..
     """Steps 1 and 2 of :func:`apply_mimo_passivity` on the group ``g`` (violation bands
     ``bands``): (its couplings made passive, the method), or (None, "") when neither serves
     within :data:`MIMO_MAX_COST`."""
-    from dataclasses import replace
 
     from ..errors import ModelError
     from ..validate.passivity import check_passivity
@@ -746,7 +753,6 @@ def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str,
     couplings made passive by the thorough enforcement, and the method per group (with a
     PassivityWarning and the per-coupling fits kept where it finds no passive model)."""
     import warnings
-    from dataclasses import replace
 
     from ..errors import PassivityWarning
     from .enforce_mimo import enforce_radiation_passivity
@@ -813,7 +819,6 @@ def _after_mimo(cf: CouplingFit, before: CouplingFit, fit: RadiationFit) -> Coup
     config pins that one, and the MIMO step then repeats itself), and the causality verdict
     on its data, which compares a free-pole fit with the stable model's cost: against the
     model now returned when that cost is its relerrK (an unweighted fit)."""
-    from dataclasses import replace
 
     from .order import CAUSALITY_FACTOR
 
