@@ -21,9 +21,10 @@ A run configuration is a small TOML file with flat tables::
     tp = 9.0
 
 ``[fit]`` holds keyword arguments of :func:`cummins.fit_radiation` exactly as that function
-records them in ``RadiationFit.options``; ``[fit.order]`` pins the order of each coupling
-(``cummins fit --save-config`` writes the orders the automatic selection chose, so the saved
-file reproduces the same models without re-running the order search).
+records them in ``RadiationFit.options`` (:func:`fit_run_from_config` makes them a checked
+:class:`cummins.FitOptions` and the arguments of the call); ``[fit.order]`` pins the order
+of each coupling (``cummins fit --save-config`` writes the orders the automatic selection
+chose, so the saved file reproduces the same models without re-running the order search).
 
 Reading uses :mod:`tomllib` (Python >= 3.11) and writing a tiny writer of our own for the
 value types a run needs (strings, numbers, booleans, arrays, nested tables); TOML has no null,
@@ -36,11 +37,14 @@ import math
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import FileFormatError
+
+if TYPE_CHECKING:
+    from .identify.options import FitOptions
 
 __all__ = [
     "read_config",
@@ -49,6 +53,7 @@ __all__ = [
     "coupling_key",
     "parse_coupling_key",
     "fit_options_from_config",
+    "fit_run_from_config",
     "run_config",
     "fit_config",
     "load_toml",
@@ -251,6 +256,33 @@ def fit_options_from_config(cfg: Mapping[str, Any], *, path: object = None) -> d
     return out
 
 
+def fit_run_from_config(cfg: Mapping[str, Any], *, path: object = None
+                        ) -> tuple[FitOptions, dict[str, Any]]:
+    """The ``[fit]`` table as (the :class:`cummins.FitOptions` of the fit, the other keyword
+    arguments of :func:`cummins.fit_radiation`: ``couplings``, ``workers``), ready for
+    ``fit_radiation(hydro, options=options, **rest)``.
+
+    Raises
+    ------
+    FileFormatError
+        (naming the file ``path``) a key :func:`cummins.fit_radiation` does not take, or a
+        value :class:`cummins.FitOptions` refuses (its message says which and why).
+    """
+    from .errors import FitError
+    from .identify.options import FitOptions
+
+    kw = fit_options_from_config(cfg, path=path)
+    known = fit_parameters()
+    bad = sorted(k for k in kw if known is not None and k not in known)
+    if bad:
+        raise FileFormatError(f"[fit]: unknown option(s) {bad}; fit_radiation takes "
+                              f"{sorted(known or ())}", path=path)
+    try:
+        return FitOptions.split(kw)
+    except FitError as exc:
+        raise FileFormatError(f"[fit]: {exc}", path=path) from None
+
+
 def run_config(
     *,
     input_file: str | Path | None = None,
@@ -323,15 +355,21 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
 
 
 def fit_parameters() -> set[str] | None:
-    """Keyword parameters of :func:`cummins.fit_radiation`, or None if they cannot be listed."""
+    """What a ``[fit]`` table (or ``cummins fit --set``) may set: the fields of
+    :class:`cummins.FitOptions` and the other keyword parameters of
+    :func:`cummins.fit_radiation` (``couplings``, ``workers``; not ``options`` itself), or None
+    if they cannot be listed."""
+    import dataclasses
     import inspect
 
     try:
         from . import fit_radiation
+        from .identify.options import FitOptions
 
         params = inspect.signature(fit_radiation).parameters
     except (ImportError, AttributeError, TypeError, ValueError):
         return None
     if any(p.kind is p.VAR_KEYWORD for p in params.values()):
         return None
-    return {n for n, p in params.items() if p.kind is p.KEYWORD_ONLY}
+    return ({n for n, p in params.items() if p.kind is p.KEYWORD_ONLY and n != "options"}
+            | {f.name for f in dataclasses.fields(FitOptions)})

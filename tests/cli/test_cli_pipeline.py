@@ -140,6 +140,18 @@ def test_fit_bad_config(semisub, tmp_path):
     assert code == 3 and "no such config file" in err
 
 
+@pytest.mark.parametrize("setting, message", [
+    ("tolerance=-1", "tolerance must be a number >= 0"),
+    ('passivity="always"', "passivity must be one of ('diagonal', 'check', 'mimo')"),
+    ("refine=1", "refine must be True or False, got 1"),
+])
+def test_fit_bad_option_value_is_refused_before_the_fit(setting, message, semisub, tmp_path):
+    # the command line builds a FitOptions: its check names the option, before any fitting
+    code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--set", setting])
+    assert code == 4 and message in err and "Traceback" not in err
+    assert "fitting" not in err and not (tmp_path / "m.nc").exists()
+
+
 def test_fit_error_exit_code(semisub, tmp_path):
     # an order above what 29 data points support: the fit refuses (FitError, exit 4)
     code, _, err = run(["fit", semisub, "-o", tmp_path / "m.nc", "--couplings", "33",

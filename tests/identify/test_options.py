@@ -267,6 +267,24 @@ def test_one_coupling_follows_the_one_passivity_rule(passivity, enforced, semisu
     assert asked == [enforced] and c.passive is True
 
 
+def test_split_and_the_run_config():
+    from cummins.config import fit_run_from_config
+    from cummins.errors import FileFormatError
+
+    opts, rest = FitOptions.split({"order": 6, "workers": 1, "couplings": [("Heave", "Heave")]})
+    assert opts == FitOptions(order=6) and rest == {"workers": 1,
+                                                   "couplings": [("Heave", "Heave")]}
+    cfg = {"fit": {"max_order": 12, "band": [0.1, 2.0], "workers": 1,
+                   "order": {"Heave,Heave": 6}}}
+    opts, rest = fit_run_from_config(cfg, path="run.toml")
+    assert opts == FitOptions(max_order=12, band=(0.1, 2.0), order={("Heave", "Heave"): 6})
+    assert rest == {"workers": 1}
+    with pytest.raises(FileFormatError, match=r"run.toml.*\[fit\]: tolerance must be a number"):
+        fit_run_from_config({"fit": {"tolerance": -1}}, path="run.toml")
+    with pytest.raises(FileFormatError, match=r"unknown option\(s\) \['colour'\]"):
+        fit_run_from_config({"fit": {"colour": "blue"}}, path="run.toml")
+
+
 def test_the_docstring_example_runs():
     import doctest
 

@@ -132,13 +132,16 @@ def do_fit(hydro: xr.Dataset, kw: Mapping[str, Any], con: Console, source: Path,
            reader: Mapping[str, Any] | None = None) -> RadiationFit:
 
     fit_radiation = api("fit_radiation")
+    from ..identify.options import FitOptions
 
+    # the options checked (a FitError naming a bad one) before any work
+    options, rest = FitOptions.split(kw)
     n = len(kw.get("couplings") or fitted_couplings(hydro, kw))
     mode = kw.get("ainf", "data" if "added_mass_inf" in hydro else "estimate")
     con.progress(f"fitting {source.name} ({n} non-zero couplings, A∞: {mode}) ...")
     t0 = time.perf_counter()
     with collect_warnings(con):
-        fit = fit_radiation(hydro, **kw)
+        fit = fit_radiation(hydro, options=options, **rest)
     dt = time.perf_counter() - t0
     con.progress(f"fitted {len(fit.couplings)} couplings in {dt:.2f} s "
                  f"(orders sum to {fit.total_order})")
