@@ -14,6 +14,7 @@ from cummins import FitError, FitOptions, fit_coupling, fit_coupling_joint, fit_
 from cummins.identify.options import JOINT_MAX_ITER, enforces_diagonal
 from cummins.identify.order import judge_order, select_order
 from cummins.identify.prepare import residual_outliers
+from cummins.identify.radiation import requirements_shortfalls
 
 from ._truth import dataset, truth
 
@@ -105,11 +106,12 @@ DIFFER = {
     (fit_coupling, "passivity"): "diagonal",
     (fit_coupling_joint, "passivity"): "diagonal",
     (fit_coupling_joint, "max_iter"): JOINT_MAX_ITER,
+    (requirements_shortfalls, "passivity"): "diagonal",
 }
 
 
 @pytest.mark.parametrize("func", [fit_radiation, fit_coupling, fit_coupling_joint,
-                                  select_order, judge_order])
+                                  select_order, judge_order, requirements_shortfalls])
 def test_defaults_are_those_of_the_functions(func):
     # read off the signatures, so that a default changed in one place only fails here
     d = _defaults(func)

@@ -224,7 +224,7 @@ def estimate_ainf(
     *,
     weights: Any = None,
     starts: Any = None,
-    max_iter: int = 30,
+    max_iter: int = JOINT_MAX_ITER,
     tol: float = 1e-10,
     max_steps: int = 8,
 ) -> AinfEstimate:
@@ -375,7 +375,7 @@ def ainf_sensitivity(
     orders: Any = None,
     band_cuts: Any = BAND_CUTS,
     spread_tolerance: float = SPREAD_TOLERANCE,
-    max_iter: int = 30,
+    max_iter: int = JOINT_MAX_ITER,
 ) -> dict[str, Any]:
     """How well the data determine A∞: the estimate over orders and upper band limits.
 
@@ -765,7 +765,8 @@ def fit_coupling_joint(
         None (uniform on K), ``"paper"`` (1/ω² on K: uniform on the Ã residual (60)), a
         callable of ω, or a dict per coupling.
     max_iter
-        Cap on the SK iterations per constrained fit: :data:`JOINT_MAX_ITER` (30) when this
+        Cap on the SK iterations per constrained fit:
+        :data:`cummins.identify.options.JOINT_MAX_ITER` (30) when this
         function is called on its own; through ``options`` (and so through
         :func:`cummins.fit_coupling` and :func:`cummins.fit_radiation`) ``options.max_iter``.
     spread_tolerance
