@@ -292,3 +292,106 @@ def test_min_change_matches_the_dense_programme(seed):
     assert np.all(G @ ref - h >= -1e-9 * np.abs(h).max())
     assert np.linalg.norm(x - ref) <= 1e-8 * np.linalg.norm(ref)
     assert abs(float((eq @ x)[0])) <= 1e-10 * np.linalg.norm(x)
+
+
+# --------------------------------------------------------------------------------------------
+# a real file nobody tuned to: HAMS DeepCwind, three wave periods
+# --------------------------------------------------------------------------------------------
+
+
+def _deepcwind_per_coupling(data_dir):
+    import warnings
+
+    from cummins.identify import fit_radiation
+
+    hydro = _read_quiet(data_dir / "hams_deepcwind" / "Buoy.1", rho=1025.0, g=9.81, ulen=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "only 3 wave frequencies", A∞ poorly determined
+        fit = fit_radiation(hydro, passivity="diagonal", workers=1)
+    return hydro, fit
+
+
+def _dense_floor(model, fit):
+    w = [np.geomspace(1e-2, 1e4, 4000)]
+    for cf in fit.couplings.values():
+        p = cf.poles
+        # every pole's resonance and ±3 half-widths around it, finely (the bands this data
+        # set gave were 0.03 rad/s wide at 39 and 48 rad/s)
+        for q in p[p.imag > 0]:
+            w.append(q.imag + abs(q.real) * np.linspace(-3.0, 3.0, 601))
+    w = np.unique(np.concatenate(w))
+    return scaled_min_eig(model, w[w > 0]).min()
+
+
+def test_perturbation_judges_each_round_on_the_models_own_scale(data_dir):
+    # Surge is fitted near zero from three periods (relerrK 100 %): the DOF scale of the
+    # start is far from that of the perturbed model, whose scaled peak grew to 9e4, and a
+    # round's exact test on the start's scale let a band of -1.6e-6 of the model's own scale
+    # pass as roundoff (1e-10 of that peak). check_passivity, on the model's own scale, then
+    # refused the result, and the whole fit stopped with an internal error.
+    from cummins.identify.perturb import perturb_groups, perturbation_data
+    from cummins.validate.passivity import violated_groups
+
+    hydro, fit = _deepcwind_per_coupling(data_dir)
+    data = perturbation_data(fit, hydro)[0]
+    groups = violated_groups(fit)
+    assert [g for g, _ in groups] == [("Surge", "Pitch"), ("Sway", "Roll")]
+    for g, bands in groups:
+        new, failed, _ = perturb_groups(fit, data, [(g, bands)], reference=fit, quick=True,
+                                        margin=1e-6)
+        assert not failed
+        mine = {k: cf for k, cf in {**fit.couplings, **new}.items()
+                if k[0] in g and k[1] in g}
+        sub = RadiationFit(couplings=mine, dofs=fit.dofs, added_mass_inf=fit.added_mass_inf,
+                           symmetric=fit.symmetric)
+        m = radiation_model(sub)
+        assert check_passivity(m).passive
+        assert _dense_floor(m, sub) > -SCAN_FLOOR
+
+
+def test_three_period_file_gets_a_passive_model(data_dir):
+    import warnings
+
+    from cummins.identify import fit_radiation
+
+    hydro = _read_quiet(data_dir / "hams_deepcwind" / "Buoy.1", rho=1025.0, g=9.81, ulen=1.0)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        fit = fit_radiation(hydro, workers=1)
+    assert any("only 3 wave frequencies" in str(w.message) for w in said)
+    m = radiation_model(fit)
+    assert fit.all_passive and check_passivity(m).passive
+    assert _dense_floor(m, fit) > -SCAN_FLOOR
+    assert set(fit.options["mimo_method"].values()) <= {"residue perturbation",
+                                                         "common poles, residue perturbation",
+                                                         "thorough"}
+
+
+def test_a_group_the_reassembly_check_refuses_goes_to_the_next_method(data_dir, monkeypatch):
+    # If the perturbation's certificate and the re-assembled model's exact test ever disagree
+    # again, that group is handed to the next method; the body is not lost to it.
+    import cummins.validate.passivity as vp
+    from cummins.identify.radiation import apply_mimo_passivity
+
+    hydro, fit = _deepcwind_per_coupling(data_dir)
+    real = vp.check_passivity
+    refused: list[tuple[str, ...]] = []
+
+    def once_refusing(model, **kw):
+        # the first re-assembly check (a RadiationFit of one group's couplings) says no
+        rep = real(model, **kw)
+        if not refused and isinstance(model, RadiationFit):
+            refused.append(tuple(sorted({d for k in model.couplings for d in k})))
+            return type(rep)(**{**rep.__dict__, "passive": False})
+        return rep
+
+    monkeypatch.setattr(vp, "check_passivity", once_refusing)
+    new = apply_mimo_passivity(fit, hydro, workers=1)
+    monkeypatch.setattr(vp, "check_passivity", real)
+    assert refused
+    methods = new.options["mimo_method"]
+    # the refused group moved on (three periods cannot determine a common-pole refit, which
+    # says so: the thorough enforcement took it)
+    assert methods["Surge,Pitch"] == "thorough"
+    assert methods["Sway,Roll"] == "residue perturbation"
+    assert check_passivity(radiation_model(new)).passive

@@ -84,6 +84,9 @@ CASES = [
          (("Heave", 7.4), ("Surge", 8.35)), ("negative", "asymmetry", NOT_PSD)),
     # HAMS moonpool cylinder (hams_moonpool/README.md): no warning
     Case("hams_moonpool/Buoy.1", "wamit", {"rho": 1025.0, "g": 9.81, "ulen": 1.0}),
+    # HAMS DeepCwind at three periods (hams_deepcwind/README.md): B15 and B51 differ by 4.8 %
+    Case("hams_deepcwind/Buoy.1", "wamit", {"rho": 1025.0, "g": 9.81, "ulen": 1.0},
+         expect=("asymmetry",)),
 ]
 
 #: Files that are documentation, licences, or companions read with their case.

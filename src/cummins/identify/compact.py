@@ -314,6 +314,15 @@ def fit_compact(
         data = [(np.searchsorted(gidx, pairs[p]), Ks[pairs[p], p[0], p[1]]) for p in gp]
         orders = _group_orders(order, gname, [tuple(use[k] for k in gg) for gg in groups],
                                min_order, max_order)
+        # per coupling, 2n real unknowns in each relocation (numerator in the null space of
+        # K̂(0) = 0, σ's residues and constant) against 2 N_ω real equations
+        n_data = min(int(np.size(li)) for li, _ in data)
+        if not any(n <= n_data for n in orders):
+            raise FitError(
+                f"common-pole fit of {', '.join(gname)}: its couplings have only {n_data} "
+                f"frequencies, which cannot determine a common order of {min(orders)} or more "
+                "per DOF; supply more frequencies or a lower order")
+        orders = [n for n in orders if n <= n_data]
         n, poles, res, errs, ok, peak_ok = _fit_group_order(
             s, data, gp, gname, target, orders, (w_lo / ws, w_hi / ws, ws), iterations,
             order_step)

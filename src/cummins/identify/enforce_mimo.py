@@ -448,6 +448,13 @@ def _reduced_least_squares(groups: list[ResidueGroup]) -> tuple[np.ndarray, ...]
         G = g.basis(g.omega) * g.weight
         M = np.vstack([G.real, G.imag])
         t = np.concatenate([(g.target * g.weight).real, (g.target * g.weight).imag])
+        if M.shape[0] < g.n:
+            # fewer real equations than residues (a coupling fitted from a handful of
+            # frequencies): the data leave some combinations free, and a ridge far below the
+            # cost's scale keeps those at the fitted residues
+            eps = 1e-6 * max(float(np.linalg.norm(M)), 1e-300)
+            M = np.vstack([M, eps * np.eye(g.n)])
+            t = np.concatenate([t, eps * np.asarray(g.c0, dtype=float)])
         q, r = np.linalg.qr(M)
         Rb[o : o + g.n, o : o + g.n] = r
         xstar[o : o + g.n] = np.linalg.lstsq(r, q.T @ t, rcond=None)[0]

@@ -518,9 +518,8 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
             break
         x = xn
         A1, B1, C1 = assemble_groups(parts, x, nd)
-        # the bands where the next cuts go: a grid minimum serves as well as a bounded search
-        bands = find_bands(A1, (B1 * scale[None, :])[:, act], (scale[:, None] * C1)[act],
-                            rtol=rtol, refine=False)[0]
+        # the bands where the next cuts go
+        bands = _round_bands(A1, B1, C1, act, rtol)
         ends = _asymptotic_rows(parts, x, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
         log.debug("perturb_residues: group %s, round %d, %d cuts, %d bands, %d end terms "
                   "below half their margin", dofs_of, it, len(rows), len(bands), len(ends))
@@ -553,6 +552,19 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         blocks, _ = _change_cost(fit, keys, parts, index, data, factors, base_rel)
         solver = _MinChange(blocks, x0.size, eq, x0)
     return parts, (None if best is None else best[1]), it
+
+
+def _round_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, act: np.ndarray,
+                 rtol: float) -> list[Band]:
+    """The violation bands of a round's model, found by the exact test (a grid minimum per
+    band serves as well as a bounded search) on the model's own DOF scale, as
+    check_passivity judges it: the test's tolerance is relative to the peak of what it
+    judges, and the scale of the start can be far off once the residues have moved (HAMS
+    DeepCwind, three frequencies: surge fitted near zero, the start's scale made the peak
+    9e4, and a band 2.9e-6 deep, -1.6e-6 of the model's own scale, passed as roundoff)."""
+    sc = dof_scale(A, B, C)
+    return find_bands(A, (B * sc[None, :])[:, act], (sc[:, None] * C)[act], rtol=rtol,
+                      refine=False)[0]
 
 
 def _round_cuts(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, bands: Sequence[Band],

@@ -724,9 +724,15 @@ def _fast_mimo(fit: RadiationFit, hydro: xr.Dataset, data: Any, g: tuple[str, ..
         if failed:
             return None
         mine = group_of({**start.couplings, **new})
-        if not check_passivity(replace(start, couplings=mine)).passive:
-            raise FitError(f"MIMO passivity of {g}: the certified residues lost passivity "
-                           "when the couplings were re-assembled")
+        rep = check_passivity(replace(start, couplings=mine))
+        if not rep.passive:
+            # the perturbation's own test and this one disagree (they judge the same K̂ in two
+            # realisations): not a model to return, but no reason to lose the whole body
+            # either; the next step (common poles, then the thorough enforcement) is tried
+            log.warning("MIMO passivity of %s: the perturbed residues are not passive as the "
+                        "couplings realise them (bands %s); trying the next method", g,
+                        rep.bands)
+            return None
         return mine
 
     mine = perturbed(fit, bands)
