@@ -367,6 +367,7 @@ def test_three_period_file_gets_a_passive_model(data_dir):
                                                          "thorough"}
 
 
+@pytest.mark.slow  # the thorough enforcement: 10 s (65 s with scipy 1.13's NNLS)
 def test_a_group_the_reassembly_check_refuses_goes_to_the_next_method(data_dir, monkeypatch):
     # If the perturbation's certificate and the re-assembled model's exact test ever disagree
     # again, that group is handed to the next method; the body is not lost to it.

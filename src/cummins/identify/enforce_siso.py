@@ -65,11 +65,14 @@ def least_distance(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     e = np.zeros(m + 1)
     e[m] = 1.0
     try:
-        u, _ = scipy.optimize.nnls(G, e, maxiter=50 * (p + m + 1))
+        # Lawson-Hanson's own limit of 3 n iterations: NNLS ends well within it, except
+        # scipy 1.12-1.14's on a degenerate programme, which never ends (the hemisphere's
+        # heave; the thorough enforcement of a three-period HAMS file, where each call to
+        # a limit of 50 n took 12-14 s and the fit did not finish in 10 minutes)
+        u, _ = scipy.optimize.nnls(G, e, maxiter=3 * (p + m + 1))
     except RuntimeError:
-        # scipy 1.12-1.14's NNLS can stop at its iteration limit on a degenerate programme
-        # (the hemisphere's heave, scipy 1.13); bounded-variable least squares solves the same
-        # problem by another active-set method
+        # bounded-variable least squares solves the same problem by another active-set
+        # method (the same residual, hence the same z, to roundoff)
         u = scipy.optimize.lsq_linear(G, e, bounds=(0.0, np.inf), method="bvls",
                                       tol=1e-14).x
     r = G @ u - e
