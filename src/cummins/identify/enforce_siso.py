@@ -81,6 +81,14 @@ def least_distance(E: np.ndarray, f: np.ndarray) -> np.ndarray | None:
     return -fs * r[:m] / r[m]
 
 
+def _unchanged(C: np.ndarray, info: dict[str, Any], why: str) -> tuple[np.ndarray, dict]:
+    """What enforce_siso_passivity returns when it finds no passive model: C as it was, info
+    saying so, and a PassivityWarning with ``why`` (pointing at the function's caller)."""
+    warnings.warn(f"enforce_siso_passivity: {why}", PassivityWarning, stacklevel=3)
+    info["passive"] = False
+    return C.copy(), info
+
+
 def _lowhigh_rows(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows a0, a_low, a_high with K̂(0) = a0·c, low_coef = a_low·c, high_coef = a_high·c."""
     x1 = np.linalg.solve(A, B[:, 0])
@@ -176,14 +184,9 @@ def enforce_siso_passivity(
     # c = N y keeps K̂(0) = 0 exactly (null space of the one equality row)
     N = scipy.linalg.null_space(a0[None, :] / np.linalg.norm(a0))
     if N.shape[1] == 0:
-        warnings.warn(
-            f"enforce_siso_passivity: no passive model exists with these {n} pole(s): the zero "
-            "at s = 0 leaves no free residue; the model is returned unchanged — use order >= 2",
-            PassivityWarning,
-            stacklevel=2,
-        )
-        info["passive"] = False
-        return C.copy(), info
+        return _unchanged(C, info, f"no passive model exists with these {n} pole(s): the zero "
+                          "at s = 0 leaves no free residue; the model is returned unchanged — "
+                          "use order >= 2")
     R, colscale, ystar = _reduced_least_squares(A, B, w, Kd, wt, N)
     Cn, res, it, z, points = _cutting_rounds(A, B, w, Kd, N, R, colscale, ystar,
                                              (a_low, a_high), before, margin=margin,
@@ -191,15 +194,9 @@ def enforce_siso_passivity(
     info["iterations"] = it
     info["n_constraints"] = len(set(points)) + 2
     if not res.passive or z is None:
-        warnings.warn(
-            f"enforce_siso_passivity: no passive model found with these poles after {it} "
-            f"rounds (remaining bands {res.bands}); the model is returned unchanged — try "
-            "another order",
-            PassivityWarning,
-            stacklevel=2,
-        )
-        info["passive"] = False
-        return C.copy(), info
+        return _unchanged(C, info, f"no passive model found with these poles after {it} rounds "
+                          f"(remaining bands {res.bands}); the model is returned unchanged — "
+                          "try another order")
     Hn = ss_response(A, B, Cn, w)[:, 0, 0]
     info.update(
         passive=True,
