@@ -16,12 +16,7 @@ from code_length import LIMIT, code_lines
 SRC = Path(__file__).resolve().parents[1] / "src" / "cummins"
 
 #: "path/in/the/package.py:function" over the limit -> why it is not split here
-ALLOWED = {
-    "identify/radiation.py:fit_radiation": "identify/radiation.py is being changed on another "
-    "branch (the passivity='mimo' default); split there",
-    "identify/radiation.py:fit_coupling": "identify/radiation.py is being changed on another "
-    "branch (the passivity='mimo' default); split there",
-}
+ALLOWED: dict[str, str] = {}
 
 
 def _lengths() -> dict[str, int]:

@@ -78,7 +78,7 @@ from .core import (
     fit_rational,
     make_coupling_fit,
 )
-from .options import BAND_CUTS, JOINT_MAX_ITER, SPREAD_TOLERANCE, FitOptions
+from .options import BAND_CUTS, DEFAULTS, JOINT_MAX_ITER, SPREAD_TOLERANCE, FitOptions
 from .order import RELAXED_GUARD_FACTOR, judge_order
 from .prepare import (
     coupling_weights,
@@ -723,17 +723,17 @@ def fit_coupling_joint(
     influenced: str,
     radiating: str,
     *,
-    order: Any = "auto",
-    band: Any = None,
-    tolerance: float = 0.01,
-    r2_min: float = 0.99,
-    max_order: int = 20,
-    wild_points: Any = "auto",
+    order: Any = DEFAULTS.order,
+    band: Any = DEFAULTS.band,
+    tolerance: float = DEFAULTS.tolerance,
+    r2_min: float = DEFAULTS.r2_min,
+    max_order: int = DEFAULTS.max_order,
+    wild_points: Any = DEFAULTS.wild_points,
     passivity: str = "diagonal",
-    weights: Any = None,
+    weights: Any = DEFAULTS.weights,
     max_iter: int = JOINT_MAX_ITER,
-    spread_tolerance: float = SPREAD_TOLERANCE,
-    band_cuts: Any = BAND_CUTS,
+    spread_tolerance: float = DEFAULTS.spread_tolerance,
+    band_cuts: Any = DEFAULTS.band_cuts,
     options: FitOptions | None = None,
 ) -> CouplingFit:
     """Identify A∞_ij and K̂_ij(s) of one coupling together (section 9).

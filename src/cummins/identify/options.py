@@ -24,6 +24,7 @@ from ..errors import FitError
 
 __all__ = [
     "FitOptions",
+    "DEFAULTS",
     "PASSIVITY_MODES",
     "AINF_MODES",
     "MAX_ITER",
@@ -358,3 +359,8 @@ _CHECKS: dict[str, Callable[[Any], None]] = {
                                 lambda x: x > 0),
     "band_cuts": _check_band_cuts,
 }
+
+
+#: The defaults of every option (those of :func:`cummins.fit_radiation`): the one place they are
+#: written, which the functions that take an option as a keyword use as its default.
+DEFAULTS = FitOptions()

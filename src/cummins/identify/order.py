@@ -53,6 +53,7 @@ from .core import (
     refit_numerator,
     stabilize,
 )
+from .options import DEFAULTS
 
 __all__ = ["OrderChoice", "select_order", "judge_order", "causality_check", "RELAXED_GUARD_FACTOR",
            "CAUSALITY_FACTOR"]
@@ -96,6 +97,10 @@ class OrderChoice:
     info
         ``order_rule`` ("lowest accepted order", "best judged order: no order met ...", or
         "given"), ``iterations``, ``converged``.
+    raw_model
+        ``(num, den, order)`` of the most accurate stable fit within the peak guard the search
+        met, before passivity enforcement (what model-based wild points are judged against);
+        None when the order was given.
     """
 
     fit: RationalFit
@@ -103,6 +108,7 @@ class OrderChoice:
     den: np.ndarray
     curve: dict[str, list[Any]] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
+    raw_model: tuple[np.ndarray, np.ndarray, int] | None = None
 
 
 def judge_order(
@@ -113,12 +119,12 @@ def judge_order(
     added_mass_inf: float,
     n: int,
     *,
-    weights: Any = None,
-    max_iter: int = 20,
-    tolerance: float = 0.01,
-    r2_min: float = 0.99,
+    weights: Any = DEFAULTS.weights,
+    max_iter: int = DEFAULTS.max_iter,
+    tolerance: float = DEFAULTS.tolerance,
+    r2_min: float = DEFAULTS.r2_min,
     passive: bool = False,
-    refine: bool = False,
+    refine: bool = DEFAULTS.refine,
     budget: dict[str, Any] | None = None,
     avoid: Any = None,
     rise_guard: bool = True,
@@ -461,17 +467,17 @@ def select_order(
     damping: np.ndarray,
     added_mass_inf: float,
     *,
-    order: Any = "auto",
-    max_order: int = 20,
+    order: Any = DEFAULTS.order,
+    max_order: int = DEFAULTS.max_order,
     min_order: int = 2,
-    tolerance: float = 0.01,
-    r2_min: float = 0.99,
-    weights: Any = None,
-    max_iter: int = 20,
+    tolerance: float = DEFAULTS.tolerance,
+    r2_min: float = DEFAULTS.r2_min,
+    weights: Any = DEFAULTS.weights,
+    max_iter: int = DEFAULTS.max_iter,
     patience: int = 6,
     min_gain: float = 0.05,
     passive: bool = False,
-    refine: bool = False,
+    refine: bool = DEFAULTS.refine,
     avoid: Any = None,
 ) -> OrderChoice:
     """Choose the order of one coupling (see the module docstring for the rule).
@@ -548,10 +554,9 @@ def select_order(
             curve["refined_relerrK"][i] = row2["relerrK"]
     info = {"order_rule": rule, "iterations": rf.iterations, "converged": rf.converged}
     info.update(extra)
-    raw_model = common["budget"].get("raw_model")
-    if raw_model is not None:
-        info["_raw_model"] = raw_model
-    return OrderChoice(rf, num, den, curve, info)
+    raw = common["budget"].get("raw_model")
+    return OrderChoice(rf, num, den, curve, info,
+                       raw_model=None if raw is None else (raw[0], raw[1], raw[3]))
 
 
 def _given_choice(data: tuple[Any, ...], order: Any, min_order: int, refine: bool,

@@ -6,7 +6,7 @@ import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import xarray as xr
@@ -22,13 +22,15 @@ from .core import evaluate, make_coupling_fit
 from .options import (
     AINF_MODES,
     BAND_CUTS,
+    DEFAULTS,
     NEGLIGIBLE_COUPLING,
     SPREAD_TOLERANCE,
     FitOptions,
     enforces_diagonal,
 )
-from .order import causality_check, select_order
+from .order import OrderChoice, causality_check, select_order
 from .prepare import (
+    PreparedCoupling,
     coupling_weights,
     irregular_frequencies,
     noise_dofs,
@@ -77,7 +79,8 @@ def coupling_strength(hydro: xr.Dataset) -> np.ndarray:
         return np.where(scale > 0, K / scale, np.where(K > 0, np.inf, 0.0))
 
 
-def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COUPLING) -> list[tuple[str, str]]:
+def negligible_couplings(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_COUPLING
+                         ) -> list[tuple[str, str]]:
     """Off-diagonal couplings whose strength (:func:`coupling_strength`) is at most
     ``tolerance``: the kernel never exceeds that fraction of sqrt(max|K_ii| max|K_jj|); and
     (for a positive ``tolerance``) every coupling of a DOF that radiates nothing
@@ -94,8 +97,10 @@ def negligible_strengths(hydro: xr.Dataset, pairs: list[tuple[str, str]],
     """What made each of ``pairs`` negligible: the strength of the noise DOF it involves
     (``noise``, from :func:`cummins.identify.prepare.noise_dofs`), else the coupling's
     strength (:func:`coupling_strength`)."""
+    if not pairs:
+        return []
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
-    st = coupling_strength(hydro) if pairs else None
+    st = coupling_strength(hydro)
     return [max(noise.get(p, 0.0), noise.get(q, 0.0)) if p in noise or q in noise
             else float(st[names.index(p), names.index(q)]) for p, q in pairs]
 
@@ -151,18 +156,18 @@ def fit_coupling(
     influenced: str,
     radiating: str,
     *,
-    order: Any = "auto",
-    band: Any = None,
-    ainf: str = "auto",
-    tolerance: float = 0.01,
-    r2_min: float = 0.99,
-    max_order: int = 20,
-    wild_points: Any = "auto",
+    order: Any = DEFAULTS.order,
+    band: Any = DEFAULTS.band,
+    ainf: str = DEFAULTS.ainf,
+    tolerance: float = DEFAULTS.tolerance,
+    r2_min: float = DEFAULTS.r2_min,
+    max_order: int = DEFAULTS.max_order,
+    wild_points: Any = DEFAULTS.wild_points,
     passivity: str = "diagonal",
-    weights: Any = None,
-    max_iter: int = 20,
-    refine: bool = False,
-    keep_points: Any = None,
+    weights: Any = DEFAULTS.weights,
+    max_iter: int = DEFAULTS.max_iter,
+    refine: bool = DEFAULTS.refine,
+    keep_points: Any = DEFAULTS.keep_points,
     options: FitOptions | None = None,
 ) -> CouplingFit:
     """Identify K̂_ij(s) of one coupling (section 8.4).
@@ -208,87 +213,133 @@ def fit_coupling(
         raise FitError(f"unknown coupling {key}; the data have DOFs {names}")
     i, j = names.index(key[0]), names.index(key[1])
     ainf_ij = float(hydro["added_mass_inf"].values[i, j])
-    wp, auto_wild = wild_point_option(o.wild_points, key)
     prep = prepare_coupling(
-        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=o.band, wild_points=wp,
-        keep_points=o.keep_points,
+        hydro, key[0], key[1], added_mass_inf=ainf_ij, band=o.band,
+        wild_points=wild_point_option(o.wild_points, key)[0], keep_points=o.keep_points,
     )
+    s, choice, dropped = _chosen_model(hydro, prep, key, ainf_ij, o)
+    fit = make_coupling_fit(
+        key[0], key[1], s.omega, s.K, choice.num, choice.den,
+        added_mass=s.A, damping=s.B, added_mass_inf=ainf_ij, ainf_estimated=False,
+        band=prep.band, dropped=sorted(dropped), order_selection=choice.curve,
+        info=_choice_info(choice, prep, s, key, ainf_ij, o),
+        enforce_passivity=o.enforce_diagonal, weights=s.weights,
+    )
+    return with_requirements(_with_band_metrics(_with_diagnostics(fit, s), hydro, i, j),
+                             tolerance=o.tolerance, r2_min=o.r2_min, passivity=o.passivity)
+
+
+class _Samples(NamedTuple):
+    """The data one coupling is fitted to: ω [rad/s], K(jω), A(ω), B(ω) [SI] and the weights
+    on K (None: uniform)."""
+
+    omega: np.ndarray
+    K: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    weights: np.ndarray | None
+
+
+def _chosen_model(hydro: xr.Dataset, prep: PreparedCoupling, key: tuple[str, str],
+                  ainf_ij: float, o: FitOptions
+                  ) -> tuple[_Samples, OrderChoice, list[tuple[float, str]]]:
+    """The order chosen for one coupling on its prepared data, after the model-based wild
+    points (if ``wild_points="auto"``) are dropped: (the samples fitted, the choice, every
+    dropped point with its reason)."""
     n_req = per_coupling(o.order, key, "auto")
-    opts = dict(
-        max_order=o.max_order, tolerance=o.tolerance, r2_min=o.r2_min, max_iter=o.max_iter,
-        passive=(key[0] == key[1] and o.enforce_diagonal), refine=o.refine,
-    )
-    wts = coupling_weights(o.weights, key, prep.omega)
+    s = _Samples(prep.omega, prep.K, prep.added_mass, prep.damping,
+                 coupling_weights(o.weights, key, prep.omega))
     wb = hydro["omega"].values
     # within one grid step of a dropped frequency: a pole with ζ < 0.01 there has a
     # half-power width 2ζω of about one step (IEA semi: 0.05 rad/s at 4.65 rad/s)
     half = float(np.median(np.diff(np.sort(wb)))) if wb.size > 1 else 0.0
-    opts["avoid"] = ([x for x, _ in prep.dropped], half) if prep.dropped else None
-    choice = select_order(
-        prep.omega, prep.K, prep.added_mass, prep.damping, ainf_ij, order=n_req, weights=wts, **opts
-    )
-    omega, K, A, B = prep.omega, prep.K, prep.added_mass, prep.damping
     dropped = list(prep.dropped)
-    if auto_wild:
-        # Model-based wild points: points the most accurate stable fit within the peak guard
-        # (before passivity enforcement: a passive model that misses a sharp resonance does
-        # not make its peak wild; FPSO 44) misses far more than every other point; drop them
-        # and choose the order again (once).
-        num_o, den_o, _, n_o = choice.info.get("_raw_model") or (
-            choice.num, choice.den, None, choice.fit.order)
-        out = residual_outliers(K, evaluate(num_o, den_o, omega))
-        if o.keep_points is not None and out.size:
-            kept = {round(float(x), 9) for x in per_coupling(o.keep_points, key, [])}
-            out = np.array([m for m in out if round(float(omega[m]), 9) not in kept], dtype=int)
-        if out.size and omega.size - out.size >= 2 * max(n_o, choice.fit.order):
-            r = np.abs(K - evaluate(num_o, den_o, omega)) / np.abs(K).max()
-            for m in out:
-                dropped.append((float(omega[m]), f"wild point: the stable order-{n_o} fit "
-                                f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
-            keep = np.ones(omega.size, bool)
-            keep[out] = False
-            opts["avoid"] = ([x for x, _ in dropped], half)
-            omega, K, A, B = omega[keep], K[keep], A[keep], B[keep]
-            wts = coupling_weights(o.weights, key, omega)
-            choice = select_order(omega, K, A, B, ainf_ij, order=n_req, weights=wts, **opts)
+
+    def choose(s: _Samples) -> OrderChoice:
+        return select_order(
+            s.omega, s.K, s.A, s.B, ainf_ij, order=n_req, weights=s.weights,
+            max_order=o.max_order, tolerance=o.tolerance, r2_min=o.r2_min, max_iter=o.max_iter,
+            passive=(key[0] == key[1] and o.enforce_diagonal), refine=o.refine,
+            avoid=([x for x, _ in dropped], half) if dropped else None)
+
+    choice = choose(s)
+    if not wild_point_option(o.wild_points, key)[1]:
+        return s, choice, dropped
+    out = _model_wild_points(s, choice, key, o)
+    if out.size:
+        num_o, den_o, n_o = choice.raw_model or (choice.num, choice.den, choice.fit.order)
+        r = np.abs(s.K - evaluate(num_o, den_o, s.omega)) / np.abs(s.K).max()
+        for m in out:
+            dropped.append((float(s.omega[m]), f"wild point: the stable order-{n_o} fit "
+                            f"misses it by {r[m]:.1%} of max|K|, far beyond the other points"))
+        keep = np.ones(s.omega.size, bool)
+        keep[out] = False
+        s = _Samples(s.omega[keep], s.K[keep], s.A[keep], s.B[keep],
+                     coupling_weights(o.weights, key, s.omega[keep]))
+        choice = choose(s)
+    return s, choice, dropped
+
+
+def _model_wild_points(s: _Samples, choice: OrderChoice, key: tuple[str, str],
+                       o: FitOptions) -> np.ndarray:
+    """Model-based wild points: the indices of the points that the most accurate stable fit
+    within the peak guard misses far more than every other point (before passivity
+    enforcement: a passive model that misses a sharp resonance does not make its peak wild;
+    FPSO 44), less those the user keeps; none where dropping them would leave too few points
+    for the order."""
+    num_o, den_o, n_o = choice.raw_model or (choice.num, choice.den, choice.fit.order)
+    out = residual_outliers(s.K, evaluate(num_o, den_o, s.omega))
+    if o.keep_points is not None and out.size:
+        kept = {round(float(x), 9) for x in per_coupling(o.keep_points, key, [])}
+        out = np.array([m for m in out if round(float(s.omega[m]), 9) not in kept], dtype=int)
+    if out.size and s.omega.size - out.size >= 2 * max(n_o, choice.fit.order):
+        return out
+    return np.zeros(0, dtype=int)
+
+
+def _choice_info(choice: OrderChoice, prep: PreparedCoupling, s: _Samples,
+                 key: tuple[str, str], ainf_ij: float, o: FitOptions) -> dict[str, Any]:
+    """What the order search records in the coupling's ``info``: its rule and convergence, the
+    spurious resonances subtracted from the data, and, where no order met the tolerance,
+    whether the data could have (:func:`cummins.identify.order.causality_check`; not asked
+    when the chosen order met the tolerance and fell short on R² or the peak guard: the data
+    are not at fault for those)."""
     info = dict(choice.info)
     info.pop("judged", None)
-    info.pop("_raw_model", None)
     if prep.corrections:
         info["spurious_resonances"] = [dict(c) for c in prep.corrections]
-    if str(info.get("order_rule", "")).startswith("best") and choice.curve["relerrK"] and (
-            _chosen_relerr(choice) > o.tolerance):
-        # no order met the tolerance: say whether the data could have (causality_check); not
-        # asked when the chosen order met the tolerance and fell short on R² or the peak guard
-        # (the data are not at fault for those)
-        # the stable model's cost in the fit's own measure (weighted like fit_rational's)
-        wc = np.ones(omega.size) if wts is None else np.asarray(wts, dtype=float)
-        r = np.abs(K - evaluate(choice.num, choice.den, omega)) ** 2
-        stable_cost = float(np.sqrt(np.sum(wc * r) / np.sum(wc * np.abs(K) ** 2)))
-        info["causality"] = causality_check(omega, K, choice.fit.order, stable_cost,
-                                            weights=wts, max_iter=o.max_iter)
-        if info["causality"].get("consistent") is False:
-            c = info["causality"]
-            log.info(
-                "coupling %s: the data are not consistent with a causal model (A∞ = %.6g): "
-                "with free poles order %d fits them to %.2f%% with unstable poles %s, against "
-                "%.2f%% for the stable model", key, ainf_ij, c["order"],
-                100 * c["cost_free_poles"], c["unstable_poles"], 100 * c["cost_stable"])
-    fit = make_coupling_fit(
-        key[0], key[1], omega, K, choice.num, choice.den,
-        added_mass=A, damping=B, added_mass_inf=ainf_ij, ainf_estimated=False,
-        band=prep.band, dropped=sorted(dropped), order_selection=choice.curve, info=info,
-        enforce_passivity=o.enforce_diagonal, weights=wts,
-    )
+    if not (str(info.get("order_rule", "")).startswith("best") and choice.curve["relerrK"]
+            and _chosen_relerr(choice) > o.tolerance):
+        return info
+    # the stable model's cost in the fit's own measure (weighted like fit_rational's)
+    wc = np.ones(s.omega.size) if s.weights is None else np.asarray(s.weights, dtype=float)
+    r = np.abs(s.K - evaluate(choice.num, choice.den, s.omega)) ** 2
+    stable_cost = float(np.sqrt(np.sum(wc * r) / np.sum(wc * np.abs(s.K) ** 2)))
+    c = causality_check(s.omega, s.K, choice.fit.order, stable_cost, weights=s.weights,
+                        max_iter=o.max_iter)
+    info["causality"] = c
+    if c.get("consistent") is False:
+        log.info(
+            "coupling %s: the data are not consistent with a causal model (A∞ = %.6g): "
+            "with free poles order %d fits them to %.2f%% with unstable poles %s, against "
+            "%.2f%% for the stable model", key, ainf_ij, c["order"],
+            100 * c["cost_free_poles"], c["unstable_poles"], 100 * c["cost_stable"])
+    return info
+
+
+def _with_diagnostics(fit: CouplingFit, s: _Samples) -> CouplingFit:
+    """``fit`` with what is judged of the model beyond its metrics: the rise of |K̂| past the
+    band (``rise_past_band``), its fastest pole over ω_max (``pole_max_over_omega_max``) and
+    its retardation kernel against the data's (``kernel_time``)."""
+    from ..validate.metrics import kernel_agreement
     from .order import rise_past_band
 
-    fit.info["rise_past_band"] = rise_past_band(fit.num, fit.den, omega, K)
-    fit.info["pole_max_over_omega_max"] = float(np.abs(fit.poles).max() / prep.band[1])
-    from ..validate.metrics import kernel_agreement
-
-    fit.info["kernel_time"] = kernel_agreement(fit, omega, B)
-    return with_requirements(_with_band_metrics(fit, hydro, i, j), tolerance=o.tolerance,
-                             r2_min=o.r2_min, passivity=o.passivity)
+    return replace(fit, info={
+        **fit.info,
+        "rise_past_band": rise_past_band(fit.num, fit.den, s.omega, s.K),
+        "pole_max_over_omega_max": float(np.abs(fit.poles).max() / fit.band[1]),
+        "kernel_time": kernel_agreement(fit, s.omega, s.B),
+    })
 
 
 def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> CouplingFit:
@@ -318,18 +369,20 @@ def _chosen_relerr(choice: Any) -> float:
     return float(min(curve["relerrK"]))
 
 
-def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = 0.01, r2_min: float = 0.99,
-                            passivity: str = "diagonal") -> list[str]:
+def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = DEFAULTS.tolerance,
+                            r2_min: float = DEFAULTS.r2_min, passivity: str = "diagonal"
+                            ) -> list[str]:
     """What ``fit`` misses of the requirements of :func:`fit_radiation`, each with its number.
 
     The requirements are those an order must meet to be accepted (:mod:`.order`): stable,
     relerrK <= ``tolerance``, R²(A) and R²(B) >= ``r2_min``, max|K̂(jω)| <= GUARD_FACTOR ×
     max|K(jω_data)|, no rise of |K̂| past the band beyond RISE_PAST_BAND
     (:func:`cummins.identify.order.rise_past_band`), and for a diagonal coupling (unless
-    ``passivity="check"``) passive. Empty when every one is met. The numbers are the fit's own metrics, so that what is
-    printed as "not met" always agrees with the number beside it. Where the user gave the
-    order (``info["order_rule"] == "given"``) the accuracy (relerrK, R²) is what that order
-    gives, not a requirement: the tolerance is the rule that picks the order.
+    ``passivity="check"``) passive. Empty when every one is met. The numbers are the fit's own
+    metrics, so that what is printed as "not met" always agrees with the number beside it.
+    Where the user gave the order (``info["order_rule"] == "given"``) the accuracy (relerrK,
+    R²) is what that order gives, not a requirement: the tolerance is the rule that picks the
+    order.
     """
     from .core import GUARD_FACTOR
     from .order import RISE_PAST_BAND
@@ -374,22 +427,22 @@ def with_requirements(fit: CouplingFit, **kw: Any) -> CouplingFit:
 def fit_radiation(
     hydro: xr.Dataset,
     *,
-    order: Any = "auto",
-    band: Any = None,
+    order: Any = DEFAULTS.order,
+    band: Any = DEFAULTS.band,
     couplings: Sequence[tuple[str, str]] | None = None,
-    ainf: str = "auto",
-    tolerance: float = 0.01,
-    r2_min: float = 0.99,
-    max_order: int = 20,
-    wild_points: Any = "auto",
-    passivity: str = "mimo",
-    weights: Any = None,
-    symmetric: bool | None = None,
-    max_iter: int = 20,
-    refine: bool = False,
-    negligible: float = NEGLIGIBLE_COUPLING,
+    ainf: str = DEFAULTS.ainf,
+    tolerance: float = DEFAULTS.tolerance,
+    r2_min: float = DEFAULTS.r2_min,
+    max_order: int = DEFAULTS.max_order,
+    wild_points: Any = DEFAULTS.wild_points,
+    passivity: str = DEFAULTS.passivity,
+    weights: Any = DEFAULTS.weights,
+    symmetric: bool | None = DEFAULTS.symmetric,
+    max_iter: int = DEFAULTS.max_iter,
+    refine: bool = DEFAULTS.refine,
+    negligible: float = DEFAULTS.negligible,
     workers: Any = "auto",
-    keep_points: Any = None,
+    keep_points: Any = DEFAULTS.keep_points,
     options: FitOptions | None = None,
 ) -> RadiationFit:
     """Identify the fluid-memory model of every non-zero coupling (sections 8.1-8.4).
@@ -454,9 +507,10 @@ def fit_radiation(
         skipped with every coupling it has, and listed in ``options["negligible_dofs"]`` with
         its strength.
     refine
-        (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the true cost (30) over the poles (variable
-        projection, :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed
-        point that is not the least-squares optimum (semisub 44 at n = 6: 8.2 % vs 6.0 %).
+        (Off by default: 10-100 ms per coupling.) Refine the chosen order by minimising the
+        true cost (30) over the poles (variable projection,
+        :func:`cummins.identify.core.fit_rational`); SK alone stops at a fixed point that is
+        not the least-squares optimum (semisub 44 at n = 6: 8.2 % vs 6.0 %).
     workers
         Processes to fit the couplings on: ``"auto"`` (one per available core, at most one
         per coupling; serial for fewer than three couplings or where ``fork`` is not
@@ -498,37 +552,10 @@ def fit_radiation(
     mode = _ainf_value(hydro, o.ainf)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
     _warn_if_few_frequencies(hydro, o.band)
-    if o.symmetric is None:
-        auto = isinstance(o.wild_points, str) and o.wild_points == "auto"
-        cut = irregular_frequencies(hydro, trend=False)[0] if auto else None
-        sym = is_reciprocal(hydro, omega_max=cut)
-    else:
-        sym = bool(o.symmetric)
+    sym = _symmetric(hydro, o)
     if sym:
         hydro = symmetrised(hydro)
-    if couplings is None:
-        pairs = nonzero_couplings(hydro)
-        if sym:
-            pairs = [p for p in pairs if names.index(p[0]) <= names.index(p[1])]
-    else:
-        nz = set(nonzero_couplings(hydro))
-        pairs = []
-        for p in couplings:
-            p = (str(p[0]), str(p[1]))
-            if p[0] not in names or p[1] not in names:
-                raise FitError(f"unknown coupling {p}; the data have DOFs {names}")
-            if p not in nz:
-                log.info("coupling %s is identically zero: skipped", p)
-                continue
-            pairs.append(p)
-    tiny = (set(negligible_couplings(hydro, tolerance=o.negligible))
-            if o.negligible > 0 and couplings is None else set())
-    skipped = [p for p in pairs if p in tiny]
-    quiet = dict(noise_dofs(hydro)) if o.negligible > 0 and couplings is None else {}
-    if skipped:
-        log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
-                 "noise (negligible=0 fits them): %s", len(skipped), o.negligible, skipped)
-    pairs = [p for p in pairs if p not in tiny]
+    pairs, skipped, quiet = _pairs_to_fit(hydro, couplings, sym, o.negligible)
     try:
         n_proc = resolve_workers(workers, len(pairs))
     except ValueError as exc:
@@ -541,7 +568,6 @@ def fit_radiation(
 
     fits: dict[tuple[str, str], CouplingFit] = dict(zip(pairs, run_items(one, pairs, n_proc),
                                                         strict=True))
-    n = len(names)
     if mode == "data":
         ainf_mat = np.asarray(hydro["added_mass_inf"].values, dtype=float)
     else:
@@ -564,6 +590,50 @@ def fit_radiation(
                                  passivity=o.passivity)
             for k, c in result.couplings.items()})
     return result
+
+
+def _symmetric(hydro: xr.Dataset, o: FitOptions) -> bool:
+    """Whether :func:`fit_radiation` fits the upper triangle only: ``o.symmetric``, or (None)
+    whether the data are reciprocal below their first irregular frequency (where
+    ``wild_points="auto"`` finds one)."""
+    if o.symmetric is not None:
+        return bool(o.symmetric)
+    auto = isinstance(o.wild_points, str) and o.wild_points == "auto"
+    cut = irregular_frequencies(hydro, trend=False)[0] if auto else None
+    return is_reciprocal(hydro, omega_max=cut)
+
+
+def _pairs_to_fit(hydro: xr.Dataset, couplings: Sequence[tuple[str, str]] | None, sym: bool,
+                  negligible: float
+                  ) -> tuple[list[tuple[str, str]], list[tuple[str, str]], dict[str, float]]:
+    """The couplings :func:`fit_radiation` fits: ``couplings`` (checked), or every non-zero
+    coupling (its upper triangle when ``sym``) less the negligible ones
+    (:func:`negligible_couplings`). Returns (the pairs to fit, the pairs skipped as negligible,
+    the DOFs that radiate nothing with their strengths)."""
+    names = [str(d) for d in hydro[DIM_INFLUENCED].values]
+    if couplings is None:
+        pairs = nonzero_couplings(hydro)
+        if sym:
+            pairs = [p for p in pairs if names.index(p[0]) <= names.index(p[1])]
+    else:
+        nz = set(nonzero_couplings(hydro))
+        pairs = []
+        for p in couplings:
+            p = (str(p[0]), str(p[1]))
+            if p[0] not in names or p[1] not in names:
+                raise FitError(f"unknown coupling {p}; the data have DOFs {names}")
+            if p not in nz:
+                log.info("coupling %s is identically zero: skipped", p)
+                continue
+            pairs.append(p)
+    auto = negligible > 0 and couplings is None
+    tiny = set(negligible_couplings(hydro, tolerance=negligible)) if auto else set()
+    skipped = [p for p in pairs if p in tiny]
+    quiet = dict(noise_dofs(hydro)) if auto else {}
+    if skipped:
+        log.info("%d coupling(s) below %g of sqrt(max|K_ii| max|K_jj|) skipped as numerical "
+                 "noise (negligible=0 fits them): %s", len(skipped), negligible, skipped)
+    return [p for p in pairs if p not in tiny], skipped, quiet
 
 
 def _recorded(o: FitOptions, couplings: Sequence[tuple[str, str]] | None, sym: bool,
@@ -860,7 +930,8 @@ def _source(hydro: xr.Dataset) -> dict[str, Any]:
     from ..io._files import file_sha256
 
     f = str(hydro.attrs.get("source_file", "") or "")
-    out: dict[str, Any] = {"file": f, "format": str(hydro.attrs.get("source_format", "")), "sha256": ""}
+    out: dict[str, Any] = {"file": f, "format": str(hydro.attrs.get("source_format", "")),
+                           "sha256": ""}
     if f and Path(f).exists():
         try:
             out["sha256"] = file_sha256(f)
