@@ -160,8 +160,10 @@ def test_metrics_and_lti_sit_below_identify():
 def test_models_sit_below_simulation():
     # the data classes import nothing that builds, fits or simulates
     graph = import_graph()
-    allowed = {"cummins.errors", "cummins.conventions"}
+    allowed = {"cummins.errors", "cummins.conventions", "cummins.records"}
     assert graph["cummins.models"] <= allowed, graph["cummins.models"] - allowed
+    # and the records they hold import nothing of the package but its errors
+    assert graph["cummins.records"] <= {"cummins.errors"}, graph["cummins.records"]
 
 
 #: Test folders that mirror no package of src/cummins, with the reason.

@@ -51,6 +51,7 @@ _EXPORTS: dict[str, str] = {
     "RadiationFit": "models",
     "RadiationModel": "models",
     "CumminsModel": "models",
+    "FitInfo": "records",
     # identification
     "fit_radiation": "identify",
     "fit_coupling": "identify",

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ModelError
+from .records import FitInfo
 
 __all__ = ["CouplingFit", "RadiationFit", "RadiationModel", "CumminsModel", "ss_frequency_response"]
 
@@ -95,8 +96,10 @@ class CouplingFit:
     ainf_estimated
         True when ``added_mass_inf`` was identified jointly (section 9).
     info
-        Anything else worth keeping (iterations, convergence, passivity enforcement cost,
-        A∞ sensitivity, ...). JSON-serialisable values only.
+        What the identification recorded beside the model (the order rule, convergence,
+        passivity enforcement and its cost, the requirements met, the A∞ sensitivity, ...):
+        a :class:`cummins.records.FitInfo`, which reads as a mapping of its set entries. A
+        mapping given here is made one (an entry it does not declare is a ModelError).
     """
 
     influenced_dof: str
@@ -117,9 +120,10 @@ class CouplingFit:
     order_selection: Mapping[str, list[Any]] = field(default_factory=dict)
     added_mass_inf: float = 0.0
     ainf_estimated: bool = False
-    info: Mapping[str, Any] = field(default_factory=dict)
+    info: FitInfo = field(default_factory=FitInfo)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "info", FitInfo.of(self.info))
         n = int(self.order)
         for name, ndim in (("num", 1), ("den", 1), ("omega", 1)):
             object.__setattr__(self, name, _arr(name, getattr(self, name), ndim))

@@ -342,13 +342,13 @@ def _coupling_figure(hydro: Any, c: CouplingFit, label: str, *, symmetric: bool 
     if c.dropped:
         extra.append("dropped points: "
                      + "; ".join(f"ω = {w:.4g} rad/s ({r})" for w, r in c.dropped))
-    for r in (c.info or {}).get("spurious_resonances", []):
+    for r in c.info.spurious_resonances or []:
         extra.append(
             f"A spurious resonance at {r['omega']:.4g} rad/s (ζ = {r['zeta']:.2g}, an irregular "
             f"frequency of the BEM solution) was taken out of the data: one pole pair fitted "
             f"to it was subtracted from K(jω), which moved {r['points_corrected']} retained "
             f"points by up to {r['max_correction']:.1%} of the coupling's scale.")
-    caus = ((c.info or {}).get("causality") or {}) if missed else {}
+    caus = (c.info.causality or {}) if missed else {}
     if caus.get("consistent") is False:
         poles = ", ".join(f"{re:.3g} + {im:.3g}j" for re, im in caus["unstable_poles"])
         extra.append(

@@ -28,6 +28,7 @@ from ..errors import FitError
 from ..lti import den_roots, evaluate, remember
 from ..models import CouplingFit
 from ..realize import realize
+from ..records import FitInfo
 from ..validate.guard import (  # noqa: F401  (their old home)
     GUARD_GRID,
     guard_frequencies,
@@ -1101,7 +1102,7 @@ def make_coupling_fit(
         order_selection=dict(order_selection or {}),
         added_mass_inf=float(added_mass_inf),
         ainf_estimated=bool(ainf_estimated),
-        info=extra,
+        info=FitInfo.of(extra),
     )
 
 
@@ -1185,8 +1186,7 @@ def rebuild_coupling_fit(
     Ar, Br, Cr, Dr = realize(num, fit.den)
     kh = evaluate(num, fit.den, fit.omega)
     metrics = fit_metrics(fit.omega, added_mass, damping, fit.added_mass_inf, kh, K=K)
-    new_info = dict(fit.info)
-    new_info.update(info or {})
+    new_info = FitInfo.of({**fit.info, **(info or {})})
     return replace(
         fit, num=num, A=Ar, B=Br, C=Cr, D=Dr, metrics=metrics,
         passive=fit.passive if passive is None else bool(passive), info=new_info,

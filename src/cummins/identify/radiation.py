@@ -334,12 +334,12 @@ def _with_diagnostics(fit: CouplingFit, s: _Samples) -> CouplingFit:
     from ..validate.metrics import kernel_agreement
     from .order import rise_past_band
 
-    return replace(fit, info={
-        **fit.info,
-        "rise_past_band": rise_past_band(fit.num, fit.den, s.omega, s.K),
-        "pole_max_over_omega_max": float(np.abs(fit.poles).max() / fit.band[1]),
-        "kernel_time": kernel_agreement(fit, s.omega, s.B),
-    })
+    return replace(fit, info=replace(
+        fit.info,
+        rise_past_band=rise_past_band(fit.num, fit.den, s.omega, s.K),
+        pole_max_over_omega_max=float(np.abs(fit.poles).max() / fit.band[1]),
+        kernel_time=kernel_agreement(fit, s.omega, s.B),
+    ))
 
 
 def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> CouplingFit:
@@ -353,11 +353,10 @@ def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> C
     B = hydro["radiation_damping"].values[sel, i, j]
     K = kernel_response(w[sel], A, B, fit.added_mass_inf)
     m = fit_metrics(w[sel], A, B, fit.added_mass_inf, evaluate(fit.num, fit.den, w[sel]), K=K)
-    info = dict(fit.info)
-    info["metrics_all_band"] = {k: float(v) for k, v in m.items()
-                                if isinstance(v, (int, float, np.floating))}
-    info["metrics_all_band"]["points"] = int(sel.sum())
-    return replace(fit, info=info)
+    every: dict[str, Any] = {k: float(v) for k, v in m.items()
+                             if isinstance(v, (int, float, np.floating))}
+    every["points"] = int(sel.sum())
+    return replace(fit, info=replace(fit.info, metrics_all_band=every))
 
 
 def _chosen_relerr(choice: Any) -> float:
@@ -391,7 +390,7 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = DEFAULTS.tol
     out = []
     if not fit.stable:
         out.append("not stable")
-    given = fit.info.get("order_rule") == "given"
+    given = fit.info.order_rule == "given"
     err = m.get("relerrK")
     if given:
         pass
@@ -401,10 +400,10 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = DEFAULTS.tol
         v = m.get(k)
         if v is not None and not given and not v >= r2_min:
             out.append(f"{k} {v:.5f} < {r2_min}")
-    pk = fit.info.get("peak_ratio")
+    pk = fit.info.peak_ratio
     if pk is not None and not pk <= GUARD_FACTOR:
         out.append(f"max|K̂(jω)| = {pk:.3g} max|K(jω_data)| > {GUARD_FACTOR} (peak guard)")
-    rise = fit.info.get("rise_past_band")
+    rise = fit.info.rise_past_band
     if rise is not None and not rise <= RISE_PAST_BAND:
         out.append(f"|K̂(jω)| rises again past the band by {rise:.3g} max|K(jω_data)| > "
                    f"{RISE_PAST_BAND} (a resonance beyond the data)")
@@ -418,10 +417,8 @@ def with_requirements(fit: CouplingFit, **kw: Any) -> CouplingFit:
     reasons, :func:`requirements_shortfalls`) set."""
 
     why = requirements_shortfalls(fit, **kw)
-    info = dict(fit.info)
-    info["requirements_met"] = not why
-    info["requirements_not_met"] = why
-    return replace(fit, info=info)
+    return replace(fit, info=replace(fit.info, requirements_met=not why,
+                                     requirements_not_met=why))
 
 
 def fit_radiation(
@@ -898,16 +895,16 @@ def _after_mimo(cf: CouplingFit, before: CouplingFit, fit: RadiationFit) -> Coup
 
     from .order import CAUSALITY_FACTOR
 
-    info = {**cf.info, "order_per_coupling_fit": int(before.order)}
-    caus = info.get("causality")
-    if (isinstance(caus, dict) and "cost_free_poles" in caus and fit.options.get("weights") is None
+    info = replace(cf.info, order_per_coupling_fit=int(before.order))
+    caus = info.causality
+    if (caus is not None and "cost_free_poles" in caus and fit.options.get("weights") is None
             and np.isfinite(cf.metrics.get("relerrK", np.nan))):
         new = float(cf.metrics["relerrK"])
         free = float(caus["cost_free_poles"])
-        info["causality"] = {
+        info = replace(info, causality={
             **caus, "cost_stable": new,
             "anticausal_share": float(1.0 - (free / new) ** 2) if new > 0 else 0.0,
-            "consistent": not (bool(caus.get("unstable_poles")) and free * CAUSALITY_FACTOR < new)}
+            "consistent": not (bool(caus.get("unstable_poles")) and free * CAUSALITY_FACTOR < new)})
     return replace(cf, info=info)
 
 

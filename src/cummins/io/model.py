@@ -26,8 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FileFormatError
+from ..errors import FileFormatError, ModelError
 from ..models import CouplingFit, RadiationFit
+from ..records import FitInfo
 from ._files import atomic_output, unreadable_hdf5
 
 __all__ = ["write_model", "read_model", "source_record", "MODEL_FILE_VERSION"]
@@ -172,8 +173,11 @@ def _read_model(p: Path) -> RadiationFit:
             name = f"c{idx:03d}"
             if name not in groups:
                 raise FileFormatError(f"group {name} (coupling {order[idx]}) is missing", path=p)
-            g = groups[name]
-            fit = _read_coupling(g, name, p)
+            try:
+                fit = _read_coupling(groups[name], name, p)
+            except ModelError as exc:
+                raise FileFormatError(f"group {name} (coupling {order[idx]}): {exc}",
+                                      path=p) from None
             couplings[fit.key] = fit
         return RadiationFit(
             couplings=couplings,
@@ -205,6 +209,9 @@ def _read_coupling(g: Any, name: str, p: Path) -> CouplingFit:
         (float(w), str(r)) for w, r in zip(dropped_omega, reasons, strict=True)
     )
     band = _loads(g.getncattr("band"), p, f"{name}.band")
+    info = _loads(g.getncattr("info"), p, f"{name}.info")
+    if not isinstance(info, dict):
+        raise FileFormatError(f"attribute {name}.info is not a JSON object", path=p)
     return CouplingFit(
         influenced_dof=str(g.getncattr("influenced_dof")),
         radiating_dof=str(g.getncattr("radiating_dof")),
@@ -228,7 +235,8 @@ def _read_coupling(g: Any, name: str, p: Path) -> CouplingFit:
             _loads(g.getncattr("added_mass_inf"), p, f"{name}.added_mass_inf")
         ),
         ainf_estimated=bool(int(g.getncattr("ainf_estimated"))),
-        info=_loads(g.getncattr("info"), p, f"{name}.info"),
+        # entries another version wrote and this one does not declare are kept as read
+        info=FitInfo.of(info, strict=False),
     )
 
 

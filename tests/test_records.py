@@ -1,0 +1,154 @@
+"""FitInfo, the typed record of a coupling's fit (``CouplingFit.info``): it reads as the dict it
+replaced, refuses what it does not declare, and a model file keeps what another version wrote.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import doctest
+import json
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import pytest
+
+import cummins
+from cummins import FileFormatError, ModelError, read_model, write_model
+from cummins import records as records_module
+from cummins.records import FitInfo
+
+SRC = Path(records_module.__file__)
+
+
+@pytest.fixture(scope="module")
+def semisub_hydro(data_dir):
+    return cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
+
+
+def test_the_module_example_runs():
+    tests = doctest.DocTestFinder(recurse=False).find(records_module, "cummins.records",
+                                                       globs={})
+    out: list[str] = []
+    assert tests and tests[0].examples
+    assert doctest.DocTestRunner().run(tests[0], out=out.append).failed == 0, "".join(out)
+
+
+def test_reads_as_a_mapping_of_the_set_entries():
+    d = {"order_rule": "given", "iterations": 7, "causality": {"consistent": True}}
+    info = FitInfo.of(d)
+    assert info == d and dict(info) == d and len(info) == 3
+    assert {**info, "converged": False} == {**d, "converged": False}
+    assert "iterations" in info and "converged" not in info and info.get("converged") is None
+    with pytest.raises(KeyError):
+        info["converged"]
+    assert info.iterations == 7 and info.converged is None
+    assert json.loads(json.dumps(dict(info))) == d
+    # declaration order, whatever order the mapping had
+    assert list(FitInfo.of(dict(reversed(list(d.items()))))) == list(info)
+    assert FitInfo.of(info) is info and FitInfo.of(None) == {} and FitInfo() == {}
+
+
+def test_a_changed_copy_is_checked_too():
+    info = FitInfo.of({"iterations": 3})
+    assert dataclasses.replace(info, converged=True) == {"iterations": 3, "converged": True}
+    with pytest.raises(ModelError, match=r"CouplingFit.info.converged must be True or False"):
+        dataclasses.replace(info, converged="yes")
+
+
+@pytest.mark.parametrize(("entry", "value", "kind"), [
+    ("iterations", 2.5, "an integer"),
+    ("iterations", True, "an integer"),
+    ("peak_ratio", "1.2", "a number"),
+    ("requirements_met", 1, "True or False"),
+    ("order_rule", 3, "a string"),
+    ("requirements_not_met", "relerrK", "a list"),
+    ("causality", [1, 2], "a mapping"),
+])
+def test_a_value_of_the_wrong_kind_is_refused(entry, value, kind):
+    with pytest.raises(ModelError, match=rf"CouplingFit.info.{entry} must be {kind}"):
+        FitInfo.of({entry: value})
+
+
+def test_numpy_scalars_are_numbers():
+    info = FitInfo.of({"iterations": np.int64(4), "peak_ratio": np.float64(1.5),
+                       "converged": np.bool_(True)})
+    assert info.iterations == 4 and info.peak_ratio == 1.5 and info.converged
+
+
+def test_an_undeclared_entry_is_refused_unless_read_from_a_file():
+    with pytest.raises(ModelError, match=r"unknown entry 'order_rul'.*order_rule"):
+        FitInfo.of({"order_rul": "given"})
+    with pytest.raises(ModelError, match="unknown entry 'later'"):
+        cummins.CouplingFit(
+            influenced_dof="Heave", radiating_dof="Heave", order=1, num=[0.0], den=[1.0, 1.0],
+            A=[[-1.0]], B=[[1.0]], C=[[0.0]], D=[[0.0]], stable=True, passive=True,
+            metrics={}, band=(0.1, 1.0), omega=[0.1, 1.0], info={"later": 1})
+    info = FitInfo.of({"iterations": 2, "later": {"x": 1}}, strict=False)
+    assert info.extra == {"later": {"x": 1}}
+    assert dict(info) == {"iterations": 2, "later": {"x": 1}} and info["later"] == {"x": 1}
+
+
+def test_every_entry_is_documented_where_it_is_declared():
+    # each field sits under a '#:' comment (alone or in a run of fields sharing one)
+    lines = SRC.read_text(encoding="utf-8").splitlines()
+    start = next(i for i, s in enumerate(lines) if s.startswith("class FitInfo"))
+    names = {f.name for f in dataclasses.fields(FitInfo)}
+    at = {}
+    for i in range(start, len(lines)):
+        head = lines[i].strip().split(":")[0]
+        if lines[i].startswith("    ") and head in names:
+            at[head] = i
+    assert set(at) == names
+    for name, i in at.items():
+        j = i - 1
+        while lines[j].strip().split(":")[0] in names:
+            j -= 1
+        assert lines[j].strip().startswith("#:"), name
+
+
+def test_a_fit_records_only_declared_entries(semisub_hydro):
+    # the strict record is what a fit returns: what it recorded is all declared, and typed
+    fit = cummins.fit_coupling(semisub_hydro, "Heave", "Heave", order=6)
+    assert isinstance(fit.info, FitInfo) and fit.info.extra == {}
+    assert fit.info.order_rule == "given" and fit.info.requirements_met is not None
+    assert isinstance(fit.info.kernel_time, dict) and fit.info.metrics_all_band["points"] > 0
+
+
+@pytest.fixture(scope="module")
+def model_file(semisub_hydro, tmp_path_factory):
+    fit = cummins.fit_radiation(semisub_hydro, couplings=[("Heave", "Heave")], order=6,
+                                workers=1)
+    return write_model(fit, tmp_path_factory.mktemp("m") / "m.nc")
+
+
+def _set_info(path: Path, value: str) -> None:
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.groups["c000"].setncattr("info", value)
+
+
+def test_a_model_file_keeps_what_another_version_wrote(model_file, tmp_path):
+    path = tmp_path / "other.nc"
+    path.write_bytes(model_file.read_bytes())
+    with netCDF4.Dataset(path) as nc:
+        info = json.loads(nc.groups["c000"].getncattr("info"))
+    _set_info(path, json.dumps({**info, "entry_of_a_later_version": [1, 2]}))
+    back = read_model(path)
+    c = back.couplings[("Heave", "Heave")]
+    assert c.info.extra == {"entry_of_a_later_version": [1, 2]}
+    assert c.info.order_rule == info["order_rule"]
+    again = read_model(write_model(back, tmp_path / "again.nc"))
+    assert dict(again.couplings[("Heave", "Heave")].info) == dict(c.info)
+
+
+@pytest.mark.parametrize(("value", "message"), [
+    ('["not", "an", "object"]', r"attribute c000.info is not a JSON object"),
+    ('{"iterations": "seven"}', r"group c000 .*CouplingFit.info.iterations must be an integer"),
+])
+def test_a_damaged_info_names_the_file(model_file, tmp_path, value, message):
+    path = tmp_path / "bad.nc"
+    path.write_bytes(model_file.read_bytes())
+    _set_info(path, value)
+    with pytest.raises(FileFormatError, match=message) as e:
+        read_model(path)
+    assert "bad.nc" in str(e.value)
