@@ -16,7 +16,7 @@ import pytest
 import cummins
 from cummins import FileFormatError, ModelError, read_model, write_model
 from cummins import records as records_module
-from cummins.records import FitInfo
+from cummins.records import CumminsInfo, FitInfo, ModelInfo
 
 SRC = Path(records_module.__file__)
 
@@ -89,13 +89,16 @@ def test_an_undeclared_entry_is_refused_unless_read_from_a_file():
     assert dict(info) == {"iterations": 2, "later": {"x": 1}} and info["later"] == {"x": 1}
 
 
-def test_every_entry_is_documented_where_it_is_declared():
+@pytest.mark.parametrize("record", [FitInfo, ModelInfo, CumminsInfo])
+def test_every_entry_is_documented_where_it_is_declared(record):
     # each field sits under a '#:' comment (alone or in a run of fields sharing one)
     lines = SRC.read_text(encoding="utf-8").splitlines()
-    start = next(i for i, s in enumerate(lines) if s.startswith("class FitInfo"))
-    names = {f.name for f in dataclasses.fields(FitInfo)}
+    start = next(i for i, s in enumerate(lines) if s.startswith(f"class {record.__name__}("))
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("class ")),
+               len(lines))
+    names = {f.name for f in dataclasses.fields(record)}
     at = {}
-    for i in range(start, len(lines)):
+    for i in range(start, end):
         head = lines[i].strip().split(":")[0]
         if lines[i].startswith("    ") and head in names:
             at[head] = i
@@ -105,6 +108,20 @@ def test_every_entry_is_documented_where_it_is_declared():
         while lines[j].strip().split(":")[0] in names:
             j -= 1
         assert lines[j].strip().startswith("#:"), name
+
+
+def test_the_models_hold_their_records(semisub_hydro):
+    fit = cummins.fit_radiation(semisub_hydro, couplings=[("Heave", "Heave")], order=6,
+                                workers=1)
+    rm = cummins.radiation_model(fit)
+    assert isinstance(rm.info, ModelInfo) and rm.info.n_states == rm.n_states == 6
+    with pytest.raises(ModelError, match=r"RadiationModel.info: unknown entry 'n_state'"):
+        dataclasses.replace(rm, info={"n_state": 6})
+    cm = cummins.cummins_model(rm, mass=np.eye(6), stiffness=np.eye(6),
+                               added_mass_inf=np.eye(6))
+    assert isinstance(cm.info, CumminsInfo) and cm.info.n_radiation_states == 6
+    with pytest.raises(ModelError, match=r"CumminsModel.info.n_radiation_states must be an"):
+        dataclasses.replace(cm, info={"n_radiation_states": 6.5})
 
 
 def test_a_fit_records_only_declared_entries(semisub_hydro):

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ModelError
-from .records import FitInfo
+from .records import CumminsInfo, FitInfo, ModelInfo
 
 __all__ = ["CouplingFit", "RadiationFit", "RadiationModel", "CumminsModel", "ss_frequency_response"]
 
@@ -264,7 +264,9 @@ class RadiationModel:
     passive
         Result of the exact MIMO passivity test, or None if not checked.
     info
-        Extras (e.g. violation bands, enforcement cost), JSON-serialisable.
+        What its making recorded (assembly, common-pole refit, passivity report and
+        enforcement, the file it was read from): a :class:`cummins.records.ModelInfo`, which
+        reads as a mapping of its set entries; a mapping given here is made one.
     """
 
     A: np.ndarray
@@ -275,9 +277,10 @@ class RadiationModel:
     state_dof: np.ndarray
     blocks: Mapping[tuple[str, str], tuple[int, int]] = field(default_factory=dict)
     passive: bool | None = None
-    info: Mapping[str, Any] = field(default_factory=dict)
+    info: ModelInfo = field(default_factory=ModelInfo)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "info", ModelInfo.of(self.info))
         for name in ("A", "B", "C", "D"):
             object.__setattr__(self, name, _arr(name, getattr(self, name), 2))
         object.__setattr__(self, "dofs", tuple(str(d) for d in self.dofs))
@@ -323,7 +326,7 @@ class CumminsModel:
     extra_damping, extra_stiffness
         Optional linear damping (viscous) and stiffness (moorings) [SI]; zeros by default.
     info
-        Provenance and options.
+        Provenance: a :class:`cummins.records.CumminsInfo` (a mapping given here is made one).
     """
 
     dofs: tuple[str, ...]
@@ -333,9 +336,10 @@ class CumminsModel:
     radiation: RadiationModel
     extra_damping: np.ndarray | None = None
     extra_stiffness: np.ndarray | None = None
-    info: Mapping[str, Any] = field(default_factory=dict)
+    info: CumminsInfo = field(default_factory=CumminsInfo)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "info", CumminsInfo.of(self.info))
         object.__setattr__(self, "dofs", tuple(str(d) for d in self.dofs))
         n = len(self.dofs)
         for name in ("mass", "added_mass_inf", "stiffness", "extra_damping", "extra_stiffness"):

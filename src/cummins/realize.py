@@ -14,6 +14,7 @@ import scipy.linalg
 
 from .errors import ModelError
 from .models import CouplingFit, CumminsModel, RadiationFit, RadiationModel
+from .records import ModelInfo
 
 __all__ = ["realize", "radiation_model", "as_radiation_model"]
 
@@ -274,14 +275,10 @@ def radiation_model(
             composite[f"{i},{j}"] = ranges
     A, B, C = _stacked(A_blocks, B_rows, outputs, index, n)
     per_dof = np.bincount(np.asarray(state_dof, dtype=int), minlength=nd)
-    info = {
-        "n_states": int(n),
-        "states_per_dof": [int(x) for x in per_dof],
-        "n_couplings": len(wanted),
-        "shared": shared,
-        "composite": composite,
-        "symmetric_fit": bool(fit.symmetric),
-    }
+    info = ModelInfo(
+        n_states=int(n), states_per_dof=[int(x) for x in per_dof], n_couplings=len(wanted),
+        shared=shared, composite=composite, symmetric_fit=bool(fit.symmetric),
+    )
     return RadiationModel(A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(dofs),
                           state_dof=np.asarray(state_dof, dtype=int), blocks=blocks,
                           passive=None, info=info)

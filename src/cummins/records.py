@@ -1,6 +1,8 @@
-"""Typed records of what a fit found beside its model: the ``info`` of a coupling's fit.
+"""Typed records of what was found beside a model: the ``info`` of a coupling's fit
+(:class:`FitInfo`), of a MIMO radiation model (:class:`ModelInfo`) and of a Cummins model
+(:class:`CumminsInfo`).
 
-:class:`FitInfo` declares every entry once, with its type and meaning. It reads as a read-only
+Each record declares every entry once, with its type and meaning. It reads as a read-only
 mapping of the entries that are set, so ``info["relerrK_before_enforcement"]``,
 ``info.get("causality")``, ``dict(info)`` and ``{**info, ...}`` work as on the dict it replaces,
 and the model file stores it as the same JSON. It refuses an entry it does not declare, or a
@@ -31,7 +33,7 @@ import numpy as np
 
 from .errors import ModelError
 
-__all__ = ["FitInfo"]
+__all__ = ["FitInfo", "ModelInfo", "CumminsInfo"]
 
 
 def _is_number(v: Any) -> bool:
@@ -214,4 +216,64 @@ class FitInfo(_Record):
     ainf_well_determined: bool | None = None
     ainf_spread_tolerance: float | None = None
     #: Entries of a model file written by another version, kept as read.
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class ModelInfo(_Record):
+    """What the making of a MIMO radiation model recorded beside it
+    (:attr:`cummins.RadiationModel.info`): its assembly from the per-coupling fits, a
+    common-pole refit, a passivity verdict or enforcement, or the file it was read from. Every
+    entry is optional: None means not recorded."""
+
+    _OWNER = "RadiationModel.info"
+
+    # -- assembly (cummins.realize.radiation_model; a model file read back)
+    #: States in all, and per radiating DOF.
+    n_states: int | None = None
+    states_per_dof: list[int] | None = None
+    #: Couplings realised, and whether only the upper triangle was fitted (K̂_ji = K̂_ij).
+    n_couplings: int | None = None
+    symmetric_fit: bool | None = None
+    #: [influenced, radiating] pairs whose states are shared with another coupling's.
+    shared: list[Any] | None = None
+    #: "i,j" → the [start, stop] state ranges of a coupling realised in several pieces.
+    composite: dict[str, Any] | None = None
+    # -- a common-pole refit (cummins.identify.compact.fit_compact)
+    #: What made it, each group's record ("dofs", "order", "targets_met", "peak_guard",
+    #: "poles", ...), and each coupling's relerrK against the per-coupling fit.
+    method: str | None = None
+    groups: list[Any] | None = None
+    per_coupling: dict[str, Any] | None = None
+    #: States of the per-coupling model it is compared with, and the frequency scale [rad/s]
+    #: the fit was made on.
+    reference_states: int | None = None
+    frequency_scale: float | None = None
+    # -- passivity (cummins.validate.passivity, cummins.identify.enforce_passivity)
+    #: The exact MIMO test's report (PassivityReport.to_dict()).
+    passivity: dict[str, Any] | None = None
+    #: The MIMO enforcement: the bands before and each coupling's cost.
+    mimo_enforcement: dict[str, Any] | None = None
+    # -- read from a HydroDyn .ss file (cummins.read_hydrodyn_ss)
+    #: Its first line, the DOF flags it enables, the file and its format.
+    header: str | None = None
+    enabled: list[bool] | None = None
+    file: str | None = None
+    format: str | None = None
+    #: Entries of a model written by another version, kept as read.
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class CumminsInfo(_Record):
+    """What the assembly of a Cummins model recorded (:attr:`cummins.CumminsModel.info`)."""
+
+    _OWNER = "CumminsModel.info"
+
+    #: Where the radiation model came from, and its states.
+    radiation_source: str | None = None
+    n_radiation_states: int | None = None
+    #: The data file the mass and stiffness were read with, if any.
+    hydro_source_file: str | None = None
+    #: Entries of a model written by another version, kept as read.
     extra: Mapping[str, Any] = field(default_factory=dict)

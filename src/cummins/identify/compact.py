@@ -31,6 +31,7 @@ from ..hydro import nonzero_couplings
 from ..kernels import kernel_response
 from ..models import RadiationFit, RadiationModel
 from ..realize import radiation_model
+from ..records import ModelInfo
 from ..validate.guard import peak_response
 from ..validate.metrics import fit_metrics
 from .core import GUARD_FACTOR
@@ -348,14 +349,11 @@ def fit_compact(
             per.update(_coupling_metrics((i, j), n, cphys, col_real[j], pairs[(i, j)], use,
                                          w_all, Am, Bm, ainf, reference))
     ref_states = int(radiation_model(reference).n_states) if reference is not None else None
-    info = {
-        "method": "compact (common poles per DOF group, vector fitting)",
-        "groups": _group_info(group_results, ws),
-        "per_coupling": per,
-        "n_states": int(A.shape[0]),
-        "reference_states": ref_states,
-        "frequency_scale": ws,
-    }
+    info = ModelInfo(
+        method="compact (common poles per DOF group, vector fitting)",
+        groups=_group_info(group_results, ws), per_coupling=per, n_states=int(A.shape[0]),
+        reference_states=ref_states, frequency_scale=ws,
+    )
     return RadiationModel(
         A=A, B=B, C=C, D=np.zeros((nd, nd)), dofs=tuple(use),
         state_dof=np.array(state_dof, dtype=int), blocks=blocks, passive=None, info=info,

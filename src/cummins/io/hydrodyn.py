@@ -64,6 +64,7 @@ import numpy as np
 from ..conventions import BODY_SEPARATOR, RIGID_DOFS, dof_names, rigid_dof_index
 from ..errors import CumminsWarning, FileFormatError, ModelError
 from ..models import RadiationModel
+from ..records import ModelInfo
 from ._files import atomic_output
 
 __all__ = ["write_hydrodyn_ss", "read_hydrodyn_ss", "abm4_max_step", "abm4_frequency_response",
@@ -803,13 +804,9 @@ def read_hydrodyn_ss(path: str | Path, *, n_bodies: int | None = None) -> Radiat
         D=np.zeros((n_full, n_full)),
         dofs=tuple(dof_names(int(n_bodies))),
         state_dof=state_dof,
-        info={
-            "header": lines[0],
-            "enabled": [bool(f) for f in flags],
-            "states_per_dof": [int(k) for k in per_dof],
-            "file": str(p),
-            "format": "hydrodyn_ss",
-        },
+        info=ModelInfo(header=lines[0], enabled=[bool(f) for f in flags],
+                       states_per_dof=[int(k) for k in per_dof], file=str(p),
+                       format="hydrodyn_ss"),
     )
 
 

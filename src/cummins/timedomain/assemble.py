@@ -14,6 +14,7 @@ import xarray as xr
 
 from ..errors import ModelError
 from ..models import CumminsModel, RadiationFit, RadiationModel
+from ..records import CumminsInfo
 from ._common import hydro_matrix, matrix_arg
 
 __all__ = ["cummins_model", "cummins_state_space"]
@@ -109,9 +110,9 @@ def cummins_model(
             "M + A∞ is singular (condition number "
             f"{np.linalg.cond(Mt):.3g}); check mass= and added_mass_inf= (every DOF needs inertia)"
         )
-    info: dict[str, Any] = {"radiation_source": source, "n_radiation_states": rad.n_states}
-    if hydro is not None:
-        info["hydro_source_file"] = str(hydro.attrs.get("source_file", ""))
+    info = CumminsInfo(radiation_source=source, n_radiation_states=rad.n_states,
+                       hydro_source_file=None if hydro is None
+                       else str(hydro.attrs.get("source_file", "")))
     return CumminsModel(
         dofs=tuple(dofs),
         mass=M,
