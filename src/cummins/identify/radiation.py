@@ -11,14 +11,18 @@ from typing import Any, NamedTuple
 import numpy as np
 import xarray as xr
 
+from .. import __version__
 from .._parallel import resolve_workers, run_items
 from .._threads import single_blas_thread
-from ..conventions import DIM_INFLUENCED
-from ..errors import FitError, HydroDataError
+from ..conventions import DIM_INFLUENCED, DIM_OMEGA, DIM_RADIATING
+from ..errors import FitError, HydroDataError, HydroDataWarning
 from ..hydro import fitted_hydro, nonzero_couplings, symmetrised
+from ..io._files import file_sha256
 from ..kernels import kernel_response
 from ..models import CouplingFit, RadiationFit
-from .core import evaluate, make_coupling_fit
+from ..validate.metrics import fit_metrics, kernel_agreement
+from .core import GUARD_FACTOR, evaluate, make_coupling_fit
+from .joint import added_mass_inf_matrix, fit_coupling_joint
 from .options import (
     AINF_MODES,
     BAND_CUTS,
@@ -28,7 +32,14 @@ from .options import (
     FitOptions,
     enforces_diagonal,
 )
-from .order import OrderChoice, causality_check, select_order
+from .order import (
+    CAUSALITY_FACTOR,
+    RISE_PAST_BAND,
+    OrderChoice,
+    causality_check,
+    rise_past_band,
+    select_order,
+)
 from .prepare import (
     PreparedCoupling,
     coupling_weights,
@@ -204,8 +215,6 @@ def fit_coupling(
     mode = _ainf_value(hydro, o.ainf)
     key = (str(influenced), str(radiating))
     if mode == "estimate":
-        from .joint import fit_coupling_joint
-
         return with_requirements(fit_coupling_joint(hydro, influenced, radiating, options=o),
                                  tolerance=o.tolerance, r2_min=o.r2_min, passivity=o.passivity)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
@@ -331,9 +340,6 @@ def _with_diagnostics(fit: CouplingFit, s: _Samples) -> CouplingFit:
     """``fit`` with what is judged of the model beyond its metrics: the rise of |K̂| past the
     band (``rise_past_band``), its fastest pole over ω_max (``pole_max_over_omega_max``) and
     its retardation kernel against the data's (``kernel_time``)."""
-    from ..validate.metrics import kernel_agreement
-    from .order import rise_past_band
-
     return replace(fit, info=replace(
         fit.info,
         rise_past_band=rise_past_band(fit.num, fit.den, s.omega, s.K),
@@ -346,7 +352,6 @@ def _with_band_metrics(fit: CouplingFit, hydro: xr.Dataset, i: int, j: int) -> C
     """``fit`` with ``info["metrics_all_band"]``: its metrics on every frequency of its band,
     the dropped ones included (what the model does where the data were judged bad)."""
 
-    from ..validate.metrics import fit_metrics
     w = hydro["omega"].values
     sel = (w >= fit.band[0]) & (w <= fit.band[1])
     A = hydro["added_mass"].values[sel, i, j]
@@ -383,9 +388,6 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = DEFAULTS.tol
     R²) is what that order gives, not a requirement: the tolerance is the rule that picks the
     order.
     """
-    from .core import GUARD_FACTOR
-    from .order import RISE_PAST_BAND
-
     m = fit.metrics
     out = []
     if not fit.stable:
@@ -543,8 +545,6 @@ def fit_radiation(
     >>> fit.all_stable, fit.all_passive, fit.total_order
     (True, True, 12)
     """
-    from .. import __version__
-
     o = FitOptions.of_call(options, fit_radiation, locals())
     mode = _ainf_value(hydro, o.ainf)
     names = [str(d) for d in hydro[DIM_INFLUENCED].values]
@@ -570,8 +570,6 @@ def fit_radiation(
     else:
         # joint estimates (section 9): symmetric (mirrored, or the mean of both triangles),
         # zero for skipped couplings, checked for positive definiteness (warns if not)
-        from .joint import added_mass_inf_matrix
-
         ainf_mat = added_mass_inf_matrix(fits, dofs=names)
     result = RadiationFit(
         couplings=fits, dofs=tuple(names), added_mass_inf=ainf_mat, ainf_mode=mode,
@@ -856,9 +854,6 @@ def _warn_if_few_frequencies(hydro: xr.Dataset, band: Any) -> None:
     than :data:`MIN_FREQUENCIES` wave frequencies."""
     import warnings
 
-    from ..conventions import DIM_OMEGA
-    from ..errors import HydroDataWarning
-
     w = np.asarray(hydro[DIM_OMEGA].values, dtype=float)
     if isinstance(band, (tuple, list)) and len(band) == 2:
         w = w[(w >= float(band[0])) & (w <= float(band[1]))]
@@ -877,8 +872,6 @@ def _with_ainf(hydro: xr.Dataset, fit: RadiationFit) -> xr.Dataset:
     common-pole refit, which takes the per-coupling fit's A∞, reads."""
     if "added_mass_inf" in hydro:
         return hydro
-    from ..conventions import DIM_RADIATING
-
     dofs = list(fit.dofs)
     ainf = xr.DataArray(np.asarray(fit.added_mass_inf, dtype=float),
                         coords={DIM_INFLUENCED: dofs, DIM_RADIATING: dofs},
@@ -892,8 +885,6 @@ def _after_mimo(cf: CouplingFit, before: CouplingFit, fit: RadiationFit) -> Coup
     config pins that one, and the MIMO step then repeats itself), and the causality verdict
     on its data, which compares a free-pole fit with the stable model's cost: against the
     model now returned when that cost is its relerrK (an unweighted fit)."""
-
-    from .order import CAUSALITY_FACTOR
 
     info = replace(cf.info, order_per_coupling_fit=int(before.order))
     caus = info.causality
@@ -924,8 +915,6 @@ def _jsonable_option(value: Any) -> Any:
 
 
 def _source(hydro: xr.Dataset) -> dict[str, Any]:
-    from ..io._files import file_sha256
-
     f = str(hydro.attrs.get("source_file", "") or "")
     out: dict[str, Any] = {"file": f, "format": str(hydro.attrs.get("source_format", "")),
                            "sha256": ""}
