@@ -18,8 +18,6 @@ from cummins import FileFormatError, ModelError, read_model, write_model
 from cummins import records as records_module
 from cummins.records import CumminsInfo, FitInfo, ModelInfo
 
-SRC = Path(records_module.__file__)
-
 
 @pytest.fixture(scope="module")
 def semisub_hydro(data_dir):
@@ -90,24 +88,14 @@ def test_an_undeclared_entry_is_refused_unless_read_from_a_file():
 
 
 @pytest.mark.parametrize("record", [FitInfo, ModelInfo, CumminsInfo])
-def test_every_entry_is_documented_where_it_is_declared(record):
-    # each field sits under a '#:' comment (alone or in a run of fields sharing one)
-    lines = SRC.read_text(encoding="utf-8").splitlines()
-    start = next(i for i, s in enumerate(lines) if s.startswith(f"class {record.__name__}("))
-    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("class ")),
-               len(lines))
-    names = {f.name for f in dataclasses.fields(record)}
-    at = {}
-    for i in range(start, end):
-        head = lines[i].strip().split(":")[0]
-        if lines[i].startswith("    ") and head in names:
-            at[head] = i
-    assert set(at) == names
-    for name, i in at.items():
-        j = i - 1
-        while lines[j].strip().split(":")[0] in names:
-            j -= 1
-        assert lines[j].strip().startswith("#:"), name
+def test_every_entry_says_what_it_holds(record):
+    # the meaning given where the entry is declared, and shown by help()
+    fields = [f for f in dataclasses.fields(record) if f.name != "extra"]
+    assert fields
+    for f in fields:
+        assert len(f.metadata.get("doc", "")) > 10, f.name  # a sentence, not a stub
+        assert f"    {f.name} : {f.type}" in record.__doc__, f.name
+    assert "    extra : Mapping[str, Any]" in record.__doc__
 
 
 def test_the_models_hold_their_records(semisub_hydro):

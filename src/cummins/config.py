@@ -349,7 +349,7 @@ def fit_config(fit: Any, *, extra: Mapping[str, Mapping[str, Any]] | None = None
         fit_options=options, extra=extra,
         # the per-coupling fit's order (the MIMO passivity step may add states to a coupling or
         # re-fit its group with common poles; repeated on the same fits, it repeats itself)
-        orders={k: int(c.info.get("order_per_coupling_fit", c.order))
+        orders={k: int(c.info.order_per_coupling_fit or c.order)
                 for k, c in fit.couplings.items()},
     )
 

@@ -140,7 +140,7 @@ def _pieces(cf: CouplingFit | None) -> list[tuple[int, int]]:
     if cf is None:
         return []
     n = cf.A.shape[0]
-    spec = cf.info.get("mimo_shared_states")
+    spec = cf.info.mimo_shared_states
     if not spec:
         return [(0, n)]
     cuts = [(int(s[0]), int(s[1])) for s in spec]

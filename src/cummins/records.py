@@ -25,6 +25,7 @@ cummins.errors.ModelError: CouplingFit.info: unknown entry 'order_rul' ...
 from __future__ import annotations
 
 import dataclasses
+import textwrap
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -54,6 +55,24 @@ _KINDS = {
     "list": (lambda v: isinstance(v, (list, tuple)), "a list"),
     "dict": (lambda v: isinstance(v, Mapping), "a mapping"),
 }
+
+
+def _entry(doc: str) -> Any:
+    """A record's entry: optional (None: not recorded), with its meaning."""
+    return field(default=None, metadata={"doc": doc})
+
+
+def _documented(cls: Any) -> Any:
+    """``cls`` with an Entries section, from its fields' meanings, appended to its docstring
+    (what ``help()`` shows)."""
+    rows = [f"    {f.name} : {f.type}\n" + textwrap.fill(f.metadata["doc"], 92,
+                                                      initial_indent=" " * 8,
+                                                      subsequent_indent=" " * 8)
+            for f in dataclasses.fields(cls) if f.name != "extra"]
+    rows.append("    extra : Mapping[str, Any]\n        Entries of a model file written by "
+                "another version, kept as read.")
+    cls.__doc__ = f"{cls.__doc__}\n\n    Entries\n    -------\n" + "\n".join(rows) + "\n"
+    return cls
 
 
 class _Record(Mapping[str, Any]):
@@ -120,6 +139,7 @@ class _Record(Mapping[str, Any]):
                      if f.name != "extra")
 
 
+@_documented
 @dataclass(frozen=True, eq=False, repr=False)
 class FitInfo(_Record):
     """What the identification of one coupling recorded beside its model
@@ -129,96 +149,97 @@ class FitInfo(_Record):
     _OWNER = "CouplingFit.info"
 
     # -- the order search (cummins.identify.order)
-    #: How the order was chosen: "lowest accepted order", "best judged order: ..." (no order
-    #: met every requirement; the reason follows), "given"; "; refined ..." when refined.
-    order_rule: str | None = None
-    #: SK iterations of the chosen fit, and whether they converged.
-    iterations: int | None = None
-    converged: bool | None = None
-    #: max|K̂(jω)| over the guard grid ÷ max|K(jω_data)| (the peak guard).
-    peak_ratio: float | None = None
-    #: True when unstable poles of the fit were reflected into the left half-plane.
-    reflected_poles: bool | None = None
+    order_rule: str | None = _entry(
+        "How the order was chosen: 'lowest accepted order', 'best judged order: ...' (no "
+        "order met every requirement; the reason follows) or 'given', then '; refined ...' "
+        "where refined.")
+    iterations: int | None = _entry("SK iterations of the chosen fit.")
+    converged: bool | None = _entry("Whether those SK iterations converged.")
+    peak_ratio: float | None = _entry(
+        "max|K̂(jω)| over the guard grid ÷ max|K(jω_data)| (the peak guard).")
+    reflected_poles: bool | None = _entry(
+        "True when unstable poles of the fit were reflected into the left half-plane.")
     # -- what the fit is judged on beyond its metrics (cummins.identify.radiation)
-    #: Whether every requirement of fit_radiation is met, and each one missed with its number.
-    requirements_met: bool | None = None
-    requirements_not_met: list[str] | None = None
-    #: max|K̂| past the band ÷ max|K(jω_data)| beyond the rise at the band's end (a resonance
-    #: beyond the data).
-    rise_past_band: float | None = None
-    #: max|pole| ÷ the band's ω_max.
-    pole_max_over_omega_max: float | None = None
-    #: K̂'s retardation kernel against the data's (cummins.validate.metrics.kernel_agreement).
-    kernel_time: dict[str, Any] | None = None
-    #: The metrics on every frequency of the band, the dropped ones included, and "points".
-    metrics_all_band: dict[str, Any] | None = None
-    #: Where no order met the tolerance: a free-pole fit's cost against the stable model's
-    #: (cummins.identify.order.causality_check): "order", "cost_free_poles", "cost_stable",
-    #: "unstable_poles", "anticausal_share", "consistent".
-    causality: dict[str, Any] | None = None
-    #: Spurious resonances subtracted from the data (cummins.identify.spurious), one mapping
-    #: each.
-    spurious_resonances: list[Any] | None = None
+    requirements_met: bool | None = _entry(
+        "Whether the model meets every requirement of fit_radiation.")
+    requirements_not_met: list[str] | None = _entry(
+        "Each requirement missed, with its number (empty when all are met).")
+    rise_past_band: float | None = _entry(
+        "How far |K̂| rises again past the band, ÷ max|K(jω_data)| (a resonance beyond "
+        "the data).")
+    pole_max_over_omega_max: float | None = _entry("max|pole| ÷ the band's ω_max.")
+    kernel_time: dict[str, Any] | None = _entry(
+        "K̂'s retardation kernel against the data's "
+        "(cummins.validate.metrics.kernel_agreement).")
+    metrics_all_band: dict[str, Any] | None = _entry(
+        "The metrics on every frequency of the band, the dropped ones included, and "
+        "'points'.")
+    causality: dict[str, Any] | None = _entry(
+        "Where no order met the tolerance: a free-pole fit's cost against the stable "
+        "model's (cummins.identify.order.causality_check): 'order', 'cost_free_poles', "
+        "'cost_stable', 'unstable_poles', 'anticausal_share', 'consistent'.")
+    spurious_resonances: list[Any] | None = _entry(
+        "Spurious resonances subtracted from the data (cummins.identify.spurious), one "
+        "mapping each.")
     # -- passivity of a diagonal coupling (cummins.identify.enforce_siso)
-    #: Whether enforcement changed the model, and min Re K̂(jω) before and after [SI].
-    passivity_enforced: bool | None = None
-    passivity_min_before: float | None = None
-    passivity_min_after: float | None = None
-    #: [ω_lo, ω_hi] bands [rad/s] where the fitted model was not passive, and where the model
-    #: still is not after enforcement (set only then).
-    passivity_violation_bands: list[Any] | None = None
-    passivity_violation_bands_after: list[Any] | None = None
-    #: How enforcement went ("method", or the exact programme's record).
-    passivity_enforcement: dict[str, Any] | None = None
-    #: relerrK of the stable fit before enforcement, and relerrK(after) − relerrK(before).
-    relerrK_before_enforcement: float | None = None
-    enforcement_cost_relerrK: float | None = None
-    #: Whether the poles were refitted under passivity, and the relerrK of the passive model
-    #: with the poles kept.
-    passivity_poles_refitted: bool | None = None
-    relerrK_passive_poles_kept: float | None = None
+    passivity_enforced: bool | None = _entry("Whether passivity enforcement changed the model.")
+    passivity_min_before: float | None = _entry("min Re K̂(jω) of the fit before [SI].")
+    passivity_min_after: float | None = _entry("min Re K̂(jω) after enforcement [SI].")
+    passivity_violation_bands: list[Any] | None = _entry(
+        "[ω_lo, ω_hi] bands [rad/s] where the fit was not passive.")
+    passivity_violation_bands_after: list[Any] | None = _entry(
+        "The bands where the model still is not passive after enforcement (set only then).")
+    passivity_enforcement: dict[str, Any] | None = _entry(
+        "How enforcement went ('method', or the exact programme's record).")
+    relerrK_before_enforcement: float | None = _entry(
+        "relerrK of the stable fit before enforcement.")
+    enforcement_cost_relerrK: float | None = _entry(
+        "relerrK after enforcement − relerrK before.")
+    passivity_poles_refitted: bool | None = _entry(
+        "Whether the poles were refitted under passivity.")
+    relerrK_passive_poles_kept: float | None = _entry(
+        "relerrK of the passive model with the poles kept (beside the refitted one).")
     # -- the MIMO step (cummins.identify.apply_mimo_passivity)
-    #: Its cost on this coupling ("relerrK_before", "relerrK_after", "ratio", ...).
-    mimo_passivity: dict[str, Any] | None = None
-    #: [start, stop, influenced, radiating] of states a diagonal coupling shares with another
-    #: coupling of its column (realised once, cummins.realize.radiation_model).
-    mimo_shared_states: list[Any] | None = None
-    #: [ω_c, ζ] of the pole pairs (zero residues to start) added just above the band and at
-    #: violation frequencies, for the thorough MIMO enforcement to place residues on.
-    mimo_out_of_band_pairs: list[Any] | None = None
-    #: The common-pole refit of its group ("group", "order", "relerrK_per_coupling_fit").
-    compact: dict[str, Any] | None = None
-    #: The order of the per-coupling fit before the MIMO step changed it.
-    order_per_coupling_fit: int | None = None
+    mimo_passivity: dict[str, Any] | None = _entry(
+        "The MIMO step's cost on this coupling ('relerrK_before', 'relerrK_after', "
+        "'ratio', ...).")
+    mimo_shared_states: list[Any] | None = _entry(
+        "[start, stop, influenced, radiating] of states a diagonal coupling shares with "
+        "another coupling of its column (realised once, cummins.realize.radiation_model).")
+    mimo_out_of_band_pairs: list[Any] | None = _entry(
+        "[ω_c, ζ] of the pole pairs (zero residues to start) added just above the band "
+        "and at violation frequencies, for the thorough MIMO enforcement.")
+    compact: dict[str, Any] | None = _entry(
+        "The common-pole refit of its group ('group', 'order', "
+        "'relerrK_per_coupling_fit').")
+    order_per_coupling_fit: int | None = _entry(
+        "The order of the per-coupling fit before the MIMO step changed it.")
     # -- A∞ identified jointly (section 9, cummins.identify.joint)
-    #: Â∞ [SI]; the fits its search took, whether it converged, and its cost.
-    ainf_estimate: float | None = None
-    ainf_search_fits: int | None = None
-    ainf_search_converged: bool | None = None
-    ainf_cost: float | None = None
-    #: A(ω_max) [SI], (Â∞ − A(ω_max))/|Â∞|, and max|A(ω)| [SI].
-    A_at_omega_max: float | None = None
-    ainf_extrapolation: float | None = None
-    max_abs_added_mass: float | None = None
-    #: The estimate over other orders and band limits ("order", "omega_max", "ainf" each; the
-    #: first is the estimate), their [min, max], median and spread [SI], spread ÷ |Â∞| and
-    #: ÷ max|A|.
-    ainf_variants: list[Any] | None = None
-    ainf_range: list[float] | None = None
-    ainf_median: float | None = None
-    ainf_spread: float | None = None
-    ainf_relative_spread: float | None = None
-    ainf_spread_vs_max_added_mass: float | None = None
-    #: How far damping beyond the band could move Â∞, as a fraction of |Â∞|
-    #: (cummins.identify.joint.tail_sensitivity).
-    ainf_tail_sensitivity: float | None = None
-    #: Both the relative spread and the tail sensitivity within ``ainf_spread_tolerance``.
-    ainf_well_determined: bool | None = None
-    ainf_spread_tolerance: float | None = None
-    #: Entries of a model file written by another version, kept as read.
+    ainf_estimate: float | None = _entry("The estimate Â∞ [SI].")
+    ainf_search_fits: int | None = _entry("Fits the search for Â∞ took.")
+    ainf_search_converged: bool | None = _entry("Whether that search converged.")
+    ainf_cost: float | None = _entry("The cost at Â∞.")
+    A_at_omega_max: float | None = _entry("A(ω_max) [SI].")
+    ainf_extrapolation: float | None = _entry("(Â∞ − A(ω_max)) / |Â∞|.")
+    max_abs_added_mass: float | None = _entry("max|A(ω)| [SI].")
+    ainf_variants: list[Any] | None = _entry(
+        "The estimate at other orders and band limits, a mapping each ('order', "
+        "'omega_max', 'ainf'); the first is the estimate itself.")
+    ainf_range: list[float] | None = _entry("[min, max] of the variants [SI].")
+    ainf_median: float | None = _entry("Their median [SI].")
+    ainf_spread: float | None = _entry("max − min of the variants [SI].")
+    ainf_relative_spread: float | None = _entry("The spread ÷ |Â∞|.")
+    ainf_spread_vs_max_added_mass: float | None = _entry("The spread ÷ max|A(ω)|.")
+    ainf_tail_sensitivity: float | None = _entry(
+        "How far damping beyond the band could move Â∞, ÷ |Â∞| "
+        "(cummins.identify.joint.tail_sensitivity).")
+    ainf_well_determined: bool | None = _entry(
+        "The relative spread and the tail sensitivity both within ainf_spread_tolerance.")
+    ainf_spread_tolerance: float | None = _entry("The tolerance of that verdict.")
     extra: Mapping[str, Any] = field(default_factory=dict)
 
 
+@_documented
 @dataclass(frozen=True, eq=False, repr=False)
 class ModelInfo(_Record):
     """What the making of a MIMO radiation model recorded beside it
@@ -228,52 +249,47 @@ class ModelInfo(_Record):
 
     _OWNER = "RadiationModel.info"
 
-    # -- assembly (cummins.realize.radiation_model; a model file read back)
-    #: States in all, and per radiating DOF.
-    n_states: int | None = None
-    states_per_dof: list[int] | None = None
-    #: Couplings realised, and whether only the upper triangle was fitted (K̂_ji = K̂_ij).
-    n_couplings: int | None = None
-    symmetric_fit: bool | None = None
-    #: [influenced, radiating] pairs whose states are shared with another coupling's.
-    shared: list[Any] | None = None
-    #: "i,j" → the [start, stop] state ranges of a coupling realised in several pieces.
-    composite: dict[str, Any] | None = None
+    # -- assembly (cummins.realize.radiation_model)
+    n_states: int | None = _entry("States in all.")
+    states_per_dof: list[int] | None = _entry("States per radiating DOF.")
+    n_couplings: int | None = _entry("Couplings realised.")
+    symmetric_fit: bool | None = _entry(
+        "Whether only the upper triangle was fitted (K̂_ji = K̂_ij).")
+    shared: list[Any] | None = _entry(
+        "[influenced, radiating] pairs whose states are shared with another coupling's.")
+    composite: dict[str, Any] | None = _entry(
+        "'i,j' → the [start, stop] state ranges of a coupling realised in several pieces.")
     # -- a common-pole refit (cummins.identify.compact.fit_compact)
-    #: What made it, each group's record ("dofs", "order", "targets_met", "peak_guard",
-    #: "poles", ...), and each coupling's relerrK against the per-coupling fit.
-    method: str | None = None
-    groups: list[Any] | None = None
-    per_coupling: dict[str, Any] | None = None
-    #: States of the per-coupling model it is compared with, and the frequency scale [rad/s]
-    #: the fit was made on.
-    reference_states: int | None = None
-    frequency_scale: float | None = None
+    method: str | None = _entry("What made the model.")
+    groups: list[Any] | None = _entry(
+        "Each group's record ('dofs', 'order', 'targets_met', 'peak_guard', 'poles', ...).")
+    per_coupling: dict[str, Any] | None = _entry(
+        "Each coupling's relerrK, against the per-coupling fit's where one was given.")
+    reference_states: int | None = _entry(
+        "States of the per-coupling model it is compared with.")
+    frequency_scale: float | None = _entry("The frequency scale the fit was made on [rad/s].")
     # -- passivity (cummins.validate.passivity, cummins.identify.enforce_passivity)
-    #: The exact MIMO test's report (PassivityReport.to_dict()).
-    passivity: dict[str, Any] | None = None
-    #: The MIMO enforcement: the bands before and each coupling's cost.
-    mimo_enforcement: dict[str, Any] | None = None
+    passivity: dict[str, Any] | None = _entry(
+        "The exact MIMO test's report (PassivityReport.to_dict()).")
+    mimo_enforcement: dict[str, Any] | None = _entry(
+        "The MIMO enforcement: the bands before and each coupling's cost.")
     # -- read from a HydroDyn .ss file (cummins.read_hydrodyn_ss)
-    #: Its first line, the DOF flags it enables, the file and its format.
-    header: str | None = None
-    enabled: list[bool] | None = None
-    file: str | None = None
-    format: str | None = None
-    #: Entries of a model written by another version, kept as read.
+    header: str | None = _entry("The file's first line.")
+    enabled: list[bool] | None = _entry("The DOF flags it enables.")
+    file: str | None = _entry("The file read.")
+    format: str | None = _entry("Its format.")
     extra: Mapping[str, Any] = field(default_factory=dict)
 
 
+@_documented
 @dataclass(frozen=True, eq=False, repr=False)
 class CumminsInfo(_Record):
     """What the assembly of a Cummins model recorded (:attr:`cummins.CumminsModel.info`)."""
 
     _OWNER = "CumminsModel.info"
 
-    #: Where the radiation model came from, and its states.
-    radiation_source: str | None = None
-    n_radiation_states: int | None = None
-    #: The data file the mass and stiffness were read with, if any.
-    hydro_source_file: str | None = None
-    #: Entries of a model written by another version, kept as read.
+    radiation_source: str | None = _entry("Where the radiation model came from.")
+    n_radiation_states: int | None = _entry("Its states.")
+    hydro_source_file: str | None = _entry(
+        "The data file the mass and stiffness were taken from, if any.")
     extra: Mapping[str, Any] = field(default_factory=dict)

@@ -202,7 +202,7 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
     for key in sorted(fit.couplings, key=lambda k: (index[k[0]], index[k[1]])):
         c = fit.couplings[key]
         m = c.metrics
-        caus = (c.info.get("causality") or {}) if _missed_tolerance(fit, c) else {}
+        caus = (c.info.causality or {}) if _missed_tolerance(fit, c) else {}
         rows.append(
             {
                 "coupling": f"{key[0]},{key[1]}",
@@ -217,10 +217,10 @@ def coupling_rows(fit: RadiationFit) -> list[dict[str, Any]]:
                 "ainf_estimated": bool(c.ainf_estimated),
                 # joint identification (section 9): how far the estimate moves with the order
                 # and the upper band limit, and whether that is within its tolerance
-                "ainf_relative_spread": c.info.get("ainf_relative_spread"),
+                "ainf_relative_spread": c.info.ainf_relative_spread,
                 # ... and how far the damping beyond the band could move it (Kramers–Kronig)
-                "ainf_tail_sensitivity": c.info.get("ainf_tail_sensitivity"),
-                "ainf_well_determined": c.info.get("ainf_well_determined"),
+                "ainf_tail_sensitivity": c.info.ainf_tail_sensitivity,
+                "ainf_well_determined": c.info.ainf_well_determined,
                 # when no order met the tolerance: could a causal model have? (causality_check)
                 # (only for a coupling whose relerrK missed the tolerance: the causality
                 # check asks whether the data could have met it)

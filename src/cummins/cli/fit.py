@@ -65,8 +65,8 @@ def cmd_fit(args: argparse.Namespace, con: Console) -> int:
     elif not args.quiet:
         con.out(fit_table(fit))
         con.out(f"MIMO passivity: {mimo['text']}")
-    short = {k: c.info.get("requirements_not_met") or [] for k, c in fit.couplings.items()
-             if c.info.get("requirements_met") is False}
+    short = {k: c.info.requirements_not_met or [] for k, c in fit.couplings.items()
+             if c.info.requirements_met is False}
     if short:
         # the model is written (every coupling has its best stable candidate); what fell
         # short is said, and the exit status says it too

@@ -247,9 +247,9 @@ def _check_coupling(c: CouplingFit, hydro: xr.Dataset | None, req: Requirements
     else:
         passive, how = _passivity_of(c)
     failed = structure_failures(c)
-    if c.info.get("requirements_met") is False:  # what the fit reported
+    if c.info.requirements_met is False:  # what the fit reported
         failed += [f"as fitted: {why}" for why in
-                   (c.info.get("requirements_not_met") or ["requirements not met"])]
+                   (c.info.requirements_not_met or ["requirements not met"])]
     if not stable:
         failed.append("unstable")
     if c.is_diagonal and stable and req.passive and passive is not True:
