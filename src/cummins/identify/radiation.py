@@ -21,7 +21,8 @@ from ..io._files import file_sha256
 from ..kernels import kernel_response
 from ..models import CouplingFit, RadiationFit
 from ..validate.metrics import fit_metrics, kernel_agreement
-from .core import GUARD_FACTOR, evaluate, make_coupling_fit
+from . import core
+from .core import evaluate, make_coupling_fit
 from .joint import added_mass_inf_matrix, fit_coupling_joint
 from .options import (
     AINF_MODES,
@@ -403,8 +404,9 @@ def requirements_shortfalls(fit: CouplingFit, *, tolerance: float = DEFAULTS.tol
         if v is not None and not given and not v >= r2_min:
             out.append(f"{k} {v:.5f} < {r2_min}")
     pk = fit.info.peak_ratio
-    if pk is not None and not pk <= GUARD_FACTOR:
-        out.append(f"max|K̂(jω)| = {pk:.3g} max|K(jω_data)| > {GUARD_FACTOR} (peak guard)")
+    # the bound read where it is defined, when the fit is judged (as the order search does)
+    if pk is not None and not pk <= core.GUARD_FACTOR:
+        out.append(f"max|K̂(jω)| = {pk:.3g} max|K(jω_data)| > {core.GUARD_FACTOR} (peak guard)")
     rise = fit.info.rise_past_band
     if rise is not None and not rise <= RISE_PAST_BAND:
         out.append(f"|K̂(jω)| rises again past the band by {rise:.3g} max|K(jω_data)| > "
