@@ -4,6 +4,7 @@ replaced, refuses what it does not declare, and a model file keeps what another 
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import doctest
 import json
@@ -157,3 +158,56 @@ def test_a_damaged_info_names_the_file(model_file, tmp_path, value, message):
     with pytest.raises(FileFormatError, match=message) as e:
         read_model(path)
     assert "bad.nc" in str(e.value)
+
+
+#: The modules of identify that build a coupling's info (enforce_siso's own "info" is the
+#: record nested under passivity_enforcement; mimo_residues writes the MIMO model's).
+COUPLING_INFO_FILES = ("order.py", "core.py", "joint.py", "radiation.py", "perturb.py",
+                       "enforce_mimo.py")
+#: Names under which identify builds what becomes a coupling's info.
+INFO_NAMES = {"info", "extra", "extra_", "new_info"}
+#: Entries written there that never reach a CouplingFit, with why: make_coupling_fit takes
+#: "passive_after" as the caller's certificate and removes it.
+TRANSIENT = {"passive_after"}
+
+
+def _written_entries(path: Path) -> dict[str, int]:
+    """String keys written into a dict named in INFO_NAMES (``x["k"] = ...``, ``x.update(k=...)``)
+    or into a candidate's ``c["extra"] = {...}``, with a line of each."""
+    out: dict[str, int] = {}
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Assign):
+            for t in node.targets:
+                if (isinstance(t, ast.Subscript) and isinstance(t.value, ast.Name)
+                        and t.value.id in INFO_NAMES and isinstance(t.slice, ast.Constant)):
+                    out.setdefault(t.slice.value, node.lineno)
+                if (isinstance(t, ast.Subscript) and isinstance(t.slice, ast.Constant)
+                        and t.slice.value == "extra" and isinstance(node.value, ast.Dict)):
+                    for k in node.value.keys:
+                        if isinstance(k, ast.Constant):
+                            out.setdefault(k.value, node.lineno)
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "update" and isinstance(node.func.value, ast.Name)
+                and node.func.value.id in INFO_NAMES):
+            for kw in node.keywords:
+                if kw.arg:
+                    out.setdefault(kw.arg, node.lineno)
+    return out
+
+
+def test_every_entry_identify_writes_is_declared():
+    # a static net under the strict record: an entry written on a path no test reaches (the
+    # dense-grid screen's, which a real Nemoh file reached first) must be declared too
+    src = Path(cummins.__file__).parent / "identify"
+    declared = {f.name for f in dataclasses.fields(FitInfo)}
+    found = {f"{p.name}:{line} {k}" for p in (src / f for f in COUPLING_INFO_FILES)
+             for k, line in _written_entries(p).items()
+             if isinstance(k, str) and k not in declared and k not in TRANSIENT}
+    assert not found, f"entries written into a coupling's info but not declared: {found}"
+
+
+def test_the_static_net_sees_the_screen_entry():
+    # the reader finds what it is for (so that the test above cannot pass by finding nothing)
+    src = Path(cummins.__file__).parent / "identify" / "order.py"
+    seen = _written_entries(src)
+    assert "passivity_screen" in seen and "relerrK_before_enforcement" in seen

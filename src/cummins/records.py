@@ -195,6 +195,9 @@ class FitInfo(_Record):
         "relerrK of the stable fit before enforcement.")
     enforcement_cost_relerrK: float | None = _entry(
         "relerrK after enforcement − relerrK before.")
+    passivity_screen: str | None = _entry(
+        "Set where the order's passive model is only the dense-grid screen's estimate (the "
+        "order was rejected on it without the exact enforcement).")
     passivity_poles_refitted: bool | None = _entry(
         "Whether the poles were refitted under passivity.")
     relerrK_passive_poles_kept: float | None = _entry(
