@@ -136,11 +136,39 @@ def test_out_body_count_must_match(case: Path):
     case.write_text("".join(lines))
     case.with_suffix(".hst").unlink()
     case.with_suffix(".3").unlink()
-    with pytest.raises(FileFormatError, match=r"semisub\.out describes 1 body"):
+    with pytest.raises(FileFormatError,
+                       match=r"line 2: mode index 7 .* 6 modes of the 1 body semisub\.out"):
         cummins.read_wamit(case)
     case.with_suffix(".out").unlink()
     ds = cummins.read_wamit(case, rho=1025.0)
     assert ds.sizes["influenced_dof"] == 12
+
+
+def test_a_body_whose_modes_were_not_solved_is_read_as_zero(case: Path):
+    # WAMIT writes no line for a mode it did not solve (IMODE = 0), in a run of several bodies
+    # too: a real two-body file (BEMRosetta's two_bodies_only_2.1) holds only mode 9, the
+    # heave of body 2. Here: the semisub's heave lines as mode 9, nothing else.
+    ref = cummins.read_wamit(case, rho=1025.0)
+    lines = [ln for ln in _lines(case) if ln.split()[1:3] == ["3", "3"]]
+    case.write_text("".join(ln.replace("     3     3", "     9     9", 1) for ln in lines))
+    for f in (".out", ".hst", ".3"):
+        case.with_suffix(f).unlink()
+    ds = cummins.read_wamit(case, rho=1025.0)
+    assert ds.sizes["influenced_dof"] == 12
+    A = ds["added_mass"].values
+    np.testing.assert_array_equal(A[:, 8, 8], ref["added_mass"].values[:, 2, 2])
+    A[:, 8, 8] = 0.0
+    assert not A.any()  # every other entry (not solved) is zero
+
+
+def test_the_run_s_body_count_holds_when_its_last_body_has_no_lines(case: Path):
+    # a .cfg saying NBODY = 2 beside a .1 with body 1's modes only: two bodies, the second zero
+    case.with_suffix(".cfg").write_text("NBODY = 2\n")
+    for f in (".out", ".hst", ".3"):  # a two-body run's would hold both bodies
+        case.with_suffix(f).unlink()
+    ds = cummins.read_wamit(case, rho=1025.0)
+    assert ds.sizes["influenced_dof"] == 12
+    assert not ds["radiation_damping"].values[:, 6:, :].any()
 
 
 @pytest.mark.parametrize(

@@ -401,11 +401,14 @@ def _check_duplicates(table: _Table, key: np.ndarray, rows: np.ndarray, what: st
 
 
 def _mode_count(table: _Table, ii: np.ndarray, jj: np.ndarray | None) -> int:
-    """Number of modes from the indices: 6 for one body (where modes that were not solved
-    have no lines), else a multiple of 6 with every mode on some line.
+    """Number of modes from the indices: 6 per body, as many bodies as the highest index
+    reaches (WAMIT writes no line for a mode it did not solve, IMODE = 0, in a run of one body
+    or several; HydroDyn reads such a file by NBODY × 6 the same way).
 
-    Checked on the index columns before any (n, n) array is allocated, so that one damaged
-    index (7, 13, 100000) is a clear error naming its line, not a second body or a huge array.
+    Checked on the index columns before any (n, n) array is allocated, so that a damaged index
+    (100000) is a clear error naming its line, not a huge array. A damaged index within the
+    bound makes an entry that the other period blocks do not have, which the check of the
+    blocks' entry sets reports with its line (:func:`_check_same_sets`).
     """
     both = ii if jj is None else np.maximum(ii, jj)
     top = int(both.max()) + 1
@@ -416,30 +419,16 @@ def _mode_count(table: _Table, ii: np.ndarray, jj: np.ndarray | None) -> int:
             f"mode index {top} is beyond the {_MAX_MODES} modes (100 bodies) this reader "
             "takes; the index is damaged: re-export the file",
         )
-    present = np.zeros(top, dtype=bool)
+    n = 6 * -(-top // 6)
+    present = np.zeros(n, dtype=bool)
     present[ii] = True
     if jj is not None:
         present[jj] = True
-    if top <= 6:
-        # One body: modes that WAMIT did not solve (IMODE = 0) have no lines at all.
-        return 6
-    if top % 6 == 0 and present.all():
-        return top
-    first_absent = int(np.argmin(present)) if not present.all() else top
-    whole = 6 * (first_absent // 6)
-    k = int(np.argmax(both >= whole))
-    absent = np.flatnonzero(~present) + 1
-    why = (
-        f"{top} is not a multiple of 6 (6 modes per body)" if top % 6
-        else f"modes {', '.join(map(str, absent[:6]))}{' ...' if absent.size > 6 else ''} "
-        "appear on no line"
-    )
-    raise table.error(
-        k,
-        f"mode index {int(both[k]) + 1} on this line makes {top} modes, but {why}; the index "
-        "is damaged (or the file holds generalised modes, which cummins does not read): "
-        "re-export the file",
-    )
+    if n > 6 and not present.all():
+        absent = np.flatnonzero(~present) + 1
+        logger.info("%s: modes %s have no line (not solved: IMODE = 0); read as zero",
+                    table.path, ", ".join(map(str, absent)))
+    return n
 
 
 def _check_same_sets(
@@ -784,13 +773,20 @@ def _read_radiation(files: _CaseFiles, const: _Constants, iperout: int,
     jj = _dof_index(t1, 2, "J")
     n = _mode_count(t1, ii, jj)
     for pcheck, nb_found in ((files.pout, const.out_bodies), (files.pcfg, cfg_bodies)):
-        if nb_found is not None and 6 * nb_found != n:
-            raise FileFormatError(
-                f"{pcheck.name} describes {nb_found} bod{'y' if nb_found == 1 else 'ies'} "  # type: ignore[union-attr]
-                f"({6 * nb_found} modes) but the mode indices of this file give {n}; the files "
-                "come from different runs: re-export them together",
-                path=p1,
-            )
+        if nb_found is None or 6 * nb_found == n:
+            continue
+        if n < 6 * nb_found:
+            # the last bodies' modes were not solved (no lines): the run's own count holds
+            n = 6 * int(nb_found)
+            continue
+        k = int(np.argmax(np.maximum(ii, jj) >= 6 * nb_found))
+        raise t1.error(
+            k,
+            f"mode index {int(max(ii[k], jj[k])) + 1} on this line is beyond the "
+            f"{6 * nb_found} modes of the {nb_found} bod{'y' if nb_found == 1 else 'ies'} "
+            f"{pcheck.name} describes; the index is damaged, or the files come from "  # type: ignore[union-attr]
+            "different runs: re-export them together",
+        )
     exponent = 3 + _is_rot(ii).astype(int) + _is_rot(jj).astype(int)
     scale = const.rho * const.L**exponent
 
