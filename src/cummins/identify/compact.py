@@ -72,14 +72,19 @@ def _basis(s: np.ndarray, poles: np.ndarray) -> np.ndarray:
     A real pole a gives 1/(s − a); a pair a, ā gives 1/(s − a) + 1/(s − ā) and
     j/(s − a) − j/(s − ā), so K̂ = Σ c_k φ_k with real c has residues c1 − j c2 at a.
     """
-    cols = []
-    for a in poles:
-        if a.imag == 0:
-            cols.append(1.0 / (s - a.real))
-        else:
-            u, v = 1.0 / (s - a), 1.0 / (s - np.conj(a))
-            cols += [u + v, 1j * u - 1j * v]
-    return np.stack(cols, axis=1)
+    s = np.asarray(s)
+    poles = np.asarray(poles)
+    real = poles.imag == 0
+    # column of each pole's first basis function (a pair takes two), in the poles' order
+    width = np.where(real, 1, 2)
+    at = np.concatenate([[0], np.cumsum(width)[:-1]]).astype(int)
+    out = np.empty((s.size, int(width.sum())), dtype=complex)
+    out[:, at[real]] = 1.0 / (s[:, None] - poles[real].real[None, :])
+    pc = poles[~real]
+    u, v = 1.0 / (s[:, None] - pc[None, :]), 1.0 / (s[:, None] - np.conj(pc)[None, :])
+    out[:, at[~real]] = u + v
+    out[:, at[~real] + 1] = 1j * u - 1j * v
+    return out
 
 
 def _peak(poles: np.ndarray, c: np.ndarray, ws: float) -> float:
@@ -149,17 +154,24 @@ def _relocate(
     n = Phi.shape[1]
     N = _zero_nullspace(poles)
     PhiN = Phi @ N
-    rows, rhs = [], []
+    k = PhiN.shape[1]
+    mats = []
     for idx, K in data:
         w = 1.0 / max(float(np.linalg.norm(K)), 1e-300)
         Kc = K * w
         # unknowns: y (n−1, numerator in the null space), r̃ (n), d̃ (1)
         M = np.hstack([PhiN[idx], -Kc[:, None] * Phi[idx], -Kc[:, None]])
-        Mr = np.vstack([M.real, M.imag])
-        Q, R = np.linalg.qr(Mr)
-        k = PhiN.shape[1]
-        rows.append(R[k:, k:])
-        rhs.append(np.zeros(R.shape[0] - k))
+        mats.append(np.vstack([M.real, M.imag]))
+    # only R (Q is never formed), one batched QR per size of the couplings' frequency sets:
+    # the same factorisations as one by one, in fewer calls
+    Rs: list[np.ndarray] = [np.zeros(0)] * len(mats)
+    for size in sorted({m.shape[0] for m in mats}):
+        same = [c for c, m in enumerate(mats) if m.shape[0] == size]
+        for c, R in zip(same, np.linalg.qr(np.stack([mats[c] for c in same]), mode="r"),
+                        strict=True):
+            Rs[c] = R
+    rows = [R[k:, k:] for R in Rs]
+    rhs = [np.zeros(R.shape[0] - k) for R in Rs]
     # relaxation row: Σ_l Re σ(jω_l) = len(s), scaled like the rest
     scale = np.sqrt(sum(np.sum(r**2) for r in rows)) / len(s)
     relax = np.concatenate([Phi.real.sum(axis=0), [float(len(s))]]) * scale
@@ -597,12 +609,12 @@ def _coupling_metrics(
             ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
         else:
             ia = idx
-        kha = np.array(
-            [
-                cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br)
-                for wk in w_all[ia]
-            ]
-        )
+        # one batched LU solve per frequency (the same solves as one by one)
+        wk = w_all[ia]
+        eye = np.eye(Ar.shape[0])
+        M = 1j * wk[:, None, None] * eye[None] - Ar[None]
+        kha = np.linalg.solve(M, np.broadcast_to(br.astype(complex)[:, None],
+                                                 (wk.size, br.size, 1)))[..., 0] @ cphys
         met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha)
         entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
         entry["order"] = int(n)
