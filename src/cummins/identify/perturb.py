@@ -33,6 +33,7 @@ from ..validate.passivity import (
     check_passivity,
     dof_scale,
     find_bands,
+    scan_bands,
     siso_passivity_ss,
     ss_response,
 )
@@ -422,14 +423,17 @@ class _Screen:
                             p.imag, p.imag - np.abs(p.real), p.imag + np.abs(p.real)])
         self.w = np.unique(w[w > 0])
         self.parts, self.nd, self.scale, self.act = parts, nd, scale, act
-        self.bases = _bases(parts, self.w)
+        # the bases when first needed (a group given up at its first optimum never screens)
+        self._bases: list[np.ndarray] | None = None
         self.ref = 0.5 * margin * np.minimum(1.0, np.minimum((self.w / wlo) ** 2,
                                                               (whi / self.w) ** 2))
 
     def violations(self, x: np.ndarray) -> np.ndarray:
         """Frequencies of the local minima of λ_min that lie below half the margin."""
+        if self._bases is None:
+            self._bases = _bases(self.parts, self.w)
         K = np.zeros((self.w.size, self.nd, self.nd), dtype=complex)
-        for g, b, c in zip(self.parts, self.bases, split_residues(list(self.parts), x),
+        for g, b, c in zip(self.parts, self._bases, split_residues(list(self.parts), x),
                            strict=True):
             val = b @ c
             for i, j in g.terms:
@@ -488,8 +492,9 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     refs = (margin / wlo**2, margin * whi**2)
     Bs = B0 * scale[None, :]
     Cs = scale[:, None] * C0
-    # the bands of the input, from the caller's exact test when it has them
-    bands = find_bands(A0, Bs[:, act], Cs[act], rtol=rtol)[0] if bands0 is None else bands0
+    # the bands of the input, from the caller when it has them; else where a scan proves
+    # violations (the exact test only if it proves none): they only place the first cuts
+    bands = scan_bands(A0, Bs[:, act], Cs[act], rtol=rtol) if bands0 is None else bands0
     rows: list[np.ndarray] = []
     rhs: list[float] = []
     x = x0

@@ -14,7 +14,8 @@ This module only judges. Passivity enforcement (the smallest change of a model t
 passive) is fitting, in :mod:`cummins.identify`: :mod:`~cummins.identify.enforce_siso` (one
 coupling), :mod:`~cummins.identify.enforce_mimo` and :mod:`~cummins.identify.perturb` (the whole
 model); they build on the pieces of the test below (:func:`as_ss`, :func:`ss_response`,
-:func:`resolvent`, :func:`find_bands`, :func:`dof_scale`, :func:`pole_scale`).
+:func:`resolvent`, :func:`find_bands`, :func:`scan_bands`, :func:`dof_scale`,
+:func:`pole_scale`).
 
 Public functions
 ----------------
@@ -1000,7 +1001,7 @@ SCREEN_POINTS = 400
 SCREEN_DEPTH = 1e-8
 
 
-def _group_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float = RTOL,
+def scan_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float = RTOL,
                  ) -> list[Band]:
     """The violation bands of one decoupled, DOF-scaled group, or [] when it is passive.
 
@@ -1029,14 +1030,14 @@ def _group_bands(A: np.ndarray, B: np.ndarray, C: np.ndarray, *, rtol: float = R
 
 def violated_groups(fit: Any, *, rtol: float = RTOL) -> list[tuple[tuple[str, ...], list]]:
     """(DOF names, bands) of every decoupled group of the assembled model that is not
-    passive (:func:`_group_bands`; the groups of :func:`check_passivity`)."""
+    passive (:func:`scan_bands`; the groups of :func:`check_passivity`)."""
     m = as_radiation_model(fit)
     A, B, C = as_ss(m.A, m.B, m.C)
     out = []
     for di, si in _components(A, B, C):
         Ac, Bc, Cc = A[np.ix_(si, si)], B[np.ix_(si, di)], C[np.ix_(di, si)]
         sc = dof_scale(Ac, Bc, Cc)
-        bands = _group_bands(Ac, Bc * sc[None, :], sc[:, None] * Cc, rtol=rtol)
+        bands = scan_bands(Ac, Bc * sc[None, :], sc[:, None] * Cc, rtol=rtol)
         if bands:
             out.append((tuple(m.dofs[k] for k in di), bands))
     return out
