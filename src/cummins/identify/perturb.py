@@ -512,7 +512,7 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         rows += r1
         rhs += f1
         xn = _screened_solve(solver, screen, rows, rhs, parts, nd, scale, act, margin,
-                             (wlo, whi), give_up)
+                             (wlo, whi), give_up, refs)
         if xn is None:
             break
         if give_up(xn):
@@ -597,10 +597,12 @@ def _round_cuts(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, bands: Se
 def _screened_solve(solver: _MinChange, screen: _Screen, rows: list, rhs: list,
                     parts: Sequence[ResidueGroup], nd: int, scale: np.ndarray, act: np.ndarray,
                     margin: float, band: tuple[float, float],
-                    give_up: Callable[[np.ndarray], bool]) -> np.ndarray | None:
+                    give_up: Callable[[np.ndarray], bool],
+                    refs: tuple[float, float]) -> np.ndarray | None:
     """The least change under the cuts ``rows``/``rhs`` (None: infeasible), with the cuts
-    the screen finds at it added (to ``rows``/``rhs``, in place) and the programme solved
-    again, :data:`SCREEN_ROUNDS` times at most or until ``give_up`` says so."""
+    the screen finds at it added (to ``rows``/``rhs``, in place), and those on the end
+    terms where one is below half its margin ``refs``, and the programme solved again,
+    :data:`SCREEN_ROUNDS` times at most or until ``give_up`` says so."""
     wlo, whi = band
     xn = solver.solve(rows, rhs)
     # between exact tests, a screen on fixed frequencies (a matrix product and a batched
@@ -609,10 +611,16 @@ def _screened_solve(solver: _MinChange, screen: _Screen, rows: list, rhs: list,
         if xn is None or give_up(xn):
             break
         wbad = screen.violations(xn)
-        if not wbad.size:
+        # the end terms as well (two m×m eigenproblems): an end term of 6 DOFs cut once per
+        # exact test took two cylinders' surge-heave-pitch 6 exact tests, cut here 3
+        low = _asymptotic_rows(parts, xn, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
+        if not wbad.size and not low:
             break
-        shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
-        r1, f1 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
+        r1, f1 = _asymptotic_rows(parts, xn, nd, scale, act, refs) if low else ([], [])
+        if wbad.size:
+            shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
+            r2, f2 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
+            r1, f1 = r2 + r1, f2 + f1
         rows += r1
         rhs += f1
         xn = solver.solve(rows, rhs)
