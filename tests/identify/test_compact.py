@@ -140,3 +140,33 @@ def test_reference_with_only_the_lower_triangle_fitted():
     assert per["Surge,Pitch"]["reference_relerrK"] == lower.metrics["relerrK"]
     for e in per.values():
         assert e["relerrK"] < 1e-8  # noise-free data of a model in the class (as above)
+
+
+@pytest.mark.parametrize("predict", [False, True])
+@pytest.mark.parametrize("ratios, lowest", [
+    # two cylinders' surge-heave-pitch, orders 12-24 (worst relerrK / target, measured)
+    ([30.1, 26.2, 12.3, 10.3, 5.23, 4.19, 3.72, 2.79, 1.26, 1.004, 0.766, 0.807, 0.778], 22),
+    # meets its targets from the first order; from the second; never (the last is returned)
+    ([0.5] * 13, 12), ([2.0] + [0.5] * 12, 13), ([9.0 - 0.5 * k for k in range(13)], 24),
+    # a plateau after a fall, then a fall (no prediction from a ratio that does not fall)
+    ([8.0, 4.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 0.9, 0.8, 0.7, 0.6, 0.5], 20),
+])
+def test_order_search_finds_the_lowest_order_that_meets_the_targets(ratios, lowest, predict):
+    """Orders 12-24, step 2, targets met where the ratio is at most 1 (monotone here): the
+    lowest order that meets them, with or without the prediction; with it, in fewer fits on
+    the geometric fall of the two cylinders (5 fits: 12, 14, 20, 22, 21, against 7)."""
+    from cummins.identify.compact import _search_orders
+
+    orders = list(range(12, 25))
+    calls = []
+
+    def judged(n):
+        calls.append(n)
+        r = ratios[n - 12]
+        return (n, None, None, {"worst": r}, r <= 1.0, None)
+
+    best = _search_orders(judged, orders, 2, predict, lambda res: res[3]["worst"])
+    assert best[0] == lowest
+    assert len(set(calls)) == len(calls)  # no order fitted twice
+    if ratios[0] == 30.1:
+        assert calls == ([12, 14, 20, 22, 21] if predict else [12, 14, 16, 18, 20, 22, 21])

@@ -245,6 +245,7 @@ def fit_compact(
     min_order: int = 2,
     warn_targets: bool = True,
     order_step: int = 1,
+    predict_order: bool = False,
 ) -> RadiationModel:
     """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
 
@@ -282,6 +283,12 @@ def fit_compact(
         With ``"auto"``, try every ``order_step``-th order from ``min_order``, then the
         orders skipped below the first that meets the targets (the same order as trying
         every one wherever meeting the targets is monotone in the order, in fewer fits).
+    predict_order
+        With ``"auto"``, after two orders that miss their targets, jump to the order where
+        the worst relerrK / target, taken as geometric in the order, reaches 1 (at most four
+        ``order_step`` steps on), then bisect the orders skipped below the first that meets
+        the targets: the same order as without, in fewer fits, wherever meeting the targets
+        is monotone in the order.
 
     Returns
     -------
@@ -337,7 +344,7 @@ def fit_compact(
         orders = [n for n in orders if n <= n_data]
         n, poles, res, errs, ok, peak_ok = _fit_group_order(
             s, data, gp, gname, target, orders, (w_lo / ws, w_hi / ws, ws), iterations,
-            order_step)
+            order_step, predict_order)
         if not ok:
             (log.warning if warn_targets else log.debug)(
                 "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
@@ -504,6 +511,7 @@ def _fit_group_order(
     s: np.ndarray, data: list[tuple[np.ndarray, np.ndarray]], gp: list[tuple[int, int]],
     gname: tuple[str, ...], target: dict[tuple[int, int], float], orders: list[int],
     scales: tuple[float, float, float], iterations: int, step: int = 1,
+    predict: bool = False,
 ) -> tuple[Any, ...]:
     """(n, poles, residues, relerrK per coupling, targets met, peak guard met) of the lowest
     of ``orders`` that meets every target and the peak guard, else of the last one.
@@ -512,7 +520,8 @@ def _fit_group_order(
     With ``step`` > 1 every ``step``-th order is tried, then the ones skipped below the first
     that meets its targets, lowest first: the same order as trying them all wherever meeting
     the targets is monotone in the order (each order is fitted from its own cold start, so a
-    fit does not depend on which orders were tried before it)."""
+    fit does not depend on which orders were tried before it). ``predict``: see
+    :func:`_search_orders`."""
     lo, hi, ws = scales
 
     def peak_ok(poles: np.ndarray, res: list[np.ndarray]) -> bool:
@@ -533,24 +542,57 @@ def _fit_group_order(
                  "not needed" if pk is None else pk)
         return (n, poles, res, errs, bool(met and pk), pk)
 
-    tried = list(range(0, len(orders), max(1, int(step))))
-    if tried[-1] != len(orders) - 1:
-        tried.append(len(orders) - 1)
-    best = None
-    prev = -1
-    for k in tried:
-        best = judged(orders[k])
-        if best[4]:
-            for below in orders[prev + 1:k]:
-                alt = judged(below)
-                if alt[4]:
-                    best = alt
-                    break
-            break
-        prev = k
+    best = _search_orders(judged, orders, max(1, int(step)), predict,
+                          lambda r: max(r[3][p] / target[p] for p in gp))
     assert best is not None
     if best[5] is None:
         best = (*best[:5], peak_ok(best[1], best[2]))
+    return best
+
+
+def _search_orders(judged: Any, orders: list[int], step: int, predict: bool,
+                   worst: Any) -> tuple[Any, ...]:
+    """The result of ``judged(n)`` for the lowest of ``orders`` that meets its targets
+    (element 4 true), else for the last one: every ``step``-th order from the first, then
+    the ones skipped below the first that meets them, by bisection (the same order as trying
+    all wherever meeting the targets is monotone in the order).
+
+    ``predict``: after two orders that miss, the next is where the worst relerrK / target
+    (``worst(result)``), taken as geometric in the order through the last two, reaches 1 (at
+    most 4 steps on): two cylinders' surge-heave-pitch reads 30, 12, 5.2, 3.7, 1.3, 0.77 at
+    orders 12-22 (step 2), and the prediction after 12 and 14 is 19.6, then after 14 and 20
+    20.6: 5 fits (12, 14, 20, 22, 21) instead of 7 for the same order 22."""
+    grid = list(range(0, len(orders), step))
+    if grid[-1] != len(orders) - 1:
+        grid.append(len(orders) - 1)
+    seen: dict[int, tuple[Any, ...]] = {}
+    hist: list[tuple[int, float]] = []
+    at = 0
+    while True:
+        k = grid[at]
+        seen[k] = best = judged(orders[k])
+        if best[4] or at == len(grid) - 1:
+            break
+        r = worst(best)
+        hist.append((orders[k], r))
+        nxt = at + 1
+        if predict and len(hist) >= 2 and hist[-2][1] > r > 1.0:
+            (n1, r1), (n2, r2) = hist[-2:]
+            target_n = n2 + np.log(r2) * (n2 - n1) / np.log(r1 / r2)
+            while (nxt < len(grid) - 1 and nxt < at + 4
+                   and orders[grid[nxt]] < target_n):
+                nxt += 1
+        at = nxt
+    if best[4]:
+        # the orders skipped between the last that missed and it: bisection
+        lo, hi = max((i for i in seen if i < k), default=-1), k
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            alt = judged(orders[mid])
+            if alt[4]:
+                best, hi = alt, mid
+            else:
+                lo = mid
     return best
 
 

@@ -765,7 +765,7 @@ def compact_couplings(fit: Any, hydro: Any, group: tuple[str, ...], factor: floa
     m = fit_compact(
         hydro, reference=fit, dofs=list(group), reference_factor=factor,
         min_order=max(ref_orders), max_order=max(ref_orders) + 12, iterations=iterations,
-        warn_targets=False, order_step=2,
+        warn_targets=False, order_step=2, predict_order=True,
     )
     idx = {d: k for k, d in enumerate(m.dofs)}
     ginfo = m.info["groups"][0]
