@@ -15,6 +15,7 @@ perturbation_data(fit, hydro), perturb_groups(fit, data, groups)
 
 from __future__ import annotations
 
+import functools
 import logging
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -238,6 +239,15 @@ def _equalities(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[Resid
     return E / np.linalg.norm(E, axis=1, keepdims=True)
 
 
+def _r_and_qtb(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, Qᵀb) of the reduced QR A = QR (A with at least as many rows as columns), from the
+    R factor of [A | b]: its first columns are A's own Householder factorisation, its last
+    column Qᵀb, and Q is never formed (a third of the cost of forming it)."""
+    n = A.shape[1]
+    Ra = np.asarray(np.linalg.qr(np.column_stack([A, b]), mode="r"))
+    return Ra[:n, :n], Ra[:n, n]
+
+
 class _MinChange:
     """min ||M x − t|| subject to E_eq x = 0 and rows · x ≥ rhs, x = x0 + Δ (least-distance
     programming after null-space elimination and a QR of the reduced cost).
@@ -263,21 +273,24 @@ class _MinChange:
         self.d = 1.0 / d  # Δ = d ⊙ δ: unit columns
         Rs, qs = [], []
         for cols, Mb, tb in blocks:
-            Qb, Rb = np.linalg.qr(Mb * self.d[cols][None, :])
+            if Mb.shape[0] >= Mb.shape[1]:
+                Rb, qb = _r_and_qtb(Mb * self.d[cols][None, :], tb - Mb @ x0[cols])
+            else:
+                Qb, Rb = np.linalg.qr(Mb * self.d[cols][None, :])
+                qb = Qb.T @ (tb - Mb @ x0[cols])
             full = np.zeros((Rb.shape[0], nvar))
             full[:, cols] = Rb
             Rs.append(full)
-            qs.append(Qb.T @ (tb - Mb @ x0[cols]))
+            qs.append(qb)
         # a ridge far below the cost's own scale: residues no frequency sees stay put
         Rs.append(1e-6 * np.eye(nvar))
         qs.append(np.zeros(nvar))
-        Q, R = np.linalg.qr(np.vstack(Rs))
-        qtr = Q.T @ np.concatenate(qs)
+        # R of [A | b] holds R of A and Qᵀb: the two QRs below never form their Q
+        R, qtr = _r_and_qtb(np.vstack(Rs), np.concatenate(qs))
         Es = Eeq * self.d[None, :]
         self.dp = np.linalg.lstsq(Es, -Eeq @ x0, rcond=None)[0]
         self.N = scipy.linalg.null_space(Es)
-        Q2, self.R2 = np.linalg.qr(R @ self.N)
-        self.h = Q2.T @ (R @ self.dp - qtr)
+        self.R2, self.h = _r_and_qtb(R @ self.N, R @ self.dp - qtr)
         self._E = np.zeros((0, self.N.shape[1]))
         self._f = np.zeros(0)
         self._active = np.zeros(0, dtype=int)
@@ -365,6 +378,17 @@ def _cut_rows(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, w: np.ndarr
     return rows, rhs
 
 
+@functools.lru_cache(maxsize=256)
+def _end_vector(abytes: bytes, bbytes: bytes, n: int, which: str) -> np.ndarray:
+    """A⁻³B (``which="low"``) or −AB (``"high"``) of one part: an end term's coefficient is
+    this vector times the part's residues. Cached: the rounds ask for it at every optimum."""
+    A = np.frombuffer(abytes, dtype=float).reshape(n, n)
+    B = np.frombuffer(bbytes, dtype=float)
+    if which == "low":
+        return np.linalg.solve(A, np.linalg.solve(A, np.linalg.solve(A, B)))
+    return -(A @ B)
+
+
 def _asymptotic_rows(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, scale: np.ndarray,
                      act: np.ndarray, refs: tuple[float, float]) -> tuple[list, list]:
     """The same cuts on the exact end terms: Φ ≈ ω² L (ω → 0), Φ ≈ H/ω² (ω → ∞) (the
@@ -373,8 +397,8 @@ def _asymptotic_rows(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, scal
     off = group_offsets(list(parts))
     rows, rhs = [], []
     for which, ref in zip(("low", "high"), refs, strict=True):
-        vecs = [np.linalg.solve(g.A, np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)))
-                if which == "low" else -(g.A @ g.B) for g in parts]
+        vecs = [_end_vector(np.asarray(g.A, dtype=float).tobytes(),
+                            np.asarray(g.B, dtype=float).tobytes(), g.n, which) for g in parts]
         L = np.zeros((nd, nd))
         for g, v, c in zip(parts, vecs, split_residues(list(parts), x), strict=True):
             for i, j in g.terms:
