@@ -542,8 +542,12 @@ def _fit_group_order(
                  "not needed" if pk is None else pk)
         return (n, poles, res, errs, bool(met and pk), pk)
 
-    best = _search_orders(judged, orders, max(1, int(step)), predict,
-                          lambda r: max(r[3][p] / target[p] for p in gp))
+    def worst(r: tuple[Any, ...]) -> float:
+        # a target of 0 (an exact reference) is met only by an exact fit
+        return max(r[3][p] / target[p] if target[p] > 0 else (np.inf if r[3][p] > 0 else 0.0)
+                   for p in gp)
+
+    best = _search_orders(judged, orders, max(1, int(step)), predict, worst)
     assert best is not None
     if best[5] is None:
         best = (*best[:5], peak_ok(best[1], best[2]))
