@@ -73,14 +73,19 @@ def _basis(s: np.ndarray, poles: np.ndarray) -> np.ndarray:
     A real pole a gives 1/(s − a); a pair a, ā gives 1/(s − a) + 1/(s − ā) and
     j/(s − a) − j/(s − ā), so K̂ = Σ c_k φ_k with real c has residues c1 − j c2 at a.
     """
-    cols = []
-    for a in poles:
-        if a.imag == 0:
-            cols.append(1.0 / (s - a.real))
-        else:
-            u, v = 1.0 / (s - a), 1.0 / (s - np.conj(a))
-            cols += [u + v, 1j * u - 1j * v]
-    return np.stack(cols, axis=1)
+    s = np.asarray(s)
+    poles = np.asarray(poles)
+    real = poles.imag == 0
+    # column of each pole's first basis function (a pair takes two), in the poles' order
+    width = np.where(real, 1, 2)
+    at = np.concatenate([[0], np.cumsum(width)[:-1]]).astype(int)
+    out = np.empty((s.size, int(width.sum())), dtype=complex)
+    out[:, at[real]] = 1.0 / (s[:, None] - poles[real].real[None, :])
+    pc = poles[~real]
+    u, v = 1.0 / (s[:, None] - pc[None, :]), 1.0 / (s[:, None] - np.conj(pc)[None, :])
+    out[:, at[~real]] = u + v
+    out[:, at[~real] + 1] = 1j * u - 1j * v
+    return out
 
 
 def _peak(poles: np.ndarray, c: np.ndarray, ws: float) -> float:
@@ -150,17 +155,24 @@ def _relocate(
     n = Phi.shape[1]
     N = _zero_nullspace(poles)
     PhiN = Phi @ N
-    rows, rhs = [], []
+    k = PhiN.shape[1]
+    mats = []
     for idx, K in data:
         w = 1.0 / max(float(np.linalg.norm(K)), 1e-300)
         Kc = K * w
         # unknowns: y (n−1, numerator in the null space), r̃ (n), d̃ (1)
         M = np.hstack([PhiN[idx], -Kc[:, None] * Phi[idx], -Kc[:, None]])
-        Mr = np.vstack([M.real, M.imag])
-        Q, R = np.linalg.qr(Mr)
-        k = PhiN.shape[1]
-        rows.append(R[k:, k:])
-        rhs.append(np.zeros(R.shape[0] - k))
+        mats.append(np.vstack([M.real, M.imag]))
+    # only R (Q is never formed), one batched QR per size of the couplings' frequency sets:
+    # the same factorisations as one by one, in fewer calls
+    Rs: list[np.ndarray] = [np.zeros(0)] * len(mats)
+    for size in sorted({m.shape[0] for m in mats}):
+        same = [c for c, m in enumerate(mats) if m.shape[0] == size]
+        for c, R in zip(same, np.linalg.qr(np.stack([mats[c] for c in same]), mode="r"),
+                        strict=True):
+            Rs[c] = R
+    rows = [R[k:, k:] for R in Rs]
+    rhs = [np.zeros(R.shape[0] - k) for R in Rs]
     # relaxation row: Σ_l Re σ(jω_l) = len(s), scaled like the rest
     scale = np.sqrt(sum(np.sum(r**2) for r in rows)) / len(s)
     relax = np.concatenate([Phi.real.sum(axis=0), [float(len(s))]]) * scale
@@ -234,6 +246,7 @@ def fit_compact(
     min_order: int = 2,
     warn_targets: bool = True,
     order_step: int = 1,
+    predict_order: bool = False,
 ) -> RadiationModel:
     """MIMO fluid-memory model with common poles per group of coupled DOFs (issue 8).
 
@@ -271,6 +284,12 @@ def fit_compact(
         With ``"auto"``, try every ``order_step``-th order from ``min_order``, then the
         orders skipped below the first that meets the targets (the same order as trying
         every one wherever meeting the targets is monotone in the order, in fewer fits).
+    predict_order
+        With ``"auto"``, after two orders that miss their targets, jump to the order where
+        the worst relerrK / target, taken as geometric in the order, reaches 1 (at most four
+        ``order_step`` steps on), then bisect the orders skipped below the first that meets
+        the targets: the same order as without, in fewer fits, wherever meeting the targets
+        is monotone in the order.
 
     Returns
     -------
@@ -326,7 +345,7 @@ def fit_compact(
         orders = [n for n in orders if n <= n_data]
         n, poles, res, errs, ok, peak_ok = _fit_group_order(
             s, data, gp, gname, target, orders, (w_lo / ws, w_hi / ws, ws), iterations,
-            order_step)
+            order_step, predict_order)
         if not ok:
             (log.warning if warn_targets else log.debug)(
                 "fit_compact: group %s did not reach its targets by order %d (relerrK %s)",
@@ -490,6 +509,7 @@ def _fit_group_order(
     s: np.ndarray, data: list[tuple[np.ndarray, np.ndarray]], gp: list[tuple[int, int]],
     gname: tuple[str, ...], target: dict[tuple[int, int], float], orders: list[int],
     scales: tuple[float, float, float], iterations: int, step: int = 1,
+    predict: bool = False,
 ) -> tuple[Any, ...]:
     """(n, poles, residues, relerrK per coupling, targets met, peak guard met) of the lowest
     of ``orders`` that meets every target and the peak guard, else of the last one.
@@ -498,7 +518,8 @@ def _fit_group_order(
     With ``step`` > 1 every ``step``-th order is tried, then the ones skipped below the first
     that meets its targets, lowest first: the same order as trying them all wherever meeting
     the targets is monotone in the order (each order is fitted from its own cold start, so a
-    fit does not depend on which orders were tried before it)."""
+    fit does not depend on which orders were tried before it). ``predict``: see
+    :func:`_search_orders`."""
     lo, hi, ws = scales
 
     def peak_ok(poles: np.ndarray, res: list[np.ndarray]) -> bool:
@@ -519,24 +540,61 @@ def _fit_group_order(
                  "not needed" if pk is None else pk)
         return (n, poles, res, errs, bool(met and pk), pk)
 
-    tried = list(range(0, len(orders), max(1, int(step))))
-    if tried[-1] != len(orders) - 1:
-        tried.append(len(orders) - 1)
-    best = None
-    prev = -1
-    for k in tried:
-        best = judged(orders[k])
-        if best[4]:
-            for below in orders[prev + 1:k]:
-                alt = judged(below)
-                if alt[4]:
-                    best = alt
-                    break
-            break
-        prev = k
+    def worst(r: tuple[Any, ...]) -> float:
+        # a target of 0 (an exact reference) is met only by an exact fit
+        return max(r[3][p] / target[p] if target[p] > 0 else (np.inf if r[3][p] > 0 else 0.0)
+                   for p in gp)
+
+    best = _search_orders(judged, orders, max(1, int(step)), predict, worst)
     assert best is not None
     if best[5] is None:
         best = (*best[:5], peak_ok(best[1], best[2]))
+    return best
+
+
+def _search_orders(judged: Any, orders: list[int], step: int, predict: bool,
+                   worst: Any) -> tuple[Any, ...]:
+    """The result of ``judged(n)`` for the lowest of ``orders`` that meets its targets
+    (element 4 true), else for the last one: every ``step``-th order from the first, then
+    the ones skipped below the first that meets them, by bisection (the same order as trying
+    all wherever meeting the targets is monotone in the order).
+
+    ``predict``: after two orders that miss, the next is where the worst relerrK / target
+    (``worst(result)``), taken as geometric in the order through the last two, reaches 1 (at
+    most 4 steps on): two cylinders' surge-heave-pitch reads 30, 12, 5.2, 3.7, 1.3, 0.77 at
+    orders 12-22 (step 2), and the prediction after 12 and 14 is 19.6, then after 14 and 20
+    20.6: 5 fits (12, 14, 20, 22, 21) instead of 7 for the same order 22."""
+    grid = list(range(0, len(orders), step))
+    if grid[-1] != len(orders) - 1:
+        grid.append(len(orders) - 1)
+    seen: dict[int, tuple[Any, ...]] = {}
+    hist: list[tuple[int, float]] = []
+    at = 0
+    while True:
+        k = grid[at]
+        seen[k] = best = judged(orders[k])
+        if best[4] or at == len(grid) - 1:
+            break
+        r = worst(best)
+        hist.append((orders[k], r))
+        nxt = at + 1
+        if predict and len(hist) >= 2 and hist[-2][1] > r > 1.0:
+            (n1, r1), (n2, r2) = hist[-2:]
+            target_n = n2 + np.log(r2) * (n2 - n1) / np.log(r1 / r2)
+            while (nxt < len(grid) - 1 and nxt < at + 4
+                   and orders[grid[nxt]] < target_n):
+                nxt += 1
+        at = nxt
+    if best[4]:
+        # the orders skipped between the last that missed and it: bisection
+        lo, hi = max((i for i in seen if i < k), default=-1), k
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            alt = judged(orders[mid])
+            if alt[4]:
+                best, hi = alt, mid
+            else:
+                lo = mid
     return best
 
 
@@ -595,12 +653,12 @@ def _coupling_metrics(
             ia = np.flatnonzero(np.isin(np.round(w_all, 12), np.round(wa, 12)))
         else:
             ia = idx
-        kha = np.array(
-            [
-                cphys @ np.linalg.solve(1j * wk * np.eye(Ar.shape[0]) - Ar, br)
-                for wk in w_all[ia]
-            ]
-        )
+        # one batched LU solve per frequency (the same solves as one by one)
+        wk = w_all[ia]
+        eye = np.eye(Ar.shape[0])
+        M = 1j * wk[:, None, None] * eye[None] - Ar[None]
+        kha = np.linalg.solve(M, np.broadcast_to(br.astype(complex)[:, None],
+                                                 (wk.size, br.size, 1)))[..., 0] @ cphys
         met = fit_metrics(w_all[ia], Am[ia, a, b], Bm[ia, a, b], ainf[a, b], kha)
         entry: dict[str, Any] = {k: float(v) for k, v in met.items()}
         entry["order"] = int(n)

@@ -15,6 +15,7 @@ perturbation_data(fit, hydro), perturb_groups(fit, data, groups)
 
 from __future__ import annotations
 
+import functools
 import logging
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -33,6 +34,7 @@ from ..validate.passivity import (
     check_passivity,
     dof_scale,
     find_bands,
+    scan_bands,
     siso_passivity_ss,
     ss_response,
 )
@@ -237,6 +239,15 @@ def _equalities(fit: Any, keys: Sequence[tuple[str, str]], parts: Sequence[Resid
     return E / np.linalg.norm(E, axis=1, keepdims=True)
 
 
+def _r_and_qtb(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, Qᵀb) of the reduced QR A = QR (A with at least as many rows as columns), from the
+    R factor of [A | b]: its first columns are A's own Householder factorisation, its last
+    column Qᵀb, and Q is never formed (a third of the cost of forming it)."""
+    n = A.shape[1]
+    Ra = np.asarray(np.linalg.qr(np.column_stack([A, b]), mode="r"))
+    return Ra[:n, :n], Ra[:n, n]
+
+
 class _MinChange:
     """min ||M x − t|| subject to E_eq x = 0 and rows · x ≥ rhs, x = x0 + Δ (least-distance
     programming after null-space elimination and a QR of the reduced cost).
@@ -262,21 +273,24 @@ class _MinChange:
         self.d = 1.0 / d  # Δ = d ⊙ δ: unit columns
         Rs, qs = [], []
         for cols, Mb, tb in blocks:
-            Qb, Rb = np.linalg.qr(Mb * self.d[cols][None, :])
+            if Mb.shape[0] >= Mb.shape[1]:
+                Rb, qb = _r_and_qtb(Mb * self.d[cols][None, :], tb - Mb @ x0[cols])
+            else:
+                Qb, Rb = np.linalg.qr(Mb * self.d[cols][None, :])
+                qb = Qb.T @ (tb - Mb @ x0[cols])
             full = np.zeros((Rb.shape[0], nvar))
             full[:, cols] = Rb
             Rs.append(full)
-            qs.append(Qb.T @ (tb - Mb @ x0[cols]))
+            qs.append(qb)
         # a ridge far below the cost's own scale: residues no frequency sees stay put
         Rs.append(1e-6 * np.eye(nvar))
         qs.append(np.zeros(nvar))
-        Q, R = np.linalg.qr(np.vstack(Rs))
-        qtr = Q.T @ np.concatenate(qs)
+        # R of [A | b] holds R of A and Qᵀb: the two QRs below never form their Q
+        R, qtr = _r_and_qtb(np.vstack(Rs), np.concatenate(qs))
         Es = Eeq * self.d[None, :]
         self.dp = np.linalg.lstsq(Es, -Eeq @ x0, rcond=None)[0]
         self.N = scipy.linalg.null_space(Es)
-        Q2, self.R2 = np.linalg.qr(R @ self.N)
-        self.h = Q2.T @ (R @ self.dp - qtr)
+        self.R2, self.h = _r_and_qtb(R @ self.N, R @ self.dp - qtr)
         self._E = np.zeros((0, self.N.shape[1]))
         self._f = np.zeros(0)
         self._active = np.zeros(0, dtype=int)
@@ -364,6 +378,17 @@ def _cut_rows(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, w: np.ndarr
     return rows, rhs
 
 
+@functools.lru_cache(maxsize=256)
+def _end_vector(abytes: bytes, bbytes: bytes, n: int, which: str) -> np.ndarray:
+    """A⁻³B (``which="low"``) or −AB (``"high"``) of one part: an end term's coefficient is
+    this vector times the part's residues. Cached: the rounds ask for it at every optimum."""
+    A = np.frombuffer(abytes, dtype=float).reshape(n, n)
+    B = np.frombuffer(bbytes, dtype=float)
+    if which == "low":
+        return np.linalg.solve(A, np.linalg.solve(A, np.linalg.solve(A, B)))
+    return -(A @ B)
+
+
 def _asymptotic_rows(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, scale: np.ndarray,
                      act: np.ndarray, refs: tuple[float, float]) -> tuple[list, list]:
     """The same cuts on the exact end terms: Φ ≈ ω² L (ω → 0), Φ ≈ H/ω² (ω → ∞) (the
@@ -372,8 +397,8 @@ def _asymptotic_rows(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, scal
     off = group_offsets(list(parts))
     rows, rhs = [], []
     for which, ref in zip(("low", "high"), refs, strict=True):
-        vecs = [np.linalg.solve(g.A, np.linalg.solve(g.A, np.linalg.solve(g.A, g.B)))
-                if which == "low" else -(g.A @ g.B) for g in parts]
+        vecs = [_end_vector(np.asarray(g.A, dtype=float).tobytes(),
+                            np.asarray(g.B, dtype=float).tobytes(), g.n, which) for g in parts]
         L = np.zeros((nd, nd))
         for g, v, c in zip(parts, vecs, split_residues(list(parts), x), strict=True):
             for i, j in g.terms:
@@ -422,14 +447,17 @@ class _Screen:
                             p.imag, p.imag - np.abs(p.real), p.imag + np.abs(p.real)])
         self.w = np.unique(w[w > 0])
         self.parts, self.nd, self.scale, self.act = parts, nd, scale, act
-        self.bases = _bases(parts, self.w)
+        # the bases when first needed (a group given up at its first optimum never screens)
+        self._bases: list[np.ndarray] | None = None
         self.ref = 0.5 * margin * np.minimum(1.0, np.minimum((self.w / wlo) ** 2,
                                                               (whi / self.w) ** 2))
 
     def violations(self, x: np.ndarray) -> np.ndarray:
         """Frequencies of the local minima of λ_min that lie below half the margin."""
+        if self._bases is None:
+            self._bases = _bases(self.parts, self.w)
         K = np.zeros((self.w.size, self.nd, self.nd), dtype=complex)
-        for g, b, c in zip(self.parts, self.bases, split_residues(list(self.parts), x),
+        for g, b, c in zip(self.parts, self._bases, split_residues(list(self.parts), x),
                            strict=True):
             val = b @ c
             for i, j in g.terms:
@@ -488,8 +516,9 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
     refs = (margin / wlo**2, margin * whi**2)
     Bs = B0 * scale[None, :]
     Cs = scale[:, None] * C0
-    # the bands of the input, from the caller's exact test when it has them
-    bands = find_bands(A0, Bs[:, act], Cs[act], rtol=rtol)[0] if bands0 is None else bands0
+    # the bands of the input, from the caller when it has them; else where a scan proves
+    # violations (the exact test only if it proves none): they only place the first cuts
+    bands = scan_bands(A0, Bs[:, act], Cs[act], rtol=rtol) if bands0 is None else bands0
     rows: list[np.ndarray] = []
     rhs: list[float] = []
     x = x0
@@ -507,7 +536,7 @@ def _perturb_group(fit: Any, keys: list[tuple[str, str]], index: Mapping[str, in
         rows += r1
         rhs += f1
         xn = _screened_solve(solver, screen, rows, rhs, parts, nd, scale, act, margin,
-                             (wlo, whi), give_up)
+                             (wlo, whi), give_up, refs)
         if xn is None:
             break
         if give_up(xn):
@@ -592,10 +621,12 @@ def _round_cuts(parts: Sequence[ResidueGroup], x: np.ndarray, nd: int, bands: Se
 def _screened_solve(solver: _MinChange, screen: _Screen, rows: list, rhs: list,
                     parts: Sequence[ResidueGroup], nd: int, scale: np.ndarray, act: np.ndarray,
                     margin: float, band: tuple[float, float],
-                    give_up: Callable[[np.ndarray], bool]) -> np.ndarray | None:
+                    give_up: Callable[[np.ndarray], bool],
+                    refs: tuple[float, float]) -> np.ndarray | None:
     """The least change under the cuts ``rows``/``rhs`` (None: infeasible), with the cuts
-    the screen finds at it added (to ``rows``/``rhs``, in place) and the programme solved
-    again, :data:`SCREEN_ROUNDS` times at most or until ``give_up`` says so."""
+    the screen finds at it added (to ``rows``/``rhs``, in place), and those on the end
+    terms where one is below half its margin ``refs``, and the programme solved again,
+    :data:`SCREEN_ROUNDS` times at most or until ``give_up`` says so."""
     wlo, whi = band
     xn = solver.solve(rows, rhs)
     # between exact tests, a screen on fixed frequencies (a matrix product and a batched
@@ -604,10 +635,16 @@ def _screened_solve(solver: _MinChange, screen: _Screen, rows: list, rhs: list,
         if xn is None or give_up(xn):
             break
         wbad = screen.violations(xn)
-        if not wbad.size:
+        # the end terms as well (two m×m eigenproblems): an end term of 6 DOFs cut once per
+        # exact test took two cylinders' surge-heave-pitch 6 exact tests, cut here 3
+        low = _asymptotic_rows(parts, xn, nd, scale, act, (refs[0] / 2, refs[1] / 2))[0]
+        if not wbad.size and not low:
             break
-        shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
-        r1, f1 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
+        r1, f1 = _asymptotic_rows(parts, xn, nd, scale, act, refs) if low else ([], [])
+        if wbad.size:
+            shape = np.minimum(1.0, np.minimum((wbad / wlo) ** 2, (whi / wbad) ** 2))
+            r2, f2 = _cut_rows(parts, xn, nd, wbad, scale, act, margin * shape)
+            r1, f1 = r2 + r1, f2 + f1
         rows += r1
         rhs += f1
         xn = solver.solve(rows, rhs)
