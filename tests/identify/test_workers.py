@@ -91,3 +91,25 @@ def test_auto_rules():
 def test_run_items_keeps_item_order():
     out = par.run_items(lambda x: x * x, list(range(9)), workers=2)
     assert out == [x * x for x in range(9)]
+
+
+def test_the_thorough_mimo_step_takes_the_callers_workers(semisub, monkeypatch):
+    # --workers 1 must hold in every step that can fork: the thorough MIMO enforcement ran its
+    # groups on a pool whatever the caller asked (a real Nemoh file showed a fork pool under
+    # --workers 1). Here the fast methods are made to fail so that the thorough one runs, and
+    # every run_items call of the MIMO step records the workers it was given.
+    from cummins.identify import enforce_mimo, radiation
+
+    fit = fit_radiation(semisub, passivity="diagonal", workers=1)
+    seen = []
+
+    def recording(func, items, workers="auto", **kw):
+        seen.append(workers)
+        return [func(it) for it in items]
+
+    monkeypatch.setattr(radiation, "_fast_mimo", lambda *a, **k: (None, ""))
+    monkeypatch.setattr(radiation, "run_items", recording)
+    monkeypatch.setattr(enforce_mimo, "run_items", recording)
+    out = radiation.apply_mimo_passivity(fit, semisub, workers=1)
+    assert "thorough" in out.options["mimo_method"].values()
+    assert seen and all(w == 1 for w in seen), seen

@@ -814,6 +814,7 @@ def enforce_radiation_passivity(
     compact: bool = True,
     compact_max_dofs: int = 6,
     out_of_band: bool = True,
+    workers: Any = "auto",
     **kwargs: Any,
 ) -> Any:
     """The MIMO-passive version of a RadiationFit (the ``passivity="mimo"`` step).
@@ -837,7 +838,8 @@ def enforce_radiation_passivity(
     times with the worst-treated couplings' weights raised (× ratio³), so the cost is shared
     rather than dumped on one coupling, and per group the variant whose worst relerrK ratio
     against the original fit is smallest is kept. The groups are independent and run on
-    separate cores (:mod:`cummins._parallel`). FPSO sway–roll–yaw: x1.45 (common poles, one
+    separate cores (:mod:`cummins._parallel`; ``workers`` as in
+    :func:`cummins.fit_radiation`, 1: serial). FPSO sway–roll–yaw: x1.45 (common poles, one
     round) -> x1.24.
 
     Every coupling returned carries ``info["mimo_passivity"]`` (relerrK before/after of the
@@ -884,7 +886,8 @@ def enforce_radiation_passivity(
                        out_of_band=out_of_band, kwargs=kwargs)
 
     # the groups are independent: each on its own core
-    for grp, (top, picked) in zip(bad, run_items(search.improve, bad, min_items=2), strict=True):
+    found = run_items(search.improve, bad, workers, min_items=2)
+    for grp, (top, picked) in zip(bad, found, strict=True):
         if top < best[grp]:
             best[grp] = top
             chosen.update(picked)

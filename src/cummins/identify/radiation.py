@@ -751,7 +751,7 @@ def apply_mimo_passivity(fit: RadiationFit, hydro: xr.Dataset, *,
             couplings.update(mine)
             method[",".join(g)] = how
     if thorough:
-        done, how = _thorough_mimo(fit, hydro, thorough)
+        done, how = _thorough_mimo(fit, hydro, thorough, workers)
         couplings.update(done)
         method.update(how)
     couplings = {k: cf if cf is fit.couplings[k] else _after_mimo(cf, fit.couplings[k], fit)
@@ -820,7 +820,8 @@ def _fast_mimo(fit: RadiationFit, hydro: xr.Dataset, data: Any, g: tuple[str, ..
     return None, ""
 
 
-def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str, ...]]
+def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str, ...]],
+                   workers: Any = "auto"
                    ) -> tuple[dict[tuple[str, str], CouplingFit], dict[str, str]]:
     """Step 3 of :func:`apply_mimo_passivity` on the groups the first two left: their
     couplings made passive by the thorough enforcement, and the method per group (with a
@@ -834,7 +835,8 @@ def _thorough_mimo(fit: RadiationFit, hydro: xr.Dataset, groups: list[tuple[str,
     sub = replace(fit, couplings={k: cf for k, cf in fit.couplings.items()
                                   if k[0] in dofs and k[1] in dofs})
     try:
-        done = dict(enforce_radiation_passivity(sub, _with_ainf(hydro, fit)).couplings)
+        done = dict(enforce_radiation_passivity(sub, _with_ainf(hydro, fit),
+                                                workers=workers).couplings)
         return done, {",".join(g): "thorough" for g in groups}
     except (FitError, HydroDataError) as exc:
         # stacklevel: where apply_mimo_passivity was called from, as for its own warnings
