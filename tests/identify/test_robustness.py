@@ -276,3 +276,34 @@ def test_too_few_frequencies_are_said_before_the_fit(data_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("error", cummins.HydroDataWarning)
         fit_radiation(ds0, couplings=[("Heave", "Heave")], workers=1)
+
+
+def test_a_dof_whose_damping_is_noise_says_nothing_of_irregular_frequencies(data_dir):
+    # Nemoh's verification cylinder (LHEEA): yaw damping at 1e-10 of the body's scale and of
+    # alternating sign, beside a spurious yaw added mass of 1.3-2.7e-4 of it (so yaw is not a
+    # DOF that radiates nothing by the added-mass ratio): its negative values dropped 22 of
+    # the 40 frequencies of every coupling and the fit ended in an error. Here the semisub's
+    # yaw is made like that one; the frequencies dropped for the other DOFs must not change.
+    from cummins.identify.prepare import irregular_frequencies, noise_dofs, prepare_coupling
+
+    ds0 = cummins.read_hydro(data_dir / "mss" / "semisub" / "semisub.1")
+    ds = ds0.copy(deep=True)
+    k = 5  # Yaw
+    A, B = ds["added_mass"].values, ds["radiation_damping"].values
+    w = ds["omega"].values
+    A[:, k, :] = A[:, :, k] = 0.0
+    B[:, k, :] = B[:, :, k] = 0.0
+    # added mass 2e-4 of the body's strongest translation, rotated by L² (noise_dofs' scale)
+    L2 = (A[:, :3, :3].max() / ds.attrs.get("rho", 1025.0)) ** (2 / 3)
+    A[:, k, k] = 2e-4 * np.abs(np.diagonal(A[:, :3, :3], axis1=1, axis2=2)).max() * L2
+    B[:, k, k] = 1e-10 * B[:, :3, :3].max() * L2 * np.where(np.arange(w.size) % 2, 1.0, -1.0)
+    ds["added_mass_inf"].values[k, :] = ds["added_mass_inf"].values[:, k] = 0.0
+    ds["added_mass_inf"].values[k, k] = A[-1, k, k]
+    assert "Yaw" not in noise_dofs(ds) and "Yaw" in noise_dofs(ds, damping_only=True)
+    assert irregular_frequencies(ds) == irregular_frequencies(ds0.drop_sel(
+        influenced_dof="Yaw", radiating_dof="Yaw"))
+    for d in ("Surge", "Heave", "Pitch"):
+        i = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"].index(d)
+        ainf = float(ds["added_mass_inf"].values[i, i])
+        assert (prepare_coupling(ds, d, d, added_mass_inf=ainf).dropped
+                == prepare_coupling(ds0, d, d, added_mass_inf=ainf).dropped), d

@@ -92,9 +92,12 @@ class PreparedCoupling:
 NEGLIGIBLE_DOF = 1e-4
 
 
-def noise_dofs(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_DOF) -> dict[str, float]:
+def noise_dofs(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_DOF,
+               damping_only: bool = False) -> dict[str, float]:
     """Rigid-body DOFs whose radiation is numerical noise (:data:`NEGLIGIBLE_DOF`): {DOF:
-    strength}, the strength being the larger of the damping and added-mass ratios."""
+    strength}, the strength being the larger of the damping and added-mass ratios (with
+    ``damping_only``, the damping ratio alone: DOFs whose damping is noise, whatever their
+    added mass)."""
     names = _dofs(hydro)
     A = np.abs(np.diagonal(hydro["added_mass"].values, axis1=1, axis2=2))
     B = np.abs(np.diagonal(hydro["radiation_damping"].values, axis1=1, axis2=2))
@@ -114,7 +117,9 @@ def noise_dofs(hydro: xr.Dataset, *, tolerance: float = NEGLIGIBLE_DOF) -> dict[
         L2 = (A[tr].max() / rho) ** (2.0 / 3.0)
         for k in idx:
             f = L2 if is_rotation(names[k]) else 1.0
-            st = max(A[k] / (A[tr].max() * f), B[k] / (B[tr].max() * f))
+            st = B[k] / (B[tr].max() * f)
+            if not damping_only:
+                st = max(A[k] / (A[tr].max() * f), st)
             if st <= tolerance:
                 out[names[k]] = float(st)
     return out
@@ -181,10 +186,12 @@ def irregular_frequencies(
     w = hydro[DIM_OMEGA].values
     B = hydro["radiation_damping"].values
     mask = np.ones(w.size, bool) if omega_mask is None else np.asarray(omega_mask, bool)
-    # a DOF that radiates nothing is all noise, relative to its own peak too: it says
-    # nothing about irregular frequencies (Nemoh RM3 float: yaw at 1.4e-5 of the body's
-    # scale dips to -9 % of its own peak and sank every coupling of the body)
-    noise = set(noise_dofs(hydro))
+    # a DOF whose damping is noise is noise relative to its own peak too: it says nothing
+    # about irregular frequencies (Nemoh RM3 float: yaw at 1.4e-5 of the body's scale dips
+    # to -9 % of its own peak and sank every coupling of the body; Nemoh's verification
+    # cylinder: yaw damping at 1e-10 of the body's, alternating in sign, beside a spurious
+    # added mass of 1.3-2.7e-4 of it, dropped 22 of the 40 frequencies of every coupling)
+    noise = set(noise_dofs(hydro, damping_only=True))
     groups = [[d for d in g if d not in noise] for g in _coupled_groups(hydro, names)]
     found: dict[int, list[str]] = {}
     for d in dofs if dofs is not None else names:
