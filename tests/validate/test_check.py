@@ -127,6 +127,36 @@ def test_a_non_passive_diagonal_fails_and_so_does_the_mimo_model():
     assert check_model(bad, passive=False).ok
 
 
+def test_passivity_is_decided_on_the_realisation_every_export_uses():
+    # A coupling's num/den is a record of the model; its realisation (A, B, C) is what the MIMO
+    # assembly, the simulation and the exports use, and at high orders the polynomial form is
+    # the worse-conditioned of the two (a real order-34 fit: num/den 3e-4 of the peak off,
+    # dipping below zero where A, B, C stays positive). Here the stored num/den is made
+    # non-passive (the section above) while A, B, C stay those of the passive truth: the
+    # verdict is the realisation's; and the other way round.
+    fit = S.radiation_fit()
+    good = fit.couplings[HH]
+    num, den = _add_section(-1.0e6, 0.2, 4.0)
+    Ab, Bb, Cb, Db = realize(num, den)
+    paper_only = dataclasses.replace(
+        fit, couplings={**fit.couplings, HH: dataclasses.replace(
+            good, order=den.size - 1, num=num, den=den, A=scipy_block(good.A),
+            B=np.vstack([good.B, np.zeros((2, 1))]), C=np.hstack([good.C, np.zeros((1, 2))]))})
+    assert check_model(paper_only).couplings[0].passive is True
+    realised_bad = dataclasses.replace(
+        fit, couplings={**fit.couplings, HH: dataclasses.replace(
+            good, order=den.size - 1, num=np.r_[0.0, 0.0, good.num], den=den, A=Ab, B=Bb,
+            C=Cb)})
+    assert check_model(realised_bad).couplings[0].passive is False
+
+
+def scipy_block(A):
+    """A with two decoupled stable states appended (zero input and output): the same K̂."""
+    import scipy.linalg
+
+    return scipy.linalg.block_diag(A, [[0.0, 1.0], [-4.0, -0.2]])
+
+
 def test_a_constant_term_breaks_table_2():
     fit = S.radiation_fit()
     num, den = S.truth(HH)

@@ -152,13 +152,14 @@ def check_model(
 
     Per coupling (Perez & Fossen 2009, Table 2): K̂(0) = 0 and relative degree exactly one;
     stable (the eigenvalues of A); diagonal couplings passive (exact test of Re K̂(jω) ≥ 0 over
-    0 < ω < ∞ from num/den, :func:`cummins.validate.passivity.siso_passivity`); the
-    requirements the fit itself reported as not met (``as fitted: ...``); optional thresholds on
-    R²A, R²B and relerrK. Against ``hydro`` (the data the model was fitted on): the stored
-    relerrK is reproduced, and max|K̂(jω)| stays within ``max_peak_ratio`` · max|K| of the data,
-    the peak sought on a dense grid, the data's frequencies and the model's own resonances, so
-    that a spike between two data points is found. Then the assembled MIMO model is tested for
-    passivity (K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω; per-coupling passivity does not imply it).
+    0 < ω < ∞ on the realisation A, B, C, :func:`cummins.validate.passivity.siso_passivity_ss`);
+    the requirements the fit itself reported as not met (``as fitted: ...``); optional
+    thresholds on R²A, R²B and relerrK. Against ``hydro`` (the data the model was fitted on):
+    the stored relerrK is reproduced, and max|K̂(jω)| stays within ``max_peak_ratio`` · max|K|
+    of the data, the peak sought on a dense grid, the data's frequencies and the model's own
+    resonances, so that a spike between two data points is found. Then the assembled MIMO
+    model is tested for passivity (K̂(jω) + K̂(jω)ᴴ ⪰ 0 for all ω; per-coupling passivity does
+    not imply it).
 
     Parameters
     ----------
@@ -296,10 +297,14 @@ def structure_failures(c: CouplingFit) -> list[str]:
 
 
 def _passivity_of(c: CouplingFit) -> tuple[bool | None, str]:
-    """Passivity of one diagonal coupling decided again, exactly, from num/den."""
-    from .passivity import siso_passivity
+    """Passivity of one diagonal coupling decided again, exactly, on its realisation (A, B, C):
+    the model that the MIMO assembly, the simulation and every export use. Not on num/den:
+    at high orders the polynomial form is a worse-conditioned copy of it (a real Nemoh
+    cylinder at order 34: the two differ by 3e-4 of the peak, and num/den dips to -1.8e-4 of
+    it where the realisation stays positive)."""
+    from .passivity import siso_passivity_ss
 
-    res = siso_passivity(c.num, c.den)
+    res = siso_passivity_ss(c.A, c.B, c.C)
     passive = getattr(res, "passive", None)
     return (None if passive is None else bool(passive)), "exact test"
 
