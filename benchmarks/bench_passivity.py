@@ -36,8 +36,8 @@ import numpy as np
 import cummins
 from cummins.identify import fit_radiation
 from cummins.identify.enforce_mimo import enforce_radiation_passivity
+from cummins.identify.mimo_step import apply_mimo_passivity
 from cummins.identify.perturb import perturb_residues
-from cummins.identify.radiation import apply_mimo_passivity
 from cummins.realize import radiation_model
 from cummins.validate.passivity import check_passivity
 

@@ -24,7 +24,7 @@ import cummins
 import cummins.identify.perturb as perturb
 import cummins.validate.passivity as vp
 from cummins.identify import fit_radiation
-from cummins.identify.radiation import apply_mimo_passivity
+from cummins.identify.mimo_step import apply_mimo_passivity
 
 
 def recorded(name: str) -> list[tuple[np.ndarray, ...]]:

@@ -174,7 +174,7 @@ def test_vessel_mimo_step(name, data_dir):
     import warnings
 
     from cummins.identify import fit_radiation
-    from cummins.identify.radiation import apply_mimo_passivity
+    from cummins.identify.mimo_step import apply_mimo_passivity
 
     if name == "iea":
         if not IEA.exists():
@@ -372,7 +372,7 @@ def test_a_group_the_reassembly_check_refuses_goes_to_the_next_method(data_dir, 
     # If the perturbation's certificate and the re-assembled model's exact test ever disagree
     # again, that group is handed to the next method; the body is not lost to it.
     import cummins.validate.passivity as vp
-    from cummins.identify.radiation import apply_mimo_passivity
+    from cummins.identify.mimo_step import apply_mimo_passivity
 
     hydro, fit = _deepcwind_per_coupling(data_dir)
     real = vp.check_passivity

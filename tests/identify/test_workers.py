@@ -98,7 +98,7 @@ def test_the_thorough_mimo_step_takes_the_callers_workers(semisub, monkeypatch):
     # groups on a pool whatever the caller asked (a real Nemoh file showed a fork pool under
     # --workers 1). Here the fast methods are made to fail so that the thorough one runs, and
     # every run_items call of the MIMO step records the workers it was given.
-    from cummins.identify import enforce_mimo, radiation
+    from cummins.identify import enforce_mimo, mimo_step
 
     fit = fit_radiation(semisub, passivity="diagonal", workers=1)
     seen = []
@@ -107,9 +107,9 @@ def test_the_thorough_mimo_step_takes_the_callers_workers(semisub, monkeypatch):
         seen.append(workers)
         return [func(it) for it in items]
 
-    monkeypatch.setattr(radiation, "_fast_mimo", lambda *a, **k: (None, ""))
-    monkeypatch.setattr(radiation, "run_items", recording)
+    monkeypatch.setattr(mimo_step, "_fast_mimo", lambda *a, **k: (None, ""))
+    monkeypatch.setattr(mimo_step, "run_items", recording)
     monkeypatch.setattr(enforce_mimo, "run_items", recording)
-    out = radiation.apply_mimo_passivity(fit, semisub, workers=1)
+    out = mimo_step.apply_mimo_passivity(fit, semisub, workers=1)
     assert "thorough" in out.options["mimo_method"].values()
     assert seen and all(w == 1 for w in seen), seen

@@ -21,7 +21,7 @@ _EXPORTS = {
     "fit_radiation": "radiation",
     "fit_coupling": "radiation",
     "FitOptions": "options",
-    "apply_mimo_passivity": "radiation",
+    "apply_mimo_passivity": "mimo_step",
     "fit_rational": "core",
     "refit_numerator": "core",
     "make_coupling_fit": "core",
