@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import warnings
 from pathlib import Path
@@ -402,3 +403,36 @@ def test_missing_path_and_wrong_arguments(data_dir, tmp_path):
     folder = data_dir / "nemoh" / SPHERE
     expect_format_error(lambda: read_nemoh(folder, rho=1025.0), folder / "Nemoh.cal",
                         "rho = 1000", "drop the argument")
+
+
+@pytest.mark.parametrize(("name", "line"), [
+    ("rm3_float_v2", "41\t0.01\t3\t\t! Number of wave frequencies, Min, and Max (rad/s)\n"),
+    ("sphere_v3.0.2", "1   421\t0.02\t8.4\t\t! Freq type, Number of wave frequencies, Min, Max\n"),
+])
+def test_a_nemoh_cal_that_asks_for_other_frequencies_is_said(data_dir, tmp_path, name, line):
+    # LHEEA's NonSymmetrical verification case: its Nemoh.cal asks for 41 frequencies, its
+    # RadiationCoefficients.tec holds 40 (another run of the case); the results are read, and
+    # the mismatch is said with the line of Nemoh.cal (v2: Nw first; v3: after the unit)
+    folder = tmp_path / name
+    shutil.copytree(data_dir / "nemoh" / name, folder)
+    cal = folder / "Nemoh.cal"
+    lines = cal.read_text().splitlines(keepends=True)
+    assert "wave frequencies" in lines[26]
+    ref = _quiet(data_dir / "nemoh" / name)
+    assert not [w for w in _warnings_of(folder) if "asks for" in str(w.message)]
+    lines[26] = line
+    cal.write_text("".join(lines))
+    said = [str(w.message) for w in _warnings_of(folder)
+            if issubclass(w.category, HydroDataWarning) and "asks for" in str(w.message)]
+    assert len(said) == 1, said
+    assert re.search(rf"Nemoh\.cal, line 27: Nemoh\.cal asks for 4\d+ wave frequencies but "
+                     rf"RadiationCoefficients\.tec holds {ref.sizes['omega']} ", said[0])
+    np.testing.assert_array_equal(_quiet(folder)["added_mass"].values,
+                                  ref["added_mass"].values)
+
+
+def _warnings_of(folder):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        read_nemoh(folder)
+    return caught

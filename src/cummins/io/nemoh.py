@@ -142,6 +142,9 @@ class _Cal:
     depth: float
     bodies: list[_Body]
     headings_deg: np.ndarray
+    #: Nw of the frequency line, and that line's number (for the check against the results)
+    n_frequencies: int = 0
+    frequency_line: int = 0
 
 
 class _CalLines:
@@ -241,12 +244,15 @@ def _read_cal(p: Path) -> _Cal:
             f"got {t.strip()!r}",
             path=p, line=n,
         )
+    nw_line = n
+    nw = _numbers(p, n, t, nlead, "the frequency line")[1 if version == 3 else 0]
     n, t = next_line("the wave direction line")
     nbeta, bmin, bmax = _numbers(p, n, t, 3, "number of wave directions, min and max [deg]")
     if nbeta < 1 or nbeta != int(nbeta):
         raise FileFormatError(f"number of wave directions = {nbeta} must be >= 1", path=p, line=n)
     headings = np.linspace(bmin, bmax, int(nbeta))
-    return _Cal(p, version, rho, g, depth, bodies, headings)
+    return _Cal(p, version, rho, g, depth, bodies, headings,
+                int(nw) if nw == int(nw) else 0, nw_line)
 
 
 def _dof_name(kind: int, direction: tuple[float, ...]) -> str | None:
@@ -746,6 +752,15 @@ def _read(p: Path, rho: float | None, g: float | None) -> xr.Dataset:
     names = _dof_names(cal)
     n = len(names)
     w, A, B, rad_path = _radiation(folder, n, cal)
+    if cal.n_frequencies and cal.n_frequencies != w.size:
+        # the results were written by another run of the case than this Nemoh.cal describes
+        # (LHEEA's NonSymmetrical verification case: 41 in Nemoh.cal, 40 in the .tec)
+        warnings.warn(
+            f"{cal.path}, line {cal.frequency_line}: Nemoh.cal asks for {cal.n_frequencies} "
+            f"wave frequencies but {rad_path.name} holds {w.size} "
+            f"({w.min():.4g}–{w.max():.4g} rad/s): the results may come from another run of "
+            "the case; the frequencies of the results are used. Re-run Nemoh, or check that "
+            "the files belong together", HydroDataWarning, stacklevel=3)
     X = beta = None
     exc_path = _find_path(folder, "results/ExcitationForce.tec")
     if exc_path is not None:
