@@ -40,7 +40,6 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .._threads import single_blas_thread
 from ..errors import ModelError
 from ..realize import as_radiation_model
 
@@ -467,24 +466,6 @@ def _shift_invert_eigvals(M: np.ndarray, k: int) -> np.ndarray | None:
     when the poles spread over less than WINDOW_SPREAD; shifted windows serve wider ones).
     Infinite eigenvalues of higher index come out as μ of order √ε, i.e. λ far beyond the
     poles: extra candidates only split the axis into more intervals (never a wrong verdict)."""
-    if k >= BIG_PENCIL:
-        return _shift_invert_one_thread(M, k)
-    return _shift_invert_core(M, k)
-
-
-#: Size of the pencil's dynamic part from which the shift-and-invert runs with one BLAS thread
-#: (a MIMO model of 64 states or more): OpenBLAS's threads on a busy 2-core machine made its
-#: LU and dgeev of size 264 take 450 ms against 27 ms on one thread. Below it a single coupling
-#: or a small group, whose tests run by the thousand, is spared the limit's ~1.4 ms.
-BIG_PENCIL = 128
-
-
-@single_blas_thread
-def _shift_invert_one_thread(M: np.ndarray, k: int) -> np.ndarray | None:
-    return _shift_invert_core(M, k)
-
-
-def _shift_invert_core(M: np.ndarray, k: int) -> np.ndarray | None:
     E = np.zeros_like(M)
     E[:k, :k] = np.eye(k)
     import warnings
