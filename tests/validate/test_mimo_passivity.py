@@ -21,7 +21,7 @@ from passivity_cases import (
     two_dof_fit,
 )
 
-from cummins.models import RadiationFit, RadiationModel
+from cummins.models import RadiationFit
 from cummins.realize import radiation_model
 from cummins.validate.passivity import (
     check_passivity,
@@ -121,71 +121,3 @@ def test_grid_scan_verdict_agrees_with_the_exact_test(data_dir):
             assert b.depth < -1e-8
             assert any(lo <= b.omega <= hi for lo, hi in exact.bands), b
     assert violated_groups(two_dof_fit(P1, P1, 0.9 * P1)) == []
-
-
-def _random_mimo(rng: np.random.Generator) -> RadiationModel:
-    """K̂(s) = Σ_k M_k a_k s/(s² + 2ζ_k ω_k s + ω_k²): each term positive real when M_k ⪰ 0,
-    a_k > 0. Positive-definite M_k, plus one term with an indefinite symmetric M of random size
-    (none, or 1e-4…1 of the rest), so that passive models, shallow and deep bands all occur;
-    poles over two decades (the spread below which the zero search uses one shifted,
-    inverted eigenvalue problem instead of windows)."""
-    import scipy.linalg
-
-    m = int(rng.integers(2, 7))
-    k = int(rng.integers(2, 9))
-    wn = np.geomspace(0.1, 10.0, k) * rng.uniform(0.8, 1.2, k)
-    zeta = rng.uniform(0.02, 0.5, k)
-    mats = []
-    for _ in range(k):
-        G = rng.normal(size=(m, m))
-        mats.append(G @ G.T + 0.1 * np.eye(m))
-    if rng.random() < 0.8:
-        W = rng.normal(size=(m, m))
-        mats[int(rng.integers(k))] = 10.0 ** rng.uniform(-4, 0) * (W + W.T)
-    As, Bs, Cs = [], [], []
-    for w0, z, M in zip(wn, zeta, mats, strict=True):
-        a = np.array([[0.0, 1.0], [-w0**2, -2.0 * z * w0]])
-        for j in range(m):
-            b = np.zeros((2, m))
-            b[1, j] = 1.0
-            As.append(a)
-            Bs.append(b)
-            Cs.append(M[:, j:j + 1] * np.array([[0.0, w0]]))
-    A = scipy.linalg.block_diag(*As)
-    return RadiationModel(A=A, B=np.vstack(Bs), C=np.hstack(Cs), D=np.zeros((m, m)),
-                          dofs=tuple(f"d{q}" for q in range(m)),
-                          state_dof=np.repeat(np.tile(np.arange(m), k), 2))
-
-
-def test_shift_invert_zero_search_agrees_with_qz(monkeypatch):
-    """The zero search's one real shifted, inverted eigenvalue problem (poles within
-    WINDOW_SPREAD) finds the bands that the QZ algorithm on the whole pencil finds: the same
-    verdict, the same bands, their edges to 1e-4 (the crossings of the shallowest bands,
-    ~1e-10 of the peak deep, are that ill-conditioned), on 40 random models of 2–6 DOFs."""
-    import cummins.validate.passivity as vp
-
-    rng = np.random.default_rng(16)
-    used = []
-    shift_invert = vp._shift_invert_eigvals
-
-    def counted(M, k):
-        out = shift_invert(M, k)
-        used.append(out is not None)
-        return out
-
-    kinds = set()
-    for _ in range(40):
-        model = _random_mimo(rng)
-        monkeypatch.setattr(vp, "_shift_invert_eigvals", counted)
-        new = check_passivity(model)
-        monkeypatch.setattr(vp, "_shift_invert_eigvals", lambda M, k: None)
-        old = check_passivity(model)
-        assert new.passive == old.passive
-        assert len(new.bands) == len(old.bands)
-        for (a, b), (c, d) in zip(new.bands, old.bands, strict=True):
-            assert a == pytest.approx(c, rel=1e-4, abs=1e-9)
-            assert b == pytest.approx(d, rel=1e-4)
-        kinds.add(new.passive)
-    # both verdicts occurred, and every test took the shifted path
-    assert kinds == {True, False}
-    assert used and all(used)

@@ -427,11 +427,9 @@ def _axis_zero_candidates(sys_: _System, peak: float) -> np.ndarray:
         found.append(sig.imag * w0)
     # outside every window (zeros far beyond the poles): one unshifted eigenvalue problem
     ws = np.sqrt(wmin * wmax)
-    lam = None if len(windows) else _shift_invert_eigvals(pencil(ws), 2 * n)
-    if lam is None:
-        alpha, beta_ = scipy.linalg.eig(pencil(ws), E, right=False, homogeneous_eigvals=True)
-        finite = np.abs(beta_) > 1e-12 * np.abs(alpha)
-        lam = alpha[finite] / beta_[finite]
+    alpha, beta_ = scipy.linalg.eig(pencil(ws), E, right=False, homogeneous_eigvals=True)
+    finite = np.abs(beta_) > 1e-12 * np.abs(alpha)
+    lam = alpha[finite] / beta_[finite]
     lam = lam[np.isfinite(lam)]
     far = ((np.abs(lam) * ws > wmax * 10.0 * WINDOW_REACH)
            | (np.abs(lam) * ws < wmin / 10.0 / WINDOW_REACH))
@@ -444,43 +442,6 @@ def _axis_zero_candidates(sys_: _System, peak: float) -> np.ndarray:
     found.append(lam.imag * ws)
     w = np.sort(np.concatenate(found))
     return w[w > 0]
-
-
-#: Real shift of :func:`_shift_invert_eigvals`, relative to the pole scale: among the poles
-#: on a log scale and off the imaginary axis, where no zero of Φ that the test looks for lies;
-#: not a round number, which a test model's pole (−1 × the scale) could hit exactly.
-SHIFT = 0.6180339887
-
-
-def _shift_invert_eigvals(M: np.ndarray, k: int) -> np.ndarray | None:
-    """The finite eigenvalues of the pencil (M, diag(I_k, 0)), as σ + 1/μ for the non-zero
-    eigenvalues μ of the leading k×k block of (M − σE)⁻¹ (σ = :data:`SHIFT`), or None when
-    M − σE is singular to working precision (the caller then runs QZ on the pencil).
-
-    (M − σE)⁻¹E has the same eigenvectors as the pencil, with μ = 1/(λ − σ): its last columns
-    are zero (E's null space), so its spectrum is that of the leading block and m zeros, and
-    every infinite eigenvalue maps to μ = 0. A real σ keeps the problem real: one LU and one
-    real eigenvalue problem of size k, about half the cost of the real QZ of the pencil.
-    Accuracy: μ is backward stable for the block, so λ carries an error of about
-    ε |λ − σ|² ||(M − σE)⁻¹||, below ε·spread² of the pole scale here (the test uses it only
-    when the poles spread over less than WINDOW_SPREAD; shifted windows serve wider ones).
-    Infinite eigenvalues of higher index come out as μ of order √ε, i.e. λ far beyond the
-    poles: extra candidates only split the axis into more intervals (never a wrong verdict)."""
-    E = np.zeros_like(M)
-    E[:k, :k] = np.eye(k)
-    import warnings
-
-    with warnings.catch_warnings():
-        # an exactly singular M − σE is said by the check below (QZ then)
-        warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
-        lu, piv = scipy.linalg.lu_factor(M - SHIFT * E, check_finite=False)
-    u = np.abs(np.diag(lu))
-    if not np.all(np.isfinite(u)) or u.min() <= 1e-13 * u.max():
-        return None
-    X = scipy.linalg.lu_solve((lu, piv), E[:, :k], check_finite=False)[:k]
-    mu = np.linalg.eigvals(X)
-    mu = mu[np.abs(mu) > 0]
-    return SHIFT + 1.0 / mu
 
 
 def _min_eig_phi(A: np.ndarray, B: np.ndarray, C: np.ndarray, omega: np.ndarray) -> np.ndarray:
