@@ -19,6 +19,12 @@ with warnings.catch_warnings():
 
 DATA = Path(__file__).parent / "data"
 
+# every record made under test refuses an entry it does not declare (cummins.records.STRICT):
+# a path the tests reach that records an undeclared entry fails here, not in a user's fit
+import cummins.records  # noqa: E402
+
+cummins.records.STRICT = True
+
 
 @pytest.fixture(scope="session")
 def data_dir() -> Path:

@@ -211,3 +211,21 @@ def test_the_static_net_sees_the_screen_entry():
     src = Path(cummins.__file__).parent / "identify" / "order.py"
     seen = _written_entries(src)
     assert "passivity_screen" in seen and "relerrK_before_enforcement" in seen
+
+
+def test_in_use_an_undeclared_entry_costs_no_model(monkeypatch, caplog):
+    # outside the tests (records.STRICT False) a step that records an entry not yet declared
+    # keeps it in extra and says so in the log, instead of ending the user's fit (what a real
+    # Nemoh file met before passivity_screen was declared)
+    monkeypatch.setattr(records_module, "STRICT", False)
+    with caplog.at_level("WARNING", logger="cummins.records"):
+        info = FitInfo.of({"iterations": 3, "not_yet_declared": 1.0})
+    assert info.extra == {"not_yet_declared": 1.0} and info.iterations == 3
+    assert "undeclared entries ['not_yet_declared'] kept in extra" in caplog.text
+    # a wrong kind is refused all the same: it would be a wrong record, not a missing line
+    with pytest.raises(ModelError, match="iterations must be an integer"):
+        FitInfo.of({"iterations": "3"})
+
+
+def test_the_test_suite_holds_records_to_their_declarations():
+    assert records_module.STRICT is True  # set by tests/conftest.py

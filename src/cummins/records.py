@@ -6,9 +6,10 @@ Each record declares every entry once, with its type and meaning. It reads as a 
 mapping of the entries that are set, so ``info["relerrK_before_enforcement"]``,
 ``info.get("causality")``, ``dict(info)`` and ``{**info, ...}`` work as on the dict it replaces,
 and the model file stores it as the same JSON. It refuses an entry it does not declare, or a
-value of the wrong kind, with a :class:`cummins.ModelError` naming the entry; a model file
-written by another version may hold entries this one does not know, which are kept in
-:attr:`FitInfo.extra` (:meth:`FitInfo.of` with ``strict=False``).
+value of the wrong kind, with a :class:`cummins.ModelError` naming the entry (an undeclared
+entry only under :data:`STRICT`, as in the tests; in use it is kept in :attr:`FitInfo.extra`
+with a log warning); a model file written by another version may hold entries this one does
+not know, which are kept in :attr:`FitInfo.extra` (:meth:`FitInfo.of` with ``strict=False``).
 
 Examples
 --------
@@ -16,7 +17,7 @@ Examples
 >>> info = FitInfo.of({"order_rule": "given", "iterations": 7, "converged": True})
 >>> info.order_rule, info["iterations"], sorted(info)
 ('given', 7, ['converged', 'iterations', 'order_rule'])
->>> FitInfo.of({"order_rul": "given"})  # doctest: +ELLIPSIS
+>>> FitInfo.of({"order_rul": "given"}, strict=True)  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
 cummins.errors.ModelError: CouplingFit.info: unknown entry 'order_rul' ...
@@ -25,6 +26,7 @@ cummins.errors.ModelError: CouplingFit.info: unknown entry 'order_rul' ...
 from __future__ import annotations
 
 import dataclasses
+import logging
 import textwrap
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -34,7 +36,15 @@ import numpy as np
 
 from .errors import ModelError
 
-__all__ = ["FitInfo", "ModelInfo", "CumminsInfo"]
+__all__ = ["FitInfo", "ModelInfo", "CumminsInfo", "STRICT"]
+
+log = logging.getLogger(__name__)
+
+#: Whether a record made in this process refuses an entry it does not declare (a ModelError)
+#: rather than keeping it in ``extra`` with a log warning. False in use, so that an entry a
+#: rare path records before it is declared does not end a fit; the test suite sets it True
+#: (tests/conftest.py), so that every path it reaches is held to the declarations.
+STRICT = False
 
 
 def _is_number(v: Any) -> bool:
@@ -83,10 +93,17 @@ class _Record(Mapping[str, Any]):
     extra: Mapping[str, Any]
 
     @classmethod
-    def of(cls, value: Mapping[str, Any] | None = None, *, strict: bool = True) -> Any:
+    def of(cls, value: Mapping[str, Any] | None = None, *, strict: bool | None = None) -> Any:
         """The record of ``value`` (a record of this class is returned as it is). An entry
-        the record does not declare is a ModelError, or with ``strict=False`` (reading a file
-        another version wrote) kept in :attr:`extra`."""
+        the record does not declare is a ModelError with ``strict=True`` (the test suite's
+        default, :data:`STRICT`); otherwise (a file another version wrote, or a step of this
+        version that records an entry not yet declared) it is kept in :attr:`extra`, the
+        latter with a log warning: bookkeeping never costs a user the model."""
+        if strict is None:
+            strict = STRICT
+            quiet = False
+        else:
+            quiet = not strict
         if isinstance(value, cls):
             return value
         data = dict(value or {})
@@ -98,6 +115,9 @@ class _Record(Mapping[str, Any]):
             raise ModelError(
                 f"{cls._OWNER}: unknown entry {k!r} (the entries are those of "
                 f"cummins.records.{cls.__name__}: {', '.join(sorted(names))})")
+        if unknown and not quiet:
+            log.warning("%s: undeclared entries %s kept in extra (a defect of cummins: please "
+                        "report it)", cls._OWNER, sorted(unknown))
         make: Any = cls
         return make(**data, extra={**extra, **unknown})
 
