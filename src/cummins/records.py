@@ -28,7 +28,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import textwrap
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -82,6 +82,10 @@ def _documented(cls: Any) -> Any:
     rows.append("    extra : Mapping[str, Any]\n        Entries of a model file written by "
                 "another version, kept as read.")
     cls.__doc__ = f"{cls.__doc__}\n\n    Entries\n    -------\n" + "\n".join(rows) + "\n"
+    # derived once per class: the entries in order and what each admits (read on every access)
+    cls._ENTRIES = tuple(f.name for f in dataclasses.fields(cls) if f.name != "extra")
+    cls._KIND_OF = {f.name: _KINDS[str(f.type).split("[")[0].split(" ")[0]]
+                    for f in dataclasses.fields(cls) if f.name != "extra"}
     return cls
 
 
@@ -90,6 +94,8 @@ class _Record(Mapping[str, Any]):
     ones, in declaration order, then :attr:`extra`."""
 
     _OWNER = ""
+    _ENTRIES: tuple[str, ...] = ()
+    _KIND_OF: dict[str, tuple[Callable[[Any], bool], str]] = {}
     extra: Mapping[str, Any]
 
     @classmethod
@@ -99,41 +105,30 @@ class _Record(Mapping[str, Any]):
         default, :data:`STRICT`); otherwise (a file another version wrote, or a step of this
         version that records an entry not yet declared) it is kept in :attr:`extra`, the
         latter with a log warning: bookkeeping never costs a user the model."""
-        if strict is None:
-            strict = STRICT
-            quiet = False
-        else:
-            quiet = not strict
         if isinstance(value, cls):
             return value
         data = dict(value or {})
-        names = {f.name for f in dataclasses.fields(cls)} - {"extra"}  # type: ignore[arg-type]
-        unknown = {k: data.pop(k) for k in list(data) if k not in names}
-        extra = dict(data.pop("extra", None) or {}) if "extra" in data else {}
-        if unknown and strict:
+        unknown = {k: data.pop(k) for k in list(data) if k not in cls._KIND_OF}
+        if unknown and (STRICT if strict is None else strict):
             k = next(iter(unknown))
             raise ModelError(
                 f"{cls._OWNER}: unknown entry {k!r} (the entries are those of "
-                f"cummins.records.{cls.__name__}: {', '.join(sorted(names))})")
-        if unknown and not quiet:
+                f"cummins.records.{cls.__name__}: {', '.join(sorted(cls._ENTRIES))})")
+        if unknown and strict is None:  # not a file read on purpose: a step of this version
             log.warning("%s: undeclared entries %s kept in extra (a defect of cummins: please "
                         "report it)", cls._OWNER, sorted(unknown))
         make: Any = cls
-        return make(**data, extra={**extra, **unknown})
+        return make(**data, extra=unknown)
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            v = getattr(self, f.name)
-            if f.name == "extra" or v is None:
-                continue
-            kind = str(f.type).split("[")[0].split(" ")[0]
-            ok, what = _KINDS[kind]
-            if not ok(v):
-                raise ModelError(f"{self._OWNER}.{f.name} must be {what}, got "
+        for name, (ok, what) in self._KIND_OF.items():
+            v = getattr(self, name)
+            if v is not None and not ok(v):
+                raise ModelError(f"{self._OWNER}.{name} must be {what}, got "
                                  f"{type(v).__name__} {v!r:.80}")
 
     def __getitem__(self, key: str) -> Any:
-        if key != "extra" and key in self._names():
+        if key in self._KIND_OF:
             v = getattr(self, key)
             if v is not None:
                 return v
@@ -142,7 +137,7 @@ class _Record(Mapping[str, Any]):
         raise KeyError(key)
 
     def __iter__(self) -> Iterator[str]:
-        for k in self._names():
+        for k in self._ENTRIES:
             if getattr(self, k) is not None:
                 yield k
         yield from self.extra
@@ -153,10 +148,6 @@ class _Record(Mapping[str, Any]):
     def __repr__(self) -> str:
         return f"{type(self).__name__}({', '.join(f'{k}={self[k]!r}' for k in self)})"
 
-    @classmethod
-    def _names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(cls)  # type: ignore[arg-type]
-                     if f.name != "extra")
 
 
 @_documented
